@@ -1,0 +1,23 @@
+// Subcommands of the `navmark` tool. Each registers its options and returns the exit code.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace navmark::cli {
+
+using Action = std::function<int()>;
+
+// Shared flags every database command takes.
+struct GlobalFlags {
+  std::string home;  // --home
+  bool verbose = false;
+};
+
+void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action);
+void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action);
+
+// Prints "error: <message>" to stderr and returns 1.
+int Fail(const std::string& message);
+
+}  // namespace navmark::cli

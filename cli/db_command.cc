@@ -1,0 +1,139 @@
+// navmark db start | stop | status | url | migrate | summary
+#include <cstdio>
+#include <iostream>
+
+#include "cli/commands.h"
+#include "cli/home.h"
+#include "server/store/landmark_store.h"
+#include "server/store/migrations.h"
+
+namespace navmark::cli {
+
+int Fail(const std::string& message) {
+  std::fprintf(stderr, "error: %s\n", message.c_str());
+  return 1;
+}
+
+namespace {
+
+std::string Thousands(int64_t v) {
+  std::string s = std::to_string(v);
+  for (int i = static_cast<int>(s.size()) - 3; i > (v < 0 ? 1 : 0); i -= 3) s.insert(i, ",");
+  return s;
+}
+
+int PrintSummary(const std::string& conninfo) {
+  auto conn = server::store::Connection::Open(conninfo);
+  if (!conn.ok()) return Fail(conn.status().message());
+  auto store = server::store::LandmarkStore::Open(*conn);
+  if (!store.ok()) return Fail(store.status().message());
+  auto s = store->Summary();
+  if (!s.ok()) return Fail(s.status().message());
+  std::printf("NavMark landmark store (schema version %d, base tile zoom %d)\n", s->schema_version,
+              s->base_zoom);
+  std::printf("  landmarks : %s in %s tiles, %.1f MB on disk\n", Thousands(s->landmarks).c_str(),
+              Thousands(s->tiles).c_str(), s->table_bytes / 1e6);
+  for (const auto& [kind, n] : s->landmarks_by_kind) {
+    std::printf("              %s %s\n", Thousands(n).c_str(), kind.c_str());
+  }
+  if (s->landmarks > 0) {
+    std::printf("  extent    : lon %.5f .. %.5f, lat %.5f .. %.5f\n", s->min_lon, s->max_lon,
+                s->min_lat, s->max_lat);
+    std::printf("  heights   : %.1f .. %.1f m above the WGS-84 ellipsoid\n", s->min_height,
+                s->max_height);
+    std::printf("  NavRank   : %d .. %d, mean %.1f\n", s->min_navrank, s->max_navrank,
+                s->mean_navrank);
+  }
+  std::printf("  sources   : %zu\n", s->sources.size());
+  for (const auto& src : s->sources) {
+    std::printf("    #%d %s\n       %s, %s, GSD %.2f m, %s landmarks, ingested %s UTC\n", src.id,
+                src.path.c_str(), src.kind.c_str(), src.crs_name.c_str(), src.gsd_m,
+                Thousands(src.landmarks).c_str(), src.ingested_at.c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action) {
+  CLI::App* db = app.add_subcommand(
+      "db",
+      "the embedded PostgreSQL + PostGIS cluster (a private unix socket in a folder of the "
+      "checkout; runs as the 'postgres' account when started by root)\n\n"
+      "Examples:\n  navmark db start\n  psql \"$(navmark db url)\"\n  navmark db stop");
+  db->require_subcommand(1);
+
+  db->add_subcommand("start", "create the cluster on first use, start it, apply migrations")
+      ->callback([&] {
+        action = [&] {
+          auto c = LocateCluster(g.home);
+          if (!c.ok()) return Fail(c.status().message());
+          server::store::MigrationReport rep;
+          auto s = c->Start(&rep);
+          if (!s.ok()) return Fail(s.message());
+          std::printf(
+              "embedded PostGIS running in %s (schema version %d, %d migration(s) applied now)\n",
+              c->root().string().c_str(), rep.schema_version, rep.applied);
+          std::printf("connect with: psql \"%s\"\n", c->ConnInfo().c_str());
+          return 0;
+        };
+      });
+  db->add_subcommand("stop", "stop the embedded cluster (fast shutdown; data is kept)")
+      ->callback([&] {
+        action = [&] {
+          auto c = LocateCluster(g.home);
+          if (!c.ok()) return Fail(c.status().message());
+          auto s = c->Stop();
+          if (!s.ok()) return Fail(s.message());
+          std::printf("embedded PostGIS stopped (%s)\n", c->root().string().c_str());
+          return 0;
+        };
+      });
+  db->add_subcommand("status", "say whether the embedded cluster runs; exit 0 if it does, 3 if not")
+      ->callback([&] {
+        action = [&] {
+          auto c = LocateCluster(g.home);
+          if (!c.ok()) return Fail(c.status().message());
+          auto running = c->IsRunning();
+          if (!running.ok()) return Fail(running.status().message());
+          std::printf("%s: %s\n", c->root().string().c_str(), *running ? "running" : "stopped");
+          return *running ? 0 : 3;
+        };
+      });
+  db->add_subcommand("url", "print the libpq connection string (psql \"$(navmark db url)\")")
+      ->callback([&] {
+        action = [&] {
+          auto url = ResolveDatabase("", g.home);
+          if (!url.ok()) return Fail(url.status().message());
+          std::printf("%s\n", url->c_str());
+          return 0;
+        };
+      });
+  static std::string db_url;
+  CLI::App* migrate = db->add_subcommand("migrate", "apply pending migrations to a database");
+  migrate->add_option("--db", db_url, "libpq connection string (default: the embedded cluster)");
+  migrate->callback([&] {
+    action = [&] {
+      auto url = ResolveDatabase(db_url, g.home);
+      if (!url.ok()) return Fail(url.status().message());
+      auto conn = server::store::Connection::Open(*url);
+      if (!conn.ok()) return Fail(conn.status().message());
+      auto rep = server::store::ApplyMigrations(*conn, server::store::BuiltinMigrations());
+      if (!rep.ok()) return Fail(rep.status().message());
+      std::printf("schema version %d (%d migration(s) applied now, %d already)\n",
+                  rep->schema_version, rep->applied, rep->already_applied);
+      return 0;
+    };
+  });
+  CLI::App* summary = db->add_subcommand("summary", "print what the database holds");
+  summary->add_option("--db", db_url, "libpq connection string (default: the embedded cluster)");
+  summary->callback([&] {
+    action = [&] {
+      auto url = ResolveDatabase(db_url, g.home);
+      if (!url.ok()) return Fail(url.status().message());
+      return PrintSummary(*url);
+    };
+  });
+}
+
+}  // namespace navmark::cli

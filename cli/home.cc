@@ -1,0 +1,41 @@
+#include "cli/home.h"
+
+#include <unistd.h>
+
+namespace navmark::cli {
+namespace fs = std::filesystem;
+
+fs::path DefaultHome() {
+  if (const char* env = std::getenv("NAVMARK_HOME"); env && *env) return fs::path(env);
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const fs::path checkout = exe.parent_path().parent_path().parent_path();
+    if (exe.parent_path().filename() == "bin" && fs::exists(checkout / "CMakeLists.txt") &&
+        fs::exists(checkout / "migrations")) {
+      return checkout / ".navmark";
+    }
+  }
+  const char* home = std::getenv("HOME");
+  return fs::path(home ? home : "/tmp") / ".local" / "share" / "navmark";
+}
+
+common::StatusOr<server::embedded::Cluster> LocateCluster(const std::string& home) {
+  server::embedded::ClusterOptions o;
+  o.root = (home.empty() ? DefaultHome() : fs::path(home)) / "db";
+  return server::embedded::Cluster::Locate(o);
+}
+
+common::StatusOr<std::string> ResolveDatabase(const std::string& db_flag, const std::string& home) {
+  if (!db_flag.empty()) return db_flag;
+  NAVMARK_ASSIGN_OR_RETURN(auto cluster, LocateCluster(home));
+  NAVMARK_ASSIGN_OR_RETURN(bool running, cluster.IsRunning());
+  if (!running) {
+    return common::FailedPrecondition("the embedded database (" + cluster.root().string() +
+                                      ") is not running: start it with `navmark db start`, or "
+                                      "pass --db with the connection string of a PostGIS");
+  }
+  return cluster.ConnInfo();
+}
+
+}  // namespace navmark::cli

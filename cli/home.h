@@ -1,0 +1,21 @@
+// Where the CLI keeps its embedded cluster and how it finds the database.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "common/status.h"
+#include "server/embedded/cluster.h"
+
+namespace navmark::cli {
+
+// NAVMARK_HOME; else <checkout>/.navmark when the program runs from <checkout>/build*/bin;
+// else ~/.local/share/navmark.
+std::filesystem::path DefaultHome();
+
+common::StatusOr<server::embedded::Cluster> LocateCluster(const std::string& home);
+
+// The connection string to use: --db if given, else the running embedded cluster's.
+common::StatusOr<std::string> ResolveDatabase(const std::string& db_flag, const std::string& home);
+
+}  // namespace navmark::cli

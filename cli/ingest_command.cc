@@ -1,0 +1,102 @@
+// navmark ingest RASTER [--dem DEM] ...
+#include <cstdio>
+
+#include "cli/commands.h"
+#include "cli/home.h"
+#include "server/ingest/ingest.h"
+#include "server/store/migrations.h"
+
+namespace navmark::cli {
+
+void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action) {
+  static server::ingest::IngestOptions o;
+  static std::string detector = "brisk", db_url;
+  static bool quiet = false;
+  CLI::App* cmd = app.add_subcommand(
+      "ingest",
+      "turn a georeferenced orthoimage into landmarks (dissertation §3.4)\n\n"
+      "Reads any GDAL raster in any CRS block by block, detects keypoints, places each on\n"
+      "WGS-84 with its height (DEM + EGM96 undulation, eq. 74), absolute scale (size x GSD)\n"
+      "and orientation (degrees clockwise from true north), ranks it by response (eq. 80)\n"
+      "and writes the whole source in one transaction. Re-running with the same file and\n"
+      "settings adds nothing.\n\n"
+      "Detectors: brisk (default), orb, akaze, sift. SURF is not available: it is in OpenCV's\n"
+      "non-free module, which Debian's OpenCV does not build.\n\n"
+      "Examples:\n"
+      "  navmark ingest L7_ETMs.tif --dem olinda_dem_utm25s.tif\n"
+      "  navmark ingest naip_2012.tif --terrain-height 480 --detector akaze --date 2012-07-31");
+  cmd->add_option("raster", o.raster, "orthoimage (GeoTIFF or any GDAL-readable raster)")
+      ->required();
+  cmd->add_option("--dem", o.dem, "elevation model, metres above mean sea level, any CRS");
+  cmd->add_option("--terrain-height", o.terrain_height_m,
+                  "terrain height (m above MSL) used when there is no DEM")
+      ->capture_default_str();
+  cmd->add_option("--detector", detector, "brisk, orb, akaze or sift")->capture_default_str();
+  cmd->add_option("--band", o.band, "band to detect on, from 1 (default: RGB luminance or band 1)");
+  cmd->add_option("--block-size", o.block_size, "pixels per block side")->capture_default_str();
+  cmd->add_option("--overlap", o.overlap, "pixels read beyond each block edge")
+      ->capture_default_str();
+  cmd->add_option("--date", o.acquisition_date, "acquisition date of the imagery, YYYY-MM-DD");
+  cmd->add_option("--georef-sigma", o.georef_sigma_m,
+                  "1-sigma horizontal error of the orthoimage (m)")
+      ->capture_default_str();
+  cmd->add_option("--dem-sigma", o.dem_sigma_m, "1-sigma vertical error of the DEM (m)")
+      ->capture_default_str();
+  cmd->add_option("--terrain-sigma", o.terrain_sigma_m,
+                  "1-sigma vertical error of --terrain-height (m)")
+      ->capture_default_str();
+  cmd->add_option("--geoid", o.geoid, "geoid grid (default: EGM96 egm96_15.gtx from PROJ's data)");
+  cmd->add_option("--tau-r1", o.thresholds.tau_r1, "NavRank of the weakest keypoint (eq. 80)")
+      ->capture_default_str();
+  cmd->add_option("--tau-r2", o.thresholds.tau_r2, "NavRank of the strongest keypoint (eq. 80)")
+      ->capture_default_str();
+  cmd->add_option("--db", db_url, "libpq connection string (default: the embedded cluster)");
+  cmd->add_flag("-q,--quiet", quiet, "no progress bar");
+  cmd->callback([&] {
+    action = [&] {
+      auto kind = common::ParseDescriptorKind(detector);
+      if (!kind.ok()) return Fail(kind.status().message());
+      o.kind = *kind;
+      o.progress = !quiet;
+      auto url = ResolveDatabase(db_url, g.home);
+      if (!url.ok()) return Fail(url.status().message());
+      auto conn = server::store::Connection::Open(*url);
+      if (!conn.ok()) return Fail(conn.status().message());
+      auto mig = server::store::ApplyMigrations(*conn, server::store::BuiltinMigrations());
+      if (!mig.ok()) return Fail(mig.status().message());
+      auto rep = server::ingest::Ingest(*conn, o);
+      if (!rep.ok()) return Fail(rep.status().message() + "\nnothing was written to the database");
+      if (rep->already_present) {
+        std::printf(
+            "already ingested with these settings as source #%d (%lld landmarks): nothing to do\n",
+            rep->source_id, static_cast<long long>(rep->landmarks));
+        return 0;
+      }
+      const double n = static_cast<double>(rep->landmarks);
+      std::printf("ingested %s as source #%d\n", o.raster.c_str(), rep->source_id);
+      std::printf("  raster    : %d x %d px, %s, GSD %.2f m, %s\n", rep->width, rep->height,
+                  rep->crs_name.c_str(), rep->gsd_m, rep->band_description.c_str());
+      std::printf("  heights   : %s\n", rep->height_source.c_str());
+      std::printf("  landmarks : %lld %s in %d block(s)", static_cast<long long>(rep->landmarks),
+                  std::string(common::Name(o.kind)).c_str(), rep->blocks);
+      if (rep->dropped_no_height) {
+        std::printf(", %lld dropped where the DEM has no data",
+                    static_cast<long long>(rep->dropped_no_height));
+      }
+      std::printf("\n  NavRank   : from response, r_max %.4g (eq. 80, tau_r1 %d .. tau_r2 %d)\n",
+                  rep->max_response, o.thresholds.tau_r1, o.thresholds.tau_r2);
+      if (rep->rescaled) {
+        std::printf("              %lld landmarks of earlier sources re-ranked for the new r_max\n",
+                    static_cast<long long>(rep->rescaled));
+      }
+      std::printf(
+          "  time      : extract %.2f s (%.0f landmarks/s), write %.2f s (%.0f landmarks/s), "
+          "total %.2f s\n",
+          rep->extract_seconds, n / std::max(rep->extract_seconds, 1e-9), rep->write_seconds,
+          n / std::max(rep->write_seconds, 1e-9), rep->total_seconds);
+      return 0;
+    };
+  });
+}
+
+}  // namespace navmark::cli

@@ -1,0 +1,28 @@
+#include "client/camera_footprint.h"
+
+#include <cmath>
+
+namespace navmark::client {
+
+common::Status PinholeIntrinsics::Validate() const {
+  if (!(fx > 0) || !(fy > 0) || !std::isfinite(fx) || !std::isfinite(fy)) {
+    return common::InvalidArgument("focal lengths must be positive pixel counts");
+  }
+  if (width <= 0 || height <= 0) return common::InvalidArgument("image size must be positive");
+  if (!std::isfinite(cx) || !std::isfinite(cy)) {
+    return common::InvalidArgument("principal point must be finite");
+  }
+  return common::OkStatus();
+}
+
+double PixelIfov(const PinholeIntrinsics& k) { return std::atan(1.0 / std::sqrt(k.fx * k.fy)); }
+
+common::StatusOr<double> NadirGsd(const PinholeIntrinsics& k, double h) {
+  NAVMARK_RETURN_IF_ERROR(k.Validate());
+  if (!(h > 0) || !std::isfinite(h)) {
+    return common::InvalidArgument("height above terrain must be a positive number of metres");
+  }
+  return h * std::tan(PixelIfov(k));
+}
+
+}  // namespace navmark::client

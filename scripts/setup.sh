@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Installs every package NavMark needs on Debian 12 (idempotent: skips apt when all are present).
+# Why each is here:
+#   build-essential cmake ninja-build pkg-config git clang-format   build and format
+#   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler   the wire (gRPC, Protobuf)
+#   libpq-dev postgresql-15 postgresql-15-postgis-3 postgresql-client-15   the store and its embedded cluster
+#   libopencv-dev            keypoints and descriptors (BRISK, ORB, AKAZE, SIFT)
+#   libeigen3-dev libceres-dev   geometry and least squares (fine tracking, calibration)
+#   libgeographiclib-dev     geodesy (ECEF, NED, geodesics, UTM convergence)
+#   libgdal-dev gdal-bin libproj-dev proj-data proj-bin   rasters, CRSs, the EGM96 geoid grid
+#   libflann-dev             nearest-neighbour search (wide-area search baseline)
+#   libssl-dev               SHA-256 for migration checksums and source fingerprints
+#   libcli11-dev             command-line parsing with --help
+#   nlohmann-json3-dev       JSON for settings records and structured logs
+#   libgtest-dev libgmock-dev libbenchmark-dev   tests and benchmarks
+#   dpkg-dev                 apt-get download / dpkg -x for the sample data (scripts/fetch-sample-data.sh)
+set -euo pipefail
+packages=(
+  build-essential cmake ninja-build pkg-config git clang-format
+  libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
+  libpq-dev postgresql-15 postgresql-15-postgis-3 postgresql-client-15
+  libopencv-dev libeigen3-dev libceres-dev libgeographiclib-dev
+  libgdal-dev gdal-bin libproj-dev proj-data proj-bin libflann-dev
+  libssl-dev libcli11-dev nlohmann-json3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev dpkg-dev
+)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [[ ${#missing[@]} -eq 0 ]]; then
+  echo "setup: all ${#packages[@]} packages present"
+  exit 0
+fi
+sudo=()
+if [[ $(id -u) -ne 0 ]]; then
+  command -v sudo >/dev/null || { echo "setup: need root (or sudo) to install: ${missing[*]}" >&2; exit 1; }
+  sudo=(sudo)
+fi
+echo "setup: installing ${#missing[@]} package(s): ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+"${sudo[@]}" apt-get update -qq
+"${sudo[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+# Debian's server package starts a default cluster on port 5432; NavMark does not use it
+# (it runs its own cluster on a private socket) and leaves it alone.
+echo "setup: done"

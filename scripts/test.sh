@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# The whole test suite on a fresh machine: install, fetch sample data, build, run every test
+# against a real PostgreSQL + PostGIS that the tests start themselves. With --asan (as CI
+# does) the suite runs a second time under AddressSanitizer + UndefinedBehaviorSanitizer.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+"$root/scripts/setup.sh"
+"$root/scripts/fetch-sample-data.sh"
+"$root/scripts/build.sh" release
+(cd "$root/build" && ctest --output-on-failure --parallel 2 --timeout 600)
+if [[ ${1:-} == --asan ]]; then
+  "$root/scripts/build.sh" asan
+  export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+  export LSAN_OPTIONS=suppressions=$root/tests/lsan.supp
+  (cd "$root/build-asan" && ctest --output-on-failure --parallel 2 --timeout 900)
+fi

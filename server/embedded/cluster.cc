@@ -1,0 +1,216 @@
+#include "server/embedded/cluster.h"
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <fstream>
+
+#include "common/log.h"
+#include "server/store/checksum.h"
+#include "server/store/connection.h"
+
+namespace navmark::server::embedded {
+namespace fs = std::filesystem;
+using common::Status;
+using common::StatusOr;
+
+namespace {
+
+// Unix socket paths are limited to 107 bytes (sun_path).
+constexpr size_t kMaxSocketPath = 100;
+
+std::string FindPgBinDir() {
+  if (const char* env = std::getenv("NAVMARK_PG_BINDIR"); env && *env) return env;
+  std::string best;
+  int best_version = -1;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator("/usr/lib/postgresql", ec)) {
+    const std::string name = entry.path().filename().string();
+    int version = std::atoi(name.c_str());
+    if (version > best_version && fs::exists(entry.path() / "bin" / "pg_ctl")) {
+      best_version = version;
+      best = (entry.path() / "bin").string();
+    }
+  }
+  return best;
+}
+
+// Whether `user` may traverse every directory from / down to `dir`.
+bool CanTraverse(const fs::path& dir, const UserId& user) {
+  fs::path p;
+  for (const auto& part : fs::absolute(dir)) {
+    p /= part;
+    struct stat st {};
+    if (stat(p.c_str(), &st) != 0) return true;  // does not exist yet: we will create it
+    mode_t need = st.st_uid == user.uid ? S_IXUSR : (st.st_gid == user.gid ? S_IXGRP : S_IXOTH);
+    if ((st.st_mode & need) == 0) return false;
+  }
+  return true;
+}
+
+// libpq key=value quoting.
+std::string Quote(const std::string& v) {
+  std::string out = "'";
+  for (char c : v) {
+    if (c == '\'' || c == '\\') out.push_back('\\');
+    out.push_back(c);
+  }
+  return out + "'";
+}
+
+Status ChownTree(const fs::path& root, const UserId& user) {
+  if (chown(root.c_str(), user.uid, user.gid) != 0) {
+    return common::Internal("cannot give " + root.string() + " to the '" + user.name + "' account");
+  }
+  std::error_code ec;
+  for (auto it = fs::recursive_directory_iterator(root, ec);
+       it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    if (lchown(it->path().c_str(), user.uid, user.gid) != 0) {
+      return common::Internal("cannot give " + it->path().string() + " to '" + user.name + "'");
+    }
+  }
+  return common::OkStatus();
+}
+
+}  // namespace
+
+StatusOr<Cluster> Cluster::Locate(const ClusterOptions& options) {
+  Cluster c;
+  c.options_ = options;
+  if (c.options_.pg_bin_dir.empty()) c.options_.pg_bin_dir = FindPgBinDir();
+  if (c.options_.pg_bin_dir.empty() || !fs::exists(c.Bin("initdb")) ||
+      !fs::exists(c.Bin("pg_ctl"))) {
+    return common::FailedPrecondition(
+        "PostgreSQL server programs (initdb, pg_ctl) were not found under /usr/lib/postgresql: "
+        "run scripts/setup.sh to install postgresql-15 and postgresql-15-postgis-3, or set "
+        "NAVMARK_PG_BINDIR");
+  }
+  c.root_ = fs::absolute(options.root).lexically_normal();
+  if (geteuid() == 0) {
+    auto pg = LookupUser("postgres");
+    if (!pg.ok()) {
+      return common::FailedPrecondition(
+          "running as root, but PostgreSQL refuses to run as root and there is no 'postgres' "
+          "account to run it as: install postgresql-15 (scripts/setup.sh) or run as a normal user");
+    }
+    c.run_as_ = *pg;
+    if (!CanTraverse(c.root_.parent_path(), *pg)) {
+      // E.g. a checkout under /root (mode 700): the server account cannot reach it.
+      const fs::path fallback = fs::temp_directory_path() /
+                                ("navmark-db-" + store::Sha256Hex(c.root_.string()).substr(0, 12));
+      common::log::Warn("db.cluster_relocated",
+                        {{"wanted", c.root_.string()},
+                         {"using", fallback.string()},
+                         {"why", "the postgres account cannot enter a parent folder"}});
+      c.root_ = fallback;
+    }
+  }
+  c.socket_dir_ = c.root_ / "run";
+  if (c.socket_dir_.string().size() + 16 > kMaxSocketPath) {
+    c.socket_dir_ = fs::temp_directory_path() /
+                    ("navmark-sock-" + store::Sha256Hex(c.root_.string()).substr(0, 12));
+  }
+  return c;
+}
+
+std::string Cluster::ConnInfoFor(const std::string& database) const {
+  return "host=" + Quote(socket_dir_.string()) + " port=" + std::to_string(options_.port) +
+         " dbname=" + Quote(database) + " user=navmark";
+}
+
+StatusOr<ProcessResult> Cluster::Run(const std::vector<std::string>& args) const {
+  return RunProcess(args, run_as_, root_.string());
+}
+
+StatusOr<bool> Cluster::IsRunning() const {
+  if (!fs::exists(data_dir() / "PG_VERSION")) return false;
+  NAVMARK_ASSIGN_OR_RETURN(auto r, Run({Bin("pg_ctl"), "status", "-D", data_dir().string()}));
+  return r.exit_code == 0;
+}
+
+Status Cluster::InitDb() {
+  std::error_code ec;
+  fs::create_directories(root_, ec);
+  if (ec) return common::Internal("cannot create " + root_.string() + ": " + ec.message());
+  fs::create_directories(socket_dir_, ec);
+  if (ec) return common::Internal("cannot create " + socket_dir_.string() + ": " + ec.message());
+  fs::permissions(root_, fs::perms::owner_all, ec);
+  if (run_as_) {
+    NAVMARK_RETURN_IF_ERROR(ChownTree(root_, *run_as_));
+    NAVMARK_RETURN_IF_ERROR(ChownTree(socket_dir_, *run_as_));
+  }
+  NAVMARK_ASSIGN_OR_RETURN(
+      auto r, Run({Bin("initdb"), "-D", data_dir().string(), "-U", "navmark", "--auth=trust",
+                   "--encoding=UTF8", "--locale=C", "--no-instructions"}));
+  if (r.exit_code != 0) {
+    return common::Internal("initdb failed (exit " + std::to_string(r.exit_code) + "):\n" +
+                            r.output);
+  }
+  // Private unix socket only: no TCP listener, nobody else on the machine can connect.
+  std::ofstream conf(data_dir() / "navmark.conf");
+  conf << "listen_addresses = ''\n"
+       << "unix_socket_directories = '" << socket_dir_.string() << "'\n"
+       << "unix_socket_permissions = 0700\n"
+       << "port = " << options_.port << "\n"
+       << "shared_buffers = 256MB\n"
+       << "work_mem = 64MB\n"
+       << "maintenance_work_mem = 256MB\n"
+       << "max_wal_size = 4GB\n"
+       << "checkpoint_timeout = 15min\n"
+       << "log_min_messages = warning\n";
+  conf.close();
+  std::ofstream main_conf(data_dir() / "postgresql.conf", std::ios::app);
+  main_conf << "\ninclude_if_exists = 'navmark.conf'\n";
+  main_conf.close();
+  if (!conf || !main_conf) return common::Internal("cannot write the cluster configuration");
+  if (run_as_) NAVMARK_RETURN_IF_ERROR(ChownTree(root_, *run_as_));
+  common::log::Info("db.initialised", {{"data", data_dir().string()}});
+  return common::OkStatus();
+}
+
+Status Cluster::Start(store::MigrationReport* report) {
+  if (!fs::exists(data_dir() / "PG_VERSION")) NAVMARK_RETURN_IF_ERROR(InitDb());
+  NAVMARK_ASSIGN_OR_RETURN(bool running, IsRunning());
+  if (!running) {
+    std::error_code ec;
+    fs::create_directories(socket_dir_, ec);
+    if (run_as_) (void)ChownTree(socket_dir_, *run_as_);
+    NAVMARK_ASSIGN_OR_RETURN(auto r, Run({Bin("pg_ctl"), "start", "-w", "-t", "60", "-D",
+                                          data_dir().string(), "-l", log_file().string()}));
+    if (r.exit_code != 0) {
+      std::string tail;
+      std::ifstream log(log_file());
+      std::string line;
+      std::vector<std::string> lines;
+      while (std::getline(log, line)) lines.push_back(line);
+      for (size_t i = lines.size() > 15 ? lines.size() - 15 : 0; i < lines.size(); ++i) {
+        tail += lines[i] + "\n";
+      }
+      return common::Unavailable("PostgreSQL did not start (pg_ctl exit " +
+                                 std::to_string(r.exit_code) + "): " + r.output +
+                                 "\nlast lines of " + log_file().string() + ":\n" + tail);
+    }
+  }
+  NAVMARK_ASSIGN_OR_RETURN(auto admin, store::Connection::Open(ConnInfoFor("postgres")));
+  NAVMARK_ASSIGN_OR_RETURN(auto exists, admin.Query("SELECT 1 FROM pg_database WHERE datname = $1",
+                                                    {options_.database}));
+  if (exists.rows() == 0) {
+    std::string ident = "\"" + options_.database + "\"";
+    NAVMARK_RETURN_IF_ERROR(admin.Execute("CREATE DATABASE " + ident));
+  }
+  NAVMARK_ASSIGN_OR_RETURN(auto conn, store::Connection::Open(ConnInfo()));
+  NAVMARK_ASSIGN_OR_RETURN(auto rep, store::ApplyMigrations(conn, store::BuiltinMigrations()));
+  if (report) *report = rep;
+  return common::OkStatus();
+}
+
+Status Cluster::Stop() {
+  NAVMARK_ASSIGN_OR_RETURN(bool running, IsRunning());
+  if (!running) return common::OkStatus();
+  NAVMARK_ASSIGN_OR_RETURN(auto r, Run({Bin("pg_ctl"), "stop", "-w", "-t", "60", "-m", "fast", "-D",
+                                        data_dir().string()}));
+  if (r.exit_code != 0) return common::Internal("pg_ctl stop failed: " + r.output);
+  return common::OkStatus();
+}
+
+}  // namespace navmark::server::embedded

@@ -1,0 +1,34 @@
+// Runs a program to completion and captures its output, optionally as another user (the
+// embedded cluster runs PostgreSQL as the `postgres` account when NavMark is started as root).
+#pragma once
+
+#include <sys/types.h>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/status.h"
+
+namespace navmark::server::embedded {
+
+struct UserId {
+  uid_t uid;
+  gid_t gid;
+  std::string name;
+};
+
+struct ProcessResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr interleaved
+};
+
+// Looks up an account by name.
+common::StatusOr<UserId> LookupUser(const std::string& name);
+
+// Runs argv[0] (an absolute path) with stdin from /dev/null, in `cwd`, as `run_as` if given.
+common::StatusOr<ProcessResult> RunProcess(const std::vector<std::string>& argv,
+                                           const std::optional<UserId>& run_as,
+                                           const std::string& cwd);
+
+}  // namespace navmark::server::embedded

@@ -1,0 +1,341 @@
+#include "server/ingest/ingest.h"
+
+#include <gdal_priv.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "common/geodesy.h"
+#include "common/log.h"
+#include "common/progress.h"
+#include "common/tiles.h"
+#include "server/ingest/block_grid.h"
+#include "server/ingest/dem.h"
+#include "server/ingest/feature_detector.h"
+#include "server/ingest/gdal_util.h"
+#include "server/ingest/geoid.h"
+#include "server/ingest/image_source.h"
+#include "server/ingest/raster_georef.h"
+#include "server/store/checksum.h"
+#include "server/store/landmark_writer.h"
+
+namespace navmark::server::ingest {
+namespace fs = std::filesystem;
+using common::Status;
+using common::StatusOr;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+// Bumped when ingestion would produce different landmarks from the same input.
+constexpr int kIngestAlgorithmVersion = 1;  // 1: blocks with owned cores, twins dropped
+
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+std::string Num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+struct OpenedDataset {
+  std::unique_ptr<GDALDataset> ds;
+};
+
+StatusOr<OpenedDataset> OpenRaster(const std::string& path) {
+  GDALAllRegister();
+  QuietGdalErrors quiet;
+  if (!fs::exists(path)) return common::NotFound("raster '" + path + "' does not exist");
+  OpenedDataset o;
+  o.ds.reset(static_cast<GDALDataset*>(
+      GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr, nullptr, nullptr)));
+  if (!o.ds) {
+    return common::InvalidArgument("cannot open '" + path + "' as a raster: " + LastGdalError() +
+                                   " (is it an image GDAL can read, and complete?)");
+  }
+  return o;
+}
+
+// SHA-256 over every file of the dataset (a GeoTIFF is one; ENVI or VRT may be several).
+StatusOr<std::string> DatasetFingerprint(GDALDataset& ds, const std::string& path) {
+  store::Sha256 h;
+  char** files = ds.GetFileList();
+  std::vector<std::string> list;
+  for (char** f = files; f && *f; ++f) list.emplace_back(*f);
+  CSLDestroy(files);
+  if (list.empty()) list.push_back(path);
+  std::sort(list.begin(), list.end());
+  for (const auto& f : list) {
+    NAVMARK_ASSIGN_OR_RETURN(auto sum, store::Sha256File(f));
+    h.Update(fs::path(f).filename().string());
+    h.Update(sum);
+  }
+  return h.HexDigest();
+}
+
+std::string RingWkt(const std::vector<std::pair<double, double>>& ring) {
+  std::string w = "POLYGON((";
+  for (size_t i = 0; i < ring.size(); ++i) {
+    w += (i ? "," : "") + Num(ring[i].first) + " " + Num(ring[i].second);
+  }
+  return w + "))";
+}
+
+// Drops keypoints the detector reported twice (BRISK does, from neighbouring layers): same
+// place within 0.1 px, same size within 1 %, same angle within 1 degree. Twins are useless for
+// navigation and harmful to matching: the 2-NN ratio test fails when d0 ~ d1. Keeps the
+// stronger of each pair. `idx` indexes `kps`; returns the survivors.
+std::vector<int> DropTwins(const std::vector<cv::KeyPoint>& kps, std::vector<int> idx) {
+  std::sort(idx.begin(), idx.end(), [&](int a, int b) { return kps[a].pt.x < kps[b].pt.x; });
+  std::vector<bool> dead(idx.size(), false);
+  for (size_t i = 0; i < idx.size(); ++i) {
+    if (dead[i]) continue;
+    const cv::KeyPoint& a = kps[idx[i]];
+    for (size_t j = i + 1; j < idx.size() && kps[idx[j]].pt.x - a.pt.x < 0.1f; ++j) {
+      const cv::KeyPoint& b = kps[idx[j]];
+      float dangle = std::abs(a.angle - b.angle);
+      dangle = std::min(dangle, 360.0f - dangle);
+      if (!dead[j] && std::abs(a.pt.y - b.pt.y) < 0.1f &&
+          std::abs(a.size - b.size) < 0.01f * a.size && dangle < 1.0f) {
+        if (b.response > a.response) {
+          dead[i] = true;
+          break;
+        }
+        dead[j] = true;
+      }
+    }
+  }
+  std::vector<int> out;
+  for (size_t i = 0; i < idx.size(); ++i) {
+    if (!dead[i]) out.push_back(idx[i]);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace
+
+Status ValidateOptions(const IngestOptions& o) {
+  if (o.raster.empty())
+    return common::InvalidArgument("no raster given: name the orthoimage to ingest");
+  if (o.block_size < 256 || o.block_size > 16384) {
+    return common::InvalidArgument("block size " + std::to_string(o.block_size) +
+                                   " px is outside 256-16384");
+  }
+  if (o.overlap < 32 || o.overlap > o.block_size / 2) {
+    return common::InvalidArgument("overlap " + std::to_string(o.overlap) +
+                                   " px must be at least 32 (a keypoint's neighbourhood) and at "
+                                   "most half the block size");
+  }
+  for (double v : {o.georef_sigma_m, o.dem_sigma_m, o.terrain_sigma_m}) {
+    if (!std::isfinite(v) || v < 0)
+      return common::InvalidArgument("sigmas must be finite and >= 0");
+  }
+  if (!std::isfinite(o.terrain_height_m) || std::abs(o.terrain_height_m) > 10000) {
+    return common::InvalidArgument("terrain height " + Num(o.terrain_height_m) +
+                                   " m is not a plausible height above sea level");
+  }
+  if (!o.acquisition_date.empty()) {
+    int y, m, d;
+    if (std::sscanf(o.acquisition_date.c_str(), "%4d-%2d-%2d", &y, &m, &d) != 3 || m < 1 ||
+        m > 12 || d < 1 || d > 31 || o.acquisition_date.size() != 10) {
+      return common::InvalidArgument("acquisition date '" + o.acquisition_date +
+                                     "' must be YYYY-MM-DD");
+    }
+  }
+  return o.thresholds.Validate();
+}
+
+StatusOr<IngestReport> Ingest(store::Connection& conn, const IngestOptions& o) {
+  const auto t_start = Clock::now();
+  NAVMARK_RETURN_IF_ERROR(ValidateOptions(o));
+  IngestReport rep;
+
+  // ---- Open and check everything before touching the database. ----
+  NAVMARK_ASSIGN_OR_RETURN(auto raster, OpenRaster(o.raster));
+  GDALDataset& ds = *raster.ds;
+  NAVMARK_ASSIGN_OR_RETURN(auto geo, RasterGeoreference::FromDataset(ds, "'" + o.raster + "'"));
+  NAVMARK_ASSIGN_OR_RETURN(auto image, ImageSource::Open(ds, o.band, "'" + o.raster + "'"));
+  NAVMARK_ASSIGN_OR_RETURN(auto geoid, GeoidGrid::Load(o.geoid));
+  std::unique_ptr<Dem> dem;
+  std::string dem_sha;
+  if (!o.dem.empty()) {
+    NAVMARK_ASSIGN_OR_RETURN(dem, Dem::Open(o.dem));
+    NAVMARK_ASSIGN_OR_RETURN(dem_sha, store::Sha256File(o.dem));
+  }
+  NAVMARK_ASSIGN_OR_RETURN(auto ring, geo.Footprint(16));
+  if (dem) {
+    std::vector<double> lon, lat, h;
+    std::vector<bool> valid;
+    for (const auto& [x, y] : ring) lon.push_back(x), lat.push_back(y);
+    NAVMARK_RETURN_IF_ERROR(dem->Sample(lon, lat, &h, &valid, /*outside_is_error=*/true));
+  }
+  rep.width = geo.width();
+  rep.height = geo.height();
+  rep.crs_name = geo.crs_name();
+  rep.band_description = image.description();
+  NAVMARK_ASSIGN_OR_RETURN(rep.gsd_m, geo.GsdAt(geo.width() / 2.0, geo.height() / 2.0));
+  rep.height_source =
+      dem ? "DEM " + o.dem + " + EGM96"
+          : "constant terrain " + Num(o.terrain_height_m) + " m MSL + EGM96 (no DEM)";
+
+  NAVMARK_ASSIGN_OR_RETURN(const std::string content_sha, DatasetFingerprint(ds, o.raster));
+  nlohmann::json settings = {
+      {"algorithm_version", kIngestAlgorithmVersion},
+      {"descriptor", std::string(common::Name(o.kind))},
+      {"bands", image.bands()},
+      {"block_size", o.block_size},
+      {"overlap", o.overlap},
+      {"dem_sha256", dem_sha},
+      {"terrain_height_m", dem ? 0.0 : o.terrain_height_m},
+      {"georef_sigma_m", o.georef_sigma_m},
+      {"vertical_sigma_m", dem ? o.dem_sigma_m : o.terrain_sigma_m},
+      {"geoid", fs::path(geoid.path()).filename().string()},
+      {"navrank",
+       {o.thresholds.tau_r0, o.thresholds.tau_r1, o.thresholds.tau_r2, o.thresholds.tau_max}},
+      {"opencv", CV_VERSION},
+  };
+  const std::string settings_text = settings.dump();
+  const std::string settings_sha = store::Sha256Hex(settings_text);
+
+  auto existing = [&]() -> StatusOr<int> {
+    NAVMARK_ASSIGN_OR_RETURN(auto r,
+                             conn.Query("SELECT id, landmark_count FROM reference_sources "
+                                        "WHERE content_sha256 = $1 AND settings_sha256 = $2",
+                                        {content_sha, settings_sha}));
+    if (r.rows() == 0) return 0;
+    rep.landmarks = r.Int(0, 1);
+    return static_cast<int>(r.Int(0, 0));
+  };
+  NAVMARK_ASSIGN_OR_RETURN(int prior, existing());
+  if (prior) {
+    rep.source_id = prior;
+    rep.already_present = true;
+    rep.total_seconds = Since(t_start);
+    return rep;
+  }
+
+  NAVMARK_ASSIGN_OR_RETURN(auto zoom_r, conn.Query("SELECT base_zoom FROM store_settings"));
+  const int base_zoom = static_cast<int>(zoom_r.Int(0, 0));
+
+  // ---- One transaction for the whole source. ----
+  store::Transaction tx(conn);
+  NAVMARK_RETURN_IF_ERROR(tx.Begin());
+  double write_s = 0;
+  auto t_sql = Clock::now();
+  NAVMARK_ASSIGN_OR_RETURN(
+      auto ins,
+      conn.Query(
+          "INSERT INTO reference_sources (path, content_sha256, settings_sha256, settings, "
+          "descriptor_kind, crs_name, crs_wkt, gsd_m, width_px, height_px, footprint, "
+          "acquisition_date) VALUES ($1, $2, $3, $4::jsonb, $5, $6, $7, $8, $9, $10, "
+          "ST_GeomFromText($11, 4326), $12::date) "
+          "ON CONFLICT (content_sha256, settings_sha256) DO NOTHING RETURNING id",
+          {fs::absolute(o.raster).lexically_normal().string(), content_sha, settings_sha,
+           settings_text, std::to_string(static_cast<int>(o.kind)), geo.crs_name(), geo.crs_wkt(),
+           Num(rep.gsd_m), std::to_string(geo.width()), std::to_string(geo.height()), RingWkt(ring),
+           o.acquisition_date.empty() ? std::nullopt
+                                      : std::optional<std::string>(o.acquisition_date)}));
+  if (ins.rows() == 0) {
+    // Another ingest of the same source committed while we were getting ready.
+    NAVMARK_RETURN_IF_ERROR(tx.Rollback());
+    NAVMARK_ASSIGN_OR_RETURN(rep.source_id, existing());
+    rep.already_present = true;
+    rep.total_seconds = Since(t_start);
+    return rep;
+  }
+  rep.source_id = static_cast<int>(ins.Int(0, 0));
+  NAVMARK_ASSIGN_OR_RETURN(auto writer,
+                           store::LandmarkWriter::Begin(conn, rep.source_id, o.kind, o.thresholds));
+  write_s += Since(t_sql);
+
+  const auto blocks = MakeBlockGrid(geo.width(), geo.height(), o.block_size, o.overlap);
+  rep.blocks = static_cast<int>(blocks.size());
+  NAVMARK_ASSIGN_OR_RETURN(auto detector,
+                           FeatureDetector::Create(o.kind, o.block_size * o.block_size / 100));
+  const double vertical_sigma = dem ? o.dem_sigma_m : o.terrain_sigma_m;
+  common::ProgressBar bar("ingest " + fs::path(o.raster).filename().string(), rep.blocks,
+                          o.progress ? stderr : nullptr);
+  double extract_s = 0;
+  cv::Mat grey, mask, desc;
+  std::vector<cv::KeyPoint> kps;
+  for (size_t bi = 0; bi < blocks.size(); ++bi) {
+    const Block& b = blocks[bi];
+    auto t_ex = Clock::now();
+    NAVMARK_RETURN_IF_ERROR(image.Read(b.read, &grey, &mask));
+    NAVMARK_RETURN_IF_ERROR(detector.DetectAndDescribe(grey, mask, &kps, &desc));
+    // Keep the keypoints this block owns, once each; positions in GDAL pixel coordinates.
+    std::vector<int> owned;
+    for (int i = 0; i < static_cast<int>(kps.size()); ++i) {
+      if (b.Owns(b.read.x0 + kps[i].pt.x, b.read.y0 + kps[i].pt.y)) owned.push_back(i);
+    }
+    const std::vector<int> keep = DropTwins(kps, std::move(owned));
+    std::vector<double> px, py, angle;
+    for (int i : keep) {
+      px.push_back(b.read.x0 + kps[i].pt.x + 0.5), py.push_back(b.read.y0 + kps[i].pt.y + 0.5);
+      angle.push_back(kps[i].angle >= 0 ? kps[i].angle : 0.0);
+    }
+    const size_t n = keep.size();
+    std::vector<double> lon, lat, orient, h(n, o.terrain_height_m);
+    NAVMARK_RETURN_IF_ERROR(geo.PlaceKeypoints(px, py, angle, &lon, &lat, &orient));
+    std::vector<bool> valid(n, true);
+    if (dem) NAVMARK_RETURN_IF_ERROR(dem->Sample(lon, lat, &h, &valid, /*outside_is_error=*/false));
+    NAVMARK_ASSIGN_OR_RETURN(const double gsd, geo.GsdAt(b.core.x0 + b.core.width / 2.0,
+                                                         b.core.y0 + b.core.height / 2.0));
+    const double sigma_h = std::hypot(0.5 * gsd, o.georef_sigma_m);
+    extract_s += Since(t_ex);
+
+    auto t_wr = Clock::now();
+    for (size_t k = 0; k < n; ++k) {
+      if (!valid[k]) {
+        ++rep.dropped_no_height;
+        continue;
+      }
+      const cv::KeyPoint& kp = kps[keep[k]];
+      auto tile = common::TileForLonLat(lon[k], lat[k], base_zoom);
+      if (!tile.ok()) return tile.status().WithContext("a keypoint of '" + o.raster + "'");
+      const double height = h[k] + geoid.Undulation(lat[k], lon[k]);  // eq. 74
+      const double scale = std::max(kp.size * gsd, 1e-3);
+      writer.Add({lon[k], lat[k], height, static_cast<float>(sigma_h),
+                  static_cast<float>(vertical_sigma),
+                  static_cast<int64_t>(common::PackTileId(*tile)), static_cast<float>(scale),
+                  static_cast<float>(orient[k]), kp.response, desc.ptr(keep[k])});
+    }
+    NAVMARK_RETURN_IF_ERROR(writer.MaybeFlush());
+    write_s += Since(t_wr);
+    bar.Update(static_cast<int64_t>(bi + 1), std::to_string(writer.staged()) + " landmarks");
+    if (o.after_block) NAVMARK_RETURN_IF_ERROR(o.after_block(static_cast<int>(bi + 1)));
+  }
+  auto t_fin = Clock::now();
+  if (writer.staged() == 0) {
+    return common::FailedPrecondition(
+        "no keypoints were found in '" + o.raster + "' (" + image.description() +
+        "): the image may be blank or masked out; try another band (--band) or detector");
+  }
+  NAVMARK_ASSIGN_OR_RETURN(const auto written, writer.Finish());
+  rep.landmarks = written.landmarks;
+  rep.rescaled = written.rescaled;
+  rep.max_response = written.max_response;
+  NAVMARK_RETURN_IF_ERROR(
+      conn.Query("UPDATE reference_sources SET landmark_count = $2 WHERE id = $1",
+                 {std::to_string(rep.source_id), std::to_string(rep.landmarks)})
+          .status());
+  NAVMARK_RETURN_IF_ERROR(tx.Commit());
+  write_s += Since(t_fin);
+  bar.Finish(std::to_string(rep.landmarks) + " landmarks");
+  rep.extract_seconds = extract_s;
+  rep.write_seconds = write_s;
+  rep.total_seconds = Since(t_start);
+  common::log::Info("ingest.done", {{"source", std::to_string(rep.source_id)},
+                                    {"landmarks", std::to_string(rep.landmarks)},
+                                    {"seconds", Num(rep.total_seconds)}});
+  return rep;
+}
+
+}  // namespace navmark::server::ingest

@@ -1,0 +1,57 @@
+// Ingestion (§3.4): a georeferenced orthoimage (+ optional DEM) becomes landmarks in the store.
+// One source is one transaction: an interrupted or failed ingest leaves nothing behind, and
+// ingesting the same file with the same settings again is a no-op.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "common/descriptor_kind.h"
+#include "common/navrank.h"
+#include "server/store/connection.h"
+
+namespace navmark::server::ingest {
+
+struct IngestOptions {
+  std::string raster;           // any GDAL-readable georeferenced raster
+  std::string dem;              // optional; heights above MSL, any CRS
+  double terrain_height_m = 0;  // MSL height used when there is no DEM
+  common::DescriptorKind kind = common::DescriptorKind::kBrisk;
+  int band = 0;                  // 1-based; 0 = automatic (see ImageSource)
+  int block_size = 2048;         // pixels per block side
+  int overlap = 96;              // pixels read beyond each block edge
+  double georef_sigma_m = 0;     // stated 1-sigma horizontal error of the orthoimage
+  double dem_sigma_m = 5;        // 1-sigma vertical error of the DEM
+  double terrain_sigma_m = 30;   // 1-sigma vertical error of the constant terrain height
+  std::string geoid;             // empty: EGM96 from PROJ's data
+  std::string acquisition_date;  // optional, YYYY-MM-DD
+  common::NavRankThresholds thresholds;
+  bool progress = false;  // draw a progress bar on stderr
+  // Called after each block is written to the staging table; a non-OK status aborts the
+  // ingest (and rolls it back). Lets callers cancel, and tests inject faults.
+  std::function<common::Status(int blocks_done)> after_block;
+};
+
+struct IngestReport {
+  int source_id = 0;
+  bool already_present = false;  // same content and settings were ingested before
+  int64_t landmarks = 0;
+  int64_t dropped_no_height = 0;  // keypoints where the DEM had no data
+  int blocks = 0;
+  int width = 0, height = 0;
+  double gsd_m = 0;
+  double max_response = 0;  // r_max used for NavRank (eq. 80)
+  int64_t rescaled = 0;     // landmarks of earlier sources re-ranked for a new r_max
+  std::string crs_name, band_description, height_source;
+  double extract_seconds = 0;  // reading, detection, geodesy
+  double write_seconds = 0;    // COPY, insert into landmarks, commit
+  double total_seconds = 0;
+};
+
+// Checks the options a person typed before any work starts.
+common::Status ValidateOptions(const IngestOptions& options);
+
+common::StatusOr<IngestReport> Ingest(store::Connection& conn, const IngestOptions& options);
+
+}  // namespace navmark::server::ingest

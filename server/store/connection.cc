@@ -1,0 +1,223 @@
+#include "server/store/connection.h"
+
+#include <arpa/inet.h>
+
+#include <cstdlib>
+#include <cstring>
+
+namespace navmark::server::store {
+namespace {
+
+template <typename T>
+T ReadBigEndian(const uint8_t* p) {
+  T v;
+  if constexpr (sizeof(T) == 2) {
+    uint16_t u;
+    std::memcpy(&u, p, 2);
+    u = ntohs(u);
+    std::memcpy(&v, &u, 2);
+  } else if constexpr (sizeof(T) == 4) {
+    uint32_t u;
+    std::memcpy(&u, p, 4);
+    u = ntohl(u);
+    std::memcpy(&v, &u, 4);
+  } else {
+    uint64_t u;
+    std::memcpy(&u, p, 8);
+    u = be64toh(u);
+    std::memcpy(&v, &u, 8);
+  }
+  return v;
+}
+
+std::string Trim(std::string s) {
+  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
+  return s;
+}
+
+}  // namespace
+
+PgResult& PgResult::operator=(PgResult&& o) noexcept {
+  if (this != &o) {
+    PQclear(r_);
+    r_ = o.r_;
+    o.r_ = nullptr;
+  }
+  return *this;
+}
+
+int64_t PgResult::affected_rows() const {
+  const char* s = PQcmdTuples(r_);
+  return (s && *s) ? std::atoll(s) : 0;
+}
+
+int64_t PgResult::Int(int row, int col) const { return std::stoll(std::string(Text(row, col))); }
+double PgResult::Double(int row, int col) const { return std::stod(std::string(Text(row, col))); }
+int64_t PgResult::BinInt8(int row, int col) const {
+  return ReadBigEndian<int64_t>(Bytes(row, col));
+}
+int32_t PgResult::BinInt4(int row, int col) const {
+  return ReadBigEndian<int32_t>(Bytes(row, col));
+}
+int16_t PgResult::BinInt2(int row, int col) const {
+  return ReadBigEndian<int16_t>(Bytes(row, col));
+}
+double PgResult::BinFloat8(int row, int col) const {
+  return ReadBigEndian<double>(Bytes(row, col));
+}
+float PgResult::BinFloat4(int row, int col) const { return ReadBigEndian<float>(Bytes(row, col)); }
+
+Status StatusFromPg(PGconn* conn, const PGresult* r, std::string_view what) {
+  std::string msg;
+  const char* sqlstate = r ? PQresultErrorField(r, PG_DIAG_SQLSTATE) : nullptr;
+  if (r) {
+    const char* primary = PQresultErrorField(r, PG_DIAG_MESSAGE_PRIMARY);
+    const char* detail = PQresultErrorField(r, PG_DIAG_MESSAGE_DETAIL);
+    const char* hint = PQresultErrorField(r, PG_DIAG_MESSAGE_HINT);
+    msg = primary ? primary : Trim(PQresultErrorMessage(r));
+    if (detail) msg += " (" + std::string(detail) + ")";
+    if (hint) msg += "; hint: " + std::string(hint);
+  }
+  if (msg.empty() && conn) msg = Trim(PQerrorMessage(conn));
+  std::string text = std::string(what) + ": " + msg;
+  if (sqlstate) text += " [SQLSTATE " + std::string(sqlstate) + "]";
+  if (conn && PQstatus(conn) != CONNECTION_OK) {
+    return common::Unavailable(text +
+                               " - the database connection was lost; check that the "
+                               "server is running and retry");
+  }
+  if (sqlstate && std::strcmp(sqlstate, "23505") == 0) {
+    return Status(common::StatusCode::kAlreadyExists, text);
+  }
+  if (sqlstate && (std::strncmp(sqlstate, "22", 2) == 0 || std::strncmp(sqlstate, "23", 2) == 0)) {
+    return common::InvalidArgument(text);
+  }
+  if (sqlstate && std::strcmp(sqlstate, "57014") == 0) return common::Cancelled(text);
+  return common::Internal(text);
+}
+
+StatusOr<Connection> Connection::Open(const std::string& conninfo) {
+  PGconn* c = PQconnectdb(conninfo.c_str());
+  if (c == nullptr) return common::Internal("libpq could not allocate a connection");
+  if (PQstatus(c) != CONNECTION_OK) {
+    std::string err = Trim(PQerrorMessage(c));
+    PQfinish(c);
+    return common::Unavailable("cannot connect to PostgreSQL (" + conninfo + "): " + err +
+                               ". Start the embedded database with `navmark db start`, or "
+                               "pass --db with a reachable PostGIS.");
+  }
+  // Keep the server quiet: NOTICEs (e.g. "relation already exists, skipping") go nowhere.
+  PQsetNoticeProcessor(
+      c, [](void*, const char*) {}, nullptr);
+  return Connection(c);
+}
+
+Connection::~Connection() {
+  if (c_) PQfinish(c_);
+}
+
+Connection& Connection::operator=(Connection&& o) noexcept {
+  if (this != &o) {
+    if (c_) PQfinish(c_);
+    c_ = o.c_;
+    o.c_ = nullptr;
+  }
+  return *this;
+}
+
+StatusOr<PgResult> Connection::Check(PGresult* r, std::string_view what) {
+  PgResult owned(r);
+  ExecStatusType st = r ? PQresultStatus(r) : PGRES_FATAL_ERROR;
+  if (st == PGRES_COMMAND_OK || st == PGRES_TUPLES_OK || st == PGRES_COPY_IN) return owned;
+  return StatusFromPg(c_, r, what);
+}
+
+Status Connection::Execute(std::string_view sql) {
+  std::string s(sql);
+  auto r = Check(PQexec(c_, s.c_str()), "query failed");
+  return r.ok() ? common::OkStatus() : r.status();
+}
+
+namespace {
+struct ParamArrays {
+  std::vector<const char*> values;
+  explicit ParamArrays(const Params& p) {
+    values.reserve(p.size());
+    for (const auto& v : p) values.push_back(v ? v->c_str() : nullptr);
+  }
+};
+}  // namespace
+
+StatusOr<PgResult> Connection::Query(const std::string& sql, const Params& params,
+                                     bool binary_result) {
+  ParamArrays a(params);
+  return Check(PQexecParams(c_, sql.c_str(), static_cast<int>(params.size()), nullptr,
+                            a.values.data(), nullptr, nullptr, binary_result ? 1 : 0),
+               "query failed");
+}
+
+Status Connection::Prepare(const std::string& name, const std::string& sql) {
+  auto r = Check(PQprepare(c_, name.c_str(), sql.c_str(), 0, nullptr),
+                 "preparing statement '" + name + "' failed");
+  return r.ok() ? common::OkStatus() : r.status();
+}
+
+StatusOr<PgResult> Connection::QueryPrepared(const std::string& name, const Params& params,
+                                             bool binary_result) {
+  ParamArrays a(params);
+  return Check(PQexecPrepared(c_, name.c_str(), static_cast<int>(params.size()), a.values.data(),
+                              nullptr, nullptr, binary_result ? 1 : 0),
+               "statement '" + name + "' failed");
+}
+
+Status Connection::BeginCopyIn(const std::string& copy_sql) {
+  PGresult* r = PQexec(c_, copy_sql.c_str());
+  if (r == nullptr || PQresultStatus(r) != PGRES_COPY_IN) {
+    Status s = StatusFromPg(c_, r, "COPY could not start");
+    PQclear(r);
+    return s;
+  }
+  PQclear(r);
+  return common::OkStatus();
+}
+
+Status Connection::PutCopyData(const char* data, size_t size) {
+  if (PQputCopyData(c_, data, static_cast<int>(size)) != 1) {
+    return StatusFromPg(c_, nullptr, "COPY data could not be sent");
+  }
+  return common::OkStatus();
+}
+
+Status Connection::EndCopyIn() {
+  if (PQputCopyEnd(c_, nullptr) != 1) return StatusFromPg(c_, nullptr, "COPY could not end");
+  Status status;
+  while (PGresult* r = PQgetResult(c_)) {
+    if (PQresultStatus(r) != PGRES_COMMAND_OK && status.ok()) {
+      status = StatusFromPg(c_, r, "COPY failed");
+    }
+    PQclear(r);
+  }
+  return status;
+}
+
+Transaction::~Transaction() {
+  if (open_) (void)Rollback();
+}
+
+Status Transaction::Begin() {
+  NAVMARK_RETURN_IF_ERROR(c_.Execute("BEGIN"));
+  open_ = true;
+  return common::OkStatus();
+}
+
+Status Transaction::Commit() {
+  open_ = false;
+  return c_.Execute("COMMIT");
+}
+
+Status Transaction::Rollback() {
+  open_ = false;
+  return c_.Execute("ROLLBACK");
+}
+
+}  // namespace navmark::server::store

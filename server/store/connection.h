@@ -1,0 +1,111 @@
+// A libpq connection with Status-returning calls, result ownership and transactions.
+#pragma once
+
+#include <libpq-fe.h>
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "common/status.h"
+
+namespace navmark::server::store {
+
+using common::Status;
+using common::StatusOr;
+
+// An owned PGresult.
+class PgResult {
+ public:
+  PgResult() = default;
+  explicit PgResult(PGresult* r) : r_(r) {}
+  ~PgResult() { PQclear(r_); }
+  PgResult(PgResult&& o) noexcept : r_(o.r_) { o.r_ = nullptr; }
+  PgResult& operator=(PgResult&& o) noexcept;
+  PgResult(const PgResult&) = delete;
+  PgResult& operator=(const PgResult&) = delete;
+
+  int rows() const { return PQntuples(r_); }
+  int cols() const { return PQnfields(r_); }
+  // Rows an INSERT/UPDATE/DELETE touched.
+  int64_t affected_rows() const;
+  bool IsNull(int row, int col) const { return PQgetisnull(r_, row, col) != 0; }
+  std::string_view Text(int row, int col) const {
+    return {PQgetvalue(r_, row, col), static_cast<size_t>(PQgetlength(r_, row, col))};
+  }
+  // Text-format accessors.
+  int64_t Int(int row, int col) const;
+  double Double(int row, int col) const;
+  // Binary-format accessors (network byte order, as PostgreSQL sends them).
+  const uint8_t* Bytes(int row, int col) const {
+    return reinterpret_cast<const uint8_t*>(PQgetvalue(r_, row, col));
+  }
+  int Length(int row, int col) const { return PQgetlength(r_, row, col); }
+  int64_t BinInt8(int row, int col) const;
+  int32_t BinInt4(int row, int col) const;
+  int16_t BinInt2(int row, int col) const;
+  double BinFloat8(int row, int col) const;
+  float BinFloat4(int row, int col) const;
+
+ private:
+  PGresult* r_ = nullptr;
+};
+
+using Params = std::vector<std::optional<std::string>>;
+
+class Connection {
+ public:
+  // Opens a libpq connection ("host=... dbname=..." or "postgresql://...").
+  static StatusOr<Connection> Open(const std::string& conninfo);
+  Connection() = default;
+  ~Connection();
+  Connection(Connection&& o) noexcept : c_(o.c_) { o.c_ = nullptr; }
+  Connection& operator=(Connection&& o) noexcept;
+  Connection(const Connection&) = delete;
+  Connection& operator=(const Connection&) = delete;
+
+  // Runs one or more statements without parameters.
+  Status Execute(std::string_view sql);
+  // Runs one statement with text parameters; `binary_result` asks for binary columns.
+  StatusOr<PgResult> Query(const std::string& sql, const Params& params = {},
+                           bool binary_result = false);
+  Status Prepare(const std::string& name, const std::string& sql);
+  StatusOr<PgResult> QueryPrepared(const std::string& name, const Params& params,
+                                   bool binary_result = false);
+
+  // COPY ... FROM STDIN: start, send chunks, finish.
+  Status BeginCopyIn(const std::string& copy_sql);
+  Status PutCopyData(const char* data, size_t size);
+  Status EndCopyIn();
+
+  PGconn* raw() { return c_; }
+
+ private:
+  explicit Connection(PGconn* c) : c_(c) {}
+  StatusOr<PgResult> Check(PGresult* r, std::string_view what);
+  PGconn* c_ = nullptr;
+};
+
+// BEGIN on construction via Begin(); ROLLBACK on destruction unless Commit() succeeded.
+class Transaction {
+ public:
+  explicit Transaction(Connection& c) : c_(c) {}
+  ~Transaction();
+  Transaction(const Transaction&) = delete;
+  Transaction& operator=(const Transaction&) = delete;
+  Status Begin();
+  Status Commit();
+  Status Rollback();
+
+ private:
+  Connection& c_;
+  bool open_ = false;
+};
+
+// Maps a failed PGresult (or connection) to a Status: unique violations to ALREADY_EXISTS,
+// lost connections to UNAVAILABLE, everything else to INTERNAL, with PostgreSQL's message.
+Status StatusFromPg(PGconn* conn, const PGresult* r, std::string_view what);
+
+}  // namespace navmark::server::store

@@ -1,0 +1,112 @@
+#include "server/store/landmark_writer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+namespace navmark::server::store {
+namespace {
+using Clock = std::chrono::steady_clock;
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+// SQL of eq. 80's middle branch; rounds exactly as common::NavRankFromResponse (floor(x + 0.5)).
+std::string NavRankSql(const common::NavRankThresholds& t, const std::string& r_max_sql) {
+  return "LEAST(255, GREATEST(0, floor(" + std::to_string(t.tau_r1) +
+         " + LEAST(1.0, GREATEST(0.0, " + "response::float8 / NULLIF(" + r_max_sql + ", 0))) * " +
+         std::to_string(t.tau_r2 - t.tau_r1) + " + 0.5)))::smallint";
+}
+}  // namespace
+
+LandmarkWriter::LandmarkWriter(Connection& conn, int source_id, common::DescriptorKind kind,
+                               const common::NavRankThresholds& t)
+    : conn_(&conn),
+      source_id_(source_id),
+      kind_(kind),
+      thresholds_(t),
+      copy_(std::make_unique<CopyBinaryWriter>(conn)) {}
+
+StatusOr<LandmarkWriter> LandmarkWriter::Begin(Connection& conn, int source_id,
+                                               common::DescriptorKind kind,
+                                               const common::NavRankThresholds& thresholds) {
+  NAVMARK_RETURN_IF_ERROR(thresholds.Validate());
+  // Temporary tables are not WAL-logged: staging costs little more than the COPY itself.
+  NAVMARK_RETURN_IF_ERROR(conn.Execute(
+      "CREATE TEMP TABLE landmark_staging (lon float8, lat float8, h float8, sigma_h real, "
+      "sigma_v real, tile int8, scale real, orient real, response real, descriptor bytea) "
+      "ON COMMIT DROP"));
+  LandmarkWriter w(conn, source_id, kind, thresholds);
+  NAVMARK_RETURN_IF_ERROR(w.copy_->Begin("COPY landmark_staging FROM STDIN (FORMAT binary)"));
+  return w;
+}
+
+void LandmarkWriter::Add(const StagedLandmark& l) {
+  CopyBinaryWriter& c = *copy_;
+  c.StartRow(10);
+  c.Float8(l.lon_deg);
+  c.Float8(l.lat_deg);
+  c.Float8(l.height_m);
+  c.Float4(l.sigma_h_m);
+  c.Float4(l.sigma_v_m);
+  c.Int8(l.base_tile);
+  c.Float4(l.abs_scale_m);
+  // Float rounding must not turn 359.99999 into 360, which the schema refuses.
+  c.Float4(std::min(l.orientation_deg, std::nextafter(360.0f, 0.0f)));
+  c.Float4(l.response);
+  c.Bytes(l.descriptor, common::Info(kind_).bytes);
+  max_response_ = std::max(max_response_, static_cast<double>(l.response));
+}
+
+StatusOr<WriteReport> LandmarkWriter::Finish() {
+  WriteReport rep;
+  NAVMARK_RETURN_IF_ERROR(copy_->Finish());
+  rep.landmarks = copy_->rows();
+  rep.copy_seconds = copy_->io_seconds();
+  const auto t = Clock::now();
+  // r_max of eq. 80 is per descriptor kind over the whole store. If this source raises it,
+  // re-rank the never-classified landmarks of earlier sources so that all share one scale.
+  const std::string kind_id = std::to_string(static_cast<int>(kind_));
+  NAVMARK_ASSIGN_OR_RETURN(auto old_max, conn_->Query("SELECT max_response FROM descriptor_kinds "
+                                                      "WHERE id = $1 FOR UPDATE",
+                                                      {kind_id}));
+  const float old_r_max = static_cast<float>(old_max.Double(0, 0));
+  const float new_r_max = std::max(old_r_max, static_cast<float>(max_response_));
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", new_r_max);
+  NAVMARK_RETURN_IF_ERROR(
+      conn_->Query("UPDATE descriptor_kinds SET max_response = $2 WHERE id = $1", {kind_id, buf})
+          .status());
+  const std::string r_max_sql = "(SELECT max_response::float8 FROM descriptor_kinds WHERE id = $1)";
+  if (new_r_max > old_r_max && old_r_max > 0) {
+    NAVMARK_ASSIGN_OR_RETURN(
+        auto up,
+        conn_->Query("UPDATE landmarks l SET navrank = " + NavRankSql(thresholds_, r_max_sql) +
+                         " WHERE descriptor_kind = $1 AND source_id <> $2 AND NOT EXISTS ("
+                         "SELECT 1 FROM landmark_stats s WHERE s.landmark_id = l.id AND "
+                         "(s.inliers > 0 OR s.outliers > 0))",
+                     {kind_id, std::to_string(source_id_)}));
+    rep.rescaled = up.affected_rows();
+  }
+  // Sorted by tile and rank, so each tile's best landmarks sit together on few heap pages.
+  NAVMARK_ASSIGN_OR_RETURN(
+      auto moved,
+      conn_->Query("INSERT INTO landmarks (source_id, descriptor_kind, position, sigma_h_m, "
+                   "sigma_v_m, base_tile, abs_scale_m, orientation_deg, response, navrank, "
+                   "descriptor) SELECT $2, $1, ST_SetSRID(ST_MakePoint(lon, lat, h), 4326), "
+                   "sigma_h, sigma_v, tile, scale, orient, response, " +
+                       NavRankSql(thresholds_, r_max_sql) +
+                       ", descriptor FROM landmark_staging ORDER BY tile, response DESC",
+                   {kind_id, std::to_string(source_id_)}));
+  if (moved.affected_rows() != rep.landmarks) {
+    return common::Internal("staged " + std::to_string(rep.landmarks) + " landmarks but stored " +
+                            std::to_string(moved.affected_rows()));
+  }
+  NAVMARK_RETURN_IF_ERROR(conn_->Execute("DROP TABLE landmark_staging"));
+  rep.max_response = new_r_max;
+  rep.finish_seconds = Since(t);
+  return rep;
+}
+
+}  // namespace navmark::server::store

@@ -1,0 +1,57 @@
+// Bulk writer for the landmarks of one source (§3.4.2): binary COPY into a temporary staging
+// table, then one INSERT sorted by tile and rank, with NavRank from eq. 80's middle branch.
+// Runs inside the caller's transaction, so a source is written whole or not at all.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include "common/descriptor_kind.h"
+#include "common/navrank.h"
+#include "server/store/copy_binary.h"
+
+namespace navmark::server::store {
+
+struct StagedLandmark {
+  double lon_deg, lat_deg, height_m;  // WGS-84, ellipsoidal height
+  float sigma_h_m, sigma_v_m;
+  int64_t base_tile;
+  float abs_scale_m, orientation_deg, response;
+  const uint8_t* descriptor;  // Info(kind).bytes bytes
+};
+
+struct WriteReport {
+  int64_t landmarks = 0;
+  double max_response = 0;    // r_max now in force for the kind
+  int64_t rescaled = 0;       // landmarks of earlier sources re-ranked for a raised r_max
+  double copy_seconds = 0;    // time in COPY (sending and the server's verdict)
+  double finish_seconds = 0;  // r_max, re-rank and the sorted insert
+};
+
+class LandmarkWriter {
+ public:
+  // Starts staging for `source_id`; the caller has begun a transaction.
+  static StatusOr<LandmarkWriter> Begin(Connection& conn, int source_id,
+                                        common::DescriptorKind kind,
+                                        const common::NavRankThresholds& thresholds);
+  LandmarkWriter(LandmarkWriter&&) = default;
+
+  void Add(const StagedLandmark& l);
+  // Sends what is buffered once it is large enough.
+  Status MaybeFlush() { return copy_->MaybeFlush(); }
+  int64_t staged() const { return copy_->rows(); }
+  // Moves the staged landmarks into `landmarks`; the caller commits.
+  StatusOr<WriteReport> Finish();
+
+ private:
+  LandmarkWriter(Connection& conn, int source_id, common::DescriptorKind kind,
+                 const common::NavRankThresholds& t);
+  Connection* conn_;
+  int source_id_;
+  common::DescriptorKind kind_;
+  common::NavRankThresholds thresholds_;
+  std::unique_ptr<CopyBinaryWriter> copy_;
+  double max_response_ = 0;
+};
+
+}  // namespace navmark::server::store

@@ -1,0 +1,49 @@
+# Unit tests (no database), integration tests (a real PostGIS the harness starts) and
+# end-to-end tests of the command line. `ctest` runs them all.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+set(NAVMARK_SAMPLE_DATA_DIR "${PROJECT_SOURCE_DIR}/.navmark/sample-data" CACHE PATH
+    "Folder with Debian's r-cran-stars files (scripts/fetch-sample-data.sh fills it)")
+
+add_library(navmark_test_support STATIC support/raster_fixtures.cc)
+target_include_directories(navmark_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(navmark_test_support PUBLIC navmark_embedded navmark_ingest GTest::gtest GTest::gmock)
+
+# navmark_test(NAME SOURCES... [DB]) : DB tests get the PostGIS environment's main().
+function(navmark_test name)
+  cmake_parse_arguments(T "DB" "" "" ${ARGN})
+  add_executable(${name} ${T_UNPARSED_ARGUMENTS})
+  if(T_DB)
+    target_sources(${name} PRIVATE support/postgis_env.cc support/postgis_main.cc)
+    target_link_libraries(${name} PRIVATE navmark_test_support)
+    set(labels integration)
+  else()
+    target_link_libraries(${name} PRIVATE navmark_test_support GTest::gtest_main)
+    set(labels unit)
+  endif()
+  target_link_libraries(${name} PRIVATE navmark_client)
+  # One ctest entry per binary: DB binaries share one cluster across their tests.
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES LABELS "${labels}" TIMEOUT 600)
+endfunction()
+
+navmark_test(common_tiles_test unit/common/tiles_test.cc)
+navmark_test(common_navrank_test unit/common/navrank_test.cc)
+navmark_test(common_geodesy_test unit/common/geodesy_test.cc)
+navmark_test(common_descriptor_kind_test unit/common/descriptor_kind_test.cc)
+navmark_test(client_camera_footprint_test unit/client/camera_footprint_test.cc)
+navmark_test(ingest_raster_georef_test unit/server/ingest/raster_georef_test.cc)
+navmark_test(ingest_geoid_test unit/server/ingest/geoid_test.cc)
+navmark_test(ingest_block_grid_test unit/server/ingest/block_grid_test.cc)
+navmark_test(ingest_dem_test unit/server/ingest/dem_test.cc)
+
+navmark_test(store_migrations_test integration/server/store/migrations_test.cc DB)
+navmark_test(store_landmark_store_test integration/server/store/landmark_store_test.cc DB)
+navmark_test(ingest_ingest_test integration/server/ingest/ingest_test.cc DB)
+navmark_test(embedded_cluster_test integration/server/embedded/cluster_test.cc)
+
+add_test(NAME e2e_cli_ingest
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_ingest_test.sh
+                 $<TARGET_FILE:navmark> ${NAVMARK_SAMPLE_DATA_DIR})
+set_tests_properties(e2e_cli_ingest PROPERTIES LABELS e2e TIMEOUT 600)

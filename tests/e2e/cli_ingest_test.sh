@@ -1,0 +1,80 @@
+#!/usr/bin/env bash
+# End to end, as an operator would: start the embedded database, ingest the real Landsat
+# scene and DEM that Debian's r-cran-stars ships, re-ingest (no-op), refuse bad input, survive
+# a SIGKILL in the middle of an ingest with nothing half-written, stop the database.
+# Usage: cli_ingest_test.sh NAVMARK_BINARY SAMPLE_DATA_DIR
+set -uo pipefail
+navmark=$1
+data=$2
+tif=$data/L7_ETMs.tif
+dem=$data/olinda_dem_utm25s.tif
+pass=0
+fail=0
+check() {  # check "what" command...
+  local what=$1
+  shift
+  if "$@"; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAILED: $what"; fi
+}
+if [[ ! -f $tif || ! -f $dem ]]; then
+  echo "FAILED: sample data missing in $data: run scripts/fetch-sample-data.sh"
+  echo "0 passed, 1 failed"
+  exit 1
+fi
+home=$(mktemp -d /tmp/navmark-e2e-XXXXXX)
+chmod 755 "$home"
+export NAVMARK_HOME=$home
+cleanup() { "$navmark" db stop >/dev/null 2>&1; rm -rf "$home"; }
+trap cleanup EXIT
+
+out=$("$navmark" db start 2>&1)
+check "db start" grep -q "embedded PostGIS running" <<<"$out"
+check "db status says running" "$navmark" db status
+url=$("$navmark" db url)
+check "db url works with psql" psql "$url" -Atc "SELECT 1" -o /dev/null
+
+out=$("$navmark" ingest "$tif" --dem "$dem" --date 2002-07-30 -q 2>&1)
+check "ingest succeeds" grep -q "ingested .* as source #1" <<<"$out"
+echo "$out"
+n=$(psql "$url" -Atc "SELECT count(*) FROM landmarks")
+check "landmarks stored ($n)" test "$n" -gt 100
+inside=$(psql "$url" -Atc "SELECT bool_and(ST_Contains(s.footprint, l.position)) FROM landmarks l JOIN reference_sources s ON s.id = l.source_id")
+check "every landmark inside the scene footprint" test "$inside" = t
+out=$("$navmark" ingest "$tif" --dem "$dem" --date 2002-07-30 -q 2>&1)
+check "re-ingest is a no-op" grep -q "already ingested" <<<"$out"
+check "count unchanged" test "$(psql "$url" -Atc "SELECT count(*) FROM landmarks")" = "$n"
+
+out=$("$navmark" ingest "$tif" --detector surf 2>&1)
+check "SURF refused with a reason (exit 1)" test $? -eq 1
+check "SURF message names the non-free module" grep -q "non-free" <<<"$out"
+out=$("$navmark" ingest /no/such/file.tif 2>&1)
+check "missing file is an error" grep -q "does not exist" <<<"$out"
+out=$("$navmark" ingest "$tif" --band 9 2>&1)
+check "missing band is an error" grep -q "band 9 does not exist" <<<"$out"
+
+# SIGKILL mid-ingest: an upscaled copy of the scene gives the ingest something to chew on.
+big=$home/big.tif
+gdal_translate -q -outsize 1000% 1000% -r bilinear "$tif" "$big"
+"$navmark" ingest "$big" --block-size 512 >"$home/ingest.log" 2>&1 &
+pid=$!
+for _ in $(seq 1 600); do
+  grep -q "ingest big.tif:  *[1-9][0-9]*%" "$home/ingest.log" 2>/dev/null && break
+  kill -0 $pid 2>/dev/null || break
+  sleep 0.1
+done
+kill -9 $pid 2>/dev/null
+killed=$?
+wait $pid 2>/dev/null
+check "ingest was killed while running" test $killed -eq 0
+sleep 0.5
+check "killed ingest left no source" test "$(psql "$url" -Atc "SELECT count(*) FROM reference_sources")" = 1
+check "killed ingest left no landmarks" test "$(psql "$url" -Atc "SELECT count(*) FROM landmarks")" = "$n"
+
+out=$("$navmark" db summary 2>&1)
+check "summary lists the source" grep -q "L7_ETMs.tif" <<<"$out"
+check "summary counts the landmarks" grep -q "landmarks : $(printf "%'d" "$n" 2>/dev/null || echo "$n")" <<<"$out"
+"$navmark" db stop >/dev/null
+"$navmark" db status >/dev/null
+check "db status exits 3 when stopped" test $? -eq 3
+
+echo "$pass passed, $fail failed"
+test "$fail" -eq 0

@@ -1,0 +1,318 @@
+#include "server/ingest/ingest.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <opencv2/core.hpp>
+
+#include "common/navrank.h"
+#include "common/tiles.h"
+#include "server/ingest/geoid.h"
+#include "support/postgis_env.h"
+#include "support/raster_fixtures.h"
+
+namespace navmark::server::ingest {
+namespace {
+using testing::GeoTiffSpec;
+using testing::ScratchDatabase;
+
+constexpr double kE0 = 600000, kN0 = 5250000, kGsd = 2.0;
+constexpr int kW = 1200, kH = 900;
+
+// A DEM (in geographic coordinates, unlike the UTM image) whose heights are a plane.
+double DemPlane(double lon, double lat) { return 450 + 2000 * (lon + 97.7) - 1500 * (lat - 47.4); }
+
+class IngestTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    texture_ = testing::MakeTexture(kW, kH, 17);
+    GeoTiffSpec s;
+    s.geotransform = {kE0, kGsd, 0, kN0, 0, -kGsd};
+    image_ = dir_.Path("ortho.tif");
+    ASSERT_TRUE(testing::WriteGeoTiff(image_, texture_, s));
+    // DEM covering the image with margin: EPSG:4326, 0.0005 degree posts.
+    cv::Mat z(200, 200, CV_32F);
+    for (int r = 0; r < z.rows; ++r) {
+      for (int c = 0; c < z.cols; ++c) {
+        z.at<float>(r, c) =
+            static_cast<float>(DemPlane(-97.7 + (c + 0.5) * 0.0005, 47.44 - (r + 0.5) * 0.0005));
+      }
+    }
+    GeoTiffSpec d;
+    d.srs = "EPSG:4326";
+    d.geotransform = {-97.7, 0.0005, 0, 47.44, 0, -0.0005};
+    dem_ = dir_.Path("dem.tif");
+    ASSERT_TRUE(testing::WriteGeoTiff(dem_, z, d));
+  }
+
+  IngestOptions Options() const {
+    IngestOptions o;
+    o.raster = image_;
+    o.dem = dem_;
+    o.block_size = 512;
+    o.overlap = 64;
+    return o;
+  }
+
+  void ExpectEmpty(ScratchDatabase& db) {
+    EXPECT_EQ(db.Scalar("SELECT count(*) FROM reference_sources"), "0");
+    EXPECT_EQ(db.Scalar("SELECT count(*) FROM landmarks"), "0");
+  }
+
+  testing::TempDir dir_;
+  cv::Mat texture_;
+  std::string image_, dem_;
+};
+
+TEST_F(IngestTest, StoresLandmarksWithPositionHeightTileAndNavRank) {
+  ScratchDatabase db;
+  auto rep = Ingest(db.conn(), Options());
+  ASSERT_TRUE(rep.ok()) << rep.status().ToString();
+  EXPECT_FALSE(rep->already_present);
+  EXPECT_GT(rep->landmarks, 1000);
+  EXPECT_EQ(rep->blocks, 3 * 2);
+  EXPECT_EQ(db.Scalar("SELECT count(*) FROM landmarks"), std::to_string(rep->landmarks));
+  EXPECT_EQ(db.Scalar("SELECT landmark_count FROM reference_sources"),
+            std::to_string(rep->landmarks));
+
+  auto geoid = GeoidGrid::Load();
+  ASSERT_TRUE(geoid.ok());
+  auto r = db.conn().Query(
+      "SELECT ST_X(position), ST_Y(position), ST_Z(position), base_tile, navrank, response, "
+      "abs_scale_m, sigma_h_m, sigma_v_m, (SELECT max_response FROM descriptor_kinds WHERE id = "
+      "1), "
+      "ST_Contains(s.footprint, position) FROM landmarks, reference_sources s");
+  ASSERT_TRUE(r.ok());
+  const double r_max = r->Double(0, 9);
+  EXPECT_GT(r_max, 0);
+  int top = 0;
+  for (int i = 0; i < r->rows(); ++i) {
+    const double lon = r->Double(i, 0), lat = r->Double(i, 1), h = r->Double(i, 2);
+    EXPECT_EQ(r->Text(i, 10), "t") << "landmark outside the image footprint";
+    // eq. 74: ellipsoidal height = DEM (MSL) + undulation.
+    EXPECT_NEAR(h - geoid->Undulation(lat, lon), DemPlane(lon, lat), 0.01);
+    const auto tile = common::TileForLonLat(lon, lat, 15);
+    ASSERT_TRUE(tile.ok());
+    EXPECT_EQ(r->Int(i, 3), static_cast<int64_t>(common::PackTileId(*tile)));
+    const float response = static_cast<float>(r->Double(i, 5));
+    EXPECT_EQ(r->Int(i, 4), common::NavRankFromResponse(response, static_cast<float>(r_max), {}));
+    top += r->Int(i, 4) == 127;
+    // Absolute scale = keypoint size x GSD: BRISK sizes are at least ~9 px.
+    EXPECT_GT(r->Double(i, 6), 5 * kGsd);
+    EXPECT_NEAR(r->Double(i, 7), 0.5 * kGsd, 0.01);
+    EXPECT_DOUBLE_EQ(r->Double(i, 8), 5.0);
+  }
+  EXPECT_GE(top, 1);  // the strongest keypoint gets tau_r2
+}
+
+TEST_F(IngestTest, ReIngestingTheSameSourceAddsNothing) {
+  ScratchDatabase db;
+  auto first = Ingest(db.conn(), Options());
+  ASSERT_TRUE(first.ok()) << first.status().ToString();
+  auto again = Ingest(db.conn(), Options());
+  ASSERT_TRUE(again.ok()) << again.status().ToString();
+  EXPECT_TRUE(again->already_present);
+  EXPECT_EQ(again->source_id, first->source_id);
+  EXPECT_EQ(db.Scalar("SELECT count(*) FROM landmarks"), std::to_string(first->landmarks));
+  EXPECT_EQ(db.Scalar("SELECT count(*) FROM reference_sources"), "1");
+  // Other settings are another source.
+  IngestOptions orb = Options();
+  orb.kind = common::DescriptorKind::kOrb;
+  auto other = Ingest(db.conn(), orb);
+  ASSERT_TRUE(other.ok()) << other.status().ToString();
+  EXPECT_FALSE(other->already_present);
+  EXPECT_EQ(db.Scalar("SELECT count(*) FROM reference_sources"), "2");
+  EXPECT_EQ(db.Scalar("SELECT count(DISTINCT descriptor_kind) FROM landmarks"), "2");
+}
+
+TEST_F(IngestTest, OverlappingBlocksStoreEachKeypointOnce) {
+  ScratchDatabase small_blocks, one_block;
+  IngestOptions o = Options();
+  o.block_size = 256;
+  auto a = Ingest(small_blocks.conn(), o);
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  EXPECT_EQ(a->blocks, 5 * 4);
+  // A keypoint detected by two blocks would appear twice with the same place, scale and
+  // angle; so would a keypoint the detector reports twice, which ingest also drops. (One
+  // place at several scales is legitimate: those differ in size.)
+  const std::string twins =
+      "SELECT count(*) FROM landmarks a JOIN landmarks b ON a.id < b.id "
+      "AND ST_DWithin(a.position::geography, b.position::geography, 0.2) "
+      "AND abs(a.abs_scale_m - b.abs_scale_m) < 0.01 AND abs(a.orientation_deg - "
+      "b.orientation_deg) < 0.5";
+  EXPECT_EQ(small_blocks.Scalar(twins), "0");
+  o.block_size = 2048;
+  auto b = Ingest(one_block.conn(), o);
+  ASSERT_TRUE(b.ok());
+  EXPECT_EQ(b->blocks, 1);
+  // Blocked detection finds what whole-image detection finds, within a few per cent.
+  EXPECT_NEAR(static_cast<double>(a->landmarks) / b->landmarks, 1.0, 0.05);
+}
+
+TEST_F(IngestTest, OrientationIsTrueNorthWhateverTheImageRotation) {
+  // The same ground, once north-up and once stored rotated 90 degrees with a rotated
+  // geotransform. Landmarks at the same place must point the same way on the ground.
+  cv::Mat rotated;
+  cv::rotate(texture_, rotated, cv::ROTATE_90_CLOCKWISE);
+  GeoTiffSpec s;
+  // B(col, row) = A(x = row, y = H - col): E = E0 + g row, N = N0 - g H + g col.
+  s.geotransform = {kE0, 0, kGsd, kN0 - kGsd * kH, kGsd, 0};
+  const std::string rot_path = dir_.Path("rotated.tif");
+  ASSERT_TRUE(testing::WriteGeoTiff(rot_path, rotated, s));
+  ScratchDatabase db;
+  IngestOptions a = Options();
+  a.block_size = 2048;
+  IngestOptions b = a;
+  b.raster = rot_path;
+  ASSERT_TRUE(Ingest(db.conn(), a).ok());
+  auto rb = Ingest(db.conn(), b);
+  ASSERT_TRUE(rb.ok()) << rb.status().ToString();
+  auto pairs = db.conn().Query(
+      "SELECT a.orientation_deg, b.orientation_deg FROM landmarks a JOIN LATERAL ("
+      " SELECT orientation_deg FROM landmarks b WHERE b.source_id = 2 AND "
+      " ST_DWithin(a.position::geography, b.position::geography, 0.5) LIMIT 1) b ON true "
+      "WHERE a.source_id = 1");
+  ASSERT_TRUE(pairs.ok()) << pairs.status().ToString();
+  ASSERT_GT(pairs->rows(), 500);
+  std::vector<double> diffs;
+  for (int i = 0; i < pairs->rows(); ++i) {
+    double d = std::fmod(std::abs(pairs->Double(i, 0) - pairs->Double(i, 1)), 360.0);
+    diffs.push_back(std::min(d, 360 - d));
+  }
+  std::sort(diffs.begin(), diffs.end());
+  EXPECT_LT(diffs[diffs.size() / 2], 3.0) << "median orientation disagreement (degrees)";
+  // Had the rotation been ignored, they would disagree by 90 degrees.
+}
+
+TEST_F(IngestTest, NavRankSharesOneScaleAcrossSources) {
+  ScratchDatabase db;
+  // A faint copy first (low responses), then the full-contrast image raises r_max.
+  cv::Mat faint = texture_ * 0.3 + 90;
+  GeoTiffSpec s;
+  s.geotransform = {kE0 + 5000, kGsd, 0, kN0, 0, -kGsd};
+  const std::string faint_path = dir_.Path("faint.tif");
+  ASSERT_TRUE(testing::WriteGeoTiff(faint_path, faint, s));
+  IngestOptions o = Options();
+  o.raster = faint_path;
+  o.dem.clear();
+  o.terrain_height_m = 400;
+  auto first = Ingest(db.conn(), o);
+  ASSERT_TRUE(first.ok()) << first.status().ToString();
+  auto second = Ingest(db.conn(), Options());
+  ASSERT_TRUE(second.ok()) << second.status().ToString();
+  EXPECT_GT(second->max_response, first->max_response);
+  EXPECT_EQ(second->rescaled, first->landmarks);
+  auto r = db.conn().Query("SELECT response, navrank FROM landmarks");
+  ASSERT_TRUE(r.ok());
+  for (int i = 0; i < r->rows(); ++i) {
+    EXPECT_EQ(r->Int(i, 1),
+              common::NavRankFromResponse(static_cast<float>(r->Double(i, 0)),
+                                          static_cast<float>(second->max_response), {}));
+  }
+}
+
+TEST_F(IngestTest, InterruptedIngestLeavesNothing) {
+  ScratchDatabase db;
+  IngestOptions o = Options();
+  o.after_block = [](int done) {
+    return done == 3 ? common::Cancelled("stopped by the test after 3 blocks") : common::OkStatus();
+  };
+  auto r = Ingest(db.conn(), o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), common::StatusCode::kCancelled);
+  ExpectEmpty(db);
+  // And the same source ingests cleanly afterwards.
+  auto again = Ingest(db.conn(), Options());
+  ASSERT_TRUE(again.ok()) << again.status().ToString();
+  EXPECT_FALSE(again->already_present);
+}
+
+TEST_F(IngestTest, BadInputIsRefusedAndWritesNothing) {
+  ScratchDatabase db;
+  struct Case {
+    std::string name;
+    IngestOptions options;
+    std::string expect;
+  };
+  std::vector<Case> cases;
+
+  IngestOptions missing = Options();
+  missing.raster = dir_.Path("nope.tif");
+  cases.push_back({"missing file", missing, "does not exist"});
+
+  GeoTiffSpec plain;
+  plain.with_geotransform = false;
+  plain.srs = "";
+  IngestOptions nogeo = Options();
+  nogeo.raster = dir_.Path("plain.tif");
+  ASSERT_TRUE(testing::WriteGeoTiff(nogeo.raster, texture_, plain));
+  cases.push_back({"no georeference", nogeo, "no georeference"});
+
+  GeoTiffSpec local;
+  local.geotransform = {0, 1, 0, 0, 0, -1};
+  local.srs = R"(LOCAL_CS["lab",UNIT["metre",1],AXIS["X",EAST],AXIS["Y",NORTH]])";
+  IngestOptions unknown = Options();
+  unknown.raster = dir_.Path("local.tif");
+  ASSERT_TRUE(testing::WriteGeoTiff(unknown.raster, texture_, local));
+  cases.push_back({"unknown CRS", unknown, "WGS-84"});
+
+  cv::Mat small_dem(10, 10, CV_32F, cv::Scalar(100));
+  GeoTiffSpec far;
+  far.srs = "EPSG:4326";
+  far.geotransform = {10, 0.001, 0, 10, 0, -0.001};
+  IngestOptions uncovered = Options();
+  uncovered.dem = dir_.Path("far_dem.tif");
+  ASSERT_TRUE(testing::WriteGeoTiff(uncovered.dem, small_dem, far));
+  cases.push_back({"DEM not covering", uncovered, "does not cover"});
+
+  // Truncated: a valid GeoTIFF cut to 40 % of its bytes (uncompressed, so GDAL still opens it).
+  const std::string cut = dir_.Path("truncated.tif");
+  std::filesystem::copy_file(image_, cut);
+  std::filesystem::resize_file(cut, std::filesystem::file_size(cut) * 4 / 10);
+  IngestOptions truncated = Options();
+  truncated.raster = cut;
+  cases.push_back({"truncated file", truncated, "truncated or corrupt"});
+
+  const std::string junk = dir_.Path("junk.tif");
+  {
+    FILE* f = std::fopen(junk.c_str(), "wb");
+    for (int i = 0; i < 5000; ++i) std::fputc((i * 7919) & 0xff, f);
+    std::fclose(f);
+  }
+  IngestOptions corrupt = Options();
+  corrupt.raster = junk;
+  cases.push_back({"corrupt file", corrupt, "cannot open"});
+
+  IngestOptions band = Options();
+  band.band = 3;
+  cases.push_back({"unreadable band", band, "band 3 does not exist"});
+
+  GeoTiffSpec flat_spec;
+  flat_spec.geotransform = {kE0, kGsd, 0, kN0, 0, -kGsd};
+  IngestOptions blank = Options();
+  blank.raster = dir_.Path("blank.tif");
+  ASSERT_TRUE(
+      testing::WriteGeoTiff(blank.raster, cv::Mat(600, 600, CV_8U, cv::Scalar(90)), flat_spec));
+  cases.push_back({"blank image", blank, "no keypoints"});
+
+  IngestOptions block = Options();
+  block.block_size = 10;
+  cases.push_back({"tiny block", block, "block size"});
+
+  IngestOptions date = Options();
+  date.acquisition_date = "2012/07/31";
+  cases.push_back({"bad date", date, "YYYY-MM-DD"});
+
+  for (const auto& c : cases) {
+    auto r = Ingest(db.conn(), c.options);
+    ASSERT_FALSE(r.ok()) << c.name;
+    EXPECT_NE(r.status().message().find(c.expect), std::string::npos)
+        << c.name << ": " << r.status().message();
+    ExpectEmpty(db);
+  }
+}
+
+}  // namespace
+}  // namespace navmark::server::ingest

@@ -1,0 +1,27 @@
+#include "client/camera_footprint.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace navmark::client {
+namespace {
+
+TEST(NadirGsd, IsHeightOverFocalLength) {
+  PinholeIntrinsics k{2000, 2000, 512, 512, 1024, 1024};
+  auto g = NadirGsd(k, 1000);
+  ASSERT_TRUE(g.ok());
+  EXPECT_NEAR(*g, 0.5, 1e-6);
+  EXPECT_NEAR(PixelIfov(k), std::atan(1.0 / 2000), 1e-15);
+}
+
+TEST(NadirGsd, RejectsBadInput) {
+  PinholeIntrinsics k{2000, 2000, 512, 512, 1024, 1024};
+  EXPECT_FALSE(NadirGsd(k, -5).ok());
+  EXPECT_FALSE(NadirGsd(k, NAN).ok());
+  k.fx = 0;
+  EXPECT_FALSE(NadirGsd(k, 100).ok());
+}
+
+}  // namespace
+}  // namespace navmark::client
