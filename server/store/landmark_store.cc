@@ -1,5 +1,7 @@
 #include "server/store/landmark_store.h"
 
+#include <endian.h>
+
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -10,9 +12,11 @@ namespace {
 
 using common::TileId;
 
+// `position` comes back as binary EWKB and is decoded here: three ST_X/Y/Z calls per row cost
+// more than the whole index scan for a 10,000-landmark tile.
 constexpr const char* kColumns =
-    "id, source_id, ST_Y(position), ST_X(position), ST_Z(position), sigma_h_m, sigma_v_m, "
-    "base_tile, abs_scale_m, orientation_deg, response, navrank, descriptor";
+    "id, source_id, position, sigma_h_m, sigma_v_m, base_tile, abs_scale_m, orientation_deg, "
+    "response, navrank, descriptor";
 // $1 kind, $2 min navrank, $3 min scale, $4 max scale, $5 limit.
 constexpr const char* kFilters =
     "descriptor_kind = $1 AND navrank >= $2 AND abs_scale_m >= $3 AND abs_scale_m <= $4";
@@ -43,6 +47,34 @@ std::vector<Statement> Statements() {
                       kOrder},
       {"lm_polygon", head + " AND ST_Intersects(position, ST_GeomFromText($6, 4326))" + kOrder},
   };
+}
+
+// Decodes an EWKB PointZ (either byte order, with or without SRID) into lon, lat, height.
+bool DecodePointZ(const uint8_t* p, int len, double* lon, double* lat, double* h) {
+  if (len < 5) return false;
+  const bool little = p[0] == 1;
+  auto u32 = [&](const uint8_t* q) {
+    uint32_t v;
+    std::memcpy(&v, q, 4);
+    return little ? le32toh(v) : be32toh(v);
+  };
+  auto f64 = [&](const uint8_t* q) {
+    uint64_t v;
+    std::memcpy(&v, q, 8);
+    v = little ? le64toh(v) : be64toh(v);
+    double d;
+    std::memcpy(&d, &v, 8);
+    return d;
+  };
+  const uint32_t type = u32(p + 1);
+  constexpr uint32_t kZ = 0x80000000u, kSrid = 0x20000000u;
+  if ((type & 0xff) != 1 || !(type & kZ)) return false;
+  const int off = 5 + ((type & kSrid) ? 4 : 0);
+  if (len < off + 24) return false;
+  *lon = f64(p + off);
+  *lat = f64(p + off + 8);
+  *h = f64(p + off + 16);
+  return true;
 }
 
 std::string Num(double v) {
@@ -88,6 +120,11 @@ StatusOr<LandmarkStore> LandmarkStore::Open(Connection& conn) {
   }
   if (r->rows() != 1) return common::FailedPrecondition("store_settings must hold one row");
   LandmarkStore store(conn, static_cast<int>(r->Int(0, 0)));
+  // Plan each execution with its real parameters. A cached generic plan cannot see that the
+  // scale window is usually open, and ANDs a scan of the whole abs_scale_m index into every
+  // tile query: measured 65 ms instead of 13 ms for k = 10,000 of 1M (bench_store_queries).
+  // Planning these statements costs ~0.2 ms.
+  NAVMARK_RETURN_IF_ERROR(conn.Execute("SET plan_cache_mode = force_custom_plan"));
   for (const auto& s : Statements()) {
     NAVMARK_RETURN_IF_ERROR(conn.Prepare(s.name, s.sql));
   }
@@ -139,23 +176,25 @@ StatusOr<LandmarkSet> LandmarkStore::Run(const Plan& plan, const LandmarkFilter&
   for (int i = 0; i < n; ++i) {
     s.id[i] = r.BinInt8(i, 0);
     s.source_id[i] = r.BinInt4(i, 1);
-    s.lat_deg[i] = r.BinFloat8(i, 2);
-    s.lon_deg[i] = r.BinFloat8(i, 3);
-    s.height_m[i] = r.BinFloat8(i, 4);
-    s.sigma_h_m[i] = r.BinFloat4(i, 5);
-    s.sigma_v_m[i] = r.BinFloat4(i, 6);
-    s.base_tile[i] = r.BinInt8(i, 7);
-    s.abs_scale_m[i] = r.BinFloat4(i, 8);
-    s.orientation_deg[i] = r.BinFloat4(i, 9);
-    s.response[i] = r.BinFloat4(i, 10);
-    s.navrank[i] = static_cast<uint8_t>(r.BinInt2(i, 11));
-    if (r.Length(i, 12) != s.descriptor_bytes) {
+    if (!DecodePointZ(r.Bytes(i, 2), r.Length(i, 2), &s.lon_deg[i], &s.lat_deg[i],
+                      &s.height_m[i])) {
+      return common::DataLoss("landmark " + std::to_string(s.id[i]) +
+                              " has a position that is not a 3-D point");
+    }
+    s.sigma_h_m[i] = r.BinFloat4(i, 3);
+    s.sigma_v_m[i] = r.BinFloat4(i, 4);
+    s.base_tile[i] = r.BinInt8(i, 5);
+    s.abs_scale_m[i] = r.BinFloat4(i, 6);
+    s.orientation_deg[i] = r.BinFloat4(i, 7);
+    s.response[i] = r.BinFloat4(i, 8);
+    s.navrank[i] = static_cast<uint8_t>(r.BinInt2(i, 9));
+    if (r.Length(i, 10) != s.descriptor_bytes) {
       return common::DataLoss("landmark " + std::to_string(s.id[i]) + " has a " +
-                              std::to_string(r.Length(i, 12)) + "-byte descriptor; kind " +
+                              std::to_string(r.Length(i, 10)) + "-byte descriptor; kind " +
                               std::string(common::Name(filter.kind)) + " needs " +
                               std::to_string(s.descriptor_bytes));
     }
-    std::memcpy(s.descriptors.data() + static_cast<size_t>(i) * s.descriptor_bytes, r.Bytes(i, 12),
+    std::memcpy(s.descriptors.data() + static_cast<size_t>(i) * s.descriptor_bytes, r.Bytes(i, 10),
                 s.descriptor_bytes);
   }
   return s;

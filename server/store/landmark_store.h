@@ -48,7 +48,8 @@ struct StoreSummary {
 
 class LandmarkStore {
  public:
-  // Reads store settings and prepares statements; the schema must be migrated.
+  // Reads store settings and prepares statements; the schema must be migrated. Sets the
+  // connection's plan_cache_mode to force_custom_plan (see landmark_store.cc for why).
   static StatusOr<LandmarkStore> Open(Connection& conn);
 
   int base_zoom() const { return base_zoom_; }

@@ -1,0 +1,189 @@
+// Store query latency with >= 1M landmarks: "the k = 10,000 best of a tile" (p50, p99) and a
+// 4-tile bounding box, beside a baseline in the same run: the same k-best answer through the
+// spatial (GiST) index and a sort, as a store without the (kind, tile, NavRank) index would.
+// Also the bulk write rate of LandmarkWriter for the whole synthetic set.
+//   bench_store_queries [--landmarks 1000000] [--tiles-side 8] [--queries 200]
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <random>
+
+#include "bench_support.h"
+#include "common/tiles.h"
+#include "server/store/landmark_store.h"
+#include "server/store/landmark_writer.h"
+
+using namespace navmark;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+double Ms(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Landmark store query latency (k best of a tile, bounding box) with a baseline"};
+  int64_t total = 1000000;
+  int side = 8, queries = 200, k = 10000;
+  app.add_option("--landmarks", total, "synthetic BRISK landmarks to store");
+  app.add_option("--tiles-side", side, "landmarks spread over side x side base tiles");
+  app.add_option("--queries", queries, "queries per measurement");
+  app.add_option("-k", k, "landmarks per tile query");
+  bool explain = false;
+  app.add_flag("--explain", explain, "print the query plans");
+  CLI11_PARSE(app, argc, argv);
+
+  bench::ThrowawayPostgis pg;
+  const std::string db = pg.FreshDatabase("bench_store");
+  auto conn = server::store::Connection::Open(db);
+  bench::Check(conn.status(), "connect");
+  bench::Check(
+      conn->Execute("INSERT INTO reference_sources (id, path, content_sha256, settings_sha256, "
+                    "settings, descriptor_kind, crs_name, crs_wkt, gsd_m, width_px, "
+                    "height_px, footprint) VALUES (1, 'synthetic', 'a', 'b', '{}', 1, "
+                    "'x', '', 1, 1, 1, ST_GeomFromText('POLYGON((0 0,1 0,1 1,0 0))', 4326))"),
+      "source");
+  const common::TileId origin = *common::TileForLonLat(-99.4, 47.2, 15);
+  std::mt19937_64 rng(1);
+  std::vector<uint8_t> desc(64);
+  const auto t_write = Clock::now();
+  bench::Check(conn->Execute("BEGIN"), "begin");
+  auto writer = server::store::LandmarkWriter::Begin(*conn, 1, common::DescriptorKind::kBrisk, {});
+  bench::Check(writer.status(), "writer");
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int64_t i = 0; i < total; ++i) {
+    const common::TileId t{15, origin.x + static_cast<uint32_t>(i % side),
+                           origin.y + static_cast<uint32_t>((i / side) % side)};
+    const auto b = common::TileBounds(t);
+    for (auto& c : desc) c = static_cast<uint8_t>(rng());
+    server::store::StagedLandmark l{b.min_lon + u(rng) * (b.max_lon - b.min_lon),
+                                    b.min_lat + u(rng) * (b.max_lat - b.min_lat),
+                                    500 + 50 * u(rng),
+                                    1.0f,
+                                    5.0f,
+                                    static_cast<int64_t>(common::PackTileId(t)),
+                                    static_cast<float>(2 + 60 * u(rng)),
+                                    static_cast<float>(359.9 * u(rng)),
+                                    static_cast<float>(200 * u(rng)),
+                                    desc.data()};
+    writer->Add(l);
+    if (i % 4096 == 0) bench::Check(writer->MaybeFlush(), "copy");
+  }
+  auto wrep = writer->Finish();
+  bench::Check(wrep.status(), "finish");
+  bench::Check(conn->Execute("COMMIT"), "commit");
+  const double write_s = Ms(t_write) / 1000;
+  bench::Check(conn->Execute("VACUUM ANALYZE landmarks"), "analyze");
+
+  auto store = server::store::LandmarkStore::Open(*conn);
+  bench::Check(store.status(), "store");
+  server::store::LandmarkFilter f;
+  f.limit = k;
+  std::vector<common::TileId> tiles;
+  for (int q = 0; q < queries; ++q) {
+    tiles.push_back({15, origin.x + static_cast<uint32_t>(rng() % side),
+                     origin.y + static_cast<uint32_t>(rng() % side)});
+  }
+  for (int w = 0; w < 5; ++w) bench::Check(store->BestInTile(tiles[w], f).status(), "warm");
+  std::vector<double> tile_ms, gist_ms, box_ms, raw_ms;
+  size_t returned = 0;
+  bench::Check(
+      conn->Prepare("gist_kbest",
+                    "SELECT id, source_id, position, "
+                    "sigma_h_m, sigma_v_m, base_tile, abs_scale_m, orientation_deg, "
+                    "response, navrank, descriptor FROM landmarks WHERE descriptor_kind = 1 "
+                    "AND position && ST_MakeEnvelope($1, $2, $3, $4, 4326) "
+                    "ORDER BY navrank DESC, id LIMIT $5"),
+      "prepare");
+  for (size_t qi = 0; qi < tiles.size(); ++qi) {
+    const auto& t = tiles[qi];
+    const auto b = common::TileBounds(t);
+    char buf[4][32];
+    std::snprintf(buf[0], 32, "%.12f", b.min_lon);
+    std::snprintf(buf[1], 32, "%.12f", b.min_lat);
+    std::snprintf(buf[2], 32, "%.12f", b.max_lon);
+    std::snprintf(buf[3], 32, "%.12f", b.max_lat);
+    // The three k-best variants run in a rotating order, so none always goes first on a tile.
+    for (int m = 0; m < 3; ++m) {
+      const int method = (m + static_cast<int>(qi)) % 3;
+      auto t0 = Clock::now();
+      if (method == 0) {
+        auto r = store->BestInTile(t, f);
+        tile_ms.push_back(Ms(t0));
+        bench::Check(r.status(), "tile query");
+        returned += r->size();
+      } else if (method == 1) {
+        auto raw = conn->QueryPrepared(
+            "lm_tile",
+            {"1", "0", "0", "Infinity", std::to_string(k), std::to_string(common::PackTileId(t))},
+            true);
+        raw_ms.push_back(Ms(t0));
+        bench::Check(raw.status(), "raw tile query");
+      } else {
+        auto g = conn->QueryPrepared("gist_kbest",
+                                     {buf[0], buf[1], buf[2], buf[3], std::to_string(k)}, true);
+        gist_ms.push_back(Ms(t0));
+        bench::Check(g.status(), "gist query");
+      }
+    }
+    // 2 x 2 tiles box (all landmarks in it, up to 100,000).
+    const auto b2 =
+        common::TileBounds({15, std::min<uint32_t>(t.x + 1, origin.x + side - 1), t.y + 0});
+    const auto b3 = common::TileBounds({15, t.x, std::min<uint32_t>(t.y + 1, origin.y + side - 1)});
+    server::store::LandmarkFilter all;
+    all.limit = 100000;
+    auto t0 = Clock::now();
+    auto bx = store->InBox({b.min_lon, b3.min_lat, b2.max_lon, b.max_lat}, all);
+    box_ms.push_back(Ms(t0));
+    bench::Check(bx.status(), "box query");
+  }
+  if (explain) {
+    auto plan = store->ExplainBestInTile(tiles[0], f);
+    bench::Check(plan.status(), "explain");
+    std::printf("tile index plan:\n%s\n", plan->c_str());
+    const auto b = common::TileBounds(tiles[0]);
+    auto g = conn->Query(
+        "EXPLAIN (ANALYZE, BUFFERS) SELECT id FROM landmarks WHERE descriptor_kind = 1 "
+        "AND position && ST_MakeEnvelope(" +
+        std::to_string(b.min_lon) + "," + std::to_string(b.min_lat) + "," +
+        std::to_string(b.max_lon) + "," + std::to_string(b.max_lat) +
+        ", 4326) ORDER BY navrank DESC, id LIMIT " + std::to_string(k));
+    bench::Check(g.status(), "explain gist");
+    auto e =
+        conn->Query("EXPLAIN (ANALYZE, BUFFERS) EXECUTE lm_tile(1, 0, 0, 'Infinity', " +
+                    std::to_string(k) + ", " + std::to_string(common::PackTileId(tiles[0])) + ")");
+    bench::Check(e.status(), "explain execute");
+    std::printf("prepared tile statement, as executed:\n");
+    for (int i = 0; i < e->rows(); ++i) std::printf("%s\n", std::string(e->Text(i, 0)).c_str());
+    std::printf("baseline plan:\n");
+    for (int i = 0; i < g->rows(); ++i) std::printf("%s\n", std::string(g->Text(i, 0)).c_str());
+  }
+  auto size =
+      conn->Query("SELECT pg_total_relation_size('landmarks'), pg_relation_size('landmarks')");
+  bench::Check(size.status(), "size");
+
+  std::printf(
+      "bench_store_queries: %lld BRISK landmarks over %d x %d base tiles (zoom 15), %d queries\n",
+      static_cast<long long>(total), side, side, queries);
+  std::printf("machine: %s\n", bench::MachineLine().c_str());
+  std::printf(
+      "  bulk write (LandmarkWriter, COPY binary + sorted insert): %.0f landmarks/s "
+      "(%.1f s, of which COPY %.1f s)\n",
+      total / write_s, write_s, wrep->copy_seconds);
+  std::printf("  store size: %.1f MB total, %.0f bytes per landmark (heap %.0f)\n",
+              size->Double(0, 0) / 1e6, size->Double(0, 0) / total, size->Double(0, 1) / total);
+  std::printf(
+      "  k = %d best of a tile (tile index)   : p50 %7.2f ms  p99 %7.2f ms  (%zu "
+      "landmarks/query)\n",
+      k, bench::Percentile(tile_ms, 50), bench::Percentile(tile_ms, 99), returned / tiles.size());
+  std::printf("  same, rows not decoded into LandmarkSet : p50 %7.2f ms\n",
+              bench::Percentile(raw_ms, 50));
+  std::printf("  baseline: GiST box + sort, same k      : p50 %7.2f ms  p99 %7.2f ms\n",
+              bench::Percentile(gist_ms, 50), bench::Percentile(gist_ms, 99));
+  std::printf("  speed-up of the tile index (p50)       : %.1fx\n",
+              bench::Percentile(gist_ms, 50) / bench::Percentile(tile_ms, 50));
+  std::printf("  bounding box of 4 tiles (all in it)    : p50 %7.2f ms  p99 %7.2f ms\n",
+              bench::Percentile(box_ms, 50), bench::Percentile(box_ms, 99));
+  return 0;
+}

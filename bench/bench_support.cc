@@ -1,0 +1,81 @@
+#include "bench_support.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "server/store/migrations.h"
+
+namespace navmark::bench {
+namespace fs = std::filesystem;
+
+void Check(const common::Status& s, const std::string& what) {
+  if (s.ok()) return;
+  std::fprintf(stderr, "bench: %s: %s\n", what.c_str(), s.ToString().c_str());
+  std::exit(1);
+}
+
+ThrowawayPostgis::ThrowawayPostgis() {
+  char tmpl[] = "/tmp/navmark-bench-XXXXXX";
+  if (!mkdtemp(tmpl)) std::exit(1);
+  dir_ = tmpl;
+  fs::permissions(dir_, fs::perms::owner_all | fs::perms::group_exec | fs::perms::others_exec);
+  server::embedded::ClusterOptions o;
+  o.root = fs::path(dir_) / "db";
+  o.database = "bench_admin";
+  auto c = server::embedded::Cluster::Locate(o);
+  Check(c.status(), "locating PostgreSQL");
+  cluster_ = std::make_unique<server::embedded::Cluster>(std::move(*c));
+  Check(cluster_->Start(), "starting the benchmark cluster");
+}
+
+ThrowawayPostgis::~ThrowawayPostgis() {
+  (void)cluster_->Stop();
+  std::error_code ec;
+  fs::remove_all(dir_, ec);
+}
+
+std::string ThrowawayPostgis::FreshDatabase(const std::string& name) {
+  auto admin = server::store::Connection::Open(cluster_->ConnInfoFor("postgres"));
+  Check(admin.status(), "connecting");
+  Check(admin->Execute("DROP DATABASE IF EXISTS " + name + " WITH (FORCE)"), "drop");
+  Check(admin->Execute("CREATE DATABASE " + name), "create");
+  const std::string info = cluster_->ConnInfoFor(name);
+  auto conn = server::store::Connection::Open(info);
+  Check(conn.status(), "connecting");
+  Check(server::store::ApplyMigrations(*conn, server::store::BuiltinMigrations()).status(),
+        "migrate");
+  return info;
+}
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const double idx = p / 100.0 * (v.size() - 1);
+  const size_t lo = static_cast<size_t>(idx);
+  const size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (idx - lo) * (v[hi] - v[lo]);
+}
+
+double Median(std::vector<double> v) { return Percentile(std::move(v), 50); }
+
+std::string MachineLine() {
+  std::ifstream cpu("/proc/cpuinfo");
+  std::string line, model = "unknown cpu";
+  while (std::getline(cpu, line)) {
+    if (line.rfind("model name", 0) == 0) {
+      model = line.substr(line.find(':') + 2);
+      break;
+    }
+  }
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%s, %ld cores, %.0f GB RAM, PostgreSQL %s", model.c_str(),
+                sysconf(_SC_NPROCESSORS_ONLN), pages * static_cast<double>(page) / 1e9, "15");
+  return buf;
+}
+
+}  // namespace navmark::bench

@@ -1,0 +1,32 @@
+// Shared by the benchmarks: a throw-away embedded PostGIS, statistics and a machine line.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "server/embedded/cluster.h"
+
+namespace navmark::bench {
+
+// An embedded cluster in a temporary folder, stopped and removed on destruction.
+class ThrowawayPostgis {
+ public:
+  ThrowawayPostgis();
+  ~ThrowawayPostgis();
+  // Creates (or recreates) a migrated database and returns its connection string.
+  std::string FreshDatabase(const std::string& name);
+
+ private:
+  std::string dir_;
+  std::unique_ptr<server::embedded::Cluster> cluster_;
+};
+
+double Percentile(std::vector<double> v, double p);  // p in [0, 100]
+double Median(std::vector<double> v);
+std::string MachineLine();  // "cpu: ..., 2 cores, 24 GB"
+
+// Dies with a message when `s` is not OK (benchmarks have no one to return an error to).
+void Check(const common::Status& s, const std::string& what);
+
+}  // namespace navmark::bench
