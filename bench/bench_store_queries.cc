@@ -30,7 +30,10 @@ int main(int argc, char** argv) {
   app.add_option("--tiles-side", side, "landmarks spread over side x side base tiles");
   app.add_option("--queries", queries, "queries per measurement");
   app.add_option("-k", k, "landmarks per tile query");
-  bool explain = false;
+  bool explain = false, incremental = false;
+  app.add_flag(
+      "--incremental", incremental,
+      "maintain indexes row by row during the bulk write (the path for a non-empty store)");
   app.add_flag("--explain", explain, "print the query plans");
   CLI11_PARSE(app, argc, argv);
 
@@ -47,9 +50,12 @@ int main(int argc, char** argv) {
   const common::TileId origin = *common::TileForLonLat(-99.4, 47.2, 15);
   std::mt19937_64 rng(1);
   std::vector<uint8_t> desc(64);
+  server::store::WriterOptions wopt;
+  if (incremental) wopt.rebuild_indexes_from = INT64_MAX;
   const auto t_write = Clock::now();
   bench::Check(conn->Execute("BEGIN"), "begin");
-  auto writer = server::store::LandmarkWriter::Begin(*conn, 1, common::DescriptorKind::kBrisk, {});
+  auto writer =
+      server::store::LandmarkWriter::Begin(*conn, 1, common::DescriptorKind::kBrisk, wopt);
   bench::Check(writer.status(), "writer");
   std::uniform_real_distribution<double> u(0, 1);
   for (int64_t i = 0; i < total; ++i) {

@@ -85,6 +85,9 @@ void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action) {
       }
       std::printf("\n  NavRank   : from response, r_max %.4g (eq. 80, tau_r1 %d .. tau_r2 %d)\n",
                   rep->max_response, o.thresholds.tau_r1, o.thresholds.tau_r2);
+      if (rep->rebuilt_indexes) {
+        std::printf("              first load of an empty store: indexes built after the insert\n");
+      }
       if (rep->rescaled) {
         std::printf("              %lld landmarks of earlier sources re-ranked for the new r_max\n",
                     static_cast<long long>(rep->rescaled));

@@ -50,6 +50,11 @@ struct OpenedDataset {
 
 StatusOr<OpenedDataset> OpenRaster(const std::string& path) {
   GDALAllRegister();
+  // Ingest reads; it must not leave .aux.xml statistics files beside the user's rasters
+  // (GDAL's PAM would, when it computes band statistics).
+  CPLSetConfigOption("GDAL_PAM_ENABLED", "NO");
+  // Each block is read once (its overlap twice): a large block cache only grows memory.
+  GDALSetCacheMax64(int64_t{64} << 20);
   QuietGdalErrors quiet;
   if (!fs::exists(path)) return common::NotFound("raster '" + path + "' does not exist");
   OpenedDataset o;
@@ -67,7 +72,10 @@ StatusOr<std::string> DatasetFingerprint(GDALDataset& ds, const std::string& pat
   store::Sha256 h;
   char** files = ds.GetFileList();
   std::vector<std::string> list;
-  for (char** f = files; f && *f; ++f) list.emplace_back(*f);
+  for (char** f = files; f && *f; ++f) {
+    // Sidecar statistics (PAM) describe the file, they are not its content.
+    if (!std::string_view(*f).ends_with(".aux.xml")) list.emplace_back(*f);
+  }
   CSLDestroy(files);
   if (list.empty()) list.push_back(path);
   std::sort(list.begin(), list.end());
@@ -252,7 +260,8 @@ StatusOr<IngestReport> Ingest(store::Connection& conn, const IngestOptions& o) {
   }
   rep.source_id = static_cast<int>(ins.Int(0, 0));
   NAVMARK_ASSIGN_OR_RETURN(auto writer,
-                           store::LandmarkWriter::Begin(conn, rep.source_id, o.kind, o.thresholds));
+                           store::LandmarkWriter::Begin(conn, rep.source_id, o.kind,
+                                                        {o.thresholds, o.rebuild_indexes_from}));
   write_s += Since(t_sql);
 
   const auto blocks = MakeBlockGrid(geo.width(), geo.height(), o.block_size, o.overlap);
@@ -322,6 +331,7 @@ StatusOr<IngestReport> Ingest(store::Connection& conn, const IngestOptions& o) {
   rep.landmarks = written.landmarks;
   rep.rescaled = written.rescaled;
   rep.max_response = written.max_response;
+  rep.rebuilt_indexes = written.rebuilt_indexes;
   NAVMARK_RETURN_IF_ERROR(
       conn.Query("UPDATE reference_sources SET landmark_count = $2 WHERE id = $1",
                  {std::to_string(rep.source_id), std::to_string(rep.landmarks)})

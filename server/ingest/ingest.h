@@ -27,7 +27,8 @@ struct IngestOptions {
   std::string geoid;             // empty: EGM96 from PROJ's data
   std::string acquisition_date;  // optional, YYYY-MM-DD
   common::NavRankThresholds thresholds;
-  bool progress = false;  // draw a progress bar on stderr
+  bool progress = false;                  // draw a progress bar on stderr
+  int64_t rebuild_indexes_from = 100000;  // see store::WriterOptions
   // Called after each block is written to the staging table; a non-OK status aborts the
   // ingest (and rolls it back). Lets callers cancel, and tests inject faults.
   std::function<common::Status(int blocks_done)> after_block;
@@ -41,8 +42,9 @@ struct IngestReport {
   int blocks = 0;
   int width = 0, height = 0;
   double gsd_m = 0;
-  double max_response = 0;  // r_max used for NavRank (eq. 80)
-  int64_t rescaled = 0;     // landmarks of earlier sources re-ranked for a new r_max
+  double max_response = 0;       // r_max used for NavRank (eq. 80)
+  int64_t rescaled = 0;          // landmarks of earlier sources re-ranked for a new r_max
+  bool rebuilt_indexes = false;  // first large load: indexes built after the insert
   std::string crs_name, band_description, height_source;
   double extract_seconds = 0;  // reading, detection, geodesy
   double write_seconds = 0;    // COPY, insert into landmarks, commit

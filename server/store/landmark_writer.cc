@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <utility>
+#include <vector>
 
 namespace navmark::server::store {
 namespace {
@@ -21,23 +23,23 @@ std::string NavRankSql(const common::NavRankThresholds& t, const std::string& r_
 }  // namespace
 
 LandmarkWriter::LandmarkWriter(Connection& conn, int source_id, common::DescriptorKind kind,
-                               const common::NavRankThresholds& t)
+                               const WriterOptions& options)
     : conn_(&conn),
       source_id_(source_id),
       kind_(kind),
-      thresholds_(t),
+      options_(options),
       copy_(std::make_unique<CopyBinaryWriter>(conn)) {}
 
 StatusOr<LandmarkWriter> LandmarkWriter::Begin(Connection& conn, int source_id,
                                                common::DescriptorKind kind,
-                                               const common::NavRankThresholds& thresholds) {
-  NAVMARK_RETURN_IF_ERROR(thresholds.Validate());
+                                               const WriterOptions& options) {
+  NAVMARK_RETURN_IF_ERROR(options.thresholds.Validate());
   // Temporary tables are not WAL-logged: staging costs little more than the COPY itself.
   NAVMARK_RETURN_IF_ERROR(conn.Execute(
       "CREATE TEMP TABLE landmark_staging (lon float8, lat float8, h float8, sigma_h real, "
       "sigma_v real, tile int8, scale real, orient real, response real, descriptor bytea) "
       "ON COMMIT DROP"));
-  LandmarkWriter w(conn, source_id, kind, thresholds);
+  LandmarkWriter w(conn, source_id, kind, options);
   NAVMARK_RETURN_IF_ERROR(w.copy_->Begin("COPY landmark_staging FROM STDIN (FORMAT binary)"));
   return w;
 }
@@ -81,13 +83,32 @@ StatusOr<WriteReport> LandmarkWriter::Finish() {
   const std::string r_max_sql = "(SELECT max_response::float8 FROM descriptor_kinds WHERE id = $1)";
   if (new_r_max > old_r_max && old_r_max > 0) {
     NAVMARK_ASSIGN_OR_RETURN(
-        auto up,
-        conn_->Query("UPDATE landmarks l SET navrank = " + NavRankSql(thresholds_, r_max_sql) +
-                         " WHERE descriptor_kind = $1 AND source_id <> $2 AND NOT EXISTS ("
-                         "SELECT 1 FROM landmark_stats s WHERE s.landmark_id = l.id AND "
-                         "(s.inliers > 0 OR s.outliers > 0))",
-                     {kind_id, std::to_string(source_id_)}));
+        auto up, conn_->Query("UPDATE landmarks l SET navrank = " +
+                                  NavRankSql(options_.thresholds, r_max_sql) +
+                                  " WHERE descriptor_kind = $1 AND source_id <> $2 AND NOT EXISTS ("
+                                  "SELECT 1 FROM landmark_stats s WHERE s.landmark_id = l.id AND "
+                                  "(s.inliers > 0 OR s.outliers > 0))",
+                              {kind_id, std::to_string(source_id_)}));
     rep.rescaled = up.affected_rows();
+  }
+  // First load of a large source into an empty table: build the indexes after the insert.
+  // Their definitions are read back from the catalogue, so migrations stay the only owner.
+  std::vector<std::pair<std::string, std::string>> indexes;
+  if (rep.landmarks >= options_.rebuild_indexes_from) {
+    NAVMARK_ASSIGN_OR_RETURN(auto empty,
+                             conn_->Query("SELECT NOT EXISTS (SELECT 1 FROM landmarks)"));
+    if (empty.Text(0, 0) == "t") {
+      NAVMARK_ASSIGN_OR_RETURN(
+          auto defs, conn_->Query("SELECT i.relname, pg_get_indexdef(x.indexrelid) FROM pg_index x "
+                                  "JOIN pg_class i ON i.oid = x.indexrelid "
+                                  "WHERE x.indrelid = 'landmarks'::regclass AND NOT x.indisprimary "
+                                  "AND NOT x.indisunique ORDER BY i.relname"));
+      for (int i = 0; i < defs.rows(); ++i) {
+        indexes.emplace_back(std::string(defs.Text(i, 0)), std::string(defs.Text(i, 1)));
+        NAVMARK_RETURN_IF_ERROR(conn_->Execute("DROP INDEX \"" + indexes.back().first + "\""));
+      }
+      rep.rebuilt_indexes = true;
+    }
   }
   // Sorted by tile and rank, so each tile's best landmarks sit together on few heap pages.
   NAVMARK_ASSIGN_OR_RETURN(
@@ -96,7 +117,7 @@ StatusOr<WriteReport> LandmarkWriter::Finish() {
                    "sigma_v_m, base_tile, abs_scale_m, orientation_deg, response, navrank, "
                    "descriptor) SELECT $2, $1, ST_SetSRID(ST_MakePoint(lon, lat, h), 4326), "
                    "sigma_h, sigma_v, tile, scale, orient, response, " +
-                       NavRankSql(thresholds_, r_max_sql) +
+                       NavRankSql(options_.thresholds, r_max_sql) +
                        ", descriptor FROM landmark_staging ORDER BY tile, response DESC",
                    {kind_id, std::to_string(source_id_)}));
   if (moved.affected_rows() != rep.landmarks) {
@@ -104,6 +125,9 @@ StatusOr<WriteReport> LandmarkWriter::Finish() {
                             std::to_string(moved.affected_rows()));
   }
   NAVMARK_RETURN_IF_ERROR(conn_->Execute("DROP TABLE landmark_staging"));
+  for (const auto& [name, def] : indexes) {
+    NAVMARK_RETURN_IF_ERROR(conn_->Execute(def).WithContext("rebuilding index " + name));
+  }
   rep.max_response = new_r_max;
   rep.finish_seconds = Since(t);
   return rep;

@@ -117,13 +117,33 @@ TEST_F(IngestTest, ReIngestingTheSameSourceAddsNothing) {
   EXPECT_EQ(again->source_id, first->source_id);
   EXPECT_EQ(db.Scalar("SELECT count(*) FROM landmarks"), std::to_string(first->landmarks));
   EXPECT_EQ(db.Scalar("SELECT count(*) FROM reference_sources"), "1");
+  // A float raster (stretched to 8 bits from its statistics) is recognised too, and its
+  // folder is left as it was: no .aux.xml statistics file beside it.
+  cv::Mat f32;
+  texture_.convertTo(f32, CV_32F, 12.5, -300.0);
+  GeoTiffSpec fs_spec;
+  fs_spec.geotransform = {kE0, kGsd, 0, kN0, 0, -kGsd};
+  testing::TempDir float_dir;
+  const std::string float_path = float_dir.Path("reflectance.tif");
+  ASSERT_TRUE(testing::WriteGeoTiff(float_path, f32, fs_spec));
+  IngestOptions fo = Options();
+  fo.raster = float_path;
+  auto f1 = Ingest(db.conn(), fo);
+  ASSERT_TRUE(f1.ok()) << f1.status().ToString();
+  auto f2 = Ingest(db.conn(), fo);
+  ASSERT_TRUE(f2.ok()) << f2.status().ToString();
+  EXPECT_TRUE(f2->already_present);
+  EXPECT_FALSE(std::filesystem::exists(float_path + ".aux.xml"));
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(float_dir.path()),
+                          std::filesystem::directory_iterator()),
+            1);
   // Other settings are another source.
   IngestOptions orb = Options();
   orb.kind = common::DescriptorKind::kOrb;
   auto other = Ingest(db.conn(), orb);
   ASSERT_TRUE(other.ok()) << other.status().ToString();
   EXPECT_FALSE(other->already_present);
-  EXPECT_EQ(db.Scalar("SELECT count(*) FROM reference_sources"), "2");
+  EXPECT_EQ(db.Scalar("SELECT count(*) FROM reference_sources"), "3");
   EXPECT_EQ(db.Scalar("SELECT count(DISTINCT descriptor_kind) FROM landmarks"), "2");
 }
 
@@ -211,6 +231,34 @@ TEST_F(IngestTest, NavRankSharesOneScaleAcrossSources) {
               common::NavRankFromResponse(static_cast<float>(r->Double(i, 0)),
                                           static_cast<float>(second->max_response), {}));
   }
+}
+
+TEST_F(IngestTest, FirstLargeLoadRebuildsTheSameIndexes) {
+  ScratchDatabase db;
+  const std::string defs =
+      "SELECT string_agg(indexdef, E'\\n' ORDER BY indexname) FROM pg_indexes "
+      "WHERE tablename = 'landmarks'";
+  const std::string before = db.Scalar(defs);
+  ASSERT_NE(before.find("landmarks_position_idx"), std::string::npos);
+  IngestOptions o = Options();
+  o.rebuild_indexes_from = 1;  // take the first-load path with a small image
+  auto first = Ingest(db.conn(), o);
+  ASSERT_TRUE(first.ok()) << first.status().ToString();
+  EXPECT_TRUE(first->rebuilt_indexes);
+  EXPECT_EQ(db.Scalar(defs), before);
+  EXPECT_EQ(
+      db.Scalar("SELECT bool_and(indisvalid) FROM pg_index WHERE indrelid = 'landmarks'::regclass"),
+      "t");
+  // The store is no longer empty: the next source maintains the indexes row by row.
+  o.kind = common::DescriptorKind::kOrb;
+  auto second = Ingest(db.conn(), o);
+  ASSERT_TRUE(second.ok()) << second.status().ToString();
+  EXPECT_FALSE(second->rebuilt_indexes);
+  // And queries find what was written through the rebuilt indexes.
+  ASSERT_TRUE(db.conn().Execute("SET enable_seqscan = off").ok());
+  EXPECT_EQ(db.Scalar("SELECT count(*) FROM landmarks WHERE position && "
+                      "ST_MakeEnvelope(-180, -90, 180, 90, 4326)"),
+            std::to_string(first->landmarks + second->landmarks));
 }
 
 TEST_F(IngestTest, InterruptedIngestLeavesNothing) {
