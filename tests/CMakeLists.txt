@@ -34,6 +34,8 @@ navmark_test(common_geodesy_test unit/common/geodesy_test.cc)
 navmark_test(common_descriptor_kind_test unit/common/descriptor_kind_test.cc)
 navmark_test(client_camera_footprint_test unit/client/camera_footprint_test.cc)
 navmark_test(ingest_raster_georef_test unit/server/ingest/raster_georef_test.cc)
+target_compile_definitions(ingest_raster_georef_test PRIVATE
+  NAVMARK_SAMPLE_DATA_DIR="${NAVMARK_SAMPLE_DATA_DIR}")
 navmark_test(ingest_geoid_test unit/server/ingest/geoid_test.cc)
 navmark_test(ingest_block_grid_test unit/server/ingest/block_grid_test.cc)
 navmark_test(ingest_dem_test unit/server/ingest/dem_test.cc)

@@ -10,6 +10,7 @@
 #include "common/navrank.h"
 #include "common/tiles.h"
 #include "server/ingest/geoid.h"
+#include "server/store/landmark_store.h"
 #include "support/postgis_env.h"
 #include "support/raster_fixtures.h"
 
@@ -105,6 +106,41 @@ TEST_F(IngestTest, StoresLandmarksWithPositionHeightTileAndNavRank) {
     EXPECT_DOUBLE_EQ(r->Double(i, 8), 5.0);
   }
   EXPECT_GE(top, 1);  // the strongest keypoint gets tau_r2
+}
+
+TEST_F(IngestTest, TileQueriesReturnWhatWasIngested) {
+  ScratchDatabase db;
+  auto rep = Ingest(db.conn(), Options());
+  ASSERT_TRUE(rep.ok()) << rep.status().ToString();
+  auto store = store::LandmarkStore::Open(db.conn());
+  ASSERT_TRUE(store.ok());
+  // The base tile holding the most landmarks.
+  auto busiest = db.conn().Query(
+      "SELECT base_tile, count(*) FROM landmarks GROUP BY 1 ORDER BY 2 DESC, 1 LIMIT 1");
+  ASSERT_TRUE(busiest.ok());
+  const auto tile = common::UnpackTileId(static_cast<uint64_t>(busiest->Int(0, 0)));
+  ASSERT_TRUE(tile.ok());
+  store::LandmarkFilter f;
+  f.limit = 50;
+  f.min_scale_m = 30;
+  f.max_scale_m = 80;
+  auto got = store->BestInTile(*tile, f);
+  ASSERT_TRUE(got.ok()) << got.status().ToString();
+  auto want = db.conn().Query(
+      "SELECT id FROM landmarks WHERE base_tile = " + std::to_string(busiest->Int(0, 0)) +
+      " AND abs_scale_m BETWEEN 30 AND 80 ORDER BY navrank DESC, id LIMIT 50");
+  ASSERT_TRUE(want.ok());
+  ASSERT_GT(want->rows(), 10);
+  ASSERT_EQ(static_cast<int>(got->size()), want->rows());
+  for (int i = 0; i < want->rows(); ++i) {
+    EXPECT_EQ(got->id[i], want->Int(i, 0));
+    EXPECT_GE(got->abs_scale_m[i], 30);
+    EXPECT_LE(got->abs_scale_m[i], 80);
+    if (i > 0) {
+      EXPECT_GE(got->navrank[i - 1], got->navrank[i]);
+    }
+    EXPECT_EQ(*common::TileForLonLat(got->lon_deg[i], got->lat_deg[i], 15), *tile);
+  }
 }
 
 TEST_F(IngestTest, ReIngestingTheSameSourceAddsNothing) {

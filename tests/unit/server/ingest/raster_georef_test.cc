@@ -25,7 +25,7 @@ std::string Write(const testing::TempDir& dir, const std::string& name, const Ge
 }
 
 // Compares our pixel -> WGS-84 with GDAL's own generic transformer for the same dataset.
-void ExpectMatchesGdal(GDALDataset& ds) {
+void ExpectMatchesGdal(GDALDataset& ds, int w = 200, int h = 150) {
   auto geo = RasterGeoreference::FromDataset(ds, "test raster");
   ASSERT_TRUE(geo.ok()) << geo.status().ToString();
   char** opts = CSLSetNameValue(nullptr, "DST_SRS", "EPSG:4326");
@@ -33,8 +33,8 @@ void ExpectMatchesGdal(GDALDataset& ds) {
   CSLDestroy(opts);
   ASSERT_NE(tr, nullptr);
   std::vector<double> x, y;
-  for (double px : {0.0, 0.5, 17.25, 100.0, 199.5, 200.0}) {
-    for (double py : {0.0, 3.75, 75.0, 149.5, 150.0}) x.push_back(px), y.push_back(py);
+  for (double fx : {0.0, 0.0025, 0.08625, 0.5, 0.9975, 1.0}) {
+    for (double fy : {0.0, 0.025, 0.5, 0.99667, 1.0}) x.push_back(fx * w), y.push_back(fy * h);
   }
   std::vector<double> gx(x), gy(y), gz(x.size(), 0.0);
   std::vector<int> ok(x.size());
@@ -85,6 +85,18 @@ TEST_F(RasterGeoreferenceTest, GeographicCrsMatchesGdal) {
   s.geotransform = {-99.5, 0.0001, 0, 47.3, 0, -0.0001};
   auto ds = Open(Write(dir_, "geo.tif", s));
   ExpectMatchesGdal(*ds);
+}
+
+TEST_F(RasterGeoreferenceTest, RealRotatedRasterFromDebianMatchesGdal) {
+  // geomatrix.tif from Debian's r-cran-stars: a real GeoTIFF with a rotated geotransform
+  // (scripts/fetch-sample-data.sh puts it in the sample-data folder).
+  const std::string path = std::string(NAVMARK_SAMPLE_DATA_DIR) + "/geomatrix.tif";
+  auto ds = Open(path);
+  ASSERT_TRUE(ds) << path << " is missing: run scripts/fetch-sample-data.sh";
+  double gt[6];
+  ASSERT_EQ(ds->GetGeoTransform(gt), CE_None);
+  ASSERT_TRUE(gt[2] != 0 || gt[4] != 0) << "expected a rotated geotransform";
+  ExpectMatchesGdal(*ds, ds->GetRasterXSize(), ds->GetRasterYSize());
 }
 
 TEST_F(RasterGeoreferenceTest, OrientationOnGeographicGrid) {
