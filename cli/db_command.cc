@@ -56,11 +56,12 @@ int PrintSummary(const std::string& conninfo) {
 }  // namespace
 
 void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action) {
-  CLI::App* db = app.add_subcommand(
-      "db",
-      "the embedded PostgreSQL + PostGIS cluster (a private unix socket in a folder of the "
-      "checkout; runs as the 'postgres' account when started by root)\n\n"
-      "Examples:\n  navmark db start\n  psql \"$(navmark db url)\"\n  navmark db stop");
+  CLI::App* db = app.add_subcommand("db", "the embedded PostgreSQL + PostGIS cluster");
+  db->footer(
+      "The cluster lives in a folder of the checkout (--home, NAVMARK_HOME), listens on a\n"
+      "private unix socket only, and runs as the 'postgres' account when started by root.\n\n"
+      "Examples:\n  navmark db start\n  psql \"$(navmark db url)\"\n  navmark db summary\n"
+      "  navmark db migrate --db 'host=db.example dbname=navmark user=operator'\n  navmark db stop");
   db->require_subcommand(1);
 
   db->add_subcommand("start", "create the cluster on first use, start it, apply migrations")

@@ -13,8 +13,8 @@ void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action) {
   static std::string detector = "brisk", db_url;
   static bool quiet = false;
   CLI::App* cmd = app.add_subcommand(
-      "ingest",
-      "turn a georeferenced orthoimage into landmarks (dissertation §3.4)\n\n"
+      "ingest", "turn a georeferenced orthoimage into landmarks (dissertation §3.4)");
+  cmd->footer(
       "Reads any GDAL raster in any CRS block by block, detects keypoints, places each on\n"
       "WGS-84 with its height (DEM + EGM96 undulation, eq. 74), absolute scale (size x GSD)\n"
       "and orientation (degrees clockwise from true north), ranks it by response (eq. 80)\n"
@@ -24,7 +24,8 @@ void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action) {
       "non-free module, which Debian's OpenCV does not build.\n\n"
       "Examples:\n"
       "  navmark ingest L7_ETMs.tif --dem olinda_dem_utm25s.tif\n"
-      "  navmark ingest naip_2012.tif --terrain-height 480 --detector akaze --date 2012-07-31");
+      "  navmark ingest naip_2012.tif --terrain-height 480 --detector akaze --date 2012-07-31\n"
+      "  navmark ingest ortho.tif --db 'host=db.example dbname=navmark user=operator'");
   cmd->add_option("raster", o.raster, "orthoimage (GeoTIFF or any GDAL-readable raster)")
       ->required();
   cmd->add_option("--dem", o.dem, "elevation model, metres above mean sea level, any CRS");

@@ -69,6 +69,10 @@ sleep 0.5
 check "killed ingest left no source" test "$(psql "$url" -Atc "SELECT count(*) FROM reference_sources")" = 1
 check "killed ingest left no landmarks" test "$(psql "$url" -Atc "SELECT count(*) FROM landmarks")" = "$n"
 
+out=$("$navmark" db summary --db "$url" 2>&1)
+check "summary through an explicit --db connection string" grep -q "sources   : 1" <<<"$out"
+out=$("$navmark" db summary --db "host=/nonexistent dbname=x" 2>&1)
+check "unreachable --db says what to do" grep -q "cannot connect to PostgreSQL" <<<"$out"
 out=$("$navmark" db summary 2>&1)
 check "summary lists the source" grep -q "L7_ETMs.tif" <<<"$out"
 check "summary counts the landmarks" grep -q "landmarks : $(printf "%'d" "$n" 2>/dev/null || echo "$n")" <<<"$out"

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <optional>
+#include <thread>
 #include <opencv2/core.hpp>
 
 #include "common/navrank.h"
@@ -181,6 +183,25 @@ TEST_F(IngestTest, ReIngestingTheSameSourceAddsNothing) {
   EXPECT_FALSE(other->already_present);
   EXPECT_EQ(db.Scalar("SELECT count(*) FROM reference_sources"), "3");
   EXPECT_EQ(db.Scalar("SELECT count(DISTINCT descriptor_kind) FROM landmarks"), "2");
+}
+
+TEST_F(IngestTest, ConcurrentIngestsOfOneSourceWriteItOnce) {
+  ScratchDatabase db;
+  auto other = store::Connection::Open(db.conninfo());
+  ASSERT_TRUE(other.ok());
+  const IngestOptions o = Options();
+  std::optional<common::StatusOr<IngestReport>> a, b;
+  std::thread ta([&] { a.emplace(Ingest(db.conn(), o)); });
+  std::thread tb([&] { b.emplace(Ingest(*other, o)); });
+  ta.join();
+  tb.join();
+  ASSERT_TRUE(a->ok()) << a->status().ToString();
+  ASSERT_TRUE(b->ok()) << b->status().ToString();
+  EXPECT_NE((*a)->already_present, (*b)->already_present) << "exactly one writes the source";
+  EXPECT_EQ((*a)->source_id, (*b)->source_id);
+  EXPECT_EQ(db.Scalar("SELECT count(*) FROM reference_sources"), "1");
+  const int64_t n = (*a)->already_present ? (*b)->landmarks : (*a)->landmarks;
+  EXPECT_EQ(db.Scalar("SELECT count(*) FROM landmarks"), std::to_string(n));
 }
 
 TEST_F(IngestTest, OverlappingBlocksStoreEachKeypointOnce) {
