@@ -56,12 +56,7 @@ int main(int argc, char** argv) {
   const std::string base_db = pg.FreshDatabase("bench_baseline");
   auto dst = server::store::Connection::Open(base_db);
   bench::Check(dst.status(), "connect");
-  bench::Check(
-      dst->Execute("INSERT INTO reference_sources (id, path, content_sha256, settings_sha256, "
-                   "settings, descriptor_kind, crs_name, crs_wkt, gsd_m, width_px, height_px, "
-                   "footprint) VALUES (1, 'b', 'a', 'b', '{}', 1, 'x', '', 1, 1, 1, "
-                   "ST_GeomFromText('POLYGON((0 0,1 0,1 1,0 0))', 4326))"),
-      "source");
+  bench::InsertSyntheticSource(*dst, 1);
   bench::Check(dst->Prepare("ins",
                             "INSERT INTO landmarks (source_id, descriptor_kind, position, "
                             "sigma_h_m, sigma_v_m, base_tile, abs_scale_m, orientation_deg, "

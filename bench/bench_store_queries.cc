@@ -41,12 +41,7 @@ int main(int argc, char** argv) {
   const std::string db = pg.FreshDatabase("bench_store");
   auto conn = server::store::Connection::Open(db);
   bench::Check(conn.status(), "connect");
-  bench::Check(
-      conn->Execute("INSERT INTO reference_sources (id, path, content_sha256, settings_sha256, "
-                    "settings, descriptor_kind, crs_name, crs_wkt, gsd_m, width_px, "
-                    "height_px, footprint) VALUES (1, 'synthetic', 'a', 'b', '{}', 1, "
-                    "'x', '', 1, 1, 1, ST_GeomFromText('POLYGON((0 0,1 0,1 1,0 0))', 4326))"),
-      "source");
+  bench::InsertSyntheticSource(*conn, 1);
   const common::TileId origin = *common::TileForLonLat(-99.4, 47.2, 15);
   std::mt19937_64 rng(1);
   std::vector<uint8_t> desc(64);

@@ -22,6 +22,9 @@ class ThrowawayPostgis {
   std::unique_ptr<server::embedded::Cluster> cluster_;
 };
 
+// Inserts a placeholder reference source with id `id`, for landmarks written without ingest.
+void InsertSyntheticSource(server::store::Connection& conn, int id);
+
 double Percentile(std::vector<double> v, double p);  // p in [0, 100]
 double Median(std::vector<double> v);
 std::string MachineLine();  // "cpu: ..., 2 cores, 24 GB"
