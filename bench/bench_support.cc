@@ -54,7 +54,9 @@ std::string ThrowawayPostgis::FreshDatabase(const std::string& name) {
 void InsertSyntheticSource(server::store::Connection& conn, int id) {
   Check(conn.Execute("INSERT INTO reference_sources (id, path, content_sha256, settings_sha256, "
                      "settings, descriptor_kind, crs_name, crs_wkt, gsd_m, width_px, height_px, "
-                     "footprint) VALUES (" + std::to_string(id) + ", 'synthetic', 'a', 'b', '{}', 1, "
+                     "footprint) VALUES (" +
+                     std::to_string(id) +
+                     ", 'synthetic', 'a', 'b', '{}', 1, "
                      "'none', '', 1, 1, 1, ST_GeomFromText('POLYGON((0 0,1 0,1 1,0 0))', 4326))"),
         "inserting a synthetic source");
 }

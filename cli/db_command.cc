@@ -61,7 +61,8 @@ void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action) {
       "The cluster lives in a folder of the checkout (--home, NAVMARK_HOME), listens on a\n"
       "private unix socket only, and runs as the 'postgres' account when started by root.\n\n"
       "Examples:\n  navmark db start\n  psql \"$(navmark db url)\"\n  navmark db summary\n"
-      "  navmark db migrate --db 'host=db.example dbname=navmark user=operator'\n  navmark db stop");
+      "  navmark db migrate --db 'host=db.example dbname=navmark user=operator'\n  navmark db "
+      "stop");
   db->require_subcommand(1);
 
   db->add_subcommand("start", "create the cluster on first use, start it, apply migrations")

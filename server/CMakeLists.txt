@@ -2,3 +2,4 @@
 add_subdirectory(store)
 add_subdirectory(embedded)
 add_subdirectory(ingest)
+add_subdirectory(service)

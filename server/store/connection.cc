@@ -204,8 +204,8 @@ Transaction::~Transaction() {
   if (open_) (void)Rollback();
 }
 
-Status Transaction::Begin() {
-  NAVMARK_RETURN_IF_ERROR(c_.Execute("BEGIN"));
+Status Transaction::Begin(const std::string& mode) {
+  NAVMARK_RETURN_IF_ERROR(c_.Execute(mode.empty() ? "BEGIN" : "BEGIN " + mode));
   open_ = true;
   return common::OkStatus();
 }

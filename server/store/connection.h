@@ -95,7 +95,8 @@ class Transaction {
   ~Transaction();
   Transaction(const Transaction&) = delete;
   Transaction& operator=(const Transaction&) = delete;
-  Status Begin();
+  // `mode`, e.g. "ISOLATION LEVEL REPEATABLE READ READ ONLY", follows BEGIN.
+  Status Begin(const std::string& mode = "");
   Status Commit();
   Status Rollback();
 

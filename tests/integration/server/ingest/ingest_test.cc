@@ -5,9 +5,9 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <thread>
-#include <opencv2/core.hpp>
 
 #include "common/navrank.h"
 #include "common/tiles.h"

@@ -1,0 +1,56 @@
+#include "server/service/connection_pool.h"
+
+namespace navmark::server::service {
+
+common::StatusOr<std::unique_ptr<PooledConnection>> ConnectionPool::Connect(
+    const std::string& conninfo) {
+  NAVMARK_ASSIGN_OR_RETURN(auto conn, store::Connection::Open(conninfo));
+  auto pc = std::make_unique<PooledConnection>();
+  pc->conn = std::move(conn);
+  NAVMARK_ASSIGN_OR_RETURN(auto st, store::LandmarkStore::Open(pc->conn));
+  pc->store.emplace(std::move(st));
+  return pc;
+}
+
+common::StatusOr<std::unique_ptr<ConnectionPool>> ConnectionPool::Open(const std::string& conninfo,
+                                                                       int size) {
+  auto pool = std::unique_ptr<ConnectionPool>(new ConnectionPool());
+  pool->conninfo_ = conninfo;
+  for (int i = 0; i < size; ++i) {
+    NAVMARK_ASSIGN_OR_RETURN(auto c, Connect(conninfo));
+    pool->free_.push_back(std::move(c));
+  }
+  return pool;
+}
+
+common::StatusOr<ConnectionPool::Lease> ConnectionPool::Acquire(std::chrono::milliseconds wait) {
+  std::unique_ptr<PooledConnection> c;
+  {
+    std::unique_lock<std::mutex> lock(mu_);
+    if (!cv_.wait_for(lock, wait, [&] { return !free_.empty(); })) {
+      return common::Unavailable("all database connections are busy; retry shortly");
+    }
+    c = std::move(free_.back());
+    free_.pop_back();
+  }
+  if (PQstatus(c->conn.raw()) != CONNECTION_OK) {
+    // The previous call lost it (database restarted): open a fresh one.
+    auto fresh = Connect(conninfo_);
+    if (!fresh.ok()) {
+      Return(std::move(c));
+      return fresh.status();
+    }
+    c = std::move(*fresh);
+  }
+  return Lease(this, std::move(c));
+}
+
+void ConnectionPool::Return(std::unique_ptr<PooledConnection> c) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    free_.push_back(std::move(c));
+  }
+  cv_.notify_one();
+}
+
+}  // namespace navmark::server::service

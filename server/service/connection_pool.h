@@ -1,0 +1,56 @@
+// A fixed pool of PostgreSQL connections, each with its prepared LandmarkStore, shared by the
+// gRPC handler threads. A lost connection is reopened on its next lease.
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "server/store/landmark_store.h"
+
+namespace navmark::server::service {
+
+struct PooledConnection {
+  store::Connection conn;
+  std::optional<store::LandmarkStore> store;
+};
+
+class ConnectionPool {
+ public:
+  static common::StatusOr<std::unique_ptr<ConnectionPool>> Open(const std::string& conninfo,
+                                                                int size);
+
+  // A connection for the duration of a call; returned to the pool on destruction.
+  class Lease {
+   public:
+    Lease(ConnectionPool* pool, std::unique_ptr<PooledConnection> c)
+        : pool_(pool), c_(std::move(c)) {}
+    Lease(Lease&&) = default;
+    ~Lease() {
+      if (c_) pool_->Return(std::move(c_));
+    }
+    store::Connection& conn() { return c_->conn; }
+    store::LandmarkStore& store() { return *c_->store; }
+
+   private:
+    ConnectionPool* pool_;
+    std::unique_ptr<PooledConnection> c_;
+  };
+
+  // UNAVAILABLE if none is free within `wait`.
+  common::StatusOr<Lease> Acquire(std::chrono::milliseconds wait = std::chrono::seconds(10));
+
+ private:
+  static common::StatusOr<std::unique_ptr<PooledConnection>> Connect(const std::string& conninfo);
+  void Return(std::unique_ptr<PooledConnection> c);
+  std::string conninfo_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::vector<std::unique_ptr<PooledConnection>> free_;
+};
+
+}  // namespace navmark::server::service

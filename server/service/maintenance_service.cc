@@ -1,0 +1,50 @@
+#include "server/service/maintenance_service.h"
+
+#include "server/service/grpc_status.h"
+
+namespace navmark::server::service {
+
+common::StatusOr<int64_t> RecomputeNavRank(store::Connection& conn, bool all,
+                                           const common::NavRankThresholds& t) {
+  NAVMARK_RETURN_IF_ERROR(t.Validate());
+  const std::string taus = std::to_string(t.tau_r0) + ", " + std::to_string(t.tau_r1) + ", " +
+                           std::to_string(t.tau_r2) + ", " + std::to_string(t.tau_max);
+  const std::string rank =
+      "navmark_navrank(l.response, k.max_response, s.queried, s.inliers, "
+      "s.outliers, " +
+      taus + ")";
+  store::Transaction tx(conn);
+  NAVMARK_RETURN_IF_ERROR(tx.Begin());
+  std::string sql;
+  if (all) {
+    sql = "UPDATE landmarks u SET navrank = x.rank FROM (SELECT l.id, " + rank +
+          " AS rank FROM landmarks l JOIN descriptor_kinds k ON k.id = l.descriptor_kind "
+          "LEFT JOIN landmark_stats s ON s.landmark_id = l.id) x "
+          "WHERE x.id = u.id AND u.navrank <> x.rank";
+  } else {
+    sql = "UPDATE landmarks l SET navrank = " + rank +
+          " FROM landmark_stats s, descriptor_kinds k WHERE s.dirty AND s.landmark_id = l.id "
+          "AND k.id = l.descriptor_kind AND l.navrank <> " +
+          rank;
+  }
+  NAVMARK_ASSIGN_OR_RETURN(auto up, conn.Query(sql));
+  NAVMARK_RETURN_IF_ERROR(conn.Execute("UPDATE landmark_stats SET dirty = false WHERE dirty"));
+  NAVMARK_RETURN_IF_ERROR(tx.Commit());
+  return up.affected_rows();
+}
+
+grpc::Status MaintenanceServiceImpl::RecomputeNavRank(grpc::ServerContext* ctx,
+                                                      const v1::RecomputeNavRankRequest* req,
+                                                      v1::RecomputeNavRankResponse* resp) {
+  auto who = tokens_.Authorize(*ctx, {}, "RecomputeNavRank");
+  if (!who.ok()) return ToGrpc(who.status());
+  auto lease = pool_.Acquire();
+  if (!lease.ok()) return ToGrpc(lease.status());
+  auto n = service::RecomputeNavRank(
+      lease->conn(), req->scope() == v1::RecomputeNavRankRequest::SCOPE_ALL, config_.thresholds);
+  if (!n.ok()) return ToGrpc(n.status());
+  resp->set_landmarks_updated(static_cast<uint64_t>(*n));
+  return grpc::Status::OK;
+}
+
+}  // namespace navmark::server::service

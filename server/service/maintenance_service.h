@@ -1,0 +1,30 @@
+// navmark.v1.MaintenanceService: NavRank recompute (eq. 80), operators only.
+#pragma once
+
+#include "navmark/v1/maintenance.grpc.pb.h"
+#include "server/service/auth.h"
+#include "server/service/connection_pool.h"
+#include "server/service/service_config.h"
+
+namespace navmark::server::service {
+
+class MaintenanceServiceImpl final : public v1::MaintenanceService::Service {
+ public:
+  MaintenanceServiceImpl(ConnectionPool& pool, const TokenTable& tokens,
+                         const ServiceConfig& config)
+      : pool_(pool), tokens_(tokens), config_(config) {}
+  grpc::Status RecomputeNavRank(grpc::ServerContext* ctx, const v1::RecomputeNavRankRequest* req,
+                                v1::RecomputeNavRankResponse* resp) override;
+
+ private:
+  ConnectionPool& pool_;
+  const TokenTable& tokens_;
+  const ServiceConfig& config_;
+};
+
+// Recomputes NavRank in one transaction; `all` or only landmarks with changed counts. Only
+// rows whose rank changes are written, so tiles nobody observed keep their etag.
+common::StatusOr<int64_t> RecomputeNavRank(store::Connection& conn, bool all,
+                                           const common::NavRankThresholds& t);
+
+}  // namespace navmark::server::service

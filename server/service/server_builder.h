@@ -1,0 +1,49 @@
+// Assembles and starts the NavMark gRPC server: services, health, reflection, limits, TLS.
+#pragma once
+
+#include <grpcpp/server.h>
+
+#include <chrono>
+#include <memory>
+#include <string>
+
+#include "server/service/auth.h"
+#include "server/service/connection_pool.h"
+#include "server/service/maintenance_service.h"
+#include "server/service/observation_service.h"
+#include "server/service/service_config.h"
+#include "server/service/tile_service.h"
+
+namespace navmark::server::service {
+
+struct ServerOptions {
+  std::string listen = "127.0.0.1:50051";  // host:port; port 0 picks a free one
+  std::string db;                          // libpq connection string
+  int pool_size = 8;
+  int max_message_bytes = 64 << 20;
+  std::string tls_cert, tls_key;  // PEM files; both empty = plaintext
+  ServiceConfig config;
+  TokenTable tokens;
+};
+
+class NavmarkServer {
+ public:
+  static common::StatusOr<std::unique_ptr<NavmarkServer>> Start(ServerOptions options);
+  ~NavmarkServer();
+  int port() const { return port_; }
+  // Stops accepting calls, lets in-flight calls finish until `grace` has passed.
+  void Shutdown(std::chrono::milliseconds grace);
+  void Wait() { server_->Wait(); }
+
+ private:
+  NavmarkServer() = default;
+  ServerOptions options_;
+  std::unique_ptr<ConnectionPool> pool_;
+  std::unique_ptr<TileServiceImpl> tiles_;
+  std::unique_ptr<ObservationServiceImpl> observations_;
+  std::unique_ptr<MaintenanceServiceImpl> maintenance_;
+  std::unique_ptr<grpc::Server> server_;
+  int port_ = 0;
+};
+
+}  // namespace navmark::server::service

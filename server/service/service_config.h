@@ -1,0 +1,16 @@
+// What the services may do and how NavRank is computed: server configuration.
+#pragma once
+
+#include <cstdint>
+
+#include "common/navrank.h"
+
+namespace navmark::server::service {
+
+struct ServiceConfig {
+  uint32_t max_k = 50000;                 // landmarks per tile reply
+  int64_t max_batch_landmarks = 1000000;  // landmarks per observation batch
+  common::NavRankThresholds thresholds;   // tau_r0, tau_r1, tau_r2, tau_max of eq. 80
+};
+
+}  // namespace navmark::server::service
