@@ -16,6 +16,7 @@ struct GlobalFlags {
 
 void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action);
 void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action);
+void RegisterCache(CLI::App& app, GlobalFlags& g, Action& action);  // preload, cache
 
 // Prints "error: <message>" to stderr and returns 1.
 int Fail(const std::string& message);

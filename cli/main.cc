@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   app.add_flag("-v,--verbose", g.verbose, "log what happens (structured lines on stderr)");
   RegisterDb(app, g, action);
   RegisterIngest(app, g, action);
+  RegisterCache(app, g, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

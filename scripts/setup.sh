@@ -10,6 +10,7 @@
 #   libgdal-dev gdal-bin libproj-dev proj-data proj-bin   rasters, CRSs, the EGM96 geoid grid
 #   libflann-dev             nearest-neighbour search (wide-area search baseline)
 #   libssl-dev               SHA-256 for migration checksums and source fingerprints
+#   libxxhash-dev            XXH3 checksums of onboard cache entries (a 1.2 MB tile in ~0.05 ms)
 #   libcli11-dev             command-line parsing with --help
 #   nlohmann-json3-dev       JSON for settings records and structured logs
 #   libgtest-dev libgmock-dev libbenchmark-dev   tests and benchmarks
@@ -21,7 +22,7 @@ packages=(
   libpq-dev postgresql-15 postgresql-15-postgis-3 postgresql-client-15
   libopencv-dev libeigen3-dev libceres-dev libgeographiclib-dev
   libgdal-dev gdal-bin libproj-dev proj-data proj-bin libflann-dev
-  libssl-dev libcli11-dev nlohmann-json3-dev
+  libssl-dev libcli11-dev nlohmann-json3-dev libxxhash-dev
   libgtest-dev libgmock-dev libbenchmark-dev dpkg-dev
 )
 missing=()

@@ -50,5 +50,14 @@ add_test(NAME e2e_cli_ingest
                  $<TARGET_FILE:navmark> ${NAVMARK_SAMPLE_DATA_DIR})
 set_tests_properties(e2e_cli_ingest PROPERTIES LABELS e2e TIMEOUT 600)
 
-navmark_test(service_service_test integration/server/service/service_test.cc DB)
+navmark_test(service_service_test integration/server/service/service_test.cc
+             support/service_fixture.cc DB)
 target_link_libraries(service_service_test PRIVATE navmark_service)
+navmark_test(client_tile_client_test integration/client/tile_client_test.cc
+             support/service_fixture.cc DB)
+target_link_libraries(client_tile_client_test PRIVATE navmark_service)
+navmark_test(client_tile_cache_test unit/client/tile_cache_test.cc)
+navmark_test(e2e_server_kill_test e2e/server_kill_test.cc DB)
+target_link_libraries(e2e_server_kill_test PRIVATE navmark_grpc)
+target_compile_definitions(e2e_server_kill_test PRIVATE NAVMARK_SERVER_BINARY="$<TARGET_FILE:navmark-server>")
+add_dependencies(e2e_server_kill_test navmark-server)

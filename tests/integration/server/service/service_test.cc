@@ -16,56 +16,26 @@
 #include "server/ingest/ingest.h"
 #include "server/service/server_builder.h"
 #include "server/store/landmark_store.h"
-#include "support/postgis_env.h"
-#include "support/raster_fixtures.h"
+#include "support/service_fixture.h"
 
 namespace navmark::server::service {
 namespace {
 using testing::ScratchDatabase;
 
-constexpr const char* kPlanner = "planner-token-0001";
-constexpr const char* kAircraft = "aircraft-token-001";
-constexpr const char* kOperator = "operator-token-001";
+using testing::kAircraftToken;
+using testing::kOperatorToken;
+using testing::kPlannerToken;
+constexpr const char* kPlanner = kPlannerToken;
+constexpr const char* kAircraft = kAircraftToken;
+constexpr const char* kOperator = kOperatorToken;
 
-class ServiceTest : public ::testing::Test {
+class ServiceTest : public testing::ServiceFixture {
  protected:
   void SetUp() override {
-    testing::GeoTiffSpec s;
-    s.geotransform = {600000, 2, 0, 5250000, 0, -2};
-    const std::string image = dir_.Path("ortho.tif");
-    ASSERT_TRUE(testing::WriteGeoTiff(image, testing::MakeTexture(1200, 900, 5), s));
-    ingest::IngestOptions o;
-    o.raster = image;
-    o.terrain_height_m = 400;
-    auto rep = ingest::Ingest(db_.conn(), o);
-    ASSERT_TRUE(rep.ok()) << rep.status().ToString();
-    auto busiest = db_.conn().Query(
-        "SELECT base_tile FROM landmarks GROUP BY 1 ORDER BY count(*) DESC, 1 LIMIT 1");
-    ASSERT_TRUE(busiest.ok());
-    tile_ = *common::UnpackTileId(static_cast<uint64_t>(busiest->Int(0, 0)));
-
-    ServerOptions so;
-    so.listen = "127.0.0.1:0";
-    so.db = db_.conninfo();
-    so.pool_size = 2;
-    so.tokens.Add(kPlanner, Role::kPlanner, "planner");
-    so.tokens.Add(kAircraft, Role::kAircraft, "aircraft-7");
-    so.tokens.Add(kOperator, Role::kOperator, "operator");
-    auto srv = NavmarkServer::Start(std::move(so));
-    ASSERT_TRUE(srv.ok()) << srv.status().ToString();
-    server_ = std::move(*srv);
-    channel_ = grpc::CreateChannel("127.0.0.1:" + std::to_string(server_->port()),
-                                   grpc::InsecureChannelCredentials());
+    ServiceFixture::SetUp();
     tiles_ = v1::TileService::NewStub(channel_);
     obs_ = v1::ObservationService::NewStub(channel_);
     maint_ = v1::MaintenanceService::NewStub(channel_);
-  }
-
-  std::unique_ptr<grpc::ClientContext> Ctx(const char* token) {
-    auto c = std::make_unique<grpc::ClientContext>();
-    if (token) c->AddMetadata("authorization", std::string("Bearer ") + token);
-    c->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
-    return c;
   }
 
   v1::GetTileRequest TileRequest(uint32_t k) const {
@@ -73,8 +43,7 @@ class ServiceTest : public ::testing::Test {
     r.mutable_tile()->set_z(tile_.z);
     r.mutable_tile()->set_x(tile_.x);
     r.mutable_tile()->set_y(tile_.y);
-    r.mutable_query()->set_kind(v1::DESCRIPTOR_KIND_BRISK);
-    r.mutable_query()->set_k(k);
+    *r.mutable_query() = Query(k);
     return r;
   }
 
@@ -83,11 +52,6 @@ class ServiceTest : public ::testing::Test {
     return tiles_->GetTile(Ctx(token).get(), req, resp);
   }
 
-  testing::TempDir dir_;
-  ScratchDatabase db_;
-  common::TileId tile_;
-  std::unique_ptr<NavmarkServer> server_;
-  std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::TileService::Stub> tiles_;
   std::unique_ptr<v1::ObservationService::Stub> obs_;
   std::unique_ptr<v1::MaintenanceService::Stub> maint_;

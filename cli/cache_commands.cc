@@ -1,0 +1,188 @@
+// navmark preload ... and navmark cache list | verify | clear
+#include <grpcpp/create_channel.h>
+#include <grpcpp/security/credentials.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "cli/commands.h"
+#include "client/preload.h"
+#include "common/descriptor_kind.h"
+#include "common/progress.h"
+
+namespace navmark::cli {
+namespace {
+
+struct CacheFlags {
+  std::string dir = "navmark-cache";
+  double budget_mb = 4096;
+};
+
+common::StatusOr<std::unique_ptr<client::TileCache>> OpenCache(const CacheFlags& f) {
+  return client::TileCache::Open(f.dir, static_cast<int64_t>(f.budget_mb * 1e6));
+}
+
+common::StatusOr<std::vector<double>> Numbers(const std::string& text, size_t count,
+                                              const char* what) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  for (std::string item; std::getline(ss, item, ',');) {
+    try {
+      v.push_back(std::stod(item));
+    } catch (...) {
+      return common::InvalidArgument(std::string(what) + ": '" + item + "' is not a number");
+    }
+  }
+  if (count && v.size() != count) {
+    return common::InvalidArgument(std::string(what) + " needs " + std::to_string(count) +
+                                   " comma-separated numbers");
+  }
+  return v;
+}
+
+}  // namespace
+
+void RegisterCache(CLI::App& app, GlobalFlags&, Action& action) {
+  static CacheFlags cf;
+  static std::string server = "127.0.0.1:50051", token_file, bbox, corridor, kind = "brisk", tls_ca;
+  static double width_m = 2000, min_scale = 0, max_scale = 0;
+  static int zoom = 15, k = 10000, min_navrank = 0;
+  CLI::App* pre = app.add_subcommand(
+      "preload", "fetch the tiles of a region or corridor into the onboard cache");
+  pre->footer(
+      "Tiles already cached are revalidated with their etag (a not-modified reply carries no\n"
+      "landmarks), so a preload cut short by a broken link resumes where it stopped.\n\n"
+      "Examples:\n"
+      "  navmark preload --token-file aircraft.token --bbox -97.70,47.37,-97.64,47.40\n"
+      "  navmark preload --token-file aircraft.token --corridor \"-97.7 47.38, -97.5 47.40\" "
+      "--width 2000");
+  pre->add_option("--server", server, "navmark-server address")->capture_default_str();
+  pre->add_option("--token-file", token_file, "file holding the bearer token")->required();
+  pre->add_option("--tls-ca", tls_ca, "PEM of the CA that signed the server's certificate (TLS)");
+  auto* b = pre->add_option("--bbox", bbox, "west,south,east,north in degrees");
+  auto* c =
+      pre->add_option("--corridor", corridor, "polyline \"lon lat, lon lat, ...\" in degrees");
+  b->excludes(c);
+  pre->add_option("--width", width_m, "corridor width (m)")->capture_default_str();
+  pre->add_option("--zoom", zoom, "tile zoom")->capture_default_str();
+  pre->add_option("--kind", kind, "descriptor kind")->capture_default_str();
+  pre->add_option("-k", k, "landmarks per tile")->capture_default_str();
+  pre->add_option("--min-scale", min_scale, "absolute-scale window, metres");
+  pre->add_option("--max-scale", max_scale, "absolute-scale window, metres (0: none)");
+  pre->add_option("--min-navrank", min_navrank, "NavRank floor");
+  pre->add_option("--cache", cf.dir, "cache folder")->capture_default_str();
+  pre->add_option("--budget-mb", cf.budget_mb, "cache size budget (MB)")->capture_default_str();
+  pre->callback([&] {
+    action = [&] {
+      if (bbox.empty() == corridor.empty()) return Fail("give --bbox or --corridor");
+      std::ifstream tf(token_file);
+      std::string token;
+      if (!(tf >> token)) return Fail("cannot read a token from '" + token_file + "'");
+      auto kd = common::ParseDescriptorKind(kind);
+      if (!kd.ok()) return Fail(kd.status().message());
+      common::StatusOr<std::vector<common::TileId>> tiles = common::InvalidArgument("no region");
+      if (!bbox.empty()) {
+        auto v = Numbers(bbox, 4, "--bbox");
+        if (!v.ok()) return Fail(v.status().message());
+        tiles = client::TilesInBox({(*v)[0], (*v)[1], (*v)[2], (*v)[3]}, zoom);
+      } else {
+        std::vector<client::LonLat> line;
+        std::stringstream ss(corridor);
+        for (std::string pt; std::getline(ss, pt, ',');) {
+          std::stringstream ps(pt);
+          double lon, lat;
+          if (!(ps >> lon >> lat)) return Fail("--corridor point '" + pt + "' is not \"lon lat\"");
+          line.emplace_back(lon, lat);
+        }
+        tiles = client::TilesAlongCorridor(line, width_m, zoom);
+      }
+      if (!tiles.ok()) return Fail(tiles.status().message());
+      auto cache = OpenCache(cf);
+      if (!cache.ok()) return Fail(cache.status().message());
+      std::shared_ptr<grpc::ChannelCredentials> creds = grpc::InsecureChannelCredentials();
+      if (!tls_ca.empty()) {
+        std::ifstream in(tls_ca);
+        std::stringstream pem;
+        pem << in.rdbuf();
+        grpc::SslCredentialsOptions o;
+        o.pem_root_certs = pem.str();
+        creds = grpc::SslCredentials(o);
+      }
+      grpc::ChannelArguments args;
+      args.SetMaxReceiveMessageSize(256 << 20);
+      client::TileClient tc(grpc::CreateCustomChannel(server, creds, args), token, cache->get());
+      v1::TileQuery q;
+      q.set_kind(static_cast<v1::DescriptorKind>(*kd));
+      q.set_k(static_cast<uint32_t>(k));
+      q.set_min_scale_m(static_cast<float>(min_scale));
+      q.set_max_scale_m(static_cast<float>(max_scale));
+      q.set_min_navrank(static_cast<uint32_t>(min_navrank));
+      common::ProgressBar bar("preload", static_cast<int64_t>(tiles->size()));
+      auto rep = client::Preload(tc, *tiles, q, [&](int64_t done, int64_t) { bar.Update(done); });
+      bar.Finish();
+      std::printf("preloaded %lld tiles at zoom %d into %s in %.1f s\n",
+                  static_cast<long long>(rep.tiles), zoom, cf.dir.c_str(), rep.seconds);
+      std::printf(
+          "  fetched %lld, unchanged %lld, from cache (server unreachable) %lld, failed %lld\n",
+          static_cast<long long>(rep.fetched), static_cast<long long>(rep.not_modified),
+          static_cast<long long>(rep.from_cache), static_cast<long long>(rep.failed));
+      std::printf("  %lld landmarks, %.1f MB on the wire, cache now %.1f MB of %.0f MB\n",
+                  static_cast<long long>(rep.landmarks), rep.wire_bytes / 1e6,
+                  (*cache)->bytes() / 1e6, cf.budget_mb);
+      for (const auto& e : rep.errors) std::printf("  error: %s\n", e.c_str());
+      return rep.failed ? 1 : 0;
+    };
+  });
+
+  CLI::App* cache = app.add_subcommand("cache", "the onboard tile cache: list, verify, clear");
+  cache->require_subcommand(1);
+  cache->add_option("--cache", cf.dir, "cache folder")->capture_default_str();
+  cache->add_option("--budget-mb", cf.budget_mb, "cache size budget (MB)")->capture_default_str();
+  cache->add_subcommand("list", "one line per cached tile: tile, landmarks, size, etag, age")
+      ->callback([&] {
+        action = [&] {
+          auto c = OpenCache(cf);
+          if (!c.ok()) return Fail(c.status().message());
+          const int64_t now = std::chrono::duration_cast<std::chrono::seconds>(
+                                  std::chrono::system_clock::now().time_since_epoch())
+                                  .count();
+          auto entries = (*c)->List();
+          for (const auto& e : entries) {
+            std::printf("%-18s query %s  %7lld landmarks  %8.1f kB  etag %s  age %lld s\n",
+                        common::ToString(e.tile).c_str(), e.query_key.c_str(),
+                        static_cast<long long>(e.landmarks), e.bytes / 1e3, e.etag.c_str(),
+                        static_cast<long long>(now - e.fetched_unix));
+          }
+          std::printf("%zu tiles, %.1f MB of %.0f MB\n", entries.size(), (*c)->bytes() / 1e6,
+                      cf.budget_mb);
+          return 0;
+        };
+      });
+  cache->add_subcommand("verify", "read every entry, check its checksum, drop corrupt ones")
+      ->callback([&] {
+        action = [&] {
+          auto c = OpenCache(cf);
+          if (!c.ok()) return Fail(c.status().message());
+          auto r = (*c)->Verify();
+          std::printf("%lld entries sound (%.1f MB), %lld corrupt dropped\n",
+                      static_cast<long long>(r.entries), r.bytes / 1e6,
+                      static_cast<long long>(r.corrupt_dropped));
+          return r.corrupt_dropped ? 1 : 0;
+        };
+      });
+  cache->add_subcommand("clear", "remove every cached tile")->callback([&] {
+    action = [&] {
+      auto c = OpenCache(cf);
+      if (!c.ok()) return Fail(c.status().message());
+      const auto n = (*c)->List().size();
+      auto s = (*c)->Clear();
+      if (!s.ok()) return Fail(s.message());
+      std::printf("removed %zu tiles from %s\n", n, cf.dir.c_str());
+      return 0;
+    };
+  });
+}
+
+}  // namespace navmark::cli

@@ -1,0 +1,60 @@
+#include "support/service_fixture.h"
+
+#include <grpcpp/create_channel.h>
+
+#include "server/ingest/ingest.h"
+
+namespace navmark::testing {
+
+void ServiceFixture::SetUp() {
+  GeoTiffSpec s;
+  s.geotransform = {600000, 2, 0, 5250000, 0, -2};
+  const std::string image = dir_.Path("ortho.tif");
+  ASSERT_TRUE(WriteGeoTiff(image, MakeTexture(1200, 900, 5), s));
+  server::ingest::IngestOptions o;
+  o.raster = image;
+  o.terrain_height_m = 400;
+  auto rep = server::ingest::Ingest(db_.conn(), o);
+  ASSERT_TRUE(rep.ok()) << rep.status().ToString();
+  auto busiest = db_.conn().Query(
+      "SELECT base_tile FROM landmarks GROUP BY 1 ORDER BY count(*) DESC, 1 LIMIT 1");
+  ASSERT_TRUE(busiest.ok());
+  tile_ = *common::UnpackTileId(static_cast<uint64_t>(busiest->Int(0, 0)));
+  StartServer();
+}
+
+void ServiceFixture::StartServer() {
+  using server::service::Role;
+  server::service::ServerOptions so;
+  so.listen = "127.0.0.1:0";
+  so.db = db_.conninfo();
+  so.pool_size = 2;
+  so.tokens.Add(kPlannerToken, Role::kPlanner, "planner");
+  so.tokens.Add(kAircraftToken, Role::kAircraft, "aircraft-7");
+  so.tokens.Add(kOperatorToken, Role::kOperator, "operator");
+  auto srv = server::service::NavmarkServer::Start(std::move(so));
+  ASSERT_TRUE(srv.ok()) << srv.status().ToString();
+  server_ = std::move(*srv);
+  channel_ = NewChannel();
+}
+
+std::shared_ptr<grpc::Channel> ServiceFixture::NewChannel() const {
+  return grpc::CreateChannel("127.0.0.1:" + std::to_string(server_->port()),
+                             grpc::InsecureChannelCredentials());
+}
+
+std::unique_ptr<grpc::ClientContext> ServiceFixture::Ctx(const char* token) const {
+  auto c = std::make_unique<grpc::ClientContext>();
+  if (token) c->AddMetadata("authorization", std::string("Bearer ") + token);
+  c->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+  return c;
+}
+
+v1::TileQuery ServiceFixture::Query(uint32_t k) const {
+  v1::TileQuery q;
+  q.set_kind(v1::DESCRIPTOR_KIND_BRISK);
+  q.set_k(k);
+  return q;
+}
+
+}  // namespace navmark::testing
