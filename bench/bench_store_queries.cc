@@ -41,40 +41,15 @@ int main(int argc, char** argv) {
   const std::string db = pg.FreshDatabase("bench_store");
   auto conn = server::store::Connection::Open(db);
   bench::Check(conn.status(), "connect");
-  bench::InsertSyntheticSource(*conn, 1);
   const common::TileId origin = *common::TileForLonLat(-99.4, 47.2, 15);
-  std::mt19937_64 rng(1);
-  std::vector<uint8_t> desc(64);
+  std::mt19937_64 rng(2);
   server::store::WriterOptions wopt;
   if (incremental) wopt.rebuild_indexes_from = INT64_MAX;
   const auto t_write = Clock::now();
-  bench::Check(conn->Execute("BEGIN"), "begin");
-  auto writer =
-      server::store::LandmarkWriter::Begin(*conn, 1, common::DescriptorKind::kBrisk, wopt);
-  bench::Check(writer.status(), "writer");
-  std::uniform_real_distribution<double> u(0, 1);
-  for (int64_t i = 0; i < total; ++i) {
-    const common::TileId t{15, origin.x + static_cast<uint32_t>(i % side),
-                           origin.y + static_cast<uint32_t>((i / side) % side)};
-    const auto b = common::TileBounds(t);
-    for (auto& c : desc) c = static_cast<uint8_t>(rng());
-    server::store::StagedLandmark l{b.min_lon + u(rng) * (b.max_lon - b.min_lon),
-                                    b.min_lat + u(rng) * (b.max_lat - b.min_lat),
-                                    500 + 50 * u(rng),
-                                    1.0f,
-                                    5.0f,
-                                    static_cast<int64_t>(common::PackTileId(t)),
-                                    static_cast<float>(2 + 60 * u(rng)),
-                                    static_cast<float>(359.9 * u(rng)),
-                                    static_cast<float>(200 * u(rng)),
-                                    desc.data()};
-    writer->Add(l);
-    if (i % 4096 == 0) bench::Check(writer->MaybeFlush(), "copy");
-  }
-  auto wrep = writer->Finish();
-  bench::Check(wrep.status(), "finish");
-  bench::Check(conn->Execute("COMMIT"), "commit");
+  const auto wrep =
+      bench::WriteSyntheticLandmarks(*conn, origin, side, side, total / (side * side), wopt);
   const double write_s = Ms(t_write) / 1000;
+  total = wrep.landmarks;
   bench::Check(conn->Execute("VACUUM ANALYZE landmarks"), "analyze");
 
   auto store = server::store::LandmarkStore::Open(*conn);
@@ -171,7 +146,7 @@ int main(int argc, char** argv) {
   std::printf(
       "  bulk write (LandmarkWriter, COPY binary + sorted insert): %.0f landmarks/s "
       "(%.1f s, of which COPY %.1f s)\n",
-      total / write_s, write_s, wrep->copy_seconds);
+      total / write_s, write_s, wrep.copy_seconds);
   std::printf("  store size: %.1f MB total, %.0f bytes per landmark (heap %.0f)\n",
               size->Double(0, 0) / 1e6, size->Double(0, 0) / total, size->Double(0, 1) / total);
   std::printf(

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <random>
 
 #include "server/store/migrations.h"
 
@@ -16,6 +17,17 @@ void Check(const common::Status& s, const std::string& what) {
   if (s.ok()) return;
   std::fprintf(stderr, "bench: %s: %s\n", what.c_str(), s.ToString().c_str());
   std::exit(1);
+}
+
+TempFolder::TempFolder() {
+  char tmpl[] = "/tmp/navmark-bench-data-XXXXXX";
+  if (!mkdtemp(tmpl)) std::exit(1);
+  path_ = tmpl;
+}
+
+TempFolder::~TempFolder() {
+  std::error_code ec;
+  fs::remove_all(path_, ec);
 }
 
 ThrowawayPostgis::ThrowawayPostgis() {
@@ -59,6 +71,37 @@ void InsertSyntheticSource(server::store::Connection& conn, int id) {
                      ", 'synthetic', 'a', 'b', '{}', 1, "
                      "'none', '', 1, 1, 1, ST_GeomFromText('POLYGON((0 0,1 0,1 1,0 0))', 4326))"),
         "inserting a synthetic source");
+}
+
+server::store::WriteReport WriteSyntheticLandmarks(server::store::Connection& conn,
+                                                   const common::TileId& origin, int nx, int ny,
+                                                   int64_t per_tile,
+                                                   const server::store::WriterOptions& options) {
+  InsertSyntheticSource(conn, 1);
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<uint8_t> desc(64);
+  Check(conn.Execute("BEGIN"), "begin");
+  auto writer =
+      server::store::LandmarkWriter::Begin(conn, 1, common::DescriptorKind::kBrisk, options);
+  Check(writer.status(), "writer");
+  const int64_t total = per_tile * nx * ny;
+  for (int64_t i = 0; i < total; ++i) {
+    const common::TileId t{15, origin.x + static_cast<uint32_t>(i % nx),
+                           origin.y + static_cast<uint32_t>((i / nx) % ny)};
+    const auto b = common::TileBounds(t);
+    for (auto& c : desc) c = static_cast<uint8_t>(rng());
+    writer->Add({b.min_lon + u(rng) * (b.max_lon - b.min_lon),
+                 b.min_lat + u(rng) * (b.max_lat - b.min_lat), 500 + 50 * u(rng), 1.0f, 5.0f,
+                 static_cast<int64_t>(common::PackTileId(t)), static_cast<float>(2 + 60 * u(rng)),
+                 static_cast<float>(359.9 * u(rng)), static_cast<float>(200 * u(rng)),
+                 desc.data()});
+    if (i % 4096 == 0) Check(writer->MaybeFlush(), "copy");
+  }
+  auto rep = writer->Finish();
+  Check(rep.status(), "finish");
+  Check(conn.Execute("COMMIT"), "commit");
+  return *rep;
 }
 
 double Percentile(std::vector<double> v, double p) {

@@ -5,7 +5,9 @@
 #include <string>
 #include <vector>
 
+#include "common/tiles.h"
 #include "server/embedded/cluster.h"
+#include "server/store/landmark_writer.h"
 
 namespace navmark::bench {
 
@@ -22,8 +24,26 @@ class ThrowawayPostgis {
   std::unique_ptr<server::embedded::Cluster> cluster_;
 };
 
+// A temporary folder, removed on destruction.
+class TempFolder {
+ public:
+  TempFolder();
+  ~TempFolder();
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
 // Inserts a placeholder reference source with id `id`, for landmarks written without ingest.
 void InsertSyntheticSource(server::store::Connection& conn, int id);
+
+// Writes nx x ny base tiles (zoom 15, from `origin` east- and southwards) of `per_tile` random
+// BRISK landmarks each through LandmarkWriter, in one transaction, as source 1 (created here).
+// Returns the write report.
+server::store::WriteReport WriteSyntheticLandmarks(
+    server::store::Connection& conn, const common::TileId& origin, int nx, int ny, int64_t per_tile,
+    const server::store::WriterOptions& options = {});
 
 double Percentile(std::vector<double> v, double p);  // p in [0, 100]
 double Median(std::vector<double> v);

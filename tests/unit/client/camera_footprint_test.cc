@@ -12,7 +12,12 @@ TEST(NadirGsd, IsHeightOverFocalLength) {
   auto g = NadirGsd(k, 1000);
   ASSERT_TRUE(g.ok());
   EXPECT_NEAR(*g, 0.5, 1e-6);
-  EXPECT_NEAR(PixelIfov(k), std::atan(1.0 / 2000), 1e-15);
+  EXPECT_NEAR(PixelAngle(k), std::atan(1.0 / 2000), 1e-15);
+  // Eq. 55: IFOV = GSD x (M, N).
+  auto f = NadirFootprint(k, 1000);
+  ASSERT_TRUE(f.ok());
+  EXPECT_NEAR(f->width_m, 512, 1e-6);
+  EXPECT_NEAR(f->height_m, 512, 1e-6);
 }
 
 TEST(NadirGsd, RejectsBadInput) {
