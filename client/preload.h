@@ -1,5 +1,5 @@
-// Which tiles a mission needs, and fetching them ahead of the flight: a bounding box, or a
-// flight corridor (a polyline and a width), at one zoom.
+// Fetching the tiles a mission needs ahead of the flight (the tiles themselves come from
+// common/region.h).
 #pragma once
 
 #include <functional>
@@ -7,18 +7,13 @@
 #include <vector>
 
 #include "client/tile_client.h"
+#include "common/region.h"
 
 namespace navmark::client {
 
-using LonLat = std::pair<double, double>;  // degrees
-
-// Tiles at zoom z intersecting a box (west, south, east, north in degrees).
-common::StatusOr<std::vector<common::TileId>> TilesInBox(const common::LonLatBox& box, int z);
-
-// Tiles at zoom z within `width_m / 2` of a polyline: every tile whose area comes that close
-// to some segment (conservative by half a tile diagonal, never missing one).
-common::StatusOr<std::vector<common::TileId>> TilesAlongCorridor(const std::vector<LonLat>& line,
-                                                                 double width_m, int z);
+using common::LonLat;
+using common::TilesAlongCorridor;
+using common::TilesInBox;
 
 struct PreloadReport {
   int64_t tiles = 0, fetched = 0, not_modified = 0, from_cache = 0, failed = 0;

@@ -15,6 +15,7 @@
 #   nlohmann-json3-dev       JSON for settings records and structured logs
 #   libgtest-dev libgmock-dev libbenchmark-dev   tests and benchmarks
 #   dpkg-dev                 apt-get download / dpkg -x for the sample data (scripts/fetch-sample-data.sh)
+#   openssl                  the TLS test makes its own certificates
 set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config git clang-format
@@ -23,7 +24,7 @@ packages=(
   libopencv-dev libeigen3-dev libceres-dev libgeographiclib-dev
   libgdal-dev gdal-bin libproj-dev proj-data proj-bin libflann-dev
   libssl-dev libcli11-dev nlohmann-json3-dev libxxhash-dev
-  libgtest-dev libgmock-dev libbenchmark-dev dpkg-dev
+  libgtest-dev libgmock-dev libbenchmark-dev dpkg-dev openssl
 )
 missing=()
 for p in "${packages[@]}"; do

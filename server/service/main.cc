@@ -29,6 +29,8 @@ int main(int argc, char** argv) {
   app.add_option("--max-k", o.config.max_k, "most landmarks per tile reply")->capture_default_str();
   app.add_option("--max-batch", o.config.max_batch_landmarks, "most landmarks per upload batch")
       ->capture_default_str();
+  app.add_option("--max-region-tiles", o.config.max_region_tiles, "most tiles per region stream")
+      ->capture_default_str();
   app.add_option("--max-message-bytes", o.max_message_bytes, "gRPC message size limit")
       ->capture_default_str();
   app.add_option("--tls-cert", o.tls_cert, "PEM certificate chain (with --tls-key: TLS)");

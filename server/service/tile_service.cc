@@ -2,7 +2,9 @@
 
 #include <cmath>
 #include <limits>
+#include <map>
 
+#include "common/region.h"
 #include "common/tiles.h"
 #include "server/service/grpc_status.h"
 #include "server/store/checksum.h"
@@ -94,6 +96,142 @@ common::Status TileServiceImpl::Fetch(const v1::GetTileRequest& req, v1::GetTile
   c->set_descriptor_bytes(static_cast<uint32_t>(set.descriptor_bytes));
   c->set_descriptors(std::string(set.descriptors.begin(), set.descriptors.end()));
   return common::OkStatus();
+}
+
+common::StatusOr<std::vector<common::TileId>> TileServiceImpl::PlanRegion(
+    const v1::StreamRegionRequest& req) {
+  const int z = static_cast<int>(req.zoom());
+  if (z < 1 || z > common::kMaxTileZoom) {
+    return common::InvalidArgument("zoom must be 1-30 (the store's base zoom is the usual choice)");
+  }
+  switch (req.region_case()) {
+    case v1::StreamRegionRequest::kBbox: {
+      const auto& b = req.bbox();
+      for (double v : {b.west(), b.south(), b.east(), b.north()}) {
+        if (!std::isfinite(v))
+          return common::InvalidArgument("bbox coordinates must be finite numbers");
+      }
+      return common::TilesInBox({b.west(), b.south(), b.east(), b.north()}, z);
+    }
+    case v1::StreamRegionRequest::kCorridor: {
+      std::vector<common::LonLat> line;
+      for (const auto& p : req.corridor().line()) line.emplace_back(p.lon(), p.lat());
+      return common::TilesAlongCorridor(line, req.corridor().width_m(), z);
+    }
+    case v1::StreamRegionRequest::kPolygon: {
+      const auto& ring = req.polygon().ring();
+      if (ring.size() < 3) return common::InvalidArgument("a polygon needs at least 3 points");
+      common::LonLatBox box{180, 90, -180, -90};
+      std::string wkt = "POLYGON((";
+      for (int i = 0; i <= ring.size(); ++i) {
+        const auto& p = ring[i % ring.size()];
+        if (!std::isfinite(p.lon()) || !std::isfinite(p.lat())) {
+          return common::InvalidArgument("polygon coordinates must be finite numbers");
+        }
+        if (i == ring.size() && p.lon() == ring[ring.size() - 1].lon() &&
+            p.lat() == ring[ring.size() - 1].lat()) {
+          break;
+        }
+        box.min_lon = std::min(box.min_lon, p.lon()), box.max_lon = std::max(box.max_lon, p.lon());
+        box.min_lat = std::min(box.min_lat, p.lat()), box.max_lat = std::max(box.max_lat, p.lat());
+        wkt += (i ? "," : "") + std::to_string(p.lon()) + " " + std::to_string(p.lat());
+      }
+      wkt += "))";
+      NAVMARK_ASSIGN_OR_RETURN(auto candidates, common::TilesInBox(box, z));
+      if (candidates.size() > config_.max_region_tiles * 4ull) {
+        return common::Status(common::StatusCode::kResourceExhausted, "the polygon is too large");
+      }
+      // PostGIS decides which candidate tiles the polygon touches.
+      std::string w = "{", s = "{", e = "{", n = "{";
+      for (size_t i = 0; i < candidates.size(); ++i) {
+        const auto tb = common::TileBounds(candidates[i]);
+        const char* sep = i ? "," : "";
+        w += sep + std::to_string(tb.min_lon), s += sep + std::to_string(tb.min_lat);
+        e += sep + std::to_string(tb.max_lon), n += sep + std::to_string(tb.max_lat);
+      }
+      NAVMARK_ASSIGN_OR_RETURN(auto lease, pool_.Acquire());
+      NAVMARK_ASSIGN_OR_RETURN(
+          auto valid, lease.conn().Query("SELECT ST_IsValid(ST_GeomFromText($1, 4326))", {wkt}));
+      if (valid.Text(0, 0) != "t") {
+        return common::InvalidArgument(
+            "the polygon is not valid: give a simple ring without "
+            "self-intersections");
+      }
+      NAVMARK_ASSIGN_OR_RETURN(
+          auto hit,
+          lease.conn().Query(
+              "SELECT i FROM unnest($1::float8[], $2::float8[], $3::float8[], $4::float8[]) "
+              "WITH ORDINALITY AS u(w, s, e, n, i) WHERE ST_Intersects("
+              "ST_MakeEnvelope(w, s, e, n, 4326), ST_GeomFromText($5, 4326)) ORDER BY i",
+              {w + "}", s + "}", e + "}", n + "}", wkt}));
+      std::vector<common::TileId> out;
+      for (int i = 0; i < hit.rows(); ++i) out.push_back(candidates[hit.Int(i, 0) - 1]);
+      return out;
+    }
+    default:
+      return common::InvalidArgument("give a region: bbox, corridor or polygon");
+  }
+}
+
+grpc::Status TileServiceImpl::StreamRegion(grpc::ServerContext* ctx,
+                                           const v1::StreamRegionRequest* req,
+                                           grpc::ServerWriter<v1::RegionTile>* writer) {
+  auto who = tokens_.Authorize(*ctx, {Role::kPlanner, Role::kAircraft}, "StreamRegion");
+  if (!who.ok()) return ToGrpc(who.status());
+  auto tiles = PlanRegion(*req);
+  if (!tiles.ok()) return ToGrpc(tiles.status());
+  if (tiles->size() > config_.max_region_tiles) {
+    return ToGrpc(common::Status(
+        common::StatusCode::kResourceExhausted,
+        "the region has " + std::to_string(tiles->size()) + " tiles at zoom " +
+            std::to_string(req->zoom()) + "; this server streams at most " +
+            std::to_string(config_.max_region_tiles) + ": split the region or use a coarser zoom"));
+  }
+  // The token names the region and query (not the held tiles) and the next index.
+  v1::StreamRegionRequest identity = *req;
+  identity.clear_held();
+  identity.clear_resume_token();
+  const std::string fp = store::Sha256Hex(identity.SerializeAsString()).substr(0, 16);
+  size_t start = 0;
+  if (!req->resume_token().empty()) {
+    const std::string& t = req->resume_token();
+    const std::string prefix = "r1." + fp + ".";
+    if (t.rfind(prefix, 0) != 0) {
+      return ToGrpc(common::InvalidArgument(
+          "the resume token belongs to another region or query: resend the request that "
+          "produced it, or start again without a token"));
+    }
+    try {
+      start = std::stoul(t.substr(prefix.size()));
+    } catch (...) {
+      return ToGrpc(common::InvalidArgument("the resume token is damaged"));
+    }
+    if (start > tiles->size())
+      return ToGrpc(common::InvalidArgument("the resume token is past the end"));
+  }
+  std::map<std::string, std::string> held;
+  for (const auto& h : req->held()) {
+    held[std::to_string(h.tile().z()) + "/" + std::to_string(h.tile().x()) + "/" +
+         std::to_string(h.tile().y())] = h.etag();
+  }
+  for (size_t i = start; i < tiles->size(); ++i) {
+    if (ctx->IsCancelled())
+      return grpc::Status(grpc::StatusCode::CANCELLED, "the client went away");
+    const auto& t = (*tiles)[i];
+    v1::GetTileRequest one;
+    one.mutable_tile()->set_z(t.z), one.mutable_tile()->set_x(t.x), one.mutable_tile()->set_y(t.y);
+    *one.mutable_query() = req->query();
+    if (auto it = held.find(common::ToString(t)); it != held.end())
+      one.set_if_none_match(it->second);
+    v1::RegionTile out;
+    const auto s = Fetch(one, out.mutable_tile());
+    if (!s.ok()) return ToGrpc(s);
+    out.set_index(static_cast<uint32_t>(i));
+    out.set_total(static_cast<uint32_t>(tiles->size()));
+    out.set_resume_token("r1." + fp + "." + std::to_string(i + 1));
+    if (!writer->Write(out)) return grpc::Status(grpc::StatusCode::CANCELLED, "the stream was cut");
+  }
+  return grpc::Status::OK;
 }
 
 }  // namespace navmark::server::service

@@ -29,13 +29,15 @@ void ServiceFixture::StartServer() {
   so.listen = "127.0.0.1:0";
   so.db = db_.conninfo();
   so.pool_size = 2;
+  so.tls_cert = tls_cert_;
+  so.tls_key = tls_key_;
   so.tokens.Add(kPlannerToken, Role::kPlanner, "planner");
   so.tokens.Add(kAircraftToken, Role::kAircraft, "aircraft-7");
   so.tokens.Add(kOperatorToken, Role::kOperator, "operator");
   auto srv = server::service::NavmarkServer::Start(std::move(so));
   ASSERT_TRUE(srv.ok()) << srv.status().ToString();
   server_ = std::move(*srv);
-  channel_ = NewChannel();
+  if (tls_cert_.empty()) channel_ = NewChannel();
 }
 
 std::shared_ptr<grpc::Channel> ServiceFixture::NewChannel() const {

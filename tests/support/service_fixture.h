@@ -31,6 +31,7 @@ class ServiceFixture : public ::testing::Test {
   // A query of the busiest tile's BRISK landmarks.
   v1::TileQuery Query(uint32_t k) const;
 
+  std::string tls_cert_, tls_key_;  // set before StartServer() for a TLS server
   TempDir dir_;
   ScratchDatabase db_;
   common::TileId tile_;  // the base tile holding the most landmarks

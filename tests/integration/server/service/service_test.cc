@@ -6,10 +6,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <future>
 #include <set>
+#include <sstream>
 
 #include "common/navrank.h"
+#include "common/region.h"
 #include "navmark/v1/maintenance.grpc.pb.h"
 #include "navmark/v1/observations.grpc.pb.h"
 #include "navmark/v1/tiles.grpc.pb.h"
@@ -230,6 +233,161 @@ TEST_F(ServiceTest, EveryErrorSaysWhatIsWrong) {
   // None of the refused calls changed anything.
   EXPECT_EQ(db_.Scalar("SELECT count(*) FROM landmark_stats"), "0");
   EXPECT_EQ(db_.Scalar("SELECT count(*) FROM upload_batches"), "0");
+}
+
+std::vector<v1::RegionTile> ReadStream(grpc::ClientReader<v1::RegionTile>* r, int limit = 1 << 30) {
+  std::vector<v1::RegionTile> out;
+  v1::RegionTile t;
+  while (static_cast<int>(out.size()) < limit && r->Read(&t)) out.push_back(t);
+  return out;
+}
+
+TEST_F(ServiceTest, RegionStreamCoversTheBoxAndResumesAfterACut) {
+  auto fp = db_.conn().Query(
+      "SELECT ST_XMin(footprint), ST_YMin(footprint), ST_XMax(footprint), "
+      "ST_YMax(footprint) FROM reference_sources");
+  ASSERT_TRUE(fp.ok());
+  v1::StreamRegionRequest req;
+  req.mutable_bbox()->set_west(fp->Double(0, 0));
+  req.mutable_bbox()->set_south(fp->Double(0, 1));
+  req.mutable_bbox()->set_east(fp->Double(0, 2));
+  req.mutable_bbox()->set_north(fp->Double(0, 3));
+  req.set_zoom(15);
+  *req.mutable_query() = Query(200);
+  const auto want = *common::TilesInBox(
+      {fp->Double(0, 0), fp->Double(0, 1), fp->Double(0, 2), fp->Double(0, 3)}, 15);
+  ASSERT_GE(want.size(), 4u);
+
+  // Cut after two tiles (the client drops the connection) ...
+  auto ctx1 = Ctx(kPlanner);
+  auto r1 = tiles_->StreamRegion(ctx1.get(), req);
+  const auto first = ReadStream(r1.get(), 2);
+  ASSERT_EQ(first.size(), 2u);
+  ctx1->TryCancel();
+  (void)r1->Finish();
+  EXPECT_EQ(first[0].total(), want.size());
+  // ... and resume with the last token: the rest, from index 2.
+  auto resume = req;
+  resume.set_resume_token(first.back().resume_token());
+  auto ctx2 = Ctx(kPlanner);
+  auto r2 = tiles_->StreamRegion(ctx2.get(), resume);
+  const auto rest = ReadStream(r2.get());
+  ASSERT_TRUE(r2->Finish().ok());
+  ASSERT_EQ(rest.size(), want.size() - 2);
+  EXPECT_EQ(rest.front().index(), 2u);
+  std::vector<common::TileId> got;
+  for (const auto& v : {first, rest}) {
+    for (const auto& t : v) {
+      got.push_back(
+          {static_cast<int>(t.tile().tile().z()), t.tile().tile().x(), t.tile().tile().y()});
+    }
+  }
+  EXPECT_EQ(got, want);
+  // The streamed tile equals the single-tile answer.
+  for (const auto& t : rest) {
+    if (t.tile().landmarks().id_size() == 0) continue;
+    v1::GetTileRequest one;
+    *one.mutable_tile() = t.tile().tile();
+    *one.mutable_query() = Query(200);
+    v1::GetTileResponse single;
+    ASSERT_TRUE(Get(one, &single).ok());
+    EXPECT_EQ(single.SerializeAsString(), t.tile().SerializeAsString());
+  }
+  // Held tiles come back as not modified, without landmarks.
+  auto held = req;
+  for (const auto& t : rest) {
+    auto* h = held.add_held();
+    *h->mutable_tile() = t.tile().tile();
+    h->set_etag(t.tile().etag());
+  }
+  auto ctx3 = Ctx(kAircraft);
+  auto r3 = tiles_->StreamRegion(ctx3.get(), held);
+  const auto again = ReadStream(r3.get());
+  ASSERT_TRUE(r3->Finish().ok());
+  int unchanged = 0;
+  for (const auto& t : again) unchanged += t.tile().not_modified();
+  EXPECT_EQ(unchanged, static_cast<int>(rest.size()));
+}
+
+TEST_F(ServiceTest, RegionStreamRefusesBadRequests) {
+  auto status_of = [&](const v1::StreamRegionRequest& r) {
+    auto ctx = Ctx(kPlanner);
+    auto reader = tiles_->StreamRegion(ctx.get(), r);
+    ReadStream(reader.get());
+    return reader->Finish();
+  };
+  v1::StreamRegionRequest none;
+  none.set_zoom(15);
+  *none.mutable_query() = Query(10);
+  auto s1 = status_of(none);
+  EXPECT_EQ(s1.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(s1.error_message().find("give a region"), std::string::npos);
+  auto huge = none;
+  huge.mutable_bbox()->set_west(-100), huge.mutable_bbox()->set_south(47);
+  huge.mutable_bbox()->set_east(-98), huge.mutable_bbox()->set_north(48);
+  auto s2 = status_of(huge);
+  EXPECT_EQ(s2.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_NE(s2.error_message().find("at most 20000"), std::string::npos) << s2.error_message();
+  auto small = none;
+  small.mutable_bbox()->set_west(-97.7), small.mutable_bbox()->set_south(47.38);
+  small.mutable_bbox()->set_east(-97.69), small.mutable_bbox()->set_north(47.39);
+  small.set_resume_token("r1.0123456789abcdef.1");
+  auto s3 = status_of(small);
+  EXPECT_EQ(s3.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(s3.error_message().find("another region"), std::string::npos);
+  // A triangle streams a subset of its bounding box's tiles.
+  auto tri = none;
+  for (auto [lon, lat] :
+       std::vector<std::pair<double, double>>{{-97.70, 47.37}, {-97.60, 47.37}, {-97.70, 47.45}}) {
+    auto* p = tri.mutable_polygon()->add_ring();
+    p->set_lon(lon), p->set_lat(lat);
+  }
+  auto ctx = Ctx(kPlanner);
+  auto reader = tiles_->StreamRegion(ctx.get(), tri);
+  const auto tiles = ReadStream(reader.get());
+  ASSERT_TRUE(reader->Finish().ok());
+  const auto box = *common::TilesInBox({-97.70, 47.37, -97.60, 47.45}, 15);
+  EXPECT_GT(tiles.size(), box.size() / 3);
+  EXPECT_LT(tiles.size(), box.size());
+}
+
+// Makes a self-signed certificate for localhost and 127.0.0.1 with the openssl tool.
+void MakeCertificate(const std::string& dir, const std::string& name) {
+  const std::string cmd =
+      "openssl req -x509 -newkey rsa:2048 -nodes -days 2 -subj /CN=localhost "
+      "-addext subjectAltName=DNS:localhost,IP:127.0.0.1 -keyout " +
+      dir + "/" + name + ".key -out " + dir + "/" + name + ".crt 2>/dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+}
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TEST_F(ServiceTest, TlsServesTrustedClientsOnly) {
+  MakeCertificate(dir_.path(), "server");
+  MakeCertificate(dir_.path(), "impostor");
+  StopServer();
+  tls_cert_ = dir_.Path("server.crt");
+  tls_key_ = dir_.Path("server.key");
+  StartServer();
+  const std::string addr = "localhost:" + std::to_string(server_->port());
+  auto call = [&](std::shared_ptr<grpc::ChannelCredentials> creds) {
+    auto stub = v1::TileService::NewStub(grpc::CreateChannel(addr, creds));
+    auto ctx = Ctx(kAircraft);
+    ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+    v1::GetTileResponse resp;
+    return stub->GetTile(ctx.get(), TileRequest(10), &resp);
+  };
+  grpc::SslCredentialsOptions trusted, other;
+  trusted.pem_root_certs = Slurp(dir_.Path("server.crt"));
+  other.pem_root_certs = Slurp(dir_.Path("impostor.crt"));
+  EXPECT_TRUE(call(grpc::SslCredentials(trusted)).ok());
+  EXPECT_EQ(call(grpc::InsecureChannelCredentials()).error_code(), grpc::StatusCode::UNAVAILABLE);
+  EXPECT_EQ(call(grpc::SslCredentials(other)).error_code(), grpc::StatusCode::UNAVAILABLE);
 }
 
 std::string Call(grpc::GenericStub& stub, const std::string& method, const std::string& request) {
