@@ -1,5 +1,6 @@
 #include "server/service/maintenance_service.h"
 
+#include "server/service/corrections.h"
 #include "server/service/grpc_status.h"
 
 namespace navmark::server::service {
@@ -44,6 +45,48 @@ grpc::Status MaintenanceServiceImpl::RecomputeNavRank(grpc::ServerContext* ctx,
       lease->conn(), req->scope() == v1::RecomputeNavRankRequest::SCOPE_ALL, config_.thresholds);
   if (!n.ok()) return ToGrpc(n.status());
   resp->set_landmarks_updated(static_cast<uint64_t>(*n));
+  return grpc::Status::OK;
+}
+
+grpc::Status MaintenanceServiceImpl::ApplyCorrection(grpc::ServerContext* ctx,
+                                                     const v1::ApplyCorrectionRequest* req,
+                                                     v1::Correction* resp) {
+  auto who = tokens_.Authorize(*ctx, {}, "ApplyCorrection");
+  if (!who.ok()) return ToGrpc(who.status());
+  auto lease = pool_.Acquire();
+  if (!lease.ok()) return ToGrpc(lease.status());
+  const auto& r = req->region();
+  auto c = service::ApplyCorrection(lease->conn(), {r.west(), r.south(), r.east(), r.north()},
+                                    {req->bias_north_m(), req->bias_east_m(), req->bias_down_m()},
+                                    req->origin());
+  if (!c.ok()) return ToGrpc(c.status());
+  *resp = std::move(*c);
+  return grpc::Status::OK;
+}
+
+grpc::Status MaintenanceServiceImpl::ListCorrections(grpc::ServerContext* ctx,
+                                                     const v1::ListCorrectionsRequest*,
+                                                     v1::ListCorrectionsResponse* resp) {
+  auto who = tokens_.Authorize(*ctx, {}, "ListCorrections");
+  if (!who.ok()) return ToGrpc(who.status());
+  auto lease = pool_.Acquire();
+  if (!lease.ok()) return ToGrpc(lease.status());
+  auto list = service::ListCorrections(lease->conn());
+  if (!list.ok()) return ToGrpc(list.status());
+  for (auto& c : *list) *resp->add_corrections() = std::move(c);
+  return grpc::Status::OK;
+}
+
+grpc::Status MaintenanceServiceImpl::UndoCorrection(grpc::ServerContext* ctx,
+                                                    const v1::UndoCorrectionRequest* req,
+                                                    v1::Correction* resp) {
+  auto who = tokens_.Authorize(*ctx, {}, "UndoCorrection");
+  if (!who.ok()) return ToGrpc(who.status());
+  auto lease = pool_.Acquire();
+  if (!lease.ok()) return ToGrpc(lease.status());
+  auto c = service::UndoCorrection(lease->conn(), static_cast<int>(req->id()));
+  if (!c.ok()) return ToGrpc(c.status());
+  *resp = std::move(*c);
   return grpc::Status::OK;
 }
 

@@ -8,9 +8,11 @@
 #include <cmath>
 #include <fstream>
 #include <future>
+#include <map>
 #include <set>
 #include <sstream>
 
+#include "common/geodesy.h"
 #include "common/navrank.h"
 #include "common/region.h"
 #include "navmark/v1/maintenance.grpc.pb.h"
@@ -233,6 +235,92 @@ TEST_F(ServiceTest, EveryErrorSaysWhatIsWrong) {
   // None of the refused calls changed anything.
   EXPECT_EQ(db_.Scalar("SELECT count(*) FROM landmark_stats"), "0");
   EXPECT_EQ(db_.Scalar("SELECT count(*) FROM upload_batches"), "0");
+}
+
+TEST_F(ServiceTest, PositionCorrectionMovesARegionAndUndoMovesItBack) {
+  auto fp = db_.conn().Query(
+      "SELECT ST_XMin(footprint), ST_YMin(footprint), ST_XMax(footprint), "
+      "ST_YMax(footprint) FROM reference_sources");
+  ASSERT_TRUE(fp.ok());
+  const double w = fp->Double(0, 0), s0 = fp->Double(0, 1), e = fp->Double(0, 2),
+               n = fp->Double(0, 3);
+  const double mid = (w + e) / 2;  // correct the west half only
+  struct P {
+    double lon, lat, h;
+  };
+  auto snapshot = [&] {
+    std::map<int64_t, P> m;
+    auto r = db_.conn().Query(
+        "SELECT id, ST_X(position), ST_Y(position), ST_Z(position), base_tile FROM landmarks");
+    for (int i = 0; i < r->rows(); ++i) {
+      m[r->Int(i, 0)] = {r->Double(i, 1), r->Double(i, 2), r->Double(i, 3)};
+      // Tiles stay consistent with positions.
+      EXPECT_EQ(r->Int(i, 4), static_cast<int64_t>(common::PackTileId(
+                                  *common::TileForLonLat(r->Double(i, 1), r->Double(i, 2), 15))));
+    }
+    return m;
+  };
+  const auto before = snapshot();
+  v1::ApplyCorrectionRequest req;
+  req.mutable_region()->set_west(w), req.mutable_region()->set_south(s0);
+  req.mutable_region()->set_east(mid), req.mutable_region()->set_north(n);
+  req.set_bias_north_m(5), req.set_bias_east_m(-3), req.set_bias_down_m(2);
+  req.set_origin("calibration flight 1");
+  v1::Correction c;
+  auto denied = maint_->ApplyCorrection(Ctx(kAircraft).get(), req, &c);
+  EXPECT_EQ(denied.error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  auto bad = req;
+  bad.set_bias_north_m(NAN);
+  EXPECT_EQ(maint_->ApplyCorrection(Ctx(kOperator).get(), bad, &c).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  bad.set_bias_north_m(5e6);
+  auto huge = maint_->ApplyCorrection(Ctx(kOperator).get(), bad, &c);
+  EXPECT_NE(huge.error_message().find("in metres"), std::string::npos) << huge.error_message();
+  ASSERT_EQ(snapshot().size(), before.size());
+
+  ASSERT_TRUE(maint_->ApplyCorrection(Ctx(kOperator).get(), req, &c).ok());
+  const auto after = snapshot();
+  int64_t moved = 0;
+  for (const auto& [id, p] : before) {
+    const auto& q = after.at(id);
+    const common::LocalNed ned({common::DegToRad(p.lat), common::DegToRad(p.lon), p.h});
+    const Eigen::Vector3d d = ned.ToNed({common::DegToRad(q.lat), common::DegToRad(q.lon), q.h});
+    if (p.lon <= mid) {
+      ++moved;
+      // The bias is subtracted (section 3.6.1): each landmark moves by -b in its NED frame.
+      EXPECT_NEAR((d - Eigen::Vector3d(-5, 3, -2)).norm(), 0, 1e-6) << id;
+    } else {
+      EXPECT_EQ(d.norm(), 0) << "landmark " << id << " outside the region moved";
+    }
+  }
+  EXPECT_GT(moved, 100);
+  EXPECT_EQ(c.landmarks_moved(), static_cast<uint64_t>(moved));
+
+  v1::ListCorrectionsResponse list;
+  ASSERT_TRUE(maint_->ListCorrections(Ctx(kOperator).get(), {}, &list).ok());
+  ASSERT_EQ(list.corrections_size(), 1);
+  EXPECT_EQ(list.corrections(0).origin(), "calibration flight 1");
+  EXPECT_TRUE(list.corrections(0).undone_at().empty());
+
+  v1::UndoCorrectionRequest undo;
+  undo.set_id(c.id());
+  v1::Correction undone;
+  ASSERT_TRUE(maint_->UndoCorrection(Ctx(kOperator).get(), undo, &undone).ok());
+  EXPECT_FALSE(undone.undone_at().empty());
+  const auto restored = snapshot();
+  for (const auto& [id, p] : before) {
+    const auto& q = restored.at(id);
+    const Eigen::Vector3d a =
+        common::GeodeticToEcef({common::DegToRad(p.lat), common::DegToRad(p.lon), p.h});
+    const Eigen::Vector3d b =
+        common::GeodeticToEcef({common::DegToRad(q.lat), common::DegToRad(q.lon), q.h});
+    EXPECT_LT((a - b).norm(), 1e-3) << id;  // second order in |b| / R: micrometres
+  }
+  EXPECT_EQ(maint_->UndoCorrection(Ctx(kOperator).get(), undo, &undone).error_code(),
+            grpc::StatusCode::FAILED_PRECONDITION);
+  undo.set_id(999);
+  EXPECT_EQ(maint_->UndoCorrection(Ctx(kOperator).get(), undo, &undone).error_code(),
+            grpc::StatusCode::NOT_FOUND);
 }
 
 std::vector<v1::RegionTile> ReadStream(grpc::ClientReader<v1::RegionTile>* r, int limit = 1 << 30) {
