@@ -1,9 +1,8 @@
-# PostGIS plus NavMark's tools against it. From the repository root:
-#   docker compose -f docker/compose.yaml up -d postgis
-#   docker compose -f docker/compose.yaml run --rm navmark db migrate
-#   docker compose -f docker/compose.yaml run --rm -v "$PWD/data:/data:ro" navmark ingest /data/ortho.tif
-#   docker compose -f docker/compose.yaml run --rm navmark db summary
-# (`--db $NAVMARK_DB` is appended by the image's entrypoint.)
+# PostGIS and navmark-server. From the repository root, with docker/tokens holding one
+# `TOKEN ROLE NAME` line per client (see README):
+#   docker compose -f docker/compose.yaml up -d
+#   docker compose -f docker/compose.yaml run --rm -v "$PWD/data:/data:ro" --entrypoint navmark \
+#       navmark-server ingest /data/ortho.tif --db "host=postgis dbname=navmark user=navmark password=navmark"
 services:
   postgis:
     image: postgis/postgis:15-3.3
@@ -17,12 +16,18 @@ services:
       test: ["CMD", "pg_isready", "-U", "navmark", "-d", "navmark"]
       interval: 5s
       retries: 20
-  navmark:
+  navmark-server:
     build:
       context: ..
       dockerfile: docker/Dockerfile
     environment:
       NAVMARK_DB: "host=postgis port=5432 dbname=navmark user=navmark password=navmark"
+    volumes:
+      - ./tokens:/etc/navmark/tokens:ro
+    ports:
+      - "127.0.0.1:50051:50051"
+    stop_signal: SIGTERM
+    stop_grace_period: 15s
     depends_on:
       postgis:
         condition: service_healthy
