@@ -52,8 +52,9 @@ void RegisterCache(CLI::App& app, GlobalFlags&, Action& action) {
   CLI::App* pre = app.add_subcommand(
       "preload", "fetch the tiles of a region or corridor into the onboard cache");
   pre->footer(
-      "Tiles already cached are revalidated with their etag (a not-modified reply carries no\n"
-      "landmarks), so a preload cut short by a broken link resumes where it stopped.\n\n"
+      "Streams the region's tiles (TileService.StreamRegion). Tiles already cached are sent as\n"
+      "held and come back not modified, without landmarks; a stream broken by the link resumes\n"
+      "with its token, and a preload run again skips what is current.\n\n"
       "Examples:\n"
       "  navmark preload --token-file aircraft.token --bbox -97.70,47.37,-97.64,47.40\n"
       "  navmark preload --token-file aircraft.token --corridor \"-97.7 47.38, -97.5 47.40\" "
@@ -82,23 +83,25 @@ void RegisterCache(CLI::App& app, GlobalFlags&, Action& action) {
       if (!(tf >> token)) return Fail("cannot read a token from '" + token_file + "'");
       auto kd = common::ParseDescriptorKind(kind);
       if (!kd.ok()) return Fail(kd.status().message());
-      common::StatusOr<std::vector<common::TileId>> tiles = common::InvalidArgument("no region");
+      v1::StreamRegionRequest req;
+      req.set_zoom(static_cast<uint32_t>(zoom));
       if (!bbox.empty()) {
         auto v = Numbers(bbox, 4, "--bbox");
         if (!v.ok()) return Fail(v.status().message());
-        tiles = client::TilesInBox({(*v)[0], (*v)[1], (*v)[2], (*v)[3]}, zoom);
+        auto* bb = req.mutable_bbox();
+        bb->set_west((*v)[0]), bb->set_south((*v)[1]), bb->set_east((*v)[2]),
+            bb->set_north((*v)[3]);
       } else {
-        std::vector<client::LonLat> line;
         std::stringstream ss(corridor);
         for (std::string pt; std::getline(ss, pt, ',');) {
           std::stringstream ps(pt);
           double lon, lat;
           if (!(ps >> lon >> lat)) return Fail("--corridor point '" + pt + "' is not \"lon lat\"");
-          line.emplace_back(lon, lat);
+          auto* p = req.mutable_corridor()->add_line();
+          p->set_lon(lon), p->set_lat(lat);
         }
-        tiles = client::TilesAlongCorridor(line, width_m, zoom);
+        req.mutable_corridor()->set_width_m(width_m);
       }
-      if (!tiles.ok()) return Fail(tiles.status().message());
       auto cache = OpenCache(cf);
       if (!cache.ok()) return Fail(cache.status().message());
       std::shared_ptr<grpc::ChannelCredentials> creds = grpc::InsecureChannelCredentials();
@@ -112,22 +115,26 @@ void RegisterCache(CLI::App& app, GlobalFlags&, Action& action) {
       }
       grpc::ChannelArguments args;
       args.SetMaxReceiveMessageSize(256 << 20);
-      client::TileClient tc(grpc::CreateCustomChannel(server, creds, args), token, cache->get());
-      v1::TileQuery q;
+      v1::TileQuery& q = *req.mutable_query();
       q.set_kind(static_cast<v1::DescriptorKind>(*kd));
       q.set_k(static_cast<uint32_t>(k));
       q.set_min_scale_m(static_cast<float>(min_scale));
       q.set_max_scale_m(static_cast<float>(max_scale));
       q.set_min_navrank(static_cast<uint32_t>(min_navrank));
-      common::ProgressBar bar("preload", static_cast<int64_t>(tiles->size()));
-      auto rep = client::Preload(tc, *tiles, q, [&](int64_t done, int64_t) { bar.Update(done); });
-      bar.Finish();
+      std::unique_ptr<common::ProgressBar> bar;
+      client::StreamPreloadOptions opt;
+      opt.progress = [&](int64_t done, int64_t total) {
+        if (!bar) bar = std::make_unique<common::ProgressBar>("preload", total);
+        bar->Update(done);
+      };
+      auto rep = client::PreloadRegion(grpc::CreateCustomChannel(server, creds, args), token,
+                                       **cache, req, opt);
+      if (bar) bar->Finish();
       std::printf("preloaded %lld tiles at zoom %d into %s in %.1f s\n",
                   static_cast<long long>(rep.tiles), zoom, cf.dir.c_str(), rep.seconds);
-      std::printf(
-          "  fetched %lld, unchanged %lld, from cache (server unreachable) %lld, failed %lld\n",
-          static_cast<long long>(rep.fetched), static_cast<long long>(rep.not_modified),
-          static_cast<long long>(rep.from_cache), static_cast<long long>(rep.failed));
+      std::printf("  fetched %lld, unchanged %lld, failed %lld, stream resumed %lld time(s)\n",
+                  static_cast<long long>(rep.fetched), static_cast<long long>(rep.not_modified),
+                  static_cast<long long>(rep.failed), static_cast<long long>(rep.resumes));
       std::printf("  %lld landmarks, %.1f MB on the wire, cache now %.1f MB of %.0f MB\n",
                   static_cast<long long>(rep.landmarks), rep.wire_bytes / 1e6,
                   (*cache)->bytes() / 1e6, cf.budget_mb);
@@ -138,6 +145,8 @@ void RegisterCache(CLI::App& app, GlobalFlags&, Action& action) {
 
   CLI::App* cache = app.add_subcommand("cache", "the onboard tile cache: list, verify, clear");
   cache->require_subcommand(1);
+  // `navmark cache list --cache DIR` and `navmark cache --cache DIR list` both work.
+  cache->fallthrough();
   cache->add_option("--cache", cf.dir, "cache folder")->capture_default_str();
   cache->add_option("--budget-mb", cf.budget_mb, "cache size budget (MB)")->capture_default_str();
   cache->add_subcommand("list", "one line per cached tile: tile, landmarks, size, etag, age")

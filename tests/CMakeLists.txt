@@ -47,7 +47,7 @@ navmark_test(embedded_cluster_test integration/server/embedded/cluster_test.cc)
 
 add_test(NAME e2e_cli_ingest
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_ingest_test.sh
-                 $<TARGET_FILE:navmark> ${NAVMARK_SAMPLE_DATA_DIR})
+                 $<TARGET_FILE:navmark> ${NAVMARK_SAMPLE_DATA_DIR} $<TARGET_FILE:navmark-server>)
 set_tests_properties(e2e_cli_ingest PROPERTIES LABELS e2e TIMEOUT 600)
 
 navmark_test(service_service_test integration/server/service/service_test.cc

@@ -2,10 +2,13 @@
 # End to end, as an operator would: start the embedded database, ingest the real Landsat
 # scene and DEM that Debian's r-cran-stars ships, re-ingest (no-op), refuse bad input, survive
 # a SIGKILL in the middle of an ingest with nothing half-written, stop the database.
-# Usage: cli_ingest_test.sh NAVMARK_BINARY SAMPLE_DATA_DIR
+# Then serve it: navmark-server, navmark preload (twice: the second changes nothing),
+# navmark cache list / verify (with a corrupted entry) / clear, SIGTERM.
+# Usage: cli_ingest_test.sh NAVMARK_BINARY SAMPLE_DATA_DIR NAVMARK_SERVER_BINARY
 set -uo pipefail
 navmark=$1
 data=$2
+server_bin=$3
 tif=$data/L7_ETMs.tif
 dem=$data/olinda_dem_utm25s.tif
 pass=0
@@ -68,6 +71,37 @@ check "ingest was killed while running" test $killed -eq 0
 sleep 0.5
 check "killed ingest left no source" test "$(psql "$url" -Atc "SELECT count(*) FROM reference_sources")" = 1
 check "killed ingest left no landmarks" test "$(psql "$url" -Atc "SELECT count(*) FROM landmarks")" = "$n"
+
+# Serve the store and preload the scene into an onboard cache.
+echo "aircraft-e2e-token-01 aircraft e2e" >"$home/tokens"
+echo "aircraft-e2e-token-01" >"$home/aircraft.token"
+port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+"$server_bin" --db "$url" --tokens "$home/tokens" --listen "127.0.0.1:$port" >"$home/server.log" 2>&1 &
+spid=$!
+for _ in $(seq 1 100); do grep -q "listening" "$home/server.log" && break; sleep 0.1; done
+check "navmark-server started" grep -q "listening on port $port" "$home/server.log"
+bbox="-34.911,-8.036,-34.831,-7.956"
+out=$("$navmark" preload --server "127.0.0.1:$port" --token-file "$home/aircraft.token" --bbox "$bbox" --cache "$home/cache" 2>&1)
+check "preload fetched the scene's tiles" grep -qE "fetched [1-9][0-9]*, unchanged 0, failed 0" <<<"$out"
+echo "$out" | tail -3
+cached=$(grep -oE "^  [0-9]+ landmarks" <<<"$out" | grep -oE "[0-9]+")
+check "preloaded every landmark of the store ($cached of $n)" test "$cached" = "$n"
+out=$("$navmark" preload --server "127.0.0.1:$port" --token-file "$home/aircraft.token" --bbox "$bbox" --cache "$home/cache" 2>&1)
+check "second preload changes nothing" grep -qE "fetched 0, unchanged [1-9][0-9]*, failed 0" <<<"$out"
+out=$("$navmark" cache list --cache "$home/cache" 2>&1)
+check "cache list shows tiles" grep -qE "^15/[0-9]+/[0-9]+ " <<<"$out"
+victim=$(find "$home/cache" -name '*.tile' | head -n 1)
+printf 'garbage' | dd of="$victim" bs=1 seek=100 conv=notrunc 2>/dev/null
+out=$("$navmark" cache verify --cache "$home/cache" 2>&1)
+check "cache verify finds the corrupt entry (exit 1)" test $? -eq 1
+check "cache verify drops it" grep -q "1 corrupt dropped" <<<"$out"
+out=$("$navmark" cache clear --cache "$home/cache" 2>&1)
+check "cache clear" grep -q "removed" <<<"$out"
+out=$("$navmark" preload --server "127.0.0.1:$port" --token-file /dev/null --bbox "$bbox" --cache "$home/cache" 2>&1)
+check "preload without a token says so" grep -q "cannot read a token" <<<"$out"
+kill -TERM $spid
+wait $spid
+check "navmark-server stops on SIGTERM with exit 0" test $? -eq 0
 
 out=$("$navmark" db summary --db "$url" 2>&1)
 check "summary through an explicit --db connection string" grep -q "sources   : 1" <<<"$out"

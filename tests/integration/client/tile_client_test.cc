@@ -122,6 +122,30 @@ TEST_F(TileClientTest, CorridorPreloadFetchesEveryTileAndResumes) {
     EXPECT_TRUE(client_->Get(t, Query(1000), FetchPolicy::kOffline).ok());
 }
 
+TEST_F(TileClientTest, RegionStreamPreloadResumesAfterTheLinkBreaks) {
+  const auto b = Footprint();
+  v1::StreamRegionRequest req;
+  req.mutable_bbox()->set_west(b.min_lon), req.mutable_bbox()->set_south(b.min_lat);
+  req.mutable_bbox()->set_east(b.max_lon), req.mutable_bbox()->set_north(b.max_lat);
+  req.set_zoom(15);
+  *req.mutable_query() = Query(800);
+  const auto want = *TilesInBox(b, 15);
+  StreamPreloadOptions opt;
+  int cuts = 0;
+  opt.cut_after = [&](int64_t n) { return cuts < 2 && n == 2 && ++cuts; };  // cut twice
+  auto rep = PreloadRegion(channel_, testing::kAircraftToken, *cache_, req, opt);
+  EXPECT_EQ(rep.failed, 0) << (rep.errors.empty() ? "" : rep.errors[0]);
+  EXPECT_EQ(rep.resumes, 2);
+  EXPECT_EQ(rep.tiles, static_cast<int64_t>(want.size()));
+  EXPECT_EQ(rep.fetched, static_cast<int64_t>(want.size())) << "each tile once, despite the cuts";
+  for (const auto& t : want) EXPECT_TRUE(cache_->Get(t, Query(800)).ok()) << common::ToString(t);
+  // Again: everything is held, nothing is resent.
+  auto again = PreloadRegion(channel_, testing::kAircraftToken, *cache_, req);
+  EXPECT_EQ(again.not_modified, static_cast<int64_t>(want.size()));
+  EXPECT_EQ(again.fetched, 0);
+  EXPECT_LT(again.wire_bytes, 200 * static_cast<int64_t>(want.size()));
+}
+
 TEST(Preload, RejectsBadRegions) {
   EXPECT_FALSE(TilesAlongCorridor({{0, 0}}, 100, 15).ok());
   EXPECT_FALSE(TilesAlongCorridor({{0, 0}, {1, 1}}, -5, 15).ok());
