@@ -20,12 +20,7 @@
 
 using namespace navmark;
 using Clock = std::chrono::steady_clock;
-
-namespace {
-double Ms(Clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-}
-}  // namespace
+using bench::MsSince;
 
 int main(int argc, char** argv) {
   CLI::App app{"gRPC tile service, onboard cache and corridor preload benchmarks"};
@@ -87,7 +82,7 @@ int main(int argc, char** argv) {
           v1::GetTileResponse resp;
           const auto s = Clock::now();
           const auto st = stub->GetTile(&ctx, req, &resp);
-          grpc_ms[c].push_back(Ms(s));
+          grpc_ms[c].push_back(MsSince(s));
           if (!st.ok())
             std::fprintf(stderr, "GetTile: %s\n", st.error_message().c_str()), std::exit(1);
           wire += static_cast<int64_t>(resp.ByteSizeLong());
@@ -97,7 +92,7 @@ int main(int argc, char** argv) {
     }
     for (auto& t : th) t.join();
   }
-  const double grpc_s = Ms(t0) / 1000;
+  const double grpc_s = MsSince(t0) / 1000;
   t0 = Clock::now();
   {
     std::vector<std::thread> th;
@@ -112,13 +107,13 @@ int main(int argc, char** argv) {
         for (int r = 0; r < rounds; ++r) {
           const auto s = Clock::now();
           bench::Check(st->BestInTile(tile_of(c, r), f).status(), "query");
-          store_ms[c].push_back(Ms(s));
+          store_ms[c].push_back(MsSince(s));
         }
       });
     }
     for (auto& t : th) t.join();
   }
-  const double store_s = Ms(t0) / 1000;
+  const double store_s = MsSince(t0) / 1000;
   std::vector<double> g, d;
   for (int c = 0; c < clients; ++c)
     g.insert(g.end(), grpc_ms[c].begin(), grpc_ms[c].end()),
@@ -142,7 +137,7 @@ int main(int argc, char** argv) {
   for (int i = 0; i < 200; ++i) {
     auto s0 = Clock::now();
     auto hit = tc.Get(origin, q, client::FetchPolicy::kCacheFirst);
-    hit_ms.push_back(Ms(s0));
+    hit_ms.push_back(MsSince(s0));
     bench::Check(hit.status(), "cache hit");
     if (!hit->from_cache) std::fprintf(stderr, "expected a cache hit\n"), std::exit(1);
     if (i % 4 == 0) {
@@ -157,7 +152,7 @@ int main(int argc, char** argv) {
       bench::Check(
           stub->GetTile(&ctx, req, &resp).ok() ? common::OkStatus() : common::Internal("fetch"),
           "fetch");
-      net_ms.push_back(Ms(s0));
+      net_ms.push_back(MsSince(s0));
     }
   }
 

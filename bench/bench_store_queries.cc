@@ -15,12 +15,7 @@
 
 using namespace navmark;
 using Clock = std::chrono::steady_clock;
-
-namespace {
-double Ms(Clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-}
-}  // namespace
+using bench::MsSince;
 
 int main(int argc, char** argv) {
   CLI::App app{"Landmark store query latency (k best of a tile, bounding box) with a baseline"};
@@ -48,7 +43,7 @@ int main(int argc, char** argv) {
   const auto t_write = Clock::now();
   const auto wrep =
       bench::WriteSyntheticLandmarks(*conn, origin, side, side, total / (side * side), wopt);
-  const double write_s = Ms(t_write) / 1000;
+  const double write_s = MsSince(t_write) / 1000;
   total = wrep.landmarks;
   bench::Check(conn->Execute("VACUUM ANALYZE landmarks"), "analyze");
 
@@ -86,7 +81,7 @@ int main(int argc, char** argv) {
       auto t0 = Clock::now();
       if (method == 0) {
         auto r = store->BestInTile(t, f);
-        tile_ms.push_back(Ms(t0));
+        tile_ms.push_back(MsSince(t0));
         bench::Check(r.status(), "tile query");
         returned += r->size();
       } else if (method == 1) {
@@ -94,12 +89,12 @@ int main(int argc, char** argv) {
             "lm_tile",
             {"1", "0", "0", "Infinity", std::to_string(k), std::to_string(common::PackTileId(t))},
             true);
-        raw_ms.push_back(Ms(t0));
+        raw_ms.push_back(MsSince(t0));
         bench::Check(raw.status(), "raw tile query");
       } else {
         auto g = conn->QueryPrepared("gist_kbest",
                                      {buf[0], buf[1], buf[2], buf[3], std::to_string(k)}, true);
-        gist_ms.push_back(Ms(t0));
+        gist_ms.push_back(MsSince(t0));
         bench::Check(g.status(), "gist query");
       }
     }
@@ -111,7 +106,7 @@ int main(int argc, char** argv) {
     all.limit = 100000;
     auto t0 = Clock::now();
     auto bx = store->InBox({b.min_lon, b3.min_lat, b2.max_lon, b.max_lat}, all);
-    box_ms.push_back(Ms(t0));
+    box_ms.push_back(MsSince(t0));
     bench::Check(bx.status(), "box query");
   }
   if (explain) {

@@ -1,6 +1,7 @@
 // Shared by the benchmarks: a throw-away embedded PostGIS, statistics and a machine line.
 #pragma once
 
+#include <chrono>
 #include <memory>
 #include <string>
 #include <vector>
@@ -44,6 +45,11 @@ void InsertSyntheticSource(server::store::Connection& conn, int id);
 server::store::WriteReport WriteSyntheticLandmarks(
     server::store::Connection& conn, const common::TileId& origin, int nx, int ny, int64_t per_tile,
     const server::store::WriterOptions& options = {});
+
+// Milliseconds since `t`.
+inline double MsSince(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+}
 
 double Percentile(std::vector<double> v, double p);  // p in [0, 100]
 double Median(std::vector<double> v);

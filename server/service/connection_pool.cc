@@ -2,9 +2,12 @@
 
 namespace navmark::server::service {
 
-common::StatusOr<std::unique_ptr<PooledConnection>> ConnectionPool::Connect(
-    const std::string& conninfo) {
-  NAVMARK_ASSIGN_OR_RETURN(auto conn, store::Connection::Open(conninfo));
+common::StatusOr<std::unique_ptr<PooledConnection>> ConnectionPool::Connect() {
+  NAVMARK_ASSIGN_OR_RETURN(auto conn, store::Connection::Open(conninfo_));
+  if (statement_timeout_ms_ > 0) {
+    NAVMARK_RETURN_IF_ERROR(
+        conn.Execute("SET statement_timeout = " + std::to_string(statement_timeout_ms_)));
+  }
   auto pc = std::make_unique<PooledConnection>();
   pc->conn = std::move(conn);
   NAVMARK_ASSIGN_OR_RETURN(auto st, store::LandmarkStore::Open(pc->conn));
@@ -13,11 +16,13 @@ common::StatusOr<std::unique_ptr<PooledConnection>> ConnectionPool::Connect(
 }
 
 common::StatusOr<std::unique_ptr<ConnectionPool>> ConnectionPool::Open(const std::string& conninfo,
-                                                                       int size) {
+                                                                       int size,
+                                                                       int statement_timeout_ms) {
   auto pool = std::unique_ptr<ConnectionPool>(new ConnectionPool());
   pool->conninfo_ = conninfo;
+  pool->statement_timeout_ms_ = statement_timeout_ms;
   for (int i = 0; i < size; ++i) {
-    NAVMARK_ASSIGN_OR_RETURN(auto c, Connect(conninfo));
+    NAVMARK_ASSIGN_OR_RETURN(auto c, pool->Connect());
     pool->free_.push_back(std::move(c));
   }
   return pool;
@@ -35,7 +40,7 @@ common::StatusOr<ConnectionPool::Lease> ConnectionPool::Acquire(std::chrono::mil
   }
   if (PQstatus(c->conn.raw()) != CONNECTION_OK) {
     // The previous call lost it (database restarted): open a fresh one.
-    auto fresh = Connect(conninfo_);
+    auto fresh = Connect();
     if (!fresh.ok()) {
       Return(std::move(c));
       return fresh.status();

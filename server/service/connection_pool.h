@@ -21,8 +21,10 @@ struct PooledConnection {
 
 class ConnectionPool {
  public:
+  // `statement_timeout_ms` > 0 bounds every statement: longer ones end in DEADLINE_EXCEEDED.
   static common::StatusOr<std::unique_ptr<ConnectionPool>> Open(const std::string& conninfo,
-                                                                int size);
+                                                                int size,
+                                                                int statement_timeout_ms = 0);
 
   // A connection for the duration of a call; returned to the pool on destruction.
   class Lease {
@@ -45,9 +47,10 @@ class ConnectionPool {
   common::StatusOr<Lease> Acquire(std::chrono::milliseconds wait = std::chrono::seconds(10));
 
  private:
-  static common::StatusOr<std::unique_ptr<PooledConnection>> Connect(const std::string& conninfo);
+  common::StatusOr<std::unique_ptr<PooledConnection>> Connect();
   void Return(std::unique_ptr<PooledConnection> c);
   std::string conninfo_;
+  int statement_timeout_ms_ = 0;
   std::mutex mu_;
   std::condition_variable cv_;
   std::vector<std::unique_ptr<PooledConnection>> free_;

@@ -26,6 +26,9 @@ int main(int argc, char** argv) {
   app.add_option("--tokens", tokens, "bearer tokens file")->required();
   app.add_option("--listen", o.listen, "address:port to listen on")->capture_default_str();
   app.add_option("--pool", o.pool_size, "database connections")->capture_default_str();
+  app.add_option("--statement-timeout-ms", o.statement_timeout_ms,
+                 "longest a call's database work may take (DEADLINE_EXCEEDED past it; 0 = none)")
+      ->capture_default_str();
   app.add_option("--max-k", o.config.max_k, "most landmarks per tile reply")->capture_default_str();
   app.add_option("--max-batch", o.config.max_batch_landmarks, "most landmarks per upload batch")
       ->capture_default_str();

@@ -27,7 +27,8 @@ common::StatusOr<std::unique_ptr<NavmarkServer>> NavmarkServer::Start(ServerOpti
   }
   std::unique_ptr<NavmarkServer> s(new NavmarkServer());
   s->options_ = std::move(options);
-  NAVMARK_ASSIGN_OR_RETURN(s->pool_, ConnectionPool::Open(s->options_.db, s->options_.pool_size));
+  NAVMARK_ASSIGN_OR_RETURN(s->pool_, ConnectionPool::Open(s->options_.db, s->options_.pool_size,
+                                                          s->options_.statement_timeout_ms));
   const ServerOptions& o = s->options_;
   s->tiles_ = std::make_unique<TileServiceImpl>(*s->pool_, o.tokens, o.config);
   s->observations_ = std::make_unique<ObservationServiceImpl>(*s->pool_, o.tokens, o.config);

@@ -20,6 +20,7 @@ struct ServerOptions {
   std::string listen = "127.0.0.1:50051";  // host:port; port 0 picks a free one
   std::string db;                          // libpq connection string
   int pool_size = 8;
+  int statement_timeout_ms = 30000;  // per database statement; 0 = none
   int max_message_bytes = 64 << 20;
   std::string tls_cert, tls_key;  // PEM files; both empty = plaintext
   ServiceConfig config;

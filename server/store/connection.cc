@@ -92,7 +92,13 @@ Status StatusFromPg(PGconn* conn, const PGresult* r, std::string_view what) {
   if (sqlstate && (std::strncmp(sqlstate, "22", 2) == 0 || std::strncmp(sqlstate, "23", 2) == 0)) {
     return common::InvalidArgument(text);
   }
-  if (sqlstate && std::strcmp(sqlstate, "57014") == 0) return common::Cancelled(text);
+  if (sqlstate && std::strcmp(sqlstate, "57014") == 0) {
+    // query_canceled: raised by statement_timeout, the server's per-call time limit.
+    return common::Status(common::StatusCode::kDeadlineExceeded,
+                          text +
+                              " - the database work took longer than this server allows "
+                              "(statement timeout); ask for less, or raise the limit");
+  }
   return common::Internal(text);
 }
 

@@ -34,6 +34,17 @@ int FreePort() {
   return ntohs(a.sin_port);
 }
 
+// The same server, configured by a file instead of flags.
+pid_t StartServerFromConfig(const std::string& config) {
+  pid_t pid = fork();
+  if (pid == 0) {
+    execl(NAVMARK_SERVER_BINARY, NAVMARK_SERVER_BINARY, "--config", config.c_str(),
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return pid;
+}
+
 pid_t StartServer(const std::string& db, const std::string& tokens, int port) {
   pid_t pid = fork();
   if (pid == 0) {
@@ -108,8 +119,11 @@ TEST(ServerProcess, KilledMidUploadThenRetriedCountsOnce) {
   EXPECT_GE(before, 40);
   EXPECT_LT(before, kBatches) << "the kill came before the upload finished";
 
-  // Restart; the aircraft retries the whole flight.
-  pid = StartServer(db.conninfo(), tokens, port);
+  // Restart (from a configuration file this time); the aircraft retries the whole flight.
+  const std::string config = dir.Path("server.ini");
+  std::ofstream(config) << "db = \"" << db.conninfo() << "\"\ntokens = \"" << tokens
+                        << "\"\nlisten = \"127.0.0.1:" << port << "\"\npool = 2\n";
+  pid = StartServerFromConfig(config);
   ch = grpc::CreateChannel("127.0.0.1:" + std::to_string(port), grpc::InsecureChannelCredentials());
   ASSERT_TRUE(WaitReady(ch));
   stub = v1::ObservationService::NewStub(ch);

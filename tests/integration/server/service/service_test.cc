@@ -323,6 +323,19 @@ TEST_F(ServiceTest, PositionCorrectionMovesARegionAndUndoMovesItBack) {
             grpc::StatusCode::NOT_FOUND);
 }
 
+TEST(ConnectionPool, StatementTimeoutEndsInDeadlineExceeded) {
+  testing::ScratchDatabase db;
+  auto pool = ConnectionPool::Open(db.conninfo(), 1, 50);
+  ASSERT_TRUE(pool.ok()) << pool.status().ToString();
+  auto lease = (*pool)->Acquire();
+  ASSERT_TRUE(lease.ok());
+  auto slow = lease->conn().Query("SELECT pg_sleep(2)");
+  ASSERT_FALSE(slow.ok());
+  EXPECT_EQ(slow.status().code(), common::StatusCode::kDeadlineExceeded);
+  EXPECT_NE(slow.status().message().find("statement timeout"), std::string::npos);
+  EXPECT_TRUE(lease->conn().Query("SELECT 1").ok()) << "the connection stays usable";
+}
+
 std::vector<v1::RegionTile> ReadStream(grpc::ClientReader<v1::RegionTile>* r, int limit = 1 << 30) {
   std::vector<v1::RegionTile> out;
   v1::RegionTile t;
