@@ -2,6 +2,7 @@
 
 #include <cctype>
 
+#include "server/service/call_log.h"
 #include "server/service/grpc_status.h"
 #include "server/store/checksum.h"
 
@@ -33,9 +34,11 @@ std::string PgArray(const C& values) {
 grpc::Status ObservationServiceImpl::UploadBatch(grpc::ServerContext* ctx,
                                                  const v1::UploadBatchRequest* req,
                                                  v1::UploadBatchResponse* resp) {
+  CallLog log("UploadBatch");
   auto who = tokens_.Authorize(*ctx, {Role::kAircraft}, "UploadBatch");
-  if (!who.ok()) return ToGrpc(who.status());
-  return ToGrpc(Apply(*req, resp));
+  if (!who.ok()) return log.Done(ToGrpc(who.status()));
+  log.set_caller(who->name);
+  return log.Done(ToGrpc(Apply(*req, resp)));
 }
 
 common::Status ObservationServiceImpl::Apply(const v1::UploadBatchRequest& req,

@@ -6,6 +6,7 @@
 
 #include "common/region.h"
 #include "common/tiles.h"
+#include "server/service/call_log.h"
 #include "server/service/grpc_status.h"
 #include "server/store/checksum.h"
 
@@ -46,9 +47,11 @@ common::StatusOr<store::LandmarkFilter> FilterFrom(const v1::TileQuery& q, const
 
 grpc::Status TileServiceImpl::GetTile(grpc::ServerContext* ctx, const v1::GetTileRequest* req,
                                       v1::GetTileResponse* resp) {
+  CallLog log("GetTile");
   auto who = tokens_.Authorize(*ctx, {Role::kPlanner, Role::kAircraft}, "GetTile");
-  if (!who.ok()) return ToGrpc(who.status());
-  return ToGrpc(Fetch(*req, resp));
+  if (!who.ok()) return log.Done(ToGrpc(who.status()));
+  log.set_caller(who->name);
+  return log.Done(ToGrpc(Fetch(*req, resp)));
 }
 
 common::Status TileServiceImpl::Fetch(const v1::GetTileRequest& req, v1::GetTileResponse* resp) {
@@ -176,16 +179,19 @@ common::StatusOr<std::vector<common::TileId>> TileServiceImpl::PlanRegion(
 grpc::Status TileServiceImpl::StreamRegion(grpc::ServerContext* ctx,
                                            const v1::StreamRegionRequest* req,
                                            grpc::ServerWriter<v1::RegionTile>* writer) {
+  CallLog log("StreamRegion");
   auto who = tokens_.Authorize(*ctx, {Role::kPlanner, Role::kAircraft}, "StreamRegion");
-  if (!who.ok()) return ToGrpc(who.status());
+  if (!who.ok()) return log.Done(ToGrpc(who.status()));
+  log.set_caller(who->name);
   auto tiles = PlanRegion(*req);
-  if (!tiles.ok()) return ToGrpc(tiles.status());
+  if (!tiles.ok()) return log.Done(ToGrpc(tiles.status()));
   if (tiles->size() > config_.max_region_tiles) {
-    return ToGrpc(common::Status(
-        common::StatusCode::kResourceExhausted,
-        "the region has " + std::to_string(tiles->size()) + " tiles at zoom " +
-            std::to_string(req->zoom()) + "; this server streams at most " +
-            std::to_string(config_.max_region_tiles) + ": split the region or use a coarser zoom"));
+    return log.Done(ToGrpc(common::Status(common::StatusCode::kResourceExhausted,
+                                          "the region has " + std::to_string(tiles->size()) +
+                                              " tiles at zoom " + std::to_string(req->zoom()) +
+                                              "; this server streams at most " +
+                                              std::to_string(config_.max_region_tiles) +
+                                              ": split the region or use a coarser zoom")));
   }
   // The token names the region and query (not the held tiles) and the next index.
   v1::StreamRegionRequest identity = *req;
@@ -197,17 +203,17 @@ grpc::Status TileServiceImpl::StreamRegion(grpc::ServerContext* ctx,
     const std::string& t = req->resume_token();
     const std::string prefix = "r1." + fp + ".";
     if (t.rfind(prefix, 0) != 0) {
-      return ToGrpc(common::InvalidArgument(
+      return log.Done(ToGrpc(common::InvalidArgument(
           "the resume token belongs to another region or query: resend the request that "
-          "produced it, or start again without a token"));
+          "produced it, or start again without a token")));
     }
     try {
       start = std::stoul(t.substr(prefix.size()));
     } catch (...) {
-      return ToGrpc(common::InvalidArgument("the resume token is damaged"));
+      return log.Done(ToGrpc(common::InvalidArgument("the resume token is damaged")));
     }
     if (start > tiles->size())
-      return ToGrpc(common::InvalidArgument("the resume token is past the end"));
+      return log.Done(ToGrpc(common::InvalidArgument("the resume token is past the end")));
   }
   std::map<std::string, std::string> held;
   for (const auto& h : req->held()) {
@@ -216,7 +222,7 @@ grpc::Status TileServiceImpl::StreamRegion(grpc::ServerContext* ctx,
   }
   for (size_t i = start; i < tiles->size(); ++i) {
     if (ctx->IsCancelled())
-      return grpc::Status(grpc::StatusCode::CANCELLED, "the client went away");
+      return log.Done(grpc::Status(grpc::StatusCode::CANCELLED, "the client went away"));
     const auto& t = (*tiles)[i];
     v1::GetTileRequest one;
     one.mutable_tile()->set_z(t.z), one.mutable_tile()->set_x(t.x), one.mutable_tile()->set_y(t.y);
@@ -225,13 +231,14 @@ grpc::Status TileServiceImpl::StreamRegion(grpc::ServerContext* ctx,
       one.set_if_none_match(it->second);
     v1::RegionTile out;
     const auto s = Fetch(one, out.mutable_tile());
-    if (!s.ok()) return ToGrpc(s);
+    if (!s.ok()) return log.Done(ToGrpc(s));
     out.set_index(static_cast<uint32_t>(i));
     out.set_total(static_cast<uint32_t>(tiles->size()));
     out.set_resume_token("r1." + fp + "." + std::to_string(i + 1));
-    if (!writer->Write(out)) return grpc::Status(grpc::StatusCode::CANCELLED, "the stream was cut");
+    if (!writer->Write(out))
+      return log.Done(grpc::Status(grpc::StatusCode::CANCELLED, "the stream was cut"));
   }
-  return grpc::Status::OK;
+  return log.Done(grpc::Status::OK);
 }
 
 }  // namespace navmark::server::service
