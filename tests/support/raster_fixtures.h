@@ -1,6 +1,6 @@
-// Georeferenced test rasters the tests write themselves (no test reads ../shared): a
-// deterministic texture rich in corners and blobs, written as GeoTIFF with any geotransform
-// and CRS.
+// Georeferenced test rasters the tests write themselves, so that no test needs data from
+// outside the checkout and Debian's packages: a deterministic texture rich in corners and
+// blobs, written as GeoTIFF with any geotransform and CRS.
 #pragma once
 
 #include <array>
