@@ -139,9 +139,10 @@ int main(int argc, char** argv) {
       static_cast<long long>(total), side, side, queries);
   std::printf("machine: %s\n", bench::MachineLine().c_str());
   std::printf(
-      "  bulk write (LandmarkWriter, COPY binary + sorted insert): %.0f landmarks/s "
+      "  bulk write (LandmarkWriter, COPY binary + sorted insert, %s): %.0f landmarks/s "
       "(%.1f s, of which COPY %.1f s)\n",
-      total / write_s, write_s, wrep.copy_seconds);
+      wrep.rebuilt_indexes ? "indexes built after" : "indexes maintained", total / write_s, write_s,
+      wrep.copy_seconds);
   std::printf("  store size: %.1f MB total, %.0f bytes per landmark (heap %.0f)\n",
               size->Double(0, 0) / 1e6, size->Double(0, 0) / total, size->Double(0, 1) / total);
   std::printf(
