@@ -55,6 +55,12 @@ int main(int argc, char** argv) {
   v1::TileQuery q;
   q.set_kind(v1::DESCRIPTOR_KIND_BRISK);
   q.set_k(10000);
+  auto request_for = [&](const common::TileId& t) {
+    v1::GetTileRequest req;
+    req.mutable_tile()->set_z(t.z), req.mutable_tile()->set_x(t.x), req.mutable_tile()->set_y(t.y);
+    *req.mutable_query() = q;
+    return req;
+  };
   auto tile_of = [&](int c, int r) {
     const int i = (c * rounds + r) % (nx * ny);
     return common::TileId{15, origin.x + static_cast<uint32_t>(i % nx),
@@ -73,10 +79,7 @@ int main(int argc, char** argv) {
             grpc::CreateCustomChannel(addr, grpc::InsecureChannelCredentials(), args));
         for (int r = 0; r < rounds; ++r) {
           const auto t = tile_of(c, r);
-          v1::GetTileRequest req;
-          req.mutable_tile()->set_z(t.z), req.mutable_tile()->set_x(t.x),
-              req.mutable_tile()->set_y(t.y);
-          *req.mutable_query() = q;
+          const v1::GetTileRequest req = request_for(t);
           grpc::ClientContext ctx;
           ctx.AddMetadata("authorization", "Bearer bench-aircraft-token");
           v1::GetTileResponse resp;
@@ -141,10 +144,7 @@ int main(int argc, char** argv) {
     bench::Check(hit.status(), "cache hit");
     if (!hit->from_cache) std::fprintf(stderr, "expected a cache hit\n"), std::exit(1);
     if (i % 4 == 0) {
-      v1::GetTileRequest req;
-      req.mutable_tile()->set_z(origin.z), req.mutable_tile()->set_x(origin.x),
-          req.mutable_tile()->set_y(origin.y);
-      *req.mutable_query() = q;
+      const v1::GetTileRequest req = request_for(origin);
       grpc::ClientContext ctx;
       ctx.AddMetadata("authorization", "Bearer bench-aircraft-token");
       v1::GetTileResponse resp;

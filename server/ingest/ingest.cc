@@ -11,6 +11,7 @@
 
 #include "common/geodesy.h"
 #include "common/log.h"
+#include "common/number_text.h"
 #include "common/progress.h"
 #include "common/tiles.h"
 #include "server/ingest/block_grid.h"
@@ -31,17 +32,13 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
+using common::ExactText;
+
 // Bumped when ingestion would produce different landmarks from the same input.
 constexpr int kIngestAlgorithmVersion = 1;  // 1: blocks with owned cores, twins dropped
 
 double Since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
-}
-
-std::string Num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
 }
 
 struct OpenedDataset {
@@ -90,7 +87,7 @@ StatusOr<std::string> DatasetFingerprint(GDALDataset& ds, const std::string& pat
 std::string RingWkt(const std::vector<std::pair<double, double>>& ring) {
   std::string w = "POLYGON((";
   for (size_t i = 0; i < ring.size(); ++i) {
-    w += (i ? "," : "") + Num(ring[i].first) + " " + Num(ring[i].second);
+    w += (i ? "," : "") + ExactText(ring[i].first) + " " + ExactText(ring[i].second);
   }
   return w + "))";
 }
@@ -146,7 +143,7 @@ Status ValidateOptions(const IngestOptions& o) {
       return common::InvalidArgument("sigmas must be finite and >= 0");
   }
   if (!std::isfinite(o.terrain_height_m) || std::abs(o.terrain_height_m) > 10000) {
-    return common::InvalidArgument("terrain height " + Num(o.terrain_height_m) +
+    return common::InvalidArgument("terrain height " + ExactText(o.terrain_height_m) +
                                    " m is not a plausible height above sea level");
   }
   if (!o.acquisition_date.empty()) {
@@ -191,7 +188,7 @@ StatusOr<IngestReport> Ingest(store::Connection& conn, const IngestOptions& o) {
   NAVMARK_ASSIGN_OR_RETURN(rep.gsd_m, geo.GsdAt(geo.width() / 2.0, geo.height() / 2.0));
   rep.height_source =
       dem ? "DEM " + o.dem + " + EGM96"
-          : "constant terrain " + Num(o.terrain_height_m) + " m MSL + EGM96 (no DEM)";
+          : "constant terrain " + ExactText(o.terrain_height_m) + " m MSL + EGM96 (no DEM)";
 
   NAVMARK_ASSIGN_OR_RETURN(const std::string content_sha, DatasetFingerprint(ds, o.raster));
   nlohmann::json settings = {
@@ -239,17 +236,17 @@ StatusOr<IngestReport> Ingest(store::Connection& conn, const IngestOptions& o) {
   auto t_sql = Clock::now();
   NAVMARK_ASSIGN_OR_RETURN(
       auto ins,
-      conn.Query(
-          "INSERT INTO reference_sources (path, content_sha256, settings_sha256, settings, "
-          "descriptor_kind, crs_name, crs_wkt, gsd_m, width_px, height_px, footprint, "
-          "acquisition_date) VALUES ($1, $2, $3, $4::jsonb, $5, $6, $7, $8, $9, $10, "
-          "ST_GeomFromText($11, 4326), $12::date) "
-          "ON CONFLICT (content_sha256, settings_sha256) DO NOTHING RETURNING id",
-          {fs::absolute(o.raster).lexically_normal().string(), content_sha, settings_sha,
-           settings_text, std::to_string(static_cast<int>(o.kind)), geo.crs_name(), geo.crs_wkt(),
-           Num(rep.gsd_m), std::to_string(geo.width()), std::to_string(geo.height()), RingWkt(ring),
-           o.acquisition_date.empty() ? std::nullopt
-                                      : std::optional<std::string>(o.acquisition_date)}));
+      conn.Query("INSERT INTO reference_sources (path, content_sha256, settings_sha256, settings, "
+                 "descriptor_kind, crs_name, crs_wkt, gsd_m, width_px, height_px, footprint, "
+                 "acquisition_date) VALUES ($1, $2, $3, $4::jsonb, $5, $6, $7, $8, $9, $10, "
+                 "ST_GeomFromText($11, 4326), $12::date) "
+                 "ON CONFLICT (content_sha256, settings_sha256) DO NOTHING RETURNING id",
+                 {fs::absolute(o.raster).lexically_normal().string(), content_sha, settings_sha,
+                  settings_text, std::to_string(static_cast<int>(o.kind)), geo.crs_name(),
+                  geo.crs_wkt(), ExactText(rep.gsd_m), std::to_string(geo.width()),
+                  std::to_string(geo.height()), RingWkt(ring),
+                  o.acquisition_date.empty() ? std::nullopt
+                                             : std::optional<std::string>(o.acquisition_date)}));
   if (ins.rows() == 0) {
     // Another ingest of the same source committed while we were getting ready.
     NAVMARK_RETURN_IF_ERROR(tx.Rollback());
@@ -344,7 +341,7 @@ StatusOr<IngestReport> Ingest(store::Connection& conn, const IngestOptions& o) {
   rep.total_seconds = Since(t_start);
   common::log::Info("ingest.done", {{"source", std::to_string(rep.source_id)},
                                     {"landmarks", std::to_string(rep.landmarks)},
-                                    {"seconds", Num(rep.total_seconds)}});
+                                    {"seconds", ExactText(rep.total_seconds)}});
   return rep;
 }
 

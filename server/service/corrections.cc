@@ -4,18 +4,15 @@
 #include <cstdio>
 
 #include "common/geodesy.h"
+#include "common/number_text.h"
 #include "server/store/copy_binary.h"
 
 namespace navmark::server::service {
 namespace {
 
-constexpr double kMaxBiasM = 10000;  // a bias beyond 10 km is a unit or sign mistake
+using common::ExactText;
 
-std::string Num(double v) {
-  char b[40];
-  std::snprintf(b, sizeof b, "%.17g", v);
-  return b;
-}
+constexpr double kMaxBiasM = 10000;  // a bias beyond 10 km is a unit or sign mistake
 
 // Shifts the given landmarks by `delta_ned` (m, at each landmark) and refreshes their tiles.
 common::StatusOr<int64_t> Shift(store::Connection& conn, const std::string& select_sql,
@@ -107,19 +104,20 @@ common::StatusOr<v1::Correction> ApplyCorrection(store::Connection& conn,
   }
   if (!bias.allFinite() || bias.norm() > kMaxBiasM) {
     return common::InvalidArgument("the bias must be finite and under 10 km (got " +
-                                   Num(bias.norm()) + " m): is it in metres?");
+                                   ExactText(bias.norm()) + " m): is it in metres?");
   }
   if (origin.empty())
     return common::InvalidArgument("say where the correction comes from (origin)");
   store::Transaction tx(conn);
   NAVMARK_RETURN_IF_ERROR(tx.Begin());
-  const std::string env = "ST_MakeEnvelope(" + Num(b.min_lon) + ", " + Num(b.min_lat) + ", " +
-                          Num(b.max_lon) + ", " + Num(b.max_lat) + ", 4326)";
+  const std::string env = "ST_MakeEnvelope(" + ExactText(b.min_lon) + ", " + ExactText(b.min_lat) +
+                          ", " + ExactText(b.max_lon) + ", " + ExactText(b.max_lat) + ", 4326)";
   NAVMARK_ASSIGN_OR_RETURN(
-      auto ins, conn.Query("INSERT INTO position_corrections (region, bias_north_m, bias_east_m, "
-                           "bias_down_m, origin) VALUES (" +
-                               env + ", $1, $2, $3, $4) RETURNING id",
-                           {Num(bias.x()), Num(bias.y()), Num(bias.z()), origin}));
+      auto ins,
+      conn.Query("INSERT INTO position_corrections (region, bias_north_m, bias_east_m, "
+                 "bias_down_m, origin) VALUES (" +
+                     env + ", $1, $2, $3, $4) RETURNING id",
+                 {ExactText(bias.x()), ExactText(bias.y()), ExactText(bias.z()), origin}));
   const int id = static_cast<int>(ins.Int(0, 0));
   // Subtract the bias: the landmarks move by -b in their local NED frames.
   NAVMARK_ASSIGN_OR_RETURN(

@@ -4,6 +4,7 @@
 #include <limits>
 #include <map>
 
+#include "common/number_text.h"
 #include "common/region.h"
 #include "common/tiles.h"
 #include "server/service/call_log.h"
@@ -137,7 +138,7 @@ common::StatusOr<std::vector<common::TileId>> TileServiceImpl::PlanRegion(
         }
         box.min_lon = std::min(box.min_lon, p.lon()), box.max_lon = std::max(box.max_lon, p.lon());
         box.min_lat = std::min(box.min_lat, p.lat()), box.max_lat = std::max(box.max_lat, p.lat());
-        wkt += (i ? "," : "") + std::to_string(p.lon()) + " " + std::to_string(p.lat());
+        wkt += (i ? "," : "") + common::ExactText(p.lon()) + " " + common::ExactText(p.lat());
       }
       wkt += "))";
       NAVMARK_ASSIGN_OR_RETURN(auto candidates, common::TilesInBox(box, z));
@@ -149,8 +150,8 @@ common::StatusOr<std::vector<common::TileId>> TileServiceImpl::PlanRegion(
       for (size_t i = 0; i < candidates.size(); ++i) {
         const auto tb = common::TileBounds(candidates[i]);
         const char* sep = i ? "," : "";
-        w += sep + std::to_string(tb.min_lon), s += sep + std::to_string(tb.min_lat);
-        e += sep + std::to_string(tb.max_lon), n += sep + std::to_string(tb.max_lat);
+        w += sep + common::ExactText(tb.min_lon), s += sep + common::ExactText(tb.min_lat);
+        e += sep + common::ExactText(tb.max_lon), n += sep + common::ExactText(tb.max_lat);
       }
       NAVMARK_ASSIGN_OR_RETURN(auto lease, pool_.Acquire());
       NAVMARK_ASSIGN_OR_RETURN(

@@ -7,8 +7,12 @@
 #include <cstring>
 #include <sstream>
 
+#include "common/number_text.h"
+
 namespace navmark::server::store {
 namespace {
+
+using common::ExactText;
 
 using common::TileId;
 
@@ -77,14 +81,8 @@ bool DecodePointZ(const uint8_t* p, int len, double* lon, double* lat, double* h
   return true;
 }
 
-std::string Num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
 std::string ScaleBound(double v) {
-  return std::isinf(v) ? (v > 0 ? "Infinity" : "-Infinity") : Num(v);
+  return std::isinf(v) ? (v > 0 ? "Infinity" : "-Infinity") : ExactText(v);
 }
 
 Params FilterParams(const LandmarkFilter& f) {
@@ -101,8 +99,8 @@ Status LandmarkFilter::Validate() const {
   }
   if (std::isnan(min_scale_m) || std::isnan(max_scale_m) || min_scale_m < 0 ||
       min_scale_m > max_scale_m) {
-    return common::InvalidArgument("absolute-scale window [" + Num(min_scale_m) + ", " +
-                                   Num(max_scale_m) +
+    return common::InvalidArgument("absolute-scale window [" + ExactText(min_scale_m) + ", " +
+                                   ExactText(max_scale_m) +
                                    "] m is not a valid range: need 0 <= min <= max");
   }
   if (min_navrank < 0 || min_navrank > 255) {
@@ -149,7 +147,8 @@ StatusOr<LandmarkStore::Plan> LandmarkStore::PlanBestInTile(const TileId& tile,
     const auto b = common::TileBounds(tile);
     plan.statement = "lm_tile_sub";
     plan.params.push_back(std::to_string(common::PackTileId(common::ParentTile(tile, base_zoom_))));
-    for (double v : {b.min_lon, b.min_lat, b.max_lon, b.max_lat}) plan.params.push_back(Num(v));
+    for (double v : {b.min_lon, b.min_lat, b.max_lon, b.max_lat})
+      plan.params.push_back(ExactText(v));
   }
   return plan;
 }
@@ -221,11 +220,11 @@ StatusOr<std::string> LandmarkStore::ExplainBestInTile(const TileId& tile,
 namespace {
 Status ValidateLonLat(double lon, double lat) {
   if (!std::isfinite(lon) || !std::isfinite(lat)) {
-    return common::InvalidArgument("coordinate (" + Num(lon) + ", " + Num(lat) +
+    return common::InvalidArgument("coordinate (" + ExactText(lon) + ", " + ExactText(lat) +
                                    ") is not a finite number");
   }
   if (lon < -180 || lon > 180 || lat < -90 || lat > 90) {
-    return common::InvalidArgument("coordinate (lon " + Num(lon) + ", lat " + Num(lat) +
+    return common::InvalidArgument("coordinate (lon " + ExactText(lon) + ", lat " + ExactText(lat) +
                                    ") is outside [-180, 180] x [-90, 90]");
   }
   return common::OkStatus();
@@ -238,12 +237,12 @@ StatusOr<LandmarkSet> LandmarkStore::InBox(const common::LonLatBox& box,
   NAVMARK_RETURN_IF_ERROR(ValidateLonLat(box.min_lon, box.min_lat));
   NAVMARK_RETURN_IF_ERROR(ValidateLonLat(box.max_lon, box.max_lat));
   if (box.min_lat > box.max_lat) {
-    return common::InvalidArgument("bounding box has its south edge (" + Num(box.min_lat) +
-                                   ") north of its north edge (" + Num(box.max_lat) + ")");
+    return common::InvalidArgument("bounding box has its south edge (" + ExactText(box.min_lat) +
+                                   ") north of its north edge (" + ExactText(box.max_lat) + ")");
   }
   Plan plan{box.min_lon <= box.max_lon ? "lm_box" : "lm_box2", FilterParams(filter)};
   for (double v : {box.min_lon, box.min_lat, box.max_lon, box.max_lat})
-    plan.params.push_back(Num(v));
+    plan.params.push_back(ExactText(v));
   return Run(plan, filter);
 }
 
@@ -258,9 +257,10 @@ StatusOr<LandmarkSet> LandmarkStore::InPolygon(const std::vector<std::pair<doubl
   wkt << "POLYGON((";
   for (size_t i = 0; i < ring.size(); ++i) {
     NAVMARK_RETURN_IF_ERROR(ValidateLonLat(ring[i].first, ring[i].second));
-    wkt << (i ? "," : "") << Num(ring[i].first) << " " << Num(ring[i].second);
+    wkt << (i ? "," : "") << ExactText(ring[i].first) << " " << ExactText(ring[i].second);
   }
-  if (ring.front() != ring.back()) wkt << "," << Num(ring[0].first) << " " << Num(ring[0].second);
+  if (ring.front() != ring.back())
+    wkt << "," << ExactText(ring[0].first) << " " << ExactText(ring[0].second);
   wkt << "))";
   NAVMARK_ASSIGN_OR_RETURN(auto valid,
                            conn_->Query("SELECT ST_IsValid(g), ST_IsValidReason(g) FROM "
