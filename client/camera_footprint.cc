@@ -4,17 +4,6 @@
 
 namespace navmark::client {
 
-common::Status PinholeIntrinsics::Validate() const {
-  if (!(fx > 0) || !(fy > 0) || !std::isfinite(fx) || !std::isfinite(fy)) {
-    return common::InvalidArgument("focal lengths must be positive pixel counts");
-  }
-  if (width <= 0 || height <= 0) return common::InvalidArgument("image size must be positive");
-  if (!std::isfinite(cx) || !std::isfinite(cy)) {
-    return common::InvalidArgument("principal point must be finite");
-  }
-  return common::OkStatus();
-}
-
 double PixelAngle(const PinholeIntrinsics& k) { return std::atan(1.0 / std::sqrt(k.fx * k.fy)); }
 
 common::StatusOr<double> NadirGsd(const PinholeIntrinsics& k, double h) {

@@ -4,16 +4,12 @@
 // client/scale_filter.h) builds on these.
 #pragma once
 
+#include "common/camera.h"
 #include "common/status.h"
 
 namespace navmark::client {
 
-struct PinholeIntrinsics {
-  double fx = 0, fy = 0;  // focal length in pixels
-  double cx = 0, cy = 0;  // principal point in pixels
-  int width = 0, height = 0;
-  common::Status Validate() const;
-};
+using common::PinholeIntrinsics;
 
 // Angle (rad) one pixel subtends at the principal point: atan(1 / f), f the geometric mean of
 // fx and fy.

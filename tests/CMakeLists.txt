@@ -62,3 +62,10 @@ target_link_libraries(e2e_server_kill_test PRIVATE navmark_grpc)
 target_compile_definitions(e2e_server_kill_test PRIVATE NAVMARK_SERVER_BINARY="$<TARGET_FILE:navmark-server>")
 add_dependencies(e2e_server_kill_test navmark-server)
 navmark_test(client_scale_filter_test unit/client/scale_filter_test.cc)
+
+# The simulator.
+function(navmark_sim_test name)
+  navmark_test(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE navmark_sim)
+endfunction()
+navmark_sim_test(sim_renderer_test unit/sim/renderer_test.cc)

@@ -1,0 +1,165 @@
+// Rendering speed of the flight simulator for 1024 x 1024 frames (goal: >= 10 frames/s on
+// this machine's cores), over a real orthoimage when given one, else a generated texture.
+// Baseline in the same run: the exact renderer, casting every pixel's ray (grid step 1), which
+// is what the adaptive grid must agree with; the figure reported is the median frame time of
+// each and their ratio, plus the largest difference between the two images.
+#include <gdal_priv.h>
+#include <ogr_spatialref.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+#include "bench_support.h"
+#include "common/camera_pose.h"
+#include "sim/renderer.h"
+
+using namespace navmark;
+
+namespace {
+
+// Multi-scale smoothed noise, UTM 14N at `gsd` m: texture at every scale like farmland.
+bool WriteTextureGeoTiff(const std::string& path, int w, int h, double gsd) {
+  cv::Mat acc(h, w, CV_32F, cv::Scalar(0));
+  cv::RNG rng(42);
+  for (double sigma : {1.0, 4.0, 16.0, 64.0}) {
+    cv::Mat n(h, w, CV_32F);
+    rng.fill(n, cv::RNG::NORMAL, 0, 1);
+    cv::GaussianBlur(n, n, {0, 0}, sigma);
+    cv::normalize(n, n, -1, 1, cv::NORM_MINMAX);
+    acc += n;
+  }
+  cv::Mat out;
+  cv::normalize(acc, out, 0, 255, cv::NORM_MINMAX, CV_8U);
+  GDALAllRegister();
+  GDALDriver* drv = GetGDALDriverManager()->GetDriverByName("GTiff");
+  GDALDataset* ds = drv ? drv->Create(path.c_str(), w, h, 1, GDT_Byte, nullptr) : nullptr;
+  if (!ds) return false;
+  double gt[6] = {500000, gsd, 0, 5200000, 0, -gsd};
+  ds->SetGeoTransform(gt);
+  OGRSpatialReference srs;
+  srs.importFromEPSG(32614);
+  ds->SetSpatialRef(&srs);
+  const bool ok = ds->GetRasterBand(1)->RasterIO(GF_Write, 0, 0, w, h, out.data, w, h, GDT_Byte, 0,
+                                                 0) == CE_None;
+  GDALClose(ds);
+  return ok;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Renders 1024x1024 frames along a short pass and reports frames per second."};
+  std::string ortho_path, dem_path;
+  int frames = 40, size = 1024, threads = 0;
+  double agl = 1500, tilt_deg = 0, terrain_msl = 480;
+  app.add_option("--ortho", ortho_path, "orthoimage to render (default: a generated texture)");
+  app.add_option("--dem", dem_path, "DEM (default: a plane at --terrain-height)");
+  app.add_option("--terrain-height", terrain_msl, "plane height above MSL (m)");
+  app.add_option("--frames", frames, "frames to time");
+  app.add_option("--size", size, "frame width and height (px)");
+  app.add_option("--agl", agl, "height above the terrain (m)");
+  app.add_option("--tilt", tilt_deg, "camera tilt forward from nadir (deg)");
+  app.add_option("--threads", threads, "OpenCV threads (0 = all cores)");
+  CLI11_PARSE(app, argc, argv);
+  if (threads > 0) cv::setNumThreads(threads);
+
+  bench::TempFolder tmp;
+  if (ortho_path.empty()) {
+    ortho_path = tmp.path() + "/texture.tif";
+    if (!WriteTextureGeoTiff(ortho_path, 4000, 4000, 1.0)) {
+      std::fprintf(stderr, "could not write the generated texture\n");
+      return 1;
+    }
+  }
+  auto ortho = sim::Orthoimage::Open(ortho_path);
+  if (!ortho.ok()) {
+    std::fprintf(stderr, "%s\n", ortho.status().ToString().c_str());
+    return 1;
+  }
+  auto geoid = sim::LoadGeoid();
+  if (!geoid.ok()) {
+    std::fprintf(stderr, "%s\n", geoid.status().ToString().c_str());
+    return 1;
+  }
+  std::unique_ptr<sim::Terrain> terrain;
+  if (dem_path.empty()) {
+    terrain = std::make_unique<sim::PlaneTerrain>(terrain_msl, *geoid);
+  } else {
+    auto t = sim::GridTerrain::FromDem(dem_path, *geoid);
+    if (!t.ok()) {
+      std::fprintf(stderr, "%s\n", t.status().ToString().c_str());
+      return 1;
+    }
+    terrain = std::move(*t);
+  }
+  const auto& o = **ortho;
+  // Camera: footprint about 60 % of the image's shorter side at nadir.
+  const double ground = 0.6 * std::min(o.width(), o.height()) * o.gsd_m();
+  common::PinholeIntrinsics k;
+  k.width = k.height = size;
+  k.fx = k.fy = size * agl / ground;
+  k.cx = k.cy = (size - 1) / 2.0;
+  auto centre = o.LatLonOf(o.width() / 2.0, o.height() / 2.0);
+  const double h0 = terrain->HeightAt(centre->x(), centre->y()) + agl;
+  const common::LocalNed ned({common::DegToRad(centre->x()), common::DegToRad(centre->y()), h0});
+  auto pose_at = [&](int i) {
+    const double t = frames > 1 ? double(i) / (frames - 1) - 0.5 : 0;
+    auto p = ned.FromNed({t * 0.2 * ground, 0.1 * t * ground, 0});
+    p.height = h0;
+    return common::CameraPoseFromBody(
+        p, {common::DegToRad(2 * std::sin(i)), common::DegToRad(1), common::DegToRad(10 + i)},
+        common::CameraMount::Downward(common::DegToRad(tilt_deg)));
+  };
+  std::printf(
+      "render benchmark: %dx%d frames, %d threads, orthoimage %dx%d at %.2f m (%s),\n"
+      "terrain %s, camera GSD %.2f m at nadir\n",
+      size, size, cv::getNumThreads(), o.width(), o.height(), o.gsd_m(), ortho_path.c_str(),
+      terrain->Describe().c_str(), agl / k.fx);
+  auto time_render = [&](const sim::Renderer& r, int n, std::vector<cv::Mat>* keep) {
+    std::vector<double> ms;
+    for (int i = 0; i < n; ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      cv::Mat img = r.Render(pose_at(i));
+      ms.push_back(bench::MsSince(t0));
+      if (keep) keep->push_back(img);
+    }
+    return ms;
+  };
+  sim::Renderer fast(o, *terrain, k);
+  sim::RenderOptions exact_opt;
+  exact_opt.grid_step = 2;
+  exact_opt.tolerance_px = -1;  // never accept interpolation: every pixel exact
+  sim::Renderer exact(o, *terrain, k, exact_opt);
+  time_render(fast, 2, nullptr);  // warm up
+  std::vector<cv::Mat> fast_imgs, exact_imgs;
+  const auto fast_ms = time_render(fast, frames, &fast_imgs);
+  const int n_exact = std::max(3, frames / 10);
+  const auto exact_ms = time_render(exact, n_exact, &exact_imgs);
+  double max_diff = 0, mean_diff = 0;
+  for (int i = 0; i < n_exact; ++i) {
+    cv::Mat a = fast_imgs[i], b = exact_imgs[i], d;
+    cv::Mat valid = (a == a) & (b == b);
+    cv::absdiff(a, b, d);
+    double mx;
+    cv::minMaxLoc(d, nullptr, &mx, nullptr, nullptr, valid);
+    max_diff = std::max(max_diff, mx);
+    mean_diff += cv::mean(d, valid)[0] / n_exact;
+  }
+  const double f50 = bench::Percentile(fast_ms, 50), e50 = bench::Percentile(exact_ms, 50);
+  std::printf("\n%-34s %10s %10s %10s\n", "renderer", "p50 ms", "p90 ms", "frames/s");
+  std::printf("%-34s %10.1f %10.1f %10.1f\n", "adaptive grid (default)", f50,
+              bench::Percentile(fast_ms, 90), 1000 / f50);
+  std::printf("%-34s %10.1f %10.1f %10.2f\n", "every ray exact (baseline)", e50,
+              bench::Percentile(exact_ms, 90), 1000 / e50);
+  std::printf("\nspeed-up %.1fx; grey-level difference to exact: mean %.3f, max %.2f (of 255)\n",
+              e50 / f50, mean_diff, max_diff);
+  std::printf("goal >= 10 frames/s: %s\n", 1000 / f50 >= 10 ? "met" : "MISSED");
+  return 0;
+}
