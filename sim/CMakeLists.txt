@@ -2,6 +2,7 @@
 # orthoimagery with terrain, trajectories, INS errors and appearance change, and writes
 # flight folders. A tool, not part of the aircraft build, so it may use GDAL.
 add_library(navmark_sim STATIC
-  mip_image.cc terrain.cc orthoimage.cc renderer.cc)
+  mip_image.cc terrain.cc orthoimage.cc renderer.cc trajectory.cc ins_model.cc appearance.cc
+  flight_folder.cc simulate.cc)
 target_link_libraries(navmark_sim PUBLIC navmark_common navmark_ingest ${OpenCV_LIBS}
   PRIVATE nlohmann_json::nlohmann_json)
