@@ -17,6 +17,9 @@ struct GlobalFlags {
 void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action);
 void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action);
 void RegisterCache(CLI::App& app, GlobalFlags& g, Action& action);  // preload, cache
+void RegisterSim(CLI::App& app, GlobalFlags& g, Action& action);
+void RegisterWorld(CLI::App& app, GlobalFlags& g, Action& action);
+void RegisterEval(CLI::App& app, GlobalFlags& g, Action& action);
 
 // Prints "error: <message>" to stderr and returns 1.
 int Fail(const std::string& message);

@@ -12,7 +12,10 @@ int main(int argc, char** argv) {
       "Examples:\n"
       "  navmark db start                       start the embedded PostGIS cluster\n"
       "  navmark ingest ortho.tif --dem dem.tif turn an orthoimage into landmarks\n"
-      "  navmark db summary                     what the database holds",
+      "  navmark db summary                     what the database holds\n"
+      "  navmark sim ortho.tif --out flight     render a simulated flight\n"
+      "  navmark world --source a.tif --out w.tif  build a large test world\n"
+      "  navmark eval flight --run run          metrics and plots of a run",
       "navmark"};
   app.require_subcommand(1);
   GlobalFlags g;
@@ -24,6 +27,9 @@ int main(int argc, char** argv) {
   RegisterDb(app, g, action);
   RegisterIngest(app, g, action);
   RegisterCache(app, g, action);
+  RegisterSim(app, g, action);
+  RegisterWorld(app, g, action);
+  RegisterEval(app, g, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

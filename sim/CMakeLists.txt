@@ -3,6 +3,6 @@
 # flight folders. A tool, not part of the aircraft build, so it may use GDAL.
 add_library(navmark_sim STATIC
   mip_image.cc terrain.cc orthoimage.cc renderer.cc trajectory.cc ins_model.cc appearance.cc
-  flight_folder.cc simulate.cc)
+  flight_folder.cc simulate.cc world.cc)
 target_link_libraries(navmark_sim PUBLIC navmark_common navmark_ingest ${OpenCV_LIBS}
   PRIVATE nlohmann_json::nlohmann_json)

@@ -14,7 +14,8 @@ common::Status Appearance::Validate() const {
     return common::InvalidArgument("blur sigma must be within 0-50 px");
   }
   if (!(gain > 0) || !std::isfinite(gain)) return common::InvalidArgument("gain must be positive");
-  if (!(gamma > 0) || !std::isfinite(gamma)) return common::InvalidArgument("gamma must be positive");
+  if (!(gamma > 0) || !std::isfinite(gamma))
+    return common::InvalidArgument("gamma must be positive");
   if (!std::isfinite(offset) || !std::isfinite(noise_mean)) {
     return common::InvalidArgument("offset and noise mean must be finite");
   }
@@ -28,9 +29,9 @@ common::Status Appearance::Validate() const {
 }
 
 std::string Appearance::Describe() const {
-  std::string s = "blur " + common::ExactText(blur_sigma_px) + " px, gain " + common::ExactText(gain) +
-                  ", offset " + common::ExactText(offset) + ", gamma " + common::ExactText(gamma) +
-                  ", noise N(" + common::ExactText(noise_mean) + ", " +
+  std::string s = "blur " + common::ExactText(blur_sigma_px) + " px, gain " +
+                  common::ExactText(gain) + ", offset " + common::ExactText(offset) + ", gamma " +
+                  common::ExactText(gamma) + ", noise N(" + common::ExactText(noise_mean) + ", " +
                   common::ExactText(noise_sigma) + "^2)";
   if (jpeg_quality > 0) s += ", JPEG q" + std::to_string(jpeg_quality);
   return s;
@@ -40,8 +41,8 @@ cv::Mat ApplyAppearance(const cv::Mat& rendered, const Appearance& a, uint64_t s
   CV_Assert(rendered.type() == CV_32F);
   cv::Mat v = rendered.clone();
   cv::patchNaNs(v, 0);
-  if (a.blur_sigma_px > 0) cv::GaussianBlur(v, v, {0, 0}, a.blur_sigma_px, a.blur_sigma_px,
-                                            cv::BORDER_REFLECT);
+  if (a.blur_sigma_px > 0)
+    cv::GaussianBlur(v, v, {0, 0}, a.blur_sigma_px, a.blur_sigma_px, cv::BORDER_REFLECT);
   if (a.gain != 1 || a.gamma != 1 || a.offset != 0) {
     for (int y = 0; y < v.rows; ++y) {
       float* r = v.ptr<float>(y);

@@ -14,7 +14,7 @@
 namespace navmark::sim {
 
 struct Appearance {
-  double blur_sigma_px = 0;  // PSF, in camera pixels
+  double blur_sigma_px = 0;                // PSF, in camera pixels
   double gain = 1, offset = 0, gamma = 1;  // v' = 255 gain (v / 255)^gamma + offset
   double noise_mean = 0, noise_sigma = 0;  // eq. 38: grey levels
   int jpeg_quality = 0;                    // 1-100; 0 = none

@@ -66,14 +66,21 @@ common::Status WriteAtomically(const fs::path& path, const std::string& content)
 }
 
 json CameraJson(const common::PinholeIntrinsics& k) {
-  return {{"model", "pinhole-radial"}, {"width", k.width}, {"height", k.height},
-          {"fx", k.fx},  {"fy", k.fy},   {"cx", k.cx},  {"cy", k.cy},
-          {"k1", k.k1},  {"k2", k.k2}};
+  return {{"model", "pinhole-radial"},
+          {"width", k.width},
+          {"height", k.height},
+          {"fx", k.fx},
+          {"fy", k.fy},
+          {"cx", k.cx},
+          {"cy", k.cy},
+          {"k1", k.k1},
+          {"k2", k.k2}};
 }
 
 json MountJson(const common::CameraMount& m) {
   json r = json::array();
-  for (int i = 0; i < 3; ++i) r.push_back({m.R_cam_body(i, 0), m.R_cam_body(i, 1), m.R_cam_body(i, 2)});
+  for (int i = 0; i < 3; ++i)
+    r.push_back({m.R_cam_body(i, 0), m.R_cam_body(i, 1), m.R_cam_body(i, 2)});
   return {{"R_cam_body", r},
           {"lever_arm_body_m", {m.lever_arm_body.x(), m.lever_arm_body.y(), m.lever_arm_body.z()}}};
 }
@@ -144,22 +151,23 @@ common::StatusOr<Flight> ReadFlight(const std::string& dir, bool check_frames) {
   const fs::path jpath = fs::path(dir) / "flight.json";
   std::ifstream jin(jpath);
   if (!jin) {
-    return common::NotFound("'" + dir + "' is not a flight folder: no flight.json (make one with "
+    return common::NotFound("'" + dir +
+                            "' is not a flight folder: no flight.json (make one with "
                             "`navmark sim`)");
   }
   json j;
   try {
     j = json::parse(jin);
     if (j.value("format", "") != "navmark-flight") {
-      return common::InvalidArgument("'" + jpath.string() + "' is not a NavMark flight description");
+      return common::InvalidArgument("'" + jpath.string() +
+                                     "' is not a NavMark flight description");
     }
     FlightInfo& i = f.info;
     i.format_version = j.at("format_version").get<int>();
     if (i.format_version > kFlightFormatVersion) {
-      return common::FailedPrecondition("flight '" + dir + "' has format version " +
-                                        std::to_string(i.format_version) +
-                                        "; this build reads up to " +
-                                        std::to_string(kFlightFormatVersion) + ": upgrade NavMark");
+      return common::FailedPrecondition(
+          "flight '" + dir + "' has format version " + std::to_string(i.format_version) +
+          "; this build reads up to " + std::to_string(kFlightFormatVersion) + ": upgrade NavMark");
     }
     i.name = j.at("name").get<std::string>();
     const json& c = j.at("camera");

@@ -27,11 +27,11 @@ inline constexpr int kFlightFormatVersion = 1;
 struct FramePose {
   int64_t frame = 0;
   double time_s = 0;
-  std::string image;      // relative to the flight folder, e.g. frames/000000.png
-  double coverage = 0;    // fraction of pixels that saw the orthoimage
+  std::string image;    // relative to the flight folder, e.g. frames/000000.png
+  double coverage = 0;  // fraction of pixels that saw the orthoimage
   double lat_deg = 0, lon_deg = 0, height_m = 0;  // truth, camera body origin, ellipsoidal
   double roll_deg = 0, pitch_deg = 0, yaw_deg = 0;
-  double agl_m = 0;       // truth height above the terrain below
+  double agl_m = 0;  // truth height above the terrain below
   double ins_lat_deg = 0, ins_lon_deg = 0, ins_height_m = 0;
   double ins_roll_deg = 0, ins_pitch_deg = 0, ins_yaw_deg = 0;
   double ins_var_n_m2 = 0, ins_var_e_m2 = 0, ins_var_d_m2 = 0, ins_cov_ne_m2 = 0;
@@ -48,13 +48,13 @@ struct FlightInfo {
   common::PinholeIntrinsics camera;
   common::CameraMount mount;
   double frame_rate_hz = 1;
-  std::string ortho_path;        // as given (absolute) ...
-  std::string ortho_copy;        // ... and the copy in the folder ("" if not included)
+  std::string ortho_path;  // as given (absolute) ...
+  std::string ortho_copy;  // ... and the copy in the folder ("" if not included)
   std::string ortho_sha256;
   int ortho_band = 0;
   std::string ortho_band_description;
-  std::string terrain_kind;      // "plane" or "dem"
-  double terrain_msl_m = 0;      // the plane's height above MSL
+  std::string terrain_kind;  // "plane" or "dem"
+  double terrain_msl_m = 0;  // the plane's height above MSL
   std::string dem_path, dem_copy, dem_sha256;
   std::string settings_json = "{}";  // trajectory, INS model, appearance, renderer: as run
 

@@ -22,14 +22,14 @@
 namespace navmark::sim {
 
 struct InsErrorModel {
-  double initial_position_sigma_m = 10;    // at the start of the outage, per horizontal axis
+  double initial_position_sigma_m = 10;  // at the start of the outage, per horizontal axis
   double initial_velocity_sigma_mps = 0.05;
-  double accel_bias_sigma_mps2 = 5e-4;     // ~50 ug residual bias: the t^2 growth
-  double velocity_random_walk = 0.01;      // m/s/sqrt(s): the t^1.5 growth
+  double accel_bias_sigma_mps2 = 5e-4;  // ~50 ug residual bias: the t^2 growth
+  double velocity_random_walk = 0.01;   // m/s/sqrt(s): the t^1.5 growth
   double attitude_sigma_rad = 0.1 * 3.14159265358979323846 / 180;  // stationary, per axis
   double attitude_tau_s = 60;
   double baro_bias_sigma_m = 10;
-  double baro_sigma_m = 3;                 // stationary Gauss-Markov part
+  double baro_sigma_m = 3;  // stationary Gauss-Markov part
   double baro_tau_s = 300;
   uint64_t seed = 1;
 
@@ -64,9 +64,9 @@ class InsSimulator {
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
   bool started_ = false;
-  double t_ = 0;        // since the first sample
-  double start_t_ = 0;  // trajectory time of the first sample
-  Eigen::Vector2d p_, v_, b_;   // horizontal position error, velocity error, accel bias
+  double t_ = 0;               // since the first sample
+  double start_t_ = 0;         // trajectory time of the first sample
+  Eigen::Vector2d p_, v_, b_;  // horizontal position error, velocity error, accel bias
   double baro_bias_ = 0, baro_gm_ = 0;
   Eigen::Vector3d att_ = Eigen::Vector3d::Zero();
 };

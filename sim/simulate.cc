@@ -58,7 +58,8 @@ common::StatusOr<std::unique_ptr<Terrain>> MakeTerrain(const std::string& dem, d
   return std::unique_ptr<Terrain>(std::move(grid));
 }
 
-common::StatusOr<SimulationReport> Simulate(const SimulationOptions& o, const Trajectory& trajectory,
+common::StatusOr<SimulationReport> Simulate(const SimulationOptions& o,
+                                            const Trajectory& trajectory,
                                             const SimulationProgress& progress) {
   const auto t_start = std::chrono::steady_clock::now();
   NAVMARK_RETURN_IF_ERROR(o.camera.Validate().WithContext("camera"));

@@ -16,20 +16,20 @@
 namespace navmark::sim {
 
 struct SimulationOptions {
-  std::string ortho;          // orthoimage to render from
-  int band = 0;               // 0 = as ingest chooses
-  std::string dem;            // "" = plane at terrain_msl_m
+  std::string ortho;  // orthoimage to render from
+  int band = 0;       // 0 = as ingest chooses
+  std::string dem;    // "" = plane at terrain_msl_m
   double terrain_msl_m = 0;
   common::PinholeIntrinsics camera;
   common::CameraMount mount;
   double frame_rate_hz = 1;
-  int64_t max_frames = 0;     // 0 = the whole trajectory
+  int64_t max_frames = 0;  // 0 = the whole trajectory
   InsErrorModel ins;
   Appearance appearance;
   RenderOptions render;
   bool include_sources = true;  // hard-link (or copy) the orthoimage and DEM into sources/
   bool overwrite = false;
-  std::string out;            // the flight folder
+  std::string out;  // the flight folder
   std::string name;
   std::string trajectory_json = "{}";  // how the trajectory was made, recorded as given
 };

@@ -97,7 +97,8 @@ common::StatusOr<std::unique_ptr<PathTrajectory>> PathTrajectory::Waypoints(
   for (size_t i = 1; i + 1 < w.size(); ++i) {
     const Eigen::Vector2d a = w[i] - w[i - 1], b = w[i + 1] - w[i];
     if (a.norm() < 1e-6 || b.norm() < 1e-6) {
-      return common::InvalidArgument("waypoints " + std::to_string(i) + " and its neighbour coincide");
+      return common::InvalidArgument("waypoints " + std::to_string(i) +
+                                     " and its neighbour coincide");
     }
     const double ha = HeadingOf(a), hb = HeadingOf(b);
     const double turn = common::WrapPi(hb - ha);
@@ -109,10 +110,11 @@ common::StatusOr<std::unique_ptr<PathTrajectory>> PathTrajectory::Waypoints(
     const Eigen::Vector2d arc_start = w[i] - T * a.normalized();
     if ((arc_start - w[i - 1]).norm() > a.norm() || T > 0.5 * b.norm() + 1e-9 ||
         (arc_start - cursor).dot(a) < -1e-6) {
-      return common::InvalidArgument(
-          "the turn at waypoint " + std::to_string(i) + " needs " + common::ExactText(std::round(T)) +
-          " m of leg on each side at a turn radius of " + common::ExactText(std::round(R)) +
-          " m; move the waypoints apart, fly slower or allow more bank");
+      return common::InvalidArgument("the turn at waypoint " + std::to_string(i) + " needs " +
+                                     common::ExactText(std::round(T)) +
+                                     " m of leg on each side at a turn radius of " +
+                                     common::ExactText(std::round(R)) +
+                                     " m; move the waypoints apart, fly slower or allow more bank");
     }
     p->AddLine(cursor, arc_start);
     p->AddArc(arc_start, ha, R, turn > 0 ? 1 : -1, std::abs(turn));
@@ -133,10 +135,11 @@ common::StatusOr<std::unique_ptr<PathTrajectory>> PathTrajectory::Lawnmower(
     return common::InvalidArgument("lawnmower width, length and spacing must be positive");
   }
   if (spacing / 2 < R - 1e-6) {
-    return common::InvalidArgument("lane spacing " + common::ExactText(spacing) +
-                                   " m is tighter than a U-turn at the bank limit allows (at least " +
-                                   common::ExactText(std::ceil(2 * R)) +
-                                   " m); widen the spacing, fly slower or allow more bank");
+    return common::InvalidArgument(
+        "lane spacing " + common::ExactText(spacing) +
+        " m is tighter than a U-turn at the bank limit allows (at least " +
+        common::ExactText(std::ceil(2 * R)) +
+        " m); widen the spacing, fly slower or allow more bank");
   }
   const int lanes = std::max(1, int(std::floor(width / spacing + 1e-9)) + 1);
   std::unique_ptr<PathTrajectory> p(new PathTrajectory(center, profile));
@@ -145,15 +148,16 @@ common::StatusOr<std::unique_ptr<PathTrajectory>> PathTrajectory::Lawnmower(
   for (int i = 0; i < lanes; ++i) {
     const int dir = i % 2 == 0 ? 1 : -1;
     const Eigen::Vector2d mid = (offset0 + i * spacing) * across;
-    const Eigen::Vector2d a = mid - dir * (length / 2) * along, b = mid + dir * (length / 2) * along;
+    const Eigen::Vector2d a = mid - dir * (length / 2) * along,
+                          b = mid + dir * (length / 2) * along;
     p->AddLine(a, b);
     if (i + 1 < lanes) {
       // Lanes step to the right of the first heading: right turn out of even lanes.
       p->AddArc(b, HeadingOf(double(dir) * along), spacing / 2, dir, std::numbers::pi);
     }
   }
-  p->description_ = "lawnmower " + std::to_string(lanes) + " lanes of " + common::ExactText(length) +
-                    " m, " + common::ExactText(spacing) + " m apart";
+  p->description_ = "lawnmower " + std::to_string(lanes) + " lanes of " +
+                    common::ExactText(length) + " m, " + common::ExactText(spacing) + " m apart";
   return p;
 }
 
@@ -188,7 +192,8 @@ common::StatusOr<std::unique_ptr<CsvTrajectory>> CsvTrajectory::Read(const std::
   std::ifstream in(path);
   if (!in) return common::NotFound("trajectory CSV '" + path + "' cannot be read");
   std::string line;
-  if (!std::getline(in, line)) return common::InvalidArgument("trajectory CSV '" + path + "' is empty");
+  if (!std::getline(in, line))
+    return common::InvalidArgument("trajectory CSV '" + path + "' is empty");
   std::map<std::string, int> col;
   {
     std::stringstream ss(line);
@@ -198,7 +203,8 @@ common::StatusOr<std::unique_ptr<CsvTrajectory>> CsvTrajectory::Read(const std::
       col[name] = i;
     }
   }
-  const char* need[] = {"time_s", "lat_deg", "lon_deg", "height_m", "roll_deg", "pitch_deg", "yaw_deg"};
+  const char* need[] = {"time_s",   "lat_deg",   "lon_deg", "height_m",
+                        "roll_deg", "pitch_deg", "yaw_deg"};
   int idx[7];
   for (int k = 0; k < 7; ++k) {
     auto it = col.find(need[k]);
@@ -223,17 +229,18 @@ common::StatusOr<std::unique_ptr<CsvTrajectory>> CsvTrajectory::Read(const std::
       const std::string& s = idx[k] < int(cells.size()) ? cells[idx[k]] : std::string();
       v[k] = std::strtod(s.c_str(), &end);
       if (s.empty() || !std::isfinite(v[k])) {
-        return common::InvalidArgument("trajectory CSV '" + path + "' line " + std::to_string(lineno) +
-                                       ": '" + need[k] + "' is not a number");
+        return common::InvalidArgument("trajectory CSV '" + path + "' line " +
+                                       std::to_string(lineno) + ": '" + need[k] +
+                                       "' is not a number");
       }
     }
     if (!t->rows_.empty() && !(v[0] > t->rows_.back().t)) {
-      return common::InvalidArgument("trajectory CSV '" + path + "' line " + std::to_string(lineno) +
-                                     ": time_s must increase");
+      return common::InvalidArgument("trajectory CSV '" + path + "' line " +
+                                     std::to_string(lineno) + ": time_s must increase");
     }
     if (std::abs(v[1]) > 90) {
-      return common::InvalidArgument("trajectory CSV '" + path + "' line " + std::to_string(lineno) +
-                                     ": latitude out of range");
+      return common::InvalidArgument("trajectory CSV '" + path + "' line " +
+                                     std::to_string(lineno) + ": latitude out of range");
     }
     t->rows_.push_back({v[0], v[1], v[2], v[3], v[4], v[5], v[6]});
   }
@@ -267,10 +274,9 @@ TrajectorySample CsvTrajectory::At(double t) const {
                 common::WrapPi(common::DegToRad(lerp_angle(a.yaw, b.yaw)))};
   const common::LocalNed ned(s.position);
   const double dt = b.t - a.t;
-  s.velocity_ned =
-      (ned.ToNed({common::DegToRad(b.lat), common::DegToRad(b.lon), b.h}) -
-       ned.ToNed({common::DegToRad(a.lat), common::DegToRad(a.lon), a.h})) /
-      dt;
+  s.velocity_ned = (ned.ToNed({common::DegToRad(b.lat), common::DegToRad(b.lon), b.h}) -
+                    ned.ToNed({common::DegToRad(a.lat), common::DegToRad(a.lon), a.h})) /
+                   dt;
   return s;
 }
 

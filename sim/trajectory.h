@@ -15,9 +15,9 @@
 namespace navmark::sim {
 
 struct TrajectorySample {
-  double t = 0;                                        // s since the start
-  common::Geodetic position;                           // of the body origin
-  common::Attitude attitude;                           // body against local NED
+  double t = 0;                                            // s since the start
+  common::Geodetic position;                               // of the body origin
+  common::Attitude attitude;                               // body against local NED
   Eigen::Vector3d velocity_ned = Eigen::Vector3d::Zero();  // m/s
 };
 
@@ -31,7 +31,7 @@ class Trajectory {
 
 struct FlightProfile {
   double speed_mps = 60;
-  double height_m = 1000;  // above the ellipsoid, held constant
+  double height_m = 1000;        // above the ellipsoid, held constant
   double max_bank_rad = 0.5236;  // 30 degrees: the turn radius is v^2 / (g tan(bank))
   double TurnRadius() const;
 };
@@ -54,9 +54,10 @@ class PathTrajectory : public Trajectory {
       double heading_rad, const FlightProfile& profile);
   // Two straight legs of `length_m` along `heading_rad` joined by half circles of the turn
   // radius (right turns), `laps` times round, centred on `center`.
-  static common::StatusOr<std::unique_ptr<PathTrajectory>> Racetrack(
-      const common::Geodetic& center, double length_m, double heading_rad, int laps,
-      const FlightProfile& profile);
+  static common::StatusOr<std::unique_ptr<PathTrajectory>> Racetrack(const common::Geodetic& center,
+                                                                     double length_m,
+                                                                     double heading_rad, int laps,
+                                                                     const FlightProfile& profile);
 
   double Duration() const override { return total_length_ / profile_.speed_mps; }
   TrajectorySample At(double t) const override;
@@ -68,8 +69,8 @@ class PathTrajectory : public Trajectory {
     Eigen::Vector2d start;  // north, east
     double heading = 0;     // at the start, rad from north
     double length = 0;
-    double radius = 0;      // 0: straight
-    int turn = 0;           // +1 right (clockwise seen from above), -1 left
+    double radius = 0;  // 0: straight
+    int turn = 0;       // +1 right (clockwise seen from above), -1 left
   };
   PathTrajectory(const common::Geodetic& origin, const FlightProfile& profile);
   void AddLine(const Eigen::Vector2d& from, const Eigen::Vector2d& to);

@@ -86,7 +86,8 @@ TEST(FlightFolder, RoundTripsExactly) {
   EXPECT_EQ(slurp(dir.Path("flight.json")), slurp(dir2.Path("flight.json")));
   // No temporary files left behind.
   for (const auto& e : std::filesystem::directory_iterator(dir.path())) {
-    EXPECT_EQ(e.path().extension(), e.path().extension() == ".tmp" ? ".never" : e.path().extension());
+    EXPECT_EQ(e.path().extension(),
+              e.path().extension() == ".tmp" ? ".never" : e.path().extension());
   }
 }
 

@@ -31,7 +31,12 @@ TrajectorySample Still(double t) {
   return s;
 }
 
-TEST(InsModel, ErrorsMatchTheModelOverManySeeds) {
+// The step matters for the discretisation: at 2 Hz the velocity terms dominate, at 150 s steps
+// the within-step integral of the random walk does.
+class InsModelStats : public ::testing::TestWithParam<double> {};
+
+TEST_P(InsModelStats, ErrorsMatchTheModelOverManySeeds) {
+  const double step = GetParam();
   InsErrorModel m;
   const int seeds = 1500;
   const std::vector<double> times = {0, 300, 900, 1800};
@@ -45,7 +50,7 @@ TEST(InsModel, ErrorsMatchTheModelOverManySeeds) {
     size_t next = 0;
     Eigen::Vector3d prev_err = Eigen::Vector3d::Zero();
     for (int k = 0; next < times.size(); ++k) {
-      const double t = k * 0.5;
+      const double t = k * step;
       const InsSolution sol = ins.Step(Still(t));
       if (std::abs(t - times[next]) < 1e-9) {
         north[next].push_back(sol.position_error_ned.x());
@@ -86,6 +91,24 @@ TEST(InsModel, ErrorsMatchTheModelOverManySeeds) {
   // Kilometres after half an hour, as a tactical-grade INS in a GPS outage.
   EXPECT_GT(std::sqrt(m.HorizontalVariance(1800)), 500);
   EXPECT_LT(std::sqrt(m.HorizontalVariance(1800)), 5000);
+}
+
+INSTANTIATE_TEST_SUITE_P(Steps, InsModelStats, ::testing::Values(0.5, 150.0));
+
+TEST(InsModel, RandomWalkAloneGrowsAsTimeToThreeHalves) {
+  // Only the velocity random walk: Var p(t) = q t^3 / 3 exactly, sampled in one step.
+  InsErrorModel m;
+  m.initial_position_sigma_m = m.initial_velocity_sigma_mps = m.accel_bias_sigma_mps2 = 0;
+  m.velocity_random_walk = 0.02;
+  std::vector<double> e;
+  for (int s = 0; s < 4000; ++s) {
+    m.seed = 77 + s;
+    InsSimulator ins(m);
+    ins.Step(Still(0));
+    e.push_back(ins.Step(Still(600)).position_error_ned.x());
+  }
+  const double sigma = std::sqrt(0.02 * 0.02 * 600.0 * 600 * 600 / 3);
+  EXPECT_NEAR(Of(e).sd, sigma, 4 * sigma / std::sqrt(2.0 * 4000));
 }
 
 TEST(InsModel, SameSeedSameErrorsOtherSeedOthers) {

@@ -18,7 +18,8 @@ const common::Geodetic kCentre{DegToRad(46.9), DegToRad(-99.1), 1500};
 
 double GroundSpeed(const Trajectory& tr, double t) {
   const auto a = tr.At(t), b = tr.At(t + 0.01);
-  const auto g = common::GeodesicInverse(a.position.lat, a.position.lon, b.position.lat, b.position.lon);
+  const auto g =
+      common::GeodesicInverse(a.position.lat, a.position.lon, b.position.lat, b.position.lon);
   return g.distance_m / 0.01;
 }
 

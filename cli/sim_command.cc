@@ -1,0 +1,281 @@
+// navmark sim ORTHO --out FLIGHT [trajectory, camera, INS, appearance flags]
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "cli/commands.h"
+#include "common/progress.h"
+#include "sim/simulate.h"
+
+namespace navmark::cli {
+namespace {
+
+using common::DegToRad;
+
+struct SimFlags {
+  sim::SimulationOptions o;
+  std::string pattern = "line", waypoints, trajectory_csv, image_size = "1024x768", lever_arm;
+  std::string center;  // "lat,lon"
+  double heading_deg = 0, length_m = 0, width_m = 0, spacing_m = 0, agl_m = 1000, height_m = NAN;
+  double speed = 60, max_bank_deg = 30, fov_deg = 40, focal_mm = 0, pixel_um = 0;
+  double fx = 0, fy = 0, cx = NAN, cy = NAN, tilt_deg = 0, att_sigma_deg = 0.1;
+  int laps = 1;
+  bool no_sources = false, quiet = false;
+};
+
+common::StatusOr<std::pair<double, double>> ParsePair(const std::string& s,
+                                                      const std::string& what) {
+  double a, b;
+  char c;
+  std::stringstream ss(s);
+  if (!(ss >> a >> c >> b) || (c != ',' && c != 'x')) {
+    return common::InvalidArgument(what + " '" + s + "' must be two numbers like 46.9,-99.1");
+  }
+  return std::pair{a, b};
+}
+
+common::StatusOr<std::unique_ptr<sim::Trajectory>> MakeTrajectory(SimFlags& f,
+                                                                  const sim::Orthoimage& ortho,
+                                                                  const sim::Terrain& terrain,
+                                                                  nlohmann::json* record) {
+  double lat, lon;
+  if (f.center.empty()) {
+    NAVMARK_ASSIGN_OR_RETURN(auto c, ortho.LatLonOf(ortho.width() / 2.0, ortho.height() / 2.0));
+    lat = c.x();
+    lon = c.y();
+  } else {
+    NAVMARK_ASSIGN_OR_RETURN(auto c, ParsePair(f.center, "--center"));
+    lat = c.first;
+    lon = c.second;
+  }
+  sim::FlightProfile p;
+  p.speed_mps = f.speed;
+  p.max_bank_rad = DegToRad(f.max_bank_deg);
+  p.height_m = std::isnan(f.height_m) ? terrain.HeightAt(lat, lon) + f.agl_m : f.height_m;
+  if (!std::isfinite(p.height_m)) {
+    return common::InvalidArgument("the terrain has no height at the centre " +
+                                   std::to_string(lat) + "," + std::to_string(lon) +
+                                   "; give --height or another --center");
+  }
+  const common::Geodetic centre{DegToRad(lat), DegToRad(lon), 0};
+  const double extent = 0.8 * std::min(ortho.width(), ortho.height()) * ortho.gsd_m();
+  const double heading = DegToRad(f.heading_deg);
+  (*record) = {{"pattern", f.pattern},   {"speed_mps", f.speed},
+               {"height_m", p.height_m}, {"max_bank_deg", f.max_bank_deg},
+               {"center", {lat, lon}},   {"heading_deg", f.heading_deg}};
+  if (f.pattern == "line") {
+    const double len = f.length_m > 0 ? f.length_m : extent;
+    (*record)["length_m"] = len;
+    const Eigen::Vector2d d(std::cos(heading), std::sin(heading));
+    NAVMARK_ASSIGN_OR_RETURN(
+        auto t, sim::PathTrajectory::Waypoints(centre, {-len / 2 * d, len / 2 * d}, p));
+    return std::unique_ptr<sim::Trajectory>(std::move(t));
+  }
+  if (f.pattern == "waypoints") {
+    std::vector<Eigen::Vector2d> ne;
+    std::stringstream ss(f.waypoints);
+    std::string item;
+    const common::LocalNed plane(centre);
+    while (std::getline(ss, item, ';')) {
+      NAVMARK_ASSIGN_OR_RETURN(auto ll, ParsePair(item, "waypoint"));
+      const Eigen::Vector3d n = plane.ToNed({DegToRad(ll.first), DegToRad(ll.second), 0});
+      ne.emplace_back(n.x(), n.y());
+    }
+    (*record)["waypoints"] = f.waypoints;
+    NAVMARK_ASSIGN_OR_RETURN(auto t, sim::PathTrajectory::Waypoints(centre, ne, p));
+    return std::unique_ptr<sim::Trajectory>(std::move(t));
+  }
+  if (f.pattern == "lawnmower") {
+    const double len = f.length_m > 0 ? f.length_m : extent;
+    const double spacing = f.spacing_m > 0 ? f.spacing_m : 2 * p.TurnRadius();
+    const double width = f.width_m > 0 ? f.width_m : spacing * 2;
+    (*record)["length_m"] = len;
+    (*record)["width_m"] = width;
+    (*record)["spacing_m"] = spacing;
+    NAVMARK_ASSIGN_OR_RETURN(
+        auto t, sim::PathTrajectory::Lawnmower(centre, width, len, spacing, heading, p));
+    return std::unique_ptr<sim::Trajectory>(std::move(t));
+  }
+  if (f.pattern == "racetrack") {
+    const double len = f.length_m > 0 ? f.length_m : extent / 2;
+    (*record)["length_m"] = len;
+    (*record)["laps"] = f.laps;
+    NAVMARK_ASSIGN_OR_RETURN(auto t,
+                             sim::PathTrajectory::Racetrack(centre, len, heading, f.laps, p));
+    return std::unique_ptr<sim::Trajectory>(std::move(t));
+  }
+  if (f.pattern == "csv") {
+    if (f.trajectory_csv.empty())
+      return common::InvalidArgument("--pattern csv needs --trajectory FILE");
+    (*record) = {{"pattern", "csv"}, {"file", f.trajectory_csv}};
+    NAVMARK_ASSIGN_OR_RETURN(auto t, sim::CsvTrajectory::Read(f.trajectory_csv));
+    return std::unique_ptr<sim::Trajectory>(std::move(t));
+  }
+  return common::InvalidArgument("unknown --pattern '" + f.pattern +
+                                 "': use line, waypoints, lawnmower, racetrack or csv");
+}
+
+int RunSim(SimFlags& f) {
+  sim::SimulationOptions& o = f.o;
+  // Camera.
+  auto size = ParsePair(f.image_size, "--image-size");
+  if (!size.ok()) return Fail(size.status().message());
+  const int w = int(size->first), h = int(size->second);
+  common::PinholeIntrinsics& k = o.camera;
+  if (f.fx > 0) {
+    k.fx = f.fx;
+    k.fy = f.fy > 0 ? f.fy : f.fx;
+    k.width = w;
+    k.height = h;
+  } else if (f.focal_mm > 0 || f.pixel_um > 0) {
+    if (!(f.focal_mm > 0 && f.pixel_um > 0)) return Fail("--focal-mm and --pixel-um go together");
+    k = common::PinholeIntrinsics::FromFocalLength(f.focal_mm, f.pixel_um, w, h);
+  } else {
+    if (!(f.fov_deg > 0 && f.fov_deg < 170)) return Fail("--fov must be within (0, 170) degrees");
+    k.width = w;
+    k.height = h;
+    k.fx = k.fy = (w / 2.0) / std::tan(DegToRad(f.fov_deg) / 2);
+  }
+  k.cx = std::isnan(f.cx) ? (w - 1) / 2.0 : f.cx;
+  k.cy = std::isnan(f.cy) ? (h - 1) / 2.0 : f.cy;
+  if (auto s = k.Validate(); !s.ok()) return Fail("camera: " + s.message());
+  o.mount = common::CameraMount::Downward(DegToRad(f.tilt_deg));
+  if (!f.lever_arm.empty()) {
+    double x, y, z;
+    char c1, c2;
+    std::stringstream ss(f.lever_arm);
+    if (!(ss >> x >> c1 >> y >> c2 >> z)) return Fail("--lever-arm must be x,y,z in metres");
+    o.mount.lever_arm_body = {x, y, z};
+  }
+  o.ins.attitude_sigma_rad = DegToRad(f.att_sigma_deg);
+  o.include_sources = !f.no_sources;
+
+  auto ortho = sim::Orthoimage::Open(o.ortho, o.band);
+  if (!ortho.ok()) return Fail(ortho.status().message());
+  auto terrain = sim::MakeTerrain(o.dem, o.terrain_msl_m);
+  if (!terrain.ok()) return Fail(terrain.status().message());
+  nlohmann::json record;
+  auto traj = MakeTrajectory(f, **ortho, **terrain, &record);
+  if (!traj.ok()) return Fail(traj.status().message());
+  o.trajectory_json = record.dump();
+
+  std::unique_ptr<common::ProgressBar> bar;
+  auto progress = [&](int64_t done, int64_t total) {
+    if (f.quiet) return;
+    if (!bar) bar = std::make_unique<common::ProgressBar>("rendering", total);
+    bar->Update(done, std::to_string(done) + " frames");
+  };
+  auto rep = sim::Simulate(o, **traj, progress);
+  if (bar) bar->Finish();
+  if (!rep.ok()) return Fail(rep.status().message() + "\nno flight folder was written");
+  std::printf("flight written to %s\n", o.out.c_str());
+  std::printf("  trajectory: %s, %.0f s\n", (*traj)->Describe().c_str(), (*traj)->Duration());
+  std::printf("  frames    : %lld at %.3g Hz, %dx%d px, fx %.1f px (HFOV %.1f deg)\n",
+              static_cast<long long>(rep->frames), o.frame_rate_hz, k.width, k.height, k.fx,
+              common::RadToDeg(k.HorizontalFov()));
+  std::printf("  coverage  : %.1f %% of pixels see the orthoimage (mean)\n",
+              100 * rep->mean_coverage);
+  std::printf("  render    : p50 %.1f ms per frame, total %.1f s\n", rep->render_ms_p50,
+              rep->seconds);
+  return 0;
+}
+
+}  // namespace
+
+void RegisterSim(CLI::App& app, GlobalFlags&, Action& action) {
+  static SimFlags f;
+  CLI::App* cmd = app.add_subcommand("sim", "render a simulated flight over an orthoimage");
+  cmd->footer(
+      "Flies a trajectory over an orthoimage draped on a DEM (or on a plane at a stated height),\n"
+      "renders each frame by casting every pixel's ray onto the terrain (dissertation §2.4.3),\n"
+      "adds INS errors of a tactical-grade unit to the reported pose, applies the camera's\n"
+      "blur, response, noise and compression, and writes a flight folder: flight.json,\n"
+      "poses.csv, frames/*.png and sources/ (see README, \"Flight folders\").\n\n"
+      "Patterns: line (default: a pass through --center along --heading), waypoints\n"
+      "(--waypoints 'lat,lon;lat,lon;...'), lawnmower (--width --length --spacing),\n"
+      "racetrack (--length --laps) and csv (--trajectory FILE with time_s, lat_deg, lon_deg,\n"
+      "height_m, roll_deg, pitch_deg, yaw_deg).\n\n"
+      "For appearance change, render from another year's image than the database holds.\n\n"
+      "Examples:\n"
+      "  navmark sim naip_2014.tif --terrain-height 480 --out flights/pass --rate 1\n"
+      "  navmark sim L7_ETMs.tif --dem olinda_dem_utm25s.tif --pattern racetrack --laps 1 \\\n"
+      "      --agl 1500 --fov 30 --blur 0.8 --noise 3 --jpeg 90 --out flights/olinda");
+  cmd->add_option("orthoimage", f.o.ortho, "georeferenced raster to render from")->required();
+  cmd->add_option("--out", f.o.out, "flight folder to write")->required();
+  cmd->add_option("--band", f.o.band, "band to render, from 1 (default: as ingest chooses)");
+  cmd->add_option("--dem", f.o.dem, "elevation model, m above MSL (default: a plane)");
+  cmd->add_option("--terrain-height", f.o.terrain_msl_m, "plane height, m above MSL, without --dem")
+      ->capture_default_str();
+  cmd->add_option("--name", f.o.name, "flight name (default: the folder's name)");
+  cmd->add_flag("--overwrite", f.o.overwrite, "replace an existing flight folder");
+  cmd->add_flag("--no-sources", f.no_sources, "do not link or copy the orthoimage and DEM in");
+  cmd->add_flag("-q,--quiet", f.quiet, "no progress bar");
+  // Trajectory.
+  auto* t = cmd->add_option_group("trajectory");
+  t->add_option("--pattern", f.pattern, "line, waypoints, lawnmower, racetrack or csv")
+      ->capture_default_str();
+  t->add_option("--center", f.center, "lat,lon of the pattern (default: the image centre)");
+  t->add_option("--heading", f.heading_deg, "degrees from true north")->capture_default_str();
+  t->add_option("--length", f.length_m, "leg length, m (default: from the image size)");
+  t->add_option("--width", f.width_m, "lawnmower width across the lanes, m");
+  t->add_option("--spacing", f.spacing_m, "lawnmower lane spacing, m (default: tightest U-turn)");
+  t->add_option("--laps", f.laps, "racetrack laps")->capture_default_str();
+  t->add_option("--waypoints", f.waypoints, "'lat,lon;lat,lon;...' for --pattern waypoints");
+  t->add_option("--trajectory", f.trajectory_csv, "CSV for --pattern csv");
+  t->add_option("--speed", f.speed, "m/s")->capture_default_str();
+  t->add_option("--agl", f.agl_m, "height above the terrain at the centre, m")
+      ->capture_default_str();
+  t->add_option("--height", f.height_m, "height above the ellipsoid, m (instead of --agl)");
+  t->add_option("--max-bank", f.max_bank_deg, "bank in turns, degrees")->capture_default_str();
+  t->add_option("--rate", f.o.frame_rate_hz, "frames per second")->capture_default_str();
+  t->add_option("--frames", f.o.max_frames, "stop after this many frames (default: all)");
+  // Camera.
+  auto* c = cmd->add_option_group("camera");
+  c->add_option("--image-size", f.image_size, "WxH pixels")->capture_default_str();
+  c->add_option("--fov", f.fov_deg, "horizontal field of view, degrees")->capture_default_str();
+  c->add_option("--focal-mm", f.focal_mm, "lens focal length, mm (with --pixel-um)");
+  c->add_option("--pixel-um", f.pixel_um, "pixel pitch, micrometres");
+  c->add_option("--fx", f.fx, "focal length in pixels (instead of --fov)");
+  c->add_option("--fy", f.fy, "vertical focal length in pixels (default: fx)");
+  c->add_option("--cx", f.cx, "principal point x (default: centre)");
+  c->add_option("--cy", f.cy, "principal point y (default: centre)");
+  c->add_option("--k1", f.o.camera.k1, "radial distortion k1");
+  c->add_option("--k2", f.o.camera.k2, "radial distortion k2");
+  c->add_option("--tilt", f.tilt_deg, "camera tilt forward from nadir, degrees")
+      ->capture_default_str();
+  c->add_option("--lever-arm", f.lever_arm, "camera position in body axes x,y,z (m)");
+  // INS.
+  auto* i = cmd->add_option_group("INS errors");
+  i->add_option("--seed", f.o.ins.seed, "random seed of INS errors and sensor noise")
+      ->capture_default_str();
+  i->add_option("--ins-position-sigma", f.o.ins.initial_position_sigma_m, "m, at the start")
+      ->capture_default_str();
+  i->add_option("--ins-velocity-sigma", f.o.ins.initial_velocity_sigma_mps, "m/s, at the start")
+      ->capture_default_str();
+  i->add_option("--ins-accel-bias", f.o.ins.accel_bias_sigma_mps2, "m/s^2, 1 sigma")
+      ->capture_default_str();
+  i->add_option("--ins-vrw", f.o.ins.velocity_random_walk, "velocity random walk, m/s/sqrt(s)")
+      ->capture_default_str();
+  i->add_option("--ins-attitude-sigma", f.att_sigma_deg, "degrees per axis")->capture_default_str();
+  i->add_option("--ins-baro-bias", f.o.ins.baro_bias_sigma_m, "barometric altitude bias, m")
+      ->capture_default_str();
+  i->add_option("--ins-baro-sigma", f.o.ins.baro_sigma_m, "barometric altitude noise, m")
+      ->capture_default_str();
+  // Appearance.
+  auto* a = cmd->add_option_group("appearance");
+  a->add_option("--blur", f.o.appearance.blur_sigma_px, "Gaussian PSF sigma, px")
+      ->capture_default_str();
+  a->add_option("--gain", f.o.appearance.gain, "sensor gain")->capture_default_str();
+  a->add_option("--offset", f.o.appearance.offset, "grey-level offset")->capture_default_str();
+  a->add_option("--gamma", f.o.appearance.gamma, "response gamma")->capture_default_str();
+  a->add_option("--noise", f.o.appearance.noise_sigma, "read-out noise sigma, grey levels (eq. 38)")
+      ->capture_default_str();
+  a->add_option("--noise-mean", f.o.appearance.noise_mean, "read-out noise mean")
+      ->capture_default_str();
+  a->add_option("--jpeg", f.o.appearance.jpeg_quality, "JPEG quality 1-100 (0 = none)")
+      ->capture_default_str();
+  cmd->callback([&] { action = [&] { return RunSim(f); }; });
+}
+
+}  // namespace navmark::cli
