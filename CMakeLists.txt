@@ -43,6 +43,7 @@ add_subdirectory(common)
 add_subdirectory(server)
 add_subdirectory(client)
 add_subdirectory(sim)
+add_subdirectory(eval)
 add_subdirectory(cli)
 
 if(NAVMARK_BUILD_TESTS)

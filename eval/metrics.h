@@ -1,0 +1,72 @@
+// The dissertation's figures of merit for one run over one flight. Fine tracking (ch. V):
+// north/east/down and 3-D RSS error of each fix against the truth (mean, median, p95), fixes
+// per frame, inliers per fix, and how often the error lies within the reported 1-sigma
+// (§5.5.4; a consistent estimator gives 68 %). Wide-area search (ch. IV, Tables 2-4):
+// correct-detection rate (the peak cell holds the aircraft's true position), time to first
+// fix (the first confident, correct peak) and likelihood time per frame.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "common/status.h"
+#include "eval/run_folder.h"
+#include "sim/flight_folder.h"
+
+namespace navmark::eval {
+
+struct Summary {
+  int n = 0;
+  double mean = 0, median = 0, p95 = 0, max = 0;
+};
+Summary Summarise(std::vector<double> v);
+
+// One fix against the truth of its frame.
+struct FixError {
+  int64_t frame = 0;
+  double time_s = 0;
+  double lat_deg = 0, lon_deg = 0;  // truth
+  double n = 0, e = 0, d = 0;       // estimate - truth, local NED at the truth (m)
+  double rss = 0;                   // 3-D
+  double sigma_n = 0, sigma_e = 0, sigma_d = 0;
+  int64_t inliers = 0;
+};
+
+struct TrackingMetrics {
+  int frames = 0;  // frames in the flight
+  int tried = 0;   // rows in fixes.csv
+  int fixes = 0;
+  double fix_rate = 0;  // fixes / frames
+  Summary abs_n, abs_e, abs_d, rss, horizontal;
+  Summary inliers;
+  double within_1sigma_n = 0, within_1sigma_e = 0, within_1sigma_d = 0;  // fractions
+  Summary total_ms;  // extract + match + RANSAC + refine, per tried frame
+  Summary extract_ms, match_ms, ransac_ms, refine_ms;
+  std::map<std::string, int> refusals;  // reason -> frames
+  std::vector<FixError> errors;
+};
+
+struct SearchMetrics {
+  int frames = 0;
+  int correct = 0;
+  double detection_rate = 0;             // correct / frames searched
+  double detection_rate_after_fix = -1;  // from the first fix on; -1 without a fix
+  double time_to_first_fix_s = -1;       // -1: never
+  int confident_wrong = 0;               // confident peaks that were wrong (false handovers)
+  Summary likelihood_ms;
+  std::vector<bool> correct_by_row;
+};
+
+struct RunMetrics {
+  std::string label;
+  std::string settings_json;
+  bool has_tracking = false, has_search = false;
+  TrackingMetrics tracking;
+  SearchMetrics search;
+};
+
+// Fails when the run names frames the flight does not have.
+common::StatusOr<RunMetrics> Evaluate(const sim::Flight& flight, const RunOutput& run);
+
+}  // namespace navmark::eval

@@ -1,0 +1,185 @@
+#include "eval/report.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "common/number_text.h"
+
+namespace navmark::eval {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string F(const char* fmt, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), fmt, v);
+  return buf;
+}
+std::string Pct(double v) { return v < 0 ? "-" : F("%.1f %%", 100 * v); }
+std::string M(const Summary& s) {
+  return s.n ? F("%.2f", s.mean) + " / " + F("%.2f", s.median) + " / " + F("%.2f", s.p95) : "-";
+}
+
+common::Status WriteAtomically(const fs::path& path, const std::string& content) {
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    out << content;
+    if (!out) return common::Internal("cannot write '" + tmp.string() + "'");
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) return common::Internal("cannot rename '" + tmp.string() + "': " + ec.message());
+  return common::OkStatus();
+}
+
+}  // namespace
+
+std::string MarkdownReport(const sim::Flight& flight, const std::vector<RunMetrics>& runs,
+                           const std::vector<std::string>& figures) {
+  std::string s = "# Evaluation of flight " + flight.info.name + "\n\n";
+  const double dur =
+      flight.frames.empty() ? 0 : flight.frames.back().time_s - flight.frames.front().time_s;
+  s += "Flight folder `" + flight.dir + "`: " + std::to_string(flight.frames.size()) + " frames, " +
+       F("%.0f", dur) + " s, camera " + std::to_string(flight.info.camera.width) + "x" +
+       std::to_string(flight.info.camera.height) + " px (fx " + F("%.1f", flight.info.camera.fx) +
+       "), terrain " + flight.info.terrain_kind + ".\n\n";
+  bool any_tracking = false, any_search = false;
+  for (const auto& r : runs) {
+    any_tracking |= r.has_tracking;
+    any_search |= r.has_search;
+  }
+  if (any_tracking) {
+    s += "## Fine tracking (ch. V)\n\n"
+         "Errors are estimate minus truth in the local NED frame at the truth, in metres, as "
+         "mean / median / p95 of the absolute value. \"Within 1σ\" is the fraction of fixes whose "
+         "error lies inside the reported standard deviation on that axis (68 % if the covariance "
+         "is honest; the seed's held 33 %, §5.5.4).\n\n"
+         "| run | fixes / frames | fix rate | north | east | down | horizontal | 3-D RSS | "
+         "inliers per fix (mean / median) | within 1σ N / E / D | time per frame p50 (ms) |\n"
+         "|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const auto& r : runs) {
+      if (!r.has_tracking) continue;
+      const auto& t = r.tracking;
+      s += "| " + r.label + " | " + std::to_string(t.fixes) + " / " + std::to_string(t.frames) +
+           " | " + Pct(t.fix_rate) + " | " + M(t.abs_n) + " | " + M(t.abs_e) + " | " + M(t.abs_d) +
+           " | " + M(t.horizontal) + " | " + M(t.rss) + " | " +
+           (t.inliers.n ? F("%.0f", t.inliers.mean) + " / " + F("%.0f", t.inliers.median) : "-") +
+           " | " + Pct(t.within_1sigma_n) + " / " + Pct(t.within_1sigma_e) + " / " +
+           Pct(t.within_1sigma_d) + " | " + F("%.1f", t.total_ms.median) + " |\n";
+    }
+    s += "\nStage times, median ms per tried frame (extract / match / RANSAC / refine):\n\n";
+    for (const auto& r : runs) {
+      if (!r.has_tracking) continue;
+      const auto& t = r.tracking;
+      s += "- " + r.label + ": " + F("%.1f", t.extract_ms.median) + " / " +
+           F("%.1f", t.match_ms.median) + " / " + F("%.1f", t.ransac_ms.median) + " / " +
+           F("%.1f", t.refine_ms.median) + "\n";
+    }
+    s += "\nWhy frames were refused:\n\n";
+    for (const auto& r : runs) {
+      if (!r.has_tracking) continue;
+      s += "- " + r.label + ":";
+      if (r.tracking.refusals.empty()) s += " none";
+      for (const auto& [why, n] : r.tracking.refusals)
+        s += " " + why + " (" + std::to_string(n) + ");";
+      s += "\n";
+    }
+    // Pairwise ratios of mean RSS, e.g. 3-DoF against 6-DoF, scale filter on against off.
+    int tracked = 0;
+    for (const auto& r : runs) tracked += r.has_tracking && r.tracking.rss.n;
+    if (tracked >= 2) {
+      s += "\nRatio of mean 3-D RSS error, row run over column run:\n\n|  |";
+      for (const auto& c : runs) {
+        if (c.has_tracking && c.tracking.rss.n) s += " " + c.label + " |";
+      }
+      s += "\n|---|";
+      for (int i = 0; i < tracked; ++i) s += "---|";
+      s += "\n";
+      for (const auto& r : runs) {
+        if (!(r.has_tracking && r.tracking.rss.n)) continue;
+        s += "| " + r.label + " |";
+        for (const auto& c : runs) {
+          if (!(c.has_tracking && c.tracking.rss.n)) continue;
+          s += " " + F("%.2f", r.tracking.rss.mean / std::max(c.tracking.rss.mean, 1e-12)) + " |";
+        }
+        s += "\n";
+      }
+    }
+    s += "\n";
+  }
+  if (any_search) {
+    s += "## Wide-area search (ch. IV, Tables 2-4)\n\n"
+         "A detection is correct when the posterior's peak cell holds the aircraft's true "
+         "position. Time to first fix: from the first frame to the first confident, correct "
+         "peak.\n\n"
+         "| run | frames | correct detection | after first fix | time to first fix (s) | "
+         "confident but wrong | likelihood ms (mean / median / p95) |\n"
+         "|---|---|---|---|---|---|---|\n";
+    for (const auto& r : runs) {
+      if (!r.has_search) continue;
+      const auto& q = r.search;
+      s += "| " + r.label + " | " + std::to_string(q.frames) + " | " + Pct(q.detection_rate) +
+           " | " + Pct(q.detection_rate_after_fix) + " | " +
+           (q.time_to_first_fix_s < 0 ? std::string("never") : F("%.1f", q.time_to_first_fix_s)) +
+           " | " + std::to_string(q.confident_wrong) + " | " + M(q.likelihood_ms) + " |\n";
+    }
+    s += "\n";
+  }
+  if (!figures.empty()) {
+    s += "## Figures\n\n";
+    for (const auto& f : figures) {
+      const std::string name = fs::path(f).filename().string();
+      s += "![" + name + "](" + name + ")\n\n";
+    }
+  }
+  s += "## Run settings\n\n";
+  for (const auto& r : runs) s += "- " + r.label + ": `" + r.settings_json + "`\n";
+  return s;
+}
+
+std::string MetricsCsv(const std::vector<RunMetrics>& runs) {
+  std::string s =
+      "run,frames,fixes,fix_rate,abs_n_mean_m,abs_e_mean_m,abs_d_mean_m,rss_mean_m,rss_median_m,"
+      "rss_p95_m,horizontal_mean_m,inliers_mean,within_1sigma_n,within_1sigma_e,within_1sigma_d,"
+      "track_ms_median,search_frames,detection_rate,detection_rate_after_fix,time_to_first_fix_s,"
+      "confident_wrong,likelihood_ms_mean,likelihood_ms_median\n";
+  auto x = [](double v) { return common::ExactText(v); };
+  for (const auto& r : runs) {
+    std::string label = r.label;
+    for (char& c : label) c = c == ',' ? ';' : c;
+    const auto& t = r.tracking;
+    const auto& q = r.search;
+    s += label + ",";
+    if (r.has_tracking) {
+      s += std::to_string(t.frames) + "," + std::to_string(t.fixes) + "," + x(t.fix_rate) + "," +
+           x(t.abs_n.mean) + "," + x(t.abs_e.mean) + "," + x(t.abs_d.mean) + "," + x(t.rss.mean) +
+           "," + x(t.rss.median) + "," + x(t.rss.p95) + "," + x(t.horizontal.mean) + "," +
+           x(t.inliers.mean) + "," + x(t.within_1sigma_n) + "," + x(t.within_1sigma_e) + "," +
+           x(t.within_1sigma_d) + "," + x(t.total_ms.median) + ",";
+    } else {
+      s += ",,,,,,,,,,,,,,,";
+    }
+    if (r.has_search) {
+      s += std::to_string(q.frames) + "," + x(q.detection_rate) + "," +
+           x(q.detection_rate_after_fix) + "," + x(q.time_to_first_fix_s) + "," +
+           std::to_string(q.confident_wrong) + "," + x(q.likelihood_ms.mean) + "," +
+           x(q.likelihood_ms.median);
+    } else {
+      s += ",,,,,,";
+    }
+    s += "\n";
+  }
+  return s;
+}
+
+common::Status WriteReport(const std::string& dir, const sim::Flight& flight,
+                           const std::vector<RunMetrics>& runs,
+                           const std::vector<std::string>& figures) {
+  NAVMARK_RETURN_IF_ERROR(
+      WriteAtomically(fs::path(dir) / "report.md", MarkdownReport(flight, runs, figures)));
+  return WriteAtomically(fs::path(dir) / "metrics.csv", MetricsCsv(runs));
+}
+
+}  // namespace navmark::eval

@@ -1,0 +1,221 @@
+// The evaluation computes the dissertation's metrics from a flight and its runs: errors in
+// NED against the truth, fix rates, 1-sigma consistency, detection rate and time to first
+// fix; run folders round-trip; figures are drawn from the data.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+#include "common/geodesy.h"
+#include "eval/figures.h"
+#include "eval/metrics.h"
+#include "eval/report.h"
+#include "eval/run_folder.h"
+#include "support/raster_fixtures.h"
+
+namespace navmark::eval {
+namespace {
+
+using common::DegToRad;
+using common::RadToDeg;
+
+sim::Flight MakeFlight(int n) {
+  sim::Flight f;
+  f.dir = "flight";
+  f.info.name = "synthetic";
+  f.info.camera = common::PinholeIntrinsics::FromFocalLength(16, 5, 1024, 768);
+  for (int k = 0; k < n; ++k) {
+    sim::FramePose p;
+    p.frame = k;
+    p.time_s = 10 + 0.5 * k;  // the flight's clock need not start at 0
+    p.lat_deg = 46.9 + 0.0003 * k;
+    p.lon_deg = -99.1 + 0.0001 * k;
+    p.height_m = 1500;
+    p.ins_lat_deg = p.lat_deg + 0.001;
+    p.ins_lon_deg = p.lon_deg;
+    f.frames.push_back(p);
+  }
+  return f;
+}
+
+// A fix displaced by (n, e, d) metres from the truth of frame p.
+FixRow FixAt(const sim::FramePose& p, double n, double e, double d, double sigma) {
+  const common::LocalNed ned({DegToRad(p.lat_deg), DegToRad(p.lon_deg), p.height_m});
+  const common::Geodetic g = ned.FromNed({n, e, d});
+  FixRow f;
+  f.frame = p.frame;
+  f.time_s = p.time_s;
+  f.status = "fix";
+  f.mode = "3dof";
+  f.lat_deg = RadToDeg(g.lat);
+  f.lon_deg = RadToDeg(g.lon);
+  f.height_m = g.height;
+  f.var_n_m2 = f.var_e_m2 = f.var_d_m2 = sigma * sigma;
+  f.inliers = 40;
+  f.candidates = 100;
+  f.match_ms = 10;
+  return f;
+}
+
+TEST(Eval, TrackingErrorsAreMeasuredInNedAgainstTheTruth) {
+  const sim::Flight flight = MakeFlight(100);
+  RunOutput run;
+  run.dir = "run";
+  run.label = "constant offset";
+  run.has_fixes = true;
+  for (int k = 0; k < 100; ++k) {
+    if (k % 4 == 3) {
+      FixRow r;
+      r.frame = k;
+      r.status = "refused";
+      r.reason = "too few inliers";
+      run.fixes.push_back(r);
+      continue;
+    }
+    run.fixes.push_back(FixAt(flight.frames[k], 3, -4, 12, 1));
+  }
+  auto m = Evaluate(flight, run);
+  ASSERT_TRUE(m.ok()) << m.status().ToString();
+  const TrackingMetrics& t = m->tracking;
+  EXPECT_EQ(t.fixes, 75);
+  EXPECT_DOUBLE_EQ(t.fix_rate, 0.75);
+  EXPECT_NEAR(t.abs_n.mean, 3, 1e-6);
+  EXPECT_NEAR(t.abs_e.mean, 4, 1e-6);
+  EXPECT_NEAR(t.abs_d.mean, 12, 1e-6);
+  EXPECT_NEAR(t.horizontal.median, 5, 1e-6);
+  EXPECT_NEAR(t.rss.p95, 13, 1e-6);
+  EXPECT_EQ(t.refusals.at("too few inliers"), 25);
+  EXPECT_DOUBLE_EQ(t.within_1sigma_n, 0);  // 3 m off with sigma 1 m
+  EXPECT_NEAR(t.inliers.mean, 40, 1e-12);
+  // A frame the flight does not have is an error, not a silent skip.
+  run.fixes.push_back(FixAt(flight.frames[0], 0, 0, 0, 1));
+  run.fixes.back().frame = 5000;
+  EXPECT_FALSE(Evaluate(flight, run).ok());
+}
+
+TEST(Eval, HonestCovarianceHoldsSixtyEightPercent) {
+  const sim::Flight flight = MakeFlight(3000);
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> g(0, 1);
+  RunOutput honest, optimistic;
+  honest.has_fixes = optimistic.has_fixes = true;
+  for (const auto& p : flight.frames) {
+    const double s = 2 + (p.frame % 7);  // per-fix sigmas differ
+    const double n = s * g(rng), e = s * g(rng), d = 2 * s * g(rng);
+    honest.fixes.push_back(FixAt(p, n, e, d, s));
+    honest.fixes.back().var_d_m2 = 4 * s * s;
+    optimistic.fixes.push_back(FixAt(p, n, e, d, s / 3));
+  }
+  auto h = Evaluate(flight, honest);
+  auto o = Evaluate(flight, optimistic);
+  ASSERT_TRUE(h.ok() && o.ok());
+  EXPECT_NEAR(h->tracking.within_1sigma_n, 0.683, 0.03);
+  EXPECT_NEAR(h->tracking.within_1sigma_e, 0.683, 0.03);
+  EXPECT_NEAR(h->tracking.within_1sigma_d, 0.683, 0.03);
+  EXPECT_NEAR(o->tracking.within_1sigma_n, 0.261, 0.03);  // P(|z| < 1/3)
+}
+
+TEST(Eval, SearchDetectionAndTimeToFirstFix) {
+  const sim::Flight flight = MakeFlight(40);
+  RunOutput run;
+  run.has_search = true;
+  for (const auto& p : flight.frames) {
+    SearchRow r;
+    r.frame = p.frame;
+    r.time_s = p.time_s;
+    // Correct from frame 20 on; wrong before. Confident from frame 15 (5 false handovers).
+    const double off = p.frame < 20 ? 0.01 : 0;
+    r.peak_min_lat_deg = p.lat_deg - 0.001 + off;
+    r.peak_max_lat_deg = p.lat_deg + 0.001 + off;
+    r.peak_min_lon_deg = p.lon_deg - 0.001;
+    r.peak_max_lon_deg = p.lon_deg + 0.001;
+    r.confident = p.frame >= 15;
+    r.likelihood_ms = p.frame;
+    run.search.push_back(r);
+  }
+  auto m = Evaluate(flight, run);
+  ASSERT_TRUE(m.ok());
+  EXPECT_EQ(m->search.correct, 20);
+  EXPECT_DOUBLE_EQ(m->search.detection_rate, 0.5);
+  EXPECT_DOUBLE_EQ(m->search.time_to_first_fix_s, 10.0);  // frame 20, 0.5 s apart
+  EXPECT_DOUBLE_EQ(m->search.detection_rate_after_fix, 1.0);
+  EXPECT_EQ(m->search.confident_wrong, 5);
+  EXPECT_DOUBLE_EQ(m->search.likelihood_ms.median, 19.5);
+}
+
+TEST(Eval, RunFoldersRoundTripAndFiguresShowTheData) {
+  testing::TempDir dir;
+  const sim::Flight flight = MakeFlight(60);
+  RunOutput run;
+  run.label = "6dof, scale filter";
+  run.settings_json = R"({"mode":"6dof","k":10000})";
+  run.has_fixes = run.has_search = true;
+  for (const auto& p : flight.frames) {
+    run.fixes.push_back(FixAt(p, 1 + 0.1 * p.frame, 0.5, -2, 3));
+    SearchRow s;
+    s.frame = p.frame;
+    s.time_s = p.time_s;
+    s.peak_min_lat_deg = p.lat_deg - 0.002;
+    s.peak_max_lat_deg = p.lat_deg + 0.002;
+    s.peak_min_lon_deg = p.lon_deg - 0.002;
+    s.peak_max_lon_deg = p.lon_deg + 0.002;
+    s.peak_mass = 0.3;
+    s.confident = true;
+    s.likelihood_ms = 31.25;
+    run.search.push_back(s);
+  }
+  for (int i = 0; i < 10; ++i) {
+    for (int j = 0; j < 10; ++j) {
+      run.posterior.push_back({46.89 + i * 0.004, -99.11 + j * 0.002, 46.894 + i * 0.004,
+                               -99.108 + j * 0.002, std::pow(10.0, -(i + j) / 3.0)});
+    }
+  }
+  ASSERT_TRUE(WriteRun(dir.Path("run"), run).ok());
+  auto back = ReadRun(dir.Path("run"));
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->label, run.label);
+  EXPECT_EQ(back->fixes, run.fixes);
+  EXPECT_EQ(back->search, run.search);
+  EXPECT_EQ(back->posterior, run.posterior);
+
+  auto m = Evaluate(flight, *back);
+  ASSERT_TRUE(m.ok());
+  auto figs = DrawFigures(flight, {*back}, {*m}, dir.path());
+  ASSERT_TRUE(figs.ok()) << figs.status().ToString();
+  ASSERT_EQ(figs->size(), 4u);  // time series, boxes, error map, posterior
+  for (const auto& f : *figs) {
+    const cv::Mat img = cv::imread(f);
+    ASSERT_FALSE(img.empty()) << f;
+    // Every figure draws data: many pixels that are neither white nor grey.
+    cv::Mat hsv;
+    cv::cvtColor(img, hsv, cv::COLOR_BGR2HSV);
+    std::vector<cv::Mat> ch;
+    cv::split(hsv, ch);
+    EXPECT_GT(cv::countNonZero(ch[1] > 80), 500) << f;
+  }
+  ASSERT_TRUE(WriteReport(dir.path(), flight, {*m}, *figs).ok());
+  EXPECT_TRUE(std::filesystem::exists(dir.Path("report.md")));
+  const std::string md = MarkdownReport(flight, {*m}, *figs);
+  EXPECT_NE(md.find("| 6dof, scale filter | 60 / 60 | 100.0 %"), std::string::npos) << md;
+  EXPECT_NE(md.find("error_map_0_6dof__scale_filter.png"), std::string::npos);
+  // A damaged run is refused with the reason.
+  {
+    std::ofstream f(dir.Path("run/fixes.csv"), std::ios::app);
+    f << "61,1.0,maybe\n";
+  }
+  auto bad = ReadRun(dir.Path("run"));
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("cells"), std::string::npos);
+}
+
+TEST(Eval, MapZoomSplitsTheTrackIntoAboutTwelveTiles) {
+  // 0.05 degrees of longitude: 12 tiles of 360 / 2^z degrees -> z = log2(12 * 360 / 0.05).
+  EXPECT_EQ(MapZoomFor(-99.1, -99.05, 46.9, 46.91), 16);
+  EXPECT_EQ(MapZoomFor(-99.1, -98.3, 46.9, 46.91), 12);
+}
+
+}  // namespace
+}  // namespace navmark::eval
