@@ -68,7 +68,8 @@ cv::Point2d Canvas::Axes::ToPixel(double x, double y) const {
 }
 
 Canvas::Axes Canvas::AddAxes(cv::Rect area, double x0, double x1, double y0, double y1,
-                             const std::string& xlabel, const std::string& ylabel, bool ticks) {
+                             const std::string& xlabel, const std::string& ylabel, bool ticks,
+                             bool x_ticks) {
   if (!(x1 > x0)) x1 = x0 + 1;
   if (!(y1 > y0)) y1 = y0 + 1;
   Axes a{area, x0, x1, y0, y1};
