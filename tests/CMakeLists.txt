@@ -75,3 +75,7 @@ navmark_sim_test(sim_flight_folder_test unit/sim/flight_folder_test.cc)
 navmark_sim_test(sim_world_test unit/sim/world_test.cc)
 navmark_test(eval_eval_test unit/eval/eval_test.cc)
 target_link_libraries(eval_eval_test PRIVATE navmark_eval)
+add_test(NAME e2e_cli_sim
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_sim_test.sh
+                 $<TARGET_FILE:navmark> ${NAVMARK_SAMPLE_DATA_DIR})
+set_tests_properties(e2e_cli_sim PROPERTIES LABELS e2e TIMEOUT 600)
