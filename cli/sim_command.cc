@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "cli/commands.h"
+#include "common/attitude.h"
 #include "common/progress.h"
 #include "sim/simulate.h"
 
@@ -15,7 +16,8 @@ using common::DegToRad;
 
 struct SimFlags {
   sim::SimulationOptions o;
-  std::string pattern = "line", waypoints, trajectory_csv, image_size = "1024x768", lever_arm;
+  std::string pattern = "line", waypoints, trajectory_csv, image_size = "1024x768", lever_arm,
+              mount_rpy;
   std::string center;  // "lat,lon"
   double heading_deg = 0, length_m = 0, width_m = 0, spacing_m = 0, agl_m = 1000, height_m = NAN;
   double speed = 60, max_bank_deg = 30, fov_deg = 40, focal_mm = 0, pixel_um = 0;
@@ -141,6 +143,16 @@ int RunSim(SimFlags& f) {
   k.cy = std::isnan(f.cy) ? (h - 1) / 2.0 : f.cy;
   if (auto s = k.Validate(); !s.ok()) return Fail("camera: " + s.message());
   o.mount = common::CameraMount::Downward(DegToRad(f.tilt_deg));
+  if (!f.mount_rpy.empty()) {
+    double r, p, y;
+    char c1, c2;
+    std::stringstream ss(f.mount_rpy);
+    if (!(ss >> r >> c1 >> p >> c2 >> y))
+      return Fail("--mount-rpy must be roll,pitch,yaw in degrees");
+    // A further rotation of the camera about the body axes, after the downward mount and tilt.
+    o.mount.R_cam_body =
+        common::BodyToNed({DegToRad(r), DegToRad(p), DegToRad(y)}) * o.mount.R_cam_body;
+  }
   if (!f.lever_arm.empty()) {
     double x, y, z;
     char c1, c2;
@@ -245,6 +257,8 @@ void RegisterSim(CLI::App& app, GlobalFlags&, Action& action) {
   c->add_option("--tilt", f.tilt_deg, "camera tilt forward from nadir, degrees")
       ->capture_default_str();
   c->add_option("--lever-arm", f.lever_arm, "camera position in body axes x,y,z (m)");
+  c->add_option("--mount-rpy", f.mount_rpy,
+                "further camera rotation about the body axes, roll,pitch,yaw degrees");
   // INS.
   auto* i = cmd->add_option_group("INS errors");
   i->add_option("--seed", f.o.ins.seed, "random seed of INS errors and sensor noise")

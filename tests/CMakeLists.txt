@@ -79,3 +79,4 @@ add_test(NAME e2e_cli_sim
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_sim_test.sh
                  $<TARGET_FILE:navmark> ${NAVMARK_SAMPLE_DATA_DIR})
 set_tests_properties(e2e_cli_sim PROPERTIES LABELS e2e TIMEOUT 600)
+navmark_sim_test(sim_appearance_test unit/sim/appearance_test.cc)
