@@ -3,10 +3,12 @@
 // orthoimage is sampled there, with a pyramid level matched to the pixel's ground footprint so
 // a camera coarser than the image does not alias.
 //
-// Rays are cast exactly on a grid of nodes every `grid_step` pixels; inside a cell the
+// Rays are cast exactly on a grid of nodes every `grid_step` pixels. Inside a cell the
 // orthoimage position is interpolated bilinearly when the exact position at the cell centre
-// agrees to `tolerance_px`, else the cell is split, down to single pixels (edges of the
-// terrain or image, steep relief). So every pixel is within the tolerance of its exact ray.
+// agrees to `tolerance_px`; otherwise the cell is split, down to single pixels (edges of the
+// terrain or image, steep relief). Only the centre is checked, so a cell can hide a larger
+// error elsewhere: bench_render measures the grey-level difference against casting every
+// pixel's ray (mean 0.01-0.1 grey levels on a plane and on the Olinda DEM).
 #pragma once
 
 #include <opencv2/core.hpp>

@@ -31,7 +31,7 @@ TrajectorySample Still(double t) {
   return s;
 }
 
-// The step matters for the discretisation: at 2 Hz the velocity terms dominate, at 150 s steps
+// The step matters for the discretisation: at 0.5 Hz the velocity terms dominate, at 150 s steps
 // the within-step integral of the random walk does.
 class InsModelStats : public ::testing::TestWithParam<double> {};
 
@@ -93,7 +93,7 @@ TEST_P(InsModelStats, ErrorsMatchTheModelOverManySeeds) {
   EXPECT_LT(std::sqrt(m.HorizontalVariance(1800)), 5000);
 }
 
-INSTANTIATE_TEST_SUITE_P(Steps, InsModelStats, ::testing::Values(0.5, 150.0));
+INSTANTIATE_TEST_SUITE_P(Steps, InsModelStats, ::testing::Values(2.0, 150.0));
 
 TEST(InsModel, RandomWalkAloneGrowsAsTimeToThreeHalves) {
   // Only the velocity random walk: Var p(t) = q t^3 / 3 exactly, sampled in one step.
