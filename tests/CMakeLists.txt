@@ -80,3 +80,4 @@ add_test(NAME e2e_cli_sim
                  $<TARGET_FILE:navmark> ${NAVMARK_SAMPLE_DATA_DIR})
 set_tests_properties(e2e_cli_sim PROPERTIES LABELS e2e TIMEOUT 600)
 navmark_sim_test(sim_appearance_test unit/sim/appearance_test.cc)
+navmark_test(client_histogram_filter_test unit/client/histogram_filter_test.cc)
