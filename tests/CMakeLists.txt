@@ -81,3 +81,4 @@ add_test(NAME e2e_cli_sim
 set_tests_properties(e2e_cli_sim PROPERTIES LABELS e2e TIMEOUT 600)
 navmark_sim_test(sim_appearance_test unit/sim/appearance_test.cc)
 navmark_test(client_histogram_filter_test unit/client/histogram_filter_test.cc)
+navmark_test(client_hamming_knn_test unit/client/hamming_knn_test.cc)

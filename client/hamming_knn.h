@@ -1,0 +1,28 @@
+// Exact two-nearest-neighbour search by Hamming distance for binary descriptors (BRISK 64 B,
+// ORB 32 B): the reference the approximate indexes of wide-area search are measured against
+// (their recall is stated against this), and the matcher for small sets.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace navmark::client {
+
+struct TwoNearest {
+  int32_t first = -1, second = -1;  // reference indices, -1 when there are fewer references
+  uint32_t d0 = 0, d1 = 0;          // their Hamming distances, d0 <= d1
+};
+
+// For each of `n_queries` descriptors of `bytes` bytes (a multiple of 8), its two nearest of
+// the `n_refs` references. Both arrays are contiguous, row-major. Runs on all cores.
+std::vector<TwoNearest> ExactTwoNearest(const uint8_t* queries, size_t n_queries,
+                                        const uint8_t* refs, size_t n_refs, int bytes);
+
+// Eq. 83-84: each query votes w = 1 - d0 / d1 for the search cell of its nearest reference;
+// a cell's likelihood is the sum of its votes. `ref_cell[i]` is reference i's cell (or -1 to
+// ignore it). A query whose two distances are equal (or both zero) carries no information.
+std::vector<double> ObservationLikelihood(const std::vector<TwoNearest>& nn,
+                                          const std::vector<int32_t>& ref_cell, int cells);
+
+}  // namespace navmark::client

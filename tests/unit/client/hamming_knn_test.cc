@@ -1,0 +1,60 @@
+// Exact binary 2-NN agrees with OpenCV's brute-force matcher, and the observation likelihood
+// bins eq. 83's weights into the cells of the nearest references (eq. 84).
+#include "client/hamming_knn.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/features2d.hpp>
+
+namespace navmark::client {
+namespace {
+
+class ExactKnn : public ::testing::TestWithParam<int> {};
+
+TEST_P(ExactKnn, MatchesOpenCvBruteForce) {
+  const int bytes = GetParam();
+  cv::Mat q(300, bytes, CV_8U), r(2000, bytes, CV_8U);
+  cv::RNG rng(bytes);
+  rng.fill(q, cv::RNG::UNIFORM, 0, 256);
+  rng.fill(r, cv::RNG::UNIFORM, 0, 256);
+  // Plant near copies so that some nearest neighbours are close.
+  for (int i = 0; i < 50; ++i) {
+    q.row(i) = r.row(i * 7) ^ cv::Scalar(1);  // one bit per byte off
+  }
+  const auto nn = ExactTwoNearest(q.data, q.rows, r.data, r.rows, bytes);
+  std::vector<std::vector<cv::DMatch>> cvm;
+  cv::BFMatcher(cv::NORM_HAMMING).knnMatch(q, r, cvm, 2);
+  ASSERT_EQ(nn.size(), cvm.size());
+  for (size_t i = 0; i < nn.size(); ++i) {
+    EXPECT_EQ(nn[i].d0, uint32_t(cvm[i][0].distance)) << i;
+    EXPECT_EQ(nn[i].d1, uint32_t(cvm[i][1].distance)) << i;
+    EXPECT_LE(nn[i].d0, nn[i].d1);
+    if (i < 50) {
+      EXPECT_EQ(nn[i].first, int(i * 7));
+      EXPECT_EQ(nn[i].d0, uint32_t(bytes));
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Sizes, ExactKnn, ::testing::Values(32, 64, 16));
+
+TEST(ObservationLikelihood, SumsRatioWeightsPerCell) {
+  std::vector<TwoNearest> nn = {
+      {0, 1, 10, 40},  // w = 0.75 -> cell of ref 0 (2)
+      {3, 0, 20, 40},  // w = 0.5  -> cell of ref 3 (1)
+      {0, 2, 30, 40},  // w = 0.25 -> cell 2
+      {2, 1, 40, 40},  // w = 0: ambiguous
+      {1, -1, 5, 0},   // no second neighbour: no vote
+      {4, 0, 0, 0},    // identical twins: no vote
+  };
+  const std::vector<int32_t> cell = {2, 0, 1, 1, -1};
+  const auto l = ObservationLikelihood(nn, cell, 4);
+  ASSERT_EQ(l.size(), 4u);
+  EXPECT_DOUBLE_EQ(l[0], 0);
+  EXPECT_DOUBLE_EQ(l[1], 0.5 + 0.0);
+  EXPECT_DOUBLE_EQ(l[2], 1.0);
+  EXPECT_DOUBLE_EQ(l[3], 0);
+}
+
+}  // namespace
+}  // namespace navmark::client
