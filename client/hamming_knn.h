@@ -14,10 +14,16 @@ struct TwoNearest {
   uint32_t d0 = 0, d1 = 0;          // their Hamming distances, d0 <= d1
 };
 
-// For each of `n_queries` descriptors of `bytes` bytes (a multiple of 8), its two nearest of
-// the `n_refs` references. Both arrays are contiguous, row-major. Runs on all cores.
+// Which popcount the kernel uses: the best the CPU has, or a named one (for tests and
+// benchmarks; a kernel the CPU lacks falls back to the best it has).
+enum class PopcountKernel { kBest, kPortable, kPopcnt, kAvx512 };
+PopcountKernel BestPopcountKernel();
+
+// For each of `n_queries` descriptors of `bytes` bytes (a multiple of 8, at most 256), its two
+// nearest of the `n_refs` references. Both arrays are contiguous, row-major. Runs on all cores.
 std::vector<TwoNearest> ExactTwoNearest(const uint8_t* queries, size_t n_queries,
-                                        const uint8_t* refs, size_t n_refs, int bytes);
+                                        const uint8_t* refs, size_t n_refs, int bytes,
+                                        PopcountKernel kernel = PopcountKernel::kBest);
 
 // Eq. 83-84: each query votes w = 1 - d0 / d1 for the search cell of its nearest reference;
 // a cell's likelihood is the sum of its votes. `ref_cell[i]` is reference i's cell (or -1 to

@@ -9,10 +9,10 @@
 namespace navmark::client {
 namespace {
 
-class ExactKnn : public ::testing::TestWithParam<int> {};
+class ExactKnn : public ::testing::TestWithParam<std::tuple<int, PopcountKernel>> {};
 
 TEST_P(ExactKnn, MatchesOpenCvBruteForce) {
-  const int bytes = GetParam();
+  const auto [bytes, kernel] = GetParam();
   cv::Mat q(300, bytes, CV_8U), r(2000, bytes, CV_8U);
   cv::RNG rng(bytes);
   rng.fill(q, cv::RNG::UNIFORM, 0, 256);
@@ -21,7 +21,7 @@ TEST_P(ExactKnn, MatchesOpenCvBruteForce) {
   for (int i = 0; i < 50; ++i) {
     q.row(i) = r.row(i * 7) ^ cv::Scalar(1);  // one bit per byte off
   }
-  const auto nn = ExactTwoNearest(q.data, q.rows, r.data, r.rows, bytes);
+  const auto nn = ExactTwoNearest(q.data, q.rows, r.data, r.rows, bytes, kernel);
   std::vector<std::vector<cv::DMatch>> cvm;
   cv::BFMatcher(cv::NORM_HAMMING).knnMatch(q, r, cvm, 2);
   ASSERT_EQ(nn.size(), cvm.size());
@@ -36,7 +36,12 @@ TEST_P(ExactKnn, MatchesOpenCvBruteForce) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Sizes, ExactKnn, ::testing::Values(32, 64, 16));
+// Every kernel (one the CPU lacks runs the best it has instead), every descriptor size.
+INSTANTIATE_TEST_SUITE_P(SizesAndKernels, ExactKnn,
+                         ::testing::Combine(::testing::Values(32, 64, 16),
+                                            ::testing::Values(PopcountKernel::kPortable,
+                                                              PopcountKernel::kPopcnt,
+                                                              PopcountKernel::kAvx512)));
 
 TEST(ObservationLikelihood, SumsRatioWeightsPerCell) {
   std::vector<TwoNearest> nn = {
