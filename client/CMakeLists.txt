@@ -3,3 +3,4 @@ add_library(navmark_client STATIC camera_footprint.cc scale_filter.cc tile_cache
   search_grid.cc histogram_filter.cc hamming_knn.cc)
 target_link_libraries(navmark_client PUBLIC navmark_common navmark_grpc opencv_core opencv_imgproc PRIVATE xxhash)
 target_include_directories(navmark_client SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+add_subdirectory(pose)

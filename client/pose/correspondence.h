@@ -1,0 +1,35 @@
+// The inputs and output of the fine-tracking estimators (dissertation ch. V): 2-D/3-D
+// correspondences between image keypoints and database landmarks, and the camera pose they
+// determine, in a local Euclidean world frame (e.g. NED at the tile; ECEF coordinates are too
+// large for well-conditioned minimal solvers).
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "common/camera.h"
+
+namespace navmark::client::pose {
+
+struct Correspondence {
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();      // measured keypoint (distorted pixels)
+  Eigen::Vector3d ray = Eigen::Vector3d::UnitZ();       // its unit ray in the camera frame
+  Eigen::Vector3d world = Eigen::Vector3d::Zero();      // the landmark, local world frame (m)
+  Eigen::Matrix3d world_cov = Eigen::Matrix3d::Zero();  // its uncertainty (m^2), eq. 91
+  double pixel_sigma = 1;                               // keypoint uncertainty (px)
+};
+
+// Camera pose in the local world frame: x_cam = R_world_cam (x_world - center).
+struct Pose {
+  Eigen::Matrix3d R_world_cam = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+};
+
+// Fills `ray` of every correspondence from its pixel through the camera model.
+void ComputeRays(const common::PinholeIntrinsics& camera, std::vector<Correspondence>* c);
+
+// Reprojection error (px) of a correspondence under a pose; +inf behind the camera.
+double ReprojectionError(const common::PinholeIntrinsics& camera, const Pose& pose,
+                         const Correspondence& c);
+
+}  // namespace navmark::client::pose

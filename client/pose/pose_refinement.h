@@ -1,0 +1,37 @@
+// Levenberg-Marquardt refinement of a camera pose on its inlier correspondences with Ceres
+// (dissertation eq. 87-93), and the covariance of the result. The landmark position
+// uncertainty of eq. 89-91 enters by marginalising each landmark: since a landmark appears in
+// exactly one residual of one view, eliminating its three coordinates leaves a 2-D residual
+// whose covariance is sigma_px^2 I + J_X Sigma_w J_X^T (J_X the projection's Jacobian in the
+// landmark), which is what the augmented 5x5 system of eq. 91 reduces to, at a fraction of
+// the cost. With the attitude held (3-DoF) only the centre is estimated.
+#pragma once
+
+#include <vector>
+
+#include "client/pose/correspondence.h"
+#include "common/status.h"
+
+namespace navmark::client::pose {
+
+struct RefineOptions {
+  bool fix_rotation = false;         // 3-DoF: translation only, the attitude as given
+  bool landmark_uncertainty = true;  // eq. 89-91; off: pixel noise only
+  int max_iterations = 30;
+};
+
+struct RefineResult {
+  Pose pose;
+  Eigen::Matrix3d center_cov = Eigen::Matrix3d::Zero();  // m^2, world frame
+  Eigen::Matrix3d rotation_cov =
+      Eigen::Matrix3d::Zero();  // rad^2, about the camera axes; 0 in 3-DoF
+  double rms_whitened = 0;      // RMS of the whitened residuals (about 1 when the noise model fits)
+  double rms_px = 0;            // RMS reprojection error in pixels
+  int iterations = 0;
+};
+
+common::StatusOr<RefineResult> RefinePose(const common::PinholeIntrinsics& camera,
+                                          const std::vector<Correspondence>& inliers,
+                                          const Pose& start, const RefineOptions& options = {});
+
+}  // namespace navmark::client::pose

@@ -1,0 +1,190 @@
+// The fine-tracking estimators on synthetic correspondences with a known pose: exact without
+// noise, unbiased with noise, robust at 80 % outliers, 3-DoF and 6-DoF agreeing when the
+// attitude is true, and a covariance that holds 68 % of the errors within 1 sigma only when
+// the landmarks' own uncertainty is accounted for (eq. 89-91).
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <random>
+
+#include "client/pose/absolute_pose.h"
+#include "client/pose/pose_refinement.h"
+#include "client/pose/translation_pose.h"
+
+namespace navmark::client::pose {
+namespace {
+
+struct Scene {
+  common::PinholeIntrinsics camera;
+  Pose truth;
+  std::vector<Correspondence> data;
+  std::vector<bool> inlier;
+};
+
+// A camera 1000 m above rolling ground (NED-like world: z down), looking down with a small
+// attitude offset; `n` landmarks of which `outliers` are mismatched.
+Scene MakeScene(std::mt19937_64& rng, int n, int outliers, double pixel_sigma, double world_sigma,
+                double fov_deg = 50) {
+  Scene s;
+  s.camera.width = 1024;
+  s.camera.height = 768;
+  s.camera.fx = s.camera.fy = 512 / std::tan(fov_deg * M_PI / 360);
+  s.camera.cx = 511.5;
+  s.camera.cy = 383.5;
+  std::uniform_real_distribution<double> U(-1, 1);
+  std::normal_distribution<double> N(0, 1);
+  // Camera: 1000 m up (z = -1000), looking down (camera z = world +z), yawed and tilted a bit.
+  const Eigen::Matrix3d down = Eigen::Matrix3d::Identity();
+  const Eigen::Matrix3d tilt = (Eigen::AngleAxisd(0.05 * U(rng), Eigen::Vector3d::UnitX()) *
+                                Eigen::AngleAxisd(0.05 * U(rng), Eigen::Vector3d::UnitY()) *
+                                Eigen::AngleAxisd(M_PI * U(rng), Eigen::Vector3d::UnitZ()))
+                                   .toRotationMatrix();
+  s.truth.R_world_cam = (tilt * down).transpose();
+  s.truth.center = Eigen::Vector3d(100 * U(rng), 100 * U(rng), -1000);
+  while (int(s.data.size()) < n) {
+    Correspondence c;
+    c.pixel = {512 + 500 * U(rng), 384 + 370 * U(rng)};
+    const Eigen::Vector3d ray_w = s.truth.R_world_cam.transpose() * s.camera.Ray(c.pixel);
+    const double ground = 30 * std::sin(c.pixel.x() / 97.0);  // relief of +/- 30 m
+    const double d = (ground - s.truth.center.z()) / ray_w.z();
+    const Eigen::Vector3d X = s.truth.center + d * ray_w;
+    const bool out = int(s.data.size()) < outliers;
+    if (out) {
+      c.world = X + Eigen::Vector3d(300 * U(rng), 300 * U(rng), 20 * U(rng));  // a wrong match
+    } else {
+      c.world = X;
+    }
+    // The database's error on the landmark, and the detector's on the keypoint.
+    c.world_cov = world_sigma * world_sigma * Eigen::Vector3d(1, 1, 4).asDiagonal();
+    c.world += world_sigma * Eigen::Vector3d(N(rng), N(rng), 2 * N(rng));
+    c.pixel += pixel_sigma * Eigen::Vector2d(N(rng), N(rng));
+    c.pixel_sigma = std::max(pixel_sigma, 1e-3);
+    c.ray = s.camera.Ray(c.pixel);
+    s.data.push_back(c);
+    s.inlier.push_back(!out);
+  }
+  return s;
+}
+
+double AngleBetween(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return Eigen::AngleAxisd(a * b.transpose()).angle();
+}
+
+TEST(Pose, ExactWithoutNoise) {
+  std::mt19937_64 rng(1);
+  const Scene s = MakeScene(rng, 60, 0, 0, 0);
+  RansacOptions o;
+  o.threshold = 1e-3;
+  const auto six = EstimateAbsolutePose(s.camera, s.data, o);
+  ASSERT_TRUE(six.found);
+  EXPECT_EQ(six.inliers.size(), s.data.size());
+  EXPECT_LT((six.model.center - s.truth.center).norm(), 1e-6);
+  EXPECT_LT(AngleBetween(six.model.R_world_cam, s.truth.R_world_cam), 1e-9);
+  const auto three = EstimateTranslation(s.camera, s.data, s.truth.R_world_cam, o);
+  ASSERT_TRUE(three.found);
+  EXPECT_LT((three.model.center - s.truth.center).norm(), 1e-6);
+  // The 2-point solver alone, on two correspondences.
+  TranslationEstimator est(s.camera, s.data, s.truth.R_world_cam);
+  std::vector<Pose> models;
+  est.Minimal({3, 17}, &models);
+  ASSERT_EQ(models.size(), 1u);
+  EXPECT_LT((models[0].center - s.truth.center).norm(), 1e-6);
+}
+
+TEST(Pose, RobustAtEightyPercentOutliers) {
+  std::mt19937_64 rng(2);
+  for (int trial = 0; trial < 5; ++trial) {
+    const Scene s = MakeScene(rng, 250, 200, 0.7, 0);
+    RansacOptions o;
+    o.threshold = 3;
+    o.seed = trial + 1;
+    const auto six = EstimateAbsolutePose(s.camera, s.data, o);
+    const auto three = EstimateTranslation(s.camera, s.data, s.truth.R_world_cam, o);
+    for (const auto* r : {&six, &three}) {
+      ASSERT_TRUE(r->found);
+      int true_in = 0;
+      for (int i : r->inliers) true_in += s.inlier[i];
+      EXPECT_GE(true_in, 45) << "trial " << trial;                          // of 50 true inliers
+      EXPECT_LE(int(r->inliers.size()) - true_in, 3) << "trial " << trial;  // few outliers kept
+      EXPECT_LT((r->model.center - s.truth.center).norm(), 5) << "trial " << trial;
+    }
+  }
+}
+
+// Over many noisy scenes: refined errors are unbiased, and the reported covariance holds the
+// errors 68 % of the time within 1 sigma per axis.
+struct Consistency {
+  Eigen::Vector3d mean_error = Eigen::Vector3d::Zero();
+  Eigen::Vector3d within = Eigen::Vector3d::Zero();
+  Eigen::Vector3d sigma = Eigen::Vector3d::Zero();
+};
+
+Consistency MeasureConsistency(bool fix_rotation, bool landmark_term, double world_sigma,
+                               int trials) {
+  std::mt19937_64 rng(fix_rotation ? 3 : 4);
+  Consistency out;
+  for (int t = 0; t < trials; ++t) {
+    const Scene s = MakeScene(rng, 80, 0, 1.0, world_sigma);
+    RefineOptions ro;
+    ro.fix_rotation = fix_rotation;
+    ro.landmark_uncertainty = landmark_term;
+    Pose start = s.truth;
+    start.center += Eigen::Vector3d(20, -15, 10);  // RANSAC-grade start
+    auto r = RefinePose(s.camera, s.data, start, ro);
+    EXPECT_TRUE(r.ok()) << r.status().ToString();
+    if (!r.ok()) continue;
+    const Eigen::Vector3d e = r->pose.center - s.truth.center;
+    out.mean_error += e / trials;
+    for (int k = 0; k < 3; ++k) {
+      const double sd = std::sqrt(r->center_cov(k, k));
+      out.within[k] += (std::abs(e[k]) <= sd) / double(trials);
+      out.sigma[k] += sd / trials;
+    }
+  }
+  return out;
+}
+
+TEST(Pose, UnbiasedWithAnHonestCovariance) {
+  for (bool fix : {true, false}) {
+    const Consistency c = MeasureConsistency(fix, true, 1.5, 300);
+    for (int k = 0; k < 3; ++k) {
+      // Mean error within 4 standard errors of zero.
+      EXPECT_NEAR(c.mean_error[k], 0, 4 * c.sigma[k] / std::sqrt(300.0)) << (fix ? "3dof" : "6dof");
+      EXPECT_GT(c.within[k], 0.6) << (fix ? "3dof" : "6dof") << " axis " << k;
+      EXPECT_LT(c.within[k], 0.76) << (fix ? "3dof" : "6dof") << " axis " << k;
+    }
+  }
+  // Without the landmark term the same errors are claimed far too precisely.
+  const Consistency naive = MeasureConsistency(true, false, 1.5, 150);
+  EXPECT_LT(naive.within.head<2>().mean(), 0.45);
+}
+
+TEST(Pose, ThreeAndSixDofAgreeWhenTheAttitudeIsTrue) {
+  std::mt19937_64 rng(5);
+  const Scene s = MakeScene(rng, 120, 0, 0.5, 0);
+  RansacOptions o;
+  const auto six = EstimateAbsolutePose(s.camera, s.data, o);
+  const auto three = EstimateTranslation(s.camera, s.data, s.truth.R_world_cam, o);
+  ASSERT_TRUE(six.found && three.found);
+  RefineOptions r6, r3;
+  r3.fix_rotation = true;
+  auto a = RefinePose(s.camera, s.data, six.model, r6);
+  auto b = RefinePose(s.camera, s.data, three.model, r3);
+  ASSERT_TRUE(a.ok() && b.ok());
+  const Eigen::Vector3d d = a->pose.center - b->pose.center;
+  const Eigen::Matrix3d S = a->center_cov + b->center_cov;
+  EXPECT_LT(std::sqrt(d.transpose() * S.inverse() * d), 4.0);  // within 4 sigma
+  // And 3-DoF is the more precise of the two (known attitude).
+  EXPECT_LT(b->center_cov.trace(), a->center_cov.trace());
+}
+
+TEST(Pose, RefusesTooFewPoints) {
+  std::mt19937_64 rng(6);
+  const Scene s = MakeScene(rng, 2, 0, 0, 0);
+  EXPECT_FALSE(RefinePose(s.camera, s.data, s.truth, {}).ok());
+  EXPECT_FALSE(EstimateAbsolutePose(s.camera, s.data, {}).found);
+}
+
+}  // namespace
+}  // namespace navmark::client::pose
