@@ -114,6 +114,20 @@ std::vector<TwoNearest> ExactTwoNearest(const uint8_t* q, size_t nq, const uint8
   return out;
 }
 
+TwoNearest NearestTwo(const uint8_t* query, const uint8_t* refs, size_t n, int bytes) {
+  TwoNearest best;
+  if (bytes <= 0 || bytes % 8 != 0 || bytes > 256) return best;
+  static const ScanFn scan8 = Kernel<8>(PopcountKernel::kBest),
+                      scan4 = Kernel<4>(PopcountKernel::kBest),
+                      scan_n = Kernel<0>(PopcountKernel::kBest);
+  const int words = bytes / 8;
+  uint64_t qw[32];
+  std::memcpy(qw, query, size_t(bytes));
+  best.d0 = best.d1 = UINT32_MAX;
+  (words == 8 ? scan8 : words == 4 ? scan4 : scan_n)(qw, refs, n, words, &best);
+  return best;
+}
+
 std::vector<double> ObservationLikelihood(const std::vector<TwoNearest>& nn,
                                           const std::vector<int32_t>& ref_cell, int cells) {
   std::vector<double> l(size_t(std::max(0, cells)), 0.0);

@@ -25,6 +25,10 @@ std::vector<TwoNearest> ExactTwoNearest(const uint8_t* queries, size_t n_queries
                                         const uint8_t* refs, size_t n_refs, int bytes,
                                         PopcountKernel kernel = PopcountKernel::kBest);
 
+// One query against `n_refs` contiguous references, on the calling thread (for guided
+// matching, where each keypoint has its own short candidate list).
+TwoNearest NearestTwo(const uint8_t* query, const uint8_t* refs, size_t n_refs, int bytes);
+
 // Eq. 83-84: each query votes w = 1 - d0 / d1 for the search cell of its nearest reference;
 // a cell's likelihood is the sum of its votes. `ref_cell[i]` is reference i's cell (or -1 to
 // ignore it). A query whose two distances are equal (or both zero) carries no information.

@@ -1,0 +1,193 @@
+// Fine tracking end to end on a rendered frame: landmarks detected in an orthoimage and placed
+// on WGS-84 as ingest does, a frame rendered from a known pose with sensor noise, an INS prior
+// tens of metres off. 3-DoF and 6-DoF fixes land within the accuracy the geometry allows; the
+// recorder's sets are consistent; a prior pointing at the wrong ground is refused, with a reason.
+#include "client/pose/fine_tracker.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <numeric>
+
+#include "common/camera_pose.h"
+#include "server/ingest/feature_detector.h"
+#include "server/ingest/raster_georef.h"
+#include "sim/appearance.h"
+#include "sim/renderer.h"
+#include "support/raster_fixtures.h"
+
+namespace navmark::client::pose {
+namespace {
+
+using common::DegToRad;
+
+struct World {
+  testing::TempDir dir;
+  std::unique_ptr<sim::Orthoimage> ortho;
+  std::unique_ptr<sim::Terrain> terrain;
+  Landmarks landmarks;
+};
+
+ImageKeypoints Detect(const cv::Mat& grey, size_t keep, std::vector<cv::KeyPoint>* kps_out,
+                      cv::Mat* desc_out) {
+  auto det = server::ingest::FeatureDetector::Create(common::DescriptorKind::kBrisk, 0);
+  EXPECT_TRUE(det.ok());
+  std::vector<cv::KeyPoint> kps;
+  cv::Mat desc;
+  EXPECT_TRUE(det->DetectAndDescribe(grey, cv::Mat(), &kps, &desc).ok());
+  std::vector<int> order(kps.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(),
+            [&](int a, int b) { return kps[a].response > kps[b].response; });
+  order.resize(std::min(order.size(), keep));
+  ImageKeypoints out;
+  out.descriptor_bytes = desc.cols;
+  for (int i : order) {
+    out.pixel.emplace_back(kps[i].pt.x, kps[i].pt.y);
+    out.size_px.push_back(kps[i].size);
+    out.response.push_back(kps[i].response);
+    out.descriptors.insert(out.descriptors.end(), desc.ptr<uint8_t>(i),
+                           desc.ptr<uint8_t>(i) + desc.cols);
+    if (kps_out) kps_out->push_back(kps[i]);
+  }
+  if (desc_out) *desc_out = desc;
+  return out;
+}
+
+std::unique_ptr<World> MakeWorld() {
+  auto w = std::make_unique<World>();
+  const cv::Mat tex = testing::MakeTexture(2600, 2600, 21);
+  testing::GeoTiffSpec spec;
+  spec.geotransform = {500000, 1, 0, 5200000, 0, -1};
+  const std::string path = w->dir.Path("ortho.tif");
+  EXPECT_TRUE(testing::WriteGeoTiff(path, tex, spec));
+  auto o = sim::Orthoimage::Open(path);
+  EXPECT_TRUE(o.ok());
+  w->ortho = std::move(*o);
+  auto geoid = sim::LoadGeoid();
+  EXPECT_TRUE(geoid.ok());
+  w->terrain = std::make_unique<sim::PlaneTerrain>(480, *geoid);
+  // The database: BRISK on the orthoimage, placed through its georeference as ingest does.
+  const ImageKeypoints ref = Detect(tex, 20000, nullptr, nullptr);
+  GDALDataset* ds = static_cast<GDALDataset*>(GDALOpen(path.c_str(), GA_ReadOnly));
+  auto georef = server::ingest::RasterGeoreference::FromDataset(*ds, "ortho");
+  EXPECT_TRUE(georef.ok());
+  std::vector<double> x, y;
+  for (const auto& p : ref.pixel) {
+    x.push_back(p.x() + 0.5);  // OpenCV pixel centres -> GDAL corner convention
+    y.push_back(p.y() + 0.5);
+  }
+  EXPECT_TRUE(georef->PixelToLonLat(x, y).ok());
+  GDALClose(ds);
+  navmark::v1::LandmarkColumns cols;
+  for (size_t i = 0; i < ref.size(); ++i) {
+    cols.add_id(int64_t(i) + 1);
+    cols.add_lon_deg(x[i]);
+    cols.add_lat_deg(y[i]);
+    cols.add_height_m(w->terrain->HeightAt(y[i], x[i]));
+    cols.add_abs_scale_m(ref.size_px[i]);
+    cols.add_orientation_deg(0);
+    cols.add_response(ref.response[i]);
+    cols.add_sigma_h_m(0.5);
+    cols.add_sigma_v_m(1.0);
+  }
+  cols.set_descriptor_bytes(ref.descriptor_bytes);
+  cols.set_descriptors(std::string(ref.descriptors.begin(), ref.descriptors.end()));
+  EXPECT_TRUE(w->landmarks.Append(cols).ok());
+  return w;
+}
+
+struct Frame {
+  common::PinholeIntrinsics camera;
+  common::CameraMount mount = common::CameraMount::Downward(0);
+  common::Geodetic truth;
+  common::Attitude attitude;
+  ImageKeypoints keypoints;
+};
+
+Frame Render(const World& w, double yaw_deg) {
+  Frame f;
+  // 1 m camera pixels from 800 m above the ground: the orthoimage's own resolution.
+  f.camera.width = 800;
+  f.camera.height = 600;
+  f.camera.fx = f.camera.fy = 800;
+  f.camera.cx = 399.5;
+  f.camera.cy = 299.5;
+  auto c = w.ortho->LatLonOf(1300, 1300);
+  f.truth = {DegToRad(c->x()), DegToRad(c->y()), w.terrain->HeightAt(c->x(), c->y()) + 800};
+  f.attitude = {DegToRad(2), DegToRad(-1.5), DegToRad(yaw_deg)};
+  sim::Renderer r(*w.ortho, *w.terrain, f.camera);
+  const cv::Mat img = r.Render(common::CameraPoseFromBody(f.truth, f.attitude, f.mount));
+  sim::Appearance a;
+  a.blur_sigma_px = 0.6;
+  a.noise_sigma = 2;
+  a.gain = 1.1;
+  f.keypoints = Detect(sim::ApplyAppearance(img, a, 5), 5000, nullptr, nullptr);
+  return f;
+}
+
+PosePrior PriorOf(const Frame& f, Eigen::Vector3d offset_ned, double sigma_h) {
+  PosePrior p;
+  p.body = common::LocalNed(f.truth).FromNed(offset_ned);
+  p.attitude = {f.attitude.roll + DegToRad(0.05), f.attitude.pitch - DegToRad(0.04),
+                f.attitude.yaw + DegToRad(0.05)};
+  p.cov_ned = Eigen::Vector3d(sigma_h * sigma_h, sigma_h * sigma_h, 100).asDiagonal();
+  p.attitude_sigma_rad = DegToRad(0.1);
+  return p;
+}
+
+class FineTracker : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { world_ = MakeWorld().release(); }
+  static void TearDownTestSuite() { delete world_; }
+  static World* world_;
+};
+World* FineTracker::world_ = nullptr;
+
+TEST_F(FineTracker, FixesWithinTheGeometrysAccuracy) {
+  const Frame f = Render(*world_, 30);
+  ASSERT_GT(f.keypoints.size(), 300u);
+  const PosePrior prior = PriorOf(f, {25, -20, 5}, 30);
+  for (bool six : {false, true}) {
+    TrackerOptions o;
+    o.six_dof = six;
+    const TrackResult r = TrackFrame(f.keypoints, world_->landmarks, f.camera, f.mount, prior, o);
+    ASSERT_TRUE(r.fix) << (six ? "6-DoF: " : "3-DoF: ") << r.reason;
+    const Eigen::Vector3d e = common::LocalNed(f.truth).ToNed(r.body);
+    // 3-DoF: the attitude error (0.05 deg x 800 m = 0.7 m) plus a fraction of a 1 m pixel.
+    // 6-DoF: worse, rotation and translation trade off.
+    EXPECT_LT(e.head<2>().norm(), six ? 4.0 : 2.0)
+        << (six ? "6-DoF" : "3-DoF") << " error " << e.transpose();
+    EXPECT_LT(std::abs(e.z()), six ? 8.0 : 4.0);
+    EXPECT_GE(r.inliers, 50);
+    // The recorder's sets: inliers and outliers are disjoint, candidates, and among Q_t.
+    EXPECT_EQ(int(r.inlier_ids.size()), r.inliers);
+    EXPECT_EQ(int(r.inlier_ids.size() + r.outlier_ids.size()), r.candidates);
+    std::vector<int64_t> q = r.queried;
+    std::sort(q.begin(), q.end());
+    for (int64_t id : r.inlier_ids) EXPECT_TRUE(std::binary_search(q.begin(), q.end(), id));
+    for (int64_t id : r.outlier_ids) EXPECT_TRUE(std::binary_search(q.begin(), q.end(), id));
+    // The reported sigma covers the attitude's share of the error: about 800 m x 0.1 deg.
+    EXPECT_GT(std::sqrt(r.cov_ned(0, 0)), six ? 0.3 : 1.2);
+    EXPECT_LT(std::sqrt(r.cov_ned(0, 0)), 5.0);
+    if (six) {
+      EXPECT_LT(std::abs(common::WrapPi(r.attitude.yaw - f.attitude.yaw)), DegToRad(0.5));
+    }
+  }
+}
+
+TEST_F(FineTracker, WrongGroundIsRefusedWithAReason) {
+  const Frame f = Render(*world_, -60);
+  // The INS believes it is 600 m away and is sure of it to 20 m.
+  const PosePrior prior = PriorOf(f, {600, 0, 0}, 20);
+  const TrackResult r = TrackFrame(f.keypoints, world_->landmarks, f.camera, f.mount, prior, {});
+  EXPECT_FALSE(r.fix);
+  EXPECT_FALSE(r.reason.empty());
+  // No landmarks at all.
+  const TrackResult none = TrackFrame(f.keypoints, Landmarks{}, f.camera, f.mount, prior, {});
+  EXPECT_FALSE(none.fix);
+  EXPECT_NE(none.reason.find("no landmarks"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace navmark::client::pose
