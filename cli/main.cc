@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   RegisterSim(app, g, action);
   RegisterWorld(app, g, action);
   RegisterEval(app, g, action);
+  RegisterLocate(app, g, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

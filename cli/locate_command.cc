@@ -1,0 +1,172 @@
+// navmark locate FLIGHT --out RUN [--cache DIR] [tile query as preloaded] [--six-dof]
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "cli/commands.h"
+#include "client/flight_journal.h"
+#include "client/pose/onboard_locator.h"
+#include "common/descriptor_kind.h"
+#include "common/progress.h"
+#include "eval/run_folder.h"
+#include "sim/flight_folder.h"
+
+namespace navmark::cli {
+namespace fs = std::filesystem;
+
+void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
+  static std::string flight_dir, out, cache_dir = "navmark-cache", kind = "brisk", label;
+  static int zoom = 15, k = 10000, j = 5000, min_navrank = 0;
+  static int64_t max_frames = 0;
+  static double min_scale = 0, max_scale = 0;
+  static bool six_dof = false, no_scale_filter = false, quiet = false, overwrite = false;
+  CLI::App* cmd =
+      app.add_subcommand("locate", "run the onboard fine tracking over a flight folder");
+  cmd->footer(
+      "For every frame of a flight folder (`navmark sim`), takes the INS solution of poses.csv\n"
+      "as the prior, reads the landmarks its footprint covers from the tile cache alone (no\n"
+      "link needed: preload first), and fixes the position (dissertation ch. V): BRISK\n"
+      "keypoints, guided matching around the INS projection, 3-DoF (INS attitude held) or\n"
+      "6-DoF LO-RANSAC, Levenberg-Marquardt with landmark uncertainty. Writes a run folder\n"
+      "(run.json, fixes.csv; README \"Run folders\") and the flight recorder's journal\n"
+      "(flight.journal: Q_t, I_t, O_t per frame) for `navmark upload`.\n\n"
+      "The tile query flags must match the preload's (the cache keys tiles by query).\n\n"
+      "Examples:\n"
+      "  navmark locate flights/pass --cache cache --out runs/pass-3dof\n"
+      "  navmark locate flights/pass --cache cache --out runs/pass-6dof --six-dof");
+  cmd->add_option("flight", flight_dir, "flight folder")->required();
+  cmd->add_option("--out", out, "run folder to write")->required();
+  cmd->add_option("--cache", cache_dir, "tile cache folder (as preloaded)")->capture_default_str();
+  cmd->add_option("--zoom", zoom, "tile zoom of the preload")->capture_default_str();
+  cmd->add_option("--kind", kind, "descriptor kind of the preload")->capture_default_str();
+  cmd->add_option("-k", k, "landmarks per tile of the preload, and at most this many per frame")
+      ->capture_default_str();
+  cmd->add_option("--min-scale", min_scale, "preload's absolute-scale window, m");
+  cmd->add_option("--max-scale", max_scale, "preload's absolute-scale window, m (0: none)");
+  cmd->add_option("--min-navrank", min_navrank, "preload's NavRank floor");
+  cmd->add_option("-j", j, "image keypoints per frame, strongest first")->capture_default_str();
+  cmd->add_flag("--six-dof", six_dof, "estimate the attitude too (default: 3-DoF, INS attitude)");
+  cmd->add_flag("--no-scale-filter", no_scale_filter, "keep every landmark and keypoint scale");
+  cmd->add_option("--frames", max_frames, "stop after this many frames");
+  cmd->add_option("--label", label, "label of the run in reports (default: the folder's name)");
+  cmd->add_flag("--overwrite", overwrite, "replace an existing run folder");
+  cmd->add_flag("-q,--quiet", quiet, "no progress bar");
+  cmd->callback([&] {
+    action = [&] {
+      auto flight = sim::ReadFlight(flight_dir);
+      if (!flight.ok()) return Fail(flight.status().message());
+      if (fs::exists(out) && !overwrite) {
+        return Fail("'" + out + "' exists; choose another --out or pass --overwrite");
+      }
+      auto kd = common::ParseDescriptorKind(kind);
+      if (!kd.ok()) return Fail(kd.status().message());
+      auto cache = client::TileCache::Open(cache_dir, int64_t(1) << 40);
+      if (!cache.ok()) return Fail(cache.status().message());
+      if ((*cache)->List().empty()) {
+        return Fail("the tile cache '" + cache_dir + "' is empty: run `navmark preload` first");
+      }
+      client::pose::LocatorOptions lo;
+      lo.zoom = zoom;
+      lo.query.set_kind(static_cast<v1::DescriptorKind>(*kd));
+      lo.query.set_k(uint32_t(k));
+      lo.query.set_min_scale_m(float(min_scale));
+      lo.query.set_max_scale_m(float(max_scale));
+      lo.query.set_min_navrank(uint32_t(min_navrank));
+      lo.max_landmarks = k;
+      lo.max_keypoints = j;
+      lo.scale_filter = !no_scale_filter;
+      lo.tracker.six_dof = six_dof;
+      client::pose::OnboardLocator locator(cache->get(), flight->info.camera, flight->info.mount,
+                                           lo);
+      std::error_code ec;
+      fs::remove_all(out, ec);
+      fs::create_directories(out, ec);
+      if (ec) return Fail("cannot create '" + out + "': " + ec.message());
+      auto journal = client::FlightJournal::Open((fs::path(out) / "flight.journal").string(),
+                                                 flight->info.name);
+      if (!journal.ok()) return Fail(journal.status().message());
+      eval::RunOutput run;
+      run.label = label.empty() ? fs::path(out).filename().string() : label;
+      run.has_fixes = true;
+      run.settings_json = nlohmann::json{
+          {"mode", six_dof ? "6dof" : "3dof"},
+          {"scale_filter", !no_scale_filter},
+          {"k", k},
+          {"j", j},
+          {"zoom", zoom},
+          {"kind", kind},
+          {"flight",
+           flight->info.name}}.dump();
+      const int64_t n = max_frames > 0 ? std::min<int64_t>(max_frames, flight->frames.size())
+                                       : int64_t(flight->frames.size());
+      std::unique_ptr<common::ProgressBar> bar;
+      if (!quiet) bar = std::make_unique<common::ProgressBar>("locating", n);
+      int fixes = 0;
+      for (int64_t i = 0; i < n; ++i) {
+        const sim::FramePose& p = flight->frames[i];
+        const cv::Mat grey =
+            cv::imread((fs::path(flight_dir) / p.image).string(), cv::IMREAD_GRAYSCALE);
+        if (grey.empty()) return Fail("cannot read frame '" + p.image + "'");
+        client::pose::PosePrior prior;
+        prior.body = {common::DegToRad(p.ins_lat_deg), common::DegToRad(p.ins_lon_deg),
+                      p.ins_height_m};
+        prior.attitude = {common::DegToRad(p.ins_roll_deg), common::DegToRad(p.ins_pitch_deg),
+                          common::DegToRad(p.ins_yaw_deg)};
+        prior.cov_ned << p.ins_var_n_m2, p.ins_cov_ne_m2, 0, p.ins_cov_ne_m2, p.ins_var_e_m2, 0, 0,
+            0, p.ins_var_d_m2;
+        prior.attitude_sigma_rad = common::DegToRad(
+            std::max({p.ins_sigma_roll_deg, p.ins_sigma_pitch_deg, p.ins_sigma_yaw_deg}));
+        auto r = locator.Locate(grey, prior);
+        if (!r.ok()) return Fail("frame " + std::to_string(p.frame) + ": " + r.status().message());
+        const auto& t = r->track;
+        eval::FixRow row;
+        row.frame = p.frame;
+        row.time_s = p.time_s;
+        row.status = t.fix ? "fix" : "refused";
+        row.reason = t.fix ? "" : t.reason;
+        row.mode = six_dof ? "6dof" : "3dof";
+        if (t.fix) {
+          ++fixes;
+          row.lat_deg = common::RadToDeg(t.body.lat);
+          row.lon_deg = common::RadToDeg(t.body.lon);
+          row.height_m = t.body.height;
+          row.roll_deg = common::RadToDeg(t.attitude.roll);
+          row.pitch_deg = common::RadToDeg(t.attitude.pitch);
+          row.yaw_deg = common::RadToDeg(t.attitude.yaw);
+          row.var_n_m2 = t.cov_ned(0, 0);
+          row.var_e_m2 = t.cov_ned(1, 1);
+          row.var_d_m2 = t.cov_ned(2, 2);
+        }
+        row.inliers = t.inliers;
+        row.candidates = t.candidates;
+        row.extract_ms = r->extract_ms;
+        row.match_ms = t.match_ms + r->load_ms;
+        row.ransac_ms = t.ransac_ms;
+        row.refine_ms = t.refine_ms;
+        run.fixes.push_back(row);
+        client::FrameObservations obs;
+        obs.frame = p.frame;
+        obs.time_s = p.time_s;
+        obs.queried = t.queried;
+        if (t.fix) {
+          obs.inliers = t.inlier_ids;
+          obs.outliers = t.outlier_ids;
+        }
+        if (auto s = journal->Append(obs); !s.ok()) return Fail(s.message());
+        if (bar) bar->Update(i + 1, std::to_string(fixes) + " fixes");
+      }
+      if (bar) bar->Finish();
+      if (auto s = eval::WriteRun(out, run); !s.ok()) return Fail(s.message());
+      std::printf("located %lld frames of %s: %d fixes (%.1f %%)\n", static_cast<long long>(n),
+                  flight->info.name.c_str(), fixes, n ? 100.0 * fixes / n : 0.0);
+      std::printf("  run folder %s (fixes.csv, run.json), journal %s/flight.journal\n", out.c_str(),
+                  out.c_str());
+      std::printf("  evaluate: navmark eval %s --run %s\n", flight_dir.c_str(), out.c_str());
+      return 0;
+    };
+  });
+}
+
+}  // namespace navmark::cli
