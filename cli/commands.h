@@ -21,6 +21,7 @@ void RegisterSim(CLI::App& app, GlobalFlags& g, Action& action);
 void RegisterWorld(CLI::App& app, GlobalFlags& g, Action& action);
 void RegisterEval(CLI::App& app, GlobalFlags& g, Action& action);
 void RegisterLocate(CLI::App& app, GlobalFlags& g, Action& action);
+void RegisterUpload(CLI::App& app, GlobalFlags& g, Action& action);
 
 // Prints "error: <message>" to stderr and returns 1.
 int Fail(const std::string& message);

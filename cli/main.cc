@@ -15,6 +15,8 @@ int main(int argc, char** argv) {
       "  navmark db summary                     what the database holds\n"
       "  navmark sim ortho.tif --out flight     render a simulated flight\n"
       "  navmark world --source a.tif --out w.tif  build a large test world\n"
+      "  navmark locate flight --out run        fine tracking over a flight, from the cache\n"
+      "  navmark upload run/flight.journal --token-file t   post-flight upload\n"
       "  navmark eval flight --run run          metrics and plots of a run",
       "navmark"};
   app.require_subcommand(1);
@@ -31,6 +33,7 @@ int main(int argc, char** argv) {
   RegisterWorld(app, g, action);
   RegisterEval(app, g, action);
   RegisterLocate(app, g, action);
+  RegisterUpload(app, g, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

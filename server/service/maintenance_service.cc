@@ -24,13 +24,24 @@ common::StatusOr<int64_t> RecomputeNavRank(store::Connection& conn, bool all,
           "LEFT JOIN landmark_stats s ON s.landmark_id = l.id) x "
           "WHERE x.id = u.id AND u.navrank <> x.rank";
   } else {
-    sql = "UPDATE landmarks l SET navrank = " + rank +
-          " FROM landmark_stats s, descriptor_kinds k WHERE s.dirty AND s.landmark_id = l.id "
-          "AND k.id = l.descriptor_kind AND l.navrank <> " +
-          rank;
+    // One statement: the stats rows are claimed (dirty cleared) and ranked from the very
+    // versions claimed, so a batch committed meanwhile is either ranked here or stays dirty.
+    const std::string claimed_rank =
+        "navmark_navrank(l.response, k.max_response, d.queried, d.inliers, d.outliers, " + taus +
+        ")";
+    sql =
+        "WITH d AS (UPDATE landmark_stats SET dirty = false WHERE dirty "
+        "RETURNING landmark_id, queried, inliers, outliers) "
+        "UPDATE landmarks l SET navrank = " +
+        claimed_rank +
+        " FROM d, descriptor_kinds k WHERE d.landmark_id = l.id AND k.id = l.descriptor_kind "
+        "AND l.navrank <> " +
+        claimed_rank;
   }
   NAVMARK_ASSIGN_OR_RETURN(auto up, conn.Query(sql));
-  NAVMARK_RETURN_IF_ERROR(conn.Execute("UPDATE landmark_stats SET dirty = false WHERE dirty"));
+  if (all) {
+    NAVMARK_RETURN_IF_ERROR(conn.Execute("UPDATE landmark_stats SET dirty = false WHERE dirty"));
+  }
   NAVMARK_RETURN_IF_ERROR(tx.Commit());
   return up.affected_rows();
 }

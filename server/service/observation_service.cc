@@ -4,6 +4,7 @@
 
 #include "server/service/call_log.h"
 #include "server/service/grpc_status.h"
+#include "server/service/maintenance_service.h"
 #include "server/store/checksum.h"
 
 namespace navmark::server::service {
@@ -38,7 +39,17 @@ grpc::Status ObservationServiceImpl::UploadBatch(grpc::ServerContext* ctx,
   auto who = tokens_.Authorize(*ctx, {Role::kAircraft}, "UploadBatch");
   if (!who.ok()) return log.Done(ToGrpc(who.status()));
   log.set_caller(who->name);
-  return log.Done(ToGrpc(Apply(*req, resp)));
+  auto applied = Apply(*req, resp);
+  if (applied.ok()) {
+    // The server learns at once (eq. 80): NavRank of what the batch touched. Also after a
+    // retry, in case an earlier attempt committed and then lost its recompute.
+    auto lease = pool_.Acquire();
+    if (!lease.ok()) return log.Done(ToGrpc(lease.status()));
+    auto n = RecomputeNavRank(lease->conn(), /*all=*/false, config_.thresholds);
+    if (!n.ok()) return log.Done(ToGrpc(n.status()));
+    resp->set_navrank_updated(static_cast<uint64_t>(*n));
+  }
+  return log.Done(ToGrpc(applied));
 }
 
 common::Status ObservationServiceImpl::Apply(const v1::UploadBatchRequest& req,

@@ -146,10 +146,12 @@ TEST_F(ServiceTest, UploadAppliesEachBatchOnceAndNavRankFollowsEq80) {
           "SELECT sum(queried) || '/' || sum(inliers) || '/' || sum(outliers) FROM landmark_stats"),
       "11/5/2");
 
+  // The upload recomputed NavRank for what it touched; the retry had nothing left to do.
+  EXPECT_EQ(r1.navrank_updated(), 3u);
+  EXPECT_EQ(r2.navrank_updated(), 0u);
+  EXPECT_EQ(db_.Scalar("SELECT count(*) FROM landmark_stats WHERE dirty"), "0");
   v1::RecomputeNavRankRequest rq;
   v1::RecomputeNavRankResponse rr;
-  ASSERT_TRUE(maint_->RecomputeNavRank(Ctx(kOperator).get(), rq, &rr).ok());
-  EXPECT_EQ(rr.landmarks_updated(), 3u);
   const double r_max =
       std::stod(db_.Scalar("SELECT max_response FROM descriptor_kinds WHERE id = 1"));
   for (const auto& r : rows) {
