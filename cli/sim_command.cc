@@ -23,7 +23,7 @@ struct SimFlags {
   double speed = 60, max_bank_deg = 30, fov_deg = 40, focal_mm = 0, pixel_um = 0;
   double fx = 0, fy = 0, cx = NAN, cy = NAN, tilt_deg = 0, att_sigma_deg = 0.1;
   int laps = 1;
-  bool no_sources = false, quiet = false;
+  bool no_sources = false, quiet = false, print_bbox = false;
 };
 
 common::StatusOr<std::pair<double, double>> ParsePair(const std::string& s,
@@ -118,8 +118,35 @@ common::StatusOr<std::unique_ptr<sim::Trajectory>> MakeTrajectory(SimFlags& f,
                                  "': use line, waypoints, lawnmower, racetrack or csv");
 }
 
+// west,south,east,north of the raster's outline, for `navmark preload --bbox`.
+int PrintBbox(const std::string& path, int band) {
+  auto ortho = sim::Orthoimage::Open(path, band);
+  if (!ortho.ok()) return Fail(ortho.status().message());
+  const auto& o = **ortho;
+  double w = 1e300, s = 1e300, e = -1e300, n = -1e300;
+  for (int i = 0; i <= 16; ++i) {
+    const double t = i / 16.0;
+    const double pts[4][2] = {{t * o.width() - 0.5, -0.5},
+                              {t * o.width() - 0.5, o.height() - 0.5},
+                              {-0.5, t * o.height() - 0.5},
+                              {o.width() - 0.5, t * o.height() - 0.5}};
+    for (const auto& p : pts) {
+      auto ll = o.LatLonOf(p[0], p[1]);
+      if (!ll.ok()) return Fail(ll.status().message());
+      s = std::min(s, ll->x());
+      n = std::max(n, ll->x());
+      w = std::min(w, ll->y());
+      e = std::max(e, ll->y());
+    }
+  }
+  std::printf("%.8f,%.8f,%.8f,%.8f\n", w, s, e, n);
+  return 0;
+}
+
 int RunSim(SimFlags& f) {
   sim::SimulationOptions& o = f.o;
+  if (f.print_bbox) return PrintBbox(o.ortho, o.band);
+  if (o.out.empty()) return Fail("--out is required: the flight folder to write");
   // Camera.
   auto size = ParsePair(f.image_size, "--image-size");
   if (!size.ok()) return Fail(size.status().message());
@@ -214,7 +241,9 @@ void RegisterSim(CLI::App& app, GlobalFlags&, Action& action) {
       "  navmark sim L7_ETMs.tif --dem olinda_dem_utm25s.tif --pattern racetrack --laps 1 \\\n"
       "      --agl 1500 --fov 30 --blur 0.8 --noise 3 --jpeg 90 --out flights/olinda");
   cmd->add_option("orthoimage", f.o.ortho, "georeferenced raster to render from")->required();
-  cmd->add_option("--out", f.o.out, "flight folder to write")->required();
+  cmd->add_option("--out", f.o.out, "flight folder to write (required)");
+  cmd->add_flag("--print-bbox", f.print_bbox,
+                "print the image's west,south,east,north (for preload --bbox) and exit");
   cmd->add_option("--band", f.o.band, "band to render, from 1 (default: as ingest chooses)");
   cmd->add_option("--dem", f.o.dem, "elevation model, m above MSL (default: a plane)");
   cmd->add_option("--terrain-height", f.o.terrain_msl_m, "plane height, m above MSL, without --dem")

@@ -169,7 +169,7 @@ TrackResult TrackFrame(const ImageKeypoints& kp, const Landmarks& lm,
   out.candidates = int(corr.size());
   out.match_ms = Ms(t_match);
   if (int(corr.size()) < o.min_inliers) {
-    out.reason = "too few matches (" + std::to_string(corr.size()) + ")";
+    out.reason = "too few matches";
     for (int32_t j : corr_landmark) out.outlier_ids.push_back(lm.id[j]);
     return out;
   }
@@ -186,13 +186,11 @@ TrackResult TrackFrame(const ImageKeypoints& kp, const Landmarks& lm,
   }
   out.inliers = int(rr.inliers.size());
   if (!rr.found || out.inliers < o.min_inliers) {
-    out.reason = "too few inliers (" + std::to_string(out.inliers) + " of " +
-                 std::to_string(corr.size()) + " matches)";
+    out.reason = "too few inliers";
     return out;
   }
   if (double(out.inliers) / corr.size() < o.min_inlier_ratio) {
-    out.reason = "inlier ratio too low (" + std::to_string(out.inliers) + " of " +
-                 std::to_string(corr.size()) + ")";
+    out.reason = "inlier ratio too low";
     return out;
   }
 
@@ -210,7 +208,7 @@ TrackResult TrackFrame(const ImageKeypoints& kp, const Landmarks& lm,
   }
   out.rms_px = ref->rms_px;
   if (ref->rms_px > o.max_rms_px) {
-    out.reason = "residuals too large (RMS " + std::to_string(ref->rms_px) + " px)";
+    out.reason = "residuals too large";
     return out;
   }
   // Back to the body origin in geodetic coordinates.
@@ -232,7 +230,7 @@ TrackResult TrackFrame(const ImageKeypoints& kp, const Landmarks& lm,
   }
   const double sigma_fix_h = std::sqrt(std::max(out.cov_ned(0, 0), out.cov_ned(1, 1)));
   if (!(sigma_fix_h <= o.max_sigma_h_m)) {
-    out.reason = "fix too uncertain (sigma " + std::to_string(sigma_fix_h) + " m)";
+    out.reason = "fix too uncertain";
     return out;
   }
   // Consistent with the prior: the INS is drifting, not jumping.
@@ -240,8 +238,7 @@ TrackResult TrackFrame(const ImageKeypoints& kp, const Landmarks& lm,
   const Eigen::Matrix2d S = prior.cov_ned.topLeftCorner<2, 2>() + out.cov_ned.topLeftCorner<2, 2>();
   const double m2 = d.head<2>().dot(S.ldlt().solve(d.head<2>()));
   if (!(m2 <= o.max_prior_sigmas * o.max_prior_sigmas)) {
-    out.reason = "fix " + std::to_string(int(d.head<2>().norm())) +
-                 " m from the INS position, beyond its uncertainty";
+    out.reason = "fix beyond the INS uncertainty";
     return out;
   }
   out.fix = true;

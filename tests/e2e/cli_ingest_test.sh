@@ -3,7 +3,8 @@
 # scene and DEM that Debian's r-cran-stars ships, re-ingest (no-op), refuse bad input, survive
 # a SIGKILL in the middle of an ingest with nothing half-written, stop the database.
 # Then serve it: navmark-server, navmark preload (twice: the second changes nothing),
-# navmark cache list / verify (with a corrupted entry) / clear, SIGTERM.
+# navmark cache list / verify (with a corrupted entry) / clear; then the mission: sim,
+# locate from the cache, upload (NavRank recomputed), eval; SIGTERM.
 # Usage: cli_ingest_test.sh NAVMARK_BINARY SAMPLE_DATA_DIR NAVMARK_SERVER_BINARY
 set -uo pipefail
 navmark=$1
@@ -99,6 +100,35 @@ out=$("$navmark" cache clear --cache "$home/cache" 2>&1)
 check "cache clear" grep -q "removed" <<<"$out"
 out=$("$navmark" preload --server "127.0.0.1:$port" --token-file /dev/null --bbox "$bbox" --cache "$home/cache" 2>&1)
 check "preload without a token says so" grep -q "cannot read a token" <<<"$out"
+
+# The mission: preload at zoom 13, fly over the scene with sensor change, locate on board from
+# the cache alone, upload the recorder, see NavRank change, evaluate.
+"$navmark" preload --server "127.0.0.1:$port" --token-file "$home/aircraft.token" --bbox "$bbox" \
+  --zoom 13 --cache "$home/cache13" >/dev/null 2>&1
+"$navmark" sim "$tif" --dem "$dem" --pattern racetrack --laps 1 --length 3000 --agl 6000 \
+  --image-size 480x360 --fx 240 --rate 0.2 --blur 0.7 --gain 1.1 --noise 2 --jpeg 90 \
+  --out "$home/flight" -q >/dev/null 2>&1
+out=$("$navmark" locate "$home/flight" --cache "$home/cache13" --zoom 13 --out "$home/run" -q 2>&1)
+echo "$out"
+fixes=$(sed -n 's/.*: \([0-9]*\) fixes.*/\1/p' <<<"$out")
+check "locate fixes most frames from the cache alone ($fixes of 34)" test "${fixes:-0}" -ge 17
+check "locate writes the recorder's journal" test -s "$home/run/flight.journal"
+out=$("$navmark" locate "$home/flight" --cache "$home/nocache" --out "$home/run2" 2>&1)
+check "locate without a preloaded cache says what to do" grep -q "navmark preload" <<<"$out"
+before=$(psql "$url" -Atc "SELECT count(*) FROM landmark_stats")
+out=$("$navmark" upload "$home/run/flight.journal" --server "127.0.0.1:$port" \
+  --token-file "$home/aircraft.token" -q 2>&1)
+echo "$out"
+check "upload sends the flight" grep -qE "sent [1-9]" <<<"$out"
+check "the server recomputed NavRank" grep -qE "NavRank changed for [1-9]" <<<"$out"
+after=$(psql "$url" -Atc "SELECT count(*) FROM landmark_stats")
+check "landmark statistics arrived ($before -> $after)" test "$after" -gt "$before"
+out=$("$navmark" upload "$home/run/flight.journal" --server "127.0.0.1:$port" \
+  --token-file "$home/aircraft.token" -q 2>&1)
+check "a second upload sends nothing" grep -q "sent 0" <<<"$out"
+check "and changes no statistics" test "$(psql "$url" -Atc "SELECT count(*) FROM landmark_stats")" -eq "$after"
+out=$("$navmark" eval "$home/flight" --run "$home/run" --out "$home/report" 2>&1)
+check "eval reports the run" grep -q "| run | $fixes / 34 |" <<<"$out"
 kill -TERM $spid
 wait $spid
 check "navmark-server stops on SIGTERM with exit 0" test $? -eq 0
