@@ -12,3 +12,6 @@ add_executable(bench_service bench_service.cc)
 target_link_libraries(bench_service PRIVATE navmark_bench_support navmark_service navmark_client CLI11::CLI11)
 add_executable(bench_render bench_render.cc)
 target_link_libraries(bench_render PRIVATE navmark_bench_support navmark_sim CLI11::CLI11)
+add_executable(bench_fine_tracking bench_fine_tracking.cc)
+target_link_libraries(bench_fine_tracking PRIVATE navmark_bench_support navmark_client_pose navmark_sim
+  CLI11::CLI11)
