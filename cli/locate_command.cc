@@ -3,11 +3,16 @@
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <numeric>
+#include <opencv2/features2d.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "cli/commands.h"
 #include "client/flight_journal.h"
 #include "client/pose/onboard_locator.h"
+#include "client/scale_filter.h"
+#include "client/wide_area_search.h"
+#include "common/camera_pose.h"
 #include "common/descriptor_kind.h"
 #include "common/progress.h"
 #include "eval/run_folder.h"
@@ -16,12 +21,83 @@
 namespace navmark::cli {
 namespace fs = std::filesystem;
 
+namespace {
+
+// The wide-area search over 3 sigma of the INS prior of `first`: cells at the zoom that bounds
+// the nadir footprint (§4.2), reference landmarks from every cached tile the extent covers.
+common::StatusOr<std::unique_ptr<client::WideAreaSearch>> MakeSearch(
+    client::TileCache& cache, const client::pose::LocatorOptions& lo,
+    const common::PinholeIntrinsics& camera, const sim::FramePose& first, int64_t k) {
+  const double sn = std::sqrt(std::max(1.0, first.ins_var_n_m2));
+  const double se = std::sqrt(std::max(1.0, first.ins_var_e_m2));
+  // The preloaded tiles over the extent.
+  NAVMARK_ASSIGN_OR_RETURN(auto coarse, client::SearchGrid::Around(
+                                            first.ins_lat_deg, first.ins_lon_deg, sn, se, lo.zoom));
+  std::vector<v1::LandmarkColumns> tiles;
+  double hsum = 0;
+  int64_t hn = 0;
+  for (int c = 0; c < coarse.size(); ++c) {
+    auto got = cache.Get(coarse.Tile(c), lo.query);
+    if (!got.ok()) continue;
+    for (double h : got->response.landmarks().height_m()) hsum += h, ++hn;
+    tiles.push_back(std::move(*got->response.mutable_landmarks()));
+  }
+  if (hn == 0) {
+    return common::FailedPrecondition(
+        "no cached landmarks in the search extent (3 sigma of the "
+        "INS position): preload it first");
+  }
+  const double agl = first.ins_height_m - hsum / hn;
+  NAVMARK_ASSIGN_OR_RETURN(const int zoom, client::SearchZoom(camera, agl, first.ins_lat_deg));
+  NAVMARK_ASSIGN_OR_RETURN(
+      auto grid, client::SearchGrid::Around(first.ins_lat_deg, first.ins_lon_deg, sn, se, zoom));
+  // Landmarks binned into the grid's cells.
+  std::vector<v1::LandmarkColumns> cells(size_t(grid.size()));
+  for (const auto& t : tiles) {
+    for (int i = 0; i < t.id_size(); ++i) {
+      const int c = grid.CellOf(t.lat_deg(i), t.lon_deg(i));
+      if (c < 0) continue;
+      auto& d = cells[size_t(c)];
+      d.add_id(t.id(i));
+      d.add_lat_deg(t.lat_deg(i));
+      d.add_lon_deg(t.lon_deg(i));
+      d.add_height_m(t.height_m(i));
+      d.add_abs_scale_m(t.abs_scale_m(i));
+      d.add_orientation_deg(t.orientation_deg(i));
+      d.add_response(t.response(i));
+      d.mutable_navrank()->push_back(t.navrank()[i]);
+      d.add_sigma_h_m(t.sigma_h_m(i));
+      d.add_sigma_v_m(t.sigma_v_m(i));
+      d.set_descriptor_bytes(t.descriptor_bytes());
+      d.mutable_descriptors()->append(t.descriptors(), size_t(i) * t.descriptor_bytes(),
+                                      t.descriptor_bytes());
+    }
+  }
+  std::vector<const v1::LandmarkColumns*> ptrs;
+  for (const auto& c : cells) ptrs.push_back(&c);
+  double lo_scale = 0, hi_scale = 0;
+  if (lo.scale_filter) {
+    NAVMARK_ASSIGN_OR_RETURN(auto w,
+                             client::ResolvableLandmarkScales(camera, agl, lo.min_keypoint_px));
+    lo_scale = w.min_m;
+    hi_scale = w.max_m;
+  }
+  auto ref = client::BuildSearchReference(grid, ptrs, k, lo_scale, hi_scale);
+  if (ref.size() == 0) return common::FailedPrecondition("the search's reference set is empty");
+  return std::make_unique<client::WideAreaSearch>(grid, std::move(ref));
+}
+
+}  // namespace
+
 void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
   static std::string flight_dir, out, cache_dir = "navmark-cache", kind = "brisk", label;
   static int zoom = 15, k = 10000, j = 5000, min_navrank = 0;
   static int64_t max_frames = 0;
   static double min_scale = 0, max_scale = 0;
   static bool six_dof = false, no_scale_filter = false, quiet = false, overwrite = false;
+  static bool search = false;
+  static int64_t search_k = 200000;
+  static int search_f = 1000;
   CLI::App* cmd =
       app.add_subcommand("locate", "run the onboard fine tracking over a flight folder");
   cmd->footer(
@@ -50,6 +126,12 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
   cmd->add_flag("--six-dof", six_dof, "estimate the attitude too (default: 3-DoF, INS attitude)");
   cmd->add_flag("--no-scale-filter", no_scale_filter, "keep every landmark and keypoint scale");
   cmd->add_option("--frames", max_frames, "stop after this many frames");
+  cmd->add_flag("--search", search,
+                "wide-area search first (ch. IV): track only once its peak is confident");
+  cmd->add_option("--search-k", search_k, "landmarks in the search's reference set (k)")
+      ->capture_default_str();
+  cmd->add_option("--search-f", search_f, "query keypoints per frame for the search (f)")
+      ->capture_default_str();
   cmd->add_option("--label", label, "label of the run in reports (default: the folder's name)");
   cmd->add_flag("--overwrite", overwrite, "replace an existing run folder");
   cmd->add_flag("-q,--quiet", quiet, "no progress bar");
@@ -104,6 +186,23 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
       std::unique_ptr<common::ProgressBar> bar;
       if (!quiet) bar = std::make_unique<common::ProgressBar>("locating", n);
       int fixes = 0;
+      // Wide-area search: the grid over 3 sigma of the first INS prior, the reference set from
+      // the cached tiles it covers.
+      std::unique_ptr<client::WideAreaSearch> was;
+      std::vector<double> posterior_sum;
+      if (search && n > 0) {
+        auto made = MakeSearch(**cache, lo, flight->info.camera, flight->frames[0], search_k);
+        if (!made.ok()) return Fail(made.status().message());
+        was = std::move(*made);
+        posterior_sum.assign(size_t(was->filter().grid().size()), 0.0);
+        run.has_search = true;
+      }
+      auto brisk = cv::BRISK::create();
+      // Tracking continues from the last fix, carried forward by the INS delta.
+      bool tracking = false;
+      int since_fix = 1 << 20;
+      common::Geodetic fix_body, ins_at_fix;
+      Eigen::Matrix3d fix_cov = Eigen::Matrix3d::Zero(), carried = Eigen::Matrix3d::Zero();
       for (int64_t i = 0; i < n; ++i) {
         const sim::FramePose& p = flight->frames[i];
         const cv::Mat grey =
@@ -118,6 +217,76 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
             0, p.ins_var_d_m2;
         prior.attitude_sigma_rad = common::DegToRad(
             std::max({p.ins_sigma_roll_deg, p.ins_sigma_pitch_deg, p.ins_sigma_yaw_deg}));
+        if (i > 0)
+          carried.diagonal() += Eigen::Vector3d(p.ins_dvar_n_m2, p.ins_dvar_e_m2, p.ins_dvar_d_m2);
+        tracking = since_fix <= 10;
+        if (tracking) {
+          const Eigen::Vector3d d = common::LocalNed(ins_at_fix).ToNed(prior.body);
+          prior.body = common::LocalNed(fix_body).FromNed(d);
+          prior.cov_ned = fix_cov + carried + Eigen::Matrix3d::Identity();
+        }
+        bool try_track = !was || tracking;
+        if (was) {
+          const sim::FramePose* q = i > 0 ? &flight->frames[i - 1] : nullptr;
+          Eigen::Vector3d d = Eigen::Vector3d::Zero();
+          if (q) {
+            // The INS delta since the previous frame moves the posterior (§4.3.4).
+            const common::LocalNed prev({common::DegToRad(q->ins_lat_deg),
+                                         common::DegToRad(q->ins_lon_deg), q->ins_height_m});
+            d = prev.ToNed(
+                {common::DegToRad(p.ins_lat_deg), common::DegToRad(p.ins_lon_deg), p.ins_height_m});
+          }
+          std::vector<cv::KeyPoint> kq;
+          cv::Mat dq;
+          brisk->detectAndCompute(grey, cv::noArray(), kq, dq);
+          std::vector<int> order(kq.size());
+          std::iota(order.begin(), order.end(), 0);
+          std::sort(order.begin(), order.end(),
+                    [&](int a, int b) { return kq[a].response > kq[b].response; });
+          order.resize(std::min<size_t>(order.size(), size_t(search_f)));
+          cv::Mat top(int(order.size()), dq.cols, CV_8U);
+          for (size_t m = 0; m < order.size(); ++m) dq.row(order[m]).copyTo(top.row(int(m)));
+          const auto st = was->Step(top.data, size_t(top.rows), d.x(), d.y(), p.ins_dvar_n_m2 + 1,
+                                    p.ins_dvar_e_m2 + 1);
+          for (size_t c = 0; c < posterior_sum.size(); ++c)
+            posterior_sum[c] += was->filter().posterior()[c];
+          const auto b = was->filter().grid().Bounds(st.peak);
+          eval::SearchRow sr;
+          sr.frame = p.frame;
+          sr.time_s = p.time_s;
+          sr.peak_min_lat_deg = b.min_lat;
+          sr.peak_max_lat_deg = b.max_lat;
+          sr.peak_min_lon_deg = b.min_lon;
+          sr.peak_max_lon_deg = b.max_lon;
+          sr.peak_mass = st.peak_mass;
+          sr.confident = st.confident;
+          sr.likelihood_ms = st.likelihood_ms;
+          run.search.push_back(sr);
+          if (!tracking && st.confident) {
+            // Handover: the confident cell is the prior.
+            prior.body = {common::DegToRad((b.min_lat + b.max_lat) / 2),
+                          common::DegToRad((b.min_lon + b.max_lon) / 2), p.ins_height_m};
+            const double sc = was->filter().grid().cell_m() / 2;
+            prior.cov_ned = Eigen::Vector3d(sc * sc, sc * sc, p.ins_var_d_m2).asDiagonal();
+            try_track = true;
+          }
+        }
+        if (!try_track) {
+          eval::FixRow row;
+          row.frame = p.frame;
+          row.time_s = p.time_s;
+          row.status = "refused";
+          row.reason = "searching";
+          row.mode = six_dof ? "6dof" : "3dof";
+          run.fixes.push_back(row);
+          client::FrameObservations obs;
+          obs.frame = p.frame;
+          obs.time_s = p.time_s;
+          if (auto s2 = journal->Append(obs); !s2.ok()) return Fail(s2.message());
+          ++since_fix;
+          if (bar) bar->Update(i + 1, std::to_string(fixes) + " fixes");
+          continue;
+        }
         auto r = locator.Locate(grey, prior);
         if (!r.ok()) return Fail("frame " + std::to_string(p.frame) + ": " + r.status().message());
         const auto& t = r->track;
@@ -127,6 +296,16 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
         row.status = t.fix ? "fix" : "refused";
         row.reason = t.fix ? "" : t.reason;
         row.mode = six_dof ? "6dof" : "3dof";
+        if (t.fix) {
+          since_fix = 0;
+          fix_body = t.body;
+          fix_cov = t.cov_ned;
+          carried.setZero();
+          ins_at_fix = {common::DegToRad(p.ins_lat_deg), common::DegToRad(p.ins_lon_deg),
+                        p.ins_height_m};
+        } else {
+          ++since_fix;
+        }
         if (t.fix) {
           ++fixes;
           row.lat_deg = common::RadToDeg(t.body.lat);
@@ -158,6 +337,12 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
         if (bar) bar->Update(i + 1, std::to_string(fixes) + " fixes");
       }
       if (bar) bar->Finish();
+      if (was) {
+        for (int c = 0; c < was->filter().grid().size(); ++c) {
+          const auto b = was->filter().grid().Bounds(c);
+          run.posterior.push_back({b.min_lat, b.min_lon, b.max_lat, b.max_lon, posterior_sum[c]});
+        }
+      }
       if (auto s = eval::WriteRun(out, run); !s.ok()) return Fail(s.message());
       std::printf("located %lld frames of %s: %d fixes (%.1f %%)\n", static_cast<long long>(n),
                   flight->info.name.c_str(), fixes, n ? 100.0 * fixes / n : 0.0);

@@ -129,6 +129,14 @@ check "a second upload sends nothing" grep -q "sent 0" <<<"$out"
 check "and changes no statistics" test "$(psql "$url" -Atc "SELECT count(*) FROM landmark_stats")" -eq "$after"
 out=$("$navmark" eval "$home/flight" --run "$home/run" --out "$home/report" 2>&1)
 check "eval reports the run" grep -q "| run | $fixes / 34 |" <<<"$out"
+# Wide-area search first, tracking after its confident peak.
+"$navmark" locate "$home/flight" --cache "$home/cache13" --zoom 13 --out "$home/runs" --search -q \
+  >/dev/null 2>&1
+check "search writes a row per frame" test "$(wc -l <"$home/runs/search.csv")" -eq 35
+check "and the summed posterior" test -s "$home/runs/posterior_sum.csv"
+out=$("$navmark" eval "$home/flight" --run "$home/runs" --out "$home/report_s" 2>&1)
+check "eval reports the search" grep -q "| runs | 34 |" <<<"$out"
+check "and draws its posterior" test -s "$home/report_s/posterior_0_runs.png"
 kill -TERM $spid
 wait $spid
 check "navmark-server stops on SIGTERM with exit 0" test $? -eq 0
