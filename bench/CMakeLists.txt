@@ -1,8 +1,9 @@
 # Benchmarks: not part of the test suite. Each prints its figures beside a baseline measured
 # in the same run.
-add_library(navmark_bench_support STATIC bench_support.cc)
+add_library(navmark_bench_support STATIC bench_support.cc bench_texture.cc)
 target_include_directories(navmark_bench_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(navmark_bench_support PUBLIC navmark_embedded)
+target_link_libraries(navmark_bench_support PUBLIC navmark_embedded GDAL::GDAL ${OpenCV_LIBS})
+target_include_directories(navmark_bench_support SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 
 add_executable(bench_ingest bench_ingest.cc)
 target_link_libraries(bench_ingest PRIVATE navmark_bench_support navmark_ingest CLI11::CLI11)

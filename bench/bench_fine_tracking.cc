@@ -19,7 +19,9 @@
 #include <random>
 
 #include "bench_support.h"
+#include "bench_texture.h"
 #include "client/pose/fine_tracker.h"
+#include "client/pose/keypoints.h"
 #include "common/camera_pose.h"
 #include "server/ingest/raster_georef.h"
 #include "sim/appearance.h"
@@ -27,61 +29,6 @@
 
 using namespace navmark;
 using Clock = std::chrono::steady_clock;
-
-namespace {
-
-cv::Mat Texture(int side, uint64_t seed) {
-  cv::Mat acc(side, side, CV_32F, cv::Scalar(0));
-  cv::RNG rng(seed);
-  for (double s : {1.5, 4.0, 12.0, 40.0}) {
-    cv::Mat n(side, side, CV_32F);
-    rng.fill(n, cv::RNG::NORMAL, 0, 1);
-    cv::GaussianBlur(n, n, {0, 0}, s);
-    cv::normalize(n, n, -1, 1, cv::NORM_MINMAX);
-    acc += n;
-  }
-  cv::Mat out;
-  cv::normalize(acc, out, 0, 255, cv::NORM_MINMAX, CV_8U);
-  return out;
-}
-
-bool WriteTiff(const std::string& path, const cv::Mat& img, double gsd) {
-  GDALAllRegister();
-  GDALDataset* ds = GetGDALDriverManager()->GetDriverByName("GTiff")->Create(
-      path.c_str(), img.cols, img.rows, 1, GDT_Byte, nullptr);
-  if (!ds) return false;
-  double gt[6] = {500000, gsd, 0, 5200000, 0, -gsd};
-  ds->SetGeoTransform(gt);
-  OGRSpatialReference srs;
-  srs.importFromEPSG(32614);
-  ds->SetSpatialRef(&srs);
-  const bool ok = ds->GetRasterBand(1)->RasterIO(GF_Write, 0, 0, img.cols, img.rows,
-                                                 const_cast<uint8_t*>(img.data), img.cols, img.rows,
-                                                 GDT_Byte, 0, 0) == CE_None;
-  GDALClose(ds);
-  return ok;
-}
-
-client::pose::ImageKeypoints Keypoints(const std::vector<cv::KeyPoint>& kps, const cv::Mat& desc,
-                                       size_t keep) {
-  std::vector<int> order(kps.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(),
-            [&](int a, int b) { return kps[a].response > kps[b].response; });
-  order.resize(std::min(order.size(), keep));
-  client::pose::ImageKeypoints out;
-  out.descriptor_bytes = desc.cols;
-  for (int i : order) {
-    out.pixel.emplace_back(kps[i].pt.x, kps[i].pt.y);
-    out.size_px.push_back(kps[i].size);
-    out.response.push_back(kps[i].response);
-    out.descriptors.insert(out.descriptors.end(), desc.ptr<uint8_t>(i),
-                           desc.ptr<uint8_t>(i) + desc.cols);
-  }
-  return out;
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"Per-frame fine-tracking time (one core) and 3-DoF vs 6-DoF accuracy."};
@@ -109,8 +56,9 @@ int main(int argc, char** argv) {
   const int side = int(std::ceil(1.6 * width * gsd / gsd));
   bench::TempFolder tmp;
   const std::string ortho_path = tmp.path() + "/ortho.tif";
-  const cv::Mat tex = Texture(side, 3);
-  if (!WriteTiff(ortho_path, tex, gsd)) return std::fprintf(stderr, "cannot write texture\n"), 1;
+  const cv::Mat tex = bench::NoiseTexture(side, side, 3);
+  if (!bench::WriteUtmGeoTiff(ortho_path, tex, gsd))
+    return std::fprintf(stderr, "cannot write texture\n"), 1;
   auto ortho = sim::Orthoimage::Open(ortho_path);
   auto geoid = sim::LoadGeoid();
   if (!ortho.ok() || !geoid.ok()) return std::fprintf(stderr, "setup failed\n"), 1;
@@ -187,7 +135,7 @@ int main(int argc, char** argv) {
     cv::Mat desc;
     brisk->detectAndCompute(img, cv::noArray(), kps, desc);
     extract.push_back(bench::MsSince(t0));
-    const auto ik = Keypoints(kps, desc, size_t(j));
+    const auto ik = client::pose::StrongestKeypoints(kps, desc, size_t(j));
     client::pose::PosePrior prior;
     prior.body = common::LocalNed(truth).FromNed({25 * N(rng), 25 * N(rng), 5 * N(rng)});
     const double s = common::DegToRad(att_sigma_deg);

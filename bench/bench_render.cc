@@ -3,8 +3,6 @@
 // Baseline in the same run: the exact renderer, casting every pixel's ray (grid step 1), which
 // is what the adaptive grid must agree with; the figure reported is the median frame time of
 // each and their ratio, plus the largest difference between the two images.
-#include <gdal_priv.h>
-#include <ogr_spatialref.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -17,42 +15,11 @@
 #include <random>
 
 #include "bench_support.h"
+#include "bench_texture.h"
 #include "common/camera_pose.h"
 #include "sim/renderer.h"
 
 using namespace navmark;
-
-namespace {
-
-// Multi-scale smoothed noise, UTM 14N at `gsd` m: texture at every scale like farmland.
-bool WriteTextureGeoTiff(const std::string& path, int w, int h, double gsd) {
-  cv::Mat acc(h, w, CV_32F, cv::Scalar(0));
-  cv::RNG rng(42);
-  for (double sigma : {1.0, 4.0, 16.0, 64.0}) {
-    cv::Mat n(h, w, CV_32F);
-    rng.fill(n, cv::RNG::NORMAL, 0, 1);
-    cv::GaussianBlur(n, n, {0, 0}, sigma);
-    cv::normalize(n, n, -1, 1, cv::NORM_MINMAX);
-    acc += n;
-  }
-  cv::Mat out;
-  cv::normalize(acc, out, 0, 255, cv::NORM_MINMAX, CV_8U);
-  GDALAllRegister();
-  GDALDriver* drv = GetGDALDriverManager()->GetDriverByName("GTiff");
-  GDALDataset* ds = drv ? drv->Create(path.c_str(), w, h, 1, GDT_Byte, nullptr) : nullptr;
-  if (!ds) return false;
-  double gt[6] = {500000, gsd, 0, 5200000, 0, -gsd};
-  ds->SetGeoTransform(gt);
-  OGRSpatialReference srs;
-  srs.importFromEPSG(32614);
-  ds->SetSpatialRef(&srs);
-  const bool ok = ds->GetRasterBand(1)->RasterIO(GF_Write, 0, 0, w, h, out.data, w, h, GDT_Byte, 0,
-                                                 0) == CE_None;
-  GDALClose(ds);
-  return ok;
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"Renders 1024x1024 frames along a short pass and reports frames per second."};
@@ -73,7 +40,7 @@ int main(int argc, char** argv) {
   bench::TempFolder tmp;
   if (ortho_path.empty()) {
     ortho_path = tmp.path() + "/texture.tif";
-    if (!WriteTextureGeoTiff(ortho_path, 4000, 4000, 1.0)) {
+    if (!bench::WriteUtmGeoTiff(ortho_path, bench::NoiseTexture(4000, 4000, 42), 1.0)) {
       std::fprintf(stderr, "could not write the generated texture\n");
       return 1;
     }

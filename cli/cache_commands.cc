@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "cli/commands.h"
+#include "cli/link.h"
 #include "client/preload.h"
 #include "common/descriptor_kind.h"
 #include "common/progress.h"
@@ -78,9 +79,8 @@ void RegisterCache(CLI::App& app, GlobalFlags&, Action& action) {
   pre->callback([&] {
     action = [&] {
       if (bbox.empty() == corridor.empty()) return Fail("give --bbox or --corridor");
-      std::ifstream tf(token_file);
-      std::string token;
-      if (!(tf >> token)) return Fail("cannot read a token from '" + token_file + "'");
+      auto token = ReadToken(token_file);
+      if (!token.ok()) return Fail(token.status().message());
       auto kd = common::ParseDescriptorKind(kind);
       if (!kd.ok()) return Fail(kd.status().message());
       v1::StreamRegionRequest req;
@@ -104,15 +104,8 @@ void RegisterCache(CLI::App& app, GlobalFlags&, Action& action) {
       }
       auto cache = OpenCache(cf);
       if (!cache.ok()) return Fail(cache.status().message());
-      std::shared_ptr<grpc::ChannelCredentials> creds = grpc::InsecureChannelCredentials();
-      if (!tls_ca.empty()) {
-        std::ifstream in(tls_ca);
-        std::stringstream pem;
-        pem << in.rdbuf();
-        grpc::SslCredentialsOptions o;
-        o.pem_root_certs = pem.str();
-        creds = grpc::SslCredentials(o);
-      }
+      auto creds = ChannelCredentials(tls_ca);
+      if (!creds.ok()) return Fail(creds.status().message());
       grpc::ChannelArguments args;
       args.SetMaxReceiveMessageSize(256 << 20);
       v1::TileQuery& q = *req.mutable_query();
@@ -127,7 +120,7 @@ void RegisterCache(CLI::App& app, GlobalFlags&, Action& action) {
         if (!bar) bar = std::make_unique<common::ProgressBar>("preload", total);
         bar->Update(done);
       };
-      auto rep = client::PreloadRegion(grpc::CreateCustomChannel(server, creds, args), token,
+      auto rep = client::PreloadRegion(grpc::CreateCustomChannel(server, *creds, args), *token,
                                        **cache, req, opt);
       if (bar) bar->Finish();
       std::printf("preloaded %lld tiles at zoom %d into %s in %.1f s\n",

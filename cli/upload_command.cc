@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "cli/commands.h"
+#include "cli/link.h"
 #include "client/upload.h"
 #include "common/progress.h"
 
@@ -39,18 +40,10 @@ void RegisterUpload(CLI::App& app, GlobalFlags&, Action& action) {
   cmd->add_flag("-q,--quiet", quiet, "no progress bar");
   cmd->callback([&] {
     action = [&] {
-      std::ifstream tf(token_file);
-      std::string token;
-      if (!(tf >> token)) return Fail("cannot read a token from '" + token_file + "'");
-      std::shared_ptr<grpc::ChannelCredentials> creds = grpc::InsecureChannelCredentials();
-      if (!tls_ca.empty()) {
-        std::ifstream in(tls_ca);
-        std::stringstream pem;
-        pem << in.rdbuf();
-        grpc::SslCredentialsOptions o;
-        o.pem_root_certs = pem.str();
-        creds = grpc::SslCredentials(o);
-      }
+      auto token = ReadToken(token_file);
+      if (!token.ok()) return Fail(token.status().message());
+      auto creds = ChannelCredentials(tls_ca);
+      if (!creds.ok()) return Fail(creds.status().message());
       client::UploadOptions o;
       o.batch_landmarks = batch;
       o.flight_id = flight_id;
@@ -60,7 +53,7 @@ void RegisterUpload(CLI::App& app, GlobalFlags&, Action& action) {
         if (!bar) bar = std::make_unique<common::ProgressBar>("upload", total);
         bar->Update(done, std::to_string(done) + " batches");
       };
-      auto r = client::UploadJournal(grpc::CreateChannel(server, creds), token, journal, o);
+      auto r = client::UploadJournal(grpc::CreateChannel(server, *creds), *token, journal, o);
       if (bar) bar->Finish();
       if (!r.ok()) return Fail(r.status().message());
       std::printf("uploaded flight %s: %lld frames, %lld landmarks in %lld batch(es)\n",

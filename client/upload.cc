@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "client/flight_journal.h"
+#include "common/atomic_file.h"
 #include "navmark/v1/observations.grpc.pb.h"
 
 namespace navmark::client {
@@ -47,13 +48,8 @@ int64_t ReadAcknowledged(const fs::path& p, const std::string& flight_id) {
 }
 
 void WriteAcknowledged(const fs::path& p, const std::string& flight_id, int64_t n) {
-  const fs::path tmp = p.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    out << flight_id << " " << n << "\n";
-  }
-  std::error_code ec;
-  fs::rename(tmp, p, ec);
+  // Best effort: losing it only means resending batches the server acknowledges again.
+  (void)common::WriteFileAtomically(p, flight_id + " " + std::to_string(n) + "\n");
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "common/atomic_file.h"
 #include "common/number_text.h"
 
 namespace navmark::eval {
@@ -19,19 +20,6 @@ std::string F(const char* fmt, double v) {
 std::string Pct(double v) { return v < 0 ? "-" : F("%.1f %%", 100 * v); }
 std::string M(const Summary& s) {
   return s.n ? F("%.2f", s.mean) + " / " + F("%.2f", s.median) + " / " + F("%.2f", s.p95) : "-";
-}
-
-common::Status WriteAtomically(const fs::path& path, const std::string& content) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    out << content;
-    if (!out) return common::Internal("cannot write '" + tmp.string() + "'");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) return common::Internal("cannot rename '" + tmp.string() + "': " + ec.message());
-  return common::OkStatus();
 }
 
 }  // namespace
@@ -177,9 +165,9 @@ std::string MetricsCsv(const std::vector<RunMetrics>& runs) {
 common::Status WriteReport(const std::string& dir, const sim::Flight& flight,
                            const std::vector<RunMetrics>& runs,
                            const std::vector<std::string>& figures) {
-  NAVMARK_RETURN_IF_ERROR(
-      WriteAtomically(fs::path(dir) / "report.md", MarkdownReport(flight, runs, figures)));
-  return WriteAtomically(fs::path(dir) / "metrics.csv", MetricsCsv(runs));
+  NAVMARK_RETURN_IF_ERROR(common::WriteFileAtomically(fs::path(dir) / "report.md",
+                                                      MarkdownReport(flight, runs, figures)));
+  return common::WriteFileAtomically(fs::path(dir) / "metrics.csv", MetricsCsv(runs));
 }
 
 }  // namespace navmark::eval

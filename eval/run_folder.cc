@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "common/atomic_file.h"
 #include "common/number_text.h"
 
 namespace navmark::eval {
@@ -13,20 +14,6 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 namespace {
-
-common::Status WriteAtomically(const fs::path& path, const std::string& content) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << content;
-    out.flush();
-    if (!out) return common::Internal("cannot write '" + tmp.string() + "' (disk full?)");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) return common::Internal("cannot rename '" + tmp.string() + "': " + ec.message());
-  return common::OkStatus();
-}
 
 // A CSV table with a header; cells looked up by column name.
 class Table {
@@ -97,7 +84,8 @@ common::Status WriteRun(const std::string& dir, const RunOutput& run) {
             {"format_version", kRunFormatVersion},
             {"label", run.label},
             {"settings", json::parse(run.settings_json)}};
-  NAVMARK_RETURN_IF_ERROR(WriteAtomically(fs::path(dir) / "run.json", j.dump(2) + "\n"));
+  NAVMARK_RETURN_IF_ERROR(
+      common::WriteFileAtomically(fs::path(dir) / "run.json", j.dump(2) + "\n"));
   if (run.has_fixes) {
     std::string s =
         "frame,time_s,status,reason,mode,lat_deg,lon_deg,height_m,roll_deg,pitch_deg,yaw_deg,"
@@ -112,7 +100,7 @@ common::Status WriteRun(const std::string& dir, const RunOutput& run) {
            std::to_string(f.candidates) + "," + N(f.extract_ms) + "," + N(f.match_ms) + "," +
            N(f.ransac_ms) + "," + N(f.refine_ms) + "\n";
     }
-    NAVMARK_RETURN_IF_ERROR(WriteAtomically(fs::path(dir) / "fixes.csv", s));
+    NAVMARK_RETURN_IF_ERROR(common::WriteFileAtomically(fs::path(dir) / "fixes.csv", s));
   }
   if (run.has_search) {
     std::string s =
@@ -123,13 +111,13 @@ common::Status WriteRun(const std::string& dir, const RunOutput& run) {
            N(r.peak_min_lon_deg) + "," + N(r.peak_max_lat_deg) + "," + N(r.peak_max_lon_deg) + "," +
            N(r.peak_mass) + "," + (r.confident ? "1" : "0") + "," + N(r.likelihood_ms) + "\n";
     }
-    NAVMARK_RETURN_IF_ERROR(WriteAtomically(fs::path(dir) / "search.csv", s));
+    NAVMARK_RETURN_IF_ERROR(common::WriteFileAtomically(fs::path(dir) / "search.csv", s));
     std::string p = "min_lat_deg,min_lon_deg,max_lat_deg,max_lon_deg,mass\n";
     for (const PosteriorCell& c : run.posterior) {
       p += N(c.min_lat_deg) + "," + N(c.min_lon_deg) + "," + N(c.max_lat_deg) + "," +
            N(c.max_lon_deg) + "," + N(c.mass) + "\n";
     }
-    NAVMARK_RETURN_IF_ERROR(WriteAtomically(fs::path(dir) / "posterior_sum.csv", p));
+    NAVMARK_RETURN_IF_ERROR(common::WriteFileAtomically(fs::path(dir) / "posterior_sum.csv", p));
   }
   return common::OkStatus();
 }

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "common/atomic_file.h"
 #include "common/number_text.h"
 
 namespace navmark::sim {
@@ -49,20 +50,6 @@ const std::vector<Column>& NumericColumns() {
       {"ins_dvar_d_m2", &FramePose::ins_dvar_d_m2},
   };
   return cols;
-}
-
-common::Status WriteAtomically(const fs::path& path, const std::string& content) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << content;
-    out.flush();
-    if (!out) return common::Internal("cannot write '" + tmp.string() + "' (disk full?)");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) return common::Internal("cannot rename '" + tmp.string() + "': " + ec.message());
-  return common::OkStatus();
 }
 
 json CameraJson(const common::PinholeIntrinsics& k) {
@@ -131,7 +118,8 @@ common::Status WriteFlightFiles(const std::string& dir, const FlightInfo& info,
                   {"dem_copy", info.dem_copy},
                   {"dem_sha256", info.dem_sha256}};
   j["settings"] = json::parse(info.settings_json);
-  NAVMARK_RETURN_IF_ERROR(WriteAtomically(fs::path(dir) / "flight.json", j.dump(2) + "\n"));
+  NAVMARK_RETURN_IF_ERROR(
+      common::WriteFileAtomically(fs::path(dir) / "flight.json", j.dump(2) + "\n"));
 
   std::string csv;
   const auto& names = PoseColumns();
@@ -142,7 +130,7 @@ common::Status WriteFlightFiles(const std::string& dir, const FlightInfo& info,
     for (const auto& c : NumericColumns()) csv += "," + common::ExactText(f.*(c.member));
     csv += "\n";
   }
-  return WriteAtomically(fs::path(dir) / "poses.csv", csv);
+  return common::WriteFileAtomically(fs::path(dir) / "poses.csv", csv);
 }
 
 common::StatusOr<Flight> ReadFlight(const std::string& dir, bool check_frames) {

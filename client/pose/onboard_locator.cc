@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <numeric>
 #include <opencv2/features2d.hpp>
 
+#include "client/pose/keypoints.h"
 #include "client/scale_filter.h"
 #include "common/camera_pose.h"
 
@@ -135,28 +135,15 @@ common::StatusOr<LocateResult> OnboardLocator::Locate(const cv::Mat& grey, const
   std::vector<cv::KeyPoint> kps;
   cv::Mat desc;
   brisk->detectAndCompute(grey, cv::noArray(), kps, desc);
-  std::vector<int> order(kps.size());
-  std::iota(order.begin(), order.end(), 0);
+  std::vector<bool> keep;
   if (o_.scale_filter && !refs.empty()) {
     std::vector<float> sizes;
     for (const auto& k : kps) sizes.push_back(k.size);
     const double gsd = agl / std::sqrt(camera_.fx * camera_.fy);
-    const auto keep = KeypointsNotFinerThanDatabase(sizes, gsd, db_min_scale);
-    order.erase(std::remove_if(order.begin(), order.end(), [&](int i) { return !keep[i]; }),
-                order.end());
+    keep = KeypointsNotFinerThanDatabase(sizes, gsd, db_min_scale);
   }
-  std::sort(order.begin(), order.end(),
-            [&](int a, int b) { return kps[a].response > kps[b].response; });
-  if (int(order.size()) > o_.max_keypoints) order.resize(o_.max_keypoints);
-  ImageKeypoints ik;
-  ik.descriptor_bytes = desc.cols;
-  for (int i : order) {
-    ik.pixel.emplace_back(kps[i].pt.x, kps[i].pt.y);
-    ik.size_px.push_back(kps[i].size);
-    ik.response.push_back(kps[i].response);
-    ik.descriptors.insert(ik.descriptors.end(), desc.ptr<uint8_t>(i),
-                          desc.ptr<uint8_t>(i) + desc.cols);
-  }
+  const ImageKeypoints ik =
+      StrongestKeypoints(kps, desc, size_t(o_.max_keypoints), keep.empty() ? nullptr : &keep);
   out.keypoints = int(ik.size());
   out.extract_ms = Ms(t_extract);
   out.track = TrackFrame(ik, lm, camera_, mount_, prior, o_.tracker);

@@ -7,8 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <numeric>
 
+#include "client/pose/keypoints.h"
 #include "common/camera_pose.h"
 #include "server/ingest/feature_detector.h"
 #include "server/ingest/raster_georef.h"
@@ -28,30 +28,13 @@ struct World {
   Landmarks landmarks;
 };
 
-ImageKeypoints Detect(const cv::Mat& grey, size_t keep, std::vector<cv::KeyPoint>* kps_out,
-                      cv::Mat* desc_out) {
+ImageKeypoints Detect(const cv::Mat& grey, size_t keep) {
   auto det = server::ingest::FeatureDetector::Create(common::DescriptorKind::kBrisk, 0);
   EXPECT_TRUE(det.ok());
   std::vector<cv::KeyPoint> kps;
   cv::Mat desc;
   EXPECT_TRUE(det->DetectAndDescribe(grey, cv::Mat(), &kps, &desc).ok());
-  std::vector<int> order(kps.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(),
-            [&](int a, int b) { return kps[a].response > kps[b].response; });
-  order.resize(std::min(order.size(), keep));
-  ImageKeypoints out;
-  out.descriptor_bytes = desc.cols;
-  for (int i : order) {
-    out.pixel.emplace_back(kps[i].pt.x, kps[i].pt.y);
-    out.size_px.push_back(kps[i].size);
-    out.response.push_back(kps[i].response);
-    out.descriptors.insert(out.descriptors.end(), desc.ptr<uint8_t>(i),
-                           desc.ptr<uint8_t>(i) + desc.cols);
-    if (kps_out) kps_out->push_back(kps[i]);
-  }
-  if (desc_out) *desc_out = desc;
-  return out;
+  return StrongestKeypoints(kps, desc, keep);
 }
 
 std::unique_ptr<World> MakeWorld() {
@@ -68,7 +51,7 @@ std::unique_ptr<World> MakeWorld() {
   EXPECT_TRUE(geoid.ok());
   w->terrain = std::make_unique<sim::PlaneTerrain>(480, *geoid);
   // The database: BRISK on the orthoimage, placed through its georeference as ingest does.
-  const ImageKeypoints ref = Detect(tex, 20000, nullptr, nullptr);
+  const ImageKeypoints ref = Detect(tex, 20000);
   GDALDataset* ds = static_cast<GDALDataset*>(GDALOpen(path.c_str(), GA_ReadOnly));
   auto georef = server::ingest::RasterGeoreference::FromDataset(*ds, "ortho");
   EXPECT_TRUE(georef.ok());
@@ -122,7 +105,7 @@ Frame Render(const World& w, double yaw_deg) {
   a.blur_sigma_px = 0.6;
   a.noise_sigma = 2;
   a.gain = 1.1;
-  f.keypoints = Detect(sim::ApplyAppearance(img, a, 5), 5000, nullptr, nullptr);
+  f.keypoints = Detect(sim::ApplyAppearance(img, a, 5), 5000);
   return f;
 }
 

@@ -1,0 +1,34 @@
+#include "client/pose/keypoints.h"
+
+#include <algorithm>
+#include <numeric>
+
+namespace navmark::client::pose {
+
+ImageKeypoints StrongestKeypoints(const std::vector<cv::KeyPoint>& kps, const cv::Mat& desc,
+                                  size_t keep, const std::vector<bool>* admit) {
+  std::vector<int> order(kps.size());
+  std::iota(order.begin(), order.end(), 0);
+  if (admit) {
+    order.erase(std::remove_if(order.begin(), order.end(), [&](int i) { return !(*admit)[i]; }),
+                order.end());
+  }
+  // Stable, so equal responses keep the detector's order and a frame is processed the same
+  // way every time.
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return kps[a].response > kps[b].response; });
+  if (order.size() > keep) order.resize(keep);
+  ImageKeypoints out;
+  out.descriptor_bytes = desc.cols;
+  out.pixel.reserve(order.size());
+  for (int i : order) {
+    out.pixel.emplace_back(kps[i].pt.x, kps[i].pt.y);
+    out.size_px.push_back(kps[i].size);
+    out.response.push_back(kps[i].response);
+    out.descriptors.insert(out.descriptors.end(), desc.ptr<uint8_t>(i),
+                           desc.ptr<uint8_t>(i) + desc.cols);
+  }
+  return out;
+}
+
+}  // namespace navmark::client::pose
