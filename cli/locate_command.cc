@@ -3,12 +3,11 @@
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <numeric>
-#include <opencv2/features2d.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "cli/commands.h"
 #include "client/flight_journal.h"
+#include "client/pose/keypoints.h"
 #include "client/pose/onboard_locator.h"
 #include "client/scale_filter.h"
 #include "client/wide_area_search.h"
@@ -197,7 +196,6 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
         posterior_sum.assign(size_t(was->filter().grid().size()), 0.0);
         run.has_search = true;
       }
-      auto brisk = cv::BRISK::create();
       // Tracking continues from the last fix, carried forward by the INS delta.
       bool tracking = false;
       int since_fix = 1 << 20;
@@ -226,6 +224,8 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
           prior.cov_ned = fix_cov + carried + Eigen::Matrix3d::Identity();
         }
         bool try_track = !was || tracking;
+        // Detected once, for the search and for tracking.
+        const client::pose::FrameFeatures features = client::pose::DetectFeatures(grey);
         if (was) {
           const sim::FramePose* q = i > 0 ? &flight->frames[i - 1] : nullptr;
           Eigen::Vector3d d = Eigen::Vector3d::Zero();
@@ -236,18 +236,10 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
             d = prev.ToNed(
                 {common::DegToRad(p.ins_lat_deg), common::DegToRad(p.ins_lon_deg), p.ins_height_m});
           }
-          std::vector<cv::KeyPoint> kq;
-          cv::Mat dq;
-          brisk->detectAndCompute(grey, cv::noArray(), kq, dq);
-          std::vector<int> order(kq.size());
-          std::iota(order.begin(), order.end(), 0);
-          std::sort(order.begin(), order.end(),
-                    [&](int a, int b) { return kq[a].response > kq[b].response; });
-          order.resize(std::min<size_t>(order.size(), size_t(search_f)));
-          cv::Mat top(int(order.size()), dq.cols, CV_8U);
-          for (size_t m = 0; m < order.size(); ++m) dq.row(order[m]).copyTo(top.row(int(m)));
-          const auto st = was->Step(top.data, size_t(top.rows), d.x(), d.y(), p.ins_dvar_n_m2 + 1,
-                                    p.ins_dvar_e_m2 + 1);
+          const auto top = client::pose::StrongestKeypoints(features.keypoints,
+                                                            features.descriptors, size_t(search_f));
+          const auto st = was->Step(top.descriptors.data(), top.size(), d.x(), d.y(),
+                                    p.ins_dvar_n_m2 + 1, p.ins_dvar_e_m2 + 1);
           for (size_t c = 0; c < posterior_sum.size(); ++c)
             posterior_sum[c] += was->filter().posterior()[c];
           const auto b = was->filter().grid().Bounds(st.peak);
@@ -287,7 +279,7 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
           if (bar) bar->Update(i + 1, std::to_string(fixes) + " fixes");
           continue;
         }
-        auto r = locator.Locate(grey, prior);
+        auto r = locator.Locate(features, prior);
         if (!r.ok()) return Fail("frame " + std::to_string(p.frame) + ": " + r.status().message());
         const auto& t = r->track;
         eval::FixRow row;

@@ -37,7 +37,21 @@ common::StatusOr<const v1::LandmarkColumns*> OnboardLocator::Tile(const common::
   return it->second ? &*it->second : nullptr;
 }
 
+FrameFeatures DetectFeatures(const cv::Mat& grey) {
+  FrameFeatures f;
+  const auto t0 = Clock::now();
+  static thread_local cv::Ptr<cv::BRISK> brisk = cv::BRISK::create();
+  brisk->detectAndCompute(grey, cv::noArray(), f.keypoints, f.descriptors);
+  f.extract_ms = Ms(t0);
+  return f;
+}
+
 common::StatusOr<LocateResult> OnboardLocator::Locate(const cv::Mat& grey, const PosePrior& prior) {
+  return Locate(DetectFeatures(grey), prior);
+}
+
+common::StatusOr<LocateResult> OnboardLocator::Locate(const FrameFeatures& features,
+                                                      const PosePrior& prior) {
   LocateResult out;
   const auto t_load = Clock::now();
   if (tiles_.size() > 512) tiles_.clear();  // bounded memory on long flights
@@ -129,12 +143,9 @@ common::StatusOr<LocateResult> OnboardLocator::Locate(const cv::Mat& grey, const
   out.landmarks = int(lm.size());
   out.load_ms = Ms(t_load);
 
-  // Keypoints: BRISK as the database was built, the j strongest not finer than the database.
-  const auto t_extract = Clock::now();
-  static thread_local cv::Ptr<cv::BRISK> brisk = cv::BRISK::create();
-  std::vector<cv::KeyPoint> kps;
-  cv::Mat desc;
-  brisk->detectAndCompute(grey, cv::noArray(), kps, desc);
+  // Keypoints: the j strongest not finer than the database.
+  const std::vector<cv::KeyPoint>& kps = features.keypoints;
+  const cv::Mat& desc = features.descriptors;
   std::vector<bool> keep;
   if (o_.scale_filter && !refs.empty()) {
     std::vector<float> sizes;
@@ -145,7 +156,7 @@ common::StatusOr<LocateResult> OnboardLocator::Locate(const cv::Mat& grey, const
   const ImageKeypoints ik =
       StrongestKeypoints(kps, desc, size_t(o_.max_keypoints), keep.empty() ? nullptr : &keep);
   out.keypoints = int(ik.size());
-  out.extract_ms = Ms(t_extract);
+  out.extract_ms = features.extract_ms;
   out.track = TrackFrame(ik, lm, camera_, mount_, prior, o_.tracker);
   return out;
 }

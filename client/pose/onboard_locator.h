@@ -5,6 +5,7 @@
 
 #include <map>
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "client/pose/fine_tracker.h"
 #include "client/tile_cache.h"
@@ -29,12 +30,22 @@ struct LocateResult {
   double extract_ms = 0, load_ms = 0;
 };
 
+// A frame's BRISK keypoints and descriptors (as the database was built), detected once and
+// shared by the wide-area search and fine tracking.
+struct FrameFeatures {
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+  double extract_ms = 0;
+};
+FrameFeatures DetectFeatures(const cv::Mat& grey);
+
 class OnboardLocator {
  public:
   OnboardLocator(TileCache* cache, common::PinholeIntrinsics camera, common::CameraMount mount,
                  LocatorOptions options);
   // `grey` is the 8-bit frame.
   common::StatusOr<LocateResult> Locate(const cv::Mat& grey, const PosePrior& prior);
+  common::StatusOr<LocateResult> Locate(const FrameFeatures& features, const PosePrior& prior);
 
  private:
   common::StatusOr<const v1::LandmarkColumns*> Tile(const common::TileId& t);
