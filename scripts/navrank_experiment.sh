@@ -1,0 +1,83 @@
+#!/usr/bin/env bash
+# The NavRank experiment of the dissertation's §3.5.3 (Figures 15-16), with the navmark tools:
+# a database from DB_IMAGE; three training flights over FLIGHT_IMAGE (an east-west line, a
+# north-south line, a racetrack), each located from the cache and uploaded so the server
+# learns NavRank; then a fourth flight (a lawnmower) located against three landmark lists:
+#   L0  every landmark
+#   L1  NavRank > tau_r2 (127): landmarks that were inliers before
+#   L2  the top 10 % by NavRank
+# and the evaluation of the fourth flight against each (fixes, errors), as report.md.
+#
+# Usage: scripts/navrank_experiment.sh DB_IMAGE FLIGHT_IMAGE [--terrain-height M] [OUT_DIR]
+#   e.g. scripts/navrank_experiment.sh naip_2012.tif naip_2014.tif --terrain-height 480
+# Flights render with sensor change (blur, gain, read-out noise, JPEG). Needs a build
+# (scripts/build.sh); starts its own throw-away embedded PostGIS and server.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+navmark=$root/build/bin/navmark
+server=$root/build/bin/navmark-server
+[[ $# -ge 2 ]] || { sed -n '2,15p' "$0"; exit 2; }
+db_image=$(realpath "$1")
+flight_image=$(realpath "$2")
+shift 2
+terrain=(--terrain-height 0)
+if [[ ${1:-} == --terrain-height ]]; then
+  terrain=(--terrain-height "$2")
+  shift 2
+fi
+out=${1:-$root/.navmark/navrank-experiment}
+[[ -x $navmark && -x $server ]] || { echo "build first: scripts/build.sh" >&2; exit 1; }
+rm -rf "$out"
+mkdir -p "$out"
+chmod 755 "$out"
+out=$(realpath "$out")
+export NAVMARK_HOME=$out/home
+mkdir -p "$NAVMARK_HOME"
+chmod 755 "$NAVMARK_HOME"
+server_pid=
+cleanup() {
+  [[ -n $server_pid ]] && kill "$server_pid" 2>/dev/null && wait "$server_pid" 2>/dev/null
+  "$navmark" db stop >/dev/null 2>&1 || true
+}
+trap cleanup EXIT
+"$navmark" db start >/dev/null
+url=$("$navmark" db url)
+"$navmark" ingest "$db_image" "${terrain[@]}" -q | head -n 1
+echo "experiment-aircraft-0001 aircraft experiment" >"$out/tokens"
+echo "experiment-aircraft-0001" >"$out/aircraft.token"
+: >"$out/server.log"
+"$server" --db "$url" --tokens "$out/tokens" --listen 127.0.0.1:0 >"$out/server.log" 2>&1 &
+server_pid=$!
+port=
+for _ in $(seq 50); do
+  port=$(sed -n 's/.*listening on port \([0-9]*\).*/\1/p' "$out/server.log" || true)
+  [[ -n $port ]] && break
+  sleep 0.2
+done
+[[ -n $port ]] || { cat "$out/server.log" >&2; exit 1; }
+link=(--server "127.0.0.1:$port" --token-file "$out/aircraft.token")
+bbox=$("$navmark" sim "$db_image" --print-bbox)
+sim=("${terrain[@]}" --agl 1500 --image-size 640x480 --fx 375 --rate 0.5 --blur 0.7 --noise 2
+  --gain 1.1 --jpeg 90 -q)
+cd "$out"
+"$navmark" sim "$flight_image" "${sim[@]}" --out f1 --pattern line --heading 90 --length 3500 --seed 11 >/dev/null
+"$navmark" sim "$flight_image" "${sim[@]}" --out f2 --pattern line --heading 0 --length 2600 --seed 12 >/dev/null
+"$navmark" sim "$flight_image" "${sim[@]}" --out f3 --pattern racetrack --length 2000 --heading 45 --seed 13 >/dev/null
+"$navmark" sim "$flight_image" "${sim[@]}" --out f4 --pattern lawnmower --heading 90 --length 3000 \
+  --width 1400 --spacing 1400 --speed 50 --seed 14 >/dev/null
+"$navmark" preload "${link[@]}" --bbox "$bbox" --cache c0 --zoom 15 >/dev/null 2>>"$out/preload.log"
+for f in f1 f2 f3; do
+  echo "training flight $f: $("$navmark" locate $f --cache c0 --out train_$f -q | head -n 1)"
+  "$navmark" upload train_$f/flight.journal "${link[@]}" -q | tail -n 1
+done
+t2=$(psql "$url" -Atc "SELECT percentile_disc(0.9) WITHIN GROUP (ORDER BY navrank) FROM landmarks")
+psql "$url" -Atc "SELECT 'lists: L0 ' || count(*) || ', L1 (NavRank > 127) ' ||
+  count(*) FILTER (WHERE navrank > 127) || ', L2 (NavRank >= $t2) ' ||
+  count(*) FILTER (WHERE navrank >= $t2) FROM landmarks"
+"$navmark" preload "${link[@]}" --bbox "$bbox" --cache c1 --zoom 15 --min-navrank 128 >/dev/null 2>>"$out/preload.log"
+"$navmark" preload "${link[@]}" --bbox "$bbox" --cache c2 --zoom 15 --min-navrank "$t2" >/dev/null 2>>"$out/preload.log"
+"$navmark" locate f4 --cache c0 --out L0 -q | head -n 1
+"$navmark" locate f4 --cache c1 --out L1 --min-navrank 128 -q | head -n 1
+"$navmark" locate f4 --cache c2 --out L2 --min-navrank "$t2" -q | head -n 1
+"$navmark" eval f4 --run L0 --run L1 --run L2 --out report | sed -n '/^| run /,/^$/p'
+echo "report: $out/report/report.md"
