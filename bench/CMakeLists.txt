@@ -1,6 +1,6 @@
 # Benchmarks: not part of the test suite. Each prints its figures beside a baseline measured
 # in the same run.
-add_library(navmark_bench_support STATIC bench_support.cc bench_texture.cc)
+add_library(navmark_bench_support STATIC bench_support.cc bench_texture.cc bench_features.cc)
 target_include_directories(navmark_bench_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(navmark_bench_support PUBLIC navmark_embedded GDAL::GDAL ${OpenCV_LIBS})
 target_include_directories(navmark_bench_support SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
@@ -15,4 +15,20 @@ add_executable(bench_render bench_render.cc)
 target_link_libraries(bench_render PRIVATE navmark_bench_support navmark_sim CLI11::CLI11)
 add_executable(bench_fine_tracking bench_fine_tracking.cc)
 target_link_libraries(bench_fine_tracking PRIVATE navmark_bench_support navmark_client_pose navmark_sim
+  CLI11::CLI11)
+add_executable(bench_search_index bench_search_index.cc)
+# FLANN's headers compress saved indexes with LZ4.
+target_link_libraries(bench_search_index PRIVATE navmark_bench_support navmark_client navmark_ingest lz4
+  CLI11::CLI11)
+# FAISS's binary IVF is one of the indexes compared (not used by NavMark itself).
+find_package(OpenMP QUIET)
+if(OpenMP_CXX_FOUND)
+  find_package(faiss CONFIG QUIET)
+endif()
+if(faiss_FOUND)
+  target_compile_definitions(bench_search_index PRIVATE NAVMARK_HAVE_FAISS)
+  target_link_libraries(bench_search_index PRIVATE faiss)
+endif()
+add_executable(bench_wide_area bench_wide_area.cc)
+target_link_libraries(bench_wide_area PRIVATE navmark_bench_support navmark_client navmark_ingest navmark_sim
   CLI11::CLI11)

@@ -26,7 +26,8 @@ namespace {
 // the nadir footprint (§4.2), reference landmarks from every cached tile the extent covers.
 common::StatusOr<std::unique_ptr<client::WideAreaSearch>> MakeSearch(
     client::TileCache& cache, const client::pose::LocatorOptions& lo,
-    const common::PinholeIntrinsics& camera, const sim::FramePose& first, int64_t k) {
+    const common::PinholeIntrinsics& camera, const sim::FramePose& first, int64_t k,
+    client::SearchOptions options, double* agl_out) {
   const double sn = std::sqrt(std::max(1.0, first.ins_var_n_m2));
   const double se = std::sqrt(std::max(1.0, first.ins_var_e_m2));
   // The preloaded tiles over the extent.
@@ -47,6 +48,7 @@ common::StatusOr<std::unique_ptr<client::WideAreaSearch>> MakeSearch(
         "INS position): preload it first");
   }
   const double agl = first.ins_height_m - hsum / hn;
+  *agl_out = agl;
   NAVMARK_ASSIGN_OR_RETURN(const int zoom, client::SearchZoom(camera, agl, first.ins_lat_deg));
   NAVMARK_ASSIGN_OR_RETURN(
       auto grid, client::SearchGrid::Around(first.ins_lat_deg, first.ins_lon_deg, sn, se, zoom));
@@ -83,7 +85,20 @@ common::StatusOr<std::unique_ptr<client::WideAreaSearch>> MakeSearch(
   }
   auto ref = client::BuildSearchReference(grid, ptrs, k, lo_scale, hi_scale);
   if (ref.size() == 0) return common::FailedPrecondition("the search's reference set is empty");
-  return std::make_unique<client::WideAreaSearch>(grid, std::move(ref));
+  options.nominal_gsd_m = agl / camera.fx;
+  return client::WideAreaSearch::Create(grid, std::move(ref), options);
+}
+
+// North and east (m) from the aircraft to the ground under the image centre, `agl` below, for
+// the prior's attitude.
+Eigen::Vector2d CentreOffsetNe(const common::PinholeIntrinsics& camera,
+                               const common::CameraMount& mount,
+                               const client::pose::PosePrior& prior, double agl) {
+  const common::CameraPose pose = common::CameraPoseFromBody(prior.body, prior.attitude, mount);
+  const Eigen::Vector3d d = common::EcefToNedAt(prior.body) * pose.R_cam_ecef *
+                            camera.Ray({(camera.width - 1) / 2.0, (camera.height - 1) / 2.0});
+  if (d.z() <= 1e-3) return Eigen::Vector2d::Zero();  // at or above the horizon
+  return d.head<2>() * (agl / d.z());
 }
 
 }  // namespace
@@ -96,7 +111,9 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
   static bool six_dof = false, no_scale_filter = false, quiet = false, overwrite = false;
   static bool search = false;
   static int64_t search_k = 200000;
-  static int search_f = 1000;
+  static int search_f = 1000, search_nprobe = 16;
+  static std::string search_index = "ivf";
+  static bool no_search_check = false;
   CLI::App* cmd =
       app.add_subcommand("locate", "run the onboard fine tracking over a flight folder");
   cmd->footer(
@@ -131,6 +148,15 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
       ->capture_default_str();
   cmd->add_option("--search-f", search_f, "query keypoints per frame for the search (f)")
       ->capture_default_str();
+  cmd->add_option("--search-index", search_index,
+                  "2-NN search of the wide-area search: ivf (inverted file) or exact")
+      ->check(CLI::IsMember({"ivf", "exact"}))
+      ->capture_default_str();
+  cmd->add_option("--search-nprobe", search_nprobe, "lists the ivf index probes per query")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_flag("--no-search-check", no_search_check,
+                "hand over on the posterior alone (no geometric check of the top cells)");
   cmd->add_option("--label", label, "label of the run in reports (default: the folder's name)");
   cmd->add_flag("--overwrite", overwrite, "replace an existing run folder");
   cmd->add_flag("-q,--quiet", quiet, "no progress bar");
@@ -188,9 +214,16 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
       // Wide-area search: the grid over 3 sigma of the first INS prior, the reference set from
       // the cached tiles it covers.
       std::unique_ptr<client::WideAreaSearch> was;
+      double agl = 0;
       std::vector<double> posterior_sum;
       if (search && n > 0) {
-        auto made = MakeSearch(**cache, lo, flight->info.camera, flight->frames[0], search_k);
+        client::SearchOptions so;
+        so.index =
+            search_index == "exact" ? client::SearchIndex::kExact : client::SearchIndex::kIvf;
+        so.nprobe = search_nprobe;
+        so.check = !no_search_check;
+        auto made =
+            MakeSearch(**cache, lo, flight->info.camera, flight->frames[0], search_k, so, &agl);
         if (!made.ok()) return Fail(made.status().message());
         was = std::move(*made);
         posterior_sum.assign(size_t(was->filter().grid().size()), 0.0);
@@ -238,8 +271,14 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
           }
           const auto top = client::pose::StrongestKeypoints(features.keypoints,
                                                             features.descriptors, size_t(search_f));
+          std::vector<float> xy;
+          for (const auto& kp : top.pixel) {
+            xy.push_back(float(kp.x()));
+            xy.push_back(float(kp.y()));
+          }
           const auto st = was->Step(top.descriptors.data(), top.size(), d.x(), d.y(),
-                                    p.ins_dvar_n_m2 + 1, p.ins_dvar_e_m2 + 1);
+                                    p.ins_dvar_n_m2 + 1, p.ins_dvar_e_m2 + 1, xy.data(),
+                                    flight->info.camera.width, flight->info.camera.height);
           for (size_t c = 0; c < posterior_sum.size(); ++c)
             posterior_sum[c] += was->filter().posterior()[c];
           const auto b = was->filter().grid().Bounds(st.peak);
@@ -255,11 +294,25 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
           sr.likelihood_ms = st.likelihood_ms;
           run.search.push_back(sr);
           if (!tracking && st.confident) {
-            // Handover: the confident cell is the prior.
-            prior.body = {common::DegToRad((b.min_lat + b.max_lat) / 2),
-                          common::DegToRad((b.min_lon + b.max_lon) / 2), p.ins_height_m};
-            const double sc = was->filter().grid().cell_m() / 2;
-            prior.cov_ned = Eigen::Vector3d(sc * sc, sc * sc, p.ins_var_d_m2).asDiagonal();
+            if (st.checked_cell >= 0) {
+              // Handover after the geometric check: the ground its similarity puts under the
+              // image centre, shifted back to the aircraft by the INS attitude's offset of
+              // that point from nadir (tens of metres) and its own uncertainty.
+              const Eigen::Vector2d off =
+                  CentreOffsetNe(flight->info.camera, flight->info.mount, prior, agl);
+              prior.body = common::LocalNed({common::DegToRad(st.centre_lat_deg),
+                                             common::DegToRad(st.centre_lon_deg), 0})
+                               .FromNed({-off.x(), -off.y(), 0});
+              prior.body.height = p.ins_height_m;
+              const double sc = std::max(30.0, was->filter().grid().cell_m() / 20);
+              prior.cov_ned = Eigen::Vector3d(sc * sc, sc * sc, p.ins_var_d_m2).asDiagonal();
+            } else {
+              // Handover on the posterior alone: the confident cell is the prior.
+              prior.body = {common::DegToRad((b.min_lat + b.max_lat) / 2),
+                            common::DegToRad((b.min_lon + b.max_lon) / 2), p.ins_height_m};
+              const double sc = was->filter().grid().cell_m() / 2;
+              prior.cov_ned = Eigen::Vector3d(sc * sc, sc * sc, p.ins_var_d_m2).asDiagonal();
+            }
             try_track = true;
           }
         }

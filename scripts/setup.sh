@@ -9,6 +9,7 @@
 #   libgeographiclib-dev     geodesy (ECEF, NED, geodesics, UTM convergence)
 #   libgdal-dev gdal-bin libproj-dev proj-data proj-bin   rasters, CRSs, the EGM96 geoid grid
 #   libflann-dev             nearest-neighbour search (wide-area search baseline)
+#   libfaiss-dev             FAISS's binary IVF, one of the indexes bench_search_index compares
 #   libssl-dev               SHA-256 for migration checksums and source fingerprints
 #   libxxhash-dev            XXH3 checksums of onboard cache entries (a 1.2 MB tile in ~0.05 ms)
 #   libcli11-dev             command-line parsing with --help
@@ -22,7 +23,7 @@ packages=(
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libpq-dev postgresql-15 postgresql-15-postgis-3 postgresql-client-15
   libopencv-dev libeigen3-dev libceres-dev libgeographiclib-dev
-  libgdal-dev gdal-bin libproj-dev proj-data proj-bin libflann-dev
+  libgdal-dev gdal-bin libproj-dev proj-data proj-bin libflann-dev libfaiss-dev
   libssl-dev libcli11-dev nlohmann-json3-dev libxxhash-dev
   libgtest-dev libgmock-dev libbenchmark-dev dpkg-dev openssl
 )
