@@ -62,6 +62,7 @@ int main(int argc, char** argv) {
   int world_threshold = 10, query_threshold = 10, nprobe = 16;
   std::string index = "ivf";
   bool no_check = false;
+  std::string frames_csv;
   app.add_option("--world", world, "the world orthoimage (navmark world)")->required();
   app.add_option("--flight", flights, "flight folders over it (navmark sim)")->required();
   app.add_option("--k", ks, "reference set sizes");
@@ -71,7 +72,11 @@ int main(int argc, char** argv) {
   app.add_option("--index", index, "ivf or exact")->check(CLI::IsMember({"ivf", "exact"}));
   app.add_option("--nprobe", nprobe, "lists probed per query (ivf)");
   app.add_flag("--no-check", no_check, "posterior-only handover (the seed's rule)");
+  app.add_option("--frames-csv", frames_csv, "write every frame's result here (diagnosis)");
   CLI11_PARSE(app, argc, argv);
+  FILE* csv = frames_csv.empty() ? nullptr : std::fopen(frames_csv.c_str(), "w");
+  if (csv)
+    std::fprintf(csv, "flight,k,j,frame,truth_cell,peak,peak_mass,confident,handover,inliers\n");
 
   GDALAllRegister();
   GDALDataset* ds = static_cast<GDALDataset*>(GDALOpen(world.c_str(), GA_ReadOnly));
@@ -200,6 +205,11 @@ int main(int argc, char** argv) {
               (*search)->Step(frames[i].desc.data, size_t(n), d.x(), d.y(), p.ins_dvar_n_m2 + 1,
                               p.ins_dvar_e_m2 + 1, frames[i].xy.data(), cam.width, cam.height);
           const int truth = grid->CellOf(p.lat_deg, p.lon_deg);
+          if (csv) {
+            std::fprintf(csv, "%s,%lld,%d,%lld,%d,%d,%.4f,%d,%d,%d\n", flight->info.name.c_str(),
+                         (long long)k, j, (long long)p.frame, truth, s.peak, s.peak_mass,
+                         int(s.confident), s.handover_cell, s.check_inliers);
+          }
           ++cell.frames;
           cell.detected += s.peak == truth;
           cell.likelihood_ms.push_back(s.likelihood_ms);
@@ -265,5 +275,6 @@ int main(int argc, char** argv) {
                 (long long)k, bench::Median(actual_k[k]), bench::Median(build_ms[k]),
                 bench::Median(memory_mb[k]));
   }
+  if (csv) std::fclose(csv);
   return 0;
 }

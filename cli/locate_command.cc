@@ -169,6 +169,11 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
       }
       auto kd = common::ParseDescriptorKind(kind);
       if (!kd.ok()) return Fail(kd.status().message());
+      if (*kd == common::DescriptorKind::kSift) {
+        return Fail(
+            "locate matches binary descriptors on board (brisk, orb, akaze); a sift "
+            "database cannot be used: ingest with --detector brisk|orb|akaze");
+      }
       auto cache = client::TileCache::Open(cache_dir, int64_t(1) << 40);
       if (!cache.ok()) return Fail(cache.status().message());
       if ((*cache)->List().empty()) {
@@ -258,7 +263,7 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
         }
         bool try_track = !was || tracking;
         // Detected once, for the search and for tracking.
-        const client::pose::FrameFeatures features = client::pose::DetectFeatures(grey);
+        const client::pose::FrameFeatures features = client::pose::DetectFeatures(grey, *kd, j);
         if (was) {
           const sim::FramePose* q = i > 0 ? &flight->frames[i - 1] : nullptr;
           Eigen::Vector3d d = Eigen::Vector3d::Zero();

@@ -128,6 +128,19 @@ TwoNearest NearestTwo(const uint8_t* query, const uint8_t* refs, size_t n, int b
   return best;
 }
 
+void AppendPadded(const uint8_t* rows, size_t n, int bytes, std::vector<uint8_t>* out) {
+  const int padded = PaddedDescriptorBytes(bytes);
+  if (padded == bytes) {
+    out->insert(out->end(), rows, rows + n * size_t(bytes));
+    return;
+  }
+  const size_t at = out->size();
+  out->resize(at + n * size_t(padded), 0);
+  for (size_t i = 0; i < n; ++i) {
+    std::memcpy(out->data() + at + i * size_t(padded), rows + i * size_t(bytes), size_t(bytes));
+  }
+}
+
 std::vector<double> ObservationLikelihood(const std::vector<TwoNearest>& nn,
                                           const std::vector<int32_t>& ref_cell, int cells) {
   std::vector<double> l(size_t(std::max(0, cells)), 0.0);

@@ -29,6 +29,13 @@ std::vector<TwoNearest> ExactTwoNearest(const uint8_t* queries, size_t n_queries
 // matching, where each keypoint has its own short candidate list).
 TwoNearest NearestTwo(const uint8_t* query, const uint8_t* refs, size_t n_refs, int bytes);
 
+// The Hamming kernels work on whole 64-bit words: a descriptor whose size is not a multiple of
+// 8 bytes (AKAZE's 486-bit MLDB is 61 bytes) is zero-padded on both sides, which leaves every
+// distance unchanged.
+inline int PaddedDescriptorBytes(int bytes) { return (bytes + 7) / 8 * 8; }
+// Appends `n` descriptors of `bytes` bytes to `out`, each padded to PaddedDescriptorBytes.
+void AppendPadded(const uint8_t* rows, size_t n, int bytes, std::vector<uint8_t>* out);
+
 // Eq. 83-84: each query votes w = 1 - d0 / d1 for the search cell of its nearest reference;
 // a cell's likelihood is the sum of its votes. `ref_cell[i]` is reference i's cell (or -1 to
 // ignore it). A query whose two distances are equal (or both zero) carries no information.

@@ -26,15 +26,28 @@ common::Status HistogramFilter::Predict(double dn, double de, double vn, double 
     return common::InvalidArgument("INS delta and its variances must be finite (variances >= 0)");
   }
   const int rows = grid_.rows(), cols = grid_.cols();
-  cv::Mat prior(rows, cols, CV_64F, p_.data());
   // Rows count southwards, columns eastwards: a move north is a negative row shift. The
-  // shifted grid is interpolated bilinearly at the original cell centres (§4.3.4).
+  // shifted grid is interpolated bilinearly at the original cell centres (§4.3.4), with exact
+  // weights: OpenCV's warpAffine quantises sub-pixel shifts to 1/32 of a cell, so the INS
+  // delta of one frame (often 1/50 of a cell) would never move the posterior at all.
   const double sx = de / grid_.cell_m(), sy = -dn / grid_.cell_m();
-  const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, sx, 0, 1, sy);
-  cv::Mat moved;
   const double fill = entering / p_.size();
-  cv::warpAffine(prior, moved, shift, prior.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
-                 cv::Scalar(fill));
+  cv::Mat moved(rows, cols, CV_64F);
+  const auto at = [&](int r, int c) {
+    return r < 0 || r >= rows || c < 0 || c >= cols ? fill
+                                                    : p_[size_t(r) * size_t(cols) + size_t(c)];
+  };
+  const double fx = std::floor(sx), fy = std::floor(sy);
+  const double ax = sx - fx, ay = sy - fy;  // fractional parts in [0, 1)
+  const int ix = int(fx), iy = int(fy);
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      // The value at (r, c) comes from (r - sy, c - sx).
+      const int r0 = r - iy - 1, c0 = c - ix - 1;
+      moved.at<double>(r, c) = (1 - ay) * ((1 - ax) * at(r0 + 1, c0 + 1) + ax * at(r0 + 1, c0)) +
+                               ay * ((1 - ax) * at(r0, c0 + 1) + ax * at(r0, c0));
+    }
+  }
   const double sn = std::sqrt(vn) / grid_.cell_m(), se = std::sqrt(ve) / grid_.cell_m();
   if (sn > 0.05 || se > 0.05) {
     // Kernel to 4 sigma; the border reflects so blurring alone does not leak mass.

@@ -58,8 +58,9 @@ SearchReference BuildSearchReference(const SearchGrid& grid,
   for (int c = 0; c < grid.size() && c < int(tiles.size()); ++c) {
     const v1::LandmarkColumns* t = tiles[c];
     if (!t || t->id_size() == 0) continue;
-    if (ref.descriptor_bytes == 0) ref.descriptor_bytes = int(t->descriptor_bytes());
-    if (int(t->descriptor_bytes()) != ref.descriptor_bytes) continue;
+    const int padded = PaddedDescriptorBytes(int(t->descriptor_bytes()));
+    if (ref.descriptor_bytes == 0) ref.descriptor_bytes = padded;
+    if (padded != ref.descriptor_bytes) continue;
     std::vector<int> idx;
     for (int i = 0; i < t->id_size(); ++i) {
       const double s = t->abs_scale_m(i);
@@ -77,9 +78,9 @@ SearchReference BuildSearchReference(const SearchGrid& grid,
       ref.id.push_back(t->id(i));
       ref.lat_deg.push_back(t->lat_deg(i));
       ref.lon_deg.push_back(t->lon_deg(i));
-      ref.descriptors.insert(ref.descriptors.end(),
-                             t->descriptors().begin() + size_t(i) * ref.descriptor_bytes,
-                             t->descriptors().begin() + size_t(i + 1) * ref.descriptor_bytes);
+      AppendPadded(reinterpret_cast<const uint8_t*>(t->descriptors().data()) +
+                       size_t(i) * t->descriptor_bytes(),
+                   1, int(t->descriptor_bytes()), &ref.descriptors);
     }
   }
   return ref;
@@ -140,56 +141,67 @@ SearchStep WideAreaSearch::Step(const uint8_t* queries, size_t n, double dn, dou
   }
   const double mean = sum / std::max<size_t>(1, l.size());
   if (sum > 0) (void)filter_.Update(l, std::max(1e-12, o_.floor_fraction * mean));
+  const bool checking = o_.check && xy;
+  if (checking) {
+    // The geometric check of the best few candidates (distinct neighbourhoods).
+    const auto t1 = std::chrono::steady_clock::now();
+    const std::vector<double>& post = filter_.posterior();
+    std::vector<int> order(post.size());
+    std::iota(order.begin(), order.end(), 0);
+    const size_t top = std::min<size_t>(order.size(), size_t(8 * std::max(1, o_.check_cells)));
+    std::partial_sort(order.begin(), order.begin() + ptrdiff_t(top), order.end(),
+                      [&](int a, int b) { return post[size_t(a)] > post[size_t(b)]; });
+    std::vector<int> candidates;
+    for (size_t i = 0; i < top && int(candidates.size()) < o_.check_cells; ++i) {
+      if (std::none_of(candidates.begin(), candidates.end(),
+                       [&](int c) { return Near(c, order[i]); })) {
+        candidates.push_back(order[i]);
+      }
+    }
+    for (int c : candidates) {
+      const auto b = filter_.grid().Bounds(c);
+      const double lat0 = (b.min_lat + b.max_lat) / 2, lon0 = (b.min_lon + b.max_lon) / 2;
+      const double mx = kEarthRadius * std::cos(lat0 * kDeg) * kDeg, my = kEarthRadius * kDeg;
+      std::vector<cv::Point2f> ground, px;
+      for (size_t i = 0; i < nn.size(); ++i) {
+        const TwoNearest& m = nn[i];
+        if (m.first < 0 || m.second < 0 || double(m.d0) >= o_.check_ratio * double(m.d1)) continue;
+        if (!Near(ref_.cell[size_t(m.first)], c)) continue;
+        ground.emplace_back(float((ref_.lon_deg[size_t(m.first)] - lon0) * mx),
+                            float(-(ref_.lat_deg[size_t(m.first)] - lat0) * my));
+        px.emplace_back(xy[2 * i], xy[2 * i + 1]);
+      }
+      const CheckResult r = Check(ground, px, lat0, lon0, o_, width, height);
+      if (r.inliers >= o_.check_min_inliers && r.inliers > s.check_inliers) {
+        s.check_inliers = r.inliers;
+        s.centre_lat_deg = r.lat;
+        s.centre_lon_deg = r.lon;
+        s.checked_cell = filter_.grid().CellOf(r.lat, r.lon);
+        if (s.checked_cell < 0) s.checked_cell = c;
+      }
+    }
+    // A passed check says which cell the image centre lies in, to a few tens of metres: that
+    // evidence enters the posterior too (a likelihood ratio of `inliers`, capped), so that the
+    // peak crosses a cell boundary with the aircraft instead of lagging while the footprint's
+    // votes are split between the two cells.
+    if (s.checked_cell >= 0 && o_.check_feeds_posterior) {
+      std::vector<double> geo(size_t(filter_.grid().size()), 1.0);
+      geo[size_t(s.checked_cell)] = std::min(o_.check_max_ratio, double(s.check_inliers));
+      (void)filter_.Update(geo, 1.0);
+    }
+    s.check_ms = MsSince(t1);
+  }
   s.peak = filter_.Peak();
   s.peak_mass = filter_.PeakMass();
   // Stability: the same cell or a neighbour of the previous peak.
   stable_ = Near(s.peak, last_peak_) ? stable_ + 1 : 1;
   last_peak_ = s.peak;
   const bool plain = s.peak_mass >= o_.confident_mass && stable_ >= o_.stable_frames;
-  if (!o_.check || !xy) {
+  if (!checking) {
     s.confident = plain;
     s.handover_cell = s.peak;
     return s;
   }
-
-  // The geometric check of the best few candidates (distinct neighbourhoods).
-  const auto t1 = std::chrono::steady_clock::now();
-  const std::vector<double>& post = filter_.posterior();
-  std::vector<int> order(post.size());
-  std::iota(order.begin(), order.end(), 0);
-  const size_t top = std::min<size_t>(order.size(), size_t(8 * std::max(1, o_.check_cells)));
-  std::partial_sort(order.begin(), order.begin() + ptrdiff_t(top), order.end(),
-                    [&](int a, int b) { return post[size_t(a)] > post[size_t(b)]; });
-  std::vector<int> candidates;
-  for (size_t i = 0; i < top && int(candidates.size()) < o_.check_cells; ++i) {
-    if (std::none_of(candidates.begin(), candidates.end(),
-                     [&](int c) { return Near(c, order[i]); })) {
-      candidates.push_back(order[i]);
-    }
-  }
-  for (int c : candidates) {
-    const auto b = filter_.grid().Bounds(c);
-    const double lat0 = (b.min_lat + b.max_lat) / 2, lon0 = (b.min_lon + b.max_lon) / 2;
-    const double mx = kEarthRadius * std::cos(lat0 * kDeg) * kDeg, my = kEarthRadius * kDeg;
-    std::vector<cv::Point2f> ground, px;
-    for (size_t i = 0; i < nn.size(); ++i) {
-      const TwoNearest& m = nn[i];
-      if (m.first < 0 || m.second < 0 || double(m.d0) >= o_.check_ratio * double(m.d1)) continue;
-      if (!Near(ref_.cell[size_t(m.first)], c)) continue;
-      ground.emplace_back(float((ref_.lon_deg[size_t(m.first)] - lon0) * mx),
-                          float(-(ref_.lat_deg[size_t(m.first)] - lat0) * my));
-      px.emplace_back(xy[2 * i], xy[2 * i + 1]);
-    }
-    const CheckResult r = Check(ground, px, lat0, lon0, o_, width, height);
-    if (r.inliers >= o_.check_min_inliers && r.inliers > s.check_inliers) {
-      s.check_inliers = r.inliers;
-      s.centre_lat_deg = r.lat;
-      s.centre_lon_deg = r.lon;
-      s.checked_cell = filter_.grid().CellOf(r.lat, r.lon);
-      if (s.checked_cell < 0) s.checked_cell = c;
-    }
-  }
-  s.check_ms = MsSince(t1);
   if (s.checked_cell >= 0) {
     s.confident = Near(s.checked_cell, last_checked_) || (plain && Near(s.checked_cell, s.peak));
     s.handover_cell = s.checked_cell;

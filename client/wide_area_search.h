@@ -10,7 +10,8 @@
 //    search: ~100x faster for k = 1 M at a stated recall (bench/bench_search_index);
 //  * a geometric check of the top cells: the matches that voted for a candidate cell (and its
 //    8 neighbours) must agree on one 2-D similarity from ground to image (RANSAC), at the
-//    camera's nominal scale. Random votes do not; a real view does.
+//    camera's nominal scale. Random votes do not; a real view does. A passed check also tells
+//    the cell under the image centre, which enters the posterior as a likelihood ratio.
 //
 // Handover rule, plain: a peak is confident when its cell holds at least `confident_mass` of
 // the posterior and has been the peak, or next to the previous peak, for `stable_frames`
@@ -35,7 +36,7 @@ struct SearchReference {
   std::vector<int32_t> cell;  // grid cell of each reference landmark
   std::vector<int64_t> id;
   std::vector<double> lat_deg, lon_deg;
-  int descriptor_bytes = 0;
+  int descriptor_bytes = 0;  // padded to whole 64-bit words (PaddedDescriptorBytes)
   std::vector<uint8_t> descriptors;
   size_t size() const { return cell.size(); }
 };
@@ -63,6 +64,9 @@ struct SearchOptions {
   double check_ratio = 0.9;       // only matches with d0 < ratio * d1 take part
   double check_threshold_px = 6;  // RANSAC reprojection threshold
   double nominal_gsd_m = 0;       // > 0: the similarity's scale must be within 35 % of it
+  // A passed check multiplies its cell's posterior by min(inliers, check_max_ratio).
+  bool check_feeds_posterior = true;
+  double check_max_ratio = 1000;
 };
 
 struct SearchStep {

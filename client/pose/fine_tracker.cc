@@ -31,12 +31,13 @@ common::Status Landmarks::Append(const navmark::v1::LandmarkColumns& c) {
     return common::DataLoss("landmark columns of different lengths: the tile is damaged");
   }
   if (n == 0) return common::OkStatus();
-  if (descriptor_bytes != 0 && int(c.descriptor_bytes()) != descriptor_bytes) {
+  const int padded = PaddedDescriptorBytes(int(c.descriptor_bytes()));
+  if (descriptor_bytes != 0 && padded != descriptor_bytes) {
     return common::InvalidArgument("tiles mix descriptor sizes (" +
                                    std::to_string(descriptor_bytes) + " and " +
                                    std::to_string(c.descriptor_bytes()) + " bytes)");
   }
-  descriptor_bytes = int(c.descriptor_bytes());
+  descriptor_bytes = padded;
   for (int i = 0; i < n; ++i) {
     id.push_back(c.id(i));
     ecef.push_back(common::GeodeticToEcef(
@@ -45,7 +46,8 @@ common::Status Landmarks::Append(const navmark::v1::LandmarkColumns& c) {
     sigma_v_m.push_back(c.sigma_v_m(i));
     abs_scale_m.push_back(c.abs_scale_m(i));
   }
-  descriptors.insert(descriptors.end(), c.descriptors().begin(), c.descriptors().end());
+  AppendPadded(reinterpret_cast<const uint8_t*>(c.descriptors().data()), size_t(n),
+               int(c.descriptor_bytes()), &descriptors);
   return common::OkStatus();
 }
 

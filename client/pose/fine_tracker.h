@@ -25,7 +25,7 @@ struct Landmarks {
   std::vector<int64_t> id;
   std::vector<Eigen::Vector3d> ecef;
   std::vector<float> sigma_h_m, sigma_v_m, abs_scale_m;
-  int descriptor_bytes = 0;
+  int descriptor_bytes = 0;          // padded to whole 64-bit words (PaddedDescriptorBytes)
   std::vector<uint8_t> descriptors;  // id.size() x descriptor_bytes
   size_t size() const { return id.size(); }
   // Appends a tile's columns; fails on inconsistent columns or another descriptor size.
@@ -35,7 +35,7 @@ struct Landmarks {
 struct ImageKeypoints {
   std::vector<Eigen::Vector2d> pixel;
   std::vector<float> size_px, response;
-  int descriptor_bytes = 0;
+  int descriptor_bytes = 0;  // padded to whole 64-bit words, as Landmarks'
   std::vector<uint8_t> descriptors;
   size_t size() const { return pixel.size(); }
 };

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <numeric>
 
+#include "client/hamming_knn.h"
+
 namespace navmark::client::pose {
 
 ImageKeypoints StrongestKeypoints(const std::vector<cv::KeyPoint>& kps, const cv::Mat& desc,
@@ -19,14 +21,13 @@ ImageKeypoints StrongestKeypoints(const std::vector<cv::KeyPoint>& kps, const cv
                    [&](int a, int b) { return kps[a].response > kps[b].response; });
   if (order.size() > keep) order.resize(keep);
   ImageKeypoints out;
-  out.descriptor_bytes = desc.cols;
+  out.descriptor_bytes = PaddedDescriptorBytes(desc.cols);
   out.pixel.reserve(order.size());
   for (int i : order) {
     out.pixel.emplace_back(kps[i].pt.x, kps[i].pt.y);
     out.size_px.push_back(kps[i].size);
     out.response.push_back(kps[i].response);
-    out.descriptors.insert(out.descriptors.end(), desc.ptr<uint8_t>(i),
-                           desc.ptr<uint8_t>(i) + desc.cols);
+    AppendPadded(desc.ptr<uint8_t>(i), 1, desc.cols, &out.descriptors);
   }
   return out;
 }

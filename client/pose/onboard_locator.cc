@@ -37,17 +37,33 @@ common::StatusOr<const v1::LandmarkColumns*> OnboardLocator::Tile(const common::
   return it->second ? &*it->second : nullptr;
 }
 
-FrameFeatures DetectFeatures(const cv::Mat& grey) {
+FrameFeatures DetectFeatures(const cv::Mat& grey, common::DescriptorKind kind, int max_features) {
   FrameFeatures f;
   const auto t0 = Clock::now();
+  // The same detectors and settings as ingest (server/ingest/feature_detector.cc).
   static thread_local cv::Ptr<cv::BRISK> brisk = cv::BRISK::create();
-  brisk->detectAndCompute(grey, cv::noArray(), f.keypoints, f.descriptors);
+  static thread_local cv::Ptr<cv::AKAZE> akaze = cv::AKAZE::create();
+  switch (kind) {
+    case common::DescriptorKind::kBrisk:
+      brisk->detectAndCompute(grey, cv::noArray(), f.keypoints, f.descriptors);
+      break;
+    case common::DescriptorKind::kAkaze:
+      akaze->detectAndCompute(grey, cv::noArray(), f.keypoints, f.descriptors);
+      break;
+    case common::DescriptorKind::kOrb:
+      cv::ORB::create(std::max(500, max_features))
+          ->detectAndCompute(grey, cv::noArray(), f.keypoints, f.descriptors);
+      break;
+    case common::DescriptorKind::kSift:
+      break;
+  }
   f.extract_ms = Ms(t0);
   return f;
 }
 
 common::StatusOr<LocateResult> OnboardLocator::Locate(const cv::Mat& grey, const PosePrior& prior) {
-  return Locate(DetectFeatures(grey), prior);
+  return Locate(DetectFeatures(grey, common::DescriptorKind(o_.query.kind()), o_.max_keypoints),
+                prior);
 }
 
 common::StatusOr<LocateResult> OnboardLocator::Locate(const FrameFeatures& features,

@@ -9,6 +9,7 @@
 
 #include "client/pose/fine_tracker.h"
 #include "client/tile_cache.h"
+#include "common/descriptor_kind.h"
 #include "common/tiles.h"
 
 namespace navmark::client::pose {
@@ -30,14 +31,18 @@ struct LocateResult {
   double extract_ms = 0, load_ms = 0;
 };
 
-// A frame's BRISK keypoints and descriptors (as the database was built), detected once and
-// shared by the wide-area search and fine tracking.
+// A frame's keypoints and descriptors, by the detector the database was built with (BRISK,
+// ORB or AKAZE, with ingest's settings), detected once and shared by the wide-area search and
+// fine tracking.
 struct FrameFeatures {
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;
   double extract_ms = 0;
 };
-FrameFeatures DetectFeatures(const cv::Mat& grey);
+// SIFT is not matched on board (its descriptors are float): it returns no keypoints.
+FrameFeatures DetectFeatures(const cv::Mat& grey,
+                             common::DescriptorKind kind = common::DescriptorKind::kBrisk,
+                             int max_features = 5000);
 
 class OnboardLocator {
  public:

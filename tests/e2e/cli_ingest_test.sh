@@ -137,6 +137,13 @@ check "and the summed posterior" test -s "$home/runs/posterior_sum.csv"
 out=$("$navmark" eval "$home/flight" --run "$home/runs" --out "$home/report_s" 2>&1)
 check "eval reports the search" grep -q "| runs | 34 |" <<<"$out"
 check "and draws its posterior" test -s "$home/report_s/posterior_0_runs.png"
+out=$("$navmark" locate "$home/flight" --cache "$home/cache13" --zoom 13 --out "$home/runx" \
+  --search --search-index nearest 2>&1 || true)
+check "an unknown search index is refused" grep -q "search-index" <<<"$out"
+check "and leaves no run folder" test ! -e "$home/runx"
+out=$("$navmark" locate "$home/flight" --cache "$home/cache13" --zoom 13 --out "$home/runx" \
+  --kind sift 2>&1 || true)
+check "a sift database is refused on board, saying what to use" grep -q "ingest with --detector" <<<"$out"
 kill -TERM $spid
 wait $spid
 check "navmark-server stops on SIGTERM with exit 0" test $? -eq 0

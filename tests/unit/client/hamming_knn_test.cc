@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <opencv2/features2d.hpp>
 
 namespace navmark::client {
@@ -42,6 +43,29 @@ INSTANTIATE_TEST_SUITE_P(SizesAndKernels, ExactKnn,
                                             ::testing::Values(PopcountKernel::kPortable,
                                                               PopcountKernel::kPopcnt,
                                                               PopcountKernel::kAvx512)));
+
+// AKAZE's 61-byte descriptors, zero-padded to 64 on both sides, keep their distances.
+TEST(PaddedDescriptors, KeepEveryDistance) {
+  cv::Mat q(50, 61, CV_8U), r(400, 61, CV_8U);
+  cv::RNG rng(61);
+  rng.fill(q, cv::RNG::UNIFORM, 0, 256);
+  rng.fill(r, cv::RNG::UNIFORM, 0, 256);
+  EXPECT_EQ(PaddedDescriptorBytes(61), 64);
+  EXPECT_EQ(PaddedDescriptorBytes(64), 64);
+  std::vector<uint8_t> qp, rp;
+  AppendPadded(q.data, size_t(q.rows), 61, &qp);
+  AppendPadded(r.data, size_t(r.rows), 61, &rp);
+  ASSERT_EQ(qp.size(), size_t(q.rows) * 64);
+  EXPECT_EQ(qp[63], 0);
+  EXPECT_EQ(0, std::memcmp(&qp[64], q.ptr(1), 61));
+  const auto nn = ExactTwoNearest(qp.data(), size_t(q.rows), rp.data(), size_t(r.rows), 64);
+  std::vector<std::vector<cv::DMatch>> cvm;
+  cv::BFMatcher(cv::NORM_HAMMING).knnMatch(q, r, cvm, 2);
+  for (size_t i = 0; i < nn.size(); ++i) {
+    EXPECT_EQ(nn[i].d0, uint32_t(cvm[i][0].distance));
+    EXPECT_EQ(nn[i].d1, uint32_t(cvm[i][1].distance));
+  }
+}
 
 TEST(ObservationLikelihood, SumsRatioWeightsPerCell) {
   std::vector<TwoNearest> nn = {

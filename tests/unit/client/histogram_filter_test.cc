@@ -78,6 +78,23 @@ TEST(HistogramFilter, KnownMotionMovesThePosterior) {
   EXPECT_NEAR(f.posterior()[(r - 2) * g.cols() + c + 4], 0.5 / (1 + fill * g.rows()), 1e-9);
 }
 
+// One frame's INS delta is often a fiftieth of a cell: fifty such steps must move the mass
+// half a cell (OpenCV's warpAffine quantises shifts to 1/32 cell and moved nothing here).
+TEST(HistogramFilter, SmallMotionsAddUp) {
+  const SearchGrid g = Grid();
+  HistogramFilter f(g);
+  const int r = g.rows() / 2, c = g.cols() / 2;
+  Spike(f, r * g.cols() + c);
+  for (int i = 0; i < 50; ++i) ASSERT_TRUE(f.Predict(0, 0.01 * g.cell_m(), 0, 0, 0).ok());
+  double mean_col = 0, mass = 0;
+  for (int cc = 0; cc < g.cols(); ++cc) {
+    mean_col += cc * f.posterior()[size_t(r * g.cols() + cc)];
+    mass += f.posterior()[size_t(r * g.cols() + cc)];
+  }
+  EXPECT_NEAR(mass, 1, 1e-9);
+  EXPECT_NEAR(mean_col - c, 0.5, 1e-9);
+}
+
 TEST(HistogramFilter, MotionUncertaintyBlursAsItsCovariance) {
   const SearchGrid g = Grid();
   HistogramFilter f(g);

@@ -9,6 +9,7 @@
 #include <algorithm>
 
 #include "client/pose/keypoints.h"
+#include "client/pose/onboard_locator.h"
 #include "common/camera_pose.h"
 #include "server/ingest/feature_detector.h"
 #include "server/ingest/raster_georef.h"
@@ -28,16 +29,19 @@ struct World {
   Landmarks landmarks;
 };
 
-ImageKeypoints Detect(const cv::Mat& grey, size_t keep) {
-  auto det = server::ingest::FeatureDetector::Create(common::DescriptorKind::kBrisk, 0);
+// The database's keypoints, by ingest's detector; `raw_bytes` is the size ingest stores.
+ImageKeypoints Detect(const cv::Mat& grey, size_t keep, common::DescriptorKind kind,
+                      int* raw_bytes = nullptr) {
+  auto det = server::ingest::FeatureDetector::Create(kind, 0);
   EXPECT_TRUE(det.ok());
   std::vector<cv::KeyPoint> kps;
   cv::Mat desc;
   EXPECT_TRUE(det->DetectAndDescribe(grey, cv::Mat(), &kps, &desc).ok());
+  if (raw_bytes) *raw_bytes = desc.cols;
   return StrongestKeypoints(kps, desc, keep);
 }
 
-std::unique_ptr<World> MakeWorld() {
+std::unique_ptr<World> MakeWorld(common::DescriptorKind kind = common::DescriptorKind::kBrisk) {
   auto w = std::make_unique<World>();
   const cv::Mat tex = testing::MakeTexture(2600, 2600, 21);
   testing::GeoTiffSpec spec;
@@ -51,7 +55,8 @@ std::unique_ptr<World> MakeWorld() {
   EXPECT_TRUE(geoid.ok());
   w->terrain = std::make_unique<sim::PlaneTerrain>(480, *geoid);
   // The database: BRISK on the orthoimage, placed through its georeference as ingest does.
-  const ImageKeypoints ref = Detect(tex, 20000);
+  int raw_bytes = 0;
+  const ImageKeypoints ref = Detect(tex, 20000, kind, &raw_bytes);
   GDALDataset* ds = static_cast<GDALDataset*>(GDALOpen(path.c_str(), GA_ReadOnly));
   auto georef = server::ingest::RasterGeoreference::FromDataset(*ds, "ortho");
   EXPECT_TRUE(georef.ok());
@@ -74,8 +79,13 @@ std::unique_ptr<World> MakeWorld() {
     cols.add_sigma_h_m(0.5);
     cols.add_sigma_v_m(1.0);
   }
-  cols.set_descriptor_bytes(ref.descriptor_bytes);
-  cols.set_descriptors(std::string(ref.descriptors.begin(), ref.descriptors.end()));
+  // As the store holds them: unpadded (AKAZE's are 61 bytes).
+  cols.set_descriptor_bytes(uint32_t(raw_bytes));
+  for (size_t i = 0; i < ref.size(); ++i) {
+    cols.mutable_descriptors()->append(
+        reinterpret_cast<const char*>(&ref.descriptors[i * size_t(ref.descriptor_bytes)]),
+        size_t(raw_bytes));
+  }
   EXPECT_TRUE(w->landmarks.Append(cols).ok());
   return w;
 }
@@ -88,7 +98,8 @@ struct Frame {
   ImageKeypoints keypoints;
 };
 
-Frame Render(const World& w, double yaw_deg) {
+Frame Render(const World& w, double yaw_deg,
+             common::DescriptorKind kind = common::DescriptorKind::kBrisk) {
   Frame f;
   // 1 m camera pixels from 800 m above the ground: the orthoimage's own resolution.
   f.camera.width = 800;
@@ -105,7 +116,9 @@ Frame Render(const World& w, double yaw_deg) {
   a.blur_sigma_px = 0.6;
   a.noise_sigma = 2;
   a.gain = 1.1;
-  f.keypoints = Detect(sim::ApplyAppearance(img, a, 5), 5000);
+  // The frame's keypoints as the aircraft detects them.
+  const FrameFeatures ff = DetectFeatures(sim::ApplyAppearance(img, a, 5), kind);
+  f.keypoints = StrongestKeypoints(ff.keypoints, ff.descriptors, 5000);
   return f;
 }
 
@@ -157,6 +170,21 @@ TEST_F(FineTracker, FixesWithinTheGeometrysAccuracy) {
       EXPECT_LT(std::abs(common::WrapPi(r.attitude.yaw - f.attitude.yaw)), DegToRad(0.5));
     }
   }
+}
+
+// An AKAZE database (61-byte MLDB descriptors, as the store holds them) tracks as well: the
+// on-board detector matches ingest's, and both sides are padded to whole words.
+TEST(FineTrackerAkaze, TracksAgainstAnAkazeDatabase) {
+  const auto w = MakeWorld(common::DescriptorKind::kAkaze);
+  EXPECT_EQ(w->landmarks.descriptor_bytes, 64);
+  const Frame f = Render(*w, 30, common::DescriptorKind::kAkaze);
+  ASSERT_GT(f.keypoints.size(), 300u);
+  EXPECT_EQ(f.keypoints.descriptor_bytes, 64);
+  const TrackResult r =
+      TrackFrame(f.keypoints, w->landmarks, f.camera, f.mount, PriorOf(f, {25, -20, 5}, 30), {});
+  ASSERT_TRUE(r.fix) << r.reason;
+  EXPECT_LT(common::LocalNed(f.truth).ToNed(r.body).head<2>().norm(), 2.0);
+  EXPECT_GE(r.inliers, 50);
 }
 
 TEST_F(FineTracker, WrongGroundIsRefusedWithAReason) {
