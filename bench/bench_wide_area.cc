@@ -59,7 +59,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> flights;
   std::vector<int64_t> ks = {125000, 250000, 500000, 1000000};
   std::vector<int> js = {1000, 5000, 10000, 20000};
-  int world_threshold = 10, query_threshold = 10, nprobe = 16;
+  int world_threshold = 6, query_threshold = 6, nprobe = 16;
   std::string index = "ivf";
   bool no_check = false;
   std::string frames_csv;

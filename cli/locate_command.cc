@@ -105,7 +105,7 @@ Eigen::Vector2d CentreOffsetNe(const common::PinholeIntrinsics& camera,
 
 void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
   static std::string flight_dir, out, cache_dir = "navmark-cache", kind = "brisk", label;
-  static int zoom = 15, k = 10000, j = 5000, min_navrank = 0;
+  static int zoom = 15, k = 10000, j = 5000, min_navrank = 0, frame_landmarks = 0;
   static int64_t max_frames = 0;
   static double min_scale = 0, max_scale = 0;
   static bool six_dof = false, no_scale_filter = false, quiet = false, overwrite = false;
@@ -135,6 +135,8 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
   cmd->add_option("--kind", kind, "descriptor kind of the preload")->capture_default_str();
   cmd->add_option("-k", k, "landmarks per tile of the preload, and at most this many per frame")
       ->capture_default_str();
+  cmd->add_option("--frame-landmarks", frame_landmarks,
+                  "at most this many landmarks per frame (default: -k)");
   cmd->add_option("--min-scale", min_scale, "preload's absolute-scale window, m");
   cmd->add_option("--max-scale", max_scale, "preload's absolute-scale window, m (0: none)");
   cmd->add_option("--min-navrank", min_navrank, "preload's NavRank floor");
@@ -186,7 +188,7 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
       lo.query.set_min_scale_m(float(min_scale));
       lo.query.set_max_scale_m(float(max_scale));
       lo.query.set_min_navrank(uint32_t(min_navrank));
-      lo.max_landmarks = k;
+      lo.max_landmarks = frame_landmarks > 0 ? frame_landmarks : k;
       lo.max_keypoints = j;
       lo.scale_filter = !no_scale_filter;
       lo.tracker.six_dof = six_dof;

@@ -6,25 +6,34 @@
 #   L0  every landmark
 #   L1  NavRank > tau_r2 (127): landmarks that were inliers before
 #   L2  the top 10 % by NavRank
+#   L3  the top 10 % by NavRank of each tile (the tile query's k: every tile keeps its best,
+#       so ground the training flights never saw keeps landmarks too)
 # and the evaluation of the fourth flight against each (fixes, errors), as report.md.
 #
-# Usage: scripts/navrank_experiment.sh DB_IMAGE FLIGHT_IMAGE [--terrain-height M] [OUT_DIR]
+# Usage: scripts/navrank_experiment.sh DB_IMAGE FLIGHT_IMAGE [--terrain-height M] [--band N] [OUT_DIR]
 #   e.g. scripts/navrank_experiment.sh naip_2012.tif naip_2014.tif --terrain-height 480
-# Flights render with sensor change (blur, gain, read-out noise, JPEG). Needs a build
-# (scripts/build.sh); starts its own throw-away embedded PostGIS and server.
+# --band N builds the database from band N and renders the flights in it (a camera of that
+# band; band 4 of NAIP is near-infrared, which lasts across years). Flights render with
+# sensor change (blur, gain, read-out noise, JPEG). Needs a build (scripts/build.sh); starts
+# its own throw-away embedded PostGIS and server.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 navmark=$root/build/bin/navmark
 server=$root/build/bin/navmark-server
-[[ $# -ge 2 ]] || { sed -n '2,15p' "$0"; exit 2; }
+[[ $# -ge 2 ]] || { sed -n '2,18p' "$0"; exit 2; }
 db_image=$(realpath "$1")
 flight_image=$(realpath "$2")
 shift 2
 terrain=(--terrain-height 0)
-if [[ ${1:-} == --terrain-height ]]; then
-  terrain=(--terrain-height "$2")
+band=()
+while [[ ${1:-} == --* ]]; do
+  case $1 in
+    --terrain-height) terrain=(--terrain-height "$2") ;;
+    --band) band=(--band "$2") ;;
+    *) echo "unknown option $1" >&2; exit 2 ;;
+  esac
   shift 2
-fi
+done
 out=${1:-$root/.navmark/navrank-experiment}
 [[ -x $navmark && -x $server ]] || { echo "build first: scripts/build.sh" >&2; exit 1; }
 rm -rf "$out"
@@ -42,7 +51,7 @@ cleanup() {
 trap cleanup EXIT
 "$navmark" db start >/dev/null
 url=$("$navmark" db url)
-"$navmark" ingest "$db_image" "${terrain[@]}" -q | head -n 1
+"$navmark" ingest "$db_image" "${terrain[@]}" "${band[@]}" -q | head -n 1
 echo "experiment-aircraft-0001 aircraft experiment" >"$out/tokens"
 echo "experiment-aircraft-0001" >"$out/aircraft.token"
 : >"$out/server.log"
@@ -57,7 +66,7 @@ done
 [[ -n $port ]] || { cat "$out/server.log" >&2; exit 1; }
 link=(--server "127.0.0.1:$port" --token-file "$out/aircraft.token")
 bbox=$("$navmark" sim "$db_image" --print-bbox)
-sim=("${terrain[@]}" --agl 1500 --image-size 640x480 --fx 375 --rate 0.5 --blur 0.7 --noise 2
+sim=("${terrain[@]}" "${band[@]}" --agl 1500 --image-size 640x480 --fx 375 --rate 0.5 --blur 0.7 --noise 2
   --gain 1.1 --jpeg 90 -q)
 cd "$out"
 "$navmark" sim "$flight_image" "${sim[@]}" --out f1 --pattern line --heading 90 --length 3500 --seed 11 >/dev/null
@@ -65,7 +74,9 @@ cd "$out"
 "$navmark" sim "$flight_image" "${sim[@]}" --out f3 --pattern racetrack --length 2000 --heading 45 --seed 13 >/dev/null
 "$navmark" sim "$flight_image" "${sim[@]}" --out f4 --pattern lawnmower --heading 90 --length 3000 \
   --width 1400 --spacing 1400 --speed 50 --seed 14 >/dev/null
-"$navmark" preload "${link[@]}" --bbox "$bbox" --cache c0 --zoom 15 >/dev/null 2>>"$out/preload.log"
+"$navmark" preload "${link[@]}" --bbox "$bbox" --cache c0 --zoom 15 >"$out/preload_c0.txt" 2>>"$out/preload.log"
+tiles=$(sed -n 's/^preloaded \([0-9]*\) tiles.*/\1/p' "$out/preload_c0.txt")
+total=$(sed -n 's/^ *\([0-9]*\) landmarks,.*/\1/p' "$out/preload_c0.txt")
 for f in f1 f2 f3; do
   echo "training flight $f: $("$navmark" locate $f --cache c0 --out train_$f -q | head -n 1)"
   "$navmark" upload train_$f/flight.journal "${link[@]}" -q | tail -n 1
@@ -76,8 +87,13 @@ psql "$url" -Atc "SELECT 'lists: L0 ' || count(*) || ', L1 (NavRank > 127) ' ||
   count(*) FILTER (WHERE navrank >= $t2) FROM landmarks"
 "$navmark" preload "${link[@]}" --bbox "$bbox" --cache c1 --zoom 15 --min-navrank 128 >/dev/null 2>>"$out/preload.log"
 "$navmark" preload "${link[@]}" --bbox "$bbox" --cache c2 --zoom 15 --min-navrank "$t2" >/dev/null 2>>"$out/preload.log"
+# L3's k: a tenth of the landmarks of an average tile.
+k3=$(((total + 10 * tiles - 1) / (10 * tiles)))
+echo "L3: the best $k3 of each of $tiles tiles"
+"$navmark" preload "${link[@]}" --bbox "$bbox" --cache c3 --zoom 15 -k "$k3" >/dev/null 2>>"$out/preload.log"
 "$navmark" locate f4 --cache c0 --out L0 -q | head -n 1
 "$navmark" locate f4 --cache c1 --out L1 --min-navrank 128 -q | head -n 1
 "$navmark" locate f4 --cache c2 --out L2 --min-navrank "$t2" -q | head -n 1
-"$navmark" eval f4 --run L0 --run L1 --run L2 --out report | sed -n '/^| run /,/^$/p'
+"$navmark" locate f4 --cache c3 --out L3 -k "$k3" --frame-landmarks 10000 -q | head -n 1
+"$navmark" eval f4 --run L0 --run L1 --run L2 --run L3 --out report | sed -n '/^| run /,/^$/p'
 echo "report: $out/report/report.md"

@@ -11,22 +11,28 @@
 # still bounds the footprint over this 5 m imagery. Prints the evaluation (detection rate,
 # time to first fix, false handovers, likelihood time, fixes) as report.md.
 #
-# Usage: scripts/search_experiment.sh DB_IMAGE FLIGHT_IMAGE [--terrain-height M] [OUT_DIR]
+# Usage: scripts/search_experiment.sh DB_IMAGE FLIGHT_IMAGE [--terrain-height M] [--band N] [OUT_DIR]
+# (--band N: database and camera in band N, e.g. NAIP's near-infrared band 4 across years)
 #   e.g. scripts/search_experiment.sh naip_2012.tif naip_2014.tif --terrain-height 480
 # Needs a build (scripts/build.sh); starts its own throw-away embedded PostGIS and server.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 navmark=$root/build/bin/navmark
 server=$root/build/bin/navmark-server
-[[ $# -ge 2 ]] || { sed -n '2,15p' "$0"; exit 2; }
+[[ $# -ge 2 ]] || { sed -n '2,16p' "$0"; exit 2; }
 db_image=$(realpath "$1")
 flight_image=$(realpath "$2")
 shift 2
 terrain=(--terrain-height 0)
-if [[ ${1:-} == --terrain-height ]]; then
-  terrain=(--terrain-height "$2")
+band=()
+while [[ ${1:-} == --* ]]; do
+  case $1 in
+    --terrain-height) terrain=(--terrain-height "$2") ;;
+    --band) band=(--band "$2") ;;
+    *) echo "unknown option $1" >&2; exit 2 ;;
+  esac
   shift 2
-fi
+done
 out=${1:-$root/.navmark/search-experiment}
 [[ -x $navmark && -x $server ]] || { echo "build first: scripts/build.sh" >&2; exit 1; }
 rm -rf "$out"
@@ -44,7 +50,7 @@ cleanup() {
 trap cleanup EXIT
 "$navmark" db start >/dev/null
 url=$("$navmark" db url)
-"$navmark" ingest "$db_image" "${terrain[@]}" -q | head -n 1
+"$navmark" ingest "$db_image" "${terrain[@]}" "${band[@]}" -q | head -n 1
 echo "search-aircraft-0001 aircraft search" >"$out/tokens"
 echo "search-aircraft-0001" >"$out/aircraft.token"
 : >"$out/server.log"
@@ -60,7 +66,7 @@ done
 link=(--server "127.0.0.1:$port" --token-file "$out/aircraft.token")
 bbox=$("$navmark" sim "$db_image" --print-bbox)
 cd "$out"
-"$navmark" sim "$flight_image" "${terrain[@]}" --agl 1200 --image-size 400x300 --fx 300 \
+"$navmark" sim "$flight_image" "${terrain[@]}" "${band[@]}" --agl 1200 --image-size 400x300 --fx 300 \
   --rate 0.5 --blur 0.7 --noise 2 --gain 1.1 --jpeg 90 --pattern lawnmower --heading 90 \
   --length 3000 --width 2600 --spacing 1300 --ins-position-sigma 1500 --seed 21 --out flight -q \
   >/dev/null
