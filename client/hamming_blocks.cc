@@ -119,49 +119,46 @@ NAVMARK_AVX512 void DistAvx512(const uint64_t* q, const uint64_t* data, size_t n
 }
 #endif
 
-bool Has(PopcountKernel k) {
-  if (k == PopcountKernel::kBest) return true;
-  if (k == PopcountKernel::kPortable) return true;
-  // BestPopcountKernel ranks AVX-512 > POPCNT > portable; a kernel is present when the best
-  // one is at least as strong.
-  const PopcountKernel best = BestPopcountKernel();
-  if (k == PopcountKernel::kPopcnt) return best != PopcountKernel::kPortable;
-  return best == PopcountKernel::kAvx512;
-}
-
+// Each kernel for one word count, indexed by the resolved PopcountKernel (portable, POPCNT,
+// AVX-512); where a kernel is not compiled, the portable one stands in.
 template <int kWords>
-ScanFn ScanKernel(PopcountKernel k) {
-  if (k == PopcountKernel::kBest || !Has(k)) k = BestPopcountKernel();
+struct Kernels {
 #if defined(__x86_64__)
-  if (k == PopcountKernel::kAvx512) return &ScanAvx512<kWords>;
-  if (k == PopcountKernel::kPopcnt) return &ScanGeneric<kWords, BlockDistancesPopcnt<kWords>>;
+  static constexpr ScanFn scan[3] = {&ScanGeneric<kWords, BlockDistancesPortable<kWords>>,
+                                     &ScanGeneric<kWords, BlockDistancesPopcnt<kWords>>,
+                                     &ScanAvx512<kWords>};
+  static constexpr DistFn dist[3] = {&DistGeneric<kWords, BlockDistancesPortable<kWords>>,
+                                     &DistGeneric<kWords, BlockDistancesPopcnt<kWords>>,
+                                     &DistAvx512<kWords>};
+#else
+  static constexpr ScanFn scan[3] = {&ScanGeneric<kWords, BlockDistancesPortable<kWords>>,
+                                     &ScanGeneric<kWords, BlockDistancesPortable<kWords>>,
+                                     &ScanGeneric<kWords, BlockDistancesPortable<kWords>>};
+  static constexpr DistFn dist[3] = {&DistGeneric<kWords, BlockDistancesPortable<kWords>>,
+                                     &DistGeneric<kWords, BlockDistancesPortable<kWords>>,
+                                     &DistGeneric<kWords, BlockDistancesPortable<kWords>>};
 #endif
-  return &ScanGeneric<kWords, BlockDistancesPortable<kWords>>;
+};
+
+int KernelIndex(PopcountKernel k) {
+  switch (ResolvePopcountKernel(k)) {
+    case PopcountKernel::kAvx512:
+      return 2;
+    case PopcountKernel::kPopcnt:
+      return 1;
+    default:
+      return 0;
+  }
 }
 
-template <int kWords>
-DistFn DistKernel(PopcountKernel k) {
-  if (k == PopcountKernel::kBest || !Has(k)) k = BestPopcountKernel();
-#if defined(__x86_64__)
-  if (k == PopcountKernel::kAvx512) return &DistAvx512<kWords>;
-  if (k == PopcountKernel::kPopcnt) return &DistGeneric<kWords, BlockDistancesPopcnt<kWords>>;
-#endif
-  return &DistGeneric<kWords, BlockDistancesPortable<kWords>>;
+// Fixed word counts let the compiler unroll: 8 words (BRISK, padded AKAZE), 4 (ORB), any.
+ScanFn PickScan(int words, PopcountKernel k) {
+  const int i = KernelIndex(k);
+  return words == 8 ? Kernels<8>::scan[i] : words == 4 ? Kernels<4>::scan[i] : Kernels<0>::scan[i];
 }
-
-// One table per kernel and word count, resolved once: 8 words (BRISK), 4 (ORB), any.
-template <typename Fn, Fn (*Make8)(PopcountKernel), Fn (*Make4)(PopcountKernel),
-          Fn (*Make0)(PopcountKernel)>
-Fn Pick(int words, PopcountKernel k) {
-  static const Fn table[4][3] = {
-      {Make8(PopcountKernel::kBest), Make4(PopcountKernel::kBest), Make0(PopcountKernel::kBest)},
-      {Make8(PopcountKernel::kPortable), Make4(PopcountKernel::kPortable),
-       Make0(PopcountKernel::kPortable)},
-      {Make8(PopcountKernel::kPopcnt), Make4(PopcountKernel::kPopcnt),
-       Make0(PopcountKernel::kPopcnt)},
-      {Make8(PopcountKernel::kAvx512), Make4(PopcountKernel::kAvx512),
-       Make0(PopcountKernel::kAvx512)}};
-  return table[int(k)][words == 8 ? 0 : words == 4 ? 1 : 2];
+DistFn PickDist(int words, PopcountKernel k) {
+  const int i = KernelIndex(k);
+  return words == 8 ? Kernels<8>::dist[i] : words == 4 ? Kernels<4>::dist[i] : Kernels<0>::dist[i];
 }
 
 }  // namespace
@@ -194,16 +191,14 @@ void HammingBlocks::ScanTwoNearest(const uint64_t* query, TwoNearest* best, int3
   if (n_ == 0 || words_ == 0) return;
   uint64_t q[32];
   std::memcpy(q, query, size_t(words_) * 8);
-  Pick<ScanFn, ScanKernel<8>, ScanKernel<4>, ScanKernel<0>>(words_, kernel)(q, data_.data(), n_,
-                                                                            words_, offset, best);
+  PickScan(words_, kernel)(q, data_.data(), n_, words_, offset, best);
 }
 
 void HammingBlocks::Distances(const uint64_t* query, uint32_t* out, PopcountKernel kernel) const {
   if (n_ == 0 || words_ == 0) return;
   uint64_t q[32];
   std::memcpy(q, query, size_t(words_) * 8);
-  Pick<DistFn, DistKernel<8>, DistKernel<4>, DistKernel<0>>(words_, kernel)(q, data_.data(), n_,
-                                                                            words_, out);
+  PickDist(words_, kernel)(q, data_.data(), n_, words_, out);
 }
 
 }  // namespace navmark::client

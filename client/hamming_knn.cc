@@ -74,7 +74,7 @@ bool Supported(PopcountKernel k) {
 
 template <int kWords>
 ScanFn Kernel(PopcountKernel k) {
-  if (k == PopcountKernel::kBest || !Supported(k)) k = BestPopcountKernel();
+  k = ResolvePopcountKernel(k);
 #if defined(__x86_64__)
   if (k == PopcountKernel::kAvx512) return &ScanAvx512<kWords>;
   if (k == PopcountKernel::kPopcnt) return &ScanPopcnt<kWords>;
@@ -90,6 +90,10 @@ PopcountKernel BestPopcountKernel() {
                                          ? PopcountKernel::kPopcnt
                                          : PopcountKernel::kPortable;
   return best;
+}
+
+PopcountKernel ResolvePopcountKernel(PopcountKernel k) {
+  return k == PopcountKernel::kBest || !Supported(k) ? BestPopcountKernel() : k;
 }
 
 std::vector<TwoNearest> ExactTwoNearest(const uint8_t* q, size_t nq, const uint8_t* r, size_t nr,

@@ -18,6 +18,8 @@ struct TwoNearest {
 // benchmarks; a kernel the CPU lacks falls back to the best it has).
 enum class PopcountKernel { kBest, kPortable, kPopcnt, kAvx512 };
 PopcountKernel BestPopcountKernel();
+// The kernel that runs for a request: the best for kBest or for one the CPU lacks.
+PopcountKernel ResolvePopcountKernel(PopcountKernel k);
 
 // For each of `n_queries` descriptors of `bytes` bytes (a multiple of 8, at most 256), its two
 // nearest of the `n_refs` references. Both arrays are contiguous, row-major. Runs on all cores.

@@ -13,32 +13,14 @@
 # Usage: scripts/cross_year_experiment.sh DB_IMAGE EXTRA_IMAGE FLIGHT_IMAGE [--terrain-height M] [OUT_DIR]
 #   e.g. scripts/cross_year_experiment.sh naip_2012.tif naip_2009.tif naip_2014.tif --terrain-height 480
 set -euo pipefail
-root=$(cd "$(dirname "$0")/.." && pwd)
-navmark=$root/build/bin/navmark
-server=$root/build/bin/navmark-server
-[[ $# -ge 3 ]] || { sed -n '2,16p' "$0"; exit 2; }
+source "$(dirname "$0")/experiment_lib.sh"
+experiment_options "$@"
+set -- "${rest[@]}"
+[[ $# -ge 3 ]] || { sed -n '2,14p' "$0"; exit 2; }
 db_image=$(realpath "$1")
 extra_image=$(realpath "$2")
 flight_image=$(realpath "$3")
-shift 3
-terrain=(--terrain-height 0)
-if [[ ${1:-} == --terrain-height ]]; then
-  terrain=(--terrain-height "$2")
-  shift 2
-fi
-out=${1:-$root/.navmark/cross-year-experiment}
-[[ -x $navmark && -x $server ]] || { echo "build first: scripts/build.sh" >&2; exit 1; }
-rm -rf "$out"
-mkdir -p "$out"
-chmod 755 "$out"
-out=$(realpath "$out")
-server_pid=
-cleanup() {
-  [[ -n $server_pid ]] && kill "$server_pid" 2>/dev/null && wait "$server_pid" 2>/dev/null
-  server_pid=
-  [[ -n ${NAVMARK_HOME:-} ]] && "$navmark" db stop >/dev/null 2>&1 || true
-}
-trap cleanup EXIT
+experiment_out "${4:-$root/.navmark/cross-year-experiment}"
 cd "$out"
 sim=("${terrain[@]}" --agl 1500 --image-size 640x480 --fx 375 --rate 0.5 --blur 0.7 --noise 2
   --gain 1.1 --jpeg 90 --pattern lawnmower --heading 90 --length 3000 --width 1400
@@ -51,34 +33,18 @@ runs=()
 run() {
   local name=$1 flight=$2 detector=$3 band=$4
   shift 4
-  export NAVMARK_HOME=$out/$name/home
-  mkdir -p "$NAVMARK_HOME"
-  chmod 755 "$out/$name" "$NAVMARK_HOME"
-  "$navmark" db start >/dev/null
-  local url
-  url=$("$navmark" db url)
+  mkdir -p "$out/$name"
+  start_stack "$name" "$out/$name"
   local bandflag=()
   [[ $band != auto ]] && bandflag=(--band "$band")
   for image in "$@"; do
     "$navmark" ingest "$image" "${terrain[@]}" --detector "$detector" "${bandflag[@]}" -q >/dev/null
   done
-  echo "$name-aircraft-0001 aircraft $name" >"$out/$name/tokens"
-  echo "$name-aircraft-0001" >"$out/$name/aircraft.token"
-  : >"$out/$name/server.log"
-  "$server" --db "$url" --tokens "$out/$name/tokens" --listen 127.0.0.1:0 >"$out/$name/server.log" 2>&1 &
-  server_pid=$!
-  local port=
-  for _ in $(seq 50); do
-    port=$(sed -n 's/.*listening on port \([0-9]*\).*/\1/p' "$out/$name/server.log" || true)
-    [[ -n $port ]] && break
-    sleep 0.2
-  done
-  [[ -n $port ]] || { cat "$out/$name/server.log" >&2; exit 1; }
-  "$navmark" preload --server "127.0.0.1:$port" --token-file "$out/$name/aircraft.token" \
-    --bbox "$bbox" --cache "$out/$name/cache" --zoom 15 --kind "$detector" >/dev/null 2>>"$out/preload.log"
+  start_server "$name" "$out/$name"
+  "$navmark" preload "${link[@]}" --bbox "$bbox" --cache "$out/$name/cache" --zoom 15 --kind "$detector" >/dev/null 2>>"$out/preload.log"
   echo "$name: $("$navmark" locate "$flight" --cache "$out/$name/cache" --kind "$detector" \
     --out "$out/$name/run" --label "$name" -q | head -n 1)"
-  cleanup
+  stop_stack
   runs+=(--run "$out/$name/run")
 }
 run plain flight brisk auto "$db_image"

@@ -17,54 +17,16 @@
 # sensor change (blur, gain, read-out noise, JPEG). Needs a build (scripts/build.sh); starts
 # its own throw-away embedded PostGIS and server.
 set -euo pipefail
-root=$(cd "$(dirname "$0")/.." && pwd)
-navmark=$root/build/bin/navmark
-server=$root/build/bin/navmark-server
+source "$(dirname "$0")/experiment_lib.sh"
+experiment_options "$@"
+set -- "${rest[@]}"
 [[ $# -ge 2 ]] || { sed -n '2,18p' "$0"; exit 2; }
 db_image=$(realpath "$1")
 flight_image=$(realpath "$2")
-shift 2
-terrain=(--terrain-height 0)
-band=()
-while [[ ${1:-} == --* ]]; do
-  case $1 in
-    --terrain-height) terrain=(--terrain-height "$2") ;;
-    --band) band=(--band "$2") ;;
-    *) echo "unknown option $1" >&2; exit 2 ;;
-  esac
-  shift 2
-done
-out=${1:-$root/.navmark/navrank-experiment}
-[[ -x $navmark && -x $server ]] || { echo "build first: scripts/build.sh" >&2; exit 1; }
-rm -rf "$out"
-mkdir -p "$out"
-chmod 755 "$out"
-out=$(realpath "$out")
-export NAVMARK_HOME=$out/home
-mkdir -p "$NAVMARK_HOME"
-chmod 755 "$NAVMARK_HOME"
-server_pid=
-cleanup() {
-  [[ -n $server_pid ]] && kill "$server_pid" 2>/dev/null && wait "$server_pid" 2>/dev/null
-  "$navmark" db stop >/dev/null 2>&1 || true
-}
-trap cleanup EXIT
-"$navmark" db start >/dev/null
-url=$("$navmark" db url)
+experiment_out "${3:-$root/.navmark/navrank-experiment}"
+start_stack experiment "$out"
 "$navmark" ingest "$db_image" "${terrain[@]}" "${band[@]}" -q | head -n 1
-echo "experiment-aircraft-0001 aircraft experiment" >"$out/tokens"
-echo "experiment-aircraft-0001" >"$out/aircraft.token"
-: >"$out/server.log"
-"$server" --db "$url" --tokens "$out/tokens" --listen 127.0.0.1:0 >"$out/server.log" 2>&1 &
-server_pid=$!
-port=
-for _ in $(seq 50); do
-  port=$(sed -n 's/.*listening on port \([0-9]*\).*/\1/p' "$out/server.log" || true)
-  [[ -n $port ]] && break
-  sleep 0.2
-done
-[[ -n $port ]] || { cat "$out/server.log" >&2; exit 1; }
-link=(--server "127.0.0.1:$port" --token-file "$out/aircraft.token")
+start_server experiment "$out"
 bbox=$("$navmark" sim "$db_image" --print-bbox)
 sim=("${terrain[@]}" "${band[@]}" --agl 1500 --image-size 640x480 --fx 375 --rate 0.5 --blur 0.7 --noise 2
   --gain 1.1 --jpeg 90 -q)

@@ -1,0 +1,66 @@
+# Shared by the experiment scripts (sourced, not run): the navmark tools, the common options,
+# and a throw-away embedded PostGIS with a navmark-server on a free port.
+#   experiment_options "$@"   parses --terrain-height M and --band N into the arrays
+#                             `terrain` and `band`; the rest is left in `rest`
+#   experiment_out DIR        (re)creates DIR as `out`, absolute
+#   start_stack NAME DIR      NAVMARK_HOME=DIR/home, db start, sets `url`; then
+#   start_server NAME DIR     navmark-server on a free port for DIR/tokens, sets `link`
+#   stop_stack                stops the server and the cluster (also on exit)
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+navmark=$root/build/bin/navmark
+server=$root/build/bin/navmark-server
+[[ -x $navmark && -x $server ]] || { echo "build first: scripts/build.sh" >&2; exit 1; }
+
+experiment_options() {
+  terrain=(--terrain-height 0)
+  band=()
+  rest=()
+  while [[ $# -gt 0 ]]; do
+    case $1 in
+      --terrain-height) terrain=(--terrain-height "$2"); shift 2 ;;
+      --band) band=(--band "$2"); shift 2 ;;
+      --*) echo "unknown option $1" >&2; exit 2 ;;
+      *) rest+=("$1"); shift ;;
+    esac
+  done
+}
+
+experiment_out() {
+  rm -rf "$1"
+  mkdir -p "$1"
+  chmod 755 "$1"
+  out=$(realpath "$1")
+}
+
+server_pid=
+stop_stack() {
+  [[ -n $server_pid ]] && kill "$server_pid" 2>/dev/null && wait "$server_pid" 2>/dev/null
+  server_pid=
+  [[ -n ${NAVMARK_HOME:-} ]] && "$navmark" db stop >/dev/null 2>&1 || true
+}
+trap stop_stack EXIT
+
+start_stack() {
+  export NAVMARK_HOME=$2/home
+  mkdir -p "$NAVMARK_HOME"
+  chmod 755 "$2" "$NAVMARK_HOME"
+  "$navmark" db start >/dev/null
+  url=$("$navmark" db url)
+}
+
+start_server() {
+  local name=$1 dir=$2
+  echo "$name-aircraft-0001 aircraft $name" >"$dir/tokens"
+  echo "$name-aircraft-0001" >"$dir/aircraft.token"
+  : >"$dir/server.log"
+  "$server" --db "$url" --tokens "$dir/tokens" --listen 127.0.0.1:0 >"$dir/server.log" 2>&1 &
+  server_pid=$!
+  local port=
+  for _ in $(seq 50); do
+    port=$(sed -n 's/.*listening on port \([0-9]*\).*/\1/p' "$dir/server.log" || true)
+    [[ -n $port ]] && break
+    sleep 0.2
+  done
+  [[ -n $port ]] || { cat "$dir/server.log" >&2; exit 1; }
+  link=(--server "127.0.0.1:$port" --token-file "$dir/aircraft.token")
+}
