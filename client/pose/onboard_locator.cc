@@ -62,8 +62,11 @@ FrameFeatures DetectFeatures(const cv::Mat& grey, common::DescriptorKind kind, i
 }
 
 common::StatusOr<LocateResult> OnboardLocator::Locate(const cv::Mat& grey, const PosePrior& prior) {
-  return Locate(DetectFeatures(grey, common::DescriptorKind(o_.query.kind()), o_.max_keypoints),
-                prior);
+  // A query without a kind (which the tile service refuses) detects with ingest's default, BRISK.
+  const common::DescriptorKind kind = o_.query.kind() == v1::DESCRIPTOR_KIND_UNSPECIFIED
+                                          ? common::DescriptorKind::kBrisk
+                                          : common::DescriptorKind(o_.query.kind());
+  return Locate(DetectFeatures(grey, kind, o_.max_keypoints), prior);
 }
 
 common::StatusOr<LocateResult> OnboardLocator::Locate(const FrameFeatures& features,
