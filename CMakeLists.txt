@@ -1,7 +1,8 @@
 cmake_minimum_required(VERSION 3.25)
 project(navmark VERSION 0.1.0 LANGUAGES CXX)
 
-# One build for server, onboard client, tools, tests and benchmarks.
+# One build for server, onboard client, tools, tests and benchmarks; with NAVMARK_ONBOARD_ONLY
+# only the aircraft side (README "Layout").
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
@@ -15,6 +16,9 @@ option(NAVMARK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSaniti
 option(NAVMARK_BUILD_TESTS "Build the test suite" ON)
 option(NAVMARK_BUILD_BENCHMARKS "Build the benchmarks (not part of the test suite)" ON)
 option(NAVMARK_WERROR "Treat warnings as errors" OFF)
+option(NAVMARK_ONBOARD_ONLY
+  "Build only the aircraft side (common, features, flight, client, navmark-onboard and their \
+tests) without looking for GDAL, PROJ or PostgreSQL" OFF)
 
 add_compile_options(-Wall -Wextra)
 if(NAVMARK_WERROR)
@@ -25,32 +29,41 @@ if(NAVMARK_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# The aircraft side's dependencies.
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc features2d imgcodecs calib3d)
 find_package(Ceres REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(gRPC REQUIRED CONFIG)
-find_package(GDAL REQUIRED)
-find_package(PROJ REQUIRED CONFIG)
-find_package(PostgreSQL REQUIRED)
-find_package(OpenSSL REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 list(APPEND CMAKE_MODULE_PATH /usr/share/cmake/geographiclib)
 find_package(GeographicLib REQUIRED)
+# The ground side's.
+if(NOT NAVMARK_ONBOARD_ONLY)
+  find_package(GDAL REQUIRED)
+  find_package(PROJ REQUIRED CONFIG)
+  find_package(PostgreSQL REQUIRED)
+  find_package(OpenSSL REQUIRED)
+endif()
 
 add_subdirectory(proto)
 add_subdirectory(common)
-add_subdirectory(server)
+add_subdirectory(features)
+add_subdirectory(flight)
 add_subdirectory(client)
-add_subdirectory(sim)
-add_subdirectory(eval)
+if(NOT NAVMARK_ONBOARD_ONLY)
+  add_subdirectory(geodata)
+  add_subdirectory(server)
+  add_subdirectory(sim)
+  add_subdirectory(eval)
+endif()
 add_subdirectory(cli)
 
 if(NAVMARK_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
-if(NAVMARK_BUILD_BENCHMARKS)
+if(NAVMARK_BUILD_BENCHMARKS AND NOT NAVMARK_ONBOARD_ONLY)
   add_subdirectory(bench)
 endif()

@@ -7,10 +7,10 @@
 #include <cstdio>
 
 #include "bench_support.h"
+#include "common/stopwatch.h"
 #include "server/ingest/ingest.h"
 
 using namespace navmark;
-using Clock = std::chrono::steady_clock;
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -64,7 +64,7 @@ int main(int argc, char** argv) {
                             "ST_SetSRID(ST_MakePoint($2, $3, $4), 4326), $5, $6, $7, $8, "
                             "$9, $10, $11, $12)"),
                "prepare");
-  const auto t0 = Clock::now();
+  const common::Stopwatch t0;
   bench::Check(dst->Execute("BEGIN"), "begin");
   const std::string kind_id = std::to_string(static_cast<int>(o.kind));
   for (int i = 0; i < rows->rows(); ++i) {
@@ -73,7 +73,7 @@ int main(int argc, char** argv) {
     bench::Check(dst->QueryPrepared("ins", p).status(), "insert");
   }
   bench::Check(dst->Execute("COMMIT"), "commit");
-  const double base_rate = rows->rows() / std::chrono::duration<double>(Clock::now() - t0).count();
+  const double base_rate = rows->rows() / t0.Seconds();
 
   std::printf("bench_ingest %s (%s, %lld landmarks, %d repeats)\n", o.raster.c_str(),
               detector.c_str(), static_cast<long long>(n), repeat);

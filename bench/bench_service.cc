@@ -15,18 +15,165 @@
 #include <thread>
 
 #include "bench_support.h"
-#include "client/preload.h"
+#include "client/cache/preload.h"
+#include "common/geodesy.h"
+#include "common/stopwatch.h"
 #include "server/service/server_builder.h"
 
 using namespace navmark;
-using Clock = std::chrono::steady_clock;
-using bench::MsSince;
+
+namespace {
+
+constexpr const char* kToken = "bench-aircraft-token";
+
+// Distinct tiles for every client: a strip of nx x ny base tiles from `origin`.
+struct Strip {
+  common::TileId origin;
+  int nx = 36, ny = 4, rounds = 10;
+  common::TileId TileOf(int client, int round) const {
+    const int i = (client * rounds + round) % (nx * ny);
+    return common::TileId{15, origin.x + static_cast<uint32_t>(i % nx),
+                          origin.y + static_cast<uint32_t>(i / nx)};
+  }
+};
+
+v1::GetTileRequest RequestFor(const common::TileId& t, const v1::TileQuery& q) {
+  v1::GetTileRequest req;
+  req.mutable_tile()->set_z(t.z), req.mutable_tile()->set_x(t.x), req.mutable_tile()->set_y(t.y);
+  *req.mutable_query() = q;
+  return req;
+}
+
+struct Fetches {
+  std::vector<double> ms;  // every fetch, all clients
+  double seconds = 0;      // wall time of the whole run
+  int64_t wire = 0, landmarks = 0;
+};
+
+// `clients` threads run `fetch(client, round)` `rounds` times each, timing each call.
+template <typename Fetch>
+Fetches RunConcurrently(int clients, int rounds, Fetch&& make_fetcher) {
+  std::vector<std::vector<double>> ms(clients);
+  std::atomic<int64_t> wire{0}, landmarks{0};
+  const common::Stopwatch t0;
+  std::vector<std::thread> th;
+  for (int c = 0; c < clients; ++c) {
+    th.emplace_back([&, c] {
+      auto fetch = make_fetcher();
+      for (int r = 0; r < rounds; ++r) {
+        const common::Stopwatch s;
+        const auto [bytes, n] = fetch(c, r);
+        ms[c].push_back(s.Ms());
+        wire += bytes;
+        landmarks += n;
+      }
+    });
+  }
+  for (auto& t : th) t.join();
+  Fetches out;
+  out.seconds = t0.Seconds();
+  for (const auto& v : ms) out.ms.insert(out.ms.end(), v.begin(), v.end());
+  out.wire = wire.load();
+  out.landmarks = landmarks.load();
+  return out;
+}
+
+// 1. Concurrent gRPC fetches of distinct tiles.
+Fetches GrpcFetches(const std::string& addr, const grpc::ChannelArguments& args, const Strip& strip,
+                    const v1::TileQuery& q, int clients) {
+  return RunConcurrently(clients, strip.rounds, [&] {
+    std::shared_ptr<v1::TileService::Stub> stub = v1::TileService::NewStub(
+        grpc::CreateCustomChannel(addr, grpc::InsecureChannelCredentials(), args));
+    return [&, stub](int c, int r) {
+      const v1::GetTileRequest req = RequestFor(strip.TileOf(c, r), q);
+      grpc::ClientContext ctx;
+      ctx.AddMetadata("authorization", std::string("Bearer ") + kToken);
+      v1::GetTileResponse resp;
+      const auto st = stub->GetTile(&ctx, req, &resp);
+      if (!st.ok()) std::fprintf(stderr, "GetTile: %s\n", st.error_message().c_str()), std::exit(1);
+      return std::pair<int64_t, int64_t>(static_cast<int64_t>(resp.ByteSizeLong()),
+                                         resp.landmarks().id_size());
+    };
+  });
+}
+
+// The baseline: the same queries straight to the store.
+Fetches StoreFetches(const std::string& db, const Strip& strip, int clients) {
+  return RunConcurrently(clients, strip.rounds, [&] {
+    auto opened = server::store::Connection::Open(db);
+    bench::Check(opened.status(), "connect");
+    auto cc = std::make_shared<server::store::Connection>(std::move(opened).value());
+    auto st = server::store::LandmarkStore::Open(*cc);
+    bench::Check(st.status(), "store");
+    auto store = std::make_shared<server::store::LandmarkStore>(std::move(*st));
+    return [&, cc, store](int c, int r) {
+      server::store::LandmarkFilter f;
+      f.limit = 10000;
+      bench::Check(store->BestInTile(strip.TileOf(c, r), f).status(), "query");
+      return std::pair<int64_t, int64_t>(0, 0);
+    };
+  });
+}
+
+// 2. Cache hit latency, against fetching the same tile from the server.
+void CacheHitVsServer(const std::shared_ptr<grpc::Channel>& channel, const common::TileId& tile,
+                      const v1::TileQuery& q, std::vector<double>* hit_ms,
+                      std::vector<double>* net_ms) {
+  bench::TempFolder cache_dir;
+  auto cache = client::cache::TileCache::Open(cache_dir.path(), int64_t{4} << 30);
+  bench::Check(cache.status(), "cache");
+  client::cache::TileClient tc(channel, kToken, cache->get());
+  bench::Check(tc.Get(tile, q, client::cache::FetchPolicy::kRevalidate).status(), "first fetch");
+  auto stub = v1::TileService::NewStub(channel);
+  for (int i = 0; i < 200; ++i) {
+    common::Stopwatch s0;
+    auto hit = tc.Get(tile, q, client::cache::FetchPolicy::kCacheFirst);
+    hit_ms->push_back(s0.Ms());
+    bench::Check(hit.status(), "cache hit");
+    if (!hit->from_cache) std::fprintf(stderr, "expected a cache hit\n"), std::exit(1);
+    if (i % 4 == 0) {
+      const v1::GetTileRequest req = RequestFor(tile, q);
+      grpc::ClientContext ctx;
+      ctx.AddMetadata("authorization", std::string("Bearer ") + kToken);
+      v1::GetTileResponse resp;
+      s0.Restart();
+      bench::Check(
+          stub->GetTile(&ctx, req, &resp).ok() ? common::OkStatus() : common::Internal("fetch"),
+          "fetch");
+      net_ms->push_back(s0.Ms());
+    }
+  }
+}
+
+// 3. A 20 km corridor, 2 km wide, along the strip, into an empty cache.
+void CorridorPreload(const std::shared_ptr<grpc::Channel>& channel, const Strip& strip,
+                     const v1::TileQuery& q) {
+  bench::TempFolder corridor_dir;
+  auto ccache = client::cache::TileCache::Open(corridor_dir.path(), int64_t{4} << 30);
+  bench::Check(ccache.status(), "cache");
+  client::cache::TileClient ctc(channel, kToken, ccache->get());
+  const auto b0 = common::TileBounds({15, strip.origin.x, strip.origin.y + 1});
+  const double lat = b0.min_lat, lon0 = b0.min_lon + 0.001;
+  const double lon1 = lon0 + 20000.0 / (common::kMetresPerDegree * std::cos(lat * M_PI / 180));
+  auto tiles = common::TilesAlongCorridor({{lon0, lat}, {lon1, lat}}, 2000, 15);
+  bench::Check(tiles.status(), "corridor");
+  const auto pre = client::cache::Preload(ctc, *tiles, q);
+  if (pre.failed) std::fprintf(stderr, "preload failed: %s\n", pre.errors[0].c_str()), std::exit(1);
+  std::printf(
+      "  preload 20 km x 2 km corridor            : %lld tiles, %lld landmarks, %.1f MB on the "
+      "wire, %.1f MB cached, %.1f s\n",
+      static_cast<long long>(pre.tiles), static_cast<long long>(pre.landmarks),
+      pre.wire_bytes / 1e6, (*ccache)->bytes() / 1e6, pre.seconds);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"gRPC tile service, onboard cache and corridor preload benchmarks"};
-  int clients = 16, rounds = 10, per_tile = 10500;
+  int clients = 16, per_tile = 10500;
+  Strip strip;
   app.add_option("--clients", clients, "concurrent clients");
-  app.add_option("--rounds", rounds, "fetches per client");
+  app.add_option("--rounds", strip.rounds, "fetches per client");
   app.add_option("--per-tile", per_tile, "landmarks stored per tile");
   CLI11_PARSE(app, argc, argv);
 
@@ -36,151 +183,47 @@ int main(int argc, char** argv) {
   bench::Check(conn.status(), "connect");
   // A strip 36 x 4 base tiles (about 29 x 3 km at 47 N): distinct tiles for every client and
   // a 20 km corridor along it.
-  const common::TileId origin = *common::TileForLonLat(-99.4, 47.2, 15);
-  const int nx = 36, ny = 4;
-  const auto w = bench::WriteSyntheticLandmarks(*conn, origin, nx, ny, per_tile);
+  strip.origin = *common::TileForLonLat(-99.4, 47.2, 15);
+  const auto w = bench::WriteSyntheticLandmarks(*conn, strip.origin, strip.nx, strip.ny, per_tile);
   bench::Check(conn->Execute("VACUUM ANALYZE landmarks"), "analyze");
 
   server::service::ServerOptions so;
   so.listen = "127.0.0.1:0";
   so.db = db;
   so.pool_size = 8;
-  so.tokens.Add("bench-aircraft-token", server::service::Role::kAircraft, "bench");
+  so.tokens.Add(kToken, server::service::Role::kAircraft, "bench");
   auto server = server::service::NavmarkServer::Start(std::move(so));
   bench::Check(server.status(), "server");
   const std::string addr = "127.0.0.1:" + std::to_string((*server)->port());
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(256 << 20);
-
   v1::TileQuery q;
   q.set_kind(v1::DESCRIPTOR_KIND_BRISK);
   q.set_k(10000);
-  auto request_for = [&](const common::TileId& t) {
-    v1::GetTileRequest req;
-    req.mutable_tile()->set_z(t.z), req.mutable_tile()->set_x(t.x), req.mutable_tile()->set_y(t.y);
-    *req.mutable_query() = q;
-    return req;
-  };
-  auto tile_of = [&](int c, int r) {
-    const int i = (c * rounds + r) % (nx * ny);
-    return common::TileId{15, origin.x + static_cast<uint32_t>(i % nx),
-                          origin.y + static_cast<uint32_t>(i / nx)};
-  };
 
-  // 1. Concurrent gRPC fetches, and the same through the store directly (baseline).
-  std::vector<std::vector<double>> grpc_ms(clients), store_ms(clients);
-  std::atomic<int64_t> wire{0}, landmarks{0};
-  auto t0 = Clock::now();
-  {
-    std::vector<std::thread> th;
-    for (int c = 0; c < clients; ++c) {
-      th.emplace_back([&, c] {
-        auto stub = v1::TileService::NewStub(
-            grpc::CreateCustomChannel(addr, grpc::InsecureChannelCredentials(), args));
-        for (int r = 0; r < rounds; ++r) {
-          const auto t = tile_of(c, r);
-          const v1::GetTileRequest req = request_for(t);
-          grpc::ClientContext ctx;
-          ctx.AddMetadata("authorization", "Bearer bench-aircraft-token");
-          v1::GetTileResponse resp;
-          const auto s = Clock::now();
-          const auto st = stub->GetTile(&ctx, req, &resp);
-          grpc_ms[c].push_back(MsSince(s));
-          if (!st.ok())
-            std::fprintf(stderr, "GetTile: %s\n", st.error_message().c_str()), std::exit(1);
-          wire += static_cast<int64_t>(resp.ByteSizeLong());
-          landmarks += resp.landmarks().id_size();
-        }
-      });
-    }
-    for (auto& t : th) t.join();
-  }
-  const double grpc_s = MsSince(t0) / 1000;
-  t0 = Clock::now();
-  {
-    std::vector<std::thread> th;
-    for (int c = 0; c < clients; ++c) {
-      th.emplace_back([&, c] {
-        auto cc = server::store::Connection::Open(db);
-        bench::Check(cc.status(), "connect");
-        auto st = server::store::LandmarkStore::Open(*cc);
-        bench::Check(st.status(), "store");
-        server::store::LandmarkFilter f;
-        f.limit = 10000;
-        for (int r = 0; r < rounds; ++r) {
-          const auto s = Clock::now();
-          bench::Check(st->BestInTile(tile_of(c, r), f).status(), "query");
-          store_ms[c].push_back(MsSince(s));
-        }
-      });
-    }
-    for (auto& t : th) t.join();
-  }
-  const double store_s = MsSince(t0) / 1000;
-  std::vector<double> g, d;
-  for (int c = 0; c < clients; ++c)
-    g.insert(g.end(), grpc_ms[c].begin(), grpc_ms[c].end()),
-        d.insert(d.end(), store_ms[c].begin(), store_ms[c].end());
-  const double fetches = static_cast<double>(clients) * rounds;
+  const Fetches g = GrpcFetches(addr, args, strip, q, clients);
+  const Fetches d = StoreFetches(db, strip, clients);
+  const double fetches = static_cast<double>(clients) * strip.rounds;
   // Raw payload per landmark: id 8, lat/lon/height 24, scale/orientation/response/sigmas 20,
   // NavRank 1, BRISK descriptor 64.
   const double raw = 8 + 24 + 20 + 1 + 64;
-  const double per_landmark =
-      static_cast<double>(wire.load()) / static_cast<double>(landmarks.load());
-
-  // 2. Cache hit latency, against fetching the same tile from the server.
-  bench::TempFolder cache_dir;
-  auto cache = client::TileCache::Open(cache_dir.path(), int64_t{4} << 30);
-  bench::Check(cache.status(), "cache");
+  const double per_landmark = static_cast<double>(g.wire) / static_cast<double>(g.landmarks);
   auto channel = grpc::CreateCustomChannel(addr, grpc::InsecureChannelCredentials(), args);
-  client::TileClient tc(channel, "bench-aircraft-token", cache->get());
-  bench::Check(tc.Get(origin, q, client::FetchPolicy::kRevalidate).status(), "first fetch");
   std::vector<double> hit_ms, net_ms;
-  auto stub = v1::TileService::NewStub(channel);
-  for (int i = 0; i < 200; ++i) {
-    auto s0 = Clock::now();
-    auto hit = tc.Get(origin, q, client::FetchPolicy::kCacheFirst);
-    hit_ms.push_back(MsSince(s0));
-    bench::Check(hit.status(), "cache hit");
-    if (!hit->from_cache) std::fprintf(stderr, "expected a cache hit\n"), std::exit(1);
-    if (i % 4 == 0) {
-      const v1::GetTileRequest req = request_for(origin);
-      grpc::ClientContext ctx;
-      ctx.AddMetadata("authorization", "Bearer bench-aircraft-token");
-      v1::GetTileResponse resp;
-      s0 = Clock::now();
-      bench::Check(
-          stub->GetTile(&ctx, req, &resp).ok() ? common::OkStatus() : common::Internal("fetch"),
-          "fetch");
-      net_ms.push_back(MsSince(s0));
-    }
-  }
-
-  // 3. A 20 km corridor, 2 km wide, along the strip, into an empty cache.
-  bench::TempFolder corridor_dir;
-  auto ccache = client::TileCache::Open(corridor_dir.path(), int64_t{4} << 30);
-  bench::Check(ccache.status(), "cache");
-  client::TileClient ctc(channel, "bench-aircraft-token", ccache->get());
-  const auto b0 = common::TileBounds({15, origin.x, origin.y + 1});
-  const double lat = b0.min_lat, lon0 = b0.min_lon + 0.001;
-  const double lon1 = lon0 + 20000.0 / (111320.0 * std::cos(lat * M_PI / 180));
-  auto tiles = client::TilesAlongCorridor({{lon0, lat}, {lon1, lat}}, 2000, 15);
-  bench::Check(tiles.status(), "corridor");
-  const auto pre = client::Preload(ctc, *tiles, q);
-  if (pre.failed) std::fprintf(stderr, "preload failed: %s\n", pre.errors[0].c_str()), std::exit(1);
+  CacheHitVsServer(channel, strip.origin, q, &hit_ms, &net_ms);
 
   std::printf(
       "bench_service: %lld BRISK landmarks in %d x %d base tiles, %d clients x %d fetches, k = "
       "10,000\n",
-      static_cast<long long>(w.landmarks), nx, ny, clients, rounds);
+      static_cast<long long>(w.landmarks), strip.nx, strip.ny, clients, strip.rounds);
   std::printf("machine: %s\n", bench::MachineLine().c_str());
   std::printf(
       "  gRPC GetTile, %2d concurrent clients      : %6.1f tiles/s   p50 %7.1f ms  p99 %7.1f ms\n",
-      clients, fetches / grpc_s, bench::Percentile(g, 50), bench::Percentile(g, 99));
+      clients, fetches / g.seconds, bench::Percentile(g.ms, 50), bench::Percentile(g.ms, 99));
   std::printf(
       "  baseline: same queries straight to the store: %6.1f tiles/s   p50 %7.1f ms  p99 %7.1f "
       "ms\n",
-      fetches / store_s, bench::Percentile(d, 50), bench::Percentile(d, 99));
+      fetches / d.seconds, bench::Percentile(d.ms, 50), bench::Percentile(d.ms, 99));
   std::printf(
       "  wire bytes per landmark                  : %6.1f B against %.0f B raw payload = %.3fx\n",
       per_landmark, raw, per_landmark / raw);
@@ -188,11 +231,6 @@ int main(int argc, char** argv) {
               bench::Percentile(hit_ms, 50), bench::Percentile(hit_ms, 99));
   std::printf("  baseline: same tile fetched from server   : p50 %6.2f ms\n",
               bench::Percentile(net_ms, 50));
-  std::printf(
-      "  preload 20 km x 2 km corridor            : %lld tiles, %lld landmarks, %.1f MB on the "
-      "wire, "
-      "%.1f MB cached, %.1f s\n",
-      static_cast<long long>(pre.tiles), static_cast<long long>(pre.landmarks),
-      pre.wire_bytes / 1e6, (*ccache)->bytes() / 1e6, pre.seconds);
+  CorridorPreload(channel, strip, q);
   return 0;
 }

@@ -9,13 +9,111 @@
 #include <random>
 
 #include "bench_support.h"
+#include "common/stopwatch.h"
 #include "common/tiles.h"
 #include "server/store/landmark_store.h"
 #include "server/store/landmark_writer.h"
 
 using namespace navmark;
-using Clock = std::chrono::steady_clock;
-using bench::MsSince;
+
+namespace {
+
+// Per-query times of each method, over the same tiles.
+struct Times {
+  std::vector<double> tile_ms, gist_ms, box_ms, raw_ms;
+  size_t returned = 0;
+};
+
+// The k best of each tile three ways (the tile index through LandmarkStore, the same statement
+// without decoding, and the baseline GiST box + sort), in a rotating order so none always goes
+// first on a tile; and a 2 x 2 tile box.
+Times MeasureQueries(server::store::Connection* conn, server::store::LandmarkStore* store,
+                     const std::vector<common::TileId>& tiles, const common::TileId& origin,
+                     int side, int k) {
+  server::store::LandmarkFilter f;
+  f.limit = k;
+  Times tm;
+  auto& [tile_ms, gist_ms, box_ms, raw_ms, returned] = tm;
+  bench::Check(
+      conn->Prepare("gist_kbest",
+                    "SELECT id, source_id, position, "
+                    "sigma_h_m, sigma_v_m, base_tile, abs_scale_m, orientation_deg, "
+                    "response, navrank, descriptor FROM landmarks WHERE descriptor_kind = 1 "
+                    "AND position && ST_MakeEnvelope($1, $2, $3, $4, 4326) "
+                    "ORDER BY navrank DESC, id LIMIT $5"),
+      "prepare");
+  for (size_t qi = 0; qi < tiles.size(); ++qi) {
+    const auto& t = tiles[qi];
+    const auto b = common::TileBounds(t);
+    char buf[4][32];
+    std::snprintf(buf[0], 32, "%.12f", b.min_lon);
+    std::snprintf(buf[1], 32, "%.12f", b.min_lat);
+    std::snprintf(buf[2], 32, "%.12f", b.max_lon);
+    std::snprintf(buf[3], 32, "%.12f", b.max_lat);
+    // The three k-best variants run in a rotating order, so none always goes first on a tile.
+    for (int m = 0; m < 3; ++m) {
+      const int method = (m + static_cast<int>(qi)) % 3;
+      common::Stopwatch t0;
+      if (method == 0) {
+        auto r = store->BestInTile(t, f);
+        tile_ms.push_back(t0.Ms());
+        bench::Check(r.status(), "tile query");
+        returned += r->size();
+      } else if (method == 1) {
+        auto raw = conn->QueryPrepared(
+            "lm_tile",
+            {"1", "0", "0", "Infinity", std::to_string(k), std::to_string(common::PackTileId(t))},
+            true);
+        raw_ms.push_back(t0.Ms());
+        bench::Check(raw.status(), "raw tile query");
+      } else {
+        auto g = conn->QueryPrepared("gist_kbest",
+                                     {buf[0], buf[1], buf[2], buf[3], std::to_string(k)}, true);
+        gist_ms.push_back(t0.Ms());
+        bench::Check(g.status(), "gist query");
+      }
+    }
+    // 2 x 2 tiles box (all landmarks in it, up to 100,000).
+    const auto b2 =
+        common::TileBounds({15, std::min<uint32_t>(t.x + 1, origin.x + side - 1), t.y + 0});
+    const auto b3 = common::TileBounds({15, t.x, std::min<uint32_t>(t.y + 1, origin.y + side - 1)});
+    server::store::LandmarkFilter all;
+    all.limit = 100000;
+    common::Stopwatch t0;
+    auto bx = store->InBox({b.min_lon, b3.min_lat, b2.max_lon, b.max_lat}, all);
+    box_ms.push_back(t0.Ms());
+    bench::Check(bx.status(), "box query");
+  }
+  return tm;
+}
+
+// EXPLAIN ANALYZE of the tile statement as executed and of the baseline.
+void PrintPlans(server::store::Connection* conn, server::store::LandmarkStore* store,
+                const std::vector<common::TileId>& tiles, int k) {
+  server::store::LandmarkFilter f;
+  f.limit = k;
+  auto plan = store->ExplainBestInTile(tiles[0], f);
+  bench::Check(plan.status(), "explain");
+  std::printf("tile index plan:\n%s\n", plan->c_str());
+  const auto b = common::TileBounds(tiles[0]);
+  auto g = conn->Query(
+      "EXPLAIN (ANALYZE, BUFFERS) SELECT id FROM landmarks WHERE descriptor_kind = 1 "
+      "AND position && ST_MakeEnvelope(" +
+      std::to_string(b.min_lon) + "," + std::to_string(b.min_lat) + "," +
+      std::to_string(b.max_lon) + "," + std::to_string(b.max_lat) +
+      ", 4326) ORDER BY navrank DESC, id LIMIT " + std::to_string(k));
+  bench::Check(g.status(), "explain gist");
+  auto e =
+      conn->Query("EXPLAIN (ANALYZE, BUFFERS) EXECUTE lm_tile(1, 0, 0, 'Infinity', " +
+                  std::to_string(k) + ", " + std::to_string(common::PackTileId(tiles[0])) + ")");
+  bench::Check(e.status(), "explain execute");
+  std::printf("prepared tile statement, as executed:\n");
+  for (int i = 0; i < e->rows(); ++i) std::printf("%s\n", std::string(e->Text(i, 0)).c_str());
+  std::printf("baseline plan:\n");
+  for (int i = 0; i < g->rows(); ++i) std::printf("%s\n", std::string(g->Text(i, 0)).c_str());
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"Landmark store query latency (k best of a tile, bounding box) with a baseline"};
@@ -40,10 +138,10 @@ int main(int argc, char** argv) {
   std::mt19937_64 rng(2);
   server::store::WriterOptions wopt;
   if (incremental) wopt.rebuild_indexes_from = INT64_MAX;
-  const auto t_write = Clock::now();
+  const common::Stopwatch t_write;
   const auto wrep =
       bench::WriteSyntheticLandmarks(*conn, origin, side, side, total / (side * side), wopt);
-  const double write_s = MsSince(t_write) / 1000;
+  const double write_s = t_write.Ms() / 1000;
   total = wrep.landmarks;
   bench::Check(conn->Execute("VACUUM ANALYZE landmarks"), "analyze");
 
@@ -57,79 +155,9 @@ int main(int argc, char** argv) {
                      origin.y + static_cast<uint32_t>(rng() % side)});
   }
   for (int w = 0; w < 5; ++w) bench::Check(store->BestInTile(tiles[w], f).status(), "warm");
-  std::vector<double> tile_ms, gist_ms, box_ms, raw_ms;
-  size_t returned = 0;
-  bench::Check(
-      conn->Prepare("gist_kbest",
-                    "SELECT id, source_id, position, "
-                    "sigma_h_m, sigma_v_m, base_tile, abs_scale_m, orientation_deg, "
-                    "response, navrank, descriptor FROM landmarks WHERE descriptor_kind = 1 "
-                    "AND position && ST_MakeEnvelope($1, $2, $3, $4, 4326) "
-                    "ORDER BY navrank DESC, id LIMIT $5"),
-      "prepare");
-  for (size_t qi = 0; qi < tiles.size(); ++qi) {
-    const auto& t = tiles[qi];
-    const auto b = common::TileBounds(t);
-    char buf[4][32];
-    std::snprintf(buf[0], 32, "%.12f", b.min_lon);
-    std::snprintf(buf[1], 32, "%.12f", b.min_lat);
-    std::snprintf(buf[2], 32, "%.12f", b.max_lon);
-    std::snprintf(buf[3], 32, "%.12f", b.max_lat);
-    // The three k-best variants run in a rotating order, so none always goes first on a tile.
-    for (int m = 0; m < 3; ++m) {
-      const int method = (m + static_cast<int>(qi)) % 3;
-      auto t0 = Clock::now();
-      if (method == 0) {
-        auto r = store->BestInTile(t, f);
-        tile_ms.push_back(MsSince(t0));
-        bench::Check(r.status(), "tile query");
-        returned += r->size();
-      } else if (method == 1) {
-        auto raw = conn->QueryPrepared(
-            "lm_tile",
-            {"1", "0", "0", "Infinity", std::to_string(k), std::to_string(common::PackTileId(t))},
-            true);
-        raw_ms.push_back(MsSince(t0));
-        bench::Check(raw.status(), "raw tile query");
-      } else {
-        auto g = conn->QueryPrepared("gist_kbest",
-                                     {buf[0], buf[1], buf[2], buf[3], std::to_string(k)}, true);
-        gist_ms.push_back(MsSince(t0));
-        bench::Check(g.status(), "gist query");
-      }
-    }
-    // 2 x 2 tiles box (all landmarks in it, up to 100,000).
-    const auto b2 =
-        common::TileBounds({15, std::min<uint32_t>(t.x + 1, origin.x + side - 1), t.y + 0});
-    const auto b3 = common::TileBounds({15, t.x, std::min<uint32_t>(t.y + 1, origin.y + side - 1)});
-    server::store::LandmarkFilter all;
-    all.limit = 100000;
-    auto t0 = Clock::now();
-    auto bx = store->InBox({b.min_lon, b3.min_lat, b2.max_lon, b.max_lat}, all);
-    box_ms.push_back(MsSince(t0));
-    bench::Check(bx.status(), "box query");
-  }
-  if (explain) {
-    auto plan = store->ExplainBestInTile(tiles[0], f);
-    bench::Check(plan.status(), "explain");
-    std::printf("tile index plan:\n%s\n", plan->c_str());
-    const auto b = common::TileBounds(tiles[0]);
-    auto g = conn->Query(
-        "EXPLAIN (ANALYZE, BUFFERS) SELECT id FROM landmarks WHERE descriptor_kind = 1 "
-        "AND position && ST_MakeEnvelope(" +
-        std::to_string(b.min_lon) + "," + std::to_string(b.min_lat) + "," +
-        std::to_string(b.max_lon) + "," + std::to_string(b.max_lat) +
-        ", 4326) ORDER BY navrank DESC, id LIMIT " + std::to_string(k));
-    bench::Check(g.status(), "explain gist");
-    auto e =
-        conn->Query("EXPLAIN (ANALYZE, BUFFERS) EXECUTE lm_tile(1, 0, 0, 'Infinity', " +
-                    std::to_string(k) + ", " + std::to_string(common::PackTileId(tiles[0])) + ")");
-    bench::Check(e.status(), "explain execute");
-    std::printf("prepared tile statement, as executed:\n");
-    for (int i = 0; i < e->rows(); ++i) std::printf("%s\n", std::string(e->Text(i, 0)).c_str());
-    std::printf("baseline plan:\n");
-    for (int i = 0; i < g->rows(); ++i) std::printf("%s\n", std::string(g->Text(i, 0)).c_str());
-  }
+  const Times tm = MeasureQueries(&*conn, &*store, tiles, origin, side, k);
+  const auto& [tile_ms, gist_ms, box_ms, raw_ms, returned] = tm;
+  if (explain) PrintPlans(&*conn, &*store, tiles, k);
   auto size =
       conn->Query("SELECT pg_total_relation_size('landmarks'), pg_relation_size('landmarks')");
   bench::Check(size.status(), "size");

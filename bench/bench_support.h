@@ -46,11 +46,6 @@ server::store::WriteReport WriteSyntheticLandmarks(
     server::store::Connection& conn, const common::TileId& origin, int nx, int ny, int64_t per_tile,
     const server::store::WriterOptions& options = {});
 
-// Milliseconds since `t`.
-inline double MsSince(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
-}
-
 double Percentile(std::vector<double> v, double p);  // p in [0, 100]
 double Median(std::vector<double> v);
 std::string MachineLine();  // "cpu: ..., 2 cores, 24 GB"

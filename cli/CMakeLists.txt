@@ -1,6 +1,17 @@
-# The `navmark` command-line front end.
-add_executable(navmark main.cc home.cc link.cc db_command.cc ingest_command.cc cache_commands.cc
-  sim_command.cc world_command.cc eval_command.cc locate_command.cc
+# The command line. navmark_cli holds the aircraft's commands (preload, cache, locate, upload),
+# shared by `navmark-onboard` (aircraft build) and `navmark` (the ground tool, which adds the
+# database, ingest, simulator and evaluation commands).
+add_library(navmark_cli STATIC commands.cc link.cc cache_commands.cc locate_command.cc
   upload_command.cc)
-target_link_libraries(navmark PRIVATE navmark_embedded navmark_ingest navmark_client navmark_client_pose navmark_sim navmark_eval
-  CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(navmark_cli PUBLIC navmark_client navmark_flight CLI11::CLI11
+  PRIVATE nlohmann_json::nlohmann_json)
+
+add_executable(navmark-onboard onboard_main.cc)
+target_link_libraries(navmark-onboard PRIVATE navmark_cli)
+
+if(NOT NAVMARK_ONBOARD_ONLY)
+  add_executable(navmark main.cc home.cc db_command.cc ingest_command.cc sim_command.cc
+    world_command.cc eval_command.cc)
+  target_link_libraries(navmark PRIVATE navmark_cli navmark_embedded navmark_ingest navmark_sim
+    navmark_eval nlohmann_json::nlohmann_json)
+endif()

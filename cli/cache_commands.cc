@@ -9,7 +9,7 @@
 
 #include "cli/commands.h"
 #include "cli/link.h"
-#include "client/preload.h"
+#include "client/cache/preload.h"
 #include "common/descriptor_kind.h"
 #include "common/progress.h"
 
@@ -21,8 +21,8 @@ struct CacheFlags {
   double budget_mb = 4096;
 };
 
-common::StatusOr<std::unique_ptr<client::TileCache>> OpenCache(const CacheFlags& f) {
-  return client::TileCache::Open(f.dir, static_cast<int64_t>(f.budget_mb * 1e6));
+common::StatusOr<std::unique_ptr<client::cache::TileCache>> OpenCache(const CacheFlags& f) {
+  return client::cache::TileCache::Open(f.dir, static_cast<int64_t>(f.budget_mb * 1e6));
 }
 
 common::StatusOr<std::vector<double>> Numbers(const std::string& text, size_t count,
@@ -43,13 +43,80 @@ common::StatusOr<std::vector<double>> Numbers(const std::string& text, size_t co
   return v;
 }
 
-}  // namespace
+struct PreloadFlags {
+  CacheFlags cache;
+  std::string server = "127.0.0.1:50051", token_file, bbox, corridor, kind = "brisk", tls_ca;
+  double width_m = 2000, min_scale = 0, max_scale = 0;
+  int zoom = 15, k = 10000, min_navrank = 0;
+};
 
-void RegisterCache(CLI::App& app, GlobalFlags&, Action& action) {
-  static CacheFlags cf;
-  static std::string server = "127.0.0.1:50051", token_file, bbox, corridor, kind = "brisk", tls_ca;
-  static double width_m = 2000, min_scale = 0, max_scale = 0;
-  static int zoom = 15, k = 10000, min_navrank = 0;
+// The region and query of a preload from its flags.
+common::StatusOr<v1::StreamRegionRequest> RegionRequest(const PreloadFlags& f) {
+  if (f.bbox.empty() == f.corridor.empty())
+    return common::InvalidArgument("give --bbox or --corridor");
+  NAVMARK_ASSIGN_OR_RETURN(const common::DescriptorKind kd, common::ParseDescriptorKind(f.kind));
+  v1::StreamRegionRequest req;
+  req.set_zoom(static_cast<uint32_t>(f.zoom));
+  if (!f.bbox.empty()) {
+    NAVMARK_ASSIGN_OR_RETURN(const auto v, Numbers(f.bbox, 4, "--bbox"));
+    auto* bb = req.mutable_bbox();
+    bb->set_west(v[0]), bb->set_south(v[1]), bb->set_east(v[2]), bb->set_north(v[3]);
+  } else {
+    std::stringstream ss(f.corridor);
+    for (std::string pt; std::getline(ss, pt, ',');) {
+      std::stringstream ps(pt);
+      double lon, lat;
+      if (!(ps >> lon >> lat)) {
+        return common::InvalidArgument("--corridor point '" + pt + "' is not \"lon lat\"");
+      }
+      auto* p = req.mutable_corridor()->add_line();
+      p->set_lon(lon), p->set_lat(lat);
+    }
+    req.mutable_corridor()->set_width_m(f.width_m);
+  }
+  v1::TileQuery& q = *req.mutable_query();
+  q.set_kind(static_cast<v1::DescriptorKind>(kd));
+  q.set_k(static_cast<uint32_t>(f.k));
+  q.set_min_scale_m(static_cast<float>(f.min_scale));
+  q.set_max_scale_m(static_cast<float>(f.max_scale));
+  q.set_min_navrank(static_cast<uint32_t>(f.min_navrank));
+  return req;
+}
+
+int Preload(const PreloadFlags& f) {
+  auto req = RegionRequest(f);
+  if (!req.ok()) return Fail(req.status().message());
+  auto token = ReadToken(f.token_file);
+  if (!token.ok()) return Fail(token.status().message());
+  auto cache = OpenCache(f.cache);
+  if (!cache.ok()) return Fail(cache.status().message());
+  auto creds = ChannelCredentials(f.tls_ca);
+  if (!creds.ok()) return Fail(creds.status().message());
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(256 << 20);
+  std::unique_ptr<common::ProgressBar> bar;
+  client::cache::StreamPreloadOptions opt;
+  opt.progress = [&](int64_t done, int64_t total) {
+    if (!bar) bar = std::make_unique<common::ProgressBar>("preload", total);
+    bar->Update(done);
+  };
+  auto rep = client::cache::PreloadRegion(grpc::CreateCustomChannel(f.server, *creds, args), *token,
+                                          **cache, *req, opt);
+  if (bar) bar->Finish();
+  std::printf("preloaded %lld tiles at zoom %d into %s in %.1f s\n",
+              static_cast<long long>(rep.tiles), f.zoom, f.cache.dir.c_str(), rep.seconds);
+  std::printf("  fetched %lld, unchanged %lld, failed %lld, stream resumed %lld time(s)\n",
+              static_cast<long long>(rep.fetched), static_cast<long long>(rep.not_modified),
+              static_cast<long long>(rep.failed), static_cast<long long>(rep.resumes));
+  std::printf("  %lld landmarks, %.1f MB on the wire, cache now %.1f MB of %.0f MB\n",
+              static_cast<long long>(rep.landmarks), rep.wire_bytes / 1e6, (*cache)->bytes() / 1e6,
+              f.cache.budget_mb);
+  for (const auto& e : rep.errors) std::printf("  error: %s\n", e.c_str());
+  return rep.failed ? 1 : 0;
+}
+
+void RegisterPreload(CLI::App& app, Action& action) {
+  static PreloadFlags f;
   CLI::App* pre = app.add_subcommand(
       "preload", "fetch the tiles of a region or corridor into the onboard cache");
   pre->footer(
@@ -60,82 +127,29 @@ void RegisterCache(CLI::App& app, GlobalFlags&, Action& action) {
       "  navmark preload --token-file aircraft.token --bbox -97.70,47.37,-97.64,47.40\n"
       "  navmark preload --token-file aircraft.token --corridor \"-97.7 47.38, -97.5 47.40\" "
       "--width 2000");
-  pre->add_option("--server", server, "navmark-server address")->capture_default_str();
-  pre->add_option("--token-file", token_file, "file holding the bearer token")->required();
-  pre->add_option("--tls-ca", tls_ca, "PEM of the CA that signed the server's certificate (TLS)");
-  auto* b = pre->add_option("--bbox", bbox, "west,south,east,north in degrees");
+  pre->add_option("--server", f.server, "navmark-server address")->capture_default_str();
+  pre->add_option("--token-file", f.token_file, "file holding the bearer token")->required();
+  pre->add_option("--tls-ca", f.tls_ca, "PEM of the CA that signed the server's certificate (TLS)");
+  auto* b = pre->add_option("--bbox", f.bbox, "west,south,east,north in degrees");
   auto* c =
-      pre->add_option("--corridor", corridor, "polyline \"lon lat, lon lat, ...\" in degrees");
+      pre->add_option("--corridor", f.corridor, "polyline \"lon lat, lon lat, ...\" in degrees");
   b->excludes(c);
-  pre->add_option("--width", width_m, "corridor width (m)")->capture_default_str();
-  pre->add_option("--zoom", zoom, "tile zoom")->capture_default_str();
-  pre->add_option("--kind", kind, "descriptor kind")->capture_default_str();
-  pre->add_option("-k", k, "landmarks per tile")->capture_default_str();
-  pre->add_option("--min-scale", min_scale, "absolute-scale window, metres");
-  pre->add_option("--max-scale", max_scale, "absolute-scale window, metres (0: none)");
-  pre->add_option("--min-navrank", min_navrank, "NavRank floor");
-  pre->add_option("--cache", cf.dir, "cache folder")->capture_default_str();
-  pre->add_option("--budget-mb", cf.budget_mb, "cache size budget (MB)")->capture_default_str();
-  pre->callback([&] {
-    action = [&] {
-      if (bbox.empty() == corridor.empty()) return Fail("give --bbox or --corridor");
-      auto token = ReadToken(token_file);
-      if (!token.ok()) return Fail(token.status().message());
-      auto kd = common::ParseDescriptorKind(kind);
-      if (!kd.ok()) return Fail(kd.status().message());
-      v1::StreamRegionRequest req;
-      req.set_zoom(static_cast<uint32_t>(zoom));
-      if (!bbox.empty()) {
-        auto v = Numbers(bbox, 4, "--bbox");
-        if (!v.ok()) return Fail(v.status().message());
-        auto* bb = req.mutable_bbox();
-        bb->set_west((*v)[0]), bb->set_south((*v)[1]), bb->set_east((*v)[2]),
-            bb->set_north((*v)[3]);
-      } else {
-        std::stringstream ss(corridor);
-        for (std::string pt; std::getline(ss, pt, ',');) {
-          std::stringstream ps(pt);
-          double lon, lat;
-          if (!(ps >> lon >> lat)) return Fail("--corridor point '" + pt + "' is not \"lon lat\"");
-          auto* p = req.mutable_corridor()->add_line();
-          p->set_lon(lon), p->set_lat(lat);
-        }
-        req.mutable_corridor()->set_width_m(width_m);
-      }
-      auto cache = OpenCache(cf);
-      if (!cache.ok()) return Fail(cache.status().message());
-      auto creds = ChannelCredentials(tls_ca);
-      if (!creds.ok()) return Fail(creds.status().message());
-      grpc::ChannelArguments args;
-      args.SetMaxReceiveMessageSize(256 << 20);
-      v1::TileQuery& q = *req.mutable_query();
-      q.set_kind(static_cast<v1::DescriptorKind>(*kd));
-      q.set_k(static_cast<uint32_t>(k));
-      q.set_min_scale_m(static_cast<float>(min_scale));
-      q.set_max_scale_m(static_cast<float>(max_scale));
-      q.set_min_navrank(static_cast<uint32_t>(min_navrank));
-      std::unique_ptr<common::ProgressBar> bar;
-      client::StreamPreloadOptions opt;
-      opt.progress = [&](int64_t done, int64_t total) {
-        if (!bar) bar = std::make_unique<common::ProgressBar>("preload", total);
-        bar->Update(done);
-      };
-      auto rep = client::PreloadRegion(grpc::CreateCustomChannel(server, *creds, args), *token,
-                                       **cache, req, opt);
-      if (bar) bar->Finish();
-      std::printf("preloaded %lld tiles at zoom %d into %s in %.1f s\n",
-                  static_cast<long long>(rep.tiles), zoom, cf.dir.c_str(), rep.seconds);
-      std::printf("  fetched %lld, unchanged %lld, failed %lld, stream resumed %lld time(s)\n",
-                  static_cast<long long>(rep.fetched), static_cast<long long>(rep.not_modified),
-                  static_cast<long long>(rep.failed), static_cast<long long>(rep.resumes));
-      std::printf("  %lld landmarks, %.1f MB on the wire, cache now %.1f MB of %.0f MB\n",
-                  static_cast<long long>(rep.landmarks), rep.wire_bytes / 1e6,
-                  (*cache)->bytes() / 1e6, cf.budget_mb);
-      for (const auto& e : rep.errors) std::printf("  error: %s\n", e.c_str());
-      return rep.failed ? 1 : 0;
-    };
-  });
+  pre->add_option("--width", f.width_m, "corridor width (m)")->capture_default_str();
+  pre->add_option("--zoom", f.zoom, "tile zoom")->capture_default_str();
+  pre->add_option("--kind", f.kind, "descriptor kind")->capture_default_str();
+  pre->add_option("-k", f.k, "landmarks per tile")->capture_default_str();
+  pre->add_option("--min-scale", f.min_scale, "absolute-scale window, metres");
+  pre->add_option("--max-scale", f.max_scale, "absolute-scale window, metres (0: none)");
+  pre->add_option("--min-navrank", f.min_navrank, "NavRank floor");
+  pre->add_option("--cache", f.cache.dir, "cache folder")->capture_default_str();
+  pre->add_option("--budget-mb", f.cache.budget_mb, "cache size budget (MB)")
+      ->capture_default_str();
+  pre->callback([&] { action = [&] { return Preload(f); }; });
+}
 
+// cache list | verify | clear
+void RegisterCacheMaintenance(CLI::App& app, Action& action) {
+  static CacheFlags cf;
   CLI::App* cache = app.add_subcommand("cache", "the onboard tile cache: list, verify, clear");
   cache->require_subcommand(1);
   // `navmark cache list --cache DIR` and `navmark cache --cache DIR list` both work.
@@ -185,6 +199,13 @@ void RegisterCache(CLI::App& app, GlobalFlags&, Action& action) {
       return 0;
     };
   });
+}
+
+}  // namespace
+
+void RegisterCache(CLI::App& app, GlobalFlags&, Action& action) {
+  RegisterPreload(app, action);
+  RegisterCacheMaintenance(app, action);
 }
 
 }  // namespace navmark::cli

@@ -1,4 +1,5 @@
 // Subcommands of the `navmark` tool. Each registers its options and returns the exit code.
+// The aircraft's commands (cache, locate, upload) are also `navmark-onboard`'s.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -25,5 +26,9 @@ void RegisterUpload(CLI::App& app, GlobalFlags& g, Action& action);
 
 // Prints "error: <message>" to stderr and returns 1.
 int Fail(const std::string& message);
+
+// Parses the command line into `app` (with -v,--verbose into `g`) and runs the chosen
+// subcommand's action; the exit code.
+int Run(CLI::App& app, GlobalFlags& g, Action& action, int argc, char** argv);
 
 }  // namespace navmark::cli

@@ -9,11 +9,6 @@
 
 namespace navmark::cli {
 
-int Fail(const std::string& message) {
-  std::fprintf(stderr, "error: %s\n", message.c_str());
-  return 1;
-}
-
 namespace {
 
 std::string Thousands(int64_t v) {

@@ -30,12 +30,12 @@ void RegisterEval(CLI::App& app, GlobalFlags&, Action& action) {
   cmd->add_flag("--no-plots", no_plots, "tables only");
   cmd->callback([&] {
     action = [&] {
-      auto flight = sim::ReadFlight(flight_dir, /*check_frames=*/false);
+      auto flight = flight::ReadFlight(flight_dir, /*check_frames=*/false);
       if (!flight.ok()) return Fail(flight.status().message());
-      std::vector<eval::RunOutput> runs;
+      std::vector<flight::RunOutput> runs;
       std::vector<eval::RunMetrics> metrics;
       for (const auto& d : run_dirs) {
-        auto r = eval::ReadRun(d);
+        auto r = flight::ReadRun(d);
         if (!r.ok()) return Fail(r.status().message());
         auto m = eval::Evaluate(*flight, *r);
         if (!m.ok()) return Fail(m.status().message());

@@ -1,8 +1,5 @@
 // navmark: the command-line front end (DESIGN.md "Command line").
-#include <cstdio>
-
 #include "cli/commands.h"
-#include "common/log.h"
 
 int main(int argc, char** argv) {
   using namespace navmark::cli;
@@ -17,7 +14,10 @@ int main(int argc, char** argv) {
       "  navmark world --source a.tif --out w.tif  build a large test world\n"
       "  navmark locate flight --out run        fine tracking over a flight, from the cache\n"
       "  navmark upload run/flight.journal --token-file t   post-flight upload\n"
-      "  navmark eval flight --run run          metrics and plots of a run",
+      "  navmark eval flight --run run          metrics and plots of a run\n"
+      "\n"
+      "The aircraft's commands (preload, cache, locate, upload) are also in navmark-onboard,\n"
+      "which links no database, GDAL or simulator.",
       "navmark"};
   app.require_subcommand(1);
   GlobalFlags g;
@@ -25,7 +25,6 @@ int main(int argc, char** argv) {
   app.add_option("--home", g.home,
                  "folder of the embedded database (default: $NAVMARK_HOME, else .navmark in the "
                  "checkout the program was built in)");
-  app.add_flag("-v,--verbose", g.verbose, "log what happens (structured lines on stderr)");
   RegisterDb(app, g, action);
   RegisterIngest(app, g, action);
   RegisterCache(app, g, action);
@@ -34,11 +33,5 @@ int main(int argc, char** argv) {
   RegisterEval(app, g, action);
   RegisterLocate(app, g, action);
   RegisterUpload(app, g, action);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
-  if (g.verbose) navmark::common::log::SetLevel(navmark::common::log::Level::kInfo);
-  return action ? action() : 0;
+  return Run(app, g, action, argc, argv);
 }

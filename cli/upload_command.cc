@@ -9,7 +9,7 @@
 
 #include "cli/commands.h"
 #include "cli/link.h"
-#include "client/upload.h"
+#include "client/recorder/upload.h"
 #include "common/progress.h"
 
 namespace navmark::cli {
@@ -44,7 +44,7 @@ void RegisterUpload(CLI::App& app, GlobalFlags&, Action& action) {
       if (!token.ok()) return Fail(token.status().message());
       auto creds = ChannelCredentials(tls_ca);
       if (!creds.ok()) return Fail(creds.status().message());
-      client::UploadOptions o;
+      client::recorder::UploadOptions o;
       o.batch_landmarks = batch;
       o.flight_id = flight_id;
       std::unique_ptr<common::ProgressBar> bar;
@@ -53,7 +53,8 @@ void RegisterUpload(CLI::App& app, GlobalFlags&, Action& action) {
         if (!bar) bar = std::make_unique<common::ProgressBar>("upload", total);
         bar->Update(done, std::to_string(done) + " batches");
       };
-      auto r = client::UploadJournal(grpc::CreateChannel(server, *creds), *token, journal, o);
+      auto r =
+          client::recorder::UploadJournal(grpc::CreateChannel(server, *creds), *token, journal, o);
       if (bar) bar->Finish();
       if (!r.ok()) return Fail(r.status().message());
       std::printf("uploaded flight %s: %lld frames, %lld landmarks in %lld batch(es)\n",

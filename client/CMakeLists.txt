@@ -1,6 +1,12 @@
-# The onboard library (aircraft build: client/ + common/ only; never libpq or GDAL).
-add_library(navmark_client STATIC camera_footprint.cc scale_filter.cc tile_cache.cc tile_client.cc preload.cc
-  search_grid.cc histogram_filter.cc hamming_knn.cc hamming_blocks.cc binary_ivf.cc flight_journal.cc upload.cc wide_area_search.cc)
-target_link_libraries(navmark_client PUBLIC navmark_common navmark_grpc opencv_core opencv_imgproc opencv_calib3d PRIVATE xxhash)
-target_include_directories(navmark_client SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+# The onboard client (aircraft build: client/ + common/ + features/ + flight/ only; never libpq,
+# GDAL or the simulator). Layers, lowest first: match, pose, search, cache, recorder; the
+# navigator on top owns a flight.
+add_subdirectory(match)
 add_subdirectory(pose)
+add_subdirectory(search)
+add_subdirectory(cache)
+add_subdirectory(recorder)
+
+add_library(navmark_client STATIC onboard_locator.cc navigator.cc)
+target_link_libraries(navmark_client PUBLIC navmark_client_cache navmark_client_search
+  navmark_client_pose navmark_client_match navmark_client_recorder navmark_features navmark_common)

@@ -17,6 +17,11 @@ struct Geodetic {
 double DegToRad(double deg);
 double RadToDeg(double rad);
 
+// Metres per degree of latitude (111,320 m: WGS-84's equatorial circumference / 360), and of
+// longitude times cos(latitude): for sizing boxes, extents and grids, never for positions,
+// which go through the ellipsoid below.
+inline constexpr double kMetresPerDegree = 111320.0;
+
 Eigen::Vector3d GeodeticToEcef(const Geodetic& p);
 Geodetic EcefToGeodetic(const Eigen::Vector3d& ecef);
 

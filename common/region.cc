@@ -43,7 +43,7 @@ StatusOr<std::vector<TileId>> TilesAlongCorridor(const std::vector<LonLat>& line
     box.min_lat = std::min(box.min_lat, lat), box.max_lat = std::max(box.max_lat, lat);
   }
   // Grow the box by the half width (in degrees at the corridor's widest latitude).
-  const double lat_m = 111320.0;
+  const double lat_m = kMetresPerDegree;
   const double coslat = std::cos(DegToRad(std::max(std::abs(box.min_lat), std::abs(box.max_lat))));
   const double dlat = width_m / 2 / lat_m, dlon = width_m / 2 / (lat_m * std::max(coslat, 1e-6));
   LonLatBox grown{std::max(-180.0, box.min_lon - dlon), std::max(-85.0, box.min_lat - dlat),

@@ -116,7 +116,7 @@ common::StatusOr<std::string> Boxes(const std::vector<RunMetrics>& m, const std:
   return path;
 }
 
-common::StatusOr<std::string> ErrorMap(const sim::Flight& flight, const RunMetrics& r, int index,
+common::StatusOr<std::string> ErrorMap(const flight::Flight& flight, const RunMetrics& r, int index,
                                        const std::string& dir) {
   double lon0 = 1e300, lon1 = -1e300, lat0 = 1e300, lat1 = -1e300;
   for (const auto& f : flight.frames) {
@@ -189,8 +189,8 @@ common::StatusOr<std::string> ErrorMap(const sim::Flight& flight, const RunMetri
   return path;
 }
 
-common::StatusOr<std::string> Posterior(const sim::Flight& flight, const RunOutput& run, int index,
-                                        const std::string& dir) {
+common::StatusOr<std::string> Posterior(const flight::Flight& flight, const flight::RunOutput& run,
+                                        int index, const std::string& dir) {
   const int W = 900, H = 760;
   Canvas c(W + 180, H + 120,
            "Wide-area posterior summed over the flight: " + run.label + " (cf. Figure 18)");
@@ -243,8 +243,8 @@ int MapZoomFor(double min_lon, double max_lon, double min_lat, double max_lat, i
   return std::clamp(int(std::lround(std::log2(tiles * 360.0 / span))), 1, 22);
 }
 
-common::StatusOr<std::vector<std::string>> DrawFigures(const sim::Flight& flight,
-                                                       const std::vector<RunOutput>& runs,
+common::StatusOr<std::vector<std::string>> DrawFigures(const flight::Flight& flight,
+                                                       const std::vector<flight::RunOutput>& runs,
                                                        const std::vector<RunMetrics>& metrics,
                                                        const std::string& dir) {
   std::vector<std::string> out;

@@ -8,14 +8,14 @@
 
 #include "common/status.h"
 #include "eval/metrics.h"
-#include "eval/run_folder.h"
-#include "sim/flight_folder.h"
+#include "flight/flight_folder.h"
+#include "flight/run_folder.h"
 
 namespace navmark::eval {
 
 // Writes the PNGs that the runs have data for into `out_dir`; returns their paths.
-common::StatusOr<std::vector<std::string>> DrawFigures(const sim::Flight& flight,
-                                                       const std::vector<RunOutput>& runs,
+common::StatusOr<std::vector<std::string>> DrawFigures(const flight::Flight& flight,
+                                                       const std::vector<flight::RunOutput>& runs,
                                                        const std::vector<RunMetrics>& metrics,
                                                        const std::string& out_dir);
 

@@ -28,113 +28,141 @@ Summary Summarise(std::vector<double> v) {
   return s;
 }
 
-common::StatusOr<RunMetrics> Evaluate(const sim::Flight& flight, const RunOutput& run) {
-  RunMetrics m;
-  m.label = run.label;
-  m.settings_json = run.settings_json;
-  std::unordered_map<int64_t, const sim::FramePose*> truth;
-  for (const auto& f : flight.frames) truth[f.frame] = &f;
-  auto truth_of = [&](int64_t frame) -> common::StatusOr<const sim::FramePose*> {
-    auto it = truth.find(frame);
-    if (it == truth.end()) {
-      return common::InvalidArgument("run '" + run.dir + "' has frame " + std::to_string(frame) +
-                                     ", which flight '" + flight.dir +
+namespace {
+
+// The true pose of each frame of the flight, by frame number.
+class Truth {
+ public:
+  Truth(const flight::Flight& flight, const flight::RunOutput& run) : flight_(flight), run_(run) {
+    for (const auto& f : flight.frames) by_frame_[f.frame] = &f;
+  }
+  common::StatusOr<const flight::FramePose*> Of(int64_t frame) const {
+    auto it = by_frame_.find(frame);
+    if (it == by_frame_.end()) {
+      return common::InvalidArgument("run '" + run_.dir + "' has frame " + std::to_string(frame) +
+                                     ", which flight '" + flight_.dir +
                                      "' does not: is it a run over another flight?");
     }
     return it->second;
-  };
-
-  if (run.has_fixes) {
-    m.has_tracking = true;
-    TrackingMetrics& t = m.tracking;
-    t.frames = int(flight.frames.size());
-    t.tried = int(run.fixes.size());
-    std::vector<double> an, ae, ad, rss, hor, inl, total, ex, ma, ra, re;
-    int in_n = 0, in_e = 0, in_d = 0;
-    for (const FixRow& f : run.fixes) {
-      NAVMARK_ASSIGN_OR_RETURN(const sim::FramePose* p, truth_of(f.frame));
-      total.push_back(f.extract_ms + f.match_ms + f.ransac_ms + f.refine_ms);
-      ex.push_back(f.extract_ms);
-      ma.push_back(f.match_ms);
-      ra.push_back(f.ransac_ms);
-      re.push_back(f.refine_ms);
-      if (f.status != "fix") {
-        ++t.refusals[f.reason.empty() ? "(no reason given)" : f.reason];
-        continue;
-      }
-      ++t.fixes;
-      const common::Geodetic g{common::DegToRad(p->lat_deg), common::DegToRad(p->lon_deg),
-                               p->height_m};
-      const common::LocalNed ned(g);
-      const Eigen::Vector3d d =
-          ned.ToNed({common::DegToRad(f.lat_deg), common::DegToRad(f.lon_deg), f.height_m});
-      FixError e;
-      e.frame = f.frame;
-      e.time_s = p->time_s;
-      e.lat_deg = p->lat_deg;
-      e.lon_deg = p->lon_deg;
-      e.n = d.x();
-      e.e = d.y();
-      e.d = d.z();
-      e.rss = d.norm();
-      e.sigma_n = std::sqrt(std::max(0.0, f.var_n_m2));
-      e.sigma_e = std::sqrt(std::max(0.0, f.var_e_m2));
-      e.sigma_d = std::sqrt(std::max(0.0, f.var_d_m2));
-      e.inliers = f.inliers;
-      an.push_back(std::abs(e.n));
-      ae.push_back(std::abs(e.e));
-      ad.push_back(std::abs(e.d));
-      rss.push_back(e.rss);
-      hor.push_back(std::hypot(e.n, e.e));
-      inl.push_back(double(f.inliers));
-      in_n += std::abs(e.n) <= e.sigma_n;
-      in_e += std::abs(e.e) <= e.sigma_e;
-      in_d += std::abs(e.d) <= e.sigma_d;
-      t.errors.push_back(e);
-    }
-    t.fix_rate = t.frames ? double(t.fixes) / t.frames : 0;
-    t.abs_n = Summarise(an);
-    t.abs_e = Summarise(ae);
-    t.abs_d = Summarise(ad);
-    t.rss = Summarise(rss);
-    t.horizontal = Summarise(hor);
-    t.inliers = Summarise(inl);
-    t.total_ms = Summarise(total);
-    t.extract_ms = Summarise(ex);
-    t.match_ms = Summarise(ma);
-    t.ransac_ms = Summarise(ra);
-    t.refine_ms = Summarise(re);
-    if (t.fixes) {
-      t.within_1sigma_n = double(in_n) / t.fixes;
-      t.within_1sigma_e = double(in_e) / t.fixes;
-      t.within_1sigma_d = double(in_d) / t.fixes;
-    }
   }
 
+ private:
+  const flight::Flight& flight_;
+  const flight::RunOutput& run_;
+  std::unordered_map<int64_t, const flight::FramePose*> by_frame_;
+};
+
+// Fine tracking: fixes against the truth (N/E/D, 3-D RSS, covariance consistency), refusals
+// by reason, stage times.
+common::Status EvaluateTracking(const flight::Flight& flight, const flight::RunOutput& run,
+                                const Truth& truth, TrackingMetrics& t) {
+  t.frames = int(flight.frames.size());
+  t.tried = int(run.fixes.size());
+  std::vector<double> an, ae, ad, rss, hor, inl, total, ex, ma, ra, re;
+  int in_n = 0, in_e = 0, in_d = 0;
+  for (const flight::FixRow& f : run.fixes) {
+    NAVMARK_ASSIGN_OR_RETURN(const flight::FramePose* p, truth.Of(f.frame));
+    total.push_back(f.extract_ms + f.match_ms + f.ransac_ms + f.refine_ms);
+    ex.push_back(f.extract_ms);
+    ma.push_back(f.match_ms);
+    ra.push_back(f.ransac_ms);
+    re.push_back(f.refine_ms);
+    if (f.status != "fix") {
+      ++t.refusals[f.reason.empty() ? "(no reason given)" : f.reason];
+      continue;
+    }
+    ++t.fixes;
+    const common::Geodetic g{common::DegToRad(p->lat_deg), common::DegToRad(p->lon_deg),
+                             p->height_m};
+    const common::LocalNed ned(g);
+    const Eigen::Vector3d d =
+        ned.ToNed({common::DegToRad(f.lat_deg), common::DegToRad(f.lon_deg), f.height_m});
+    FixError e;
+    e.frame = f.frame;
+    e.time_s = p->time_s;
+    e.lat_deg = p->lat_deg;
+    e.lon_deg = p->lon_deg;
+    e.n = d.x();
+    e.e = d.y();
+    e.d = d.z();
+    e.rss = d.norm();
+    e.sigma_n = std::sqrt(std::max(0.0, f.var_n_m2));
+    e.sigma_e = std::sqrt(std::max(0.0, f.var_e_m2));
+    e.sigma_d = std::sqrt(std::max(0.0, f.var_d_m2));
+    e.inliers = f.inliers;
+    an.push_back(std::abs(e.n));
+    ae.push_back(std::abs(e.e));
+    ad.push_back(std::abs(e.d));
+    rss.push_back(e.rss);
+    hor.push_back(std::hypot(e.n, e.e));
+    inl.push_back(double(f.inliers));
+    in_n += std::abs(e.n) <= e.sigma_n;
+    in_e += std::abs(e.e) <= e.sigma_e;
+    in_d += std::abs(e.d) <= e.sigma_d;
+    t.errors.push_back(e);
+  }
+  t.fix_rate = t.frames ? double(t.fixes) / t.frames : 0;
+  t.abs_n = Summarise(an);
+  t.abs_e = Summarise(ae);
+  t.abs_d = Summarise(ad);
+  t.rss = Summarise(rss);
+  t.horizontal = Summarise(hor);
+  t.inliers = Summarise(inl);
+  t.total_ms = Summarise(total);
+  t.extract_ms = Summarise(ex);
+  t.match_ms = Summarise(ma);
+  t.ransac_ms = Summarise(ra);
+  t.refine_ms = Summarise(re);
+  if (t.fixes) {
+    t.within_1sigma_n = double(in_n) / t.fixes;
+    t.within_1sigma_e = double(in_e) / t.fixes;
+    t.within_1sigma_d = double(in_d) / t.fixes;
+  }
+  return common::OkStatus();
+}
+
+// Wide-area search: correct detection (the truth inside the peak cell), before and after the
+// first confident correct peak, time to it, confident wrong peaks, likelihood time.
+common::Status EvaluateSearch(const flight::Flight& flight, const flight::RunOutput& run,
+                              const Truth& truth, SearchMetrics& s) {
+  s.frames = int(run.search.size());
+  std::vector<double> lik;
+  double t0 = flight.frames.empty() ? 0 : flight.frames.front().time_s;
+  int after = 0, after_correct = 0;
+  for (const flight::SearchRow& r : run.search) {
+    NAVMARK_ASSIGN_OR_RETURN(const flight::FramePose* p, truth.Of(r.frame));
+    const bool ok = p->lat_deg >= r.peak_min_lat_deg && p->lat_deg <= r.peak_max_lat_deg &&
+                    p->lon_deg >= r.peak_min_lon_deg && p->lon_deg <= r.peak_max_lon_deg;
+    s.correct_by_row.push_back(ok);
+    s.correct += ok;
+    lik.push_back(r.likelihood_ms);
+    if (r.confident && !ok) ++s.confident_wrong;
+    if (s.time_to_first_fix_s < 0 && r.confident && ok) s.time_to_first_fix_s = p->time_s - t0;
+    if (s.time_to_first_fix_s >= 0) {
+      ++after;
+      after_correct += ok;
+    }
+  }
+  s.detection_rate = s.frames ? double(s.correct) / s.frames : 0;
+  if (after) s.detection_rate_after_fix = double(after_correct) / after;
+  s.likelihood_ms = Summarise(lik);
+  return common::OkStatus();
+}
+
+}  // namespace
+
+common::StatusOr<RunMetrics> Evaluate(const flight::Flight& flight, const flight::RunOutput& run) {
+  RunMetrics m;
+  m.label = run.label;
+  m.settings_json = run.settings_json;
+  const Truth truth(flight, run);
+  if (run.has_fixes) {
+    m.has_tracking = true;
+    NAVMARK_RETURN_IF_ERROR(EvaluateTracking(flight, run, truth, m.tracking));
+  }
   if (run.has_search) {
     m.has_search = true;
-    SearchMetrics& s = m.search;
-    s.frames = int(run.search.size());
-    std::vector<double> lik;
-    double t0 = flight.frames.empty() ? 0 : flight.frames.front().time_s;
-    int after = 0, after_correct = 0;
-    for (const SearchRow& r : run.search) {
-      NAVMARK_ASSIGN_OR_RETURN(const sim::FramePose* p, truth_of(r.frame));
-      const bool ok = p->lat_deg >= r.peak_min_lat_deg && p->lat_deg <= r.peak_max_lat_deg &&
-                      p->lon_deg >= r.peak_min_lon_deg && p->lon_deg <= r.peak_max_lon_deg;
-      s.correct_by_row.push_back(ok);
-      s.correct += ok;
-      lik.push_back(r.likelihood_ms);
-      if (r.confident && !ok) ++s.confident_wrong;
-      if (s.time_to_first_fix_s < 0 && r.confident && ok) s.time_to_first_fix_s = p->time_s - t0;
-      if (s.time_to_first_fix_s >= 0) {
-        ++after;
-        after_correct += ok;
-      }
-    }
-    s.detection_rate = s.frames ? double(s.correct) / s.frames : 0;
-    if (after) s.detection_rate_after_fix = double(after_correct) / after;
-    s.likelihood_ms = Summarise(lik);
+    NAVMARK_RETURN_IF_ERROR(EvaluateSearch(flight, run, truth, m.search));
   }
   return m;
 }

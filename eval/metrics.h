@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "common/status.h"
-#include "eval/run_folder.h"
-#include "sim/flight_folder.h"
+#include "flight/flight_folder.h"
+#include "flight/run_folder.h"
 
 namespace navmark::eval {
 
@@ -67,6 +67,6 @@ struct RunMetrics {
 };
 
 // Fails when the run names frames the flight does not have.
-common::StatusOr<RunMetrics> Evaluate(const sim::Flight& flight, const RunOutput& run);
+common::StatusOr<RunMetrics> Evaluate(const flight::Flight& flight, const flight::RunOutput& run);
 
 }  // namespace navmark::eval

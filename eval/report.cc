@@ -24,7 +24,7 @@ std::string M(const Summary& s) {
 
 }  // namespace
 
-std::string MarkdownReport(const sim::Flight& flight, const std::vector<RunMetrics>& runs,
+std::string MarkdownReport(const flight::Flight& flight, const std::vector<RunMetrics>& runs,
                            const std::vector<std::string>& figures) {
   std::string s = "# Evaluation of flight " + flight.info.name + "\n\n";
   const double dur =
@@ -162,7 +162,7 @@ std::string MetricsCsv(const std::vector<RunMetrics>& runs) {
   return s;
 }
 
-common::Status WriteReport(const std::string& dir, const sim::Flight& flight,
+common::Status WriteReport(const std::string& dir, const flight::Flight& flight,
                            const std::vector<RunMetrics>& runs,
                            const std::vector<std::string>& figures) {
   NAVMARK_RETURN_IF_ERROR(common::WriteFileAtomically(fs::path(dir) / "report.md",

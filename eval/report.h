@@ -7,16 +7,16 @@
 
 #include "common/status.h"
 #include "eval/metrics.h"
-#include "sim/flight_folder.h"
+#include "flight/flight_folder.h"
 
 namespace navmark::eval {
 
-std::string MarkdownReport(const sim::Flight& flight, const std::vector<RunMetrics>& runs,
+std::string MarkdownReport(const flight::Flight& flight, const std::vector<RunMetrics>& runs,
                            const std::vector<std::string>& figures);
 std::string MetricsCsv(const std::vector<RunMetrics>& runs);
 
 // Writes report.md and metrics.csv into `dir` (write-then-rename).
-common::Status WriteReport(const std::string& dir, const sim::Flight& flight,
+common::Status WriteReport(const std::string& dir, const flight::Flight& flight,
                            const std::vector<RunMetrics>& runs,
                            const std::vector<std::string>& figures);
 

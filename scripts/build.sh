@@ -1,14 +1,17 @@
 #!/usr/bin/env bash
-# Configures and builds. Usage: scripts/build.sh [release|asan]   (default: release)
-#   release -> build/        RelWithDebInfo, programs in build/bin/
-#   asan    -> build-asan/   AddressSanitizer + UndefinedBehaviorSanitizer
+# Configures and builds. Usage: scripts/build.sh [release|asan|onboard]   (default: release)
+#   release -> build/          RelWithDebInfo, programs in build/bin/
+#   asan    -> build-asan/     AddressSanitizer + UndefinedBehaviorSanitizer
+#   onboard -> build-onboard/  the aircraft side alone (NAVMARK_ONBOARD_ONLY: no GDAL, PROJ or
+#                              PostgreSQL looked for), navmark-onboard and its tests
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 kind=${1:-release}
 case $kind in
   release) dir=$root/build; flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo) ;;
   asan) dir=$root/build-asan; flags=(-DCMAKE_BUILD_TYPE=Debug -DNAVMARK_SANITIZE=ON -DNAVMARK_BUILD_BENCHMARKS=OFF) ;;
-  *) echo "usage: $0 [release|asan]" >&2; exit 2 ;;
+  onboard) dir=$root/build-onboard; flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DNAVMARK_ONBOARD_ONLY=ON) ;;
+  *) echo "usage: $0 [release|asan|onboard]" >&2; exit 2 ;;
 esac
 cmake -S "$root" -B "$dir" -G Ninja -DNAVMARK_WERROR=ON "${flags[@]}" >/dev/null
 cmake --build "$dir" --parallel "$(nproc)"

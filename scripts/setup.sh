@@ -12,6 +12,7 @@
 #   libfaiss-dev             FAISS's binary IVF, one of the indexes bench_search_index compares
 #   libssl-dev               SHA-256 for migration checksums and source fingerprints
 #   libxxhash-dev            XXH3 checksums of onboard cache entries (a 1.2 MB tile in ~0.05 ms)
+#   libpng-dev               frames read on board without OpenCV's codecs (which bring GDAL along)
 #   libcli11-dev             command-line parsing with --help
 #   nlohmann-json3-dev       JSON for settings records and structured logs
 #   libgtest-dev libgmock-dev libbenchmark-dev   tests and benchmarks
@@ -24,7 +25,7 @@ packages=(
   libpq-dev postgresql-15 postgresql-15-postgis-3 postgresql-client-15
   libopencv-dev libeigen3-dev libceres-dev libgeographiclib-dev
   libgdal-dev gdal-bin libproj-dev proj-data proj-bin libflann-dev libfaiss-dev
-  libssl-dev libcli11-dev nlohmann-json3-dev libxxhash-dev
+  libssl-dev libcli11-dev nlohmann-json3-dev libxxhash-dev libpng-dev
   libgtest-dev libgmock-dev libbenchmark-dev dpkg-dev openssl
 )
 missing=()

@@ -8,19 +8,19 @@
 #include <limits>
 
 #include "common/log.h"
-#include "server/ingest/gdal_util.h"
-#include "server/ingest/image_source.h"
-#include "server/ingest/raster_georef.h"
+#include "geodata/gdal_util.h"
+#include "geodata/image_source.h"
+#include "geodata/raster_georef.h"
 
 namespace navmark::sim {
-using server::ingest::RasterGeoreference;
+using geodata::RasterGeoreference;
 
 Orthoimage::~Orthoimage() = default;
 
 common::StatusOr<std::unique_ptr<Orthoimage>> Orthoimage::Open(const std::string& path, int band) {
   GDALAllRegister();
   CPLSetConfigOption("GDAL_PAM_ENABLED", "NO");
-  server::ingest::QuietGdalErrors quiet;
+  geodata::QuietGdalErrors quiet;
   if (!std::filesystem::exists(path)) {
     return common::NotFound("orthoimage '" + path + "' does not exist");
   }
@@ -28,20 +28,20 @@ common::StatusOr<std::unique_ptr<Orthoimage>> Orthoimage::Open(const std::string
       GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr, nullptr, nullptr)));
   if (!ds) {
     return common::InvalidArgument("cannot open '" + path +
-                                   "' as a raster: " + server::ingest::LastGdalError());
+                                   "' as a raster: " + geodata::LastGdalError());
   }
   std::unique_ptr<Orthoimage> o(new Orthoimage());
   o->path_ = path;
-  NAVMARK_ASSIGN_OR_RETURN(auto georef, RasterGeoreference::FromDataset(*ds, "'" + path + "'"));
-  o->georef_ = std::make_unique<RasterGeoreference>(std::move(georef));
+  NAVMARK_ASSIGN_OR_RETURN(auto georef,
+                           geodata::RasterGeoreference::FromDataset(*ds, "'" + path + "'"));
+  o->georef_ = std::make_unique<geodata::RasterGeoreference>(std::move(georef));
   const int64_t pixels = int64_t(ds->GetRasterXSize()) * ds->GetRasterYSize();
   if (pixels > (int64_t{1} << 32)) {
     return common::InvalidArgument("orthoimage '" + path + "' has " + std::to_string(pixels) +
                                    " pixels; the simulator holds it in memory and takes at most "
                                    "4 Gpx: crop it to the flight area");
   }
-  NAVMARK_ASSIGN_OR_RETURN(auto src,
-                           server::ingest::ImageSource::Open(*ds, band, "'" + path + "'"));
+  NAVMARK_ASSIGN_OR_RETURN(auto src, geodata::ImageSource::Open(*ds, band, "'" + path + "'"));
   o->band_description_ = src.description();
   cv::Mat grey, mask;
   NAVMARK_RETURN_IF_ERROR(

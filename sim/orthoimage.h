@@ -1,5 +1,5 @@
 // The orthoimage a flight is rendered from: any georeferenced raster GDAL reads, in any CRS,
-// held in memory as the same grey image ingest makes of it (server/ingest/image_source.h), with
+// held in memory as the same grey image ingest makes of it (geodata/image_source.h), with
 // a pyramid for anti-aliasing and a fast WGS-84 -> pixel mapping.
 #pragma once
 
@@ -11,7 +11,7 @@
 #include "common/status.h"
 #include "sim/mip_image.h"
 
-namespace navmark::server::ingest {
+namespace navmark::geodata {
 class RasterGeoreference;
 }
 
@@ -49,7 +49,7 @@ class Orthoimage {
   Orthoimage() = default;
   common::Status BuildTable(double spacing_px);
   std::string path_, band_description_;
-  std::unique_ptr<server::ingest::RasterGeoreference> georef_;
+  std::unique_ptr<geodata::RasterGeoreference> georef_;
   MipImage image_;
   double gsd_m_ = 0;
   // The lookup table: node (r, c) at (lat0 + r dlat, lon0 + c dlon) holds its pixel position.

@@ -3,7 +3,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -11,8 +10,9 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "common/camera_pose.h"
-#include "server/store/checksum.h"
-#include "sim/flight_folder.h"
+#include "common/stopwatch.h"
+#include "flight/flight_folder.h"
+#include "geodata/checksum.h"
 
 namespace navmark::sim {
 namespace fs = std::filesystem;
@@ -58,10 +58,9 @@ common::StatusOr<std::unique_ptr<Terrain>> MakeTerrain(const std::string& dem, d
   return std::unique_ptr<Terrain>(std::move(grid));
 }
 
-common::StatusOr<SimulationReport> Simulate(const SimulationOptions& o,
-                                            const Trajectory& trajectory,
-                                            const SimulationProgress& progress) {
-  const auto t_start = std::chrono::steady_clock::now();
+namespace {
+
+common::Status ValidateSimulation(const SimulationOptions& o) {
   NAVMARK_RETURN_IF_ERROR(o.camera.Validate().WithContext("camera"));
   NAVMARK_RETURN_IF_ERROR(o.appearance.Validate());
   if (!(o.frame_rate_hz > 0) || o.frame_rate_hz > 1000) {
@@ -72,43 +71,32 @@ common::StatusOr<SimulationReport> Simulate(const SimulationOptions& o,
     return common::FailedPrecondition("'" + o.out +
                                       "' already exists; choose another --out or pass --overwrite");
   }
-  NAVMARK_ASSIGN_OR_RETURN(auto ortho, Orthoimage::Open(o.ortho, o.band));
-  NAVMARK_ASSIGN_OR_RETURN(auto terrain, MakeTerrain(o.dem, o.terrain_msl_m));
-  const int64_t available = int64_t(std::floor(trajectory.Duration() * o.frame_rate_hz + 1e-9)) + 1;
-  const int64_t n = o.max_frames > 0 ? std::min(o.max_frames, available) : available;
+  return common::OkStatus();
+}
 
-  // Everything goes into a sibling temporary folder first.
-  const fs::path final_dir = fs::absolute(o.out);
-  const fs::path tmp = final_dir.string() + ".partial-" + std::to_string(::getpid());
-  std::error_code ec;
-  fs::remove_all(tmp, ec);
-  fs::create_directories(tmp / "frames", ec);
-  if (ec) return common::Internal("cannot create '" + tmp.string() + "': " + ec.message());
-  struct Cleanup {
-    fs::path p;
-    bool keep = false;
-    ~Cleanup() {
-      std::error_code e;
-      if (!keep) fs::remove_all(p, e);
-    }
-  } cleanup{tmp};
-
-  FlightInfo info;
+// flight.json's contents: the camera, the sources (copied into `tmp` when asked), and every
+// setting that made the flight.
+common::StatusOr<flight::FlightInfo> FlightInfoFor(const SimulationOptions& o,
+                                                   const Trajectory& trajectory,
+                                                   const Orthoimage& ortho, const Terrain& terrain,
+                                                   const fs::path& final_dir, const fs::path& tmp) {
+  flight::FlightInfo info;
   info.name = o.name.empty() ? final_dir.filename().string() : o.name;
   info.camera = o.camera;
   info.mount = o.mount;
   info.frame_rate_hz = o.frame_rate_hz;
   info.ortho_path = fs::absolute(o.ortho).string();
-  NAVMARK_ASSIGN_OR_RETURN(info.ortho_sha256, server::store::Sha256File(o.ortho));
+  NAVMARK_ASSIGN_OR_RETURN(info.ortho_sha256, geodata::Sha256File(o.ortho));
   info.ortho_band = o.band;
-  info.ortho_band_description = ortho->band_description();
+  info.ortho_band_description = ortho.band_description();
   info.terrain_kind = o.dem.empty() ? "plane" : "dem";
   info.terrain_msl_m = o.dem.empty() ? o.terrain_msl_m : 0;
   if (!o.dem.empty()) {
     info.dem_path = fs::absolute(o.dem).string();
-    NAVMARK_ASSIGN_OR_RETURN(info.dem_sha256, server::store::Sha256File(o.dem));
+    NAVMARK_ASSIGN_OR_RETURN(info.dem_sha256, geodata::Sha256File(o.dem));
   }
   if (o.include_sources) {
+    std::error_code ec;
     fs::create_directories(tmp / "sources", ec);
     info.ortho_copy = "sources/" + fs::path(o.ortho).filename().string();
     NAVMARK_RETURN_IF_ERROR(IncludeFile(o.ortho, tmp / info.ortho_copy));
@@ -130,12 +118,79 @@ common::StatusOr<SimulationReport> Simulate(const SimulationOptions& o,
                             {"jpeg_quality", o.appearance.jpeg_quality}};
   settings["render"] = {{"grid_step", o.render.grid_step},
                         {"tolerance_px", o.render.tolerance_px},
-                        {"terrain", terrain->Describe()}};
+                        {"terrain", terrain.Describe()}};
   info.settings_json = settings.dump();
+  return info;
+}
+
+// One row of poses.csv: the truth, and the INS solution with its uncertainty.
+flight::FramePose PoseRow(int64_t k, double t, const std::string& image,
+                          const TrajectorySample& truth, const InsSolution& nav,
+                          const Terrain& terrain, double coverage) {
+  flight::FramePose p;
+  p.frame = k;
+  p.time_s = t;
+  p.image = image;
+  p.coverage = coverage;
+  p.lat_deg = common::RadToDeg(truth.position.lat);
+  p.lon_deg = common::RadToDeg(truth.position.lon);
+  p.height_m = truth.position.height;
+  p.roll_deg = common::RadToDeg(truth.attitude.roll);
+  p.pitch_deg = common::RadToDeg(truth.attitude.pitch);
+  p.yaw_deg = common::RadToDeg(truth.attitude.yaw);
+  p.agl_m = truth.position.height - terrain.HeightAt(p.lat_deg, p.lon_deg);
+  p.ins_lat_deg = common::RadToDeg(nav.position.lat);
+  p.ins_lon_deg = common::RadToDeg(nav.position.lon);
+  p.ins_height_m = nav.position.height;
+  p.ins_roll_deg = common::RadToDeg(nav.attitude.roll);
+  p.ins_pitch_deg = common::RadToDeg(nav.attitude.pitch);
+  p.ins_yaw_deg = common::RadToDeg(nav.attitude.yaw);
+  p.ins_var_n_m2 = nav.position_cov_ned(0, 0);
+  p.ins_var_e_m2 = nav.position_cov_ned(1, 1);
+  p.ins_var_d_m2 = nav.position_cov_ned(2, 2);
+  p.ins_cov_ne_m2 = nav.position_cov_ned(0, 1);
+  p.ins_sigma_roll_deg = common::RadToDeg(nav.attitude_sigma[0]);
+  p.ins_sigma_pitch_deg = common::RadToDeg(nav.attitude_sigma[1]);
+  p.ins_sigma_yaw_deg = common::RadToDeg(nav.attitude_sigma[2]);
+  p.ins_dvar_n_m2 = nav.delta_cov_ned(0, 0);
+  p.ins_dvar_e_m2 = nav.delta_cov_ned(1, 1);
+  p.ins_dvar_d_m2 = nav.delta_cov_ned(2, 2);
+  return p;
+}
+
+}  // namespace
+
+common::StatusOr<SimulationReport> Simulate(const SimulationOptions& o,
+                                            const Trajectory& trajectory,
+                                            const SimulationProgress& progress) {
+  const common::Stopwatch t_start;
+  NAVMARK_RETURN_IF_ERROR(ValidateSimulation(o));
+  NAVMARK_ASSIGN_OR_RETURN(auto ortho, Orthoimage::Open(o.ortho, o.band));
+  NAVMARK_ASSIGN_OR_RETURN(auto terrain, MakeTerrain(o.dem, o.terrain_msl_m));
+  const int64_t available = int64_t(std::floor(trajectory.Duration() * o.frame_rate_hz + 1e-9)) + 1;
+  const int64_t n = o.max_frames > 0 ? std::min(o.max_frames, available) : available;
+
+  // Everything goes into a sibling temporary folder first.
+  const fs::path final_dir = fs::absolute(o.out);
+  const fs::path tmp = final_dir.string() + ".partial-" + std::to_string(::getpid());
+  std::error_code ec;
+  fs::remove_all(tmp, ec);
+  fs::create_directories(tmp / "frames", ec);
+  if (ec) return common::Internal("cannot create '" + tmp.string() + "': " + ec.message());
+  struct Cleanup {
+    fs::path p;
+    bool keep = false;
+    ~Cleanup() {
+      std::error_code e;
+      if (!keep) fs::remove_all(p, e);
+    }
+  } cleanup{tmp};
+  NAVMARK_ASSIGN_OR_RETURN(const flight::FlightInfo info,
+                           FlightInfoFor(o, trajectory, *ortho, *terrain, final_dir, tmp));
 
   Renderer renderer(*ortho, *terrain, o.camera, o.render);
   InsSimulator ins(o.ins);
-  std::vector<FramePose> poses;
+  std::vector<flight::FramePose> poses;
   std::vector<double> render_ms;
   double coverage_sum = 0;
   for (int64_t k = 0; k < n; ++k) {
@@ -143,11 +198,10 @@ common::StatusOr<SimulationReport> Simulate(const SimulationOptions& o,
     const TrajectorySample truth = trajectory.At(t);
     const InsSolution nav = ins.Step(truth);
     const auto pose = common::CameraPoseFromBody(truth.position, truth.attitude, o.mount);
-    const auto r0 = std::chrono::steady_clock::now();
+    const common::Stopwatch r0;
     RenderStats stats;
     const cv::Mat rendered = renderer.Render(pose, &stats);
-    render_ms.push_back(
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - r0).count());
+    render_ms.push_back(r0.Ms());
     // Noise seeds per frame from the INS seed: reproducible, different on every frame.
     const cv::Mat frame = ApplyAppearance(rendered, o.appearance, o.ins.seed * 1000003 + k);
     char name[32];
@@ -156,39 +210,11 @@ common::StatusOr<SimulationReport> Simulate(const SimulationOptions& o,
     if (!cv::imwrite(png.string(), frame)) {
       return common::Internal("cannot write '" + png.string() + "' (disk full?)");
     }
-    FramePose p;
-    p.frame = k;
-    p.time_s = t;
-    p.image = name;
-    p.coverage = stats.coverage;
-    p.lat_deg = common::RadToDeg(truth.position.lat);
-    p.lon_deg = common::RadToDeg(truth.position.lon);
-    p.height_m = truth.position.height;
-    p.roll_deg = common::RadToDeg(truth.attitude.roll);
-    p.pitch_deg = common::RadToDeg(truth.attitude.pitch);
-    p.yaw_deg = common::RadToDeg(truth.attitude.yaw);
-    p.agl_m = truth.position.height - terrain->HeightAt(p.lat_deg, p.lon_deg);
-    p.ins_lat_deg = common::RadToDeg(nav.position.lat);
-    p.ins_lon_deg = common::RadToDeg(nav.position.lon);
-    p.ins_height_m = nav.position.height;
-    p.ins_roll_deg = common::RadToDeg(nav.attitude.roll);
-    p.ins_pitch_deg = common::RadToDeg(nav.attitude.pitch);
-    p.ins_yaw_deg = common::RadToDeg(nav.attitude.yaw);
-    p.ins_var_n_m2 = nav.position_cov_ned(0, 0);
-    p.ins_var_e_m2 = nav.position_cov_ned(1, 1);
-    p.ins_var_d_m2 = nav.position_cov_ned(2, 2);
-    p.ins_cov_ne_m2 = nav.position_cov_ned(0, 1);
-    p.ins_sigma_roll_deg = common::RadToDeg(nav.attitude_sigma[0]);
-    p.ins_sigma_pitch_deg = common::RadToDeg(nav.attitude_sigma[1]);
-    p.ins_sigma_yaw_deg = common::RadToDeg(nav.attitude_sigma[2]);
-    p.ins_dvar_n_m2 = nav.delta_cov_ned(0, 0);
-    p.ins_dvar_e_m2 = nav.delta_cov_ned(1, 1);
-    p.ins_dvar_d_m2 = nav.delta_cov_ned(2, 2);
+    poses.push_back(PoseRow(k, t, name, truth, nav, *terrain, stats.coverage));
     coverage_sum += stats.coverage;
-    poses.push_back(std::move(p));
     if (progress) progress(k + 1, n);
   }
-  NAVMARK_RETURN_IF_ERROR(WriteFlightFiles(tmp.string(), info, poses));
+  NAVMARK_RETURN_IF_ERROR(flight::WriteFlightFiles(tmp.string(), info, poses));
   if (fs::exists(final_dir)) {
     fs::remove_all(final_dir, ec);
     if (ec) return common::Internal("cannot replace '" + final_dir.string() + "': " + ec.message());
@@ -200,7 +226,7 @@ common::StatusOr<SimulationReport> Simulate(const SimulationOptions& o,
   rep.frames = n;
   rep.mean_coverage = n ? coverage_sum / n : 0;
   rep.render_ms_p50 = Median(render_ms);
-  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  rep.seconds = t_start.Seconds();
   return rep;
 }
 

@@ -1,5 +1,5 @@
 // One simulated flight end to end: trajectory -> truth pose per frame -> INS solution ->
-// rendered frame -> appearance -> flight folder (sim/flight_folder.h).
+// rendered frame -> appearance -> flight folder (flight/flight_folder.h).
 #pragma once
 
 #include <functional>

@@ -4,9 +4,10 @@
 #include <cmath>
 #include <limits>
 
+#include "common/geodesy.h"
 #include "common/number_text.h"
-#include "server/ingest/dem.h"
-#include "server/ingest/geoid.h"
+#include "geodata/dem.h"
+#include "geodata/geoid.h"
 
 namespace navmark::sim {
 namespace {
@@ -105,7 +106,7 @@ std::optional<common::Geodetic> Terrain::Intersect(const Eigen::Vector3d& o,
   return g;
 }
 
-PlaneTerrain::PlaneTerrain(double msl, std::shared_ptr<const server::ingest::GeoidGrid> geoid)
+PlaneTerrain::PlaneTerrain(double msl, std::shared_ptr<const geodata::GeoidGrid> geoid)
     : msl_(msl), geoid_(std::move(geoid)) {}
 
 double PlaneTerrain::HeightAt(double lat, double lon) const {
@@ -117,8 +118,8 @@ std::string PlaneTerrain::Describe() const {
 }
 
 common::StatusOr<std::unique_ptr<GridTerrain>> GridTerrain::FromDem(
-    const std::string& path, std::shared_ptr<const server::ingest::GeoidGrid> geoid) {
-  NAVMARK_ASSIGN_OR_RETURN(auto dem, server::ingest::Dem::Open(path));
+    const std::string& path, std::shared_ptr<const geodata::GeoidGrid> geoid) {
+  NAVMARK_ASSIGN_OR_RETURN(auto dem, geodata::Dem::Open(path));
   GDALDataset* ds = static_cast<GDALDataset*>(
       GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr, nullptr, nullptr));
   if (!ds) return common::InvalidArgument("cannot open DEM '" + path + "'");
@@ -164,8 +165,8 @@ common::StatusOr<std::unique_ptr<GridTerrain>> GridTerrain::FromDem(
   t->path_ = path;
   t->spacing_m_ = step.distance_m;
   const double lat_c = common::DegToRad((lat_min + lat_max) / 2);
-  t->dlat_ = step.distance_m / 111320.0;
-  t->dlon_ = step.distance_m / (111320.0 * std::max(0.05, std::cos(lat_c)));
+  t->dlat_ = step.distance_m / common::kMetresPerDegree;
+  t->dlon_ = step.distance_m / (common::kMetresPerDegree * std::max(0.05, std::cos(lat_c)));
   t->lat0_ = lat_min;
   t->lon0_ = lon_min;
   t->rows_ = static_cast<int>(std::ceil((lat_max - lat_min) / t->dlat_)) + 1;
@@ -216,9 +217,9 @@ std::string GridTerrain::Describe() const {
   return "DEM '" + path_ + "' + EGM96, resampled to " + common::ExactText(spacing_m_) + " m";
 }
 
-common::StatusOr<std::shared_ptr<const server::ingest::GeoidGrid>> LoadGeoid() {
-  NAVMARK_ASSIGN_OR_RETURN(auto g, server::ingest::GeoidGrid::Load(""));
-  return std::make_shared<const server::ingest::GeoidGrid>(std::move(g));
+common::StatusOr<std::shared_ptr<const geodata::GeoidGrid>> LoadGeoid() {
+  NAVMARK_ASSIGN_OR_RETURN(auto g, geodata::GeoidGrid::Load(""));
+  return std::make_shared<const geodata::GeoidGrid>(std::move(g));
 }
 
 }  // namespace navmark::sim

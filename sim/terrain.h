@@ -13,7 +13,7 @@
 #include "common/geodesy.h"
 #include "common/status.h"
 
-namespace navmark::server::ingest {
+namespace navmark::geodata {
 class GeoidGrid;
 }
 
@@ -45,7 +45,7 @@ class Terrain {
 class PlaneTerrain : public Terrain {
  public:
   // The geoid is shared so several terrains can use one loaded grid.
-  PlaneTerrain(double msl_height_m, std::shared_ptr<const server::ingest::GeoidGrid> geoid);
+  PlaneTerrain(double msl_height_m, std::shared_ptr<const geodata::GeoidGrid> geoid);
   double HeightAt(double lat_deg, double lon_deg) const override;
   double MinHeight() const override { return msl_ - 110; }  // EGM96 spans -107..+86 m
   double MaxHeight() const override { return msl_ + 90; }
@@ -55,7 +55,7 @@ class PlaneTerrain : public Terrain {
 
  private:
   double msl_;
-  std::shared_ptr<const server::ingest::GeoidGrid> geoid_;
+  std::shared_ptr<const geodata::GeoidGrid> geoid_;
 };
 
 // A DEM (MSL heights, any CRS GDAL reads) resampled bilinearly onto a regular latitude /
@@ -64,7 +64,7 @@ class PlaneTerrain : public Terrain {
 class GridTerrain : public Terrain {
  public:
   static common::StatusOr<std::unique_ptr<GridTerrain>> FromDem(
-      const std::string& dem_path, std::shared_ptr<const server::ingest::GeoidGrid> geoid);
+      const std::string& dem_path, std::shared_ptr<const geodata::GeoidGrid> geoid);
   double HeightAt(double lat_deg, double lon_deg) const override;
   double MinHeight() const override { return min_h_; }
   double MaxHeight() const override { return max_h_; }
@@ -81,6 +81,6 @@ class GridTerrain : public Terrain {
 };
 
 // Loads the EGM96 grid (PROJ's data) once; a clear error when the package is missing.
-common::StatusOr<std::shared_ptr<const server::ingest::GeoidGrid>> LoadGeoid();
+common::StatusOr<std::shared_ptr<const geodata::GeoidGrid>> LoadGeoid();
 
 }  // namespace navmark::sim

@@ -5,7 +5,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -14,9 +13,10 @@
 #include <opencv2/core/utility.hpp>
 #include <random>
 
-#include "server/ingest/gdal_util.h"
-#include "server/ingest/image_source.h"
-#include "server/ingest/raster_georef.h"
+#include "common/stopwatch.h"
+#include "geodata/gdal_util.h"
+#include "geodata/image_source.h"
+#include "geodata/raster_georef.h"
 #include "sim/mip_image.h"
 
 namespace navmark::sim {
@@ -46,12 +46,12 @@ struct Patch {
 };
 
 common::StatusOr<Source> LoadSource(const std::string& path) {
-  server::ingest::QuietGdalErrors quiet;
+  geodata::QuietGdalErrors quiet;
   std::unique_ptr<GDALDataset> ds(static_cast<GDALDataset*>(
       GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr, nullptr, nullptr)));
   if (!ds) return common::InvalidArgument("cannot open world source '" + path + "' as a raster");
   NAVMARK_ASSIGN_OR_RETURN(auto georef,
-                           server::ingest::RasterGeoreference::FromDataset(*ds, "'" + path + "'"));
+                           geodata::RasterGeoreference::FromDataset(*ds, "'" + path + "'"));
   Source s;
   s.path = path;
   s.width = ds->GetRasterXSize();
@@ -61,7 +61,7 @@ common::StatusOr<Source> LoadSource(const std::string& path) {
   }
   NAVMARK_ASSIGN_OR_RETURN(s.gsd_m, georef.GsdAt(s.width / 2.0, s.height / 2.0));
   for (int b = 1; b <= ds->GetRasterCount(); ++b) {
-    NAVMARK_ASSIGN_OR_RETURN(auto img, server::ingest::ImageSource::Open(*ds, b, "'" + path + "'"));
+    NAVMARK_ASSIGN_OR_RETURN(auto img, geodata::ImageSource::Open(*ds, b, "'" + path + "'"));
     cv::Mat grey, mask;
     NAVMARK_RETURN_IF_ERROR(img.Read({0, 0, s.width, s.height}, &grey, &mask));
     s.bands.emplace_back(grey, cv::countNonZero(mask) == int(mask.total()) ? cv::Mat() : mask);
@@ -78,22 +78,20 @@ int UtmEpsg(double lat, double lon) {
 
 common::StatusOr<std::pair<double, double>> RasterCentreLatLon(const std::string& path) {
   GDALAllRegister();
-  server::ingest::QuietGdalErrors quiet;
+  geodata::QuietGdalErrors quiet;
   std::unique_ptr<GDALDataset> ds(static_cast<GDALDataset*>(
       GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr, nullptr, nullptr)));
   if (!ds) return common::InvalidArgument("cannot open '" + path + "' as a raster");
   NAVMARK_ASSIGN_OR_RETURN(auto georef,
-                           server::ingest::RasterGeoreference::FromDataset(*ds, "'" + path + "'"));
+                           geodata::RasterGeoreference::FromDataset(*ds, "'" + path + "'"));
   std::vector<double> x{ds->GetRasterXSize() / 2.0}, y{ds->GetRasterYSize() / 2.0};
   NAVMARK_RETURN_IF_ERROR(georef.PixelToLonLat(x, y));
   return std::pair{y[0], x[0]};
 }
 
-common::StatusOr<WorldReport> MakeWorld(const WorldOptions& o,
-                                        const std::function<void(int64_t, int64_t)>& progress) {
-  const auto t0 = std::chrono::steady_clock::now();
-  GDALAllRegister();
-  CPLSetConfigOption("GDAL_PAM_ENABLED", "NO");
+namespace {
+
+common::Status ValidateWorld(const WorldOptions& o) {
   if (o.sources.empty()) return common::InvalidArgument("a world needs at least one --source");
   if (!(o.gsd_m > 0) || !(o.width_km > 0) || !(o.height_km > 0) || !(o.patch_m > 0)) {
     return common::InvalidArgument("world size, GSD and patch size must be positive");
@@ -110,20 +108,15 @@ common::StatusOr<WorldReport> MakeWorld(const WorldOptions& o,
     return common::FailedPrecondition("'" + o.out +
                                       "' exists; choose another --out or pass --overwrite");
   }
-  const int W = int(std::lround(o.width_km * 1000 / o.gsd_m));
-  const int H = int(std::lround(o.height_km * 1000 / o.gsd_m));
-  if (int64_t(W) * H > (int64_t{1} << 34)) return common::InvalidArgument("world too large");
+  return common::OkStatus();
+}
 
-  std::vector<Source> sources;
-  for (const auto& p : o.sources) {
-    NAVMARK_ASSIGN_OR_RETURN(auto s, LoadSource(p));
-    sources.push_back(std::move(s));
-  }
-
-  // Patch grid: spacing S world pixels, reach R = 0.7 S (a wide feather hides the seams),
-  // centres jittered by up to 0.05 S so every pixel lies well inside at least one patch.
-  const double S = o.patch_m / o.gsd_m, R = 0.7 * S;
-  const int gx = int(std::ceil(W / S)) + 2, gy = int(std::ceil(H / S)) + 2;  // one ring beyond
+// The patch grid: spacing S world pixels, reach R = 0.7 S (a wide feather hides the seams),
+// centres jittered by up to 0.05 S so every pixel lies well inside at least one patch; each
+// patch a random piece of a random source, rotated, mirrored, scaled, warped and mixed.
+common::StatusOr<std::vector<Patch>> LayOutPatches(const WorldOptions& o,
+                                                   const std::vector<Source>& sources, double S,
+                                                   double R, int gx, int gy) {
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> U(0, 1);
   std::vector<Patch> patches(size_t(gx) * gy);
@@ -167,50 +160,103 @@ common::StatusOr<WorldReport> MakeWorld(const WorldOptions& o,
     }
   }
 
-  // Mixed source value of patch p at offset (dx, dy) world pixels from its centre; NaN off data.
-  auto sample = [&](const Patch& p, double dx, double dy) {
-    // Elastic warp, then mirror, rotate and scale into the source.
-    const double ux = dx + p.wa[0] * std::sin(p.wkx[0] * dx + p.wky[0] * dy + p.wph[0]) +
-                      p.wa[1] * std::sin(p.wkx[1] * dx + p.wky[1] * dy + p.wph[1]);
-    const double uy = dy + p.wa[2] * std::sin(p.wkx[2] * dx + p.wky[2] * dy + p.wph[2]) +
-                      p.wa[3] * std::sin(p.wkx[3] * dx + p.wky[3] * dy + p.wph[3]);
-    const double mx = p.mirror * ux;
-    const double sx = p.sx + p.scale * (p.cos_t * mx - p.sin_t * uy);
-    const double sy = p.sy + p.scale * (p.sin_t * mx + p.cos_t * uy);
-    const Source& src = sources[p.source];
-    double v = 0;
-    for (size_t b = 0; b < src.bands.size(); ++b) {
-      const float s = src.bands[b].Sample(sx, sy, p.scale);
-      if (std::isnan(s)) return std::numeric_limits<double>::quiet_NaN();
-      v += p.weights[b] * s;
-    }
-    return v;
-  };
-  // Patches differ in mean brightness (water, crops, band mix): shift each to the world's mean
-  // so the mosaic has no checkerboard of bright and dark squares.
-  {
-    double total = 0;
-    int counted = 0;
-    for (Patch& p : patches) {
-      double sum = 0;
-      int n = 0;
-      for (int a = 0; a < 12; ++a) {
-        for (int b = 0; b < 12; ++b) {
-          const double v = sample(p, (a - 5.5) / 6 * R * 0.8, (b - 5.5) / 6 * R * 0.8);
-          if (std::isnan(v)) continue;
-          sum += v;
-          ++n;
-        }
-      }
-      p.shift = n ? -sum / n : 0;
-      if (n) {
-        total += sum / n;
-        ++counted;
-      }
-    }
-    const double mean = counted ? total / counted : 128;
-    for (Patch& p : patches) p.shift += mean;
+  return patches;
+}
+
+// Mixed source value of patch p at offset (dx, dy) world pixels from its centre; NaN off data.
+double SamplePatch(const std::vector<Source>& sources, const Patch& p, double dx, double dy) {
+  // Elastic warp, then mirror, rotate and scale into the source.
+  const double ux = dx + p.wa[0] * std::sin(p.wkx[0] * dx + p.wky[0] * dy + p.wph[0]) +
+                    p.wa[1] * std::sin(p.wkx[1] * dx + p.wky[1] * dy + p.wph[1]);
+  const double uy = dy + p.wa[2] * std::sin(p.wkx[2] * dx + p.wky[2] * dy + p.wph[2]) +
+                    p.wa[3] * std::sin(p.wkx[3] * dx + p.wky[3] * dy + p.wph[3]);
+  const double mx = p.mirror * ux;
+  const double sx = p.sx + p.scale * (p.cos_t * mx - p.sin_t * uy);
+  const double sy = p.sy + p.scale * (p.sin_t * mx + p.cos_t * uy);
+  const Source& src = sources[p.source];
+  double v = 0;
+  for (size_t b = 0; b < src.bands.size(); ++b) {
+    const float s = src.bands[b].Sample(sx, sy, p.scale);
+    if (std::isnan(s)) return std::numeric_limits<double>::quiet_NaN();
+    v += p.weights[b] * s;
   }
+  return v;
+}
+
+// Patches differ in mean brightness (water, crops, band mix): shift each to the world's mean
+// so the mosaic has no checkerboard of bright and dark squares.
+void LevelBrightness(const std::vector<Source>& sources, double R, std::vector<Patch>* patches) {
+  double total = 0;
+  int counted = 0;
+  for (Patch& p : *patches) {
+    double sum = 0;
+    int n = 0;
+    for (int a = 0; a < 12; ++a) {
+      for (int b = 0; b < 12; ++b) {
+        const double v = SamplePatch(sources, p, (a - 5.5) / 6 * R * 0.8, (b - 5.5) / 6 * R * 0.8);
+        if (std::isnan(v)) continue;
+        sum += v;
+        ++n;
+      }
+    }
+    p.shift = n ? -sum / n : 0;
+    if (n) {
+      total += sum / n;
+      ++counted;
+    }
+  }
+  const double mean = counted ? total / counted : 128;
+  for (Patch& p : *patches) p.shift += mean;
+}
+
+// The world pixel (x, y): the feathered blend of the patches that reach it.
+uint8_t MosaicPixel(const std::vector<Source>& sources, const std::vector<Patch>& patches, double S,
+                    double R, int gx, int gy, int x, double Y) {
+  const int cj = int(std::floor(Y / S)) + 1;
+  const double X = x;
+  const int ci = int(std::floor(X / S)) + 1;
+  double acc = 0, wsum = 0;
+  for (int j = std::max(0, cj - 1); j <= std::min(gy - 1, cj + 1); ++j) {
+    for (int i = std::max(0, ci - 1); i <= std::min(gx - 1, ci + 1); ++i) {
+      const Patch& p = patches[size_t(j) * gx + i];
+      const double dx = X - p.cx, dy = Y - p.cy;
+      if (std::abs(dx) >= R || std::abs(dy) >= R) continue;
+      const double cx = std::cos(std::numbers::pi / 2 * dx / R);
+      const double cy = std::cos(std::numbers::pi / 2 * dy / R);
+      const double w = cx * cx * cy * cy;
+      if (w < 1e-6) continue;
+      double v = SamplePatch(sources, p, dx, dy);
+      if (std::isnan(v)) continue;
+      v += p.shift;
+      v = 255 * p.gain * std::pow(std::max(0.0, v) / 255, p.gamma);
+      acc += w * v;
+      wsum += w;
+    }
+  }
+  return wsum > 0 ? cv::saturate_cast<uint8_t>(acc / wsum) : 0;
+}
+
+}  // namespace
+
+common::StatusOr<WorldReport> MakeWorld(const WorldOptions& o,
+                                        const std::function<void(int64_t, int64_t)>& progress) {
+  const common::Stopwatch t0;
+  GDALAllRegister();
+  CPLSetConfigOption("GDAL_PAM_ENABLED", "NO");
+  NAVMARK_RETURN_IF_ERROR(ValidateWorld(o));
+  const int W = int(std::lround(o.width_km * 1000 / o.gsd_m));
+  const int H = int(std::lround(o.height_km * 1000 / o.gsd_m));
+  if (int64_t(W) * H > (int64_t{1} << 34)) return common::InvalidArgument("world too large");
+
+  std::vector<Source> sources;
+  for (const auto& p : o.sources) {
+    NAVMARK_ASSIGN_OR_RETURN(auto s, LoadSource(p));
+    sources.push_back(std::move(s));
+  }
+  const double S = o.patch_m / o.gsd_m, R = 0.7 * S;
+  const int gx = int(std::ceil(W / S)) + 2, gy = int(std::ceil(H / S)) + 2;  // one ring beyond
+  NAVMARK_ASSIGN_OR_RETURN(std::vector<Patch> patches, LayOutPatches(o, sources, S, R, gx, gy));
+  LevelBrightness(sources, R, &patches);
 
   // Georeference: north-up UTM of the centre's zone.
   const int epsg = UtmEpsg(o.center_lat_deg, o.center_lon_deg);
@@ -232,8 +278,7 @@ common::StatusOr<WorldReport> MakeWorld(const WorldOptions& o,
                         nullptr};
   std::unique_ptr<GDALDataset> ds(
       drv->Create(tmp.c_str(), W, H, 1, GDT_Byte, const_cast<char**>(opts)));
-  if (!ds)
-    return common::Internal("cannot create '" + tmp + "': " + server::ingest::LastGdalError());
+  if (!ds) return common::Internal("cannot create '" + tmp + "': " + geodata::LastGdalError());
   struct Cleanup {
     std::string p;
     bool keep = false;
@@ -251,44 +296,21 @@ common::StatusOr<WorldReport> MakeWorld(const WorldOptions& o,
     const int n = std::min(strip, H - y0);
     cv::parallel_for_(cv::Range(0, n), [&](const cv::Range& r) {
       for (int yy = r.start; yy < r.end; ++yy) {
-        const double Y = y0 + yy;
         uint8_t* out = rows.ptr<uint8_t>(yy);
-        const int cj = int(std::floor(Y / S)) + 1;
-        for (int x = 0; x < W; ++x) {
-          const double X = x;
-          const int ci = int(std::floor(X / S)) + 1;
-          double acc = 0, wsum = 0;
-          for (int j = std::max(0, cj - 1); j <= std::min(gy - 1, cj + 1); ++j) {
-            for (int i = std::max(0, ci - 1); i <= std::min(gx - 1, ci + 1); ++i) {
-              const Patch& p = patches[size_t(j) * gx + i];
-              const double dx = X - p.cx, dy = Y - p.cy;
-              if (std::abs(dx) >= R || std::abs(dy) >= R) continue;
-              const double cx = std::cos(std::numbers::pi / 2 * dx / R);
-              const double cy = std::cos(std::numbers::pi / 2 * dy / R);
-              const double w = cx * cx * cy * cy;
-              if (w < 1e-6) continue;
-              double v = sample(p, dx, dy);
-              if (std::isnan(v)) continue;
-              v += p.shift;
-              v = 255 * p.gain * std::pow(std::max(0.0, v) / 255, p.gamma);
-              acc += w * v;
-              wsum += w;
-            }
-          }
-          out[x] = wsum > 0 ? cv::saturate_cast<uint8_t>(acc / wsum) : 0;
-        }
+        for (int x = 0; x < W; ++x)
+          out[x] = MosaicPixel(sources, patches, S, R, gx, gy, x, y0 + yy);
       }
     });
     if (band->RasterIO(GF_Write, 0, y0, W, n, rows.data, W, n, GDT_Byte, 0, 0) != CE_None) {
       return common::Internal("cannot write '" + tmp +
-                              "' (disk full?): " + server::ingest::LastGdalError());
+                              "' (disk full?): " + geodata::LastGdalError());
     }
     if (progress) progress(y0 + n, H);
   }
   CPLErrorReset();
   GDALClose(GDALDataset::ToHandle(ds.release()));
   if (CPLGetLastErrorType() == CE_Failure) {
-    return common::Internal("cannot finish '" + tmp + "': " + server::ingest::LastGdalError());
+    return common::Internal("cannot finish '" + tmp + "': " + geodata::LastGdalError());
   }
   std::error_code ec;
   fs::rename(tmp, final_path, ec);
@@ -299,7 +321,7 @@ common::StatusOr<WorldReport> MakeWorld(const WorldOptions& o,
   rep.height = H;
   rep.patches = int(patches.size());
   rep.crs = "EPSG:" + std::to_string(epsg);
-  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  rep.seconds = t0.Seconds();
   return rep;
 }
 

@@ -1,49 +1,87 @@
 # Unit tests (no database), integration tests (a real PostGIS the harness starts) and
-# end-to-end tests of the command line. `ctest` runs them all.
+# end-to-end tests of the command line. `ctest` runs them all. With NAVMARK_ONBOARD_ONLY only
+# the aircraft side's tests are built: they need no GDAL, libpq or simulator.
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
 set(NAVMARK_SAMPLE_DATA_DIR "${PROJECT_SOURCE_DIR}/.navmark/sample-data" CACHE PATH
     "Folder with Debian's r-cran-stars files (scripts/fetch-sample-data.sh fills it)")
 
-add_library(navmark_test_support STATIC support/raster_fixtures.cc)
-target_include_directories(navmark_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(navmark_test_support PUBLIC navmark_embedded navmark_ingest GTest::gtest GTest::gmock)
+# Test inputs of the aircraft side (a texture, temporary folders): OpenCV only.
+add_library(navmark_test_files STATIC support/test_files.cc)
+target_include_directories(navmark_test_files PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(navmark_test_files PUBLIC opencv_core opencv_imgproc GTest::gtest GTest::gmock)
+target_include_directories(navmark_test_files SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 
-# navmark_test(NAME SOURCES... [DB]) : DB tests get the PostGIS environment's main().
+# navmark_test(NAME SOURCES... [DB] [LIBS libs...]): DB tests get the PostGIS environment's
+# main() and share one cluster across their tests (one ctest entry per binary).
 function(navmark_test name)
-  cmake_parse_arguments(T "DB" "" "" ${ARGN})
+  cmake_parse_arguments(T "DB" "" "LIBS" ${ARGN})
   add_executable(${name} ${T_UNPARSED_ARGUMENTS})
+  target_link_libraries(${name} PRIVATE navmark_test_files ${T_LIBS})
   if(T_DB)
     target_sources(${name} PRIVATE support/postgis_env.cc support/postgis_main.cc)
     target_link_libraries(${name} PRIVATE navmark_test_support)
     set(labels integration)
   else()
-    target_link_libraries(${name} PRIVATE navmark_test_support GTest::gtest_main)
+    target_link_libraries(${name} PRIVATE GTest::gtest_main)
     set(labels unit)
   endif()
-  target_link_libraries(${name} PRIVATE navmark_client)
-  # One ctest entry per binary: DB binaries share one cluster across their tests.
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES LABELS "${labels}" TIMEOUT 600)
 endfunction()
 
-navmark_test(common_tiles_test unit/common/tiles_test.cc)
-navmark_test(common_navrank_test unit/common/navrank_test.cc)
-navmark_test(common_geodesy_test unit/common/geodesy_test.cc)
-navmark_test(common_descriptor_kind_test unit/common/descriptor_kind_test.cc)
-navmark_test(client_camera_footprint_test unit/client/camera_footprint_test.cc)
-navmark_test(ingest_raster_georef_test unit/server/ingest/raster_georef_test.cc)
-target_compile_definitions(ingest_raster_georef_test PRIVATE
+# The aircraft side: common, features, flight, client, navmark-onboard.
+navmark_test(common_tiles_test unit/common/tiles_test.cc LIBS navmark_common)
+navmark_test(common_navrank_test unit/common/navrank_test.cc LIBS navmark_common)
+navmark_test(common_geodesy_test unit/common/geodesy_test.cc LIBS navmark_common)
+navmark_test(common_descriptor_kind_test unit/common/descriptor_kind_test.cc LIBS navmark_common)
+navmark_test(common_camera_footprint_test unit/common/camera_footprint_test.cc LIBS navmark_common)
+navmark_test(features_feature_detector_test unit/features/feature_detector_test.cc
+             LIBS navmark_features)
+navmark_test(flight_flight_folder_test unit/flight/flight_folder_test.cc LIBS navmark_flight)
+navmark_test(client_tile_cache_test unit/client/cache/tile_cache_test.cc LIBS navmark_client_cache)
+navmark_test(client_cached_landmarks_test unit/client/cache/cached_landmarks_test.cc
+             LIBS navmark_client_cache)
+navmark_test(client_scale_filter_test unit/client/match/scale_filter_test.cc
+             LIBS navmark_client_match)
+navmark_test(client_hamming_knn_test unit/client/match/hamming_knn_test.cc
+             LIBS navmark_client_match)
+navmark_test(client_likelihood_test unit/client/search/likelihood_test.cc LIBS navmark_client_search)
+navmark_test(client_histogram_filter_test unit/client/search/histogram_filter_test.cc
+             LIBS navmark_client_search)
+navmark_test(client_binary_ivf_test unit/client/search/binary_ivf_test.cc LIBS navmark_client_search)
+navmark_test(client_pose_test unit/client/pose/pose_test.cc LIBS navmark_client_pose)
+navmark_test(client_flight_journal_test unit/client/recorder/flight_journal_test.cc
+             LIBS navmark_client_recorder)
+navmark_test(client_navigator_test unit/client/navigator_test.cc LIBS navmark_client)
+add_test(NAME e2e_onboard_deps
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/onboard_deps_test.sh
+                 $<TARGET_FILE:navmark-onboard>)
+set_tests_properties(e2e_onboard_deps PROPERTIES LABELS e2e TIMEOUT 60)
+
+if(NAVMARK_ONBOARD_ONLY)
+  return()
+endif()
+
+# The ground side: GeoTIFF fixtures, the embedded cluster, the service fixture.
+add_library(navmark_test_support STATIC support/raster_fixtures.cc)
+target_link_libraries(navmark_test_support PUBLIC navmark_test_files navmark_embedded GDAL::GDAL)
+
+navmark_test(common_tiles_proj_test unit/common/tiles_proj_test.cc LIBS navmark_common PROJ::proj)
+navmark_test(geodata_raster_georef_test unit/geodata/raster_georef_test.cc
+             LIBS navmark_geodata navmark_test_support)
+target_compile_definitions(geodata_raster_georef_test PRIVATE
   NAVMARK_SAMPLE_DATA_DIR="${NAVMARK_SAMPLE_DATA_DIR}")
-navmark_test(ingest_geoid_test unit/server/ingest/geoid_test.cc)
-navmark_test(ingest_block_grid_test unit/server/ingest/block_grid_test.cc)
-navmark_test(ingest_dem_test unit/server/ingest/dem_test.cc)
+navmark_test(geodata_geoid_test unit/geodata/geoid_test.cc LIBS navmark_geodata)
+navmark_test(geodata_dem_test unit/geodata/dem_test.cc LIBS navmark_geodata navmark_test_support)
+navmark_test(ingest_block_grid_test unit/server/ingest/block_grid_test.cc LIBS navmark_ingest)
 
 navmark_test(store_migrations_test integration/server/store/migrations_test.cc DB)
 navmark_test(store_landmark_store_test integration/server/store/landmark_store_test.cc DB)
-navmark_test(ingest_ingest_test integration/server/ingest/ingest_test.cc DB)
-navmark_test(embedded_cluster_test integration/server/embedded/cluster_test.cc)
+navmark_test(ingest_ingest_test integration/server/ingest/ingest_test.cc DB LIBS navmark_ingest)
+navmark_test(embedded_cluster_test integration/server/embedded/cluster_test.cc
+             LIBS navmark_test_support)
 
 add_test(NAME e2e_cli_ingest
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_ingest_test.sh
@@ -51,44 +89,27 @@ add_test(NAME e2e_cli_ingest
 set_tests_properties(e2e_cli_ingest PROPERTIES LABELS e2e TIMEOUT 600)
 
 navmark_test(service_service_test integration/server/service/service_test.cc
-             support/service_fixture.cc DB)
-target_link_libraries(service_service_test PRIVATE navmark_service)
-navmark_test(client_tile_client_test integration/client/tile_client_test.cc
-             support/service_fixture.cc DB)
-target_link_libraries(client_tile_client_test PRIVATE navmark_service)
-navmark_test(client_tile_cache_test unit/client/tile_cache_test.cc)
-navmark_test(e2e_server_kill_test e2e/server_kill_test.cc DB)
-target_link_libraries(e2e_server_kill_test PRIVATE navmark_grpc)
+             support/service_fixture.cc DB LIBS navmark_service navmark_ingest)
+navmark_test(client_tile_client_test integration/client/cache/tile_client_test.cc
+             support/service_fixture.cc DB LIBS navmark_service navmark_ingest navmark_client_cache)
+navmark_test(e2e_server_kill_test e2e/server_kill_test.cc DB LIBS navmark_grpc navmark_ingest)
 target_compile_definitions(e2e_server_kill_test PRIVATE NAVMARK_SERVER_BINARY="$<TARGET_FILE:navmark-server>")
 add_dependencies(e2e_server_kill_test navmark-server)
-navmark_test(client_scale_filter_test unit/client/scale_filter_test.cc)
+navmark_test(client_upload_test integration/client/recorder/upload_test.cc support/service_fixture.cc
+             DB LIBS navmark_service navmark_ingest navmark_client_recorder)
 
-# The simulator.
-function(navmark_sim_test name)
-  navmark_test(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE navmark_sim)
-endfunction()
-navmark_sim_test(sim_renderer_test unit/sim/renderer_test.cc)
-navmark_sim_test(sim_ins_model_test unit/sim/ins_model_test.cc)
-navmark_sim_test(sim_trajectory_test unit/sim/trajectory_test.cc)
-navmark_sim_test(sim_flight_folder_test unit/sim/flight_folder_test.cc)
-navmark_sim_test(sim_world_test unit/sim/world_test.cc)
-navmark_test(eval_eval_test unit/eval/eval_test.cc)
-target_link_libraries(eval_eval_test PRIVATE navmark_eval)
+# The simulator, and the onboard tests that fly over its rendered frames.
+navmark_test(sim_renderer_test unit/sim/renderer_test.cc LIBS navmark_sim navmark_test_support)
+navmark_test(sim_ins_model_test unit/sim/ins_model_test.cc LIBS navmark_sim)
+navmark_test(sim_trajectory_test unit/sim/trajectory_test.cc LIBS navmark_sim navmark_test_support)
+navmark_test(sim_world_test unit/sim/world_test.cc LIBS navmark_sim navmark_test_support)
+navmark_test(sim_appearance_test unit/sim/appearance_test.cc LIBS navmark_sim)
+navmark_test(eval_eval_test unit/eval/eval_test.cc LIBS navmark_eval)
 add_test(NAME e2e_cli_sim
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_sim_test.sh
                  $<TARGET_FILE:navmark> ${NAVMARK_SAMPLE_DATA_DIR})
 set_tests_properties(e2e_cli_sim PROPERTIES LABELS e2e TIMEOUT 600)
-navmark_sim_test(sim_appearance_test unit/sim/appearance_test.cc)
-navmark_test(client_histogram_filter_test unit/client/histogram_filter_test.cc)
-navmark_test(client_hamming_knn_test unit/client/hamming_knn_test.cc)
-navmark_test(client_binary_ivf_test unit/client/binary_ivf_test.cc)
-navmark_test(client_pose_test unit/client/pose/pose_test.cc)
-target_link_libraries(client_pose_test PRIVATE navmark_client_pose)
-navmark_test(client_flight_journal_test unit/client/flight_journal_test.cc)
-navmark_test(client_fine_tracker_test unit/client/pose/fine_tracker_test.cc)
-target_link_libraries(client_fine_tracker_test PRIVATE navmark_client_pose navmark_sim)
-navmark_test(client_upload_test integration/client/upload_test.cc support/service_fixture.cc DB)
-target_link_libraries(client_upload_test PRIVATE navmark_service)
-navmark_test(client_wide_area_search_test unit/client/wide_area_search_test.cc)
-target_link_libraries(client_wide_area_search_test PRIVATE navmark_client_pose navmark_sim)
+navmark_test(client_fine_tracker_test unit/client/pose/fine_tracker_test.cc
+             LIBS navmark_client navmark_sim navmark_test_support)
+navmark_test(client_wide_area_search_test unit/client/search/wide_area_search_test.cc
+             LIBS navmark_client navmark_sim navmark_test_support)

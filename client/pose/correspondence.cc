@@ -4,10 +4,6 @@
 
 namespace navmark::client::pose {
 
-void ComputeRays(const common::PinholeIntrinsics& camera, std::vector<Correspondence>* cs) {
-  for (auto& c : *cs) c.ray = camera.Ray(c.pixel);
-}
-
 double ReprojectionError(const common::PinholeIntrinsics& camera, const Pose& pose,
                          const Correspondence& c) {
   const auto p = camera.Project(pose.R_world_cam * (c.world - pose.center));

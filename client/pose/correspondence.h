@@ -25,9 +25,6 @@ struct Pose {
   Eigen::Vector3d center = Eigen::Vector3d::Zero();
 };
 
-// Fills `ray` of every correspondence from its pixel through the camera model.
-void ComputeRays(const common::PinholeIntrinsics& camera, std::vector<Correspondence>* c);
-
 // Reprojection error (px) of a correspondence under a pose; +inf behind the camera.
 double ReprojectionError(const common::PinholeIntrinsics& camera, const Pose& pose,
                          const Correspondence& c);

@@ -11,34 +11,14 @@
 #include <string>
 #include <vector>
 
+#include "client/match/landmarks.h"
 #include "client/pose/lo_ransac.h"
 #include "common/attitude.h"
 #include "common/camera.h"
 #include "common/geodesy.h"
 #include "common/status.h"
-#include "navmark/v1/tiles.pb.h"
 
 namespace navmark::client::pose {
-
-// Landmarks as the tracker uses them: positions in ECEF, uncertainties, descriptors.
-struct Landmarks {
-  std::vector<int64_t> id;
-  std::vector<Eigen::Vector3d> ecef;
-  std::vector<float> sigma_h_m, sigma_v_m, abs_scale_m;
-  int descriptor_bytes = 0;          // padded to whole 64-bit words (PaddedDescriptorBytes)
-  std::vector<uint8_t> descriptors;  // id.size() x descriptor_bytes
-  size_t size() const { return id.size(); }
-  // Appends a tile's columns; fails on inconsistent columns or another descriptor size.
-  common::Status Append(const navmark::v1::LandmarkColumns& columns);
-};
-
-struct ImageKeypoints {
-  std::vector<Eigen::Vector2d> pixel;
-  std::vector<float> size_px, response;
-  int descriptor_bytes = 0;  // padded to whole 64-bit words, as Landmarks'
-  std::vector<uint8_t> descriptors;
-  size_t size() const { return pixel.size(); }
-};
 
 struct PosePrior {
   common::Geodetic body;      // INS position (radians, ellipsoidal height)
@@ -76,7 +56,7 @@ struct TrackResult {
   std::vector<int64_t> queried, inlier_ids, outlier_ids;  // Q_t, I_t, O_t
 };
 
-TrackResult TrackFrame(const ImageKeypoints& keypoints, const Landmarks& landmarks,
+TrackResult TrackFrame(const match::ImageKeypoints& keypoints, const match::Landmarks& landmarks,
                        const common::PinholeIntrinsics& camera, const common::CameraMount& mount,
                        const PosePrior& prior, const TrackerOptions& options = {});
 

@@ -5,13 +5,13 @@
 
 #include <vector>
 
-#include "server/ingest/image_source.h"
+#include "geodata/image_source.h"
 
 namespace navmark::server::ingest {
 
 struct Block {
-  Window read;  // pixels read: the core grown by the overlap, clipped to the image
-  Window core;  // pixels owned
+  geodata::Window read;  // pixels read: the core grown by the overlap, clipped to the image
+  geodata::Window core;  // pixels owned
   // Whether a keypoint at image coordinates (x, y) (OpenCV convention, pixel centres at
   // integers, relative to the whole image) belongs to this block.
   bool Owns(double x, double y) const {

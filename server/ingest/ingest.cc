@@ -3,7 +3,6 @@
 #include <gdal_priv.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <memory>
@@ -13,22 +12,23 @@
 #include "common/log.h"
 #include "common/number_text.h"
 #include "common/progress.h"
+#include "common/stopwatch.h"
 #include "common/tiles.h"
+#include "features/feature_detector.h"
+#include "geodata/checksum.h"
+#include "geodata/dem.h"
+#include "geodata/gdal_util.h"
+#include "geodata/geoid.h"
+#include "geodata/image_source.h"
+#include "geodata/raster_georef.h"
 #include "server/ingest/block_grid.h"
-#include "server/ingest/dem.h"
-#include "server/ingest/feature_detector.h"
-#include "server/ingest/gdal_util.h"
-#include "server/ingest/geoid.h"
-#include "server/ingest/image_source.h"
-#include "server/ingest/raster_georef.h"
-#include "server/store/checksum.h"
 #include "server/store/landmark_writer.h"
+#include "server/store/reference_sources.h"
 
 namespace navmark::server::ingest {
 namespace fs = std::filesystem;
 using common::Status;
 using common::StatusOr;
-using Clock = std::chrono::steady_clock;
 
 namespace {
 
@@ -36,10 +36,6 @@ using common::ExactText;
 
 // Bumped when ingestion would produce different landmarks from the same input.
 constexpr int kIngestAlgorithmVersion = 1;  // 1: blocks with owned cores, twins dropped
-
-double Since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
 
 struct OpenedDataset {
   std::unique_ptr<GDALDataset> ds;
@@ -52,13 +48,14 @@ StatusOr<OpenedDataset> OpenRaster(const std::string& path) {
   CPLSetConfigOption("GDAL_PAM_ENABLED", "NO");
   // Each block is read once (its overlap twice): a large block cache only grows memory.
   GDALSetCacheMax64(int64_t{64} << 20);
-  QuietGdalErrors quiet;
+  geodata::QuietGdalErrors quiet;
   if (!fs::exists(path)) return common::NotFound("raster '" + path + "' does not exist");
   OpenedDataset o;
   o.ds.reset(static_cast<GDALDataset*>(
       GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr, nullptr, nullptr)));
   if (!o.ds) {
-    return common::InvalidArgument("cannot open '" + path + "' as a raster: " + LastGdalError() +
+    return common::InvalidArgument("cannot open '" + path +
+                                   "' as a raster: " + geodata::LastGdalError() +
                                    " (is it an image GDAL can read, and complete?)");
   }
   return o;
@@ -66,7 +63,7 @@ StatusOr<OpenedDataset> OpenRaster(const std::string& path) {
 
 // SHA-256 over every file of the dataset (a GeoTIFF is one; ENVI or VRT may be several).
 StatusOr<std::string> DatasetFingerprint(GDALDataset& ds, const std::string& path) {
-  store::Sha256 h;
+  geodata::Sha256 h;
   char** files = ds.GetFileList();
   std::vector<std::string> list;
   for (char** f = files; f && *f; ++f) {
@@ -77,7 +74,7 @@ StatusOr<std::string> DatasetFingerprint(GDALDataset& ds, const std::string& pat
   if (list.empty()) list.push_back(path);
   std::sort(list.begin(), list.end());
   for (const auto& f : list) {
-    NAVMARK_ASSIGN_OR_RETURN(auto sum, store::Sha256File(f));
+    NAVMARK_ASSIGN_OR_RETURN(auto sum, geodata::Sha256File(f));
     h.Update(fs::path(f).filename().string());
     h.Update(sum);
   }
@@ -157,171 +154,210 @@ Status ValidateOptions(const IngestOptions& o) {
   return o.thresholds.Validate();
 }
 
-StatusOr<IngestReport> Ingest(store::Connection& conn, const IngestOptions& o) {
-  const auto t_start = Clock::now();
-  NAVMARK_RETURN_IF_ERROR(ValidateOptions(o));
-  IngestReport rep;
+namespace {
 
-  // ---- Open and check everything before touching the database. ----
+// Everything ingest reads, opened and checked before the database is touched.
+struct Inputs {
+  OpenedDataset raster;
+  geodata::RasterGeoreference geo;
+  geodata::ImageSource image;
+  geodata::GeoidGrid geoid;
+  std::unique_ptr<geodata::Dem> dem;
+  std::string dem_sha;
+  std::vector<std::pair<double, double>> ring;  // the footprint, (lon, lat)
+};
+
+StatusOr<Inputs> OpenInputs(const IngestOptions& o, IngestReport* rep) {
   NAVMARK_ASSIGN_OR_RETURN(auto raster, OpenRaster(o.raster));
   GDALDataset& ds = *raster.ds;
-  NAVMARK_ASSIGN_OR_RETURN(auto geo, RasterGeoreference::FromDataset(ds, "'" + o.raster + "'"));
-  NAVMARK_ASSIGN_OR_RETURN(auto image, ImageSource::Open(ds, o.band, "'" + o.raster + "'"));
-  NAVMARK_ASSIGN_OR_RETURN(auto geoid, GeoidGrid::Load(o.geoid));
-  std::unique_ptr<Dem> dem;
-  std::string dem_sha;
+  NAVMARK_ASSIGN_OR_RETURN(auto geo,
+                           geodata::RasterGeoreference::FromDataset(ds, "'" + o.raster + "'"));
+  NAVMARK_ASSIGN_OR_RETURN(auto image,
+                           geodata::ImageSource::Open(ds, o.band, "'" + o.raster + "'"));
+  NAVMARK_ASSIGN_OR_RETURN(auto geoid, geodata::GeoidGrid::Load(o.geoid));
+  Inputs in{std::move(raster), std::move(geo), std::move(image), std::move(geoid), nullptr, "", {}};
   if (!o.dem.empty()) {
-    NAVMARK_ASSIGN_OR_RETURN(dem, Dem::Open(o.dem));
-    NAVMARK_ASSIGN_OR_RETURN(dem_sha, store::Sha256File(o.dem));
+    NAVMARK_ASSIGN_OR_RETURN(in.dem, geodata::Dem::Open(o.dem));
+    NAVMARK_ASSIGN_OR_RETURN(in.dem_sha, geodata::Sha256File(o.dem));
   }
-  NAVMARK_ASSIGN_OR_RETURN(auto ring, geo.Footprint(16));
-  if (dem) {
+  NAVMARK_ASSIGN_OR_RETURN(in.ring, in.geo.Footprint(16));
+  if (in.dem) {
+    // The DEM must cover the whole image.
     std::vector<double> lon, lat, h;
     std::vector<bool> valid;
-    for (const auto& [x, y] : ring) lon.push_back(x), lat.push_back(y);
-    NAVMARK_RETURN_IF_ERROR(dem->Sample(lon, lat, &h, &valid, /*outside_is_error=*/true));
+    for (const auto& [x, y] : in.ring) lon.push_back(x), lat.push_back(y);
+    NAVMARK_RETURN_IF_ERROR(in.dem->Sample(lon, lat, &h, &valid, /*outside_is_error=*/true));
   }
-  rep.width = geo.width();
-  rep.height = geo.height();
-  rep.crs_name = geo.crs_name();
-  rep.band_description = image.description();
-  NAVMARK_ASSIGN_OR_RETURN(rep.gsd_m, geo.GsdAt(geo.width() / 2.0, geo.height() / 2.0));
-  rep.height_source =
-      dem ? "DEM " + o.dem + " + EGM96"
-          : "constant terrain " + ExactText(o.terrain_height_m) + " m MSL + EGM96 (no DEM)";
+  rep->width = in.geo.width();
+  rep->height = in.geo.height();
+  rep->crs_name = in.geo.crs_name();
+  rep->band_description = in.image.description();
+  NAVMARK_ASSIGN_OR_RETURN(rep->gsd_m, in.geo.GsdAt(in.geo.width() / 2.0, in.geo.height() / 2.0));
+  rep->height_source =
+      in.dem ? "DEM " + o.dem + " + EGM96"
+             : "constant terrain " + ExactText(o.terrain_height_m) + " m MSL + EGM96 (no DEM)";
+  return in;
+}
 
-  NAVMARK_ASSIGN_OR_RETURN(const std::string content_sha, DatasetFingerprint(ds, o.raster));
-  nlohmann::json settings = {
+// The settings that make the landmarks what they are: with the content's fingerprint, the
+// identity of a source (the same image with the same settings is not ingested twice).
+std::string SettingsText(const IngestOptions& o, const Inputs& in) {
+  const bool dem = in.dem != nullptr;
+  const nlohmann::json settings = {
       {"algorithm_version", kIngestAlgorithmVersion},
       {"descriptor", std::string(common::Name(o.kind))},
-      {"bands", image.bands()},
+      {"bands", in.image.bands()},
       {"block_size", o.block_size},
       {"overlap", o.overlap},
-      {"dem_sha256", dem_sha},
+      {"dem_sha256", in.dem_sha},
       {"terrain_height_m", dem ? 0.0 : o.terrain_height_m},
       {"georef_sigma_m", o.georef_sigma_m},
       {"vertical_sigma_m", dem ? o.dem_sigma_m : o.terrain_sigma_m},
-      {"geoid", fs::path(geoid.path()).filename().string()},
+      {"geoid", fs::path(in.geoid.path()).filename().string()},
       {"navrank",
        {o.thresholds.tau_r0, o.thresholds.tau_r1, o.thresholds.tau_r2, o.thresholds.tau_max}},
       {"opencv", CV_VERSION},
   };
-  const std::string settings_text = settings.dump();
-  const std::string settings_sha = store::Sha256Hex(settings_text);
+  return settings.dump();
+}
 
+// One block (§3.4): its keypoints, the ones it owns once each, placed on the ground with
+// their heights (eq. 74) and staged in the writer. Adds its seconds to `extract_s`, `write_s`.
+Status IngestBlock(const Block& b, const IngestOptions& o, const Inputs& in, int base_zoom,
+                   features::FeatureDetector& detector, store::LandmarkWriter& writer,
+                   IngestReport* rep, double* extract_s, double* write_s) {
+  const common::Stopwatch t_ex;
+  cv::Mat grey, mask, desc;
+  std::vector<cv::KeyPoint> kps;
+  NAVMARK_RETURN_IF_ERROR(in.image.Read(b.read, &grey, &mask));
+  NAVMARK_RETURN_IF_ERROR(detector.DetectAndDescribe(grey, mask, &kps, &desc));
+  // Keep the keypoints this block owns, once each; positions in GDAL pixel coordinates.
+  std::vector<int> owned;
+  for (int i = 0; i < static_cast<int>(kps.size()); ++i) {
+    if (b.Owns(b.read.x0 + kps[i].pt.x, b.read.y0 + kps[i].pt.y)) owned.push_back(i);
+  }
+  const std::vector<int> keep = DropTwins(kps, std::move(owned));
+  std::vector<double> px, py, angle;
+  for (int i : keep) {
+    px.push_back(b.read.x0 + kps[i].pt.x + 0.5), py.push_back(b.read.y0 + kps[i].pt.y + 0.5);
+    angle.push_back(kps[i].angle >= 0 ? kps[i].angle : 0.0);
+  }
+  const size_t n = keep.size();
+  std::vector<double> lon, lat, orient, h(n, o.terrain_height_m);
+  NAVMARK_RETURN_IF_ERROR(in.geo.PlaceKeypoints(px, py, angle, &lon, &lat, &orient));
+  std::vector<bool> valid(n, true);
+  if (in.dem) {
+    NAVMARK_RETURN_IF_ERROR(in.dem->Sample(lon, lat, &h, &valid, /*outside_is_error=*/false));
+  }
+  NAVMARK_ASSIGN_OR_RETURN(const double gsd, in.geo.GsdAt(b.core.x0 + b.core.width / 2.0,
+                                                          b.core.y0 + b.core.height / 2.0));
+  const double sigma_h = std::hypot(0.5 * gsd, o.georef_sigma_m);
+  const double sigma_v = in.dem ? o.dem_sigma_m : o.terrain_sigma_m;
+  *extract_s += t_ex.Seconds();
+
+  const common::Stopwatch t_wr;
+  for (size_t k = 0; k < n; ++k) {
+    if (!valid[k]) {
+      ++rep->dropped_no_height;
+      continue;
+    }
+    const cv::KeyPoint& kp = kps[keep[k]];
+    auto tile = common::TileForLonLat(lon[k], lat[k], base_zoom);
+    if (!tile.ok()) return tile.status().WithContext("a keypoint of '" + o.raster + "'");
+    const double height = h[k] + in.geoid.Undulation(lat[k], lon[k]);  // eq. 74
+    const double scale = std::max(kp.size * gsd, 1e-3);
+    writer.Add({lon[k], lat[k], height, static_cast<float>(sigma_h), static_cast<float>(sigma_v),
+                static_cast<int64_t>(common::PackTileId(*tile)), static_cast<float>(scale),
+                static_cast<float>(orient[k]), kp.response, desc.ptr(keep[k])});
+  }
+  NAVMARK_RETURN_IF_ERROR(writer.MaybeFlush());
+  *write_s += t_wr.Seconds();
+  return common::OkStatus();
+}
+
+// The source's row in the store.
+store::NewSource SourceRecord(const IngestOptions& o, const Inputs& in, double gsd_m,
+                              const std::string& content_sha, const std::string& settings_text) {
+  store::NewSource src;
+  src.path = fs::absolute(o.raster).lexically_normal().string();
+  src.content_sha256 = content_sha;
+  src.settings_sha256 = geodata::Sha256Hex(settings_text);
+  src.settings_json = settings_text;
+  src.kind = o.kind;
+  src.crs_name = in.geo.crs_name();
+  src.crs_wkt = in.geo.crs_wkt();
+  src.gsd_m = gsd_m;
+  src.width_px = in.geo.width();
+  src.height_px = in.geo.height();
+  src.footprint_wkt = RingWkt(in.ring);
+  src.acquisition_date = o.acquisition_date;
+  return src;
+}
+
+}  // namespace
+
+StatusOr<IngestReport> Ingest(store::Connection& conn, const IngestOptions& o) {
+  const common::Stopwatch t_start;
+  NAVMARK_RETURN_IF_ERROR(ValidateOptions(o));
+  IngestReport rep;
+  NAVMARK_ASSIGN_OR_RETURN(const Inputs in, OpenInputs(o, &rep));
+  NAVMARK_ASSIGN_OR_RETURN(const std::string content_sha,
+                           DatasetFingerprint(*in.raster.ds, o.raster));
+  const std::string settings_text = SettingsText(o, in);
+  const std::string settings_sha = geodata::Sha256Hex(settings_text);
   auto existing = [&]() -> StatusOr<int> {
-    NAVMARK_ASSIGN_OR_RETURN(auto r,
-                             conn.Query("SELECT id, landmark_count FROM reference_sources "
-                                        "WHERE content_sha256 = $1 AND settings_sha256 = $2",
-                                        {content_sha, settings_sha}));
-    if (r.rows() == 0) return 0;
-    rep.landmarks = r.Int(0, 1);
-    return static_cast<int>(r.Int(0, 0));
+    NAVMARK_ASSIGN_OR_RETURN(auto found, store::FindSource(conn, content_sha, settings_sha));
+    if (!found) return 0;
+    rep.landmarks = found->landmarks;
+    return found->id;
   };
   NAVMARK_ASSIGN_OR_RETURN(int prior, existing());
   if (prior) {
     rep.source_id = prior;
     rep.already_present = true;
-    rep.total_seconds = Since(t_start);
+    rep.total_seconds = t_start.Seconds();
     return rep;
   }
-
-  NAVMARK_ASSIGN_OR_RETURN(auto zoom_r, conn.Query("SELECT base_zoom FROM store_settings"));
-  const int base_zoom = static_cast<int>(zoom_r.Int(0, 0));
+  NAVMARK_ASSIGN_OR_RETURN(const int base_zoom, store::BaseZoom(conn));
 
   // ---- One transaction for the whole source. ----
   store::Transaction tx(conn);
   NAVMARK_RETURN_IF_ERROR(tx.Begin());
-  double write_s = 0;
-  auto t_sql = Clock::now();
+  double write_s = 0, extract_s = 0;
+  const common::Stopwatch t_sql;
   NAVMARK_ASSIGN_OR_RETURN(
-      auto ins,
-      conn.Query("INSERT INTO reference_sources (path, content_sha256, settings_sha256, settings, "
-                 "descriptor_kind, crs_name, crs_wkt, gsd_m, width_px, height_px, footprint, "
-                 "acquisition_date) VALUES ($1, $2, $3, $4::jsonb, $5, $6, $7, $8, $9, $10, "
-                 "ST_GeomFromText($11, 4326), $12::date) "
-                 "ON CONFLICT (content_sha256, settings_sha256) DO NOTHING RETURNING id",
-                 {fs::absolute(o.raster).lexically_normal().string(), content_sha, settings_sha,
-                  settings_text, std::to_string(static_cast<int>(o.kind)), geo.crs_name(),
-                  geo.crs_wkt(), ExactText(rep.gsd_m), std::to_string(geo.width()),
-                  std::to_string(geo.height()), RingWkt(ring),
-                  o.acquisition_date.empty() ? std::nullopt
-                                             : std::optional<std::string>(o.acquisition_date)}));
-  if (ins.rows() == 0) {
+      const std::optional<int> inserted,
+      store::InsertSource(conn, SourceRecord(o, in, rep.gsd_m, content_sha, settings_text)));
+  if (!inserted) {
     // Another ingest of the same source committed while we were getting ready.
     NAVMARK_RETURN_IF_ERROR(tx.Rollback());
     NAVMARK_ASSIGN_OR_RETURN(rep.source_id, existing());
     rep.already_present = true;
-    rep.total_seconds = Since(t_start);
+    rep.total_seconds = t_start.Seconds();
     return rep;
   }
-  rep.source_id = static_cast<int>(ins.Int(0, 0));
+  rep.source_id = *inserted;
   NAVMARK_ASSIGN_OR_RETURN(auto writer,
                            store::LandmarkWriter::Begin(conn, rep.source_id, o.kind,
                                                         {o.thresholds, o.rebuild_indexes_from}));
-  write_s += Since(t_sql);
+  write_s += t_sql.Seconds();
 
-  const auto blocks = MakeBlockGrid(geo.width(), geo.height(), o.block_size, o.overlap);
+  const auto blocks = MakeBlockGrid(in.geo.width(), in.geo.height(), o.block_size, o.overlap);
   rep.blocks = static_cast<int>(blocks.size());
-  NAVMARK_ASSIGN_OR_RETURN(auto detector,
-                           FeatureDetector::Create(o.kind, o.block_size * o.block_size / 100));
-  const double vertical_sigma = dem ? o.dem_sigma_m : o.terrain_sigma_m;
+  NAVMARK_ASSIGN_OR_RETURN(
+      auto detector, features::FeatureDetector::Create(o.kind, o.block_size * o.block_size / 100));
   common::ProgressBar bar("ingest " + fs::path(o.raster).filename().string(), rep.blocks,
                           o.progress ? stderr : nullptr);
-  double extract_s = 0;
-  cv::Mat grey, mask, desc;
-  std::vector<cv::KeyPoint> kps;
   for (size_t bi = 0; bi < blocks.size(); ++bi) {
-    const Block& b = blocks[bi];
-    auto t_ex = Clock::now();
-    NAVMARK_RETURN_IF_ERROR(image.Read(b.read, &grey, &mask));
-    NAVMARK_RETURN_IF_ERROR(detector.DetectAndDescribe(grey, mask, &kps, &desc));
-    // Keep the keypoints this block owns, once each; positions in GDAL pixel coordinates.
-    std::vector<int> owned;
-    for (int i = 0; i < static_cast<int>(kps.size()); ++i) {
-      if (b.Owns(b.read.x0 + kps[i].pt.x, b.read.y0 + kps[i].pt.y)) owned.push_back(i);
-    }
-    const std::vector<int> keep = DropTwins(kps, std::move(owned));
-    std::vector<double> px, py, angle;
-    for (int i : keep) {
-      px.push_back(b.read.x0 + kps[i].pt.x + 0.5), py.push_back(b.read.y0 + kps[i].pt.y + 0.5);
-      angle.push_back(kps[i].angle >= 0 ? kps[i].angle : 0.0);
-    }
-    const size_t n = keep.size();
-    std::vector<double> lon, lat, orient, h(n, o.terrain_height_m);
-    NAVMARK_RETURN_IF_ERROR(geo.PlaceKeypoints(px, py, angle, &lon, &lat, &orient));
-    std::vector<bool> valid(n, true);
-    if (dem) NAVMARK_RETURN_IF_ERROR(dem->Sample(lon, lat, &h, &valid, /*outside_is_error=*/false));
-    NAVMARK_ASSIGN_OR_RETURN(const double gsd, geo.GsdAt(b.core.x0 + b.core.width / 2.0,
-                                                         b.core.y0 + b.core.height / 2.0));
-    const double sigma_h = std::hypot(0.5 * gsd, o.georef_sigma_m);
-    extract_s += Since(t_ex);
-
-    auto t_wr = Clock::now();
-    for (size_t k = 0; k < n; ++k) {
-      if (!valid[k]) {
-        ++rep.dropped_no_height;
-        continue;
-      }
-      const cv::KeyPoint& kp = kps[keep[k]];
-      auto tile = common::TileForLonLat(lon[k], lat[k], base_zoom);
-      if (!tile.ok()) return tile.status().WithContext("a keypoint of '" + o.raster + "'");
-      const double height = h[k] + geoid.Undulation(lat[k], lon[k]);  // eq. 74
-      const double scale = std::max(kp.size * gsd, 1e-3);
-      writer.Add({lon[k], lat[k], height, static_cast<float>(sigma_h),
-                  static_cast<float>(vertical_sigma),
-                  static_cast<int64_t>(common::PackTileId(*tile)), static_cast<float>(scale),
-                  static_cast<float>(orient[k]), kp.response, desc.ptr(keep[k])});
-    }
-    NAVMARK_RETURN_IF_ERROR(writer.MaybeFlush());
-    write_s += Since(t_wr);
+    NAVMARK_RETURN_IF_ERROR(
+        IngestBlock(blocks[bi], o, in, base_zoom, detector, writer, &rep, &extract_s, &write_s));
     bar.Update(static_cast<int64_t>(bi + 1), std::to_string(writer.staged()) + " landmarks");
     if (o.after_block) NAVMARK_RETURN_IF_ERROR(o.after_block(static_cast<int>(bi + 1)));
   }
-  auto t_fin = Clock::now();
+  const common::Stopwatch t_fin;
   if (writer.staged() == 0) {
     return common::FailedPrecondition(
-        "no keypoints were found in '" + o.raster + "' (" + image.description() +
+        "no keypoints were found in '" + o.raster + "' (" + in.image.description() +
         "): the image may be blank or masked out; try another band (--band) or detector");
   }
   NAVMARK_ASSIGN_OR_RETURN(const auto written, writer.Finish());
@@ -329,16 +365,13 @@ StatusOr<IngestReport> Ingest(store::Connection& conn, const IngestOptions& o) {
   rep.rescaled = written.rescaled;
   rep.max_response = written.max_response;
   rep.rebuilt_indexes = written.rebuilt_indexes;
-  NAVMARK_RETURN_IF_ERROR(
-      conn.Query("UPDATE reference_sources SET landmark_count = $2 WHERE id = $1",
-                 {std::to_string(rep.source_id), std::to_string(rep.landmarks)})
-          .status());
+  NAVMARK_RETURN_IF_ERROR(store::SetSourceLandmarkCount(conn, rep.source_id, rep.landmarks));
   NAVMARK_RETURN_IF_ERROR(tx.Commit());
-  write_s += Since(t_fin);
+  write_s += t_fin.Seconds();
   bar.Finish(std::to_string(rep.landmarks) + " landmarks");
   rep.extract_seconds = extract_s;
   rep.write_seconds = write_s;
-  rep.total_seconds = Since(t_start);
+  rep.total_seconds = t_start.Seconds();
   common::log::Info("ingest.done", {{"source", std::to_string(rep.source_id)},
                                     {"landmarks", std::to_string(rep.landmarks)},
                                     {"seconds", ExactText(rep.total_seconds)}});

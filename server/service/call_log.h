@@ -4,24 +4,21 @@
 
 #include <grpcpp/support/status.h>
 
-#include <chrono>
 #include <string>
 
 #include "common/log.h"
+#include "common/stopwatch.h"
 
 namespace navmark::server::service {
 
 class CallLog {
  public:
-  explicit CallLog(const char* method)
-      : method_(method), start_(std::chrono::steady_clock::now()) {}
+  explicit CallLog(const char* method) : method_(method) {}
   void set_caller(std::string who) { caller_ = std::move(who); }
   // Logs and passes the status through: `return log.Done(status);`
   grpc::Status Done(grpc::Status s) const {
     if (common::log::GetLevel() <= common::log::Level::kInfo) {
-      const double ms =
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_)
-              .count();
+      const double ms = clock_.Ms();
       common::log::Info("rpc", {{"method", method_},
                                 {"caller", caller_.empty() ? "-" : caller_},
                                 {"code", std::to_string(static_cast<int>(s.error_code()))},
@@ -34,7 +31,7 @@ class CallLog {
  private:
   const char* method_;
   std::string caller_;
-  std::chrono::steady_clock::time_point start_;
+  common::Stopwatch clock_;
 };
 
 }  // namespace navmark::server::service

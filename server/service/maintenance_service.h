@@ -29,9 +29,4 @@ class MaintenanceServiceImpl final : public v1::MaintenanceService::Service {
   const ServiceConfig& config_;
 };
 
-// Recomputes NavRank in one transaction; `all` or only landmarks with changed counts. Only
-// rows whose rank changes are written, so tiles nobody observed keep their etag.
-common::StatusOr<int64_t> RecomputeNavRank(store::Connection& conn, bool all,
-                                           const common::NavRankThresholds& t);
-
 }  // namespace navmark::server::service

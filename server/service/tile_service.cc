@@ -7,9 +7,10 @@
 #include "common/number_text.h"
 #include "common/region.h"
 #include "common/tiles.h"
+#include "geodata/checksum.h"
 #include "server/service/call_log.h"
 #include "server/service/grpc_status.h"
-#include "server/store/checksum.h"
+#include "server/store/tile_queries.h"
 
 namespace navmark::server::service {
 namespace {
@@ -71,13 +72,10 @@ common::Status TileServiceImpl::Fetch(const v1::GetTileRequest& req, v1::GetTile
   const int base = lease.store().base_zoom();
   const common::TileId at_base = tile.z >= base ? common::ParentTile(tile, base) : tile;
   const auto range = common::DescendantRange(at_base, std::max(base, at_base.z));
-  NAVMARK_ASSIGN_OR_RETURN(
-      auto v, lease.conn().Query("SELECT coalesce(sum(version), 0), count(*) FROM tile_versions "
-                                 "WHERE base_tile >= $1 AND base_tile < $2",
-                                 {std::to_string(range.first), std::to_string(range.end)}));
+  NAVMARK_ASSIGN_OR_RETURN(const store::TileVersion v, store::VersionOfTiles(lease.conn(), range));
   const std::string key = common::ToString(tile) + "|" + req.query().SerializeAsString() + "|" +
-                          std::string(v.Text(0, 0)) + "|" + std::string(v.Text(0, 1));
-  const std::string etag = "\"" + store::Sha256Hex(key).substr(0, 24) + "\"";
+                          std::to_string(v.sum) + "|" + std::to_string(v.tiles);
+  const std::string etag = "\"" + geodata::Sha256Hex(key).substr(0, 24) + "\"";
   *resp->mutable_tile() = req.tile();
   resp->set_etag(etag);
   if (!req.if_none_match().empty() && req.if_none_match() == etag) {
@@ -146,30 +144,14 @@ common::StatusOr<std::vector<common::TileId>> TileServiceImpl::PlanRegion(
         return common::Status(common::StatusCode::kResourceExhausted, "the polygon is too large");
       }
       // PostGIS decides which candidate tiles the polygon touches.
-      std::string w = "{", s = "{", e = "{", n = "{";
-      for (size_t i = 0; i < candidates.size(); ++i) {
-        const auto tb = common::TileBounds(candidates[i]);
-        const char* sep = i ? "," : "";
-        w += sep + common::ExactText(tb.min_lon), s += sep + common::ExactText(tb.min_lat);
-        e += sep + common::ExactText(tb.max_lon), n += sep + common::ExactText(tb.max_lat);
-      }
+      std::vector<common::LonLatBox> boxes;
+      boxes.reserve(candidates.size());
+      for (const auto& c : candidates) boxes.push_back(common::TileBounds(c));
       NAVMARK_ASSIGN_OR_RETURN(auto lease, pool_.Acquire());
-      NAVMARK_ASSIGN_OR_RETURN(
-          auto valid, lease.conn().Query("SELECT ST_IsValid(ST_GeomFromText($1, 4326))", {wkt}));
-      if (valid.Text(0, 0) != "t") {
-        return common::InvalidArgument(
-            "the polygon is not valid: give a simple ring without "
-            "self-intersections");
-      }
-      NAVMARK_ASSIGN_OR_RETURN(
-          auto hit,
-          lease.conn().Query(
-              "SELECT i FROM unnest($1::float8[], $2::float8[], $3::float8[], $4::float8[]) "
-              "WITH ORDINALITY AS u(w, s, e, n, i) WHERE ST_Intersects("
-              "ST_MakeEnvelope(w, s, e, n, 4326), ST_GeomFromText($5, 4326)) ORDER BY i",
-              {w + "}", s + "}", e + "}", n + "}", wkt}));
+      NAVMARK_ASSIGN_OR_RETURN(const std::vector<int> hit,
+                               store::BoxesTouchingPolygon(lease.conn(), wkt, boxes));
       std::vector<common::TileId> out;
-      for (int i = 0; i < hit.rows(); ++i) out.push_back(candidates[hit.Int(i, 0) - 1]);
+      for (int i : hit) out.push_back(candidates[size_t(i)]);
       return out;
     }
     default:
@@ -198,7 +180,7 @@ grpc::Status TileServiceImpl::StreamRegion(grpc::ServerContext* ctx,
   v1::StreamRegionRequest identity = *req;
   identity.clear_held();
   identity.clear_resume_token();
-  const std::string fp = store::Sha256Hex(identity.SerializeAsString()).substr(0, 16);
+  const std::string fp = geodata::Sha256Hex(identity.SerializeAsString()).substr(0, 16);
   size_t start = 0;
   if (!req->resume_token().empty()) {
     const std::string& t = req->resume_token();

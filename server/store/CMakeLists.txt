@@ -9,7 +9,8 @@ add_custom_command(
   COMMENT "Embedding SQL migrations")
 
 add_library(navmark_store STATIC
-  checksum.cc connection.cc copy_binary.cc migrations.cc landmark_store.cc landmark_writer.cc
+  connection.cc copy_binary.cc migrations.cc landmark_store.cc landmark_writer.cc corrections.cc
+  navrank_update.cc observations.cc reference_sources.cc tile_queries.cc
   ${navmark_embedded_migrations})
-target_link_libraries(navmark_store PUBLIC navmark_common PostgreSQL::PostgreSQL
+target_link_libraries(navmark_store PUBLIC navmark_common navmark_geodata PostgreSQL::PostgreSQL
   PRIVATE OpenSSL::Crypto)

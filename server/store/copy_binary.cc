@@ -4,13 +4,10 @@
 
 #include <cstring>
 
+#include "common/stopwatch.h"
+
 namespace navmark::server::store {
-namespace {
-using Clock = std::chrono::steady_clock;
-double Since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
-}  // namespace
+namespace {}  // namespace
 
 void CopyBinaryWriter::Raw(const void* p, size_t n) {
   const char* c = static_cast<const char*>(p);
@@ -18,9 +15,9 @@ void CopyBinaryWriter::Raw(const void* p, size_t n) {
 }
 
 Status CopyBinaryWriter::Begin(const std::string& copy_sql) {
-  auto t = Clock::now();
+  const common::Stopwatch t;
   NAVMARK_RETURN_IF_ERROR(conn_.BeginCopyIn(copy_sql));
-  io_seconds_ += Since(t);
+  io_seconds_ += t.Seconds();
   static const char kSignature[] = "PGCOPY\n\377\r\n";  // 11 bytes incl. the trailing NUL
   Raw(kSignature, 11);
   Put32(0);  // flags
@@ -78,9 +75,9 @@ void CopyBinaryWriter::Null() { Put32(0xffffffffu); }
 
 Status CopyBinaryWriter::Flush() {
   if (buf_.empty()) return common::OkStatus();
-  auto t = Clock::now();
+  const common::Stopwatch t;
   Status s = conn_.PutCopyData(buf_.data(), buf_.size());
-  io_seconds_ += Since(t);
+  io_seconds_ += t.Seconds();
   buf_.clear();
   return s;
 }
@@ -93,9 +90,9 @@ Status CopyBinaryWriter::MaybeFlush() {
 Status CopyBinaryWriter::Finish() {
   Put16(0xffff);  // trailer
   NAVMARK_RETURN_IF_ERROR(Flush());
-  auto t = Clock::now();
+  const common::Stopwatch t;
   Status s = conn_.EndCopyIn();
-  io_seconds_ += Since(t);
+  io_seconds_ += t.Seconds();
   return s;
 }
 

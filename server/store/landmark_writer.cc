@@ -1,18 +1,15 @@
 #include "server/store/landmark_writer.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <utility>
 #include <vector>
 
+#include "common/stopwatch.h"
+
 namespace navmark::server::store {
 namespace {
-using Clock = std::chrono::steady_clock;
-double Since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
 
 // Eq. 80 for never-classified landmarks, by the SQL function of migration 0002 (the one
 // definition, shared with the recompute, that rounds as common::NavRank does).
@@ -67,7 +64,7 @@ StatusOr<WriteReport> LandmarkWriter::Finish() {
   NAVMARK_RETURN_IF_ERROR(copy_->Finish());
   rep.landmarks = copy_->rows();
   rep.copy_seconds = copy_->io_seconds();
-  const auto t = Clock::now();
+  const common::Stopwatch t;
   // r_max of eq. 80 is per descriptor kind over the whole store. If this source raises it,
   // re-rank the never-classified landmarks of earlier sources so that all share one scale.
   const std::string kind_id = std::to_string(static_cast<int>(kind_));
@@ -132,7 +129,7 @@ StatusOr<WriteReport> LandmarkWriter::Finish() {
     NAVMARK_RETURN_IF_ERROR(conn_->Execute(def).WithContext("rebuilding index " + name));
   }
   rep.max_response = new_r_max;
-  rep.finish_seconds = Since(t);
+  rep.finish_seconds = t.Seconds();
   return rep;
 }
 

@@ -1,16 +1,15 @@
 // Georeferenced test rasters the tests write themselves, so that no test needs data from
-// outside the checkout and Debian's packages: a deterministic texture rich in corners and
-// blobs, written as GeoTIFF with any geotransform and CRS.
+// outside the checkout and Debian's packages: the texture of support/test_files.h written as
+// GeoTIFF with any geotransform and CRS.
 #pragma once
 
 #include <array>
 #include <opencv2/core.hpp>
 #include <string>
 
-namespace navmark::testing {
+#include "support/test_files.h"
 
-// Deterministic 8-bit texture: multi-scale smoothed noise plus random shapes.
-cv::Mat MakeTexture(int width, int height, uint64_t seed);
+namespace navmark::testing {
 
 struct GeoTiffSpec {
   std::array<double, 6> geotransform{0, 1, 0, 0, 0, -1};
@@ -23,17 +22,5 @@ struct GeoTiffSpec {
 
 // Writes `image` (CV_8U, CV_8UC3 or CV_32F) as a GeoTIFF; returns false on failure.
 bool WriteGeoTiff(const std::string& path, const cv::Mat& image, const GeoTiffSpec& spec);
-
-// A fresh temporary directory, removed by the destructor.
-class TempDir {
- public:
-  TempDir();
-  ~TempDir();
-  std::string Path(const std::string& name) const { return dir_ + "/" + name; }
-  const std::string& path() const { return dir_; }
-
- private:
-  std::string dir_;
-};
 
 }  // namespace navmark::testing

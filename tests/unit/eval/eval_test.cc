@@ -13,8 +13,8 @@
 #include "eval/figures.h"
 #include "eval/metrics.h"
 #include "eval/report.h"
-#include "eval/run_folder.h"
-#include "support/raster_fixtures.h"
+#include "flight/run_folder.h"
+#include "support/test_files.h"
 
 namespace navmark::eval {
 namespace {
@@ -22,13 +22,13 @@ namespace {
 using common::DegToRad;
 using common::RadToDeg;
 
-sim::Flight MakeFlight(int n) {
-  sim::Flight f;
+flight::Flight MakeFlight(int n) {
+  flight::Flight f;
   f.dir = "flight";
   f.info.name = "synthetic";
   f.info.camera = common::PinholeIntrinsics::FromFocalLength(16, 5, 1024, 768);
   for (int k = 0; k < n; ++k) {
-    sim::FramePose p;
+    flight::FramePose p;
     p.frame = k;
     p.time_s = 10 + 0.5 * k;  // the flight's clock need not start at 0
     p.lat_deg = 46.9 + 0.0003 * k;
@@ -42,10 +42,10 @@ sim::Flight MakeFlight(int n) {
 }
 
 // A fix displaced by (n, e, d) metres from the truth of frame p.
-FixRow FixAt(const sim::FramePose& p, double n, double e, double d, double sigma) {
+flight::FixRow FixAt(const flight::FramePose& p, double n, double e, double d, double sigma) {
   const common::LocalNed ned({DegToRad(p.lat_deg), DegToRad(p.lon_deg), p.height_m});
   const common::Geodetic g = ned.FromNed({n, e, d});
-  FixRow f;
+  flight::FixRow f;
   f.frame = p.frame;
   f.time_s = p.time_s;
   f.status = "fix";
@@ -61,14 +61,14 @@ FixRow FixAt(const sim::FramePose& p, double n, double e, double d, double sigma
 }
 
 TEST(Eval, TrackingErrorsAreMeasuredInNedAgainstTheTruth) {
-  const sim::Flight flight = MakeFlight(100);
-  RunOutput run;
+  const flight::Flight flight = MakeFlight(100);
+  flight::RunOutput run;
   run.dir = "run";
   run.label = "constant offset";
   run.has_fixes = true;
   for (int k = 0; k < 100; ++k) {
     if (k % 4 == 3) {
-      FixRow r;
+      flight::FixRow r;
       r.frame = k;
       r.status = "refused";
       r.reason = "too few inliers";
@@ -97,10 +97,10 @@ TEST(Eval, TrackingErrorsAreMeasuredInNedAgainstTheTruth) {
 }
 
 TEST(Eval, HonestCovarianceHoldsSixtyEightPercent) {
-  const sim::Flight flight = MakeFlight(3000);
+  const flight::Flight flight = MakeFlight(3000);
   std::mt19937_64 rng(11);
   std::normal_distribution<double> g(0, 1);
-  RunOutput honest, optimistic;
+  flight::RunOutput honest, optimistic;
   honest.has_fixes = optimistic.has_fixes = true;
   for (const auto& p : flight.frames) {
     const double s = 2 + (p.frame % 7);  // per-fix sigmas differ
@@ -119,11 +119,11 @@ TEST(Eval, HonestCovarianceHoldsSixtyEightPercent) {
 }
 
 TEST(Eval, SearchDetectionAndTimeToFirstFix) {
-  const sim::Flight flight = MakeFlight(40);
-  RunOutput run;
+  const flight::Flight flight = MakeFlight(40);
+  flight::RunOutput run;
   run.has_search = true;
   for (const auto& p : flight.frames) {
-    SearchRow r;
+    flight::SearchRow r;
     r.frame = p.frame;
     r.time_s = p.time_s;
     // Correct from frame 20 on; wrong before. Confident from frame 15 (5 false handovers).
@@ -148,14 +148,14 @@ TEST(Eval, SearchDetectionAndTimeToFirstFix) {
 
 TEST(Eval, RunFoldersRoundTripAndFiguresShowTheData) {
   testing::TempDir dir;
-  const sim::Flight flight = MakeFlight(60);
-  RunOutput run;
+  const flight::Flight flight = MakeFlight(60);
+  flight::RunOutput run;
   run.label = "6dof, scale filter";
   run.settings_json = R"({"mode":"6dof","k":10000})";
   run.has_fixes = run.has_search = true;
   for (const auto& p : flight.frames) {
     run.fixes.push_back(FixAt(p, 1 + 0.1 * p.frame, 0.5, -2, 3));
-    SearchRow s;
+    flight::SearchRow s;
     s.frame = p.frame;
     s.time_s = p.time_s;
     s.peak_min_lat_deg = p.lat_deg - 0.002;
@@ -173,8 +173,8 @@ TEST(Eval, RunFoldersRoundTripAndFiguresShowTheData) {
                                -99.108 + j * 0.002, std::pow(10.0, -(i + j) / 3.0)});
     }
   }
-  ASSERT_TRUE(WriteRun(dir.Path("run"), run).ok());
-  auto back = ReadRun(dir.Path("run"));
+  ASSERT_TRUE(flight::WriteRun(dir.Path("run"), run).ok());
+  auto back = flight::ReadRun(dir.Path("run"));
   ASSERT_TRUE(back.ok()) << back.status().ToString();
   EXPECT_EQ(back->label, run.label);
   EXPECT_EQ(back->fixes, run.fixes);
@@ -206,7 +206,7 @@ TEST(Eval, RunFoldersRoundTripAndFiguresShowTheData) {
     std::ofstream f(dir.Path("run/fixes.csv"), std::ios::app);
     f << "61,1.0,maybe\n";
   }
-  auto bad = ReadRun(dir.Path("run"));
+  auto bad = flight::ReadRun(dir.Path("run"));
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.status().message().find("cells"), std::string::npos);
 }

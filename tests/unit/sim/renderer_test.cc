@@ -120,7 +120,7 @@ struct Scene {
   testing::TempDir dir;
   std::unique_ptr<Orthoimage> ortho;
   std::unique_ptr<Terrain> terrain;
-  std::shared_ptr<const server::ingest::GeoidGrid> geoid;
+  std::shared_ptr<const geodata::GeoidGrid> geoid;
 };
 
 common::Geodetic CentreOf(const Orthoimage& o, double agl, const Terrain& t) {

@@ -5,7 +5,7 @@
 #include <filesystem>
 
 #include "server/store/connection.h"
-#include "support/raster_fixtures.h"
+#include "support/test_files.h"
 
 namespace navmark::server::embedded {
 namespace {

@@ -11,7 +11,7 @@
 
 #include "common/navrank.h"
 #include "common/tiles.h"
-#include "server/ingest/geoid.h"
+#include "geodata/geoid.h"
 #include "server/store/landmark_store.h"
 #include "support/postgis_env.h"
 #include "support/raster_fixtures.h"
@@ -80,7 +80,7 @@ TEST_F(IngestTest, StoresLandmarksWithPositionHeightTileAndNavRank) {
   EXPECT_EQ(db.Scalar("SELECT landmark_count FROM reference_sources"),
             std::to_string(rep->landmarks));
 
-  auto geoid = GeoidGrid::Load();
+  auto geoid = geodata::GeoidGrid::Load();
   ASSERT_TRUE(geoid.ok());
   auto r = db.conn().Query(
       "SELECT ST_X(position), ST_Y(position), ST_Z(position), base_tile, navrank, response, "

@@ -8,11 +8,11 @@
 
 #include <algorithm>
 
-#include "client/pose/keypoints.h"
-#include "client/pose/onboard_locator.h"
+#include "client/match/keypoints.h"
+#include "client/onboard_locator.h"
 #include "common/camera_pose.h"
-#include "server/ingest/feature_detector.h"
-#include "server/ingest/raster_georef.h"
+#include "features/feature_detector.h"
+#include "geodata/raster_georef.h"
 #include "sim/appearance.h"
 #include "sim/renderer.h"
 #include "support/raster_fixtures.h"
@@ -26,19 +26,19 @@ struct World {
   testing::TempDir dir;
   std::unique_ptr<sim::Orthoimage> ortho;
   std::unique_ptr<sim::Terrain> terrain;
-  Landmarks landmarks;
+  match::Landmarks landmarks;
 };
 
 // The database's keypoints, by ingest's detector; `raw_bytes` is the size ingest stores.
-ImageKeypoints Detect(const cv::Mat& grey, size_t keep, common::DescriptorKind kind,
-                      int* raw_bytes = nullptr) {
-  auto det = server::ingest::FeatureDetector::Create(kind, 0);
+match::ImageKeypoints Detect(const cv::Mat& grey, size_t keep, common::DescriptorKind kind,
+                             int* raw_bytes = nullptr) {
+  auto det = features::FeatureDetector::Create(kind, 0);
   EXPECT_TRUE(det.ok());
   std::vector<cv::KeyPoint> kps;
   cv::Mat desc;
   EXPECT_TRUE(det->DetectAndDescribe(grey, cv::Mat(), &kps, &desc).ok());
   if (raw_bytes) *raw_bytes = desc.cols;
-  return StrongestKeypoints(kps, desc, keep);
+  return match::StrongestKeypoints(kps, desc, keep);
 }
 
 std::unique_ptr<World> MakeWorld(common::DescriptorKind kind = common::DescriptorKind::kBrisk) {
@@ -56,9 +56,9 @@ std::unique_ptr<World> MakeWorld(common::DescriptorKind kind = common::Descripto
   w->terrain = std::make_unique<sim::PlaneTerrain>(480, *geoid);
   // The database: BRISK on the orthoimage, placed through its georeference as ingest does.
   int raw_bytes = 0;
-  const ImageKeypoints ref = Detect(tex, 20000, kind, &raw_bytes);
+  const match::ImageKeypoints ref = Detect(tex, 20000, kind, &raw_bytes);
   GDALDataset* ds = static_cast<GDALDataset*>(GDALOpen(path.c_str(), GA_ReadOnly));
-  auto georef = server::ingest::RasterGeoreference::FromDataset(*ds, "ortho");
+  auto georef = geodata::RasterGeoreference::FromDataset(*ds, "ortho");
   EXPECT_TRUE(georef.ok());
   std::vector<double> x, y;
   for (const auto& p : ref.pixel) {
@@ -95,7 +95,7 @@ struct Frame {
   common::CameraMount mount = common::CameraMount::Downward(0);
   common::Geodetic truth;
   common::Attitude attitude;
-  ImageKeypoints keypoints;
+  match::ImageKeypoints keypoints;
 };
 
 Frame Render(const World& w, double yaw_deg,
@@ -117,8 +117,9 @@ Frame Render(const World& w, double yaw_deg,
   a.noise_sigma = 2;
   a.gain = 1.1;
   // The frame's keypoints as the aircraft detects them.
-  const FrameFeatures ff = DetectFeatures(sim::ApplyAppearance(img, a, 5), kind);
-  f.keypoints = StrongestKeypoints(ff.keypoints, ff.descriptors, 5000);
+  auto ff = features::DetectFrameFeatures(sim::ApplyAppearance(img, a, 5), kind);
+  EXPECT_TRUE(ff.ok());
+  f.keypoints = match::StrongestKeypoints(ff->keypoints, ff->descriptors, 5000);
   return f;
 }
 
@@ -195,7 +196,8 @@ TEST_F(FineTracker, WrongGroundIsRefusedWithAReason) {
   EXPECT_FALSE(r.fix);
   EXPECT_FALSE(r.reason.empty());
   // No landmarks at all.
-  const TrackResult none = TrackFrame(f.keypoints, Landmarks{}, f.camera, f.mount, prior, {});
+  const TrackResult none =
+      TrackFrame(f.keypoints, match::Landmarks{}, f.camera, f.mount, prior, {});
   EXPECT_FALSE(none.fix);
   EXPECT_NE(none.reason.find("no landmarks"), std::string::npos);
 }

@@ -1,0 +1,55 @@
+#include "cli/commands.h"
+
+#include <cstdio>
+
+#include "common/log.h"
+
+namespace navmark::cli {
+
+int Fail(const std::string& message) {
+  std::fprintf(stderr, "error: %s\n", message.c_str());
+  return 1;
+}
+
+namespace {
+
+// The first word that is not an option (or an option's value): the command asked for.
+std::string CommandWord(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--home") {
+      ++i;
+      continue;
+    }
+    if (!a.empty() && a[0] != '-') return a;
+  }
+  return "";
+}
+
+}  // namespace
+
+int Run(CLI::App& app, GlobalFlags& g, Action& action, int argc, char** argv) {
+  app.add_flag("-v,--verbose", g.verbose, "log what happens (structured lines on stderr)");
+  // An unknown command is an error even with --help, so that scripts can tell.
+  if (const std::string word = CommandWord(argc, argv); !word.empty()) {
+    std::string known;
+    bool found = false;
+    for (const CLI::App* sub : app.get_subcommands({})) {
+      found |= sub->get_name() == word;
+      known += (known.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!found) {
+      return Fail("'" + word + "' is not a command of " + app.get_name() +
+                  " (its commands: " + known + "); run " + app.get_name() + " --help");
+    }
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  if (g.verbose) common::log::SetLevel(common::log::Level::kInfo);
+  return action ? action() : 0;
+}
+
+}  // namespace navmark::cli

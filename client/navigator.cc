@@ -1,0 +1,260 @@
+#include "client/navigator.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "client/cache/cached_landmarks.h"
+#include "client/cache/landmark_columns.h"
+#include "client/match/keypoints.h"
+#include "client/match/scale_filter.h"
+#include "client/search/search_grid.h"
+#include "common/camera_footprint.h"
+#include "common/camera_pose.h"
+#include "common/geodesy.h"
+
+namespace navmark::client {
+namespace {
+
+struct BuiltSearch {
+  std::unique_ptr<search::WideAreaSearch> search;
+  double agl_m = 0;
+  std::vector<common::TileId> damaged;
+};
+
+// The cached landmarks over the search extent, binned into the grid's cells.
+std::vector<v1::LandmarkColumns> BinIntoCells(
+    const search::SearchGrid& grid, const std::vector<const v1::LandmarkColumns*>& tiles) {
+  std::vector<v1::LandmarkColumns> cells(size_t(grid.size()));
+  for (const v1::LandmarkColumns* t : tiles) {
+    for (int i = 0; i < t->id_size(); ++i) {
+      const int c = grid.CellOf(t->lat_deg(i), t->lon_deg(i));
+      if (c >= 0) cache::AppendLandmarkRow(*t, i, &cells[size_t(c)]);
+    }
+  }
+  return cells;
+}
+
+// The wide-area search over 3 sigma of the INS prior at `first`: cells at the zoom that bounds
+// the nadir footprint (§4.2), reference landmarks from every cached tile the extent covers.
+common::StatusOr<BuiltSearch> BuildSearch(cache::TileCache* cache, const NavigatorOptions& o,
+                                          const common::PinholeIntrinsics& camera,
+                                          const InsSample& first) {
+  const LocatorOptions& lo = o.locator;
+  const double sn = std::sqrt(std::max(1.0, first.var_n_m2));
+  const double se = std::sqrt(std::max(1.0, first.var_e_m2));
+  BuiltSearch built;
+  // The preloaded tiles over the extent, and the terrain height from their landmarks.
+  NAVMARK_ASSIGN_OR_RETURN(
+      auto coarse, search::SearchGrid::Around(first.lat_deg, first.lon_deg, sn, se, lo.zoom));
+  cache::CachedLandmarks cached(cache, lo.query, size_t(coarse.size()) + 1);
+  std::vector<const v1::LandmarkColumns*> tiles;
+  double hsum = 0;
+  int64_t hn = 0;
+  for (int c = 0; c < coarse.size(); ++c) {
+    NAVMARK_ASSIGN_OR_RETURN(const v1::LandmarkColumns* t, cached.Tile(coarse.Tile(c)));
+    if (!t) continue;
+    for (double h : t->height_m()) hsum += h, ++hn;
+    tiles.push_back(t);
+  }
+  built.damaged = cached.damaged();
+  if (hn == 0) {
+    return common::FailedPrecondition(
+        "no cached landmarks in the search extent (3 sigma of the INS position): preload it "
+        "first");
+  }
+  built.agl_m = first.height_m - hsum / hn;
+  NAVMARK_ASSIGN_OR_RETURN(const int zoom, search::SearchZoom(camera, built.agl_m, first.lat_deg));
+  NAVMARK_ASSIGN_OR_RETURN(auto grid,
+                           search::SearchGrid::Around(first.lat_deg, first.lon_deg, sn, se, zoom));
+  const std::vector<v1::LandmarkColumns> cells = BinIntoCells(grid, tiles);
+  std::vector<const v1::LandmarkColumns*> ptrs;
+  for (const auto& c : cells) ptrs.push_back(&c);
+  double lo_scale = 0, hi_scale = 0;
+  if (lo.scale_filter) {
+    NAVMARK_ASSIGN_OR_RETURN(
+        auto w, match::ResolvableLandmarkScales(camera, built.agl_m, lo.min_keypoint_px));
+    lo_scale = w.min_m;
+    hi_scale = w.max_m;
+  }
+  auto ref = search::BuildSearchReference(grid, ptrs, o.search_k, lo_scale, hi_scale);
+  if (ref.size() == 0) return common::FailedPrecondition("the search's reference set is empty");
+  search::SearchOptions so = o.search_options;
+  NAVMARK_ASSIGN_OR_RETURN(so.nominal_gsd_m, common::NadirGsd(camera, built.agl_m));
+  NAVMARK_ASSIGN_OR_RETURN(built.search, search::WideAreaSearch::Create(grid, std::move(ref), so));
+  return built;
+}
+
+// North and east (m) from the aircraft to the ground under the image centre, `agl` below, for
+// the prior's attitude.
+Eigen::Vector2d CentreOffsetNe(const common::PinholeIntrinsics& camera,
+                               const common::CameraMount& mount, const pose::PosePrior& prior,
+                               double agl) {
+  const common::CameraPose pose = common::CameraPoseFromBody(prior.body, prior.attitude, mount);
+  const Eigen::Vector3d d = common::EcefToNedAt(prior.body) * pose.R_cam_ecef *
+                            camera.Ray({(camera.width - 1) / 2.0, (camera.height - 1) / 2.0});
+  if (d.z() <= 1e-3) return Eigen::Vector2d::Zero();  // at or above the horizon
+  return d.head<2>() * (agl / d.z());
+}
+
+common::Geodetic InsPosition(const InsSample& s) {
+  return {common::DegToRad(s.lat_deg), common::DegToRad(s.lon_deg), s.height_m};
+}
+
+}  // namespace
+
+common::StatusOr<std::unique_ptr<Navigator>> Navigator::Start(
+    cache::TileCache* cache, const common::PinholeIntrinsics& camera,
+    const common::CameraMount& mount, NavigatorOptions options, const InsSample& first,
+    const std::string& journal_path, const std::string& flight_name) {
+  if (options.kind == common::DescriptorKind::kSift) {
+    return common::InvalidArgument(
+        "the aircraft matches binary descriptors (brisk, orb, akaze); a sift database cannot be "
+        "used: ingest with --detector brisk|orb|akaze");
+  }
+  NAVMARK_RETURN_IF_ERROR(camera.Validate());
+  BuiltSearch built;
+  if (options.search) {
+    NAVMARK_ASSIGN_OR_RETURN(built, BuildSearch(cache, options, camera, first));
+  }
+  NAVMARK_ASSIGN_OR_RETURN(auto journal, recorder::FlightJournal::Open(journal_path, flight_name));
+  std::unique_ptr<Navigator> n(
+      new Navigator(cache, camera, mount, std::move(options), std::move(journal)));
+  n->search_ = std::move(built.search);
+  n->search_agl_m_ = built.agl_m;
+  n->search_damaged_ = std::move(built.damaged);
+  return n;
+}
+
+Navigator::Navigator(cache::TileCache* cache, const common::PinholeIntrinsics& camera,
+                     const common::CameraMount& mount, NavigatorOptions options,
+                     recorder::FlightJournal journal)
+    : camera_(camera),
+      mount_(mount),
+      o_(std::move(options)),
+      locator_(cache, camera, mount, o_.locator),
+      journal_(std::move(journal)) {}
+
+std::vector<common::TileId> Navigator::damaged_tiles() const {
+  std::vector<common::TileId> all = search_damaged_;
+  for (const auto& t : locator_.damaged_tiles()) {
+    const bool known = std::any_of(all.begin(), all.end(), [&](const common::TileId& d) {
+      return common::PackTileId(d) == common::PackTileId(t);
+    });
+    if (!known) all.push_back(t);
+  }
+  return all;
+}
+
+pose::PosePrior Navigator::PriorFromIns(const InsSample& s) const {
+  pose::PosePrior prior;
+  prior.body = InsPosition(s);
+  prior.attitude = {common::DegToRad(s.roll_deg), common::DegToRad(s.pitch_deg),
+                    common::DegToRad(s.yaw_deg)};
+  prior.cov_ned << s.var_n_m2, s.cov_ne_m2, 0, s.cov_ne_m2, s.var_e_m2, 0, 0, 0, s.var_d_m2;
+  prior.attitude_sigma_rad =
+      common::DegToRad(std::max({s.sigma_roll_deg, s.sigma_pitch_deg, s.sigma_yaw_deg}));
+  return prior;
+}
+
+common::StatusOr<FrameOutcome> Navigator::Step(int64_t frame, double time_s, const cv::Mat& grey,
+                                               const InsSample& ins) {
+  FrameOutcome out;
+  pose::PosePrior prior = PriorFromIns(ins);
+  if (has_previous_) {
+    carried_cov_.diagonal() += Eigen::Vector3d(ins.dvar_n_m2, ins.dvar_e_m2, ins.dvar_d_m2);
+  }
+  const bool tracking = frames_since_fix_ <= o_.track_frames_after_fix;
+  if (tracking) {
+    // The last fix moved by the INS delta since it, with the INS error grown since.
+    const Eigen::Vector3d d = common::LocalNed(ins_at_fix_).ToNed(prior.body);
+    prior.body = common::LocalNed(fix_body_).FromNed(d);
+    prior.cov_ned = fix_cov_ + carried_cov_ + Eigen::Matrix3d::Identity();
+  }
+  // Detected once, for the search and for tracking.
+  NAVMARK_ASSIGN_OR_RETURN(const features::FrameFeatures features,
+                           features::DetectFrameFeatures(grey, o_.kind, o_.locator.max_keypoints));
+  out.tracked = !search_ || tracking;
+  if (search_) {
+    SearchStep(features, ins, &out);
+    if (!tracking && out.search.confident) {
+      HandOver(out.search, ins, &prior);
+      out.handover = out.tracked = true;
+    }
+  }
+  previous_ = ins;
+  has_previous_ = true;
+  recorder::FrameObservations obs;
+  obs.frame = frame;
+  obs.time_s = time_s;
+  if (!out.tracked) {
+    ++frames_since_fix_;
+    NAVMARK_RETURN_IF_ERROR(journal_.Append(obs));
+    return out;
+  }
+  NAVMARK_ASSIGN_OR_RETURN(out.locate, locator_.Locate(features, prior));
+  RecordTrack(out.locate, ins);
+  const pose::TrackResult& t = out.locate.track;
+  obs.queried = t.queried;
+  if (t.fix) {
+    obs.inliers = t.inlier_ids;
+    obs.outliers = t.outlier_ids;
+  }
+  NAVMARK_RETURN_IF_ERROR(journal_.Append(obs));
+  return out;
+}
+
+void Navigator::SearchStep(const features::FrameFeatures& features, const InsSample& ins,
+                           FrameOutcome* out) {
+  // The INS delta since the previous frame moves the posterior (§4.3.4).
+  Eigen::Vector3d d = Eigen::Vector3d::Zero();
+  if (has_previous_) d = common::LocalNed(InsPosition(previous_)).ToNed(InsPosition(ins));
+  const auto top =
+      match::StrongestKeypoints(features.keypoints, features.descriptors, size_t(o_.search_f));
+  std::vector<float> xy;
+  xy.reserve(top.pixel.size() * 2);
+  for (const auto& kp : top.pixel) {
+    xy.push_back(float(kp.x()));
+    xy.push_back(float(kp.y()));
+  }
+  out->searched = true;
+  out->search = search_->Step(top.descriptors.data(), top.size(), d.x(), d.y(), ins.dvar_n_m2 + 1,
+                              ins.dvar_e_m2 + 1, xy.data(), camera_.width, camera_.height);
+}
+
+void Navigator::HandOver(const search::SearchStep& st, const InsSample& ins,
+                         pose::PosePrior* prior) const {
+  const search::SearchGrid& grid = search_->filter().grid();
+  if (st.checked_cell >= 0) {
+    // After the geometric check: the ground its similarity puts under the image centre,
+    // shifted back to the aircraft by the INS attitude's offset of that point from nadir (tens
+    // of metres), with the check's own uncertainty.
+    const Eigen::Vector2d off = CentreOffsetNe(camera_, mount_, *prior, search_agl_m_);
+    prior->body = common::LocalNed(
+                      {common::DegToRad(st.centre_lat_deg), common::DegToRad(st.centre_lon_deg), 0})
+                      .FromNed({-off.x(), -off.y(), 0});
+    prior->body.height = ins.height_m;
+    const double sc = std::max(30.0, grid.cell_m() / 20);
+    prior->cov_ned = Eigen::Vector3d(sc * sc, sc * sc, ins.var_d_m2).asDiagonal();
+  } else {
+    // On the posterior alone: the confident cell is the prior.
+    const auto b = grid.Bounds(st.peak);
+    prior->body = {common::DegToRad((b.min_lat + b.max_lat) / 2),
+                   common::DegToRad((b.min_lon + b.max_lon) / 2), ins.height_m};
+    const double sc = grid.cell_m() / 2;
+    prior->cov_ned = Eigen::Vector3d(sc * sc, sc * sc, ins.var_d_m2).asDiagonal();
+  }
+}
+
+void Navigator::RecordTrack(const LocateResult& r, const InsSample& ins) {
+  if (!r.track.fix) {
+    ++frames_since_fix_;
+    return;
+  }
+  frames_since_fix_ = 0;
+  fix_body_ = r.track.body;
+  fix_cov_ = r.track.cov_ned;
+  carried_cov_.setZero();
+  ins_at_fix_ = InsPosition(ins);
+}
+
+}  // namespace navmark::client

@@ -1,0 +1,106 @@
+// One flight on board (dissertation ch. IV-V): fed one camera frame and the INS solution at
+// that frame at a time, it runs the wide-area search until its peak is confident, hands over
+// to fine tracking from the tile cache, carries the last fix forward by the INS delta while
+// tracking holds, and records every frame in the flight recorder (eq. 75-79). Everything the
+// aircraft does to navigate lives here; `navmark locate` adds only flags, folders and reports.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "client/cache/tile_cache.h"
+#include "client/onboard_locator.h"
+#include "client/recorder/flight_journal.h"
+#include "client/search/wide_area_search.h"
+#include "common/camera.h"
+#include "common/descriptor_kind.h"
+#include "common/status.h"
+
+namespace navmark::client {
+
+// The INS solution at a frame: position and attitude with their uncertainty, and how much the
+// position variance grew since the previous frame (the INS delta's own error).
+struct InsSample {
+  double lat_deg = 0, lon_deg = 0, height_m = 0;  // ellipsoidal height
+  double roll_deg = 0, pitch_deg = 0, yaw_deg = 0;
+  double var_n_m2 = 0, var_e_m2 = 0, var_d_m2 = 0, cov_ne_m2 = 0;
+  double sigma_roll_deg = 0, sigma_pitch_deg = 0, sigma_yaw_deg = 0;
+  double dvar_n_m2 = 0, dvar_e_m2 = 0, dvar_d_m2 = 0;
+};
+
+struct NavigatorOptions {
+  LocatorOptions locator;  // tiles as preloaded, k, j, the tracker
+  common::DescriptorKind kind = common::DescriptorKind::kBrisk;  // the database's detector
+  // Wide-area search first (ch. IV); without it tracking starts from the INS prior.
+  bool search = false;
+  search::SearchOptions search_options;
+  int64_t search_k = 200000;  // landmarks in the search's reference set
+  int search_f = 1000;        // query keypoints per frame
+  // Tracking holds for this many frames after the last fix (the prior carried from it).
+  int track_frames_after_fix = 10;
+};
+
+// What one frame did.
+struct FrameOutcome {
+  bool searched = false;  // the wide-area search ran
+  search::SearchStep search;
+  bool handover = false;  // the search's confident peak started fine tracking here
+  bool tracked = false;   // fine tracking ran (else still searching)
+  LocateResult locate;    // when tracked
+  bool fix() const { return tracked && locate.track.fix; }
+  // Why there is no fix ("" with one).
+  std::string reason() const { return tracked ? locate.track.reason : "searching"; }
+};
+
+class Navigator {
+ public:
+  // Opens the flight recorder at `journal_path` (for flight `flight_name`) and, with the
+  // search, builds it over 3 sigma of `first`, the INS solution at the first frame, from the
+  // tiles cached there. FAILED_PRECONDITION when the cache holds nothing there.
+  static common::StatusOr<std::unique_ptr<Navigator>> Start(
+      cache::TileCache* cache, const common::PinholeIntrinsics& camera,
+      const common::CameraMount& mount, NavigatorOptions options, const InsSample& first,
+      const std::string& journal_path, const std::string& flight_name);
+
+  // One frame (8-bit grey) and the INS solution at it; recorded in the journal before it
+  // returns. Errors: the frame cannot be described, the cache or the journal cannot be read
+  // or written.
+  common::StatusOr<FrameOutcome> Step(int64_t frame, double time_s, const cv::Mat& grey,
+                                      const InsSample& ins);
+
+  // The search (null without it).
+  const search::WideAreaSearch* search() const { return search_.get(); }
+  // Cache entries that failed their checksum this flight (cache/cached_landmarks.h).
+  std::vector<common::TileId> damaged_tiles() const;
+
+ private:
+  Navigator(cache::TileCache* cache, const common::PinholeIntrinsics& camera,
+            const common::CameraMount& mount, NavigatorOptions options,
+            recorder::FlightJournal journal);
+  pose::PosePrior PriorFromIns(const InsSample& ins) const;
+  void SearchStep(const features::FrameFeatures& features, const InsSample& ins, FrameOutcome* out);
+  void HandOver(const search::SearchStep& step, const InsSample& ins, pose::PosePrior* prior) const;
+  void RecordTrack(const LocateResult& r, const InsSample& ins);
+
+  common::PinholeIntrinsics camera_;
+  common::CameraMount mount_;
+  NavigatorOptions o_;
+  OnboardLocator locator_;
+  recorder::FlightJournal journal_;
+  std::unique_ptr<search::WideAreaSearch> search_;
+  double search_agl_m_ = 0;  // the aircraft's height above the search extent's landmarks
+  std::vector<common::TileId> search_damaged_;
+  // The previous frame's INS solution (the search's INS delta).
+  bool has_previous_ = false;
+  InsSample previous_;
+  // Tracking continues from the last fix, carried forward by the INS delta.
+  int frames_since_fix_ = 1 << 20;
+  common::Geodetic fix_body_, ins_at_fix_;
+  Eigen::Matrix3d fix_cov_ = Eigen::Matrix3d::Zero(), carried_cov_ = Eigen::Matrix3d::Zero();
+};
+
+}  // namespace navmark::client

@@ -1,0 +1,118 @@
+#include "client/onboard_locator.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "client/cache/landmark_columns.h"
+#include "client/match/keypoints.h"
+#include "client/match/scale_filter.h"
+#include "common/camera_footprint.h"
+#include "common/camera_pose.h"
+#include "common/geodesy.h"
+#include "common/stopwatch.h"
+
+namespace navmark::client {
+
+OnboardLocator::OnboardLocator(cache::TileCache* cache, common::PinholeIntrinsics camera,
+                               common::CameraMount mount, LocatorOptions options)
+    : tiles_(cache, options.query), camera_(camera), mount_(mount), o_(std::move(options)) {}
+
+common::StatusOr<LocateResult> OnboardLocator::Locate(const features::FrameFeatures& features,
+                                                      const pose::PosePrior& prior) {
+  LocateResult out;
+  const common::Stopwatch load_clock;
+  tiles_.BoundMemory();
+  const double lat = common::RadToDeg(prior.body.lat), lon = common::RadToDeg(prior.body.lon);
+  // Terrain height from the landmarks of the tile under the aircraft (no DEM on board).
+  NAVMARK_ASSIGN_OR_RETURN(const common::TileId nadir, common::TileForLonLat(lon, lat, o_.zoom));
+  NAVMARK_ASSIGN_OR_RETURN(const v1::LandmarkColumns* under, tiles_.Tile(nadir));
+  if (!under || under->height_m_size() == 0) {
+    LocateResult r;
+    r.track.reason = "no cached landmarks under the aircraft (tile " + common::ToString(nadir) +
+                     "): preload this area";
+    r.tiles_missing = 1;
+    return r;
+  }
+  double terrain = 0;
+  for (double h : under->height_m()) terrain += h;
+  terrain /= under->height_m_size();
+  const double agl = prior.body.height - terrain;
+  if (!(agl > 1)) {
+    LocateResult r;
+    r.track.reason = "the INS height is below the landmarks' terrain";
+    return r;
+  }
+  // Footprint radius: the image diagonal's ground half-extent at this height, tilted by the
+  // mount, plus 3 sigma of the prior position.
+  const double half_diag =
+      std::hypot(camera_.width, camera_.height) / 2 / std::sqrt(camera_.fx * camera_.fy);
+  const Eigen::Vector3d axis_body = mount_.R_cam_body * Eigen::Vector3d::UnitZ();
+  const double off_nadir = std::acos(std::clamp(axis_body.z(), -1.0, 1.0));
+  const double reach = agl * std::tan(std::min(1.3, off_nadir + std::atan(half_diag))) +
+                       3 * std::sqrt(std::max(prior.cov_ned(0, 0), prior.cov_ned(1, 1)));
+  const double dlat = reach / common::kMetresPerDegree,
+               dlon = reach / (common::kMetresPerDegree * std::cos(prior.body.lat));
+  NAVMARK_ASSIGN_OR_RETURN(auto nw, common::TileForLonLat(lon - dlon, lat + dlat, o_.zoom));
+  NAVMARK_ASSIGN_OR_RETURN(auto se, common::TileForLonLat(lon + dlon, lat - dlat, o_.zoom));
+  // Scale window the camera can resolve at this height (§5.5.5).
+  match::ScaleWindow window{0, 0};
+  if (o_.scale_filter) {
+    NAVMARK_ASSIGN_OR_RETURN(window,
+                             match::ResolvableLandmarkScales(camera_, agl, o_.min_keypoint_px));
+  }
+  struct Ref {
+    const v1::LandmarkColumns* cols;
+    int i;
+    uint8_t rank;
+  };
+  std::vector<Ref> refs;
+  double db_min_scale = 1e300;
+  for (uint32_t x = nw.x; x <= se.x; ++x) {
+    for (uint32_t y = nw.y; y <= se.y; ++y) {
+      NAVMARK_ASSIGN_OR_RETURN(const v1::LandmarkColumns* c, tiles_.Tile({o_.zoom, x, y}));
+      if (!c) {
+        ++out.tiles_missing;
+        continue;
+      }
+      ++out.tiles;
+      for (int i = 0; i < c->id_size(); ++i) {
+        const double s = c->abs_scale_m(i);
+        if (o_.scale_filter && (s < window.min_m || s > window.max_m)) continue;
+        refs.push_back({c, i, uint8_t(c->navrank()[i])});
+        db_min_scale = std::min(db_min_scale, s);
+      }
+    }
+  }
+  if (int(refs.size()) > o_.max_landmarks) {
+    std::partial_sort(refs.begin(), refs.begin() + o_.max_landmarks, refs.end(),
+                      [](const Ref& a, const Ref& b) { return a.rank > b.rank; });
+    refs.resize(o_.max_landmarks);
+  }
+  match::Landmarks lm;
+  {
+    v1::LandmarkColumns merged;
+    for (const Ref& r : refs) cache::AppendLandmarkRow(*r.cols, r.i, &merged);
+    NAVMARK_RETURN_IF_ERROR(lm.Append(merged));
+  }
+  out.landmarks = int(lm.size());
+  out.load_ms = load_clock.Ms();
+
+  // Keypoints: the j strongest not finer than the database.
+  const std::vector<cv::KeyPoint>& kps = features.keypoints;
+  const cv::Mat& desc = features.descriptors;
+  std::vector<bool> keep;
+  if (o_.scale_filter && !refs.empty()) {
+    std::vector<float> sizes;
+    for (const auto& k : kps) sizes.push_back(k.size);
+    NAVMARK_ASSIGN_OR_RETURN(const double gsd, common::NadirGsd(camera_, agl));
+    keep = match::KeypointsNotFinerThanDatabase(sizes, gsd, db_min_scale);
+  }
+  const match::ImageKeypoints ik = match::StrongestKeypoints(kps, desc, size_t(o_.max_keypoints),
+                                                             keep.empty() ? nullptr : &keep);
+  out.keypoints = int(ik.size());
+  out.extract_ms = features.extract_ms;
+  out.track = pose::TrackFrame(ik, lm, camera_, mount_, prior, o_.tracker);
+  return out;
+}
+
+}  // namespace navmark::client

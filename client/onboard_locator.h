@@ -1,0 +1,54 @@
+// Fine tracking of one frame from the tile cache (dissertation ch. V): the tiles the INS
+// prior's footprint (plus its uncertainty) covers, read from the cache alone; the landmarks'
+// scale window (§5.5.5); the frame's j strongest keypoints not finer than the database; then
+// pose::TrackFrame.
+#pragma once
+
+#include <vector>
+
+#include "client/cache/cached_landmarks.h"
+#include "client/cache/tile_cache.h"
+#include "client/pose/fine_tracker.h"
+#include "common/camera.h"
+#include "common/tiles.h"
+#include "features/feature_detector.h"
+
+namespace navmark::client {
+
+struct LocatorOptions {
+  pose::TrackerOptions tracker;
+  int zoom = 15;                // of the preloaded tiles
+  v1::TileQuery query;          // as preloaded (kind, k, scale window, NavRank floor)
+  int max_keypoints = 5000;     // j
+  int max_landmarks = 10000;    // k, best NavRank first over the tiles read
+  bool scale_filter = true;     // §5.5.5
+  double min_keypoint_px = 12;  // BRISK's smallest keypoint
+};
+
+struct LocateResult {
+  pose::TrackResult track;
+  int tiles = 0, tiles_missing = 0;
+  int landmarks = 0, keypoints = 0;
+  double extract_ms = 0, load_ms = 0;
+};
+
+class OnboardLocator {
+ public:
+  OnboardLocator(cache::TileCache* cache, common::PinholeIntrinsics camera,
+                 common::CameraMount mount, LocatorOptions options);
+  // One frame's features (detected with the database's kind) from the prior. Errors only when
+  // the cache cannot be read; a frame that cannot be fixed says why in track.reason.
+  common::StatusOr<LocateResult> Locate(const features::FrameFeatures& features,
+                                        const pose::PosePrior& prior);
+  // Cache entries that failed their checksum (cache/cached_landmarks.h: the rule).
+  const std::vector<common::TileId>& damaged_tiles() const { return tiles_.damaged(); }
+  const LocatorOptions& options() const { return o_; }
+
+ private:
+  cache::CachedLandmarks tiles_;
+  common::PinholeIntrinsics camera_;
+  common::CameraMount mount_;
+  LocatorOptions o_;
+};
+
+}  // namespace navmark::client

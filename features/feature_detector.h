@@ -1,0 +1,48 @@
+// Keypoint detection and description with OpenCV (§3.2, eq. 68) for each descriptor kind: the
+// one place that creates detectors, with the settings ingest builds the database with and the
+// aircraft describes its frames with (they must agree, or descriptors do not match), and that
+// checks what OpenCV returns.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+#include <vector>
+
+#include "common/descriptor_kind.h"
+#include "common/status.h"
+
+namespace navmark::features {
+
+class FeatureDetector {
+ public:
+  // `max_features_hint` bounds detectors that need a count (ORB); others find all keypoints.
+  static common::StatusOr<FeatureDetector> Create(common::DescriptorKind kind,
+                                                  int max_features_hint);
+
+  // Keypoints (in image coordinates, pixel centres at integers) and one descriptor row per
+  // keypoint, `Info(kind).bytes` bytes each.
+  common::Status DetectAndDescribe(const cv::Mat& grey, const cv::Mat& mask,
+                                   std::vector<cv::KeyPoint>* keypoints, cv::Mat* descriptors);
+  common::DescriptorKind kind() const { return kind_; }
+
+ private:
+  FeatureDetector() = default;
+  common::DescriptorKind kind_{};
+  cv::Ptr<cv::Feature2D> impl_;
+};
+
+// A frame's keypoints and descriptors, detected once on board and shared by the wide-area
+// search and fine tracking.
+struct FrameFeatures {
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+  double extract_ms = 0;
+};
+
+// By the detector the database was built with. SIFT is not matched on board (its
+// descriptors are float): it gives no keypoints. `max_features` bounds ORB, as at ingest.
+common::StatusOr<FrameFeatures> DetectFrameFeatures(const cv::Mat& grey,
+                                                    common::DescriptorKind kind,
+                                                    int max_features = 5000);
+
+}  // namespace navmark::features

@@ -1,0 +1,254 @@
+#include "flight/run_folder.h"
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "common/atomic_file.h"
+#include "common/number_text.h"
+
+namespace navmark::flight {
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+namespace {
+
+// A CSV table with a header; cells looked up by column name.
+class Table {
+ public:
+  static common::StatusOr<Table> Read(const fs::path& path, const std::vector<std::string>& need) {
+    std::ifstream in(path);
+    if (!in) return common::NotFound("cannot read '" + path.string() + "'");
+    Table t;
+    t.path_ = path.string();
+    std::string line;
+    if (!std::getline(in, line)) return common::DataLoss("'" + t.path_ + "' is empty");
+    auto header = Split(line);
+    for (size_t i = 0; i < header.size(); ++i) t.col_[header[i]] = i;
+    for (const auto& n : need) {
+      if (!t.col_.count(n)) return common::DataLoss("'" + t.path_ + "' has no column '" + n + "'");
+    }
+    while (std::getline(in, line)) {
+      if (line.empty()) continue;
+      auto cells = Split(line);
+      if (cells.size() != header.size()) {
+        return common::DataLoss("'" + t.path_ + "' line " + std::to_string(t.rows_.size() + 2) +
+                                " has " + std::to_string(cells.size()) + " cells, the header " +
+                                std::to_string(header.size()));
+      }
+      t.rows_.push_back(std::move(cells));
+    }
+    return t;
+  }
+  size_t rows() const { return rows_.size(); }
+  const std::string& Text(size_t r, const std::string& c) const { return rows_[r][col_.at(c)]; }
+  common::StatusOr<double> Number(size_t r, const std::string& c) const {
+    const std::string& s = Text(r, c);
+    char* end = nullptr;
+    const double v = std::strtod(s.c_str(), &end);
+    if (s.empty() || *end != '\0') {
+      return common::DataLoss("'" + path_ + "' line " + std::to_string(r + 2) + ": " + c + " '" +
+                              s + "' is not a number");
+    }
+    return v;
+  }
+
+ private:
+  static std::vector<std::string> Split(const std::string& line) {
+    std::vector<std::string> out;
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) {
+      if (!c.empty() && c.back() == '\r') c.pop_back();
+      out.push_back(c);
+    }
+    if (!line.empty() && line.back() == ',') out.emplace_back();
+    return out;
+  }
+  std::string path_;
+  std::map<std::string, size_t> col_;
+  std::vector<std::vector<std::string>> rows_;
+};
+
+std::string N(double v) { return common::ExactText(v); }
+
+}  // namespace
+
+common::Status WriteRun(const std::string& dir, const RunOutput& run) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) return common::Internal("cannot create '" + dir + "': " + ec.message());
+  json j = {{"format", "navmark-run"},
+            {"format_version", kRunFormatVersion},
+            {"label", run.label},
+            {"settings", json::parse(run.settings_json)}};
+  NAVMARK_RETURN_IF_ERROR(
+      common::WriteFileAtomically(fs::path(dir) / "run.json", j.dump(2) + "\n"));
+  if (run.has_fixes) {
+    std::string s =
+        "frame,time_s,status,reason,mode,lat_deg,lon_deg,height_m,roll_deg,pitch_deg,yaw_deg,"
+        "var_n_m2,var_e_m2,var_d_m2,inliers,candidates,extract_ms,match_ms,ransac_ms,refine_ms\n";
+    for (const FixRow& f : run.fixes) {
+      std::string reason = f.reason;
+      for (char& c : reason) c = (c == ',' || c == '\n') ? ';' : c;
+      s += std::to_string(f.frame) + "," + N(f.time_s) + "," + f.status + "," + reason + "," +
+           f.mode + "," + N(f.lat_deg) + "," + N(f.lon_deg) + "," + N(f.height_m) + "," +
+           N(f.roll_deg) + "," + N(f.pitch_deg) + "," + N(f.yaw_deg) + "," + N(f.var_n_m2) + "," +
+           N(f.var_e_m2) + "," + N(f.var_d_m2) + "," + std::to_string(f.inliers) + "," +
+           std::to_string(f.candidates) + "," + N(f.extract_ms) + "," + N(f.match_ms) + "," +
+           N(f.ransac_ms) + "," + N(f.refine_ms) + "\n";
+    }
+    NAVMARK_RETURN_IF_ERROR(common::WriteFileAtomically(fs::path(dir) / "fixes.csv", s));
+  }
+  if (run.has_search) {
+    std::string s =
+        "frame,time_s,peak_min_lat_deg,peak_min_lon_deg,peak_max_lat_deg,peak_max_lon_deg,"
+        "peak_mass,confident,likelihood_ms\n";
+    for (const SearchRow& r : run.search) {
+      s += std::to_string(r.frame) + "," + N(r.time_s) + "," + N(r.peak_min_lat_deg) + "," +
+           N(r.peak_min_lon_deg) + "," + N(r.peak_max_lat_deg) + "," + N(r.peak_max_lon_deg) + "," +
+           N(r.peak_mass) + "," + (r.confident ? "1" : "0") + "," + N(r.likelihood_ms) + "\n";
+    }
+    NAVMARK_RETURN_IF_ERROR(common::WriteFileAtomically(fs::path(dir) / "search.csv", s));
+    std::string p = "min_lat_deg,min_lon_deg,max_lat_deg,max_lon_deg,mass\n";
+    for (const PosteriorCell& c : run.posterior) {
+      p += N(c.min_lat_deg) + "," + N(c.min_lon_deg) + "," + N(c.max_lat_deg) + "," +
+           N(c.max_lon_deg) + "," + N(c.mass) + "\n";
+    }
+    NAVMARK_RETURN_IF_ERROR(common::WriteFileAtomically(fs::path(dir) / "posterior_sum.csv", p));
+  }
+  return common::OkStatus();
+}
+
+namespace {
+
+// run.json: the label and settings (optional: older runs have none).
+common::Status ReadRunJson(const fs::path& jpath, const std::string& dir, RunOutput* run) {
+  std::ifstream in(jpath);
+  try {
+    json j = json::parse(in);
+    if (j.value("format", "") != "navmark-run") {
+      return common::InvalidArgument("'" + jpath.string() + "' is not a NavMark run description");
+    }
+    if (j.value("format_version", 0) > kRunFormatVersion) {
+      return common::FailedPrecondition("run '" + dir + "' is of a newer format: upgrade NavMark");
+    }
+    if (!j.value("label", "").empty()) run->label = j["label"];
+    run->settings_json = j.value("settings", json::object()).dump();
+  } catch (const json::exception& e) {
+    return common::InvalidArgument("'" + jpath.string() + "' is damaged: " + e.what());
+  }
+  return common::OkStatus();
+}
+
+common::Status ReadFixes(const fs::path& fixes, RunOutput* run) {
+  NAVMARK_ASSIGN_OR_RETURN(
+      auto t,
+      Table::Read(fixes, {"frame",      "time_s",     "status",   "reason",    "mode",
+                          "lat_deg",    "lon_deg",    "height_m", "roll_deg",  "pitch_deg",
+                          "yaw_deg",    "var_n_m2",   "var_e_m2", "var_d_m2",  "inliers",
+                          "candidates", "extract_ms", "match_ms", "ransac_ms", "refine_ms"}));
+  run->has_fixes = true;
+  for (size_t r = 0; r < t.rows(); ++r) {
+    FixRow f;
+    NAVMARK_ASSIGN_OR_RETURN(const double frame, t.Number(r, "frame"));
+    f.frame = int64_t(frame);
+    NAVMARK_ASSIGN_OR_RETURN(f.time_s, t.Number(r, "time_s"));
+    f.status = t.Text(r, "status");
+    f.reason = t.Text(r, "reason");
+    f.mode = t.Text(r, "mode");
+    if (f.status != "fix" && f.status != "refused") {
+      return common::DataLoss("'" + fixes.string() + "' line " + std::to_string(r + 2) +
+                              ": status must be fix or refused, not '" + f.status + "'");
+    }
+    std::pair<const char*, double*> nums[] = {
+        {"lat_deg", &f.lat_deg},       {"lon_deg", &f.lon_deg},     {"height_m", &f.height_m},
+        {"roll_deg", &f.roll_deg},     {"pitch_deg", &f.pitch_deg}, {"yaw_deg", &f.yaw_deg},
+        {"var_n_m2", &f.var_n_m2},     {"var_e_m2", &f.var_e_m2},   {"var_d_m2", &f.var_d_m2},
+        {"extract_ms", &f.extract_ms}, {"match_ms", &f.match_ms},   {"ransac_ms", &f.ransac_ms},
+        {"refine_ms", &f.refine_ms}};
+    for (auto& [name, ptr] : nums) {
+      NAVMARK_ASSIGN_OR_RETURN(*ptr, t.Number(r, name));
+    }
+    NAVMARK_ASSIGN_OR_RETURN(const double inl, t.Number(r, "inliers"));
+    NAVMARK_ASSIGN_OR_RETURN(const double cand, t.Number(r, "candidates"));
+    f.inliers = int64_t(inl);
+    f.candidates = int64_t(cand);
+    run->fixes.push_back(std::move(f));
+  }
+  return common::OkStatus();
+}
+
+common::Status ReadSearch(const fs::path& search, RunOutput* run) {
+  NAVMARK_ASSIGN_OR_RETURN(
+      auto t, Table::Read(search, {"frame", "time_s", "peak_min_lat_deg", "peak_min_lon_deg",
+                                   "peak_max_lat_deg", "peak_max_lon_deg", "peak_mass", "confident",
+                                   "likelihood_ms"}));
+  run->has_search = true;
+  for (size_t r = 0; r < t.rows(); ++r) {
+    SearchRow s;
+    NAVMARK_ASSIGN_OR_RETURN(const double frame, t.Number(r, "frame"));
+    s.frame = int64_t(frame);
+    std::pair<const char*, double*> nums[] = {{"time_s", &s.time_s},
+                                              {"peak_min_lat_deg", &s.peak_min_lat_deg},
+                                              {"peak_min_lon_deg", &s.peak_min_lon_deg},
+                                              {"peak_max_lat_deg", &s.peak_max_lat_deg},
+                                              {"peak_max_lon_deg", &s.peak_max_lon_deg},
+                                              {"peak_mass", &s.peak_mass},
+                                              {"likelihood_ms", &s.likelihood_ms}};
+    for (auto& [name, ptr] : nums) {
+      NAVMARK_ASSIGN_OR_RETURN(*ptr, t.Number(r, name));
+    }
+    NAVMARK_ASSIGN_OR_RETURN(const double conf, t.Number(r, "confident"));
+    s.confident = conf != 0;
+    run->search.push_back(s);
+  }
+  return common::OkStatus();
+}
+
+common::Status ReadPosterior(const fs::path& post, RunOutput* run) {
+  NAVMARK_ASSIGN_OR_RETURN(auto p, Table::Read(post, {"min_lat_deg", "min_lon_deg", "max_lat_deg",
+                                                      "max_lon_deg", "mass"}));
+  for (size_t r = 0; r < p.rows(); ++r) {
+    PosteriorCell c;
+    std::pair<const char*, double*> nums[] = {{"min_lat_deg", &c.min_lat_deg},
+                                              {"min_lon_deg", &c.min_lon_deg},
+                                              {"max_lat_deg", &c.max_lat_deg},
+                                              {"max_lon_deg", &c.max_lon_deg},
+                                              {"mass", &c.mass}};
+    for (auto& [name, ptr] : nums) {
+      NAVMARK_ASSIGN_OR_RETURN(*ptr, p.Number(r, name));
+    }
+    run->posterior.push_back(c);
+  }
+  return common::OkStatus();
+}
+
+}  // namespace
+
+common::StatusOr<RunOutput> ReadRun(const std::string& dir) {
+  RunOutput run;
+  run.dir = dir;
+  run.label = fs::path(dir).filename().string();
+  if (!fs::is_directory(dir)) return common::NotFound("run folder '" + dir + "' does not exist");
+  const fs::path jpath = fs::path(dir) / "run.json";
+  if (fs::exists(jpath)) NAVMARK_RETURN_IF_ERROR(ReadRunJson(jpath, dir, &run));
+  const fs::path fixes = fs::path(dir) / "fixes.csv";
+  if (fs::exists(fixes)) NAVMARK_RETURN_IF_ERROR(ReadFixes(fixes, &run));
+  const fs::path search = fs::path(dir) / "search.csv";
+  if (fs::exists(search)) {
+    NAVMARK_RETURN_IF_ERROR(ReadSearch(search, &run));
+    const fs::path post = fs::path(dir) / "posterior_sum.csv";
+    if (fs::exists(post)) NAVMARK_RETURN_IF_ERROR(ReadPosterior(post, &run));
+  }
+  if (!run.has_fixes && !run.has_search) {
+    return common::NotFound(
+        "run folder '" + dir +
+        "' has neither fixes.csv nor search.csv (is it a `navmark locate` output?)");
+  }
+  return run;
+}
+
+}  // namespace navmark::flight

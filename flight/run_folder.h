@@ -1,0 +1,69 @@
+// What one run of the onboard pipeline over a flight leaves behind (`navmark locate` writes it,
+// `navmark eval` reads it):
+//
+//   run.json           label and settings of the run (mode, scale filter, k, j, ...)
+//   fixes.csv          fine tracking, one row per frame tried: fix or refusal and why,
+//                      position, attitude, covariance, inliers, stage timings
+//   search.csv         wide-area search, one row per frame: peak cell, its posterior mass,
+//                      whether it was confident (handed over), likelihood time
+//   posterior_sum.csv  the search grid with the posterior summed over the flight (Figure 18)
+//
+// Each file is optional: a tracking-only run has no search files and the other way round.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/status.h"
+
+namespace navmark::flight {
+
+inline constexpr int kRunFormatVersion = 1;
+
+struct FixRow {
+  int64_t frame = 0;
+  double time_s = 0;
+  std::string status;  // "fix" or "refused"
+  std::string reason;  // why refused ("" for a fix); no commas
+  std::string mode;    // "6dof" or "3dof"
+  double lat_deg = 0, lon_deg = 0, height_m = 0;
+  double roll_deg = 0, pitch_deg = 0, yaw_deg = 0;
+  double var_n_m2 = 0, var_e_m2 = 0, var_d_m2 = 0;
+  int64_t inliers = 0, candidates = 0;
+  double extract_ms = 0, match_ms = 0, ransac_ms = 0, refine_ms = 0;
+  bool operator==(const FixRow&) const = default;
+};
+
+struct SearchRow {
+  int64_t frame = 0;
+  double time_s = 0;
+  double peak_min_lat_deg = 0, peak_min_lon_deg = 0, peak_max_lat_deg = 0, peak_max_lon_deg = 0;
+  double peak_mass = 0;  // posterior probability of the peak cell
+  bool confident = false;
+  double likelihood_ms = 0;
+  bool operator==(const SearchRow&) const = default;
+};
+
+struct PosteriorCell {
+  double min_lat_deg = 0, min_lon_deg = 0, max_lat_deg = 0, max_lon_deg = 0;
+  double mass = 0;  // posterior summed over the flight's frames
+  bool operator==(const PosteriorCell&) const = default;
+};
+
+struct RunOutput {
+  std::string dir;
+  std::string label;
+  std::string settings_json = "{}";
+  std::vector<FixRow> fixes;
+  std::vector<SearchRow> search;
+  std::vector<PosteriorCell> posterior;
+  bool has_fixes = false, has_search = false;
+};
+
+// Writes the run's files into `dir` (created if missing), each by write-then-rename.
+common::Status WriteRun(const std::string& dir, const RunOutput& run);
+common::StatusOr<RunOutput> ReadRun(const std::string& dir);
+
+}  // namespace navmark::flight

@@ -1,0 +1,6 @@
+# Georeferenced data through GDAL/PROJ: raster georeferencing, image sources, DEM, geoid, and
+# file checksums. Ingest and the simulator both read rasters through it (ground side only).
+add_library(navmark_geodata STATIC raster_georef.cc image_source.cc dem.cc geoid.cc checksum.cc)
+target_link_libraries(navmark_geodata PUBLIC navmark_common GDAL::GDAL PROJ::proj ${OpenCV_LIBS}
+  PRIVATE OpenSSL::Crypto)
+target_include_directories(navmark_geodata SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

@@ -1,0 +1,47 @@
+#include "support/test_files.h"
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <opencv2/imgproc.hpp>
+
+namespace navmark::testing {
+
+cv::Mat MakeTexture(int width, int height, uint64_t seed) {
+  cv::RNG rng(seed);
+  cv::Mat acc(height, width, CV_32F, cv::Scalar(0));
+  for (double sigma : {1.5, 4.0, 12.0}) {
+    cv::Mat noise(height, width, CV_32F);
+    rng.fill(noise, cv::RNG::NORMAL, 0.0, 1.0);
+    cv::GaussianBlur(noise, noise, cv::Size(0, 0), sigma);
+    cv::normalize(noise, noise, -1.0, 1.0, cv::NORM_MINMAX);
+    acc += noise * 40.0;
+  }
+  acc += 128.0;
+  cv::Mat img;
+  acc.convertTo(img, CV_8U);
+  const int shapes = width * height / 4000;
+  for (int i = 0; i < shapes; ++i) {
+    cv::Point c(rng.uniform(0, width), rng.uniform(0, height));
+    const int r = rng.uniform(3, 18);
+    const int v = rng.uniform(0, 256);
+    if (rng.uniform(0, 2)) {
+      cv::circle(img, c, r, cv::Scalar(v), cv::FILLED, cv::LINE_AA);
+    } else {
+      cv::rectangle(img, c, c + cv::Point(r, rng.uniform(3, 18)), cv::Scalar(v), cv::FILLED);
+    }
+  }
+  return img;
+}
+
+TempDir::TempDir() {
+  char tmpl[] = "/tmp/navmark-test-data-XXXXXX";
+  dir_ = mkdtemp(tmpl) ? tmpl : "/tmp";
+}
+
+TempDir::~TempDir() {
+  std::error_code ec;
+  if (dir_ != "/tmp") std::filesystem::remove_all(dir_, ec);
+}
+
+}  // namespace navmark::testing

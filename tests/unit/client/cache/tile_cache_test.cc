@@ -1,0 +1,131 @@
+#include "client/cache/tile_cache.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "support/test_files.h"
+
+namespace navmark::client::cache {
+namespace {
+namespace fs = std::filesystem;
+
+v1::GetTileResponse MakeTile(uint32_t x, int landmarks) {
+  v1::GetTileResponse r;
+  r.mutable_tile()->set_z(15);
+  r.mutable_tile()->set_x(x);
+  r.mutable_tile()->set_y(100);
+  r.set_etag("\"etag-" + std::to_string(x) + "\"");
+  auto* c = r.mutable_landmarks();
+  for (int i = 0; i < landmarks; ++i) {
+    c->add_id(i);
+    c->add_lat_deg(47 + i * 1e-6);
+    c->add_lon_deg(-99 + i * 1e-6);
+    c->add_height_m(500);
+  }
+  c->set_descriptor_bytes(64);
+  c->set_descriptors(std::string(static_cast<size_t>(landmarks) * 64, 'x'));
+  return r;
+}
+
+v1::TileQuery Query(uint32_t k = 100) {
+  v1::TileQuery q;
+  q.set_kind(v1::DESCRIPTOR_KIND_BRISK);
+  q.set_k(k);
+  return q;
+}
+
+TEST(TileCache, RoundTripsAndKeysByQuery) {
+  testing::TempDir dir;
+  auto cache = TileCache::Open(dir.path(), 10 << 20);
+  ASSERT_TRUE(cache.ok());
+  const auto tile = MakeTile(7, 100);
+  ASSERT_TRUE((*cache)->Put(tile, Query(), 1000).ok());
+  auto got = (*cache)->Get({15, 7, 100}, Query());
+  ASSERT_TRUE(got.ok()) << got.status().ToString();
+  EXPECT_EQ(got->response.SerializeAsString(), tile.SerializeAsString());
+  EXPECT_EQ(got->fetched_unix, 1000);
+  EXPECT_EQ((*cache)->Get({15, 7, 100}, Query(50)).status().code(), common::StatusCode::kNotFound);
+  // Reopening sees what was written.
+  auto again = TileCache::Open(dir.path(), 10 << 20);
+  ASSERT_TRUE(again.ok());
+  EXPECT_TRUE((*again)->Get({15, 7, 100}, Query()).ok());
+  EXPECT_EQ((*again)->List().size(), 1u);
+}
+
+TEST(TileCache, EvictsLeastRecentlyUsedToStayInBudget) {
+  testing::TempDir dir;
+  const int64_t one = static_cast<int64_t>(MakeTile(0, 1000).ByteSizeLong()) + 64;
+  auto cache = TileCache::Open(dir.path(), 3 * one);
+  ASSERT_TRUE(cache.ok());
+  for (uint32_t x = 0; x < 3; ++x) {
+    ASSERT_TRUE((*cache)->Put(MakeTile(x, 1000), Query(), 1).ok());
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  // Use tile 0, so tile 1 becomes the least recently used.
+  ASSERT_TRUE((*cache)->Get({15, 0, 100}, Query()).ok());
+  ASSERT_TRUE((*cache)->Put(MakeTile(3, 1000), Query(), 1).ok());
+  EXPECT_LE((*cache)->bytes(), 3 * one);
+  EXPECT_TRUE((*cache)->Get({15, 0, 100}, Query()).ok());
+  EXPECT_EQ((*cache)->Get({15, 1, 100}, Query()).status().code(), common::StatusCode::kNotFound);
+  EXPECT_TRUE((*cache)->Get({15, 2, 100}, Query()).ok());
+  EXPECT_TRUE((*cache)->Get({15, 3, 100}, Query()).ok());
+}
+
+TEST(TileCache, CorruptOrTruncatedEntriesAreDroppedNeverServed) {
+  testing::TempDir dir;
+  auto cache = TileCache::Open(dir.path(), 10 << 20);
+  ASSERT_TRUE(cache.ok());
+  ASSERT_TRUE((*cache)->Put(MakeTile(1, 500), Query(), 1).ok());
+  ASSERT_TRUE((*cache)->Put(MakeTile(2, 500), Query(), 1).ok());
+  const auto entries = (*cache)->List();
+  ASSERT_EQ(entries.size(), 2u);
+  // Flip one byte deep in the payload of the first, cut the second short.
+  const auto& flip = entries[0].tile.x == 1 ? entries[0] : entries[1];
+  const auto& cut = entries[0].tile.x == 1 ? entries[1] : entries[0];
+  {
+    std::fstream f(flip.path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(fs::file_size(flip.path) / 2));
+    f.put('\x5a');
+  }
+  fs::resize_file(cut.path, fs::file_size(cut.path) - 10);
+  auto a = (*cache)->Get({15, 1, 100}, Query());
+  EXPECT_EQ(a.status().code(), common::StatusCode::kDataLoss);
+  EXPECT_NE(a.status().message().find("checksum"), std::string::npos) << a.status().message();
+  auto b = (*cache)->Get({15, 2, 100}, Query());
+  EXPECT_EQ(b.status().code(), common::StatusCode::kDataLoss);
+  EXPECT_NE(b.status().message().find("truncated"), std::string::npos) << b.status().message();
+  // Dropped: the next read is a plain miss, and the bytes are gone from the budget.
+  EXPECT_EQ((*cache)->Get({15, 1, 100}, Query()).status().code(), common::StatusCode::kNotFound);
+  EXPECT_FALSE(fs::exists(flip.path));
+  EXPECT_EQ((*cache)->bytes(), 0);
+}
+
+TEST(TileCache, VerifyFindsCorruptionAndHalfWrittenFilesAreIgnored) {
+  testing::TempDir dir;
+  {
+    auto cache = TileCache::Open(dir.path(), 10 << 20);
+    ASSERT_TRUE(cache.ok());
+    ASSERT_TRUE((*cache)->Put(MakeTile(1, 200), Query(), 1).ok());
+    ASSERT_TRUE((*cache)->Put(MakeTile(2, 200), Query(), 1).ok());
+    const auto e = (*cache)->List();
+    std::fstream f(e[0].path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(40);
+    f.put('\x01');
+  }
+  // A write that never reached its rename (power loss mid-write).
+  std::ofstream(dir.path() + "/15/9/100-0000000000000000.tile.tmp.1.2") << "partial";
+  auto cache = TileCache::Open(dir.path(), 10 << 20);
+  ASSERT_TRUE(cache.ok());
+  EXPECT_FALSE(fs::exists(dir.path() + "/15/9/100-0000000000000000.tile.tmp.1.2"));
+  const auto rep = (*cache)->Verify();
+  EXPECT_EQ(rep.entries, 1);
+  EXPECT_EQ(rep.corrupt_dropped, 1);
+  ASSERT_TRUE((*cache)->Clear().ok());
+  EXPECT_EQ((*cache)->List().size(), 0u);
+}
+
+}  // namespace
+}  // namespace navmark::client::cache

@@ -1,0 +1,123 @@
+// A flight folder round-trips: what is written is read back identical, bit for bit; a
+// damaged folder is refused with the reason.
+#include "flight/flight_folder.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "support/test_files.h"
+
+namespace navmark::flight {
+namespace {
+
+FlightInfo SomeInfo() {
+  FlightInfo i;
+  i.name = "round trip";
+  i.camera = common::PinholeIntrinsics::FromFocalLength(16, 5.5, 1024, 768);
+  i.camera.k1 = -0.0312345678901234;
+  i.mount = common::CameraMount::Downward(0.3);
+  i.mount.lever_arm_body = {0.25, -0.1, 0.4};
+  i.frame_rate_hz = 2;
+  i.ortho_path = "/data/naip 2014.tif";
+  i.ortho_copy = "sources/naip 2014.tif";
+  i.ortho_sha256 = std::string(64, 'a');
+  i.ortho_band = 2;
+  i.ortho_band_description = "band 2";
+  i.terrain_kind = "plane";
+  i.terrain_msl_m = 480.125;
+  i.settings_json = R"({"ins":{"seed":7},"appearance":{"gain":1.1}})";
+  return i;
+}
+
+std::vector<FramePose> SomeFrames(int n) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<FramePose> v;
+  for (int k = 0; k < n; ++k) {
+    FramePose p;
+    p.frame = k;
+    p.time_s = k * 0.5;
+    p.image = "frames/" + std::to_string(k) + ".png";
+    p.coverage = 0.9 + 0.1 * u(rng);
+    p.lat_deg = 46.9 + u(rng) * 1e-3;
+    p.lon_deg = -99.1 + u(rng) * 1e-3;
+    p.height_m = 1500 + u(rng);
+    p.roll_deg = u(rng) * 30;
+    p.pitch_deg = u(rng);
+    p.yaw_deg = u(rng) * 180;
+    p.agl_m = 1020 + u(rng);
+    p.ins_lat_deg = p.lat_deg + u(rng) * 1e-4;
+    p.ins_lon_deg = p.lon_deg + 1.0 / 3.0 * 1e-4;
+    p.ins_height_m = p.height_m + 3 * u(rng);
+    p.ins_roll_deg = p.roll_deg + 0.1 * u(rng);
+    p.ins_pitch_deg = p.pitch_deg + 0.1 * u(rng);
+    p.ins_yaw_deg = p.yaw_deg + 0.1 * u(rng);
+    p.ins_var_n_m2 = p.ins_var_e_m2 = 100 + k * 3.7;
+    p.ins_var_d_m2 = 109;
+    p.ins_sigma_roll_deg = p.ins_sigma_pitch_deg = p.ins_sigma_yaw_deg = 0.1;
+    p.ins_dvar_n_m2 = p.ins_dvar_e_m2 = k ? 1e-3 * u(rng) * u(rng) : 0;
+    p.ins_dvar_d_m2 = 1e-5;
+    v.push_back(p);
+  }
+  return v;
+}
+
+TEST(FlightFolder, RoundTripsExactly) {
+  testing::TempDir dir;
+  const FlightInfo info = SomeInfo();
+  const auto frames = SomeFrames(25);
+  ASSERT_TRUE(WriteFlightFiles(dir.path(), info, frames).ok());
+  auto f = ReadFlight(dir.path(), /*check_frames=*/false);
+  ASSERT_TRUE(f.ok()) << f.status().ToString();
+  EXPECT_TRUE(f->info == info);
+  ASSERT_EQ(f->frames.size(), frames.size());
+  for (size_t i = 0; i < frames.size(); ++i) EXPECT_EQ(f->frames[i], frames[i]) << "frame " << i;
+  // And a second write of what was read is byte-identical.
+  testing::TempDir dir2;
+  ASSERT_TRUE(WriteFlightFiles(dir2.path(), f->info, f->frames).ok());
+  auto slurp = [](const std::string& p) {
+    std::ifstream in(p);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  EXPECT_EQ(slurp(dir.Path("poses.csv")), slurp(dir2.Path("poses.csv")));
+  EXPECT_EQ(slurp(dir.Path("flight.json")), slurp(dir2.Path("flight.json")));
+  // No temporary files left behind.
+  for (const auto& e : std::filesystem::directory_iterator(dir.path())) {
+    EXPECT_EQ(e.path().extension(),
+              e.path().extension() == ".tmp" ? ".never" : e.path().extension());
+  }
+}
+
+TEST(FlightFolder, RefusesDamage) {
+  testing::TempDir dir;
+  ASSERT_TRUE(WriteFlightFiles(dir.path(), SomeInfo(), SomeFrames(3)).ok());
+  // Frames are checked by default: none were written.
+  auto missing = ReadFlight(dir.path());
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.status().message().find("frames/0.png"), std::string::npos);
+  // A truncated row.
+  {
+    std::ofstream out(dir.Path("poses.csv"), std::ios::app);
+    out << "3,frames/3.png,1.5,0.9\n";
+  }
+  auto torn = ReadFlight(dir.path(), false);
+  ASSERT_FALSE(torn.ok());
+  EXPECT_NE(torn.status().message().find("line 5"), std::string::npos);
+  // A newer format.
+  testing::TempDir dir3;
+  FlightInfo future = SomeInfo();
+  future.format_version = kFlightFormatVersion + 1;
+  ASSERT_TRUE(WriteFlightFiles(dir3.path(), future, SomeFrames(1)).ok());
+  auto newer = ReadFlight(dir3.path(), false);
+  ASSERT_FALSE(newer.ok());
+  EXPECT_NE(newer.status().message().find("upgrade"), std::string::npos);
+  // Not a flight at all.
+  testing::TempDir empty;
+  EXPECT_EQ(ReadFlight(empty.path()).status().code(), common::StatusCode::kNotFound);
+}
+
+}  // namespace
+}  // namespace navmark::flight
