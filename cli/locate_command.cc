@@ -172,7 +172,10 @@ int Locate(const LocateFlags& f) {
                                NavigatorOptionsFrom(f, *kind, f.search && n > 0),
                                n > 0 ? InsAt(flight->frames[0]) : client::InsSample{},
                                (fs::path(f.out) / "flight.journal").string(), flight->info.name);
-  if (!nav.ok()) return Fail(nav.status().message());
+  if (!nav.ok()) {
+    fs::remove_all(f.out, ec);  // nothing was located: leave no empty run folder behind
+    return Fail(nav.status().message());
+  }
   const client::search::WideAreaSearch* search = (*nav)->search();
 
   flight::RunOutput run;
