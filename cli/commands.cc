@@ -1,10 +1,16 @@
 #include "cli/commands.h"
 
 #include <cstdio>
+#include <map>
 
 #include "common/log.h"
 
 namespace navmark::cli {
+
+CLI::Transformer LuminanceBand() {
+  return CLI::Transformer(std::map<std::string, std::string>{{"luminance", "-1"}},
+                          CLI::ignore_case);
+}
 
 int Fail(const std::string& message) {
   std::fprintf(stderr, "error: %s\n", message.c_str());

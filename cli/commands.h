@@ -26,6 +26,8 @@ void RegisterUpload(CLI::App& app, GlobalFlags& g, Action& action);
 
 // Prints "error: <message>" to stderr and returns 1.
 int Fail(const std::string& message);
+// For a --band option: "luminance" (any case) becomes geodata::ImageSource::kLuminance (-1).
+CLI::Transformer LuminanceBand();
 
 // Parses the command line into `app` (with -v,--verbose into `g`) and runs the chosen
 // subcommand's action; the exit code.

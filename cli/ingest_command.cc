@@ -21,10 +21,15 @@ void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action) {
       "and writes the whole source in one transaction. Re-running with the same file and\n"
       "settings adds nothing.\n\n"
       "Detectors: brisk (default), orb, akaze, sift. SURF is not available: it is in OpenCV's\n"
-      "non-free module, which Debian's OpenCV does not build.\n\n"
+      "non-free module, which Debian's OpenCV does not build.\n"
+      "template: 32 x 32 north-up patches at --template-gsd, one per --template-spacing\n"
+      "square where the ground has 2-D structure. The aircraft rectifies each frame to the\n"
+      "map with its INS attitude and height and correlates oriented gradients, which\n"
+      "survive the change of crops and season between the database's year and the flight's.\n\n"
       "Examples:\n"
       "  navmark ingest L7_ETMs.tif --dem olinda_dem_utm25s.tif\n"
       "  navmark ingest naip_2012.tif --terrain-height 480 --detector akaze --date 2012-07-31\n"
+      "  navmark ingest naip_2012.tif --terrain-height 480 --detector template --band 4\n"
       "  navmark ingest ortho.tif --db 'host=db.example dbname=navmark user=operator'");
   cmd->add_option("raster", o.raster, "orthoimage (GeoTIFF or any GDAL-readable raster)")
       ->required();
@@ -32,8 +37,20 @@ void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action) {
   cmd->add_option("--terrain-height", o.terrain_height_m,
                   "terrain height (m above MSL) used when there is no DEM")
       ->capture_default_str();
-  cmd->add_option("--detector", detector, "brisk, orb, akaze or sift")->capture_default_str();
-  cmd->add_option("--band", o.band, "band to detect on, from 1 (default: RGB luminance or band 1)");
+  cmd->add_option("--detector", detector,
+                  "brisk, orb, akaze, sift, or template (map patches matched by correlation of "
+                  "oriented gradients on board: for imagery of another year or season)")
+      ->capture_default_str();
+  cmd->add_option("--template-gsd", o.templates.gsd_m,
+                  "template pixel size, m, about the cameras' ground pixel (for --detector "
+                  "template; default: the image's own, at least 4 m)");
+  cmd->add_option("--template-spacing", o.templates.spacing_m,
+                  "one template per square of this side, m (for --detector template)")
+      ->capture_default_str();
+  cmd->add_option("--band", o.band,
+                  "band to detect on, from 1, or 'luminance' (of R,G,B; bands 1-3 when the "
+                  "raster labels none) (default: luminance of labelled R,G,B bands, else band 1)")
+      ->transform(LuminanceBand());
   cmd->add_option("--block-size", o.block_size, "pixels per block side")->capture_default_str();
   cmd->add_option("--overlap", o.overlap, "pixels read beyond each block edge")
       ->capture_default_str();

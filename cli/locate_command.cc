@@ -153,8 +153,8 @@ int Locate(const LocateFlags& f) {
   if (!kind.ok()) return Fail(kind.status().message());
   if (*kind == common::DescriptorKind::kSift) {
     return Fail(
-        "locate matches binary descriptors on board (brisk, orb, akaze); a sift "
-        "database cannot be used: ingest with --detector brisk|orb|akaze");
+        "locate matches binary descriptors (brisk, orb, akaze) or templates on board; a sift "
+        "database cannot be used: ingest with --detector brisk|orb|akaze|template");
   }
   auto cache = client::cache::TileCache::Open(f.cache_dir, int64_t(1) << 40);
   if (!cache.ok()) return Fail(cache.status().message());

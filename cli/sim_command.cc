@@ -244,7 +244,9 @@ void RegisterSim(CLI::App& app, GlobalFlags&, Action& action) {
   cmd->add_option("--out", f.o.out, "flight folder to write (required)");
   cmd->add_flag("--print-bbox", f.print_bbox,
                 "print the image's west,south,east,north (for preload --bbox) and exit");
-  cmd->add_option("--band", f.o.band, "band to render, from 1 (default: as ingest chooses)");
+  cmd->add_option("--band", f.o.band,
+                  "band to render, from 1, or 'luminance' (default: as ingest chooses)")
+      ->transform(LuminanceBand());
   cmd->add_option("--dem", f.o.dem, "elevation model, m above MSL (default: a plane)");
   cmd->add_option("--terrain-height", f.o.terrain_msl_m, "plane height, m above MSL, without --dem")
       ->capture_default_str();

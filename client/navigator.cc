@@ -108,8 +108,13 @@ common::StatusOr<std::unique_ptr<Navigator>> Navigator::Start(
     const std::string& journal_path, const std::string& flight_name) {
   if (options.kind == common::DescriptorKind::kSift) {
     return common::InvalidArgument(
-        "the aircraft matches binary descriptors (brisk, orb, akaze); a sift database cannot be "
-        "used: ingest with --detector brisk|orb|akaze");
+        "the aircraft matches binary descriptors (brisk, orb, akaze) or templates; a sift "
+        "database cannot be used: ingest with --detector brisk|orb|akaze|template");
+  }
+  if (options.kind == common::DescriptorKind::kTemplate && options.search) {
+    return common::InvalidArgument(
+        "the wide-area search matches keypoint descriptors; template landmarks track from a "
+        "prior: locate without --search, or search over a brisk|orb|akaze preload");
   }
   NAVMARK_RETURN_IF_ERROR(camera.Validate());
   BuiltSearch built;

@@ -6,6 +6,7 @@
 #include "client/cache/landmark_columns.h"
 #include "client/match/keypoints.h"
 #include "client/match/scale_filter.h"
+#include "client/pose/template_tracker.h"
 #include "common/camera_footprint.h"
 #include "common/camera_pose.h"
 #include "common/geodesy.h"
@@ -23,19 +24,34 @@ common::StatusOr<LocateResult> OnboardLocator::Locate(const features::FrameFeatu
   const common::Stopwatch load_clock;
   tiles_.BoundMemory();
   const double lat = common::RadToDeg(prior.body.lat), lon = common::RadToDeg(prior.body.lon);
-  // Terrain height from the landmarks of the tile under the aircraft (no DEM on board).
+  // Terrain height from the landmarks nearest the aircraft (no DEM on board): the tile under
+  // it, or, where that one holds none (water, a texture-poor field), the nearest ring of tiles
+  // around it that holds some.
   NAVMARK_ASSIGN_OR_RETURN(const common::TileId nadir, common::TileForLonLat(lon, lat, o_.zoom));
-  NAVMARK_ASSIGN_OR_RETURN(const v1::LandmarkColumns* under, tiles_.Tile(nadir));
-  if (!under || under->height_m_size() == 0) {
+  double terrain = 0;
+  int64_t heights = 0;
+  for (int ring = 0; ring <= 3 && heights == 0; ++ring) {
+    for (int dx = -ring; dx <= ring; ++dx) {
+      for (int dy = -ring; dy <= ring; ++dy) {
+        if (std::max(std::abs(dx), std::abs(dy)) != ring) continue;
+        const int64_t x = int64_t(nadir.x) + dx, y = int64_t(nadir.y) + dy;
+        if (x < 0 || y < 0 || x >= (int64_t(1) << o_.zoom) || y >= (int64_t(1) << o_.zoom))
+          continue;
+        NAVMARK_ASSIGN_OR_RETURN(const v1::LandmarkColumns* t,
+                                 tiles_.Tile({o_.zoom, uint32_t(x), uint32_t(y)}));
+        if (!t) continue;
+        for (double h : t->height_m()) terrain += h, ++heights;
+      }
+    }
+  }
+  if (heights == 0) {
     LocateResult r;
     r.track.reason = "no cached landmarks under the aircraft (tile " + common::ToString(nadir) +
-                     "): preload this area";
+                     " and the 3 rings of tiles around it): preload this area";
     r.tiles_missing = 1;
     return r;
   }
-  double terrain = 0;
-  for (double h : under->height_m()) terrain += h;
-  terrain /= under->height_m_size();
+  terrain /= double(heights);
   const double agl = prior.body.height - terrain;
   if (!(agl > 1)) {
     LocateResult r;
@@ -55,8 +71,11 @@ common::StatusOr<LocateResult> OnboardLocator::Locate(const features::FrameFeatu
   NAVMARK_ASSIGN_OR_RETURN(auto nw, common::TileForLonLat(lon - dlon, lat + dlat, o_.zoom));
   NAVMARK_ASSIGN_OR_RETURN(auto se, common::TileForLonLat(lon + dlon, lat - dlat, o_.zoom));
   // Scale window the camera can resolve at this height (§5.5.5).
+  const bool templates = o_.query.kind() == v1::DESCRIPTOR_KIND_TEMPLATE;
+  // Templates are not filtered by scale: the tracker rectifies the frame to their pixel size.
+  const bool scale_filter = o_.scale_filter && !templates;
   match::ScaleWindow window{0, 0};
-  if (o_.scale_filter) {
+  if (scale_filter) {
     NAVMARK_ASSIGN_OR_RETURN(window,
                              match::ResolvableLandmarkScales(camera_, agl, o_.min_keypoint_px));
   }
@@ -77,7 +96,7 @@ common::StatusOr<LocateResult> OnboardLocator::Locate(const features::FrameFeatu
       ++out.tiles;
       for (int i = 0; i < c->id_size(); ++i) {
         const double s = c->abs_scale_m(i);
-        if (o_.scale_filter && (s < window.min_m || s > window.max_m)) continue;
+        if (scale_filter && (s < window.min_m || s > window.max_m)) continue;
         refs.push_back({c, i, uint8_t(c->navrank()[i])});
         db_min_scale = std::min(db_min_scale, s);
       }
@@ -96,6 +115,12 @@ common::StatusOr<LocateResult> OnboardLocator::Locate(const features::FrameFeatu
   }
   out.landmarks = int(lm.size());
   out.load_ms = load_clock.Ms();
+  if (templates) {
+    out.extract_ms = features.extract_ms;
+    out.track = pose::TrackFrameByTemplates(features.grey, lm, camera_, mount_, prior, o_.tracker,
+                                            o_.templates, &template_channels_);
+    return out;
+  }
 
   // Keypoints: the j strongest not finer than the database.
   const std::vector<cv::KeyPoint>& kps = features.keypoints;

@@ -1,7 +1,7 @@
 // Fine tracking of one frame from the tile cache (dissertation ch. V): the tiles the INS
 // prior's footprint (plus its uncertainty) covers, read from the cache alone; the landmarks'
 // scale window (§5.5.5); the frame's j strongest keypoints not finer than the database; then
-// pose::TrackFrame.
+// pose::TrackFrame. Template landmarks go to pose::TrackFrameByTemplates with the frame.
 #pragma once
 
 #include <vector>
@@ -9,6 +9,7 @@
 #include "client/cache/cached_landmarks.h"
 #include "client/cache/tile_cache.h"
 #include "client/pose/fine_tracker.h"
+#include "client/pose/template_tracker.h"
 #include "common/camera.h"
 #include "common/tiles.h"
 #include "features/feature_detector.h"
@@ -17,12 +18,13 @@ namespace navmark::client {
 
 struct LocatorOptions {
   pose::TrackerOptions tracker;
-  int zoom = 15;                // of the preloaded tiles
-  v1::TileQuery query;          // as preloaded (kind, k, scale window, NavRank floor)
-  int max_keypoints = 5000;     // j
-  int max_landmarks = 10000;    // k, best NavRank first over the tiles read
-  bool scale_filter = true;     // §5.5.5
-  double min_keypoint_px = 12;  // BRISK's smallest keypoint
+  pose::TemplateTrackerOptions templates;  // when the query's kind is template
+  int zoom = 15;                           // of the preloaded tiles
+  v1::TileQuery query;                     // as preloaded (kind, k, scale window, NavRank floor)
+  int max_keypoints = 5000;                // j
+  int max_landmarks = 10000;               // k, best NavRank first over the tiles read
+  bool scale_filter = true;                // §5.5.5
+  double min_keypoint_px = 12;             // BRISK's smallest keypoint
 };
 
 struct LocateResult {
@@ -46,6 +48,7 @@ class OnboardLocator {
 
  private:
   cache::CachedLandmarks tiles_;
+  match::TemplateChannelCache template_channels_;
   common::PinholeIntrinsics camera_;
   common::CameraMount mount_;
   LocatorOptions o_;

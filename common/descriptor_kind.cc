@@ -11,6 +11,7 @@ const std::vector<DescriptorKindInfo>& AllDescriptorKinds() {
       {DescriptorKind::kOrb, "orb", 32, true},
       {DescriptorKind::kAkaze, "akaze", 61, true},
       {DescriptorKind::kSift, "sift", 128 * 4, false},
+      {DescriptorKind::kTemplate, "template", 32 * 32, false},
   };
   return kinds;
 }
@@ -34,10 +35,10 @@ StatusOr<DescriptorKind> ParseDescriptorKind(std::string_view name) {
   if (lower == "surf") {
     return InvalidArgument(
         "SURF is not available: it lives in OpenCV's non-free xfeatures2d module, which "
-        "Debian's OpenCV does not build. Use brisk, orb, akaze or sift.");
+        "Debian's OpenCV does not build. Use brisk, orb, akaze, sift or template.");
   }
   return InvalidArgument("unknown descriptor kind '" + std::string(name) +
-                         "': choose one of brisk, orb, akaze, sift");
+                         "': choose one of brisk, orb, akaze, sift, template");
 }
 
 StatusOr<DescriptorKind> DescriptorKindFromId(int id) {

@@ -11,13 +11,16 @@
 
 namespace navmark::common {
 
-enum class DescriptorKind : int16_t { kBrisk = 1, kOrb = 2, kAkaze = 3, kSift = 4 };
+// kTemplate is not a keypoint descriptor: a 32 x 32 north-up grey patch of the orthoimage at a
+// fixed ground sample distance, matched on board by correlation of oriented gradients
+// (features/template_patch.h).
+enum class DescriptorKind : int16_t { kBrisk = 1, kOrb = 2, kAkaze = 3, kSift = 4, kTemplate = 5 };
 
 struct DescriptorKindInfo {
   DescriptorKind kind;
   std::string_view name;  // lower case, as on the command line and in the database
   int bytes;              // bytes per descriptor
-  bool binary;            // Hamming distance when true, L2 over float32 otherwise
+  bool binary;            // Hamming distance when true, L2 over float32 or correlation otherwise
 };
 
 const DescriptorKindInfo& Info(DescriptorKind kind);

@@ -58,6 +58,9 @@ common::Status EvaluateTracking(const flight::Flight& flight, const flight::RunO
                                 const Truth& truth, TrackingMetrics& t) {
   t.frames = int(flight.frames.size());
   t.tried = int(run.fixes.size());
+  for (const auto& f : flight.frames) {
+    (std::abs(f.roll_deg) >= kTurnRollDeg ? t.turn_frames : t.leg_frames) += 1;
+  }
   std::vector<double> an, ae, ad, rss, hor, inl, total, ex, ma, ra, re;
   int in_n = 0, in_e = 0, in_d = 0;
   for (const flight::FixRow& f : run.fixes) {
@@ -72,6 +75,7 @@ common::Status EvaluateTracking(const flight::Flight& flight, const flight::RunO
       continue;
     }
     ++t.fixes;
+    (std::abs(p->roll_deg) >= kTurnRollDeg ? t.turn_fixes : t.leg_fixes) += 1;
     const common::Geodetic g{common::DegToRad(p->lat_deg), common::DegToRad(p->lon_deg),
                              p->height_m};
     const common::LocalNed ned(g);
@@ -99,6 +103,8 @@ common::Status EvaluateTracking(const flight::Flight& flight, const flight::RunO
     in_n += std::abs(e.n) <= e.sigma_n;
     in_e += std::abs(e.e) <= e.sigma_e;
     in_d += std::abs(e.d) <= e.sigma_d;
+    t.beyond_5sigma += std::abs(e.n) > 5 * e.sigma_n || std::abs(e.e) > 5 * e.sigma_e ||
+                       std::abs(e.d) > 5 * e.sigma_d;
     t.errors.push_back(e);
   }
   t.fix_rate = t.frames ? double(t.fixes) / t.frames : 0;

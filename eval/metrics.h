@@ -33,6 +33,8 @@ struct FixError {
   int64_t inliers = 0;
 };
 
+inline constexpr double kTurnRollDeg = 5;
+
 struct TrackingMetrics {
   int frames = 0;  // frames in the flight
   int tried = 0;   // rows in fixes.csv
@@ -40,7 +42,13 @@ struct TrackingMetrics {
   double fix_rate = 0;  // fixes / frames
   Summary abs_n, abs_e, abs_d, rss, horizontal;
   Summary inliers;
-  double within_1sigma_n = 0, within_1sigma_e = 0, within_1sigma_d = 0;  // fractions
+  // Fractions of fixes; -1 (shown "-") when there is no fix.
+  double within_1sigma_n = -1, within_1sigma_e = -1, within_1sigma_d = -1;
+  // Frames on straight legs and in turns (|true roll| >= kTurnRollDeg), and their fixes.
+  int leg_frames = 0, leg_fixes = 0, turn_frames = 0, turn_fixes = 0;
+  // Fixes whose error on some axis exceeds 5 reported sigmas: wrong fixes that claim to be
+  // right, worse than a refusal.
+  int beyond_5sigma = 0;
   Summary total_ms;  // extract + match + RANSAC + refine, per tried frame
   Summary extract_ms, match_ms, ransac_ms, refine_ms;
   std::map<std::string, int> refusals;  // reason -> frames

@@ -18,6 +18,12 @@ std::string F(const char* fmt, double v) {
   return buf;
 }
 std::string Pct(double v) { return v < 0 ? "-" : F("%.1f %%", 100 * v); }
+// "fixes/frames (rate)", or "-" when there are no such frames.
+std::string Share(int fixes, int frames) {
+  return frames ? std::to_string(fixes) + "/" + std::to_string(frames) + " (" +
+                      F("%.0f %%", 100.0 * fixes / frames) + ")"
+                : "-";
+}
 std::string M(const Summary& s) {
   return s.n ? F("%.2f", s.mean) + " / " + F("%.2f", s.median) + " / " + F("%.2f", s.p95) : "-";
 }
@@ -44,18 +50,25 @@ std::string MarkdownReport(const flight::Flight& flight, const std::vector<RunMe
          "mean / median / p95 of the absolute value. \"Within 1σ\" is the fraction of fixes whose "
          "error lies inside the reported standard deviation on that axis (68 % if the covariance "
          "is honest; the seed's held 33 %, §5.5.4).\n\n"
-         "| run | fixes / frames | fix rate | north | east | down | horizontal | 3-D RSS | "
-         "inliers per fix (mean / median) | within 1σ N / E / D | time per frame p50 (ms) |\n"
-         "|---|---|---|---|---|---|---|---|---|---|---|\n";
+         "Legs and turns: frames with the true roll under and over " +
+         F("%.0f", kTurnRollDeg) +
+         " degrees. Beyond 5σ: fixes whose error on some axis exceeds five reported standard "
+         "deviations (confident and wrong).\n\n"
+         "| run | fixes / frames | fix rate | legs / turns | north | east | down | horizontal | "
+         "3-D RSS | inliers per fix (mean / median) | within 1σ N / E / D | beyond 5σ | "
+         "time per frame p50 (ms) |\n"
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& r : runs) {
       if (!r.has_tracking) continue;
       const auto& t = r.tracking;
       s += "| " + r.label + " | " + std::to_string(t.fixes) + " / " + std::to_string(t.frames) +
-           " | " + Pct(t.fix_rate) + " | " + M(t.abs_n) + " | " + M(t.abs_e) + " | " + M(t.abs_d) +
-           " | " + M(t.horizontal) + " | " + M(t.rss) + " | " +
+           " | " + Pct(t.fix_rate) + " | " + Share(t.leg_fixes, t.leg_frames) + " / " +
+           Share(t.turn_fixes, t.turn_frames) + " | " + M(t.abs_n) + " | " + M(t.abs_e) + " | " +
+           M(t.abs_d) + " | " + M(t.horizontal) + " | " + M(t.rss) + " | " +
            (t.inliers.n ? F("%.0f", t.inliers.mean) + " / " + F("%.0f", t.inliers.median) : "-") +
            " | " + Pct(t.within_1sigma_n) + " / " + Pct(t.within_1sigma_e) + " / " +
-           Pct(t.within_1sigma_d) + " | " + F("%.1f", t.total_ms.median) + " |\n";
+           Pct(t.within_1sigma_d) + " | " + (t.fixes ? std::to_string(t.beyond_5sigma) : "-") +
+           " | " + F("%.1f", t.total_ms.median) + " |\n";
     }
     s += "\nStage times, median ms per tried frame (extract / match / RANSAC / refine):\n\n";
     for (const auto& r : runs) {
@@ -132,8 +145,11 @@ std::string MetricsCsv(const std::vector<RunMetrics>& runs) {
       "run,frames,fixes,fix_rate,abs_n_mean_m,abs_e_mean_m,abs_d_mean_m,rss_mean_m,rss_median_m,"
       "rss_p95_m,horizontal_mean_m,inliers_mean,within_1sigma_n,within_1sigma_e,within_1sigma_d,"
       "track_ms_median,search_frames,detection_rate,detection_rate_after_fix,time_to_first_fix_s,"
-      "confident_wrong,likelihood_ms_mean,likelihood_ms_median\n";
+      "confident_wrong,likelihood_ms_mean,likelihood_ms_median,leg_frames,leg_fixes,turn_frames,"
+      "turn_fixes,beyond_5sigma\n";
   auto x = [](double v) { return common::ExactText(v); };
+  // A figure of no fix is no figure: empty, not 0.
+  auto over = [&](const Summary& m, double v) { return m.n ? x(v) : std::string(); };
   for (const auto& r : runs) {
     std::string label = r.label;
     for (char& c : label) c = c == ',' ? ';' : c;
@@ -142,10 +158,12 @@ std::string MetricsCsv(const std::vector<RunMetrics>& runs) {
     s += label + ",";
     if (r.has_tracking) {
       s += std::to_string(t.frames) + "," + std::to_string(t.fixes) + "," + x(t.fix_rate) + "," +
-           x(t.abs_n.mean) + "," + x(t.abs_e.mean) + "," + x(t.abs_d.mean) + "," + x(t.rss.mean) +
-           "," + x(t.rss.median) + "," + x(t.rss.p95) + "," + x(t.horizontal.mean) + "," +
-           x(t.inliers.mean) + "," + x(t.within_1sigma_n) + "," + x(t.within_1sigma_e) + "," +
-           x(t.within_1sigma_d) + "," + x(t.total_ms.median) + ",";
+           over(t.rss, t.abs_n.mean) + "," + over(t.rss, t.abs_e.mean) + "," +
+           over(t.rss, t.abs_d.mean) + "," + over(t.rss, t.rss.mean) + "," +
+           over(t.rss, t.rss.median) + "," + over(t.rss, t.rss.p95) + "," +
+           over(t.rss, t.horizontal.mean) + "," + over(t.rss, t.inliers.mean) + "," +
+           over(t.rss, t.within_1sigma_n) + "," + over(t.rss, t.within_1sigma_e) + "," +
+           over(t.rss, t.within_1sigma_d) + "," + over(t.total_ms, t.total_ms.median) + ",";
     } else {
       s += ",,,,,,,,,,,,,,,";
     }
@@ -156,6 +174,13 @@ std::string MetricsCsv(const std::vector<RunMetrics>& runs) {
            x(q.likelihood_ms.median);
     } else {
       s += ",,,,,,";
+    }
+    if (r.has_tracking) {
+      s += "," + std::to_string(t.leg_frames) + "," + std::to_string(t.leg_fixes) + "," +
+           std::to_string(t.turn_frames) + "," + std::to_string(t.turn_fixes) + "," +
+           (t.fixes ? std::to_string(t.beyond_5sigma) : std::string());
+    } else {
+      s += ",,,,,";
     }
     s += "\n";
   }

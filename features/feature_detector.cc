@@ -25,6 +25,10 @@ common::StatusOr<FeatureDetector> FeatureDetector::Create(DescriptorKind kind,
     case DescriptorKind::kSift:
       d.impl_ = cv::SIFT::create();
       break;
+    case DescriptorKind::kTemplate:
+      return common::InvalidArgument(
+          "template landmarks are not keypoints: they are cut by ExtractTemplates "
+          "(features/template_patch.h)");
   }
   if (!d.impl_) return common::Internal("OpenCV could not create the detector");
   return d;
@@ -52,7 +56,8 @@ common::Status FeatureDetector::DetectAndDescribe(const cv::Mat& grey, const cv:
 common::StatusOr<FrameFeatures> DetectFrameFeatures(const cv::Mat& grey, DescriptorKind kind,
                                                     int max_features) {
   FrameFeatures f;
-  if (kind == DescriptorKind::kSift) return f;
+  f.grey = grey;
+  if (kind == DescriptorKind::kSift || kind == DescriptorKind::kTemplate) return f;
   const common::Stopwatch clock;
   // One detector per kind and count per thread: creating one costs more than a frame.
   static thread_local std::map<std::pair<DescriptorKind, int>, FeatureDetector> detectors;

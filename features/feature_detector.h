@@ -34,13 +34,15 @@ class FeatureDetector {
 // A frame's keypoints and descriptors, detected once on board and shared by the wide-area
 // search and fine tracking.
 struct FrameFeatures {
+  cv::Mat grey;  // the frame itself (shared, not copied): template matching reads it
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;
   double extract_ms = 0;
 };
 
 // By the detector the database was built with. SIFT is not matched on board (its
-// descriptors are float): it gives no keypoints. `max_features` bounds ORB, as at ingest.
+// descriptors are float) and templates are matched to the frame itself: both give no
+// keypoints. `max_features` bounds ORB, as at ingest.
 common::StatusOr<FrameFeatures> DetectFrameFeatures(const cv::Mat& grey,
                                                     common::DescriptorKind kind,
                                                     int max_features = 5000);

@@ -17,7 +17,7 @@ common::StatusOr<ImageSource> ImageSource::Open(GDALDataset& ds, int band,
   s.what_ = what;
   const int count = ds.GetRasterCount();
   if (count < 1) return common::InvalidArgument(what + " has no raster band");
-  if (band < 0 || band > count) {
+  if (band < kLuminance || band > count) {
     return common::InvalidArgument("band " + std::to_string(band) + " does not exist: " + what +
                                    " has " + std::to_string(count) + " band(s), numbered from 1");
   }
@@ -26,6 +26,8 @@ common::StatusOr<ImageSource> ImageSource::Open(GDALDataset& ds, int band,
     s.weights_ = {1.0};
     s.description_ = "band " + std::to_string(band);
   } else {
+    // Red, green and blue by the raster's colour labels; asked for luminance explicitly,
+    // bands 1-3 when it labels none (NAIP labels only band 1).
     int r = 0, g = 0, b = 0;
     for (int i = 1; i <= count; ++i) {
       switch (ds.GetRasterBand(i)->GetColorInterpretation()) {
@@ -42,6 +44,13 @@ common::StatusOr<ImageSource> ImageSource::Open(GDALDataset& ds, int band,
           break;
       }
     }
+    if (band == kLuminance && !(r && g && b)) {
+      if (count < 3) {
+        return common::InvalidArgument(what + " has " + std::to_string(count) +
+                                       " band(s): luminance needs red, green and blue");
+      }
+      r = 1, g = 2, b = 3;
+    }
     if (r && g && b) {
       s.bands_ = {r, g, b};
       s.weights_ = {0.299, 0.587, 0.114};  // ITU-R BT.601 luma
@@ -50,7 +59,9 @@ common::StatusOr<ImageSource> ImageSource::Open(GDALDataset& ds, int band,
     } else {
       s.bands_ = {1};
       s.weights_ = {1.0};
-      s.description_ = "band 1";
+      s.description_ = count >= 3 ? "band 1 (no band is labelled red, green and blue; "
+                                    "--band luminance takes bands 1-3)"
+                                  : "band 1";
     }
   }
   for (int b : s.bands_) {

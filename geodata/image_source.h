@@ -1,6 +1,7 @@
 // Reads an orthoimage block by block as the 8-bit grey image the detectors take, with a mask
 // of valid pixels (nodata and GDAL mask bands respected). Band choice: a band the user names,
-// else luminance of the red, green and blue bands when the raster labels them, else band 1.
+// or luminance when asked for, else luminance of the red, green and blue bands when the
+// raster labels them, else band 1.
 // Bands that are not 8-bit are stretched linearly to 0-255 over mean +/- 3 sigma of the
 // whole band, so every block is scaled the same way.
 #pragma once
@@ -21,7 +22,9 @@ struct Window {
 
 class ImageSource {
  public:
-  // `band` is 1-based; 0 chooses automatically.
+  static constexpr int kLuminance =
+      -1;  // luminance of red, green and blue (bands 1-3 if unlabelled)
+  // `band` is 1-based; 0 chooses automatically; kLuminance asks for luminance.
   static common::StatusOr<ImageSource> Open(GDALDataset& ds, int band, const std::string& what);
 
   // Grey image (CV_8U) and mask (CV_8U, 255 = valid) of a window.

@@ -6,9 +6,11 @@
 #   start_stack NAME DIR      NAVMARK_HOME=DIR/home, db start, sets `url`; then
 #   start_server NAME DIR     navmark-server on a free port for DIR/tokens, sets `link`
 #   stop_stack                stops the server and the cluster (also on exit)
+# NAVMARK_BIN (default build/bin) names the folder of the programs, e.g. a copy that a
+# rebuild during a long experiment does not replace.
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-navmark=$root/build/bin/navmark
-server=$root/build/bin/navmark-server
+navmark=${NAVMARK_BIN:-$root/build/bin}/navmark
+server=${NAVMARK_BIN:-$root/build/bin}/navmark-server
 [[ -x $navmark && -x $server ]] || { echo "build first: scripts/build.sh" >&2; exit 1; }
 
 experiment_options() {

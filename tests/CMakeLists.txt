@@ -39,6 +39,8 @@ navmark_test(common_descriptor_kind_test unit/common/descriptor_kind_test.cc LIB
 navmark_test(common_camera_footprint_test unit/common/camera_footprint_test.cc LIBS navmark_common)
 navmark_test(features_feature_detector_test unit/features/feature_detector_test.cc
              LIBS navmark_features)
+navmark_test(features_template_patch_test unit/features/template_patch_test.cc
+             LIBS navmark_features navmark_test_files)
 navmark_test(flight_flight_folder_test unit/flight/flight_folder_test.cc LIBS navmark_flight)
 navmark_test(client_tile_cache_test unit/client/cache/tile_cache_test.cc LIBS navmark_client_cache)
 navmark_test(client_cached_landmarks_test unit/client/cache/cached_landmarks_test.cc
@@ -110,6 +112,8 @@ add_test(NAME e2e_cli_sim
                  $<TARGET_FILE:navmark> ${NAVMARK_SAMPLE_DATA_DIR})
 set_tests_properties(e2e_cli_sim PROPERTIES LABELS e2e TIMEOUT 600)
 navmark_test(client_fine_tracker_test unit/client/pose/fine_tracker_test.cc
+             LIBS navmark_client navmark_sim navmark_test_support)
+navmark_test(client_template_tracker_test unit/client/pose/template_tracker_test.cc
              LIBS navmark_client navmark_sim navmark_test_support)
 navmark_test(client_wide_area_search_test unit/client/search/wide_area_search_test.cc
              LIBS navmark_client navmark_sim navmark_test_support)

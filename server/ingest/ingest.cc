@@ -151,6 +151,7 @@ Status ValidateOptions(const IngestOptions& o) {
                                      "' must be YYYY-MM-DD");
     }
   }
+  if (o.kind == common::DescriptorKind::kTemplate) NAVMARK_RETURN_IF_ERROR(o.templates.Validate());
   return o.thresholds.Validate();
 }
 
@@ -201,9 +202,9 @@ StatusOr<Inputs> OpenInputs(const IngestOptions& o, IngestReport* rep) {
 
 // The settings that make the landmarks what they are: with the content's fingerprint, the
 // identity of a source (the same image with the same settings is not ingested twice).
-std::string SettingsText(const IngestOptions& o, const Inputs& in) {
+std::string SettingsText(const IngestOptions& o, const Inputs& in, double gsd_m) {
   const bool dem = in.dem != nullptr;
-  const nlohmann::json settings = {
+  nlohmann::json settings = {
       {"algorithm_version", kIngestAlgorithmVersion},
       {"descriptor", std::string(common::Name(o.kind))},
       {"bands", in.image.bands()},
@@ -218,19 +219,31 @@ std::string SettingsText(const IngestOptions& o, const Inputs& in) {
        {o.thresholds.tau_r0, o.thresholds.tau_r1, o.thresholds.tau_r2, o.thresholds.tau_max}},
       {"opencv", CV_VERSION},
   };
+  if (o.kind == common::DescriptorKind::kTemplate) {
+    settings["template"] = {{"gsd_m", features::TemplateGsd(o.templates, gsd_m)},
+                            {"spacing_m", o.templates.spacing_m},
+                            {"min_structure", o.templates.min_structure}};
+  }
   return settings.dump();
 }
 
 // One block (§3.4): its keypoints, the ones it owns once each, placed on the ground with
 // their heights (eq. 74) and staged in the writer. Adds its seconds to `extract_s`, `write_s`.
 Status IngestBlock(const Block& b, const IngestOptions& o, const Inputs& in, int base_zoom,
-                   features::FeatureDetector& detector, store::LandmarkWriter& writer,
+                   features::FeatureDetector* detector, store::LandmarkWriter& writer,
                    IngestReport* rep, double* extract_s, double* write_s) {
   const common::Stopwatch t_ex;
   cv::Mat grey, mask, desc;
   std::vector<cv::KeyPoint> kps;
   NAVMARK_RETURN_IF_ERROR(in.image.Read(b.read, &grey, &mask));
-  NAVMARK_RETURN_IF_ERROR(detector.DetectAndDescribe(grey, mask, &kps, &desc));
+  NAVMARK_ASSIGN_OR_RETURN(const double gsd, in.geo.GsdAt(b.core.x0 + b.core.width / 2.0,
+                                                          b.core.y0 + b.core.height / 2.0));
+  if (detector) {
+    NAVMARK_RETURN_IF_ERROR(detector->DetectAndDescribe(grey, mask, &kps, &desc));
+  } else {
+    NAVMARK_RETURN_IF_ERROR(features::ExtractTemplates(grey, mask, gsd, o.templates, &kps, &desc)
+                                .WithContext("'" + o.raster + "'"));
+  }
   // Keep the keypoints this block owns, once each; positions in GDAL pixel coordinates.
   std::vector<int> owned;
   for (int i = 0; i < static_cast<int>(kps.size()); ++i) {
@@ -249,8 +262,6 @@ Status IngestBlock(const Block& b, const IngestOptions& o, const Inputs& in, int
   if (in.dem) {
     NAVMARK_RETURN_IF_ERROR(in.dem->Sample(lon, lat, &h, &valid, /*outside_is_error=*/false));
   }
-  NAVMARK_ASSIGN_OR_RETURN(const double gsd, in.geo.GsdAt(b.core.x0 + b.core.width / 2.0,
-                                                          b.core.y0 + b.core.height / 2.0));
   const double sigma_h = std::hypot(0.5 * gsd, o.georef_sigma_m);
   const double sigma_v = in.dem ? o.dem_sigma_m : o.terrain_sigma_m;
   *extract_s += t_ex.Seconds();
@@ -303,7 +314,7 @@ StatusOr<IngestReport> Ingest(store::Connection& conn, const IngestOptions& o) {
   NAVMARK_ASSIGN_OR_RETURN(const Inputs in, OpenInputs(o, &rep));
   NAVMARK_ASSIGN_OR_RETURN(const std::string content_sha,
                            DatasetFingerprint(*in.raster.ds, o.raster));
-  const std::string settings_text = SettingsText(o, in);
+  const std::string settings_text = SettingsText(o, in, rep.gsd_m);
   const std::string settings_sha = geodata::Sha256Hex(settings_text);
   auto existing = [&]() -> StatusOr<int> {
     NAVMARK_ASSIGN_OR_RETURN(auto found, store::FindSource(conn, content_sha, settings_sha));
@@ -342,15 +353,32 @@ StatusOr<IngestReport> Ingest(store::Connection& conn, const IngestOptions& o) {
                                                         {o.thresholds, o.rebuild_indexes_from}));
   write_s += t_sql.Seconds();
 
-  const auto blocks = MakeBlockGrid(in.geo.width(), in.geo.height(), o.block_size, o.overlap);
+  const bool templates = o.kind == common::DescriptorKind::kTemplate;
+  // A template must fit in its block's overlap, as a keypoint's neighbourhood does.
+  const int overlap =
+      templates
+          ? std::max(o.overlap,
+                     int(std::ceil(features::kTemplateSide / 2.0 *
+                                   features::TemplateGsd(o.templates, rep.gsd_m) / rep.gsd_m)) +
+                         8)
+          : o.overlap;
+  const auto blocks =
+      MakeBlockGrid(in.geo.width(), in.geo.height(), std::max(o.block_size, 4 * overlap), overlap);
   rep.blocks = static_cast<int>(blocks.size());
-  NAVMARK_ASSIGN_OR_RETURN(
-      auto detector, features::FeatureDetector::Create(o.kind, o.block_size * o.block_size / 100));
+  // One template GSD for the whole source, however its blocks' GSD varies.
+  IngestOptions block_options = o;
+  block_options.templates.gsd_m = features::TemplateGsd(o.templates, rep.gsd_m);
+  std::optional<features::FeatureDetector> detector;
+  if (!templates) {
+    NAVMARK_ASSIGN_OR_RETURN(
+        detector, features::FeatureDetector::Create(o.kind, o.block_size * o.block_size / 100));
+  }
   common::ProgressBar bar("ingest " + fs::path(o.raster).filename().string(), rep.blocks,
                           o.progress ? stderr : nullptr);
   for (size_t bi = 0; bi < blocks.size(); ++bi) {
-    NAVMARK_RETURN_IF_ERROR(
-        IngestBlock(blocks[bi], o, in, base_zoom, detector, writer, &rep, &extract_s, &write_s));
+    NAVMARK_RETURN_IF_ERROR(IngestBlock(blocks[bi], block_options, in, base_zoom,
+                                        detector ? &*detector : nullptr, writer, &rep, &extract_s,
+                                        &write_s));
     bar.Update(static_cast<int64_t>(bi + 1), std::to_string(writer.staged()) + " landmarks");
     if (o.after_block) NAVMARK_RETURN_IF_ERROR(o.after_block(static_cast<int>(bi + 1)));
   }

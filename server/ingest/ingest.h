@@ -9,6 +9,7 @@
 
 #include "common/descriptor_kind.h"
 #include "common/navrank.h"
+#include "features/template_patch.h"
 #include "server/store/connection.h"
 
 namespace navmark::server::ingest {
@@ -18,14 +19,15 @@ struct IngestOptions {
   std::string dem;              // optional; heights above MSL, any CRS
   double terrain_height_m = 0;  // MSL height used when there is no DEM
   common::DescriptorKind kind = common::DescriptorKind::kBrisk;
-  int band = 0;                  // 1-based; 0 = automatic (see ImageSource)
-  int block_size = 2048;         // pixels per block side
-  int overlap = 96;              // pixels read beyond each block edge
-  double georef_sigma_m = 0;     // stated 1-sigma horizontal error of the orthoimage
-  double dem_sigma_m = 5;        // 1-sigma vertical error of the DEM
-  double terrain_sigma_m = 30;   // 1-sigma vertical error of the constant terrain height
-  std::string geoid;             // empty: EGM96 from PROJ's data
-  std::string acquisition_date;  // optional, YYYY-MM-DD
+  features::TemplateOptions templates;  // for kind kTemplate
+  int band = 0;                         // 1-based; 0 = automatic (see ImageSource)
+  int block_size = 2048;                // pixels per block side
+  int overlap = 96;                     // pixels read beyond each block edge
+  double georef_sigma_m = 0;            // stated 1-sigma horizontal error of the orthoimage
+  double dem_sigma_m = 5;               // 1-sigma vertical error of the DEM
+  double terrain_sigma_m = 30;          // 1-sigma vertical error of the constant terrain height
+  std::string geoid;                    // empty: EGM96 from PROJ's data
+  std::string acquisition_date;         // optional, YYYY-MM-DD
   common::NavRankThresholds thresholds;
   bool progress = false;                  // draw a progress bar on stderr
   int64_t rebuild_indexes_from = 100000;  // see store::WriterOptions

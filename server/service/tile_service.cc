@@ -20,7 +20,7 @@ common::StatusOr<store::LandmarkFilter> FilterFrom(const v1::TileQuery& q, const
   if (q.kind() == v1::DESCRIPTOR_KIND_UNSPECIFIED) {
     return common::InvalidArgument(
         "query.kind is required: one of DESCRIPTOR_KIND_BRISK, _ORB, "
-        "_AKAZE, _SIFT");
+        "_AKAZE, _SIFT, _TEMPLATE");
   }
   auto kind = common::DescriptorKindFromId(q.kind());
   if (!kind.ok()) return kind.status();

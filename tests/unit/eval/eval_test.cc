@@ -217,5 +217,63 @@ TEST(Eval, MapZoomSplitsTheTrackIntoAboutTwelveTiles) {
   EXPECT_EQ(MapZoomFor(-99.1, -98.3, 46.9, 46.91), 12);
 }
 
+// Turn frames (a true roll of 5 degrees or more) are counted apart from the legs; a fix 6
+// sigmas off on one axis is counted as beyond 5 sigma.
+TEST(Eval, LegsTurnsAndConfidentWrongFixes) {
+  flight::Flight flight = MakeFlight(20);
+  for (int k = 10; k < 20; ++k) flight.frames[k].roll_deg = k % 2 ? -28 : 20;
+  flight::RunOutput run;
+  run.has_fixes = true;
+  for (int k = 0; k < 20; ++k) {
+    if (k >= 10 && k % 2) continue;  // half the turn frames tried and refused below
+    run.fixes.push_back(FixAt(flight.frames[k], k == 3 ? 6 : 0.5, 0.2, 0.1, 1));
+  }
+  for (int k = 11; k < 20; k += 2) {
+    flight::FixRow r;
+    r.frame = k;
+    r.status = "refused";
+    r.reason = "too few matches";
+    run.fixes.push_back(r);
+  }
+  auto m = Evaluate(flight, run);
+  ASSERT_TRUE(m.ok());
+  EXPECT_EQ(m->tracking.leg_frames, 10);
+  EXPECT_EQ(m->tracking.leg_fixes, 10);
+  EXPECT_EQ(m->tracking.turn_frames, 10);
+  EXPECT_EQ(m->tracking.turn_fixes, 5);
+  EXPECT_EQ(m->tracking.beyond_5sigma, 1);
+  const std::string csv = MetricsCsv({*m});
+  EXPECT_NE(csv.find(",10,10,10,5,1\n"), std::string::npos) << csv;
+  EXPECT_NE(MarkdownReport(flight, {*m}, {}).find("10/10 (100 %) / 5/10 (50 %)"),
+            std::string::npos);
+}
+
+// A run with no fix has no errors and no 1-sigma shares: empty in metrics.csv and "-" in the
+// report, not 0 (which would read as perfect accuracy and a dishonest covariance).
+TEST(Eval, ARunWithoutFixesReportsNoFigures) {
+  const flight::Flight flight = MakeFlight(5);
+  flight::RunOutput run;
+  run.label = "blind";
+  run.has_fixes = true;
+  for (const auto& p : flight.frames) {
+    flight::FixRow r;
+    r.frame = p.frame;
+    r.status = "refused";
+    r.reason = "too few matches";
+    run.fixes.push_back(r);
+  }
+  auto m = Evaluate(flight, run);
+  ASSERT_TRUE(m.ok());
+  EXPECT_LT(m->tracking.within_1sigma_n, 0);
+  const std::string csv = MetricsCsv({*m});
+  const std::string row = csv.substr(csv.find("\nblind,") + 1);
+  // run, frames, fixes, fix rate, then eleven empty error and 1-sigma columns.
+  EXPECT_EQ(row.rfind("blind,5,0,0,,,,,,,,,,,,", 0), 0u) << row;
+  const std::string md = MarkdownReport(flight, {*m}, {});
+  // North, east, down, horizontal, 3-D RSS, inliers: no figures; 1-sigma shares and beyond 5
+  // sigma: none.
+  EXPECT_NE(md.find("| - | - | - | - | - | - | - / - / - | - |"), std::string::npos) << md;
+}
+
 }  // namespace
 }  // namespace navmark::eval

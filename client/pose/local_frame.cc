@@ -1,0 +1,39 @@
+#include "client/pose/local_frame.h"
+
+#include "common/camera_pose.h"
+#include "common/geodesy.h"
+
+namespace navmark::client::pose {
+
+LocalFrame LocalFrameAtPrior(const PosePrior& prior, const common::CameraMount& mount) {
+  const common::CameraPose cam = common::CameraPoseFromBody(prior.body, prior.attitude, mount);
+  const common::Geodetic origin_g{prior.body.lat, prior.body.lon, 0};
+  LocalFrame f;
+  f.origin = common::GeodeticToEcef(origin_g);
+  f.R_ecef_ned = common::EcefToNedAt(origin_g);
+  f.prior_pose.R_world_cam = cam.R_cam_ecef.transpose() * f.R_ecef_ned.transpose();
+  f.prior_pose.center = f.R_ecef_ned * (cam.center_ecef - f.origin);
+  return f;
+}
+
+Projection ProjectLandmarks(const match::Landmarks& lm, const common::PinholeIntrinsics& k,
+                            const LocalFrame& frame) {
+  Projection out;
+  out.local.resize(lm.size());
+  for (size_t j = 0; j < lm.size(); ++j) {
+    out.local[j] = frame.ToLocal(lm.ecef[j]);
+    const Eigen::Vector3d x =
+        frame.prior_pose.R_world_cam * (out.local[j] - frame.prior_pose.center);
+    const auto p = k.Project(x);
+    if (!p || p->x() < -0.5 || p->y() < -0.5 || p->x() > k.width - 0.5 || p->y() > k.height - 0.5) {
+      continue;
+    }
+    out.visible.push_back(int32_t(j));
+    out.pixel.push_back(*p);
+    out.mean_depth += x.z();
+  }
+  if (!out.visible.empty()) out.mean_depth /= out.visible.size();
+  return out;
+}
+
+}  // namespace navmark::client::pose

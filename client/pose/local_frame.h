@@ -1,0 +1,39 @@
+// A local NED frame at the prior's nadir point on the ellipsoid, in which fine tracking solves:
+// ECEF coordinates are too large for well-conditioned minimal solvers.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "client/match/landmarks.h"
+#include "client/pose/correspondence.h"
+#include "client/pose/track_types.h"
+#include "common/camera.h"
+
+namespace navmark::client::pose {
+
+struct LocalFrame {
+  Eigen::Vector3d origin;  // ECEF
+  Eigen::Matrix3d R_ecef_ned;
+  Pose prior_pose;  // the prior camera pose in the frame
+  Eigen::Vector3d ToLocal(const Eigen::Vector3d& ecef) const {
+    return R_ecef_ned * (ecef - origin);
+  }
+};
+
+LocalFrame LocalFrameAtPrior(const PosePrior& prior, const common::CameraMount& mount);
+
+// Every landmark projected with the prior: those inside the image are Q_t, what the camera
+// should see.
+struct Projection {
+  std::vector<Eigen::Vector3d> local;  // every landmark in the local frame
+  std::vector<int32_t> visible;        // landmarks inside the image
+  std::vector<Eigen::Vector2d> pixel;  // where each visible one projects
+  double mean_depth = 0;               // of the visible ones (m)
+};
+
+Projection ProjectLandmarks(const match::Landmarks& landmarks,
+                            const common::PinholeIntrinsics& camera, const LocalFrame& frame);
+
+}  // namespace navmark::client::pose

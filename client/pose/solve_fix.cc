@@ -1,0 +1,106 @@
+#include "client/pose/solve_fix.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+
+#include "client/pose/absolute_pose.h"
+#include "client/pose/pose_refinement.h"
+#include "client/pose/translation_pose.h"
+#include "common/camera_pose.h"
+#include "common/stopwatch.h"
+
+namespace navmark::client::pose {
+namespace {
+
+// The refined camera pose back to the body origin in geodetic coordinates, with its
+// covariance; then the last quality gates. Sets out->fix or out->reason.
+void FixFromRefined(const RefineResult& ref, const LocalFrame& frame, double mean_depth,
+                    const common::CameraMount& mount, const PosePrior& prior,
+                    const TrackerOptions& o, TrackResult* out) {
+  const Eigen::Matrix3d R_cam_ecef = (ref.pose.R_world_cam * frame.R_ecef_ned).transpose();
+  const Eigen::Vector3d cam_ecef = frame.origin + frame.R_ecef_ned.transpose() * ref.pose.center;
+  const Eigen::Matrix3d R_body_ecef = R_cam_ecef * mount.R_cam_body.transpose();
+  out->body = common::EcefToGeodetic(cam_ecef - R_body_ecef * mount.lever_arm_body);
+  out->attitude = o.six_dof
+                      ? common::AttitudeFromBodyToNed(common::EcefToNedAt(out->body) * R_body_ecef)
+                      : prior.attitude;
+  out->cov_ned = ref.center_cov;  // the local frame is NED at the prior, metres from the fix
+  if (!o.six_dof) {
+    // With the attitude held, its error moves the fix: tilting the camera by d(theta) shifts
+    // the centre by about depth x d(theta) horizontally. Without this term the 3-DoF
+    // covariance claims centimetres while the INS attitude alone costs decimetres.
+    const double a = mean_depth * prior.attitude_sigma_rad;
+    out->cov_ned(0, 0) += a * a;
+    out->cov_ned(1, 1) += a * a;
+  }
+  const double sigma_fix_h = std::sqrt(std::max(out->cov_ned(0, 0), out->cov_ned(1, 1)));
+  if (!(sigma_fix_h <= o.max_sigma_h_m)) {
+    out->reason = "fix too uncertain";
+    return;
+  }
+  // Consistent with the prior: the INS is drifting, not jumping.
+  const Eigen::Vector3d d = common::LocalNed(prior.body).ToNed(out->body);
+  const Eigen::Matrix2d S =
+      prior.cov_ned.topLeftCorner<2, 2>() + out->cov_ned.topLeftCorner<2, 2>();
+  const double m2 = d.head<2>().dot(S.ldlt().solve(d.head<2>()));
+  if (!(m2 <= o.max_prior_sigmas * o.max_prior_sigmas)) {
+    out->reason = "fix beyond the INS uncertainty";
+    return;
+  }
+  out->fix = true;
+}
+
+}  // namespace
+
+void SolveFix(const std::vector<Correspondence>& corr, const std::vector<int64_t>& landmark_ids,
+              const LocalFrame& frame, double mean_depth, const common::PinholeIntrinsics& k,
+              const common::CameraMount& mount, const PosePrior& prior, const TrackerOptions& o,
+              TrackResult* out) {
+  out->candidates = int(corr.size());
+  if (int(corr.size()) < o.min_inliers) {
+    out->reason = "too few matches";
+    out->outlier_ids = landmark_ids;
+    return;
+  }
+  const common::Stopwatch t_ransac;
+  const RansacResult<Pose> rr =
+      o.six_dof ? EstimateAbsolutePose(k, corr, o.ransac)
+                : EstimateTranslation(k, corr, frame.prior_pose.R_world_cam, o.ransac);
+  out->ransac_ms = t_ransac.Ms();
+  std::vector<bool> is_in(corr.size(), false);
+  for (int i : rr.inliers) is_in[i] = true;
+  for (size_t i = 0; i < corr.size(); ++i) {
+    (is_in[i] ? out->inlier_ids : out->outlier_ids).push_back(landmark_ids[i]);
+  }
+  out->inliers = int(rr.inliers.size());
+  if (!rr.found || out->inliers < o.min_inliers) {
+    out->reason = "too few inliers";
+    return;
+  }
+  if (double(out->inliers) / corr.size() < o.min_inlier_ratio) {
+    out->reason = "inlier ratio too low";
+    return;
+  }
+
+  const common::Stopwatch t_refine;
+  std::vector<Correspondence> in;
+  for (int i : rr.inliers) in.push_back(corr[i]);
+  RefineOptions ro;
+  ro.fix_rotation = !o.six_dof;
+  ro.landmark_uncertainty = o.landmark_uncertainty;
+  auto ref = RefinePose(k, in, rr.model, ro);
+  out->refine_ms = t_refine.Ms();
+  if (!ref.ok()) {
+    out->reason = ref.status().message();
+    return;
+  }
+  out->rms_px = ref->rms_px;
+  if (ref->rms_px > o.max_rms_px) {
+    out->reason = "residuals too large";
+    return;
+  }
+  FixFromRefined(*ref, frame, mean_depth, mount, prior, o, out);
+}
+
+}  // namespace navmark::client::pose

@@ -1,0 +1,36 @@
+// Fine tracking of one frame against template landmarks (DescriptorKind::kTemplate): the frame
+// rectified onto the ground with the INS attitude and height at the templates' pixel size,
+// its oriented-gradient channels correlated with the templates the prior says it sees
+// (match/template_matcher.h), and the matches through the same pose stages, gates and
+// recorder sets as keypoint matches (solve_fix.h). For imagery of another year or season,
+// where keypoint descriptors no longer match.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include "client/match/landmarks.h"
+#include "client/match/template_channel_cache.h"
+#include "client/pose/track_types.h"
+#include "common/camera.h"
+
+namespace navmark::client::pose {
+
+struct TemplateTrackerOptions {
+  int max_radius_px = 120;   // the coarse window's bound, grid pixels
+  int fine_radius_px = 4;    // grid pixels around the coarse shift
+  int max_templates = 160;   // matched per frame, spread evenly over the ground it sees
+  double min_score = 0.25;   // normalised correlation of a kept match
+  double match_sigma = 0.5;  // a match's 1-sigma error, grid pixels
+  double max_off_nadir_deg = 60;
+};
+
+// `grey` is the 8-bit frame; `landmarks` hold 32 x 32 templates. `channels` (optional) keeps
+// the templates' channels from frame to frame.
+TrackResult TrackFrameByTemplates(const cv::Mat& grey, const match::Landmarks& landmarks,
+                                  const common::PinholeIntrinsics& camera,
+                                  const common::CameraMount& mount, const PosePrior& prior,
+                                  const TrackerOptions& options = {},
+                                  const TemplateTrackerOptions& template_options = {},
+                                  match::TemplateChannelCache* channels = nullptr);
+
+}  // namespace navmark::client::pose

@@ -1,0 +1,53 @@
+// What fine tracking takes and gives, whichever landmarks matched (keypoints by descriptor,
+// templates by correlation): the INS prior, the options and quality gates, and the result with
+// the sets the flight recorder keeps (Q_t, I_t, O_t, eq. 75-79).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "client/pose/lo_ransac.h"
+#include "common/attitude.h"
+#include "common/geodesy.h"
+
+namespace navmark::client::pose {
+
+struct PosePrior {
+  common::Geodetic body;      // INS position (radians, ellipsoidal height)
+  common::Attitude attitude;  // INS attitude
+  Eigen::Matrix3d cov_ned = Eigen::Matrix3d::Identity();  // m^2
+  double attitude_sigma_rad = 0.0017;
+};
+
+struct TrackerOptions {
+  bool six_dof = false;        // false: 3-DoF, the INS attitude held
+  double ratio = 0.8;          // Lowe's ratio test on the two nearest
+  uint32_t max_hamming = 100;  // of 512 bits for BRISK
+  double search_sigmas = 3;    // search radius in prior standard deviations
+  double min_radius_px = 8;
+  double pixel_sigma = 1.0;  // keypoint error at the finest scale (px)
+  RansacOptions ransac{4.0, 0.999, 50, 2000, 1};
+  bool landmark_uncertainty = true;
+  // Quality gates.
+  int min_inliers = 12;
+  double min_inlier_ratio = 0.08;
+  double max_rms_px = 3;
+  double max_sigma_h_m = 150;
+  double max_prior_sigmas = 6;  // the fix must lie within this many prior sigmas
+};
+
+struct TrackResult {
+  bool fix = false;
+  std::string reason;         // why not, when no fix
+  common::Geodetic body;      // fixed position of the body origin
+  common::Attitude attitude;  // 6-DoF: estimated; 3-DoF: the prior's
+  Eigen::Matrix3d cov_ned = Eigen::Matrix3d::Zero();
+  int inliers = 0, candidates = 0;
+  double rms_px = 0, search_radius_px = 0;
+  double match_ms = 0, ransac_ms = 0, refine_ms = 0;
+  std::vector<int64_t> queried, inlier_ids, outlier_ids;  // Q_t, I_t, O_t
+};
+
+}  // namespace navmark::client::pose

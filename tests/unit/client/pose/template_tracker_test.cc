@@ -1,0 +1,196 @@
+// Fine tracking against template landmarks on rendered frames: templates cut from an
+// orthoimage as ingest cuts them and placed through its georeference; frames rendered from
+// known poses, level and in a 25-degree bank, from the same image and from "another year" of
+// it (fields whose brightness inverted, a gamma, blur and noise). The fix lands within the
+// geometry's accuracy in every case, the recorder's sets are consistent, and a prior pointing
+// at the wrong ground is refused.
+#include "client/pose/template_tracker.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <opencv2/imgproc.hpp>
+
+#include "common/camera_pose.h"
+#include "features/template_patch.h"
+#include "geodata/raster_georef.h"
+#include "sim/appearance.h"
+#include "sim/renderer.h"
+#include "support/raster_fixtures.h"
+
+namespace navmark::client::pose {
+namespace {
+
+using common::DegToRad;
+
+constexpr int kSide = 2200;    // orthoimage pixels, 2 m each: 4.4 km
+constexpr double kGsd = 2;     // of the orthoimage
+constexpr double kAgl = 1200;  // the camera's 4 m pixels at nadir
+constexpr double kTerrain = 480;
+
+struct World {
+  testing::TempDir dir;
+  std::unique_ptr<sim::Orthoimage> ortho, other_year;
+  std::unique_ptr<sim::Terrain> terrain;
+  match::Landmarks templates;
+};
+
+std::unique_ptr<sim::Orthoimage> WriteAndOpen(const World& w, const cv::Mat& img,
+                                              const std::string& name) {
+  testing::GeoTiffSpec spec;
+  spec.geotransform = {500000, kGsd, 0, 5200000, 0, -kGsd};
+  const std::string path = w.dir.Path(name);
+  EXPECT_TRUE(testing::WriteGeoTiff(path, img, spec));
+  auto o = sim::Orthoimage::Open(path);
+  EXPECT_TRUE(o.ok());
+  return std::move(*o);
+}
+
+// Another year of the same ground: a checkerboard of 300 m fields whose brightness inverted,
+// and a gamma over all of it.
+cv::Mat AnotherYear(const cv::Mat& img) {
+  cv::Mat out = img.clone();
+  for (int y = 0; y < img.rows; ++y) {
+    for (int x = 0; x < img.cols; ++x) {
+      if (((x / 150) + (y / 150)) % 2 == 0) out.at<uint8_t>(y, x) = 255 - img.at<uint8_t>(y, x);
+    }
+  }
+  cv::Mat f;
+  out.convertTo(f, CV_32F, 1 / 255.0);
+  cv::pow(f, 0.7, f);
+  f.convertTo(out, CV_8U, 255);
+  return out;
+}
+
+std::unique_ptr<World> MakeWorld() {
+  auto w = std::make_unique<World>();
+  const cv::Mat tex = testing::MakeTexture(kSide, kSide, 33);
+  w->ortho = WriteAndOpen(*w, tex, "ortho.tif");
+  w->other_year = WriteAndOpen(*w, AnotherYear(tex), "other.tif");
+  auto geoid = sim::LoadGeoid();
+  EXPECT_TRUE(geoid.ok());
+  w->terrain = std::make_unique<sim::PlaneTerrain>(kTerrain, *geoid);
+  // The database: 4 m templates of the first image, placed as ingest places them.
+  std::vector<cv::KeyPoint> kps;
+  cv::Mat desc;
+  EXPECT_TRUE(features::ExtractTemplates(tex, cv::Mat(), kGsd, {}, &kps, &desc).ok());
+  GDALDataset* ds =
+      static_cast<GDALDataset*>(GDALOpen(w->dir.Path("ortho.tif").c_str(), GA_ReadOnly));
+  auto georef = geodata::RasterGeoreference::FromDataset(*ds, "ortho");
+  EXPECT_TRUE(georef.ok());
+  std::vector<double> x, y;
+  for (const auto& k : kps) x.push_back(k.pt.x + 0.5), y.push_back(k.pt.y + 0.5);
+  EXPECT_TRUE(georef->PixelToLonLat(x, y).ok());
+  GDALClose(ds);
+  navmark::v1::LandmarkColumns cols;
+  for (size_t i = 0; i < kps.size(); ++i) {
+    cols.add_id(int64_t(i) + 1);
+    cols.add_lon_deg(x[i]);
+    cols.add_lat_deg(y[i]);
+    cols.add_height_m(w->terrain->HeightAt(y[i], x[i]));
+    cols.add_abs_scale_m(float(kps[i].size * kGsd));
+    cols.add_orientation_deg(0);
+    cols.add_response(kps[i].response);
+    cols.add_sigma_h_m(1);
+    cols.add_sigma_v_m(1);
+  }
+  cols.set_descriptor_bytes(uint32_t(desc.cols));
+  cols.mutable_descriptors()->assign(reinterpret_cast<const char*>(desc.data),
+                                     desc.total() * desc.elemSize());
+  EXPECT_TRUE(w->templates.Append(cols).ok());
+  return w;
+}
+
+struct Frame {
+  common::PinholeIntrinsics camera;
+  common::CameraMount mount = common::CameraMount::Downward(0);
+  common::Geodetic truth;
+  common::Attitude attitude;
+  cv::Mat grey;
+};
+
+Frame Render(const sim::Orthoimage& ortho, const sim::Terrain& terrain, double roll_deg,
+             double yaw_deg) {
+  Frame f;
+  f.camera.width = 640;
+  f.camera.height = 480;
+  f.camera.fx = f.camera.fy = 300;
+  f.camera.cx = 319.5;
+  f.camera.cy = 239.5;
+  auto c = ortho.LatLonOf(kSide / 2.0, kSide / 2.0);
+  f.truth = {DegToRad(c->x()), DegToRad(c->y()), terrain.HeightAt(c->x(), c->y()) + kAgl};
+  f.attitude = {DegToRad(roll_deg), DegToRad(-1.5), DegToRad(yaw_deg)};
+  sim::Renderer r(ortho, terrain, f.camera);
+  sim::Appearance a;
+  a.blur_sigma_px = 0.7;
+  a.noise_sigma = 2;
+  a.gain = 1.1;
+  a.jpeg_quality = 90;
+  f.grey = sim::ApplyAppearance(r.Render(common::CameraPoseFromBody(f.truth, f.attitude, f.mount)),
+                                a, 7);
+  return f;
+}
+
+PosePrior PriorOf(const Frame& f, Eigen::Vector3d offset_ned, double sigma_h) {
+  PosePrior p;
+  p.body = common::LocalNed(f.truth).FromNed(offset_ned);
+  p.attitude = {f.attitude.roll + DegToRad(0.05), f.attitude.pitch - DegToRad(0.04),
+                f.attitude.yaw + DegToRad(0.05)};
+  p.cov_ned = Eigen::Vector3d(sigma_h * sigma_h, sigma_h * sigma_h, 100).asDiagonal();
+  p.attitude_sigma_rad = DegToRad(0.1);
+  return p;
+}
+
+class TemplateTracker : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { world_ = MakeWorld().release(); }
+  static void TearDownTestSuite() { delete world_; }
+  static World* world_;
+};
+World* TemplateTracker::world_ = nullptr;
+
+TEST_F(TemplateTracker, FixesLevelAndBankedFramesOfBothYears) {
+  ASSERT_GT(world_->templates.size(), 2000u);
+  for (const bool other_year : {false, true}) {
+    for (const double roll : {2.0, 25.0}) {
+      const sim::Orthoimage& ortho = other_year ? *world_->other_year : *world_->ortho;
+      const Frame f = Render(ortho, *world_->terrain, roll, 30);
+      const std::string what = std::string(other_year ? "another year" : "same year") + ", roll " +
+                               std::to_string(int(roll));
+      const TrackResult r = TrackFrameByTemplates(f.grey, world_->templates, f.camera, f.mount,
+                                                  PriorOf(f, {45, -35, 5}, 40));
+      ASSERT_TRUE(r.fix) << what << ": " << r.reason << " (" << r.candidates << " matches, "
+                         << r.inliers << " inliers)";
+      const Eigen::Vector3d e = common::LocalNed(f.truth).ToNed(r.body);
+      // The attitude error (0.05 deg at 1.2-1.4 km: about 1.2 m) and a fraction of a 4 m pixel.
+      EXPECT_LT(e.head<2>().norm(), 4.0) << what << ": error " << e.transpose();
+      EXPECT_GE(r.inliers, 30) << what;
+      EXPECT_EQ(int(r.inlier_ids.size()), r.inliers);
+      EXPECT_EQ(int(r.inlier_ids.size() + r.outlier_ids.size()), r.candidates);
+      std::vector<int64_t> q = r.queried;
+      std::sort(q.begin(), q.end());
+      for (int64_t id : r.inlier_ids) EXPECT_TRUE(std::binary_search(q.begin(), q.end(), id));
+      // The covariance covers the error it claims to bound.
+      EXPECT_LT(e.head<2>().norm(), 5 * std::sqrt(r.cov_ned(0, 0) + r.cov_ned(1, 1))) << what;
+    }
+  }
+}
+
+TEST_F(TemplateTracker, WrongGroundOrNoTemplatesIsRefusedWithAReason) {
+  const Frame f = Render(*world_->ortho, *world_->terrain, 2, -60);
+  // The INS believes it is 700 m away and is sure of it to 20 m.
+  const TrackResult wrong = TrackFrameByTemplates(f.grey, world_->templates, f.camera, f.mount,
+                                                  PriorOf(f, {700, 0, 0}, 20));
+  EXPECT_FALSE(wrong.fix);
+  EXPECT_FALSE(wrong.reason.empty());
+  const TrackResult none = TrackFrameByTemplates(f.grey, match::Landmarks{}, f.camera, f.mount,
+                                                 PriorOf(f, {0, 0, 0}, 20));
+  EXPECT_FALSE(none.fix);
+  EXPECT_EQ(none.reason, "no landmarks for this area");
+  const TrackResult blind = TrackFrameByTemplates(cv::Mat(), world_->templates, f.camera, f.mount,
+                                                  PriorOf(f, {0, 0, 0}, 20));
+  EXPECT_EQ(blind.reason, "no frame image");
+}
+
+}  // namespace
+}  // namespace navmark::client::pose
