@@ -16,6 +16,9 @@ target_link_libraries(bench_render PRIVATE navmark_bench_support navmark_sim CLI
 add_executable(bench_fine_tracking bench_fine_tracking.cc)
 target_link_libraries(bench_fine_tracking PRIVATE navmark_bench_support navmark_client_pose navmark_sim
   CLI11::CLI11)
+add_executable(bench_template_tracking bench_template_tracking.cc)
+target_link_libraries(bench_template_tracking PRIVATE navmark_bench_support navmark_client_pose
+  navmark_sim CLI11::CLI11)
 add_executable(bench_search_index bench_search_index.cc)
 # FLANN's headers compress saved indexes with LZ4.
 target_link_libraries(bench_search_index PRIVATE navmark_bench_support navmark_client navmark_ingest lz4

@@ -45,8 +45,8 @@ void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action) {
                   "template pixel size, m, about the cameras' ground pixel (for --detector "
                   "template; default: the image's own, at least 4 m)");
   cmd->add_option("--template-spacing", o.templates.spacing_m,
-                  "one template per square of this side, m (for --detector template)")
-      ->capture_default_str();
+                  "one template per square of this side, m (for --detector template; default: "
+                  "half a template, 16 template pixels)");
   cmd->add_option("--band", o.band,
                   "band to detect on, from 1, or 'luminance' (of R,G,B; bands 1-3 when the "
                   "raster labels none) (default: luminance of labelled R,G,B bands, else band 1)")

@@ -25,7 +25,8 @@ struct LocateFlags {
   int zoom = 15, k = 10000, j = 5000, min_navrank = 0, frame_landmarks = 0;
   int64_t max_frames = 0;
   double min_scale = 0, max_scale = 0;
-  bool six_dof = false, no_scale_filter = false, quiet = false, overwrite = false;
+  bool six_dof = false, attitude_prior = false, no_scale_filter = false, quiet = false,
+       overwrite = false;
   bool search = false;
   int64_t search_k = 200000;
   int search_f = 1000, search_nprobe = 16;
@@ -48,6 +49,7 @@ client::NavigatorOptions NavigatorOptionsFrom(const LocateFlags& f, common::Desc
   lo.max_keypoints = f.j;
   lo.scale_filter = !f.no_scale_filter;
   lo.tracker.six_dof = f.six_dof;
+  lo.tracker.attitude_prior = f.attitude_prior;
   o.search = search;
   o.search_k = f.search_k;
   o.search_f = f.search_f;
@@ -95,13 +97,19 @@ flight::SearchRow SearchRowOf(const flight::FramePose& p, const client::search::
   return sr;
 }
 
-flight::FixRow FixRowOf(const flight::FramePose& p, const client::FrameOutcome& o, bool six_dof) {
+// How the attitude was treated: free, estimated with the INS attitude as a prior, or held.
+std::string ModeOf(const LocateFlags& f) {
+  return f.six_dof ? "6dof" : f.attitude_prior ? "map" : "3dof";
+}
+
+flight::FixRow FixRowOf(const flight::FramePose& p, const client::FrameOutcome& o,
+                        const std::string& mode) {
   flight::FixRow row;
   row.frame = p.frame;
   row.time_s = p.time_s;
   row.status = o.fix() ? "fix" : "refused";
   row.reason = o.fix() ? "" : o.reason();
-  row.mode = six_dof ? "6dof" : "3dof";
+  row.mode = mode;
   if (!o.tracked) return row;
   const client::LocateResult& r = o.locate;
   const client::pose::TrackResult& t = r.track;
@@ -127,7 +135,7 @@ flight::FixRow FixRowOf(const flight::FramePose& p, const client::FrameOutcome& 
 
 std::string SettingsJson(const LocateFlags& f, const std::string& flight_name,
                          const std::vector<common::TileId>& damaged) {
-  nlohmann::json j{{"mode", f.six_dof ? "6dof" : "3dof"},
+  nlohmann::json j{{"mode", ModeOf(f)},
                    {"scale_filter", !f.no_scale_filter},
                    {"k", f.k},
                    {"j", f.j},
@@ -197,7 +205,7 @@ int Locate(const LocateFlags& f) {
         posterior_sum[c] += search->filter().posterior()[c];
       run.search.push_back(SearchRowOf(p, o->search, search->filter().grid()));
     }
-    run.fixes.push_back(FixRowOf(p, *o, f.six_dof));
+    run.fixes.push_back(FixRowOf(p, *o, ModeOf(f)));
     if (o->fix()) ++fixes;
     if (bar) bar->Update(i + 1, std::to_string(fixes) + " fixes");
   }
@@ -260,6 +268,8 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
   cmd->add_option("--min-navrank", f.min_navrank, "preload's NavRank floor");
   cmd->add_option("-j", f.j, "image keypoints per frame, strongest first")->capture_default_str();
   cmd->add_flag("--six-dof", f.six_dof, "estimate the attitude too (default: 3-DoF, INS attitude)");
+  cmd->add_flag("--attitude-prior", f.attitude_prior,
+                "estimate the attitude with the INS attitude as its prior (MAP, 3-DoF RANSAC)");
   cmd->add_flag("--no-scale-filter", f.no_scale_filter, "keep every landmark and keypoint scale");
   cmd->add_option("--frames", f.max_frames, "stop after this many frames");
   cmd->add_flag("--search", f.search,

@@ -158,6 +158,7 @@ pose::PosePrior Navigator::PriorFromIns(const InsSample& s) const {
   prior.cov_ned << s.var_n_m2, s.cov_ne_m2, 0, s.cov_ne_m2, s.var_e_m2, 0, 0, 0, s.var_d_m2;
   prior.attitude_sigma_rad =
       common::DegToRad(std::max({s.sigma_roll_deg, s.sigma_pitch_deg, s.sigma_yaw_deg}));
+  prior.ins_sigma_h_m = std::sqrt(std::max({s.var_n_m2, s.var_e_m2, 1.0}));
   return prior;
 }
 

@@ -24,10 +24,10 @@ common::Status TemplateOptions::Validate() const {
                                    " m is outside 0.05-100 m (0: the image's own)");
   }
   const double g = gsd_m > 0 ? gsd_m : kDefaultTemplateGsd;
-  if (!(spacing_m >= g * 4 && spacing_m <= g * 1000)) {
+  if (spacing_m != 0 && !(spacing_m >= g * 4 && spacing_m <= g * 1000)) {
     return common::InvalidArgument("template spacing " + common::ExactText(spacing_m) +
                                    " m must be 4-1000 template pixels (" + common::ExactText(g) +
-                                   " m each)");
+                                   " m each; 0: 16 of them)");
   }
   if (!(min_structure >= 0) || !std::isfinite(min_structure)) {
     return common::InvalidArgument("the template structure floor must be finite and >= 0");
@@ -79,7 +79,8 @@ common::Status ExtractTemplates(const cv::Mat& grey, const cv::Mat& mask, double
   cv::Mat bad;
   cv::boxFilter(valid == 0, bad, CV_32F, box, cv::Point(-1, -1), false, cv::BORDER_CONSTANT);
 
-  const int cell = std::max(1, int(std::lround(o.spacing_m / gsd)));
+  const int cell =
+      o.spacing_m > 0 ? std::max(1, int(std::lround(o.spacing_m / gsd))) : kTemplateSide / 2;
   for (int cy = 0; cy < size.height; cy += cell) {
     for (int cx = 0; cx < size.width; cx += cell) {
       float best = -1;

@@ -20,7 +20,9 @@ struct TemplateOptions {
   // Ground sample distance of a template pixel; 0 (ingest's default): the image's own, but
   // no finer than kDefaultTemplateGsd.
   double gsd_m = 0;
-  double spacing_m = 64;     // one template (the most structured) per cell of this size
+  // One template (the most structured) per square cell of this side; 0: half a template
+  // (16 template pixels, 64 m at 4 m).
+  double spacing_m = 0;
   double min_structure = 1;  // floor of the structure score (see ExtractTemplates)
   common::Status Validate() const;
 };

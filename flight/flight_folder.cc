@@ -135,7 +135,9 @@ common::Status WriteFlightFiles(const std::string& dir, const FlightInfo& info,
 
 namespace {
 
-std::vector<std::string> SplitCsvLine(const std::string& line) {
+// A CSV line's cells; a line ending of CR LF (a file saved on Windows) is one line ending.
+std::vector<std::string> SplitCsvLine(std::string line) {
+  if (!line.empty() && line.back() == '\r') line.pop_back();
   std::vector<std::string> cells;
   std::stringstream ss(line);
   std::string cell;
@@ -217,7 +219,7 @@ common::StatusOr<std::vector<FramePose>> ReadPoses(const std::string& dir, bool 
     }
   }
   for (int lineno = 2; std::getline(in, line); ++lineno) {
-    if (line.empty()) continue;
+    if (line.empty() || line == "\r") continue;
     const std::vector<std::string> cells = SplitCsvLine(line);
     if (cells.size() != header.size()) {
       return common::DataLoss("'" + cpath.string() + "' line " + std::to_string(lineno) + " has " +

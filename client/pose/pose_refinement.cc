@@ -45,6 +45,23 @@ struct ReprojectionCost {
   const Eigen::Matrix2d sqrt_info_;
 };
 
+// The rotation's prior: the small-angle vector of q q_prior^-1 (twice the vector part of the
+// difference quaternion), whitened by its standard deviation.
+struct RotationPriorCost {
+  RotationPriorCost(const Eigen::Quaterniond& prior, double sigma)
+      : prior_inv_(prior.conjugate()), inv_sigma_(1 / sigma) {}
+  template <typename T>
+  bool operator()(const T* q, T* residual) const {
+    const Eigen::Map<const Eigen::Quaternion<T>> R(q);
+    Eigen::Quaternion<T> d = R * prior_inv_.cast<T>();
+    if (d.w() < T(0)) d.coeffs() = -d.coeffs();
+    for (int i = 0; i < 3; ++i) residual[i] = T(2 * inv_sigma_) * d.vec()[i];
+    return true;
+  }
+  const Eigen::Quaterniond prior_inv_;
+  const double inv_sigma_;
+};
+
 // sigma_px^2 I + J_X Sigma_w J_X^T at the starting pose (pinhole Jacobian; distortion's share
 // of it is second order for the landmark term).
 Eigen::Matrix2d ImageCovariance(const common::PinholeIntrinsics& k, const Pose& p,
@@ -84,6 +101,11 @@ common::StatusOr<RefineResult> RefinePose(const common::PinholeIntrinsics& camer
         new ReprojectionCost(camera, corr, sqrt_info));
     problem.AddResidualBlock(cost, nullptr, qv, c);
   }
+  if (!o.fix_rotation && o.rotation_prior_sigma_rad > 0) {
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RotationPriorCost, 3, 4>(
+                                 new RotationPriorCost(q, o.rotation_prior_sigma_rad)),
+                             nullptr, qv);
+  }
   problem.SetManifold(qv, new ceres::EigenQuaternionManifold());
   if (o.fix_rotation) problem.SetParameterBlockConstant(qv);
   ceres::Solver::Options sopt;
@@ -101,7 +123,7 @@ common::StatusOr<RefineResult> RefinePose(const common::PinholeIntrinsics& camer
   r.pose.R_world_cam =
       Eigen::Quaterniond(qv[3], qv[0], qv[1], qv[2]).normalized().toRotationMatrix();
   r.pose.center = Eigen::Vector3d(c[0], c[1], c[2]);
-  r.rms_whitened = std::sqrt(2 * summary.final_cost / (2.0 * inliers.size()));
+  r.rms_whitened = std::sqrt(2 * summary.final_cost / (2.0 * inliers.size()));  // prior's share too
   double sq = 0;
   for (const auto& corr : inliers) {
     const double e = ReprojectionError(camera, r.pose, corr);

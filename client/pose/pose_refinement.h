@@ -15,7 +15,11 @@
 namespace navmark::client::pose {
 
 struct RefineOptions {
-  bool fix_rotation = false;         // 3-DoF: translation only, the attitude as given
+  bool fix_rotation = false;  // 3-DoF: translation only, the attitude as given
+  // > 0: the starting rotation is a prior of this standard deviation per axis (rad), and the
+  // rotation its maximum a posteriori estimate (the INS attitude as a measurement; between
+  // 3-DoF, which trusts it fully, and 6-DoF, which ignores it). Not with fix_rotation.
+  double rotation_prior_sigma_rad = 0;
   bool landmark_uncertainty = true;  // eq. 89-91; off: pixel noise only
   int max_iterations = 30;
 };

@@ -22,11 +22,12 @@ void FixFromRefined(const RefineResult& ref, const LocalFrame& frame, double mea
   const Eigen::Vector3d cam_ecef = frame.origin + frame.R_ecef_ned.transpose() * ref.pose.center;
   const Eigen::Matrix3d R_body_ecef = R_cam_ecef * mount.R_cam_body.transpose();
   out->body = common::EcefToGeodetic(cam_ecef - R_body_ecef * mount.lever_arm_body);
-  out->attitude = o.six_dof
-                      ? common::AttitudeFromBodyToNed(common::EcefToNedAt(out->body) * R_body_ecef)
-                      : prior.attitude;
+  const bool held = !o.six_dof && !o.attitude_prior;
+  out->attitude = held
+                      ? prior.attitude
+                      : common::AttitudeFromBodyToNed(common::EcefToNedAt(out->body) * R_body_ecef);
   out->cov_ned = ref.center_cov;  // the local frame is NED at the prior, metres from the fix
-  if (!o.six_dof) {
+  if (held) {
     // With the attitude held, its error moves the fix: tilting the camera by d(theta) shifts
     // the centre by about depth x d(theta) horizontally. Without this term the 3-DoF
     // covariance claims centimetres while the INS attitude alone costs decimetres.
@@ -37,6 +38,13 @@ void FixFromRefined(const RefineResult& ref, const LocalFrame& frame, double mea
   const double sigma_fix_h = std::sqrt(std::max(out->cov_ned(0, 0), out->cov_ned(1, 1)));
   if (!(sigma_fix_h <= o.max_sigma_h_m)) {
     out->reason = "fix too uncertain";
+    return;
+  }
+  const double sigma_ins_h = prior.ins_sigma_h_m > 0
+                                 ? prior.ins_sigma_h_m
+                                 : std::sqrt(std::max(prior.cov_ned(0, 0), prior.cov_ned(1, 1)));
+  if (o.max_sigma_over_prior > 0 && !(sigma_fix_h <= o.max_sigma_over_prior * sigma_ins_h)) {
+    out->reason = "fix less certain than the INS";
     return;
   }
   // Consistent with the prior: the INS is drifting, not jumping.
@@ -87,7 +95,8 @@ void SolveFix(const std::vector<Correspondence>& corr, const std::vector<int64_t
   std::vector<Correspondence> in;
   for (int i : rr.inliers) in.push_back(corr[i]);
   RefineOptions ro;
-  ro.fix_rotation = !o.six_dof;
+  ro.fix_rotation = !o.six_dof && !o.attitude_prior;
+  if (!o.six_dof && o.attitude_prior) ro.rotation_prior_sigma_rad = prior.attitude_sigma_rad;
   ro.landmark_uncertainty = o.landmark_uncertainty;
   auto ref = RefinePose(k, in, rr.model, ro);
   out->refine_ms = t_refine.Ms();

@@ -19,10 +19,17 @@ struct PosePrior {
   common::Attitude attitude;  // INS attitude
   Eigen::Matrix3d cov_ned = Eigen::Matrix3d::Identity();  // m^2
   double attitude_sigma_rad = 0.0017;
+  // The INS's own horizontal sigma (m), when cov_ned is tighter because it carries an earlier
+  // fix; 0: cov_ned's. A fix less certain than the INS alone is refused.
+  double ins_sigma_h_m = 0;
 };
 
 struct TrackerOptions {
-  bool six_dof = false;        // false: 3-DoF, the INS attitude held
+  bool six_dof = false;  // attitude free (P3P); otherwise 3-DoF RANSAC with the INS attitude
+  // Not six_dof: refine the attitude with the INS attitude as its prior (a MAP pose between
+  // 3-DoF and 6-DoF). Over flat ground it corrects the yaw, but roll and pitch trade against
+  // the position, so the fix barely improves: off by default (measured, README).
+  bool attitude_prior = false;
   double ratio = 0.8;          // Lowe's ratio test on the two nearest
   uint32_t max_hamming = 100;  // of 512 bits for BRISK
   double search_sigmas = 3;    // search radius in prior standard deviations
@@ -36,6 +43,11 @@ struct TrackerOptions {
   double max_rms_px = 3;
   double max_sigma_h_m = 150;
   double max_prior_sigmas = 6;  // the fix must lie within this many prior sigmas
+  // > 0: a fix whose horizontal sigma exceeds the INS's times this is refused (it adds nothing
+  // the INS did not know). Off by default: at 6 km above the ground the held attitude's share
+  // of a fix's sigma alone exceeds a fresh INS's, and the gate halved the fixes of accurate
+  // frames (README, "Across years"); fusing the fix with the INS is the better answer.
+  double max_sigma_over_prior = 0;
 };
 
 struct TrackResult {

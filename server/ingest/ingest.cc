@@ -221,7 +221,10 @@ std::string SettingsText(const IngestOptions& o, const Inputs& in, double gsd_m)
   };
   if (o.kind == common::DescriptorKind::kTemplate) {
     settings["template"] = {{"gsd_m", features::TemplateGsd(o.templates, gsd_m)},
-                            {"spacing_m", o.templates.spacing_m},
+                            {"spacing_m", o.templates.spacing_m > 0
+                                              ? o.templates.spacing_m
+                                              : features::kTemplateSide / 2 *
+                                                    features::TemplateGsd(o.templates, gsd_m)},
                             {"min_structure", o.templates.min_structure}};
   }
   return settings.dump();

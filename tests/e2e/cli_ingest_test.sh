@@ -144,17 +144,38 @@ check "and leaves no run folder" test ! -e "$home/runx"
 out=$("$navmark" locate "$home/flight" --cache "$home/cache13" --zoom 13 --out "$home/runx" \
   --kind sift 2>&1 || true)
 check "a sift database is refused on board, saying what to use" grep -q "ingest with --detector" <<<"$out"
+# Template landmarks of the same scene: served, preloaded and located as keypoints are.
+out=$("$navmark" ingest "$tif" --dem "$dem" --date 2002-07-30 --detector template -q 2>&1)
+check "template ingest succeeds" grep -q "ingested .* as source #" <<<"$out"
+templates=$(psql "$url" -Atc "SELECT count(*) FROM landmarks WHERE descriptor_kind = 5")
+check "templates are stored as their own kind ($templates)" test "$templates" -gt 100
+check "each template is 32 x 32 bytes at the scene's GSD" test "$(psql "$url" -Atc \
+  "SELECT count(*) FROM landmarks WHERE descriptor_kind = 5 AND (length(descriptor) <> 1024 OR abs(abs_scale_m - 32 * 28.5) > 1)")" = 0
+"$navmark" preload --server "127.0.0.1:$port" --token-file "$home/aircraft.token" --bbox "$bbox" \
+  --zoom 13 --kind template --cache "$home/cachet" >/dev/null 2>&1
+out=$("$navmark" locate "$home/flight" --cache "$home/cachet" --zoom 13 --kind template \
+  --out "$home/runt" -q 2>&1)
+echo "$out"
+tfixes=$(sed -n 's/.*: \([0-9]*\) fixes.*/\1/p' <<<"$out")
+check "locate with templates fixes most frames ($tfixes of 34)" test "${tfixes:-0}" -ge 30
+out=$("$navmark" upload "$home/runt/flight.journal" --server "127.0.0.1:$port" \
+  --token-file "$home/aircraft.token" -q 2>&1)
+check "the templates' statistics upload and change NavRank" grep -qE "NavRank changed for [1-9]" <<<"$out"
+out=$("$navmark" locate "$home/flight" --cache "$home/cachet" --zoom 13 --kind template \
+  --out "$home/runx" --search 2>&1 || true)
+check "the search over templates is refused, saying what to do" grep -q "locate without --search" <<<"$out"
 kill -TERM $spid
 wait $spid
 check "navmark-server stops on SIGTERM with exit 0" test $? -eq 0
 
 out=$("$navmark" db summary --db "$url" 2>&1)
-check "summary through an explicit --db connection string" grep -q "sources   : 1" <<<"$out"
+check "summary through an explicit --db connection string" grep -q "sources   : 2" <<<"$out"
 out=$("$navmark" db summary --db "host=/nonexistent dbname=x" 2>&1)
 check "unreachable --db says what to do" grep -q "cannot connect to PostgreSQL" <<<"$out"
 out=$("$navmark" db summary 2>&1)
 check "summary lists the source" grep -q "L7_ETMs.tif" <<<"$out"
-check "summary counts the landmarks" grep -q "landmarks : $(printf "%'d" "$n" 2>/dev/null || echo "$n")" <<<"$out"
+total=$((n + templates))
+check "summary counts the landmarks" grep -q "landmarks : $(printf "%'d" "$total" 2>/dev/null || echo "$total")" <<<"$out"
 "$navmark" db stop >/dev/null
 "$navmark" db status >/dev/null
 check "db status exits 3 when stopped" test $? -eq 3

@@ -91,6 +91,26 @@ TEST(FlightFolder, RoundTripsExactly) {
   }
 }
 
+// poses.csv saved with Windows line endings (CR LF) reads as the same flight.
+TEST(FlightFolder, ReadsCrLfLineEndings) {
+  testing::TempDir dir;
+  const auto frames = SomeFrames(4);
+  ASSERT_TRUE(WriteFlightFiles(dir.path(), SomeInfo(), frames).ok());
+  std::string text;
+  {
+    std::ifstream in(dir.Path("poses.csv"));
+    for (std::string line; std::getline(in, line);) text += line + "\r\n";
+  }
+  {
+    std::ofstream out(dir.Path("poses.csv"), std::ios::binary | std::ios::trunc);
+    out << text;
+  }
+  auto f = ReadFlight(dir.path(), /*check_frames=*/false);
+  ASSERT_TRUE(f.ok()) << f.status().ToString();
+  ASSERT_EQ(f->frames.size(), frames.size());
+  for (size_t i = 0; i < frames.size(); ++i) EXPECT_EQ(f->frames[i], frames[i]) << "frame " << i;
+}
+
 TEST(FlightFolder, RefusesDamage) {
   testing::TempDir dir;
   ASSERT_TRUE(WriteFlightFiles(dir.path(), SomeInfo(), SomeFrames(3)).ok());

@@ -179,6 +179,33 @@ TEST(Pose, ThreeAndSixDofAgreeWhenTheAttitudeIsTrue) {
   EXPECT_LT(b->center_cov.trace(), a->center_cov.trace());
 }
 
+// The attitude as a prior (MAP): a tight prior holds the starting rotation, a loose one lets
+// the data move it to the true one, and one of the INS's size lands in between, closer to the
+// truth than the prior was, with a rotation covariance no larger than the prior's.
+TEST(Pose, RotationPriorWeighsTheStartAgainstTheData) {
+  std::mt19937_64 rng(9);
+  const Scene s = MakeScene(rng, 200, 0, 0.3, 0, 70);
+  Pose start = s.truth;
+  const double off = 0.004;  // rad, about 0.23 degree
+  start.R_world_cam =
+      s.truth.R_world_cam * Eigen::AngleAxisd(off, Eigen::Vector3d(1, 2, 3).normalized()).matrix();
+  auto angle = [&](double sigma) {
+    RefineOptions o;
+    o.rotation_prior_sigma_rad = sigma;
+    auto r = RefinePose(s.camera, s.data, start, o);
+    EXPECT_TRUE(r.ok());
+    if (r.ok()) {
+      EXPECT_LE(std::sqrt(r->rotation_cov.trace() / 3), sigma * 1.0001) << sigma;
+    }
+    return r.ok() ? AngleBetween(r->pose.R_world_cam, s.truth.R_world_cam) : 1.0;
+  };
+  EXPECT_NEAR(angle(1e-7), off, 1e-4);  // held
+  EXPECT_LT(angle(1.0), 3e-4);          // the data alone
+  const double between = angle(0.0017);
+  EXPECT_LT(between, 0.8 * off);
+  EXPECT_GT(between, angle(1.0));
+}
+
 TEST(Pose, RefusesTooFewPoints) {
   std::mt19937_64 rng(6);
   const Scene s = MakeScene(rng, 2, 0, 0, 0);
