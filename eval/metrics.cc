@@ -4,6 +4,7 @@
 #include <cmath>
 #include <unordered_map>
 
+#include "common/camera_pose.h"
 #include "common/geodesy.h"
 
 namespace navmark::eval {
@@ -75,6 +76,7 @@ common::Status EvaluateTracking(const flight::Flight& flight, const flight::RunO
       continue;
     }
     ++t.fixes;
+    if (t.first_fix_s < 0) t.first_fix_s = p->time_s - flight.frames.front().time_s;
     (std::abs(p->roll_deg) >= kTurnRollDeg ? t.turn_fixes : t.leg_fixes) += 1;
     const common::Geodetic g{common::DegToRad(p->lat_deg), common::DegToRad(p->lon_deg),
                              p->height_m};
@@ -127,8 +129,26 @@ common::Status EvaluateTracking(const flight::Flight& flight, const flight::RunO
   return common::OkStatus();
 }
 
-// Wide-area search: correct detection (the truth inside the peak cell), before and after the
-// first confident correct peak, time to it, confident wrong peaks, likelihood time.
+// The ground truly under the image centre of a frame (degrees): where the search's peak
+// should be. The frame's true attitude and height above the ground place it.
+Eigen::Vector2d GroundUnderImageCentre(const flight::Flight& flight, const flight::FramePose& p) {
+  const common::Geodetic body{common::DegToRad(p.lat_deg), common::DegToRad(p.lon_deg),
+                              p.height_m};
+  const common::Attitude att{common::DegToRad(p.roll_deg), common::DegToRad(p.pitch_deg),
+                             common::DegToRad(p.yaw_deg)};
+  const common::PinholeIntrinsics& k = flight.info.camera;
+  const common::CameraPose cam = common::CameraPoseFromBody(body, att, flight.info.mount);
+  const Eigen::Vector3d d = common::EcefToNedAt(body) * cam.R_cam_ecef *
+                            k.Ray({(k.width - 1) / 2.0, (k.height - 1) / 2.0});
+  Eigen::Vector2d ne = Eigen::Vector2d::Zero();
+  if (d.z() > 1e-3 && p.agl_m > 0) ne = d.head<2>() * (p.agl_m / d.z());
+  const common::Geodetic g = common::LocalNed(body).FromNed({ne.x(), ne.y(), 0});
+  return {common::RadToDeg(g.lat), common::RadToDeg(g.lon)};
+}
+
+// Wide-area search: correct detection (the ground under the image centre inside the peak
+// cell), before and after the first confident correct peak, time to it, confident wrong
+// peaks, likelihood time.
 common::Status EvaluateSearch(const flight::Flight& flight, const flight::RunOutput& run,
                               const Truth& truth, SearchMetrics& s) {
   s.frames = int(run.search.size());
@@ -137,14 +157,15 @@ common::Status EvaluateSearch(const flight::Flight& flight, const flight::RunOut
   int after = 0, after_correct = 0;
   for (const flight::SearchRow& r : run.search) {
     NAVMARK_ASSIGN_OR_RETURN(const flight::FramePose* p, truth.Of(r.frame));
-    const bool ok = p->lat_deg >= r.peak_min_lat_deg && p->lat_deg <= r.peak_max_lat_deg &&
-                    p->lon_deg >= r.peak_min_lon_deg && p->lon_deg <= r.peak_max_lon_deg;
+    const Eigen::Vector2d c = GroundUnderImageCentre(flight, *p);
+    const bool ok = c.x() >= r.peak_min_lat_deg && c.x() <= r.peak_max_lat_deg &&
+                    c.y() >= r.peak_min_lon_deg && c.y() <= r.peak_max_lon_deg;
     s.correct_by_row.push_back(ok);
     s.correct += ok;
     lik.push_back(r.likelihood_ms);
     if (r.confident && !ok) ++s.confident_wrong;
-    if (s.time_to_first_fix_s < 0 && r.confident && ok) s.time_to_first_fix_s = p->time_s - t0;
-    if (s.time_to_first_fix_s >= 0) {
+    if (s.first_correct_peak_s < 0 && r.confident && ok) s.first_correct_peak_s = p->time_s - t0;
+    if (s.first_correct_peak_s >= 0) {
       ++after;
       after_correct += ok;
     }

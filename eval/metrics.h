@@ -2,8 +2,10 @@
 // north/east/down and 3-D RSS error of each fix against the truth (mean, median, p95), fixes
 // per frame, inliers per fix, and how often the error lies within the reported 1-sigma
 // (§5.5.4; a consistent estimator gives 68 %). Wide-area search (ch. IV, Tables 2-4):
-// correct-detection rate (the peak cell holds the aircraft's true position), time to first
-// fix (the first confident, correct peak) and likelihood time per frame.
+// correct-detection rate (the peak cell holds the ground truly under the image centre, which
+// is what the search estimates: in a 28-degree bank it lies some 800 m from the aircraft's
+// nadir), the first confident, correct peak, time to first fix (the first fine-tracking fix)
+// and likelihood time per frame.
 #pragma once
 
 #include <map>
@@ -49,6 +51,7 @@ struct TrackingMetrics {
   // Fixes whose error on some axis exceeds 5 reported sigmas: wrong fixes that claim to be
   // right, worse than a refusal.
   int beyond_5sigma = 0;
+  double first_fix_s = -1;  // time of the first fix since the flight's first frame; -1: never
   Summary total_ms;  // extract + match + RANSAC + refine, per tried frame
   Summary extract_ms, match_ms, ransac_ms, refine_ms;
   std::map<std::string, int> refusals;  // reason -> frames
@@ -59,8 +62,8 @@ struct SearchMetrics {
   int frames = 0;
   int correct = 0;
   double detection_rate = 0;             // correct / frames searched
-  double detection_rate_after_fix = -1;  // from the first fix on; -1 without a fix
-  double time_to_first_fix_s = -1;       // -1: never
+  double detection_rate_after_fix = -1;  // from the first correct peak on; -1 without one
+  double first_correct_peak_s = -1;      // the first confident, correct peak; -1: never
   int confident_wrong = 0;               // confident peaks that were wrong (false handovers)
   Summary likelihood_ms;
   std::vector<bool> correct_by_row;

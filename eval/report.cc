@@ -38,7 +38,11 @@ std::string MarkdownReport(const flight::Flight& flight, const std::vector<RunMe
   s += "Flight folder `" + flight.dir + "`: " + std::to_string(flight.frames.size()) + " frames, " +
        F("%.0f", dur) + " s, camera " + std::to_string(flight.info.camera.width) + "x" +
        std::to_string(flight.info.camera.height) + " px (fx " + F("%.1f", flight.info.camera.fx) +
-       "), terrain " + flight.info.terrain_kind + ".\n\n";
+       "), terrain " + flight.info.terrain_kind +
+       (flight.info.ortho_band_description.empty()
+            ? std::string()
+            : ", rendered from " + flight.info.ortho_band_description) +
+       ".\n\n";
   bool any_tracking = false, any_search = false;
   for (const auto& r : runs) {
     any_tracking |= r.has_tracking;
@@ -112,18 +116,24 @@ std::string MarkdownReport(const flight::Flight& flight, const std::vector<RunMe
   }
   if (any_search) {
     s += "## Wide-area search (ch. IV, Tables 2-4)\n\n"
-         "A detection is correct when the posterior's peak cell holds the aircraft's true "
-         "position. Time to first fix: from the first frame to the first confident, correct "
-         "peak.\n\n"
-         "| run | frames | correct detection | after first fix | time to first fix (s) | "
-         "confident but wrong | likelihood ms (mean / median / p95) |\n"
-         "|---|---|---|---|---|---|---|\n";
+         "A detection is correct when the posterior's peak cell holds the ground truly under "
+         "the image centre (what the search estimates; in a bank it lies far from the "
+         "aircraft's nadir). First correct peak: from the first frame to the first confident, "
+         "correct peak. Time to first fix: to the first fine-tracking fix.\n\n"
+         "| run | frames | correct detection | after the first correct peak | first correct peak "
+         "(s) | time to first fix (s) | confident but wrong | likelihood ms (mean / median / p95) "
+         "|\n"
+         "|---|---|---|---|---|---|---|---|\n";
     for (const auto& r : runs) {
       if (!r.has_search) continue;
       const auto& q = r.search;
       s += "| " + r.label + " | " + std::to_string(q.frames) + " | " + Pct(q.detection_rate) +
            " | " + Pct(q.detection_rate_after_fix) + " | " +
-           (q.time_to_first_fix_s < 0 ? std::string("never") : F("%.1f", q.time_to_first_fix_s)) +
+           (q.first_correct_peak_s < 0 ? std::string("never") : F("%.1f", q.first_correct_peak_s)) +
+           " | " +
+           (!r.has_tracking         ? std::string("-")
+            : r.tracking.first_fix_s < 0 ? std::string("never")
+                                         : F("%.1f", r.tracking.first_fix_s)) +
            " | " + std::to_string(q.confident_wrong) + " | " + M(q.likelihood_ms) + " |\n";
     }
     s += "\n";
@@ -146,7 +156,7 @@ std::string MetricsCsv(const std::vector<RunMetrics>& runs) {
       "rss_p95_m,horizontal_mean_m,inliers_mean,within_1sigma_n,within_1sigma_e,within_1sigma_d,"
       "track_ms_median,search_frames,detection_rate,detection_rate_after_fix,time_to_first_fix_s,"
       "confident_wrong,likelihood_ms_mean,likelihood_ms_median,leg_frames,leg_fixes,turn_frames,"
-      "turn_fixes,beyond_5sigma\n";
+      "turn_fixes,beyond_5sigma,first_correct_peak_s\n";
   auto x = [](double v) { return common::ExactText(v); };
   // A figure of no fix is no figure: empty, not 0.
   auto over = [&](const Summary& m, double v) { return m.n ? x(v) : std::string(); };
@@ -169,7 +179,8 @@ std::string MetricsCsv(const std::vector<RunMetrics>& runs) {
     }
     if (r.has_search) {
       s += std::to_string(q.frames) + "," + x(q.detection_rate) + "," +
-           x(q.detection_rate_after_fix) + "," + x(q.time_to_first_fix_s) + "," +
+           x(q.detection_rate_after_fix) + "," +
+           (r.has_tracking ? x(r.tracking.first_fix_s) : std::string()) + "," +
            std::to_string(q.confident_wrong) + "," + x(q.likelihood_ms.mean) + "," +
            x(q.likelihood_ms.median);
     } else {
@@ -182,6 +193,7 @@ std::string MetricsCsv(const std::vector<RunMetrics>& runs) {
     } else {
       s += ",,,,,";
     }
+    s += "," + (r.has_search ? x(q.first_correct_peak_s) : std::string());
     s += "\n";
   }
   return s;

@@ -216,6 +216,38 @@ TEST(Navigator, TracksFromTheInsPriorWithoutSearch) {
   }
 }
 
+// Over a tile that holds no landmarks (water, a field without texture) the terrain height
+// comes from the nearest tiles that do, and the frame is tracked from the rest of its
+// footprint, not refused as "not preloaded".
+TEST(Navigator, TracksOverATileWithoutLandmarks) {
+  const World& w = TheWorld();
+  const std::vector<Frame> flight = Flight(3, {20, -15}, 30);
+  const std::string dir = w.dir.Path("holed-cache");
+  fs::copy(w.cache_dir, dir, fs::copy_options::recursive);
+  auto cache = cache::TileCache::Open(dir, int64_t(1) << 32);
+  ASSERT_TRUE(cache.ok());
+  for (const Frame& f : flight) {
+    auto t = common::TileForLonLat(f.ins.lon_deg, f.ins.lat_deg, kZoom);
+    ASSERT_TRUE(t.ok());
+    v1::GetTileResponse empty;
+    empty.mutable_tile()->set_z(t->z);
+    empty.mutable_tile()->set_x(t->x);
+    empty.mutable_tile()->set_y(t->y);
+    empty.set_etag("\"2\"");
+    empty.mutable_landmarks()->set_descriptor_bytes(64);
+    ASSERT_TRUE((*cache)->Put(empty, w.query, 2).ok());
+  }
+  auto nav = Navigator::Start(cache->get(), w.cam, common::CameraMount::Downward(0), Options(false),
+                              flight[0].ins, w.dir.Path("holed.journal"), "holed");
+  ASSERT_TRUE(nav.ok()) << nav.status().ToString();
+  for (size_t f = 0; f < flight.size(); ++f) {
+    auto o = (*nav)->Step(int64_t(f), double(f), flight[f].grey, flight[f].ins);
+    ASSERT_TRUE(o.ok()) << o.status().ToString();
+    ASSERT_TRUE(o->fix()) << "frame " << f << ": " << o->reason();
+    EXPECT_LT(HorizontalError(flight[f].truth, o->locate.track.body), 10);
+  }
+}
+
 TEST(Navigator, RefusesWhatItCannotNavigateWith) {
   const World& w = TheWorld();
   const std::vector<Frame> flight = Flight(1, {0, 0}, 30);

@@ -140,7 +140,7 @@ TEST(Eval, SearchDetectionAndTimeToFirstFix) {
   ASSERT_TRUE(m.ok());
   EXPECT_EQ(m->search.correct, 20);
   EXPECT_DOUBLE_EQ(m->search.detection_rate, 0.5);
-  EXPECT_DOUBLE_EQ(m->search.time_to_first_fix_s, 10.0);  // frame 20, 0.5 s apart
+  EXPECT_DOUBLE_EQ(m->search.first_correct_peak_s, 10.0);  // frame 20, 0.5 s apart
   EXPECT_DOUBLE_EQ(m->search.detection_rate_after_fix, 1.0);
   EXPECT_EQ(m->search.confident_wrong, 5);
   EXPECT_DOUBLE_EQ(m->search.likelihood_ms.median, 19.5);
@@ -217,6 +217,42 @@ TEST(Eval, MapZoomSplitsTheTrackIntoAboutTwelveTiles) {
   EXPECT_EQ(MapZoomFor(-99.1, -98.3, 46.9, 46.91), 12);
 }
 
+// In a bank the search estimates the ground under the image centre, not under the aircraft:
+// a peak cell there is correct, one at the aircraft's nadir is not. Time to first fix is the
+// first fine-tracking fix, apart from the first correct peak.
+TEST(Eval, SearchIsScoredAtTheGroundUnderTheImageCentre) {
+  flight::Flight flight = MakeFlight(4);
+  flight.info.mount = common::CameraMount::Downward(0);
+  flight::RunOutput run;
+  run.has_search = run.has_fixes = true;
+  for (auto& p : flight.frames) {
+    p.roll_deg = 28;  // right wing down: the belly, and the camera, face left of the track
+    p.yaw_deg = 0;    // flying north: left is west
+    p.agl_m = 1500;
+    // 1500 m x tan(28 deg) = 798 m west of the aircraft.
+    const common::Geodetic seen =
+        common::LocalNed({DegToRad(p.lat_deg), DegToRad(p.lon_deg), 0}).FromNed({0, -798, 0});
+    const double lat = p.frame % 2 ? p.lat_deg : RadToDeg(seen.lat);
+    const double lon = p.frame % 2 ? p.lon_deg : RadToDeg(seen.lon);
+    flight::SearchRow r;
+    r.frame = p.frame;
+    r.time_s = p.time_s;
+    r.peak_min_lat_deg = lat - 0.002;  // about 220 m
+    r.peak_max_lat_deg = lat + 0.002;
+    r.peak_min_lon_deg = lon - 0.002;  // about 150 m
+    r.peak_max_lon_deg = lon + 0.002;
+    r.confident = true;
+    run.search.push_back(r);
+    if (p.frame == 3) run.fixes.push_back(FixAt(p, 1, 1, 1, 2));
+  }
+  auto m = Evaluate(flight, run);
+  ASSERT_TRUE(m.ok());
+  EXPECT_EQ(m->search.correct, 2);  // frames 0 and 2 (image centre), not 1 and 3 (nadir)
+  EXPECT_DOUBLE_EQ(m->search.first_correct_peak_s, 0);
+  EXPECT_DOUBLE_EQ(m->tracking.first_fix_s, 1.5);  // frame 3
+  EXPECT_EQ(m->search.confident_wrong, 2);
+}
+
 // Turn frames (a true roll of 5 degrees or more) are counted apart from the legs; a fix 6
 // sigmas off on one axis is counted as beyond 5 sigma.
 TEST(Eval, LegsTurnsAndConfidentWrongFixes) {
@@ -243,7 +279,7 @@ TEST(Eval, LegsTurnsAndConfidentWrongFixes) {
   EXPECT_EQ(m->tracking.turn_fixes, 5);
   EXPECT_EQ(m->tracking.beyond_5sigma, 1);
   const std::string csv = MetricsCsv({*m});
-  EXPECT_NE(csv.find(",10,10,10,5,1\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",10,10,10,5,1,\n"), std::string::npos) << csv;  // no search: no peak
   EXPECT_NE(MarkdownReport(flight, {*m}, {}).find("10/10 (100 %) / 5/10 (50 %)"),
             std::string::npos);
 }
