@@ -132,8 +132,7 @@ common::Status EvaluateTracking(const flight::Flight& flight, const flight::RunO
 // The ground truly under the image centre of a frame (degrees): where the search's peak
 // should be. The frame's true attitude and height above the ground place it.
 Eigen::Vector2d GroundUnderImageCentre(const flight::Flight& flight, const flight::FramePose& p) {
-  const common::Geodetic body{common::DegToRad(p.lat_deg), common::DegToRad(p.lon_deg),
-                              p.height_m};
+  const common::Geodetic body{common::DegToRad(p.lat_deg), common::DegToRad(p.lon_deg), p.height_m};
   const common::Attitude att{common::DegToRad(p.roll_deg), common::DegToRad(p.pitch_deg),
                              common::DegToRad(p.yaw_deg)};
   const common::PinholeIntrinsics& k = flight.info.camera;

@@ -131,7 +131,7 @@ std::string MarkdownReport(const flight::Flight& flight, const std::vector<RunMe
            " | " + Pct(q.detection_rate_after_fix) + " | " +
            (q.first_correct_peak_s < 0 ? std::string("never") : F("%.1f", q.first_correct_peak_s)) +
            " | " +
-           (!r.has_tracking         ? std::string("-")
+           (!r.has_tracking              ? std::string("-")
             : r.tracking.first_fix_s < 0 ? std::string("never")
                                          : F("%.1f", r.tracking.first_fix_s)) +
            " | " + std::to_string(q.confident_wrong) + " | " + M(q.likelihood_ms) + " |\n";

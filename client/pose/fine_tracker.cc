@@ -58,12 +58,8 @@ TrackResult TrackFrame(const match::ImageKeypoints& kp, const match::Landmarks& 
     return out;
   }
   const LocalFrame frame = LocalFrameAtPrior(prior, mount);
-  const Projection proj = ProjectLandmarks(lm, k, frame);
-  for (int32_t j : proj.visible) out.queried.push_back(lm.id[j]);
-  if (proj.visible.empty()) {
-    out.reason = "no landmark of the cache projects into the frame";
-    return out;
-  }
+  Projection proj;
+  if (!ProjectQueried(lm, k, frame, &proj, &out)) return out;
   out.search_radius_px = SearchRadiusPx(prior, k, proj.mean_depth, o);
 
   match::GuidedMatchOptions mo;

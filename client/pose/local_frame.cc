@@ -36,4 +36,15 @@ Projection ProjectLandmarks(const match::Landmarks& lm, const common::PinholeInt
   return out;
 }
 
+bool ProjectQueried(const match::Landmarks& lm, const common::PinholeIntrinsics& k,
+                    const LocalFrame& frame, Projection* proj, TrackResult* out) {
+  *proj = ProjectLandmarks(lm, k, frame);
+  for (int32_t j : proj->visible) out->queried.push_back(lm.id[size_t(j)]);
+  if (proj->visible.empty()) {
+    out->reason = "no landmark of the cache projects into the frame";
+    return false;
+  }
+  return true;
+}
+
 }  // namespace navmark::client::pose

@@ -36,4 +36,9 @@ struct Projection {
 Projection ProjectLandmarks(const match::Landmarks& landmarks,
                             const common::PinholeIntrinsics& camera, const LocalFrame& frame);
 
+// ProjectLandmarks, with the ones the frame should see recorded as out->queried (Q_t); false,
+// with out->reason, when none does.
+bool ProjectQueried(const match::Landmarks& landmarks, const common::PinholeIntrinsics& camera,
+                    const LocalFrame& frame, Projection* projection, TrackResult* out);
+
 }  // namespace navmark::client::pose

@@ -42,12 +42,8 @@ TrackResult TrackFrameByTemplates(const cv::Mat& grey, const match::Landmarks& l
     return out;
   }
   const LocalFrame frame = LocalFrameAtPrior(prior, mount);
-  const Projection proj = ProjectLandmarks(lm, k, frame);
-  for (int32_t j : proj.visible) out.queried.push_back(lm.id[j]);
-  if (proj.visible.empty()) {
-    out.reason = "no landmark of the cache projects into the frame";
-    return out;
-  }
+  Projection proj;
+  if (!ProjectQueried(lm, k, frame, &proj, &out)) return out;
   // The grid takes the templates' pixel size (the most common one, should the cache hold
   // several) and the plane of their median height.
   std::vector<double> gsds, downs;

@@ -60,6 +60,14 @@ flight::FixRow FixAt(const flight::FramePose& p, double n, double e, double d, d
   return f;
 }
 
+flight::FixRow Refused(int64_t frame) {
+  flight::FixRow r;
+  r.frame = frame;
+  r.status = "refused";
+  r.reason = "too few matches";
+  return r;
+}
+
 TEST(Eval, TrackingErrorsAreMeasuredInNedAgainstTheTruth) {
   const flight::Flight flight = MakeFlight(100);
   flight::RunOutput run;
@@ -264,13 +272,7 @@ TEST(Eval, LegsTurnsAndConfidentWrongFixes) {
     if (k >= 10 && k % 2) continue;  // half the turn frames tried and refused below
     run.fixes.push_back(FixAt(flight.frames[k], k == 3 ? 6 : 0.5, 0.2, 0.1, 1));
   }
-  for (int k = 11; k < 20; k += 2) {
-    flight::FixRow r;
-    r.frame = k;
-    r.status = "refused";
-    r.reason = "too few matches";
-    run.fixes.push_back(r);
-  }
+  for (int k = 11; k < 20; k += 2) run.fixes.push_back(Refused(k));
   auto m = Evaluate(flight, run);
   ASSERT_TRUE(m.ok());
   EXPECT_EQ(m->tracking.leg_frames, 10);
@@ -291,13 +293,7 @@ TEST(Eval, ARunWithoutFixesReportsNoFigures) {
   flight::RunOutput run;
   run.label = "blind";
   run.has_fixes = true;
-  for (const auto& p : flight.frames) {
-    flight::FixRow r;
-    r.frame = p.frame;
-    r.status = "refused";
-    r.reason = "too few matches";
-    run.fixes.push_back(r);
-  }
+  for (const auto& p : flight.frames) run.fixes.push_back(Refused(p.frame));
   auto m = Evaluate(flight, run);
   ASSERT_TRUE(m.ok());
   EXPECT_LT(m->tracking.within_1sigma_n, 0);

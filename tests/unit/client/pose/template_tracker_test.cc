@@ -16,6 +16,7 @@
 #include "geodata/raster_georef.h"
 #include "sim/appearance.h"
 #include "sim/renderer.h"
+#include "support/pose_prior.h"
 #include "support/raster_fixtures.h"
 
 namespace navmark::client::pose {
@@ -132,13 +133,7 @@ Frame Render(const sim::Orthoimage& ortho, const sim::Terrain& terrain, double r
 }
 
 PosePrior PriorOf(const Frame& f, Eigen::Vector3d offset_ned, double sigma_h) {
-  PosePrior p;
-  p.body = common::LocalNed(f.truth).FromNed(offset_ned);
-  p.attitude = {f.attitude.roll + DegToRad(0.05), f.attitude.pitch - DegToRad(0.04),
-                f.attitude.yaw + DegToRad(0.05)};
-  p.cov_ned = Eigen::Vector3d(sigma_h * sigma_h, sigma_h * sigma_h, 100).asDiagonal();
-  p.attitude_sigma_rad = DegToRad(0.1);
-  return p;
+  return testing::PriorNear(f.truth, f.attitude, offset_ned, sigma_h);
 }
 
 class TemplateTracker : public ::testing::Test {
