@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Fine tracking across years (issue: database from 2009 and/or 2012, flight from 2014), each
 # remedy measured against the plain pipeline on the same flight, with the navmark tools:
-#   plain       BRISK on RGB luminance, database from DB_IMAGE
+#   plain       BRISK on band 1 (NAIP labels no R,G,B bands: band 1 is red), database from DB_IMAGE
 #   nir         BRISK on the near-infrared band (band 4) for the database and the camera
 #   akaze       AKAZE (MLDB) instead of BRISK
 #   multi-year  BRISK, database from DB_IMAGE and EXTRA_IMAGE (two years of the same ground)

@@ -220,12 +220,12 @@ std::string SettingsText(const IngestOptions& o, const Inputs& in, double gsd_m)
       {"opencv", CV_VERSION},
   };
   if (o.kind == common::DescriptorKind::kTemplate) {
-    settings["template"] = {{"gsd_m", features::TemplateGsd(o.templates, gsd_m)},
-                            {"spacing_m", o.templates.spacing_m > 0
-                                              ? o.templates.spacing_m
-                                              : features::kTemplateSide / 2 *
-                                                    features::TemplateGsd(o.templates, gsd_m)},
-                            {"min_structure", o.templates.min_structure}};
+    settings["template"] = {
+        {"gsd_m", features::TemplateGsd(o.templates, gsd_m)},
+        {"spacing_m", o.templates.spacing_m > 0 ? o.templates.spacing_m
+                                                : features::kTemplateSide / 2 *
+                                                      features::TemplateGsd(o.templates, gsd_m)},
+        {"min_structure", o.templates.min_structure}};
   }
   return settings.dump();
 }
@@ -388,7 +388,9 @@ StatusOr<IngestReport> Ingest(store::Connection& conn, const IngestOptions& o) {
   const common::Stopwatch t_fin;
   if (writer.staged() == 0) {
     return common::FailedPrecondition(
-        "no keypoints were found in '" + o.raster + "' (" + in.image.description() +
+        std::string(templates ? "no template could be cut from '"
+                              : "no keypoints were found in '") +
+        o.raster + "' (" + in.image.description() +
         "): the image may be blank or masked out; try another band (--band) or detector");
   }
   NAVMARK_ASSIGN_OR_RETURN(const auto written, writer.Finish());
