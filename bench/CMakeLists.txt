@@ -19,6 +19,11 @@ target_link_libraries(bench_fine_tracking PRIVATE navmark_bench_support navmark_
 add_executable(bench_template_tracking bench_template_tracking.cc)
 target_link_libraries(bench_template_tracking PRIVATE navmark_bench_support navmark_client_pose
   navmark_sim CLI11::CLI11)
+# The synthetic calibration flights are the tests' (built with the tests).
+if(TARGET navmark_test_calibration)
+  add_executable(bench_calibration bench_calibration.cc)
+  target_link_libraries(bench_calibration PRIVATE navmark_test_calibration CLI11::CLI11)
+endif()
 add_executable(bench_search_index bench_search_index.cc)
 # FLANN's headers compress saved indexes with LZ4.
 target_link_libraries(bench_search_index PRIVATE navmark_bench_support navmark_client navmark_ingest lz4

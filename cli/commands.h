@@ -23,6 +23,8 @@ void RegisterWorld(CLI::App& app, GlobalFlags& g, Action& action);
 void RegisterEval(CLI::App& app, GlobalFlags& g, Action& action);
 void RegisterLocate(CLI::App& app, GlobalFlags& g, Action& action);
 void RegisterUpload(CLI::App& app, GlobalFlags& g, Action& action);
+void RegisterCalibrate(CLI::App& app, GlobalFlags& g, Action& action);
+void RegisterMaintenance(CLI::App& app, GlobalFlags& g, Action& action);  // corrections, navrank
 
 // Prints "error: <message>" to stderr and returns 1.
 int Fail(const std::string& message);

@@ -1,4 +1,5 @@
 // navmark ingest RASTER [--dem DEM] ...
+#include <cmath>
 #include <cstdio>
 
 #include "cli/commands.h"
@@ -10,7 +11,7 @@ namespace navmark::cli {
 
 void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action) {
   static server::ingest::IngestOptions o;
-  static std::string detector = "brisk", db_url;
+  static std::string detector = "brisk", db_url, offset_ned;
   static bool quiet = false;
   CLI::App* cmd = app.add_subcommand(
       "ingest", "turn a georeferenced orthoimage into landmarks (dissertation §3.4)");
@@ -68,6 +69,9 @@ void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action) {
       ->capture_default_str();
   cmd->add_option("--tau-r2", o.thresholds.tau_r2, "NavRank of the strongest keypoint (eq. 80)")
       ->capture_default_str();
+  cmd->add_option("--offset-ned", offset_ned,
+                  "add N,E,D metres to every landmark's position: a source with a known bias, to "
+                  "test a calibration flight's estimate of it (`navmark calibrate`)");
   cmd->add_option("--db", db_url, "libpq connection string (default: the embedded cluster)");
   cmd->add_flag("-q,--quiet", quiet, "no progress bar");
   cmd->callback([&] {
@@ -76,6 +80,19 @@ void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action) {
       if (!kind.ok()) return Fail(kind.status().message());
       o.kind = *kind;
       o.progress = !quiet;
+      if (!offset_ned.empty()) {
+        double n, e, d;
+        char c1, c2, rest;
+        if (std::sscanf(offset_ned.c_str(), "%lf %c %lf %c %lf %c", &n, &c1, &e, &c2, &d, &rest) !=
+                5 ||
+            c1 != ',' || c2 != ',' || !std::isfinite(n + e + d) || std::hypot(n, e, d) > 10000) {
+          return Fail(
+              "--offset-ned must be north,east,down in metres, each finite and the "
+              "whole under 10 km (got '" +
+              offset_ned + "')");
+        }
+        o.offset_ned = {n, e, d};
+      }
       auto url = ResolveDatabase(db_url, g.home);
       if (!url.ok()) return Fail(url.status().message());
       auto conn = server::store::Connection::Open(*url);

@@ -7,10 +7,12 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.h"
+#include "cli/track_flags.h"
 #include "client/navigator.h"
 #include "common/descriptor_kind.h"
 #include "common/geodesy.h"
 #include "common/progress.h"
+#include "flight/camera_file.h"
 #include "flight/flight_folder.h"
 #include "flight/frame_image.h"
 #include "flight/run_folder.h"
@@ -21,12 +23,10 @@ namespace fs = std::filesystem;
 namespace {
 
 struct LocateFlags {
-  std::string flight_dir, out, cache_dir = "navmark-cache", kind = "brisk", label;
-  int zoom = 15, k = 10000, j = 5000, min_navrank = 0, frame_landmarks = 0;
+  TrackFlags track;
+  std::string flight_dir, out, label;
   int64_t max_frames = 0;
-  double min_scale = 0, max_scale = 0;
-  bool six_dof = false, attitude_prior = false, no_scale_filter = false, quiet = false,
-       overwrite = false;
+  bool quiet = false, overwrite = false;
   bool search = false;
   int64_t search_k = 200000;
   int search_f = 1000, search_nprobe = 16;
@@ -34,22 +34,9 @@ struct LocateFlags {
   bool no_search_check = false;
 };
 
-client::NavigatorOptions NavigatorOptionsFrom(const LocateFlags& f, common::DescriptorKind kind,
-                                              bool search) {
-  client::NavigatorOptions o;
-  o.kind = kind;
-  client::LocatorOptions& lo = o.locator;
-  lo.zoom = f.zoom;
-  lo.query.set_kind(static_cast<v1::DescriptorKind>(kind));
-  lo.query.set_k(uint32_t(f.k));
-  lo.query.set_min_scale_m(float(f.min_scale));
-  lo.query.set_max_scale_m(float(f.max_scale));
-  lo.query.set_min_navrank(uint32_t(f.min_navrank));
-  lo.max_landmarks = f.frame_landmarks > 0 ? f.frame_landmarks : f.k;
-  lo.max_keypoints = f.j;
-  lo.scale_filter = !f.no_scale_filter;
-  lo.tracker.six_dof = f.six_dof;
-  lo.tracker.attitude_prior = f.attitude_prior;
+client::NavigatorOptions NavigatorOptionsFor(const LocateFlags& f, common::DescriptorKind kind,
+                                             bool search) {
+  client::NavigatorOptions o = NavigatorOptionsFrom(f.track, kind);
   o.search = search;
   o.search_k = f.search_k;
   o.search_f = f.search_f;
@@ -58,27 +45,6 @@ client::NavigatorOptions NavigatorOptionsFrom(const LocateFlags& f, common::Desc
   o.search_options.nprobe = f.search_nprobe;
   o.search_options.check = !f.no_search_check;
   return o;
-}
-
-client::InsSample InsAt(const flight::FramePose& p) {
-  client::InsSample s;
-  s.lat_deg = p.ins_lat_deg;
-  s.lon_deg = p.ins_lon_deg;
-  s.height_m = p.ins_height_m;
-  s.roll_deg = p.ins_roll_deg;
-  s.pitch_deg = p.ins_pitch_deg;
-  s.yaw_deg = p.ins_yaw_deg;
-  s.var_n_m2 = p.ins_var_n_m2;
-  s.var_e_m2 = p.ins_var_e_m2;
-  s.var_d_m2 = p.ins_var_d_m2;
-  s.cov_ne_m2 = p.ins_cov_ne_m2;
-  s.sigma_roll_deg = p.ins_sigma_roll_deg;
-  s.sigma_pitch_deg = p.ins_sigma_pitch_deg;
-  s.sigma_yaw_deg = p.ins_sigma_yaw_deg;
-  s.dvar_n_m2 = p.ins_dvar_n_m2;
-  s.dvar_e_m2 = p.ins_dvar_e_m2;
-  s.dvar_d_m2 = p.ins_dvar_d_m2;
-  return s;
 }
 
 flight::SearchRow SearchRowOf(const flight::FramePose& p, const client::search::SearchStep& st,
@@ -95,11 +61,6 @@ flight::SearchRow SearchRowOf(const flight::FramePose& p, const client::search::
   sr.confident = st.confident;
   sr.likelihood_ms = st.likelihood_ms;
   return sr;
-}
-
-// How the attitude was treated: free, estimated with the INS attitude as a prior, or held.
-std::string ModeOf(const LocateFlags& f) {
-  return f.six_dof ? "6dof" : f.attitude_prior ? "map" : "3dof";
 }
 
 flight::FixRow FixRowOf(const flight::FramePose& p, const client::FrameOutcome& o,
@@ -135,12 +96,14 @@ flight::FixRow FixRowOf(const flight::FramePose& p, const client::FrameOutcome& 
 
 std::string SettingsJson(const LocateFlags& f, const std::string& flight_name,
                          const std::vector<common::TileId>& damaged) {
-  nlohmann::json j{{"mode", ModeOf(f)},
-                   {"scale_filter", !f.no_scale_filter},
-                   {"k", f.k},
-                   {"j", f.j},
-                   {"zoom", f.zoom},
-                   {"kind", f.kind},
+  const TrackFlags& t = f.track;
+  nlohmann::json j{{"mode", ModeOf(t)},
+                   {"camera", t.camera_file.empty() ? "nominal" : t.camera_file},
+                   {"scale_filter", !t.no_scale_filter},
+                   {"k", t.k},
+                   {"j", t.j},
+                   {"zoom", t.zoom},
+                   {"kind", t.kind},
                    {"flight", flight_name}};
   // Only when there were any, so that a clean run's settings read as before.
   if (!damaged.empty()) {
@@ -157,17 +120,16 @@ int Locate(const LocateFlags& f) {
   if (fs::exists(f.out) && !f.overwrite) {
     return Fail("'" + f.out + "' exists; choose another --out or pass --overwrite");
   }
-  auto kind = common::ParseDescriptorKind(f.kind);
+  auto kind = TrackKind(f.track);
   if (!kind.ok()) return Fail(kind.status().message());
-  if (*kind == common::DescriptorKind::kSift) {
-    return Fail(
-        "locate matches binary descriptors (brisk, orb, akaze) or templates on board; a sift "
-        "database cannot be used: ingest with --detector brisk|orb|akaze|template");
-  }
-  auto cache = client::cache::TileCache::Open(f.cache_dir, int64_t(1) << 40);
+  common::PinholeIntrinsics camera;
+  common::CameraMount mount;
+  if (auto s = ChooseCamera(flight->info, f.track.camera_file, &camera, &mount); !s.ok())
+    return Fail(s.message());
+  auto cache = client::cache::TileCache::Open(f.track.cache_dir, int64_t(1) << 40);
   if (!cache.ok()) return Fail(cache.status().message());
   if ((*cache)->List().empty()) {
-    return Fail("the tile cache '" + f.cache_dir + "' is empty: run `navmark preload` first");
+    return Fail("the tile cache '" + f.track.cache_dir + "' is empty: run `navmark preload` first");
   }
   const int64_t n = f.max_frames > 0 ? std::min<int64_t>(f.max_frames, flight->frames.size())
                                      : int64_t(flight->frames.size());
@@ -175,11 +137,10 @@ int Locate(const LocateFlags& f) {
   fs::remove_all(f.out, ec);
   fs::create_directories(f.out, ec);
   if (ec) return Fail("cannot create '" + f.out + "': " + ec.message());
-  auto nav =
-      client::Navigator::Start(cache->get(), flight->info.camera, flight->info.mount,
-                               NavigatorOptionsFrom(f, *kind, f.search && n > 0),
-                               n > 0 ? InsAt(flight->frames[0]) : client::InsSample{},
-                               (fs::path(f.out) / "flight.journal").string(), flight->info.name);
+  auto nav = client::Navigator::Start(
+      cache->get(), camera, mount, NavigatorOptionsFor(f, *kind, f.search && n > 0),
+      n > 0 ? InsAt(flight->frames[0]) : client::InsSample{},
+      (fs::path(f.out) / "flight.journal").string(), flight->info.name);
   if (!nav.ok()) {
     fs::remove_all(f.out, ec);  // nothing was located: leave no empty run folder behind
     return Fail(nav.status().message());
@@ -205,7 +166,7 @@ int Locate(const LocateFlags& f) {
         posterior_sum[c] += search->filter().posterior()[c];
       run.search.push_back(SearchRowOf(p, o->search, search->filter().grid()));
     }
-    run.fixes.push_back(FixRowOf(p, *o, ModeOf(f)));
+    run.fixes.push_back(FixRowOf(p, *o, ModeOf(f.track)));
     if (o->fix()) ++fixes;
     if (bar) bar->Update(i + 1, std::to_string(fixes) + " fixes");
   }
@@ -250,27 +211,14 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
       "A cache entry that fails its checksum is not used: its tile counts as not preloaded,\n"
       "and the run names it (run.json \"damaged_tiles\"); `cache verify` and a preload mend it.\n\n"
       "The tile query flags must match the preload's (the cache keys tiles by query).\n\n"
+      "The camera is the flight's nominal one (flight.json \"nominal_camera\", what the\n"
+      "aircraft believes), or --camera FILE, a calibration that `navmark calibrate` wrote.\n\n"
       "Examples:\n"
       "  navmark locate flights/pass --cache cache --out runs/pass-3dof\n"
       "  navmark locate flights/pass --cache cache --out runs/pass-6dof --six-dof");
   cmd->add_option("flight", f.flight_dir, "flight folder")->required();
   cmd->add_option("--out", f.out, "run folder to write")->required();
-  cmd->add_option("--cache", f.cache_dir, "tile cache folder (as preloaded)")
-      ->capture_default_str();
-  cmd->add_option("--zoom", f.zoom, "tile zoom of the preload")->capture_default_str();
-  cmd->add_option("--kind", f.kind, "descriptor kind of the preload")->capture_default_str();
-  cmd->add_option("-k", f.k, "landmarks per tile of the preload, and at most this many per frame")
-      ->capture_default_str();
-  cmd->add_option("--frame-landmarks", f.frame_landmarks,
-                  "at most this many landmarks per frame (default: -k)");
-  cmd->add_option("--min-scale", f.min_scale, "preload's absolute-scale window, m");
-  cmd->add_option("--max-scale", f.max_scale, "preload's absolute-scale window, m (0: none)");
-  cmd->add_option("--min-navrank", f.min_navrank, "preload's NavRank floor");
-  cmd->add_option("-j", f.j, "image keypoints per frame, strongest first")->capture_default_str();
-  cmd->add_flag("--six-dof", f.six_dof, "estimate the attitude too (default: 3-DoF, INS attitude)");
-  cmd->add_flag("--attitude-prior", f.attitude_prior,
-                "estimate the attitude with the INS attitude as its prior (MAP, 3-DoF RANSAC)");
-  cmd->add_flag("--no-scale-filter", f.no_scale_filter, "keep every landmark and keypoint scale");
+  AddTrackFlags(cmd, f.track);
   cmd->add_option("--frames", f.max_frames, "stop after this many frames");
   cmd->add_flag("--search", f.search,
                 "wide-area search first (ch. IV): track only once its peak is confident");

@@ -15,6 +15,8 @@ int main(int argc, char** argv) {
       "  navmark locate flight --out run        fine tracking over a flight, from the cache\n"
       "  navmark upload run/flight.journal --token-file t   post-flight upload\n"
       "  navmark eval flight --run run          metrics and plots of a run\n"
+      "  navmark calibrate flight --out cam.json   camera and source bias from a calibration flight\n"
+      "  navmark corrections list --token-file t   position corrections (operator)\n"
       "\n"
       "The aircraft's commands (preload, cache, locate, upload) are also in navmark-onboard,\n"
       "which links no database, GDAL or simulator.",
@@ -33,5 +35,7 @@ int main(int argc, char** argv) {
   RegisterEval(app, g, action);
   RegisterLocate(app, g, action);
   RegisterUpload(app, g, action);
+  RegisterCalibrate(app, g, action);
+  RegisterMaintenance(app, g, action);
   return Run(app, g, action, argc, argv);
 }

@@ -18,6 +18,9 @@ struct SimFlags {
   sim::SimulationOptions o;
   std::string pattern = "line", waypoints, trajectory_csv, image_size = "1024x768", lever_arm,
               mount_rpy;
+  // How the true camera differs from the nominal one (the camera flags).
+  std::string true_mount_error, true_pp_error, true_lever_arm_error;
+  double true_focal_error = 0;
   std::string center;  // "lat,lon"
   double heading_deg = 0, length_m = 0, width_m = 0, spacing_m = 0, agl_m = 1000, height_m = NAN;
   double speed = 60, max_bank_deg = 30, fov_deg = 40, focal_mm = 0, pixel_um = 0;
@@ -143,6 +146,53 @@ int PrintBbox(const std::string& path, int band) {
   return 0;
 }
 
+// "a,b,c" -> three numbers.
+common::StatusOr<Eigen::Vector3d> ParseTriple(const std::string& text, const std::string& flag,
+                                              const std::string& what) {
+  double a, b, c;
+  char c1, c2;
+  std::stringstream ss(text);
+  if (!(ss >> a >> c1 >> b >> c2 >> c) || c1 != ',' || c2 != ',' || !std::isfinite(a + b + c))
+    return common::InvalidArgument(flag + " must be " + what + " (got '" + text + "')");
+  return Eigen::Vector3d(a, b, c);
+}
+
+// The camera flags describe the nominal camera (spec sheet, drawing); the --true-* flags make
+// the camera that renders the frames differ from it, as a real one does (§5.5.2).
+common::Status ApplyCameraErrors(SimFlags& f) {
+  sim::SimulationOptions& o = f.o;
+  o.nominal_camera = o.camera;
+  o.nominal_mount = o.mount;
+  if (!f.true_mount_error.empty()) {
+    NAVMARK_ASSIGN_OR_RETURN(
+        auto e, ParseTriple(f.true_mount_error, "--true-mount-error", "roll,pitch,yaw in degrees"));
+    o.mount.R_cam_body =
+        common::BodyToNed({DegToRad(e[0]), DegToRad(e[1]), DegToRad(e[2])}) * o.mount.R_cam_body;
+  }
+  if (!f.true_lever_arm_error.empty()) {
+    NAVMARK_ASSIGN_OR_RETURN(
+        auto e, ParseTriple(f.true_lever_arm_error, "--true-lever-arm-error", "x,y,z in metres"));
+    o.mount.lever_arm_body += e;
+  }
+  if (!(f.true_focal_error > -0.5 && f.true_focal_error < 0.5)) {
+    return common::InvalidArgument(
+        "--true-focal-error is a fraction of the focal length within "
+        "(-0.5, 0.5), e.g. 0.02 for 2 %");
+  }
+  o.camera.fx *= 1 + f.true_focal_error;
+  o.camera.fy *= 1 + f.true_focal_error;
+  if (!f.true_pp_error.empty()) {
+    double dx, dy;
+    char c1;
+    std::stringstream ss(f.true_pp_error);
+    if (!(ss >> dx >> c1 >> dy) || c1 != ',' || !std::isfinite(dx + dy))
+      return common::InvalidArgument("--true-principal-point-error must be dx,dy in pixels");
+    o.camera.cx += dx;
+    o.camera.cy += dy;
+  }
+  return o.camera.Validate().WithContext("the true camera");
+}
+
 int RunSim(SimFlags& f) {
   sim::SimulationOptions& o = f.o;
   if (f.print_bbox) return PrintBbox(o.ortho, o.band);
@@ -187,6 +237,7 @@ int RunSim(SimFlags& f) {
     if (!(ss >> x >> c1 >> y >> c2 >> z)) return Fail("--lever-arm must be x,y,z in metres");
     o.mount.lever_arm_body = {x, y, z};
   }
+  if (auto s = ApplyCameraErrors(f); !s.ok()) return Fail(s.message());
   o.ins.attitude_sigma_rad = DegToRad(f.att_sigma_deg);
   o.include_sources = !f.no_sources;
 
@@ -290,6 +341,18 @@ void RegisterSim(CLI::App& app, GlobalFlags&, Action& action) {
   c->add_option("--lever-arm", f.lever_arm, "camera position in body axes x,y,z (m)");
   c->add_option("--mount-rpy", f.mount_rpy,
                 "further camera rotation about the body axes, roll,pitch,yaw degrees");
+  auto* e = cmd->add_option_group(
+      "camera errors",
+      "the camera flags above are the nominal camera, which the aircraft believes it flies; "
+      "these make the true camera, which renders the frames, differ from it");
+  e->add_option("--true-mount-error", f.true_mount_error,
+                "true mount's rotation from the nominal about the body axes, r,p,y degrees");
+  e->add_option("--true-focal-error", f.true_focal_error,
+                "true focal length is nominal x (1 + this), e.g. 0.02");
+  e->add_option("--true-principal-point-error", f.true_pp_error,
+                "true principal point is nominal + dx,dy pixels");
+  e->add_option("--true-lever-arm-error", f.true_lever_arm_error,
+                "true lever arm is nominal + x,y,z metres (body axes)");
   // INS.
   auto* i = cmd->add_option_group("INS errors");
   i->add_option("--seed", f.o.ins.seed, "random seed of INS errors and sensor noise")

@@ -2,12 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "common/geodesy.h"
 
 namespace navmark::common {
 
 StatusOr<std::vector<TileId>> TilesInBox(const LonLatBox& b, int z) {
+  NAVMARK_RETURN_IF_ERROR(ValidateLonLat(b.min_lon, b.min_lat, "the box's south-west corner"));
+  NAVMARK_RETURN_IF_ERROR(ValidateLonLat(b.max_lon, b.max_lat, "the box's north-east corner"));
   if (b.min_lon > b.max_lon || b.min_lat > b.max_lat) {
     return InvalidArgument(
         "the box must be west,south,east,north with west <= east and "
@@ -29,26 +32,22 @@ StatusOr<std::vector<TileId>> TilesInBox(const LonLatBox& b, int z) {
 }
 
 StatusOr<std::vector<TileId>> TilesAlongCorridor(const std::vector<LonLat>& line, double width_m,
-                                                 int z) {
+                                                 int z, const PlanLimits& limits) {
   if (line.size() < 2) return InvalidArgument("a corridor needs at least two points");
-  if (!(width_m > 0) || !std::isfinite(width_m)) {
-    return InvalidArgument("the corridor width must be a positive number of metres");
+  if (!(width_m > 0) || !std::isfinite(width_m) || width_m > 1e6) {
+    return InvalidArgument(
+        "the corridor width must be a positive number of metres, at most 1000 km");
+  }
+  if (z < 0 || z > kMaxTileZoom) {
+    return InvalidArgument("tile zoom " + std::to_string(z) + " is out of range [0, 30]");
   }
   LonLatBox box{180, 90, -180, -90};
-  for (const auto& [lon, lat] : line) {
-    if (!std::isfinite(lon) || !std::isfinite(lat)) {
-      return InvalidArgument("corridor points must be finite numbers");
-    }
+  for (size_t i = 0; i < line.size(); ++i) {
+    const auto& [lon, lat] = line[i];
+    NAVMARK_RETURN_IF_ERROR(ValidateLonLat(lon, lat, "corridor point " + std::to_string(i + 1)));
     box.min_lon = std::min(box.min_lon, lon), box.max_lon = std::max(box.max_lon, lon);
     box.min_lat = std::min(box.min_lat, lat), box.max_lat = std::max(box.max_lat, lat);
   }
-  // Grow the box by the half width (in degrees at the corridor's widest latitude).
-  const double lat_m = kMetresPerDegree;
-  const double coslat = std::cos(DegToRad(std::max(std::abs(box.min_lat), std::abs(box.max_lat))));
-  const double dlat = width_m / 2 / lat_m, dlon = width_m / 2 / (lat_m * std::max(coslat, 1e-6));
-  LonLatBox grown{std::max(-180.0, box.min_lon - dlon), std::max(-85.0, box.min_lat - dlat),
-                  std::min(180.0, box.max_lon + dlon), std::min(85.0, box.max_lat + dlat)};
-  NAVMARK_ASSIGN_OR_RETURN(auto candidates, TilesInBox(grown, z));
   // Distances in a local NED frame at the corridor's centre (fine for corridors of hundreds
   // of km; the half-diagonal margin covers the approximation).
   const Geodetic origin{DegToRad((box.min_lat + box.max_lat) / 2),
@@ -58,24 +57,96 @@ StatusOr<std::vector<TileId>> TilesAlongCorridor(const std::vector<LonLat>& line
   for (const auto& [lon, lat] : line) {
     pts.push_back(ned.ToNed({DegToRad(lat), DegToRad(lon), 0}).head<2>());
   }
-  std::vector<TileId> out;
-  for (const auto& t : candidates) {
-    const auto b = TileBounds(t);
-    const Eigen::Vector2d c =
-        ned.ToNed({DegToRad((b.min_lat + b.max_lat) / 2), DegToRad((b.min_lon + b.max_lon) / 2), 0})
-            .head<2>();
-    const Eigen::Vector2d corner =
-        ned.ToNed({DegToRad(b.max_lat), DegToRad(b.max_lon), 0}).head<2>();
-    const double half_diag = (corner - c).norm();
-    double best = 1e300;
-    for (size_t i = 0; i + 1 < pts.size(); ++i) {
-      const Eigen::Vector2d d = pts[i + 1] - pts[i];
-      const double len2 = d.squaredNorm();
-      const double s = len2 > 0 ? std::clamp((c - pts[i]).dot(d) / len2, 0.0, 1.0) : 0.0;
-      best = std::min(best, (pts[i] + s * d - c).norm());
+  // The work, bounded before it starts: each segment is cut into pieces about as long as the
+  // corridor is wide (or a few tiles), and each piece's box, grown by the half width and two
+  // tiles, holds every tile that can pass the distance test for it.
+  const double tile_deg = 360.0 / std::ldexp(1.0, z);
+  const double tile_m = kMetresPerDegree * tile_deg;  // at the equator: the largest
+  const double piece_m = std::max(width_m, 4 * tile_m);
+  const double lat_m = kMetresPerDegree;
+  auto TooLarge = [&] {
+    return Status(StatusCode::kResourceExhausted,
+                  "the corridor covers more than " + std::to_string(limits.max_candidate_tiles) +
+                      " tiles at zoom " + std::to_string(z) +
+                      ": split it, narrow it or use a coarser zoom");
+  };
+  const double outer_coslat =
+      std::cos(DegToRad(std::max(std::abs(box.min_lat), std::abs(box.max_lat))));
+  const double odlat = width_m / 2 / lat_m,
+               odlon = width_m / 2 / (lat_m * std::max(outer_coslat, 1e-6));
+  NAVMARK_ASSIGN_OR_RETURN(
+      const TileId outer_nw,
+      TileForLonLat(std::max(-180.0, box.min_lon - odlon),
+                    std::min(kMaxMercatorLatitudeDeg, box.max_lat + odlat), z));
+  NAVMARK_ASSIGN_OR_RETURN(
+      const TileId outer_se,
+      TileForLonLat(std::min(180.0, box.max_lon + odlon),
+                    std::max(-kMaxMercatorLatitudeDeg, box.min_lat - odlat), z));
+  // Calls visit(segment, piece box) for every piece, stopping at the first error.
+  auto for_each_piece = [&](auto&& visit) -> Status {
+    for (size_t i = 0; i + 1 < line.size(); ++i) {
+      const double len = (pts[i + 1] - pts[i]).norm();
+      const double pieces = std::ceil(len / piece_m) + 1;
+      if (pieces > double(limits.max_candidate_tiles)) return TooLarge();
+      const int n = static_cast<int>(pieces);
+      for (int k = 0; k < n; ++k) {
+        const double a = double(k) / n, b = double(k + 1) / n;
+        const double lon0 = line[i].first + a * (line[i + 1].first - line[i].first);
+        const double lat0 = line[i].second + a * (line[i + 1].second - line[i].second);
+        const double lon1 = line[i].first + b * (line[i + 1].first - line[i].first);
+        const double lat1 = line[i].second + b * (line[i + 1].second - line[i].second);
+        const double coslat =
+            std::cos(DegToRad(std::max(std::abs(lat0), std::abs(lat1)) + width_m / 2 / lat_m));
+        const double dlat = width_m / 2 / lat_m + 2 * tile_deg;
+        const double dlon = width_m / 2 / (lat_m * std::max(coslat, 1e-6)) + 2 * tile_deg;
+        const LonLatBox pb{std::max(-180.0, std::min(lon0, lon1) - dlon),
+                           std::max(-kMaxMercatorLatitudeDeg, std::min(lat0, lat1) - dlat),
+                           std::min(180.0, std::max(lon0, lon1) + dlon),
+                           std::min(kMaxMercatorLatitudeDeg, std::max(lat0, lat1) + dlat)};
+        NAVMARK_ASSIGN_OR_RETURN(auto nw, TileForLonLat(pb.min_lon, pb.max_lat, z));
+        NAVMARK_ASSIGN_OR_RETURN(auto se, TileForLonLat(pb.max_lon, pb.min_lat, z));
+        // Within the tiles of the whole line's box grown by the half width, as ever.
+        nw.x = std::max(nw.x, outer_nw.x), nw.y = std::max(nw.y, outer_nw.y);
+        se.x = std::min(se.x, outer_se.x), se.y = std::min(se.y, outer_se.y);
+        if (nw.x > se.x || nw.y > se.y) continue;
+        NAVMARK_RETURN_IF_ERROR(visit(i, nw, se));
+      }
     }
-    if (best <= width_m / 2 + half_diag) out.push_back(t);
-  }
+    return OkStatus();
+  };
+  // First the count of tiles to examine, refused when too many; then the examination.
+  uint64_t candidates = 0;
+  NAVMARK_RETURN_IF_ERROR(for_each_piece([&](size_t, const TileId& nw, const TileId& se) {
+    candidates += uint64_t(se.x - nw.x + 1) * (se.y - nw.y + 1);
+    return candidates > limits.max_candidate_tiles ? TooLarge() : OkStatus();
+  }));
+  std::vector<TileId> out;
+  NAVMARK_RETURN_IF_ERROR(for_each_piece([&](size_t i, const TileId& nw, const TileId& se) {
+    if (limits.cancelled && limits.cancelled()) {
+      return Cancelled("planning the corridor was cancelled");
+    }
+    const Eigen::Vector2d d = pts[i + 1] - pts[i];
+    const double len2 = d.squaredNorm();
+    for (uint32_t y = nw.y; y <= se.y; ++y) {
+      for (uint32_t x = nw.x; x <= se.x; ++x) {
+        const auto b = TileBounds({z, x, y});
+        const Eigen::Vector2d c = ned.ToNed({DegToRad((b.min_lat + b.max_lat) / 2),
+                                             DegToRad((b.min_lon + b.max_lon) / 2), 0})
+                                      .head<2>();
+        const Eigen::Vector2d corner =
+            ned.ToNed({DegToRad(b.max_lat), DegToRad(b.max_lon), 0}).head<2>();
+        const double half_diag = (corner - c).norm();
+        const double s = len2 > 0 ? std::clamp((c - pts[i]).dot(d) / len2, 0.0, 1.0) : 0.0;
+        if ((pts[i] + s * d - c).norm() <= width_m / 2 + half_diag) out.push_back({z, x, y});
+      }
+    }
+    return OkStatus();
+  }));
+  std::sort(out.begin(), out.end(),
+            [](const TileId& a, const TileId& b) { return a.y != b.y ? a.y < b.y : a.x < b.x; });
+  out.erase(std::unique(out.begin(), out.end(),
+                        [](const TileId& a, const TileId& b) { return a.x == b.x && a.y == b.y; }),
+            out.end());
   return out;
 }
 

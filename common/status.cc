@@ -49,7 +49,15 @@ std::string Status::ToString() const {
 
 Status Status::WithContext(const std::string& context) const {
   if (ok()) return *this;
-  return Status(code_, context + ": " + message_);
+  Status s(code_, context + ": " + message_);
+  if (!public_message_.empty()) s.public_message_ = context + ": " + public_message_;
+  return s;
+}
+
+Status Status::WithPublicMessage(std::string public_message) const {
+  Status s = *this;
+  if (!ok()) s.public_message_ = std::move(public_message);
+  return s;
 }
 
 }  // namespace navmark::common

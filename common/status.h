@@ -46,9 +46,15 @@ class [[nodiscard]] Status {
   // Prefixes context to the message ("while X: message"), keeping the code.
   Status WithContext(const std::string& context) const;
 
+  // What a client across a trust boundary may read, when the message holds detail meant for
+  // the operator only (SQL, connection strings, socket paths). Empty: the message is public.
+  const std::string& public_message() const { return public_message_; }
+  Status WithPublicMessage(std::string public_message) const;
+
  private:
   StatusCode code_ = StatusCode::kOk;
   std::string message_;
+  std::string public_message_;
 };
 
 inline Status OkStatus() { return {}; }

@@ -43,21 +43,27 @@ Status ValidateTile(const TileId& t) {
   return OkStatus();
 }
 
-StatusOr<TileId> TileForLonLat(double lon_deg, double lat_deg, int z) {
-  if (!std::isfinite(lon_deg) || !std::isfinite(lat_deg)) {
-    return InvalidArgument("coordinate is not a finite number (lon " + std::to_string(lon_deg) +
-                           ", lat " + std::to_string(lat_deg) + ")");
+Status ValidateLonLat(double lon, double lat, const std::string& what) {
+  if (!std::isfinite(lon) || !std::isfinite(lat)) {
+    return InvalidArgument(what + " is not a pair of finite numbers (lon " + std::to_string(lon) +
+                           ", lat " + std::to_string(lat) + ")");
   }
+  if (lon < -180.0 || lon > 180.0) {
+    return InvalidArgument(what + ": longitude " + std::to_string(lon) +
+                           " is outside [-180, 180] degrees");
+  }
+  if (std::abs(lat) > kMaxMercatorLatitudeDeg) {
+    return InvalidArgument(what + ": latitude " + std::to_string(lat) +
+                           " is beyond the Spherical Mercator limit of +/-85.0511 degrees");
+  }
+  return OkStatus();
+}
+
+StatusOr<TileId> TileForLonLat(double lon_deg, double lat_deg, int z) {
   if (z < 0 || z > kMaxTileZoom) {
     return InvalidArgument("tile zoom " + std::to_string(z) + " is out of range [0, 30]");
   }
-  if (lon_deg < -180.0 || lon_deg > 180.0) {
-    return InvalidArgument("longitude " + std::to_string(lon_deg) + " is outside [-180, 180]");
-  }
-  if (std::abs(lat_deg) > kMaxMercatorLatitudeDeg) {
-    return InvalidArgument("latitude " + std::to_string(lat_deg) +
-                           " is beyond the Spherical Mercator limit of +/-85.0511 degrees");
-  }
+  NAVMARK_RETURN_IF_ERROR(ValidateLonLat(lon_deg, lat_deg, "the coordinate"));
   constexpr double kPi = std::numbers::pi;
   const double lambda = lon_deg * kPi / 180.0;
   const double phi = lat_deg * kPi / 180.0;

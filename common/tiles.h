@@ -39,6 +39,10 @@ struct TileIdRange {
 // Checks z in [0, 30] and x, y in [0, 2^z).
 Status ValidateTile(const TileId& tile);
 
+// Checks a point in degrees: finite, longitude in [-180, 180], latitude within the Spherical
+// Mercator limit (tiles end there). `what` names the point in the message ("corridor point 3").
+Status ValidateLonLat(double lon, double lat, const std::string& what);
+
 // Tile containing (lon, lat) in degrees at zoom z: eq. 2 and 3. Fails for non-finite input,
 // |lat| beyond the Mercator limit, or a zoom out of range. Longitude 180 maps to the last column.
 StatusOr<TileId> TileForLonLat(double lon_deg, double lat_deg, int z);

@@ -12,12 +12,12 @@ RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DNAVMARK_BUILD_TEST
  && cmake --build build --parallel
 
 FROM debian:12
+# The runtime libraries, one list shared with the test that checks it against the binaries.
+COPY docker/runtime-packages.txt /tmp/runtime-packages.txt
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-      libgdal32 libproj25 proj-data libopencv-core406 libopencv-features2d406 \
-      libopencv-imgproc406 libopencv-flann406 libgeographiclib23 libpq5 libssl3 \
-      libgrpc++1.51 libgrpc29 libprotobuf32 libc-ares2 libxxhash0 ca-certificates \
- && rm -rf /var/lib/apt/lists/*
+      $(grep -v '^#' /tmp/runtime-packages.txt) \
+ && rm -rf /var/lib/apt/lists/* /tmp/runtime-packages.txt
 COPY --from=build /src/build/bin/navmark /src/build/bin/navmark-server /usr/local/bin/
 RUN useradd --system --home /var/lib/navmark navmark
 USER navmark

@@ -9,6 +9,7 @@
 
 #include "common/atomic_file.h"
 #include "common/number_text.h"
+#include "flight/camera_file.h"
 
 namespace navmark::flight {
 namespace fs = std::filesystem;
@@ -52,26 +53,6 @@ const std::vector<Column>& NumericColumns() {
   return cols;
 }
 
-json CameraJson(const common::PinholeIntrinsics& k) {
-  return {{"model", "pinhole-radial"},
-          {"width", k.width},
-          {"height", k.height},
-          {"fx", k.fx},
-          {"fy", k.fy},
-          {"cx", k.cx},
-          {"cy", k.cy},
-          {"k1", k.k1},
-          {"k2", k.k2}};
-}
-
-json MountJson(const common::CameraMount& m) {
-  json r = json::array();
-  for (int i = 0; i < 3; ++i)
-    r.push_back({m.R_cam_body(i, 0), m.R_cam_body(i, 1), m.R_cam_body(i, 2)});
-  return {{"R_cam_body", r},
-          {"lever_arm_body_m", {m.lever_arm_body.x(), m.lever_arm_body.y(), m.lever_arm_body.z()}}};
-}
-
 }  // namespace
 
 const std::vector<std::string>& PoseColumns() {
@@ -87,14 +68,17 @@ bool FlightInfo::operator==(const FlightInfo& o) const {
   auto k = [](const common::PinholeIntrinsics& a) {
     return std::tuple(a.fx, a.fy, a.cx, a.cy, a.width, a.height, a.k1, a.k2);
   };
+  auto m = [](const common::CameraMount& a, const common::CameraMount& b) {
+    return a.R_cam_body == b.R_cam_body && a.lever_arm_body == b.lever_arm_body;
+  };
   return format_version == o.format_version && name == o.name && k(camera) == k(o.camera) &&
-         mount.R_cam_body == o.mount.R_cam_body && mount.lever_arm_body == o.mount.lever_arm_body &&
-         frame_rate_hz == o.frame_rate_hz && ortho_path == o.ortho_path &&
-         ortho_copy == o.ortho_copy && ortho_sha256 == o.ortho_sha256 &&
-         ortho_band == o.ortho_band && ortho_band_description == o.ortho_band_description &&
-         terrain_kind == o.terrain_kind && terrain_msl_m == o.terrain_msl_m &&
-         dem_path == o.dem_path && dem_copy == o.dem_copy && dem_sha256 == o.dem_sha256 &&
-         json::parse(settings_json) == json::parse(o.settings_json);
+         m(mount, o.mount) && k(nominal_camera) == k(o.nominal_camera) &&
+         m(nominal_mount, o.nominal_mount) && frame_rate_hz == o.frame_rate_hz &&
+         ortho_path == o.ortho_path && ortho_copy == o.ortho_copy &&
+         ortho_sha256 == o.ortho_sha256 && ortho_band == o.ortho_band &&
+         ortho_band_description == o.ortho_band_description && terrain_kind == o.terrain_kind &&
+         terrain_msl_m == o.terrain_msl_m && dem_path == o.dem_path && dem_copy == o.dem_copy &&
+         dem_sha256 == o.dem_sha256 && json::parse(settings_json) == json::parse(o.settings_json);
 }
 
 common::Status WriteFlightFiles(const std::string& dir, const FlightInfo& info,
@@ -105,6 +89,10 @@ common::Status WriteFlightFiles(const std::string& dir, const FlightInfo& info,
   j["name"] = info.name;
   j["camera"] = CameraJson(info.camera);
   j["mount"] = MountJson(info.mount);
+  // No nominal camera given: the aircraft believes the true one.
+  const bool nominal = info.nominal_camera.width > 0;
+  j["nominal_camera"] = CameraJson(nominal ? info.nominal_camera : info.camera);
+  j["nominal_mount"] = MountJson(nominal ? info.nominal_mount : info.mount);
   j["frame_rate_hz"] = info.frame_rate_hz;
   j["frames"] = frames.size();
   j["orthoimage"] = {{"path", info.ortho_path},
@@ -168,20 +156,18 @@ common::StatusOr<FlightInfo> ReadFlightInfo(const std::string& dir) {
           "; this build reads up to " + std::to_string(kFlightFormatVersion) + ": upgrade NavMark");
     }
     i.name = j.at("name").get<std::string>();
-    const json& c = j.at("camera");
-    i.camera.width = c.at("width");
-    i.camera.height = c.at("height");
-    i.camera.fx = c.at("fx");
-    i.camera.fy = c.at("fy");
-    i.camera.cx = c.at("cx");
-    i.camera.cy = c.at("cy");
-    i.camera.k1 = c.value("k1", 0.0);
-    i.camera.k2 = c.value("k2", 0.0);
-    NAVMARK_RETURN_IF_ERROR(i.camera.Validate().WithContext("camera in " + jpath.string()));
-    const json& m = j.at("mount");
-    for (int r = 0; r < 3; ++r)
-      for (int k = 0; k < 3; ++k) i.mount.R_cam_body(r, k) = m.at("R_cam_body").at(r).at(k);
-    for (int k = 0; k < 3; ++k) i.mount.lever_arm_body[k] = m.at("lever_arm_body_m").at(k);
+    NAVMARK_ASSIGN_OR_RETURN(i.camera, ParseCamera(j.at("camera"), jpath.string()));
+    NAVMARK_ASSIGN_OR_RETURN(i.mount, ParseMount(j.at("mount"), jpath.string()));
+    // A flight without a nominal camera was flown with the camera it believes it has.
+    i.nominal_camera = i.camera;
+    i.nominal_mount = i.mount;
+    if (j.contains("nominal_camera")) {
+      NAVMARK_ASSIGN_OR_RETURN(i.nominal_camera,
+                               ParseCamera(j.at("nominal_camera"), jpath.string()));
+    }
+    if (j.contains("nominal_mount")) {
+      NAVMARK_ASSIGN_OR_RETURN(i.nominal_mount, ParseMount(j.at("nominal_mount"), jpath.string()));
+    }
     i.frame_rate_hz = j.at("frame_rate_hz");
     const json& o = j.at("orthoimage");
     i.ortho_path = o.at("path");

@@ -1,8 +1,10 @@
 // A simulated flight on disk, the one format the simulator writes and the onboard pipeline
 // (`navmark locate`) and the evaluation (`navmark eval`) read:
 //
-//   flight.json    what the flight is: camera model and mounting, frame rate, the orthoimage
-//                  and terrain it was rendered from (with SHA-256), and every setting used
+//   flight.json    what the flight is: the true camera and mounting (which rendered the
+//                  frames), the nominal ones (what the aircraft believes it flies: what
+//                  `locate` uses unless given a calibrated --camera), frame rate, the
+//                  orthoimage and terrain it was rendered from (with SHA-256), every setting
 //   poses.csv      one row per frame: truth pose, INS solution, INS covariance
 //   frames/        the frames, 8-bit grey PNG, named in poses.csv
 //   sources/       copies (or hard links) of the orthoimage and DEM, when included
@@ -45,8 +47,12 @@ struct FramePose {
 struct FlightInfo {
   int format_version = kFlightFormatVersion;
   std::string name;
-  common::PinholeIntrinsics camera;
+  common::PinholeIntrinsics camera;  // the true camera: what rendered the frames
   common::CameraMount mount;
+  // What the aircraft believes (spec sheet, drawing): equal to the true ones unless the flight
+  // was simulated with camera errors; a flight.json without them reads as equal.
+  common::PinholeIntrinsics nominal_camera;
+  common::CameraMount nominal_mount;
   double frame_rate_hz = 1;
   std::string ortho_path;  // as given (absolute) ...
   std::string ortho_copy;  // ... and the copy in the folder ("" if not included)

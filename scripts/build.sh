@@ -9,6 +9,8 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 kind=${1:-release}
 case $kind in
   release) dir=$root/build; flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo) ;;
+  # -O0: at -O1 the sanitized tests ran faster, but the build took longer than it saved (a clean
+  # CI run 74 min against 61); sanitized tests get longer time limits instead (tests/CMakeLists).
   asan) dir=$root/build-asan; flags=(-DCMAKE_BUILD_TYPE=Debug -DNAVMARK_SANITIZE=ON -DNAVMARK_BUILD_BENCHMARKS=OFF) ;;
   onboard) dir=$root/build-onboard; flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DNAVMARK_ONBOARD_ONLY=ON) ;;
   *) echo "usage: $0 [release|asan|onboard]" >&2; exit 2 ;;

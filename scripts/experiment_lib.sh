@@ -4,7 +4,8 @@
 #                             `terrain` and `band`; the rest is left in `rest`
 #   experiment_out DIR        (re)creates DIR as `out`, absolute
 #   start_stack NAME DIR      NAVMARK_HOME=DIR/home, db start, sets `url`; then
-#   start_server NAME DIR     navmark-server on a free port for DIR/tokens, sets `link`
+#   start_server NAME DIR     navmark-server on a free port for DIR/tokens, sets `link` (an
+#                             aircraft's) and `operator_link` (an operator's)
 #   stop_stack                stops the server and the cluster (also on exit)
 # NAVMARK_BIN (default build/bin) names the folder of the programs, e.g. a copy that a
 # rebuild during a long experiment does not replace.
@@ -52,8 +53,10 @@ start_stack() {
 
 start_server() {
   local name=$1 dir=$2
-  echo "$name-aircraft-0001 aircraft $name" >"$dir/tokens"
+  printf '%s\n' "$name-aircraft-0001 aircraft $name" "$name-operator-0001 operator $name" \
+    >"$dir/tokens"
   echo "$name-aircraft-0001" >"$dir/aircraft.token"
+  echo "$name-operator-0001" >"$dir/operator.token"
   : >"$dir/server.log"
   "$server" --db "$url" --tokens "$dir/tokens" --listen 127.0.0.1:0 >"$dir/server.log" 2>&1 &
   server_pid=$!
@@ -65,4 +68,5 @@ start_server() {
   done
   [[ -n $port ]] || { cat "$dir/server.log" >&2; exit 1; }
   link=(--server "127.0.0.1:$port" --token-file "$dir/aircraft.token")
+  operator_link=(--server "127.0.0.1:$port" --token-file "$dir/operator.token")
 }

@@ -16,5 +16,5 @@ if [[ ${1:-} == --asan ]]; then
   "$root/scripts/build.sh" asan
   export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
   export LSAN_OPTIONS=suppressions=$root/tests/lsan.supp
-  (cd "$root/build-asan" && ctest --output-on-failure --parallel 2 --timeout 900)
+  (cd "$root/build-asan" && ctest --output-on-failure --parallel 2 --timeout 1200)
 fi

@@ -84,6 +84,9 @@ common::StatusOr<flight::FlightInfo> FlightInfoFor(const SimulationOptions& o,
   info.name = o.name.empty() ? final_dir.filename().string() : o.name;
   info.camera = o.camera;
   info.mount = o.mount;
+  const bool nominal = o.nominal_camera.width > 0;
+  info.nominal_camera = nominal ? o.nominal_camera : o.camera;
+  info.nominal_mount = nominal ? o.nominal_mount : o.mount;
   info.frame_rate_hz = o.frame_rate_hz;
   info.ortho_path = fs::absolute(o.ortho).string();
   NAVMARK_ASSIGN_OR_RETURN(info.ortho_sha256, geodata::Sha256File(o.ortho));

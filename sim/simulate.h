@@ -20,8 +20,12 @@ struct SimulationOptions {
   int band = 0;       // 0 = as ingest chooses
   std::string dem;    // "" = plane at terrain_msl_m
   double terrain_msl_m = 0;
-  common::PinholeIntrinsics camera;
+  common::PinholeIntrinsics camera;  // the true camera, which renders the frames
   common::CameraMount mount;
+  // What the aircraft believes it flies, recorded in flight.json for `locate`; a nominal camera
+  // of width 0 means the true one.
+  common::PinholeIntrinsics nominal_camera;
+  common::CameraMount nominal_mount;
   double frame_rate_hz = 1;
   int64_t max_frames = 0;  // 0 = the whole trajectory
   InsErrorModel ins;

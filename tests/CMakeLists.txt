@@ -13,6 +13,14 @@ target_include_directories(navmark_test_files PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(navmark_test_files PUBLIC opencv_core opencv_imgproc GTest::gtest GTest::gmock)
 target_include_directories(navmark_test_files SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 
+# A test's time limit: a sanitized build runs 2-3x slower, and its limit says so, so a hang
+# still fails but a slow, correct run does not.
+if(NAVMARK_SANITIZE)
+  set(NAVMARK_TEST_TIMEOUT 1200)
+else()
+  set(NAVMARK_TEST_TIMEOUT 600)
+endif()
+
 # navmark_test(NAME SOURCES... [DB] [LIBS libs...]): DB tests get the PostGIS environment's
 # main() and share one cluster across their tests (one ctest entry per binary).
 function(navmark_test name)
@@ -28,11 +36,12 @@ function(navmark_test name)
     set(labels unit)
   endif()
   add_test(NAME ${name} COMMAND ${name})
-  set_tests_properties(${name} PROPERTIES LABELS "${labels}" TIMEOUT 600)
+  set_tests_properties(${name} PROPERTIES LABELS "${labels}" TIMEOUT ${NAVMARK_TEST_TIMEOUT})
 endfunction()
 
 # The aircraft side: common, features, flight, client, navmark-onboard.
 navmark_test(common_tiles_test unit/common/tiles_test.cc LIBS navmark_common)
+navmark_test(common_region_test unit/common/region_test.cc LIBS navmark_common)
 navmark_test(common_navrank_test unit/common/navrank_test.cc LIBS navmark_common)
 navmark_test(common_geodesy_test unit/common/geodesy_test.cc LIBS navmark_common)
 navmark_test(common_descriptor_kind_test unit/common/descriptor_kind_test.cc LIBS navmark_common)
@@ -78,6 +87,12 @@ target_compile_definitions(geodata_raster_georef_test PRIVATE
 navmark_test(geodata_geoid_test unit/geodata/geoid_test.cc LIBS navmark_geodata)
 navmark_test(geodata_dem_test unit/geodata/dem_test.cc LIBS navmark_geodata navmark_test_support)
 navmark_test(ingest_block_grid_test unit/server/ingest/block_grid_test.cc LIBS navmark_ingest)
+# Synthetic calibration flights, for the calibration's test and benchmark.
+add_library(navmark_test_calibration STATIC support/calibration_flight.cc)
+target_include_directories(navmark_test_calibration PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(navmark_test_calibration PUBLIC navmark_calib navmark_common)
+navmark_test(calib_calibrate_camera_test unit/calib/calibrate_camera_test.cc
+             LIBS navmark_calib navmark_test_calibration)
 
 navmark_test(store_migrations_test integration/server/store/migrations_test.cc DB)
 navmark_test(store_landmark_store_test integration/server/store/landmark_store_test.cc DB)
@@ -88,9 +103,20 @@ navmark_test(embedded_cluster_test integration/server/embedded/cluster_test.cc
 add_test(NAME e2e_cli_ingest
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_ingest_test.sh
                  $<TARGET_FILE:navmark> ${NAVMARK_SAMPLE_DATA_DIR} $<TARGET_FILE:navmark-server>)
-set_tests_properties(e2e_cli_ingest PROPERTIES LABELS e2e TIMEOUT 600)
+set_tests_properties(e2e_cli_ingest PROPERTIES LABELS e2e TIMEOUT ${NAVMARK_TEST_TIMEOUT})
+
+# The image ships release binaries; sanitized ones also need the sanitizers' runtimes.
+if(NOT NAVMARK_SANITIZE)
+  add_test(NAME e2e_docker_runtime_deps
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/docker_runtime_deps_test.sh
+                   ${PROJECT_SOURCE_DIR} $<TARGET_FILE:navmark> $<TARGET_FILE:navmark-server>)
+  set_tests_properties(e2e_docker_runtime_deps PROPERTIES LABELS e2e TIMEOUT 60)
+endif()
 
 navmark_test(service_service_test integration/server/service/service_test.cc
+             support/service_fixture.cc DB LIBS navmark_service navmark_ingest)
+navmark_test(service_grpc_status_test unit/server/service/grpc_status_test.cc LIBS navmark_service)
+navmark_test(service_hostile_input_test integration/server/service/hostile_input_test.cc
              support/service_fixture.cc DB LIBS navmark_service navmark_ingest)
 navmark_test(client_tile_client_test integration/client/cache/tile_client_test.cc
              support/service_fixture.cc DB LIBS navmark_service navmark_ingest navmark_client_cache)
@@ -110,7 +136,7 @@ navmark_test(eval_eval_test unit/eval/eval_test.cc LIBS navmark_eval)
 add_test(NAME e2e_cli_sim
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_sim_test.sh
                  $<TARGET_FILE:navmark> ${NAVMARK_SAMPLE_DATA_DIR})
-set_tests_properties(e2e_cli_sim PROPERTIES LABELS e2e TIMEOUT 600)
+set_tests_properties(e2e_cli_sim PROPERTIES LABELS e2e TIMEOUT ${NAVMARK_TEST_TIMEOUT})
 navmark_test(client_fine_tracker_test unit/client/pose/fine_tracker_test.cc
              LIBS navmark_client navmark_sim navmark_test_support)
 navmark_test(client_template_tracker_test unit/client/pose/template_tracker_test.cc

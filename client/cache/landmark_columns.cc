@@ -13,6 +13,10 @@ void AppendLandmarkRow(const v1::LandmarkColumns& from, int i, v1::LandmarkColum
   to->mutable_navrank()->push_back(from.navrank()[i]);
   to->add_sigma_h_m(from.sigma_h_m(i));
   to->add_sigma_v_m(from.sigma_v_m(i));
+  // Source ids are optional on the wire (older servers send none): kept only while every row
+  // so far had one, so the column never misaligns.
+  if (from.source_id_size() == from.id_size() && to->source_id_size() + 1 == to->id_size())
+    to->add_source_id(from.source_id(i));
   to->set_descriptor_bytes(from.descriptor_bytes());
   to->mutable_descriptors()->append(from.descriptors(), size_t(i) * from.descriptor_bytes(),
                                     from.descriptor_bytes());

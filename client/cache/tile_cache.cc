@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cstddef>
 #include <cstring>
 #include <random>
 
@@ -18,15 +19,56 @@ using common::StatusOr;
 
 namespace {
 
-// Entry layout: magic, format version, payload size, fetched time, XXH3-64 of the payload,
-// then the serialized GetTileResponse. Little-endian (this is a per-aircraft cache).
-constexpr char kMagic[8] = {'N', 'M', 'T', 'I', 'L', 'E', '\0', '\1'};
+// Entry layout: magic with the format version, payload size, fetched time, the tile and query
+// key the entry is for (which must match its file's name), a checksum over all of those and the
+// payload, then the serialized GetTileResponse. Little-endian (a per-aircraft cache). Version 1
+// checked the payload only: its entries read as stale and are fetched again.
+constexpr char kMagic[8] = {'N', 'M', 'T', 'I', 'L', 'E', '\0', '\2'};
 struct Header {
   char magic[8];
   uint64_t payload_bytes;
   int64_t fetched_unix;
-  uint64_t checksum;
+  int32_t z;
+  uint32_t x;
+  uint32_t y;
+  uint32_t reserved;
+  uint64_t query_key;
+  uint64_t checksum;  // XXH3-64 of the payload, seeded with that of every byte before this
 };
+static_assert(sizeof(Header) == 56, "the entry header has no padding");
+
+// The payload's hash seeded with the header's: one pass, no streaming state to allocate.
+uint64_t EntryChecksum(const Header& h, const char* payload, size_t n) {
+  return XXH3_64bits_withSeed(payload, n, XXH3_64bits(&h, offsetof(Header, checksum)));
+}
+
+// The tile and query key a cache file is named for: DIR/z/x/y-KEY.tile.
+bool ParseEntryPath(const fs::path& p, common::TileId* tile, uint64_t* key) {
+  const std::string stem = p.stem().string();
+  const auto dash = stem.find('-');
+  if (dash == std::string::npos || stem.size() - dash - 1 != 16) return false;
+  char* end = nullptr;
+  const std::string y = stem.substr(0, dash), k = stem.substr(dash + 1);
+  const std::string x = p.parent_path().filename().string();
+  const std::string z = p.parent_path().parent_path().filename().string();
+  for (const std::string* part : {&y, &x, &z}) {
+    if (part->empty() || part->size() > 10 ||
+        part->find_first_not_of("0123456789") != std::string::npos) {
+      return false;
+    }
+  }
+  // At most 10 digits each: std::stoull cannot overflow, and the ranges are checked.
+  const unsigned long long zn = std::stoull(z), xn = std::stoull(x), yn = std::stoull(y);
+  if (zn > static_cast<unsigned long long>(common::kMaxTileZoom) || xn >> zn != 0 ||
+      yn >> zn != 0) {
+    return false;
+  }
+  tile->z = static_cast<int>(zn);
+  tile->x = static_cast<uint32_t>(xn);
+  tile->y = static_cast<uint32_t>(yn);
+  *key = std::strtoull(k.c_str(), &end, 16);
+  return end == k.c_str() + k.size();
+}
 
 int64_t NowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -147,14 +189,25 @@ StatusOr<CachedTile> TileCache::ReadEntry(const fs::path& p, bool touch) {
   Header h{};
   if (got != data.size() || data.size() < sizeof h) return corrupt("truncated");
   std::memcpy(&h, data.data(), sizeof h);
-  if (std::memcmp(h.magic, kMagic, sizeof kMagic) != 0) return corrupt("not a NavMark tile");
+  if (std::memcmp(h.magic, kMagic, sizeof kMagic - 1) != 0) return corrupt("not a NavMark tile");
+  if (h.magic[7] != kMagic[7]) return corrupt("written by another NavMark version");
   if (h.payload_bytes != data.size() - sizeof h) return corrupt("truncated");
   const char* payload = data.data() + sizeof h;
-  if (XXH3_64bits(payload, h.payload_bytes) != h.checksum)
+  if (EntryChecksum(h, payload, h.payload_bytes) != h.checksum)
     return corrupt("corrupt (checksum mismatch)");
+  common::TileId named{};
+  uint64_t named_key = 0;
+  if (!ParseEntryPath(p, &named, &named_key) || named.z != h.z || named.x != h.x ||
+      named.y != h.y || named_key != h.query_key) {
+    return corrupt("another tile's or query's entry (its file name does not match its content)");
+  }
   CachedTile out;
   if (!out.response.ParseFromArray(payload, static_cast<int>(h.payload_bytes))) {
     return corrupt("unreadable");
+  }
+  const auto& rt = out.response.tile();
+  if (static_cast<int>(rt.z()) != h.z || rt.x() != h.x || rt.y() != h.y) {
+    return corrupt("inconsistent (its reply is for another tile)");
   }
   out.fetched_unix = h.fetched_unix;
   if (touch) {
@@ -177,7 +230,17 @@ Status TileCache::WriteEntry(const fs::path& p, const v1::GetTileResponse& r, in
   std::memcpy(h.magic, kMagic, sizeof kMagic);
   h.payload_bytes = payload.size();
   h.fetched_unix = fetched;
-  h.checksum = XXH3_64bits(payload.data(), payload.size());
+  common::TileId named{};
+  if (!ParseEntryPath(p, &named, &h.query_key)) {
+    return common::Internal("cache path " + p.string() + " is not DIR/z/x/y-KEY.tile");
+  }
+  h.z = static_cast<int32_t>(r.tile().z()), h.x = r.tile().x(), h.y = r.tile().y();
+  if (named.z != h.z || named.x != h.x || named.y != h.y) {
+    return common::Internal("cache entry for tile " + std::to_string(h.z) + "/" +
+                            std::to_string(h.x) + "/" + std::to_string(h.y) +
+                            " would be written as " + p.string());
+  }
+  h.checksum = EntryChecksum(h, payload.data(), payload.size());
   std::error_code ec;
   fs::create_directories(p.parent_path(), ec);
   if (ec)

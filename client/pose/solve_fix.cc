@@ -80,6 +80,10 @@ void SolveFix(const std::vector<Correspondence>& corr, const std::vector<int64_t
   for (int i : rr.inliers) is_in[i] = true;
   for (size_t i = 0; i < corr.size(); ++i) {
     (is_in[i] ? out->inlier_ids : out->outlier_ids).push_back(landmark_ids[i]);
+    if (is_in[i]) {
+      out->inlier_pixels.push_back(corr[i].pixel);
+      out->inlier_ecef.push_back(frame.origin + frame.R_ecef_ned.transpose() * corr[i].world);
+    }
   }
   out->inliers = int(rr.inliers.size());
   if (!rr.found || out->inliers < o.min_inliers) {

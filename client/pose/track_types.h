@@ -60,6 +60,10 @@ struct TrackResult {
   double rms_px = 0, search_radius_px = 0;
   double match_ms = 0, ransac_ms = 0, refine_ms = 0;
   std::vector<int64_t> queried, inlier_ids, outlier_ids;  // Q_t, I_t, O_t
+  // Parallel to inlier_ids: where each inlier was seen (distorted pixels) and its landmark's
+  // stored position (ECEF): the correspondences a calibration flight collects (§5.3.2).
+  std::vector<Eigen::Vector2d> inlier_pixels;
+  std::vector<Eigen::Vector3d> inlier_ecef;
 };
 
 }  // namespace navmark::client::pose

@@ -219,6 +219,10 @@ std::string SettingsText(const IngestOptions& o, const Inputs& in, double gsd_m)
        {o.thresholds.tau_r0, o.thresholds.tau_r1, o.thresholds.tau_r2, o.thresholds.tau_max}},
       {"opencv", CV_VERSION},
   };
+  // Only when set, so that a source ingested without it keeps its identity.
+  if (!o.offset_ned.isZero()) {
+    settings["offset_ned_m"] = {o.offset_ned.x(), o.offset_ned.y(), o.offset_ned.z()};
+  }
   if (o.kind == common::DescriptorKind::kTemplate) {
     settings["template"] = {
         {"gsd_m", features::TemplateGsd(o.templates, gsd_m)},
@@ -276,9 +280,16 @@ Status IngestBlock(const Block& b, const IngestOptions& o, const Inputs& in, int
       continue;
     }
     const cv::KeyPoint& kp = kps[keep[k]];
+    double height = h[k] + in.geoid.Undulation(lat[k], lon[k]);  // eq. 74
+    if (!o.offset_ned.isZero()) {
+      const common::Geodetic p{common::DegToRad(lat[k]), common::DegToRad(lon[k]), height};
+      const common::Geodetic q = common::LocalNed(p).FromNed(o.offset_ned);
+      lat[k] = common::RadToDeg(q.lat);
+      lon[k] = common::RadToDeg(q.lon);
+      height = q.height;
+    }
     auto tile = common::TileForLonLat(lon[k], lat[k], base_zoom);
     if (!tile.ok()) return tile.status().WithContext("a keypoint of '" + o.raster + "'");
-    const double height = h[k] + in.geoid.Undulation(lat[k], lon[k]);  // eq. 74
     const double scale = std::max(kp.size * gsd, 1e-3);
     writer.Add({lon[k], lat[k], height, static_cast<float>(sigma_h), static_cast<float>(sigma_v),
                 static_cast<int64_t>(common::PackTileId(*tile)), static_cast<float>(scale),

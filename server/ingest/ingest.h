@@ -3,6 +3,7 @@
 // ingesting the same file with the same settings again is a no-op.
 #pragma once
 
+#include <Eigen/Core>
 #include <functional>
 #include <optional>
 #include <string>
@@ -28,6 +29,9 @@ struct IngestOptions {
   double terrain_sigma_m = 30;          // 1-sigma vertical error of the constant terrain height
   std::string geoid;                    // empty: EGM96 from PROJ's data
   std::string acquisition_date;         // optional, YYYY-MM-DD
+  // Added to every landmark's position (m north, east, down, in its local frame): a source whose
+  // georeference is off by a known vector, to measure bias estimation against (§5.5.2).
+  Eigen::Vector3d offset_ned = Eigen::Vector3d::Zero();
   common::NavRankThresholds thresholds;
   bool progress = false;                  // draw a progress bar on stderr
   int64_t rebuild_indexes_from = 100000;  // see store::WriterOptions

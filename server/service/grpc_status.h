@@ -1,4 +1,7 @@
-// The one place a common::Status becomes a grpc::Status: no exceptions cross the boundary.
+// The one place a common::Status becomes a grpc::Status: no exceptions cross the boundary, and
+// no internals either. A server fault (INTERNAL, UNKNOWN, UNAVAILABLE, DATA_LOSS) or a status
+// whose message holds operator-only detail reaches the client as a stable message with an
+// incident number; the detail goes to the server's log under that number.
 #pragma once
 
 #include <grpcpp/support/status.h>
@@ -7,9 +10,6 @@
 
 namespace navmark::server::service {
 
-inline grpc::Status ToGrpc(const common::Status& s) {
-  if (s.ok()) return grpc::Status::OK;
-  return grpc::Status(static_cast<grpc::StatusCode>(static_cast<int>(s.code())), s.message());
-}
+grpc::Status ToGrpc(const common::Status& s);
 
 }  // namespace navmark::server::service

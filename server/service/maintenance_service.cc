@@ -1,5 +1,8 @@
 #include "server/service/maintenance_service.h"
 
+#include <climits>
+#include <optional>
+
 #include "server/service/call_log.h"
 #include "server/service/grpc_status.h"
 #include "server/store/corrections.h"
@@ -32,8 +35,16 @@ grpc::Status MaintenanceServiceImpl::ApplyCorrection(grpc::ServerContext* ctx,
   log.set_caller(who->name);
   auto lease = pool_.Acquire();
   if (!lease.ok()) return log.Done(ToGrpc(lease.status()));
-  const auto& r = req->region();
-  auto c = store::ApplyCorrection(lease->conn(), {r.west(), r.south(), r.east(), r.north()},
+  std::optional<common::LonLatBox> region;
+  if (req->has_region()) {
+    const auto& r = req->region();
+    region = common::LonLatBox{r.west(), r.south(), r.east(), r.north()};
+  }
+  if (req->source_id() > uint32_t(INT32_MAX)) {
+    return log.Done(ToGrpc(common::InvalidArgument("there is no reference source " +
+                                                   std::to_string(req->source_id()))));
+  }
+  auto c = store::ApplyCorrection(lease->conn(), region, static_cast<int>(req->source_id()),
                                   {req->bias_north_m(), req->bias_east_m(), req->bias_down_m()},
                                   req->origin());
   if (!c.ok()) return log.Done(ToGrpc(c.status()));
@@ -42,17 +53,42 @@ grpc::Status MaintenanceServiceImpl::ApplyCorrection(grpc::ServerContext* ctx,
 }
 
 grpc::Status MaintenanceServiceImpl::ListCorrections(grpc::ServerContext* ctx,
-                                                     const v1::ListCorrectionsRequest*,
+                                                     const v1::ListCorrectionsRequest* req,
                                                      v1::ListCorrectionsResponse* resp) {
   CallLog log("ListCorrections");
   auto who = tokens_.Authorize(*ctx, {}, "ListCorrections");
   if (!who.ok()) return log.Done(ToGrpc(who.status()));
   log.set_caller(who->name);
+  // The page token is the last id listed, in decimal.
+  int64_t after = 0;
+  const std::string& token = req->page_token();
+  if (!token.empty()) {
+    if (token.size() > 10 || token.find_first_not_of("0123456789") != std::string::npos) {
+      return log.Done(ToGrpc(common::InvalidArgument(
+          "the page token is not one this server made: pass next_page_token unchanged")));
+    }
+    after = std::stoll(token);
+  }
+  if (req->page_size() > 1000) {
+    return log.Done(ToGrpc(common::InvalidArgument("page_size may be at most 1000")));
+  }
+  const int page = req->page_size() == 0 ? 100 : static_cast<int>(req->page_size());
   auto lease = pool_.Acquire();
   if (!lease.ok()) return log.Done(ToGrpc(lease.status()));
-  auto list = store::ListCorrections(lease->conn());
+  auto list = store::ListCorrections(lease->conn(), after, page + 1);
   if (!list.ok()) return log.Done(ToGrpc(list.status()));
-  for (auto& c : *list) *resp->add_corrections() = std::move(c);
+  // Half the send limit, so the page with its framing always fits.
+  const size_t budget = static_cast<size_t>(config_.max_reply_bytes / 2);
+  for (size_t i = 0; i < list->size(); ++i) {
+    auto& c = (*list)[i];
+    const bool full = static_cast<int>(i) == page ||
+                      (i > 0 && resp->ByteSizeLong() + c.ByteSizeLong() + 16 > budget);
+    if (full) {
+      resp->set_next_page_token(std::to_string(resp->corrections().rbegin()->id()));
+      break;
+    }
+    *resp->add_corrections() = std::move(c);
+  }
   return log.Done(grpc::Status::OK);
 }
 

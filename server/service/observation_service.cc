@@ -1,7 +1,10 @@
 #include "server/service/observation_service.h"
 
 #include <cctype>
+#include <chrono>
+#include <thread>
 
+#include "common/log.h"
 #include "geodata/checksum.h"
 #include "server/service/call_log.h"
 #include "server/service/grpc_status.h"
@@ -10,6 +13,22 @@
 
 namespace navmark::server::service {
 namespace {
+
+constexpr uint32_t kMaxQueriesPerLandmark = 864000;
+
+// Runs `work` again, after a short and growing pause, while it fails with ABORTED (a deadlock
+// or serialization failure: nothing was written).
+template <typename F>
+auto WithRetries(F work) -> decltype(work()) {
+  auto result = work();
+  for (int attempt = 1;
+       attempt < 8 && !result.ok() && result.status().code() == common::StatusCode::kAborted;
+       ++attempt) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5 << attempt));
+    result = work();
+  }
+  return result;
+}
 
 bool ValidFlightId(const std::string& id) {
   if (id.empty() || id.size() > 128) return false;
@@ -31,12 +50,19 @@ grpc::Status ObservationServiceImpl::UploadBatch(grpc::ServerContext* ctx,
   auto applied = Apply(*req, resp);
   if (applied.ok()) {
     // The server learns at once (eq. 80): NavRank of what the batch touched. Also after a
-    // retry, in case an earlier attempt committed and then lost its recompute.
-    auto lease = pool_.Acquire();
-    if (!lease.ok()) return log.Done(ToGrpc(lease.status()));
-    auto n = store::RecomputeNavRank(lease->conn(), /*all=*/false, config_.thresholds);
-    if (!n.ok()) return log.Done(ToGrpc(n.status()));
-    resp->set_navrank_updated(static_cast<uint64_t>(*n));
+    // retry, in case an earlier attempt committed and then lost its recompute. The batch is
+    // committed whatever happens here, so it is acknowledged: a failed recompute leaves the
+    // rows marked and the next recompute (any upload's, or an operator's) ranks them.
+    auto n = WithRetries([&]() -> common::StatusOr<int64_t> {
+      NAVMARK_ASSIGN_OR_RETURN(auto lease, pool_.Acquire());
+      return store::RecomputeNavRank(lease.conn(), /*all=*/false, config_.thresholds);
+    });
+    if (n.ok()) {
+      resp->set_navrank_updated(static_cast<uint64_t>(*n));
+    } else {
+      common::log::Warn("navrank_deferred",
+                        {{"flight", req->flight_id()}, {"error", n.status().message()}});
+    }
   }
   return log.Done(ToGrpc(applied));
 }
@@ -65,6 +91,15 @@ common::Status ObservationServiceImpl::Apply(const v1::UploadBatchRequest& req,
   // Canonical text of the batch: its identity for "same batch again" versus "other content".
   geodata::Sha256 h;
   for (int i = 0; i < n; ++i) {
+    // A landmark is queried at most once per frame: more than a day of frames at 10 Hz in
+    // one batch is a client's bug, and would swamp the landmark's NavRank for good.
+    if (c.queried(i) > kMaxQueriesPerLandmark) {
+      return common::InvalidArgument(
+          "landmark " + std::to_string(c.landmark_id(i)) + " is counted as queried " +
+          std::to_string(c.queried(i)) + " times in one batch; at most " +
+          std::to_string(kMaxQueriesPerLandmark) +
+          " (one per frame of a day at 10 Hz) are plausible. Nothing was applied.");
+    }
     // I and O are disjoint subsets of Q in each frame (eq. 75-79), so m(I) + m(O) <= m(Q).
     if (static_cast<uint64_t>(c.inliers(i)) + c.outliers(i) > c.queried(i)) {
       return common::InvalidArgument(
@@ -76,11 +111,15 @@ common::Status ObservationServiceImpl::Apply(const v1::UploadBatchRequest& req,
              std::to_string(c.inliers(i)) + ":" + std::to_string(c.outliers(i)) + ";");
   }
   const std::string checksum = h.HexDigest();
-  NAVMARK_ASSIGN_OR_RETURN(auto lease, pool_.Acquire());
   resp->set_landmarks(static_cast<uint32_t>(n));
-  NAVMARK_ASSIGN_OR_RETURN(
-      const store::BatchOutcome outcome,
-      store::ApplyObservationBatch(lease.conn(), req.flight_id(), req.seq(), checksum, c));
+  // A conflict rolls the batch back whole, so trying again is safe; the client sees a conflict
+  // only if it persists.
+  NAVMARK_ASSIGN_OR_RETURN(const store::BatchOutcome outcome,
+                           WithRetries([&]() -> common::StatusOr<store::BatchOutcome> {
+                             NAVMARK_ASSIGN_OR_RETURN(auto lease, pool_.Acquire());
+                             return store::ApplyObservationBatch(lease.conn(), req.flight_id(),
+                                                                 req.seq(), checksum, c);
+                           }));
   resp->set_already_applied(outcome == store::BatchOutcome::kAlreadyApplied);
   return common::OkStatus();
 }

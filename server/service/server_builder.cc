@@ -9,9 +9,14 @@
 #include <sstream>
 
 #include "common/log.h"
+#include "server/store/server_secrets.h"
 
 namespace navmark::server::service {
 namespace {
+// The smallest message limit a server takes: a correction's reply (origin at most 1000 bytes)
+// and an upload's or recompute's are far below it.
+constexpr int kMinMessageBytes = 64 << 10;
+
 common::StatusOr<std::string> ReadFile(const std::string& path) {
   std::ifstream in(path);
   if (!in) return common::NotFound("cannot read '" + path + "'");
@@ -25,12 +30,24 @@ common::StatusOr<std::unique_ptr<NavmarkServer>> NavmarkServer::Start(ServerOpti
   if (options.tokens.size() == 0) {
     return common::InvalidArgument("no tokens configured: every call needs a bearer token");
   }
+  if (options.max_message_bytes < kMinMessageBytes) {
+    return common::InvalidArgument(
+        "--max-message-bytes " + std::to_string(options.max_message_bytes) + " is under " +
+        std::to_string(kMinMessageBytes) +
+        ": every reply but a tile's or a list page's must fit, and those are split to fit");
+  }
   std::unique_ptr<NavmarkServer> s(new NavmarkServer());
   s->options_ = std::move(options);
+  s->options_.config.max_reply_bytes = s->options_.max_message_bytes;
   NAVMARK_ASSIGN_OR_RETURN(s->pool_, ConnectionPool::Open(s->options_.db, s->options_.pool_size,
                                                           s->options_.statement_timeout_ms));
   const ServerOptions& o = s->options_;
-  s->tiles_ = std::make_unique<TileServiceImpl>(*s->pool_, o.tokens, o.config);
+  std::string resume_key;
+  {
+    NAVMARK_ASSIGN_OR_RETURN(auto lease, s->pool_->Acquire());
+    NAVMARK_ASSIGN_OR_RETURN(resume_key, store::LoadResumeTokenKey(lease.conn()));
+  }
+  s->tiles_ = std::make_unique<TileServiceImpl>(*s->pool_, o.tokens, o.config, resume_key);
   s->observations_ = std::make_unique<ObservationServiceImpl>(*s->pool_, o.tokens, o.config);
   s->maintenance_ = std::make_unique<MaintenanceServiceImpl>(*s->pool_, o.tokens, o.config);
 

@@ -1,5 +1,6 @@
 #include "server/service/tile_service.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -95,13 +96,14 @@ common::Status TileServiceImpl::Fetch(const v1::GetTileRequest& req, v1::GetTile
   c->set_navrank(std::string(set.navrank.begin(), set.navrank.end()));
   c->mutable_sigma_h_m()->Assign(set.sigma_h_m.begin(), set.sigma_h_m.end());
   c->mutable_sigma_v_m()->Assign(set.sigma_v_m.begin(), set.sigma_v_m.end());
+  c->mutable_source_id()->Assign(set.source_id.begin(), set.source_id.end());
   c->set_descriptor_bytes(static_cast<uint32_t>(set.descriptor_bytes));
   c->set_descriptors(std::string(set.descriptors.begin(), set.descriptors.end()));
   return common::OkStatus();
 }
 
 common::StatusOr<std::vector<common::TileId>> TileServiceImpl::PlanRegion(
-    const v1::StreamRegionRequest& req) {
+    const v1::StreamRegionRequest& req, const std::function<bool()>& cancelled) {
   const int z = static_cast<int>(req.zoom());
   if (z < 1 || z > common::kMaxTileZoom) {
     return common::InvalidArgument("zoom must be 1-30 (the store's base zoom is the usual choice)");
@@ -118,25 +120,50 @@ common::StatusOr<std::vector<common::TileId>> TileServiceImpl::PlanRegion(
     case v1::StreamRegionRequest::kCorridor: {
       std::vector<common::LonLat> line;
       for (const auto& p : req.corridor().line()) line.emplace_back(p.lon(), p.lat());
-      return common::TilesAlongCorridor(line, req.corridor().width_m(), z);
+      common::PlanLimits limits;
+      // Never more work than a region this server would stream, with room for the margin.
+      limits.max_candidate_tiles = std::max<uint64_t>(100000, config_.max_region_tiles * 20ull);
+      limits.cancelled = cancelled;
+      return common::TilesAlongCorridor(line, req.corridor().width_m(), z, limits);
     }
     case v1::StreamRegionRequest::kPolygon: {
       const auto& ring = req.polygon().ring();
-      if (ring.size() < 3) return common::InvalidArgument("a polygon needs at least 3 points");
+      if (ring.size() > 100000) {
+        return common::InvalidArgument("a polygon may have at most 100,000 points");
+      }
+      // The ring without a closing repeat of its first point, checked before PostGIS sees it.
+      std::vector<common::LonLat> pts;
+      for (int i = 0; i < ring.size(); ++i) {
+        NAVMARK_RETURN_IF_ERROR(common::ValidateLonLat(ring[i].lon(), ring[i].lat(),
+                                                       "polygon point " + std::to_string(i + 1)));
+        pts.emplace_back(ring[i].lon(), ring[i].lat());
+      }
+      if (pts.size() > 1 && pts.front() == pts.back()) pts.pop_back();
+      auto sorted = pts;
+      std::sort(sorted.begin(), sorted.end());
+      const auto distinct = std::unique(sorted.begin(), sorted.end()) - sorted.begin();
+      if (distinct < 3) {
+        return common::InvalidArgument("a polygon needs at least 3 distinct points; this one has " +
+                                       std::to_string(distinct));
+      }
+      double twice_area = 0;  // shoelace, in square degrees
+      for (size_t i = 0; i < pts.size(); ++i) {
+        const auto& a = pts[i];
+        const auto& b = pts[(i + 1) % pts.size()];
+        twice_area += (a.first - pts[0].first) * (b.second - pts[0].second) -
+                      (b.first - pts[0].first) * (a.second - pts[0].second);
+      }
+      if (twice_area == 0) {
+        return common::InvalidArgument("the polygon has no area (its points are on one line)");
+      }
       common::LonLatBox box{180, 90, -180, -90};
       std::string wkt = "POLYGON((";
-      for (int i = 0; i <= ring.size(); ++i) {
-        const auto& p = ring[i % ring.size()];
-        if (!std::isfinite(p.lon()) || !std::isfinite(p.lat())) {
-          return common::InvalidArgument("polygon coordinates must be finite numbers");
-        }
-        if (i == ring.size() && p.lon() == ring[ring.size() - 1].lon() &&
-            p.lat() == ring[ring.size() - 1].lat()) {
-          break;
-        }
-        box.min_lon = std::min(box.min_lon, p.lon()), box.max_lon = std::max(box.max_lon, p.lon());
-        box.min_lat = std::min(box.min_lat, p.lat()), box.max_lat = std::max(box.max_lat, p.lat());
-        wkt += (i ? "," : "") + common::ExactText(p.lon()) + " " + common::ExactText(p.lat());
+      for (size_t i = 0; i <= pts.size(); ++i) {
+        const auto& p = pts[i % pts.size()];
+        box.min_lon = std::min(box.min_lon, p.first), box.max_lon = std::max(box.max_lon, p.first);
+        box.min_lat = std::min(box.min_lat, p.second),
+        box.max_lat = std::max(box.max_lat, p.second);
+        wkt += (i ? "," : "") + common::ExactText(p.first) + " " + common::ExactText(p.second);
       }
       wkt += "))";
       NAVMARK_ASSIGN_OR_RETURN(auto candidates, common::TilesInBox(box, z));
@@ -166,7 +193,7 @@ grpc::Status TileServiceImpl::StreamRegion(grpc::ServerContext* ctx,
   auto who = tokens_.Authorize(*ctx, {Role::kPlanner, Role::kAircraft}, "StreamRegion");
   if (!who.ok()) return log.Done(ToGrpc(who.status()));
   log.set_caller(who->name);
-  auto tiles = PlanRegion(*req);
+  auto tiles = PlanRegion(*req, [ctx] { return ctx->IsCancelled(); });
   if (!tiles.ok()) return log.Done(ToGrpc(tiles.status()));
   if (tiles->size() > config_.max_region_tiles) {
     return log.Done(ToGrpc(common::Status(common::StatusCode::kResourceExhausted,
@@ -180,21 +207,12 @@ grpc::Status TileServiceImpl::StreamRegion(grpc::ServerContext* ctx,
   v1::StreamRegionRequest identity = *req;
   identity.clear_held();
   identity.clear_resume_token();
-  const std::string fp = geodata::Sha256Hex(identity.SerializeAsString()).substr(0, 16);
+  const std::string request = identity.SerializeAsString();
   size_t start = 0;
   if (!req->resume_token().empty()) {
-    const std::string& t = req->resume_token();
-    const std::string prefix = "r1." + fp + ".";
-    if (t.rfind(prefix, 0) != 0) {
-      return log.Done(ToGrpc(common::InvalidArgument(
-          "the resume token belongs to another region or query: resend the request that "
-          "produced it, or start again without a token")));
-    }
-    try {
-      start = std::stoul(t.substr(prefix.size()));
-    } catch (...) {
-      return log.Done(ToGrpc(common::InvalidArgument("the resume token is damaged")));
-    }
+    auto index = resume_.Parse(req->resume_token(), request);
+    if (!index.ok()) return log.Done(ToGrpc(index.status()));
+    start = *index;
     if (start > tiles->size())
       return log.Done(ToGrpc(common::InvalidArgument("the resume token is past the end")));
   }
@@ -217,7 +235,7 @@ grpc::Status TileServiceImpl::StreamRegion(grpc::ServerContext* ctx,
     if (!s.ok()) return log.Done(ToGrpc(s));
     out.set_index(static_cast<uint32_t>(i));
     out.set_total(static_cast<uint32_t>(tiles->size()));
-    out.set_resume_token("r1." + fp + "." + std::to_string(i + 1));
+    out.set_resume_token(resume_.Make(request, static_cast<uint32_t>(i + 1)));
     if (!writer->Write(out))
       return log.Done(grpc::Status(grpc::StatusCode::CANCELLED, "the stream was cut"));
   }

@@ -51,8 +51,17 @@ int64_t PgResult::affected_rows() const {
   return (s && *s) ? std::atoll(s) : 0;
 }
 
-int64_t PgResult::Int(int row, int col) const { return std::stoll(std::string(Text(row, col))); }
-double PgResult::Double(int row, int col) const { return std::stod(std::string(Text(row, col))); }
+// strtoll/strtod, not std::stoll/stod: those throw on a subnormal or out-of-range value, and an
+// exception must not escape an RPC handler (after a commit, it would report committed work as
+// failed). PostgreSQL's own text is always well formed.
+int64_t PgResult::Int(int row, int col) const {
+  const std::string t(Text(row, col));
+  return std::strtoll(t.c_str(), nullptr, 10);
+}
+double PgResult::Double(int row, int col) const {
+  const std::string t(Text(row, col));
+  return std::strtod(t.c_str(), nullptr);
+}
 int64_t PgResult::BinInt8(int row, int col) const {
   return ReadBigEndian<int64_t>(Bytes(row, col));
 }
@@ -81,25 +90,37 @@ Status StatusFromPg(PGconn* conn, const PGresult* r, std::string_view what) {
   if (msg.empty() && conn) msg = Trim(PQerrorMessage(conn));
   std::string text = std::string(what) + ": " + msg;
   if (sqlstate) text += " [SQLSTATE " + std::string(sqlstate) + "]";
+  // Clients see a stable message; PostgreSQL's text (SQL, values, socket paths) stays in the
+  // message, which only the server's log and its operators read.
+  const std::string said(what);
   if (conn && PQstatus(conn) != CONNECTION_OK) {
     return common::Unavailable(text +
                                " - the database connection was lost; check that the "
-                               "server is running and retry");
+                               "server is running and retry")
+        .WithPublicMessage(said + ": the landmark store is unreachable; retry later");
   }
   if (sqlstate && std::strcmp(sqlstate, "23505") == 0) {
-    return Status(common::StatusCode::kAlreadyExists, text);
+    return Status(common::StatusCode::kAlreadyExists, text)
+        .WithPublicMessage(said + ": it exists already");
+  }
+  if (sqlstate && (std::strcmp(sqlstate, "40P01") == 0 || std::strcmp(sqlstate, "40001") == 0)) {
+    // deadlock_detected, serialization_failure: nothing was written; the work may be retried.
+    return common::Aborted(text + " - a concurrent transaction conflicted; retry")
+        .WithPublicMessage(said + ": a concurrent change conflicted; nothing was written, retry");
   }
   if (sqlstate && (std::strncmp(sqlstate, "22", 2) == 0 || std::strncmp(sqlstate, "23", 2) == 0)) {
-    return common::InvalidArgument(text);
+    return common::InvalidArgument(text).WithPublicMessage(
+        said + ": the request holds a value the store cannot take (out of range or malformed)");
   }
   if (sqlstate && std::strcmp(sqlstate, "57014") == 0) {
     // query_canceled: raised by statement_timeout, the server's per-call time limit.
-    return common::Status(common::StatusCode::kDeadlineExceeded,
-                          text +
-                              " - the database work took longer than this server allows "
-                              "(statement timeout); ask for less, or raise the limit");
+    const std::string why =
+        " - the database work took longer than this server allows "
+        "(statement timeout); ask for less, or raise the limit";
+    return common::Status(common::StatusCode::kDeadlineExceeded, text + why)
+        .WithPublicMessage(said + why);
   }
-  return common::Internal(text);
+  return common::Internal(text).WithPublicMessage(said + ": the landmark store failed");
 }
 
 StatusOr<Connection> Connection::Open(const std::string& conninfo) {
@@ -110,7 +131,8 @@ StatusOr<Connection> Connection::Open(const std::string& conninfo) {
     PQfinish(c);
     return common::Unavailable("cannot connect to PostgreSQL (" + conninfo + "): " + err +
                                ". Start the embedded database with `navmark db start`, or "
-                               "pass --db with a reachable PostGIS.");
+                               "pass --db with a reachable PostGIS.")
+        .WithPublicMessage("the server cannot reach its landmark store; retry later");
   }
   // Keep the server quiet: NOTICEs (e.g. "relation already exists, skipping") go nowhere.
   PQsetNoticeProcessor(

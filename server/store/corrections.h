@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,12 +13,18 @@
 
 namespace navmark::server::store {
 
-// Moves every landmark inside `region` by -bias (NED, m) in one transaction and records it.
-common::StatusOr<v1::Correction> ApplyCorrection(Connection& conn, const common::LonLatBox& region,
-                                                 const Eigen::Vector3d& bias_ned,
+// Moves landmarks by -bias (NED, m) in one transaction and records it, with each landmark's
+// position before: those inside `region`, of source `source_id` when > 0 (then the region may
+// be absent: all of the source's landmarks).
+common::StatusOr<v1::Correction> ApplyCorrection(Connection& conn,
+                                                 std::optional<common::LonLatBox> region,
+                                                 int source_id, const Eigen::Vector3d& bias_ned,
                                                  const std::string& origin);
-common::StatusOr<std::vector<v1::Correction>> ListCorrections(Connection& conn);
-// Moves the landmarks the correction moved back by +bias; refused if already undone.
+common::StatusOr<std::vector<v1::Correction>> ListCorrections(Connection& conn,
+                                                              int64_t after_id = 0,
+                                                              int limit = 1000000);
+// Puts the landmarks the correction moved back where they were, bit for bit; refused if already
+// undone, or while a later correction in force moved some of them again.
 common::StatusOr<v1::Correction> UndoCorrection(Connection& conn, int id);
 
 }  // namespace navmark::server::store

@@ -58,10 +58,12 @@ common::StatusOr<BatchOutcome> ApplyObservationBatch(Connection& conn, const std
                                    "); nothing was applied. Was the flight flown against another "
                                    "database?");
   }
+  // Rows are locked in landmark order, as RecomputeNavRank claims them: concurrent batches of
+  // any overlap wait for each other and never deadlock.
   NAVMARK_RETURN_IF_ERROR(
       conn.Query("INSERT INTO landmark_stats (landmark_id, queried, inliers, outliers, dirty) "
                  "SELECT id, sum(q), sum(i), sum(o), true FROM unnest($1::int8[], $2::int8[], "
-                 "$3::int8[], $4::int8[]) AS u(id, q, i, o) GROUP BY id "
+                 "$3::int8[], $4::int8[]) AS u(id, q, i, o) GROUP BY id ORDER BY id "
                  "ON CONFLICT (landmark_id) DO UPDATE SET "
                  "queried = landmark_stats.queried + EXCLUDED.queried, "
                  "inliers = landmark_stats.inliers + EXCLUDED.inliers, "

@@ -5,6 +5,9 @@
 # Then serve it: navmark-server, navmark preload (twice: the second changes nothing),
 # navmark cache list / verify (with a corrupted entry) / clear; then the mission: sim,
 # locate from the cache, upload (NavRank recomputed), eval; SIGTERM.
+# Then calibration: a flight whose true camera differs from its nominal one, calibrate (camera
+# and the template source's bias), locate --camera, and the operator's corrections apply / list
+# / undo (positions restored exactly) and NavRank recompute through the server.
 # Usage: cli_ingest_test.sh NAVMARK_BINARY SAMPLE_DATA_DIR NAVMARK_SERVER_BINARY
 set -uo pipefail
 navmark=$1
@@ -74,8 +77,9 @@ check "killed ingest left no source" test "$(psql "$url" -Atc "SELECT count(*) F
 check "killed ingest left no landmarks" test "$(psql "$url" -Atc "SELECT count(*) FROM landmarks")" = "$n"
 
 # Serve the store and preload the scene into an onboard cache.
-echo "aircraft-e2e-token-01 aircraft e2e" >"$home/tokens"
+printf '%s\n' "aircraft-e2e-token-01 aircraft e2e" "operator-e2e-token-01 operator e2e" >"$home/tokens"
 echo "aircraft-e2e-token-01" >"$home/aircraft.token"
+echo "operator-e2e-token-01" >"$home/operator.token"
 port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 "$server_bin" --db "$url" --tokens "$home/tokens" --listen "127.0.0.1:$port" >"$home/server.log" 2>&1 &
 spid=$!
@@ -164,6 +168,65 @@ check "the templates' statistics upload and change NavRank" grep -qE "NavRank ch
 out=$("$navmark" locate "$home/flight" --cache "$home/cachet" --zoom 13 --kind template \
   --out "$home/runx" --search 2>&1 || true)
 check "the search over templates is refused, saying what to do" grep -q "locate without --search" <<<"$out"
+
+# A calibration flight: the true camera (which renders) differs from the nominal (believed) one.
+"$navmark" sim "$tif" --dem "$dem" --pattern racetrack --laps 1 --length 3000 --agl 6000 \
+  --image-size 480x360 --fx 240 --rate 0.2 --true-mount-error 0.8,-0.8,0.5 --true-focal-error 0.02 \
+  --true-principal-point-error 5,-5 --seed 5 --out "$home/calflight" -q >/dev/null 2>&1
+check "the flight records the nominal camera beside the true one" python3 -c "
+import json, sys
+j = json.load(open('$home/calflight/flight.json'))
+sys.exit(0 if j['nominal_camera']['fx'] == 240 and abs(j['camera']['fx'] - 244.8) < 1e-9 else 1)"
+out=$("$navmark" locate "$home/calflight" --cache "$home/cachet" --zoom 13 --kind template \
+  --out "$home/runcal-nominal" -q 2>&1)
+nominal_fixes=$(sed -n 's/.*: \([0-9]*\) fixes.*/\1/p' <<<"$out")
+out=$("$navmark" calibrate "$home/calflight" --cache "$home/cachet" --zoom 13 --kind template \
+  --out "$home/cal/camera.json" -q 2>&1)
+echo "$out" | tail -n 9
+check "calibrate converges" grep -q "^converged after" <<<"$out"
+check "calibrate estimates the focal length (true +2 %)" grep -qE "fx 244\.[0-9]+ \(\+(1\.[6-9]|2\.[0-4])[0-9]* %\)" <<<"$out"
+template_source=$(psql "$url" -Atc "SELECT DISTINCT source_id FROM landmarks WHERE descriptor_kind = 5")
+check "calibrate reports a bias for the template source" grep -q "bias   : source $template_source:" <<<"$out"
+check "calibrate writes the camera file" grep -q '"format": "navmark-camera"' "$home/cal/camera.json"
+check "calibrate writes the bias report and figures" test -s "$home/cal/camera-report/bias.csv" -a \
+  -s "$home/cal/camera-report/residuals.png" -a -s "$home/cal/camera-report/bias_map.png"
+out=$("$navmark" locate "$home/calflight" --cache "$home/cachet" --zoom 13 --kind template \
+  --camera "$home/cal/camera.json" --out "$home/runcal" -q 2>&1)
+cal_fixes=$(sed -n 's/.*: \([0-9]*\) fixes.*/\1/p' <<<"$out")
+check "locate --camera fixes at least as many frames ($cal_fixes, nominal $nominal_fixes)" \
+  test "${cal_fixes:-0}" -ge "${nominal_fixes:-99}"
+out=$("$navmark" locate "$home/calflight" --cache "$home/cachet" --camera /no/such.json \
+  --kind template --zoom 13 --out "$home/runbad" 2>&1)
+check "a missing camera file is refused, saying what to write" grep -q "navmark calibrate" <<<"$out"
+out=$("$navmark" calibrate "$home/calflight" --cache "$home/cachet" --zoom 13 --kind template \
+  --frames 3 --out "$home/cal/short.json" -q 2>&1)
+check "a calibration flight too short is refused" grep -q "too short" <<<"$out"
+
+# The operator's corrections through the server: one source's landmarks, undone exactly.
+positions() { psql "$url" -Atc "SELECT md5(string_agg(id || ':' || encode(ST_AsEWKB(position), 'hex') || ':' || base_tile, ',' ORDER BY id)) FROM landmarks"; }
+before=$(positions)
+ops=(--server "127.0.0.1:$port" --token-file "$home/operator.token")
+out=$("$navmark" corrections apply --source "$template_source" --bias 1.5,-2,0.5 --origin "e2e calibration" \
+  --server "127.0.0.1:$port" --token-file "$home/aircraft.token" 2>&1)
+check "an aircraft token cannot apply a correction" grep -q "operator token" <<<"$out"
+out=$("$navmark" corrections apply --source "$template_source" --bias 1.5,-2,0.5 --origin "e2e calibration" "${ops[@]}" 2>&1)
+check "corrections apply moves exactly the source's landmarks" grep -q "moved $templates landmarks" <<<"$out"
+check "only the template source moved" test "$(psql "$url" -Atc "SELECT count(*) FROM correction_landmarks c JOIN landmarks l ON l.id = c.landmark_id WHERE l.source_id <> $template_source")" = 0
+out=$("$navmark" corrections list "${ops[@]}" 2>&1)
+check "corrections list shows it in force" grep -qE "^ +1 .* in force .* e2e calibration" <<<"$out"
+out=$("$navmark" corrections undo 1 "${ops[@]}" 2>&1)
+check "corrections undo" grep -q "undid correction 1" <<<"$out"
+check "undo restores every position bit for bit" test "$(positions)" = "$before"
+out=$("$navmark" corrections undo 1 "${ops[@]}" 2>&1)
+check "a second undo is refused" grep -q "already undone" <<<"$out"
+zero_before=$(psql "$url" -Atc "SELECT count(*) FROM landmarks WHERE navrank = 0")
+# Five ranks spoiled behind the store's back: recompute --all puts them right.
+spoiled=$(psql "$url" -Atqc "WITH s AS (SELECT id FROM landmarks WHERE navrank > 0 ORDER BY id LIMIT 5) UPDATE landmarks l SET navrank = 0 FROM s WHERE s.id = l.id RETURNING l.id" | wc -l)
+out=$("$navmark" navrank recompute --all "${ops[@]}" 2>&1)
+echo "$out"
+check "navrank recompute --all through the server mends the $spoiled spoiled ranks" \
+  grep -qE "NavRank recomputed: $spoiled landmarks changed rank" <<<"$out"
+check "no landmark is left at the spoiled rank" test "$(psql "$url" -Atc "SELECT count(*) FROM landmarks WHERE navrank = 0")" = "$zero_before"
 kill -TERM $spid
 wait $spid
 check "navmark-server stops on SIGTERM with exit 0" test $? -eq 0

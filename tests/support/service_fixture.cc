@@ -28,7 +28,8 @@ void ServiceFixture::StartServer() {
   server::service::ServerOptions so;
   so.listen = "127.0.0.1:0";
   so.db = db_.conninfo();
-  so.pool_size = 2;
+  so.pool_size = pool_size_;
+  so.max_message_bytes = max_message_bytes_;
   so.tls_cert = tls_cert_;
   so.tls_key = tls_key_;
   so.tokens.Add(kPlannerToken, Role::kPlanner, "planner");
@@ -50,6 +51,15 @@ std::unique_ptr<grpc::ClientContext> ServiceFixture::Ctx(const char* token) cons
   if (token) c->AddMetadata("authorization", std::string("Bearer ") + token);
   c->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
   return c;
+}
+
+common::LonLatBox ServiceFixture::Footprint() {
+  auto r = db_.conn().Query(
+      "SELECT ST_XMin(footprint), ST_YMin(footprint), ST_XMax(footprint), "
+      "ST_YMax(footprint) FROM reference_sources ORDER BY id LIMIT 1");
+  EXPECT_TRUE(r.ok()) << r.status().ToString();
+  if (!r.ok() || r->rows() != 1) return {};
+  return {r->Double(0, 0), r->Double(0, 1), r->Double(0, 2), r->Double(0, 3)};
 }
 
 v1::TileQuery ServiceFixture::Query(uint32_t k) const {

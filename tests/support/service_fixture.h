@@ -30,8 +30,12 @@ class ServiceFixture : public ::testing::Test {
   std::unique_ptr<grpc::ClientContext> Ctx(const char* token) const;
   // A query of the busiest tile's BRISK landmarks.
   v1::TileQuery Query(uint32_t k) const;
+  // The bounding box of the (first) reference source.
+  common::LonLatBox Footprint();
 
   std::string tls_cert_, tls_key_;  // set before StartServer() for a TLS server
+  int pool_size_ = 2;               // database connections of the server
+  int max_message_bytes_ = 64 << 20;
   TempDir dir_;
   ScratchDatabase db_;
   common::TileId tile_;  // the base tile holding the most landmarks

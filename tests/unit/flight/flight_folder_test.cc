@@ -6,8 +6,10 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <random>
 
+#include "flight/camera_file.h"
 #include "support/test_files.h"
 
 namespace navmark::flight {
@@ -20,6 +22,11 @@ FlightInfo SomeInfo() {
   i.camera.k1 = -0.0312345678901234;
   i.mount = common::CameraMount::Downward(0.3);
   i.mount.lever_arm_body = {0.25, -0.1, 0.4};
+  // The camera the aircraft believes it has differs from the one that rendered the frames.
+  i.nominal_camera = i.camera;
+  i.nominal_camera.fx /= 1.02;
+  i.nominal_camera.cx -= 10;
+  i.nominal_mount = common::CameraMount::Downward(0.28);
   i.frame_rate_hz = 2;
   i.ortho_path = "/data/naip 2014.tif";
   i.ortho_copy = "sources/naip 2014.tif";
@@ -89,6 +96,49 @@ TEST(FlightFolder, RoundTripsExactly) {
     EXPECT_EQ(e.path().extension(),
               e.path().extension() == ".tmp" ? ".never" : e.path().extension());
   }
+}
+
+// A flight.json from before nominal cameras: the aircraft believed the true camera. And camera
+// files round-trip, and refuse what is not a camera.
+TEST(FlightFolder, ReadsAFlightWithoutANominalCameraAndCameraFiles) {
+  testing::TempDir dir;
+  const FlightInfo info = SomeInfo();
+  ASSERT_TRUE(WriteFlightFiles(dir.path(), info, SomeFrames(2)).ok());
+  nlohmann::json j = nlohmann::json::parse(std::ifstream(dir.Path("flight.json")));
+  j.erase("nominal_camera");
+  j.erase("nominal_mount");
+  std::ofstream(dir.Path("flight.json")) << j.dump(2);
+  auto f = ReadFlight(dir.path(), /*check_frames=*/false);
+  ASSERT_TRUE(f.ok()) << f.status().ToString();
+  EXPECT_EQ(f->info.nominal_camera.fx, info.camera.fx);
+  EXPECT_EQ(f->info.nominal_camera.cx, info.camera.cx);
+  EXPECT_EQ(f->info.nominal_mount.R_cam_body, info.mount.R_cam_body);
+
+  CameraFile c;
+  c.camera = info.nominal_camera;
+  c.mount = info.mount;
+  c.estimate_json = R"({"iterations":4})";
+  ASSERT_TRUE(WriteCameraFile(dir.Path("camera.json"), c).ok());
+  auto back = ReadCameraFile(dir.Path("camera.json"));
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->camera.fx, c.camera.fx);
+  EXPECT_EQ(back->camera.k1, c.camera.k1);
+  EXPECT_EQ(back->mount.R_cam_body, c.mount.R_cam_body);
+  EXPECT_EQ(back->mount.lever_arm_body, c.mount.lever_arm_body);
+  EXPECT_EQ(nlohmann::json::parse(back->estimate_json)["iterations"], 4);
+  // A mount that is not a rotation, a flight.json passed as a camera file, a missing file.
+  nlohmann::json bad = nlohmann::json::parse(std::ifstream(dir.Path("camera.json")));
+  bad["mount"]["R_cam_body"][0][0] = 2.0;
+  std::ofstream(dir.Path("bad.json")) << bad.dump();
+  auto r = ReadCameraFile(dir.Path("bad.json"));
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("not a rotation"), std::string::npos) << r.status().message();
+  r = ReadCameraFile(dir.Path("flight.json"));
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("not a NavMark camera file"), std::string::npos);
+  r = ReadCameraFile(dir.Path("none.json"));
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("navmark calibrate"), std::string::npos);
 }
 
 // poses.csv saved with Windows line endings (CR LF) reads as the same flight.

@@ -24,12 +24,6 @@ class TileClientTest : public testing::ServiceFixture {
     client_ = std::make_unique<TileClient>(channel_, testing::kAircraftToken, cache_.get(),
                                            std::chrono::seconds(3));
   }
-  common::LonLatBox Footprint() {
-    auto r = db_.conn().Query(
-        "SELECT ST_XMin(footprint), ST_YMin(footprint), ST_XMax(footprint), "
-        "ST_YMax(footprint) FROM reference_sources");
-    return {r->Double(0, 0), r->Double(0, 1), r->Double(0, 2), r->Double(0, 3)};
-  }
   testing::TempDir cache_dir_;
   std::unique_ptr<TileCache> cache_;
   std::unique_ptr<TileClient> client_;

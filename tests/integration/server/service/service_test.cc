@@ -14,6 +14,7 @@
 
 #include "common/geodesy.h"
 #include "common/navrank.h"
+#include "common/number_text.h"
 #include "common/region.h"
 #include "navmark/v1/maintenance.grpc.pb.h"
 #include "navmark/v1/observations.grpc.pb.h"
@@ -312,17 +313,144 @@ TEST_F(ServiceTest, PositionCorrectionMovesARegionAndUndoMovesItBack) {
   const auto restored = snapshot();
   for (const auto& [id, p] : before) {
     const auto& q = restored.at(id);
-    const Eigen::Vector3d a =
-        common::GeodeticToEcef({common::DegToRad(p.lat), common::DegToRad(p.lon), p.h});
-    const Eigen::Vector3d b =
-        common::GeodeticToEcef({common::DegToRad(q.lat), common::DegToRad(q.lon), q.h});
-    EXPECT_LT((a - b).norm(), 1e-3) << id;  // second order in |b| / R: micrometres
+    // Undo restores the recorded positions: bit for bit, not by shifting back.
+    EXPECT_TRUE(p.lon == q.lon && p.lat == q.lat && p.h == q.h) << id;
   }
   EXPECT_EQ(maint_->UndoCorrection(Ctx(kOperator).get(), undo, &undone).error_code(),
             grpc::StatusCode::FAILED_PRECONDITION);
   undo.set_id(999);
   EXPECT_EQ(maint_->UndoCorrection(Ctx(kOperator).get(), undo, &undone).error_code(),
             grpc::StatusCode::NOT_FOUND);
+}
+
+// A calibration flight estimates one bias per reference source: the correction moves exactly
+// that source's landmarks, their tiles' etags change (and only theirs), undo restores every
+// position and tile bit for bit, and corrections come off in reverse order.
+TEST_F(ServiceTest, SourceCorrectionMovesOnlyThatSourceAndUndoRestoresItBitForBit) {
+  // A second source: a copy of the first's record, owning the landmarks east of the middle.
+  auto src = db_.conn().Query(
+      "INSERT INTO reference_sources (path, content_sha256, settings_sha256, settings, "
+      "descriptor_kind, crs_name, crs_wkt, gsd_m, width_px, height_px, footprint) "
+      "SELECT path || '-copy', content_sha256, 'other', settings, descriptor_kind, crs_name, "
+      "crs_wkt, gsd_m, width_px, height_px, footprint FROM reference_sources ORDER BY id LIMIT 1 "
+      "RETURNING id, ST_XMin(footprint), ST_XMax(footprint)");
+  ASSERT_TRUE(src.ok()) << src.status().message();
+  const int second = static_cast<int>(src->Int(0, 0));
+  const double mid = (src->Double(0, 1) + src->Double(0, 2)) / 2;
+  ASSERT_TRUE(db_.conn()
+                  .Query("UPDATE landmarks SET source_id = $1 WHERE ST_X(position) > $2",
+                         {std::to_string(second), common::ExactText(mid)})
+                  .ok());
+  // Positions as stored (hex WKB: every bit), source and tile per landmark.
+  struct Row {
+    std::string wkb;
+    int source;
+    int64_t tile;
+  };
+  auto snapshot = [&] {
+    std::map<int64_t, Row> m;
+    auto r = db_.conn().Query(
+        "SELECT id, encode(ST_AsEWKB(position), 'hex'), source_id, base_tile FROM landmarks");
+    for (int i = 0; i < r->rows(); ++i)
+      m[r->Int(i, 0)] = {std::string(r->Text(i, 1)), int(r->Int(i, 2)), r->Int(i, 3)};
+    return m;
+  };
+  // Etag of each base tile, and whether source 2 has a landmark in it.
+  auto etags = [&] {
+    std::map<int64_t, std::pair<std::string, bool>> m;
+    auto r = db_.conn().Query(
+        "SELECT base_tile, bool_or(source_id = $1) FROM landmarks "
+        "GROUP BY base_tile",
+        {std::to_string(second)});
+    for (int i = 0; i < r->rows(); ++i) {
+      v1::GetTileRequest req = TileRequest(1000);
+      const common::TileId t = *common::UnpackTileId(uint64_t(r->Int(i, 0)));
+      req.mutable_tile()->set_z(t.z), req.mutable_tile()->set_x(t.x),
+          req.mutable_tile()->set_y(t.y);
+      v1::GetTileResponse resp;
+      EXPECT_TRUE(Get(req, &resp).ok());
+      // The wire names each landmark's source.
+      EXPECT_EQ(resp.landmarks().source_id_size(), resp.landmarks().id_size());
+      m[r->Int(i, 0)] = {resp.etag(), r->Text(i, 1) == std::string("t")};
+    }
+    return m;
+  };
+  const auto before = snapshot();
+  const auto tags0 = etags();
+
+  v1::ApplyCorrectionRequest req;  // no region: the whole source
+  req.set_source_id(uint32_t(second));
+  req.set_bias_north_m(6), req.set_bias_east_m(-8), req.set_bias_down_m(5);
+  req.set_origin("calibration flight cal-1");
+  v1::Correction c;
+  ASSERT_TRUE(maint_->ApplyCorrection(Ctx(kOperator).get(), req, &c).ok());
+  EXPECT_EQ(c.source_id(), uint32_t(second));
+  const auto after = snapshot();
+  int64_t moved = 0;
+  for (const auto& [id, b] : before) {
+    const Row& a = after.at(id);
+    if (b.source == second) {
+      ++moved;
+      EXPECT_NE(a.wkb, b.wkb) << id;
+    } else {
+      EXPECT_EQ(a.wkb, b.wkb) << "landmark " << id << " of the other source moved";
+      EXPECT_EQ(a.tile, b.tile);
+    }
+  }
+  EXPECT_GT(moved, 50);
+  EXPECT_EQ(c.landmarks_moved(), uint64_t(moved));
+  const auto tags1 = etags();
+  int changed = 0;
+  for (const auto& [tile, tag] : tags0) {
+    if (!tags1.count(tile)) continue;  // every landmark moved out of it
+    if (tag.second) {
+      EXPECT_NE(tags1.at(tile).first, tag.first) << "tile " << tile << " kept its etag";
+      ++changed;
+    } else if (!tags1.at(tile).second) {
+      EXPECT_EQ(tags1.at(tile).first, tag.first) << "tile " << tile << " of source 1 changed";
+    }
+  }
+  EXPECT_GT(changed, 0);
+  // An unknown source, and no landmarks named at all.
+  auto bad = req;
+  bad.set_source_id(9999);
+  EXPECT_EQ(maint_->ApplyCorrection(Ctx(kOperator).get(), bad, &c).error_code(),
+            grpc::StatusCode::NOT_FOUND);
+  bad.set_source_id(0);
+  EXPECT_EQ(maint_->ApplyCorrection(Ctx(kOperator).get(), bad, &c).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
+
+  // A second correction over the same landmarks: the first cannot come off before it.
+  auto again = req;
+  again.set_bias_north_m(-1), again.set_bias_east_m(0.5), again.set_bias_down_m(0);
+  v1::Correction c2;
+  ASSERT_TRUE(maint_->ApplyCorrection(Ctx(kOperator).get(), again, &c2).ok());
+  v1::UndoCorrectionRequest undo;
+  undo.set_id(c.id());
+  v1::Correction u;
+  const grpc::Status refused = maint_->UndoCorrection(Ctx(kOperator).get(), undo, &u);
+  EXPECT_EQ(refused.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_NE(refused.error_message().find("undo " + std::to_string(c2.id()) + " first"),
+            std::string::npos)
+      << refused.error_message();
+  undo.set_id(c2.id());
+  ASSERT_TRUE(maint_->UndoCorrection(Ctx(kOperator).get(), undo, &u).ok());
+  EXPECT_EQ(snapshot().at(after.begin()->first).wkb, after.begin()->second.wkb);
+  undo.set_id(c.id());
+  ASSERT_TRUE(maint_->UndoCorrection(Ctx(kOperator).get(), undo, &u).ok());
+  const auto restored = snapshot();
+  ASSERT_EQ(restored.size(), before.size());
+  for (const auto& [id, b] : before) {
+    EXPECT_EQ(restored.at(id).wkb, b.wkb) << id;
+    EXPECT_EQ(restored.at(id).tile, b.tile) << id;
+  }
+  // Undone corrections still change etags: the tiles' contents changed back.
+  const auto tags2 = etags();
+  for (const auto& [tile, tag] : tags0) {
+    if (tag.second) {
+      EXPECT_NE(tags2.at(tile).first, tag.first);
+    }
+  }
 }
 
 TEST(ConnectionPool, StatementTimeoutEndsInDeadlineExceeded) {

@@ -37,6 +37,7 @@ v1::GetTileResponse MakeTile(uint32_t x, int landmarks) {
     c->mutable_navrank()->push_back(char(i));
     c->add_sigma_h_m(1);
     c->add_sigma_v_m(2);
+    c->add_source_id(3 + i % 2);
   }
   c->set_descriptor_bytes(64);
   std::string d;
@@ -135,13 +136,21 @@ TEST(LandmarkColumns, AppendLandmarkRowCopiesEveryColumn) {
     EXPECT_EQ(out.navrank()[r], in.navrank()[i]);
     EXPECT_EQ(out.sigma_h_m(r), in.sigma_h_m(i));
     EXPECT_EQ(out.sigma_v_m(r), in.sigma_v_m(i));
+    EXPECT_EQ(out.source_id(r), in.source_id(i));
     EXPECT_EQ(out.descriptors().substr(size_t(r) * 64, 64),
               in.descriptors().substr(size_t(i) * 64, 64));
   }
   EXPECT_EQ(out.descriptor_bytes(), 64u);
   // Every field of the message is one the copy knows: a column added to the wire must be
   // added to AppendLandmarkRow too.
-  EXPECT_EQ(v1::LandmarkColumns::descriptor()->field_count(), 12);
+  EXPECT_EQ(v1::LandmarkColumns::descriptor()->field_count(), 13);
+  // A tile from a server without source ids: the column stays empty, not misaligned.
+  v1::LandmarkColumns old = t.landmarks(), copied;
+  old.clear_source_id();
+  AppendLandmarkRow(old, 1, &copied);
+  AppendLandmarkRow(old, 0, &copied);
+  EXPECT_EQ(copied.id_size(), 2);
+  EXPECT_EQ(copied.source_id_size(), 0);
 }
 
 }  // namespace

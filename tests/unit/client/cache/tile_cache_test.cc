@@ -103,6 +103,76 @@ TEST(TileCache, CorruptOrTruncatedEntriesAreDroppedNeverServed) {
   EXPECT_EQ((*cache)->bytes(), 0);
 }
 
+// Every byte of the header counts: the fetched time (bytes 16-23) and the tile it names.
+TEST(TileCache, AFlippedFetchTimeByteIsCaught) {
+  testing::TempDir dir;
+  auto cache = TileCache::Open(dir.path(), 10 << 20);
+  ASSERT_TRUE(cache.ok());
+  ASSERT_TRUE((*cache)->Put(MakeTile(1, 50), Query(), 1700000000).ok());
+  const auto entries = (*cache)->List();
+  ASSERT_EQ(entries.size(), 1u);
+  for (int byte : {16, 19, 23}) {
+    ASSERT_TRUE((*cache)->Put(MakeTile(1, 50), Query(), 1700000000).ok());
+    std::fstream f(entries[0].path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekg(byte);
+    const char old = static_cast<char>(f.get());
+    f.seekp(byte);
+    f.put(static_cast<char>(old ^ 0x10));
+    f.close();
+    auto got = (*cache)->Get({15, 1, 100}, Query());
+    EXPECT_EQ(got.status().code(), common::StatusCode::kDataLoss) << "byte " << byte;
+  }
+}
+
+TEST(TileCache, AnotherTilesSoundEntryCopiedOverAFileIsNotServed) {
+  testing::TempDir dir;
+  auto cache = TileCache::Open(dir.path(), 10 << 20);
+  ASSERT_TRUE(cache.ok());
+  ASSERT_TRUE((*cache)->Put(MakeTile(1, 50), Query(), 1).ok());
+  ASSERT_TRUE((*cache)->Put(MakeTile(2, 60), Query(), 1).ok());
+  ASSERT_TRUE((*cache)->Put(MakeTile(3, 60), Query(50), 1).ok());
+  fs::path one, two, three;
+  for (const auto& e : (*cache)->List()) {
+    (e.tile.x == 1 ? one : e.tile.x == 2 ? two : three) = e.path;
+  }
+  fs::copy_file(one, two, fs::copy_options::overwrite_existing);
+  // The same tile under another query's name.
+  fs::copy_file(three, fs::path(dir.path()) / "15" / "3" / two.filename(),
+                fs::copy_options::overwrite_existing);
+  auto reopened = TileCache::Open(dir.path(), 10 << 20);
+  ASSERT_TRUE(reopened.ok());
+  const auto rep = (*reopened)->Verify();
+  EXPECT_EQ(rep.entries, 2);  // tile 1 and tile 3 under their own names
+  EXPECT_EQ(rep.corrupt_dropped, 2);
+  EXPECT_EQ((*reopened)->Get({15, 2, 100}, Query()).status().code(), common::StatusCode::kNotFound);
+  auto got = (*reopened)->Get({15, 1, 100}, Query());
+  ASSERT_TRUE(got.ok()) << got.status().ToString();
+  EXPECT_EQ(got->response.tile().x(), 1u);
+}
+
+// Files under names no tile has (huge numbers, a zoom beyond 30) are dropped, never parsed into
+// a crash.
+TEST(TileCache, EntriesUnderImpossibleNamesAreDropped) {
+  testing::TempDir dir;
+  {
+    auto cache = TileCache::Open(dir.path(), 10 << 20);
+    ASSERT_TRUE(cache.ok());
+    ASSERT_TRUE((*cache)->Put(MakeTile(1, 20), Query(), 1).ok());
+    const auto e = (*cache)->List();
+    ASSERT_EQ(e.size(), 1u);
+    const std::string name = fs::path(e[0].path).filename().string();
+    for (const std::string bad : {"/15/9999999999/", "/99/1/", "/9999999999/1/", "/15/32768/"}) {
+      fs::create_directories(dir.path() + bad);
+      fs::copy_file(e[0].path, dir.path() + bad + name);
+    }
+  }
+  auto cache = TileCache::Open(dir.path(), 10 << 20);
+  ASSERT_TRUE(cache.ok());
+  const auto rep = (*cache)->Verify();
+  EXPECT_EQ(rep.entries, 1);
+  EXPECT_EQ(rep.corrupt_dropped, 4);
+}
+
 TEST(TileCache, VerifyFindsCorruptionAndHalfWrittenFilesAreIgnored) {
   testing::TempDir dir;
   {

@@ -1,0 +1,106 @@
+#include "cli/track_flags.h"
+
+#include "flight/camera_file.h"
+
+namespace navmark::cli {
+
+void AddTrackFlags(CLI::App* cmd, TrackFlags& f) {
+  cmd->add_option("--cache", f.cache_dir, "tile cache folder (as preloaded)")
+      ->capture_default_str();
+  cmd->add_option("--camera", f.camera_file,
+                  "camera calibration file (`navmark calibrate`) instead of the flight's nominal "
+                  "camera; 'truth': the simulated flight's true camera");
+  cmd->add_option("--zoom", f.zoom, "tile zoom of the preload")->capture_default_str();
+  cmd->add_option("--kind", f.kind, "descriptor kind of the preload")->capture_default_str();
+  cmd->add_option("-k", f.k, "landmarks per tile of the preload, and at most this many per frame")
+      ->capture_default_str();
+  cmd->add_option("--frame-landmarks", f.frame_landmarks,
+                  "at most this many landmarks per frame (default: -k)");
+  cmd->add_option("--min-scale", f.min_scale, "preload's absolute-scale window, m");
+  cmd->add_option("--max-scale", f.max_scale, "preload's absolute-scale window, m (0: none)");
+  cmd->add_option("--min-navrank", f.min_navrank, "preload's NavRank floor");
+  cmd->add_option("-j", f.j, "image keypoints per frame, strongest first")->capture_default_str();
+  cmd->add_flag("--six-dof", f.six_dof, "estimate the attitude too (default: 3-DoF, INS attitude)");
+  cmd->add_flag("--attitude-prior", f.attitude_prior,
+                "estimate the attitude with the INS attitude as its prior (MAP, 3-DoF RANSAC)");
+  cmd->add_flag("--no-scale-filter", f.no_scale_filter, "keep every landmark and keypoint scale");
+}
+
+common::StatusOr<common::DescriptorKind> TrackKind(const TrackFlags& f) {
+  NAVMARK_ASSIGN_OR_RETURN(auto kind, common::ParseDescriptorKind(f.kind));
+  if (kind == common::DescriptorKind::kSift) {
+    return common::InvalidArgument(
+        "tracking matches binary descriptors (brisk, orb, akaze) or templates on board; a sift "
+        "database cannot be used: ingest with --detector brisk|orb|akaze|template");
+  }
+  return kind;
+}
+
+std::string ModeOf(const TrackFlags& f) {
+  return f.six_dof ? "6dof" : f.attitude_prior ? "map" : "3dof";
+}
+
+client::NavigatorOptions NavigatorOptionsFrom(const TrackFlags& f, common::DescriptorKind kind) {
+  client::NavigatorOptions o;
+  o.kind = kind;
+  client::LocatorOptions& lo = o.locator;
+  lo.zoom = f.zoom;
+  lo.query.set_kind(static_cast<v1::DescriptorKind>(kind));
+  lo.query.set_k(uint32_t(f.k));
+  lo.query.set_min_scale_m(float(f.min_scale));
+  lo.query.set_max_scale_m(float(f.max_scale));
+  lo.query.set_min_navrank(uint32_t(f.min_navrank));
+  lo.max_landmarks = f.frame_landmarks > 0 ? f.frame_landmarks : f.k;
+  lo.max_keypoints = f.j;
+  lo.scale_filter = !f.no_scale_filter;
+  lo.tracker.six_dof = f.six_dof;
+  lo.tracker.attitude_prior = f.attitude_prior;
+  return o;
+}
+
+common::Status ChooseCamera(const flight::FlightInfo& info, const std::string& camera_file,
+                            common::PinholeIntrinsics* camera, common::CameraMount* mount) {
+  *camera = info.nominal_camera;
+  *mount = info.nominal_mount;
+  if (camera_file.empty() || camera_file == "nominal") return common::OkStatus();
+  if (camera_file == "truth") {
+    // Simulation only: the camera that rendered the frames, the best a calibration can do.
+    *camera = info.camera;
+    *mount = info.mount;
+    return common::OkStatus();
+  }
+  NAVMARK_ASSIGN_OR_RETURN(auto file, flight::ReadCameraFile(camera_file));
+  if (file.camera.width != camera->width || file.camera.height != camera->height) {
+    return common::InvalidArgument(
+        "the camera file '" + camera_file + "' is for " + std::to_string(file.camera.width) + "x" +
+        std::to_string(file.camera.height) + " px images, the flight's frames are " +
+        std::to_string(camera->width) + "x" + std::to_string(camera->height) +
+        ": calibrate this camera");
+  }
+  *camera = file.camera;
+  *mount = file.mount;
+  return common::OkStatus();
+}
+
+client::InsSample InsAt(const flight::FramePose& p) {
+  client::InsSample s;
+  s.lat_deg = p.ins_lat_deg;
+  s.lon_deg = p.ins_lon_deg;
+  s.height_m = p.ins_height_m;
+  s.roll_deg = p.ins_roll_deg;
+  s.pitch_deg = p.ins_pitch_deg;
+  s.yaw_deg = p.ins_yaw_deg;
+  s.var_n_m2 = p.ins_var_n_m2;
+  s.var_e_m2 = p.ins_var_e_m2;
+  s.var_d_m2 = p.ins_var_d_m2;
+  s.cov_ne_m2 = p.ins_cov_ne_m2;
+  s.sigma_roll_deg = p.ins_sigma_roll_deg;
+  s.sigma_pitch_deg = p.ins_sigma_pitch_deg;
+  s.sigma_yaw_deg = p.ins_sigma_yaw_deg;
+  s.dvar_n_m2 = p.ins_dvar_n_m2;
+  s.dvar_e_m2 = p.ins_dvar_e_m2;
+  s.dvar_d_m2 = p.ins_dvar_d_m2;
+  return s;
+}
+
+}  // namespace navmark::cli
