@@ -58,6 +58,7 @@ if(NOT NAVMARK_ONBOARD_ONLY)
   add_subdirectory(server)
   add_subdirectory(sim)
   add_subdirectory(eval)
+  add_subdirectory(plan)
 endif()
 add_subdirectory(cli)
 

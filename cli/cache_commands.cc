@@ -4,11 +4,12 @@
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
-#include <sstream>
 
 #include "cli/commands.h"
 #include "cli/link.h"
+#include "cli/region_flags.h"
 #include "client/cache/preload.h"
 #include "common/descriptor_kind.h"
 #include "common/progress.h"
@@ -25,62 +26,74 @@ common::StatusOr<std::unique_ptr<client::cache::TileCache>> OpenCache(const Cach
   return client::cache::TileCache::Open(f.dir, static_cast<int64_t>(f.budget_mb * 1e6));
 }
 
-common::StatusOr<std::vector<double>> Numbers(const std::string& text, size_t count,
-                                              const char* what) {
-  std::vector<double> v;
-  std::stringstream ss(text);
-  for (std::string item; std::getline(ss, item, ',');) {
-    try {
-      v.push_back(std::stod(item));
-    } catch (...) {
-      return common::InvalidArgument(std::string(what) + ": '" + item + "' is not a number");
-    }
-  }
-  if (count && v.size() != count) {
-    return common::InvalidArgument(std::string(what) + " needs " + std::to_string(count) +
-                                   " comma-separated numbers");
-  }
-  return v;
-}
-
 struct PreloadFlags {
   CacheFlags cache;
-  std::string server = "127.0.0.1:50051", token_file, bbox, corridor, kind = "brisk", tls_ca;
-  double width_m = 2000, min_scale = 0, max_scale = 0;
-  int zoom = 15, k = 10000, min_navrank = 0;
+  RegionFlags region;
+  std::string server = "127.0.0.1:50051", token_file, kind = "brisk", tls_ca;
+  double min_scale = 0, max_scale = 0;
+  int k = 10000, min_navrank = 0;
+  bool dry_run = false;
 };
 
 // The region and query of a preload from its flags.
 common::StatusOr<v1::StreamRegionRequest> RegionRequest(const PreloadFlags& f) {
-  if (f.bbox.empty() == f.corridor.empty())
-    return common::InvalidArgument("give --bbox or --corridor");
   NAVMARK_ASSIGN_OR_RETURN(const common::DescriptorKind kd, common::ParseDescriptorKind(f.kind));
-  v1::StreamRegionRequest req;
-  req.set_zoom(static_cast<uint32_t>(f.zoom));
-  if (!f.bbox.empty()) {
-    NAVMARK_ASSIGN_OR_RETURN(const auto v, Numbers(f.bbox, 4, "--bbox"));
-    auto* bb = req.mutable_bbox();
-    bb->set_west(v[0]), bb->set_south(v[1]), bb->set_east(v[2]), bb->set_north(v[3]);
-  } else {
-    std::stringstream ss(f.corridor);
-    for (std::string pt; std::getline(ss, pt, ',');) {
-      std::stringstream ps(pt);
-      double lon, lat;
-      if (!(ps >> lon >> lat)) {
-        return common::InvalidArgument("--corridor point '" + pt + "' is not \"lon lat\"");
-      }
-      auto* p = req.mutable_corridor()->add_line();
-      p->set_lon(lon), p->set_lat(lat);
-    }
-    req.mutable_corridor()->set_width_m(f.width_m);
-  }
-  v1::TileQuery& q = *req.mutable_query();
+  v1::TileQuery q;
   q.set_kind(static_cast<v1::DescriptorKind>(kd));
   q.set_k(static_cast<uint32_t>(f.k));
   q.set_min_scale_m(static_cast<float>(f.min_scale));
   q.set_max_scale_m(static_cast<float>(f.max_scale));
   q.set_min_navrank(static_cast<uint32_t>(f.min_navrank));
-  return req;
+  return RegionRequestFrom(f.region, q);
+}
+
+// preload --dry-run: what the preload would fetch, from TileService.SurveyRegion, and what the
+// cache already holds current. Writes nothing (a cache folder that does not exist is not made).
+int PreloadPlan(const PreloadFlags& f, const v1::StreamRegionRequest& req, const std::string& token,
+                const std::shared_ptr<grpc::ChannelCredentials>& creds) {
+  std::unique_ptr<client::cache::TileCache> cache;
+  if (std::filesystem::is_directory(f.cache.dir)) {
+    auto c = OpenCache(f.cache);
+    if (!c.ok()) return Fail(c.status().message());
+    cache = std::move(*c);
+  }
+  std::unique_ptr<common::ProgressBar> bar;
+  client::cache::StreamPreloadOptions opt;
+  opt.progress = [&](int64_t done, int64_t total) {
+    if (!bar) bar = std::make_unique<common::ProgressBar>("survey", total);
+    bar->Update(done);
+  };
+  auto rep = client::cache::SurveyRegion(grpc::CreateChannel(f.server, creds), token, cache.get(),
+                                         req, opt);
+  if (bar) bar->Finish();
+  if (!rep.error.empty()) return Fail(rep.error);
+  int64_t fetch = 0, current = 0, stale = 0, empty = 0, landmarks = 0, bytes = 0;
+  for (const auto& t : rep.tiles) {
+    if (t.held_current()) {
+      ++current;
+      continue;
+    }
+    const common::TileId id{static_cast<int>(t.tile().z()), t.tile().x(), t.tile().y()};
+    if (cache && cache->Get(id, req.query()).ok()) ++stale;
+    ++fetch;
+    empty += t.landmarks() == 0;
+    landmarks += t.landmarks();
+    bytes += static_cast<int64_t>(t.reply_bytes());
+  }
+  std::printf("preload plan: %s tiles at zoom %d (dry run: nothing fetched or written)\n",
+              Thousands(static_cast<int64_t>(rep.tiles.size())).c_str(), f.region.zoom);
+  std::printf("  would fetch : %s tiles, %s landmarks, about %.2f MB\n", Thousands(fetch).c_str(),
+              Thousands(landmarks).c_str(), bytes / 1e6);
+  std::printf("                of which %s cached with an older etag, %s without landmarks\n",
+              Thousands(stale).c_str(), Thousands(empty).c_str());
+  std::printf("  current     : %s tiles already in %s, not fetched again\n",
+              Thousands(current).c_str(), cache ? f.cache.dir.c_str() : "(no cache folder yet)");
+  const double now_mb = cache ? cache->bytes() / 1e6 : 0;
+  std::printf(
+      "  cache       : %.1f MB now, about %.1f MB after, of a %.0f MB budget%s\n", now_mb,
+      now_mb + bytes / 1e6, f.cache.budget_mb,
+      now_mb + bytes / 1e6 > f.cache.budget_mb ? ": over budget, older tiles would go" : "");
+  return 0;
 }
 
 int Preload(const PreloadFlags& f) {
@@ -88,6 +101,11 @@ int Preload(const PreloadFlags& f) {
   if (!req.ok()) return Fail(req.status().message());
   auto token = ReadToken(f.token_file);
   if (!token.ok()) return Fail(token.status().message());
+  if (f.dry_run) {
+    auto creds = ChannelCredentials(f.tls_ca);
+    if (!creds.ok()) return Fail(creds.status().message());
+    return PreloadPlan(f, *req, *token, *creds);
+  }
   auto cache = OpenCache(f.cache);
   if (!cache.ok()) return Fail(cache.status().message());
   auto creds = ChannelCredentials(f.tls_ca);
@@ -104,7 +122,7 @@ int Preload(const PreloadFlags& f) {
                                           **cache, *req, opt);
   if (bar) bar->Finish();
   std::printf("preloaded %lld tiles at zoom %d into %s in %.1f s\n",
-              static_cast<long long>(rep.tiles), f.zoom, f.cache.dir.c_str(), rep.seconds);
+              static_cast<long long>(rep.tiles), f.region.zoom, f.cache.dir.c_str(), rep.seconds);
   std::printf("  fetched %lld, unchanged %lld, failed %lld, stream resumed %lld time(s)\n",
               static_cast<long long>(rep.fetched), static_cast<long long>(rep.not_modified),
               static_cast<long long>(rep.failed), static_cast<long long>(rep.resumes));
@@ -122,20 +140,18 @@ void RegisterPreload(CLI::App& app, Action& action) {
   pre->footer(
       "Streams the region's tiles (TileService.StreamRegion). Tiles already cached are sent as\n"
       "held and come back not modified, without landmarks; a stream broken by the link resumes\n"
-      "with its token, and a preload run again skips what is current.\n\n"
+      "with its token, and a preload run again skips what is current. --dry-run asks the server\n"
+      "what the preload would fetch (TileService.SurveyRegion): tiles, landmarks, MB, and which\n"
+      "cached tiles are already current; it fetches and writes nothing.\n\n"
       "Examples:\n"
+      "  navmark preload --token-file aircraft.token --bbox -97.70,47.37,-97.64,47.40 --dry-run\n"
       "  navmark preload --token-file aircraft.token --bbox -97.70,47.37,-97.64,47.40\n"
       "  navmark preload --token-file aircraft.token --corridor \"-97.7 47.38, -97.5 47.40\" "
       "--width 2000");
   pre->add_option("--server", f.server, "navmark-server address")->capture_default_str();
   pre->add_option("--token-file", f.token_file, "file holding the bearer token")->required();
   pre->add_option("--tls-ca", f.tls_ca, "PEM of the CA that signed the server's certificate (TLS)");
-  auto* b = pre->add_option("--bbox", f.bbox, "west,south,east,north in degrees");
-  auto* c =
-      pre->add_option("--corridor", f.corridor, "polyline \"lon lat, lon lat, ...\" in degrees");
-  b->excludes(c);
-  pre->add_option("--width", f.width_m, "corridor width (m)")->capture_default_str();
-  pre->add_option("--zoom", f.zoom, "tile zoom")->capture_default_str();
+  AddRegionFlags(pre, f.region);
   pre->add_option("--kind", f.kind, "descriptor kind")->capture_default_str();
   pre->add_option("-k", f.k, "landmarks per tile")->capture_default_str();
   pre->add_option("--min-scale", f.min_scale, "absolute-scale window, metres");
@@ -144,6 +160,8 @@ void RegisterPreload(CLI::App& app, Action& action) {
   pre->add_option("--cache", f.cache.dir, "cache folder")->capture_default_str();
   pre->add_option("--budget-mb", f.cache.budget_mb, "cache size budget (MB)")
       ->capture_default_str();
+  pre->add_flag("--dry-run", f.dry_run,
+                "say what would be fetched (tiles, landmarks, MB, what is current) and stop");
   pre->callback([&] { action = [&] { return Preload(f); }; });
 }
 

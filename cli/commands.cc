@@ -17,6 +17,12 @@ int Fail(const std::string& message) {
   return 1;
 }
 
+std::string Thousands(int64_t v) {
+  std::string s = std::to_string(v);
+  for (int i = static_cast<int>(s.size()) - 3; i > (v < 0 ? 1 : 0); i -= 3) s.insert(i, ",");
+  return s;
+}
+
 namespace {
 
 // The first word that is not an option (or an option's value): the command asked for.

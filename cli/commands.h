@@ -3,7 +3,9 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cstdint>
 #include <functional>
+#include <string>
 
 namespace navmark::cli {
 
@@ -25,9 +27,12 @@ void RegisterLocate(CLI::App& app, GlobalFlags& g, Action& action);
 void RegisterUpload(CLI::App& app, GlobalFlags& g, Action& action);
 void RegisterCalibrate(CLI::App& app, GlobalFlags& g, Action& action);
 void RegisterMaintenance(CLI::App& app, GlobalFlags& g, Action& action);  // corrections, navrank
+void RegisterCoverage(CLI::App& app, GlobalFlags& g, Action& action);
 
 // Prints "error: <message>" to stderr and returns 1.
 int Fail(const std::string& message);
+// 1234567 -> "1,234,567", for counts a person reads.
+std::string Thousands(int64_t v);
 // For a --band option: "luminance" (any case) becomes geodata::ImageSource::kLuminance (-1).
 CLI::Transformer LuminanceBand();
 

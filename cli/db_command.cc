@@ -11,12 +11,6 @@ namespace navmark::cli {
 
 namespace {
 
-std::string Thousands(int64_t v) {
-  std::string s = std::to_string(v);
-  for (int i = static_cast<int>(s.size()) - 3; i > (v < 0 ? 1 : 0); i -= 3) s.insert(i, ",");
-  return s;
-}
-
 int PrintSummary(const std::string& conninfo) {
   auto conn = server::store::Connection::Open(conninfo);
   if (!conn.ok()) return Fail(conn.status().message());
@@ -41,9 +35,16 @@ int PrintSummary(const std::string& conninfo) {
   }
   std::printf("  sources   : %zu\n", s->sources.size());
   for (const auto& src : s->sources) {
-    std::printf("    #%d %s\n       %s, %s, GSD %.2f m, %s landmarks, ingested %s UTC\n", src.id,
+    std::printf("    #%d %s\n       %s, %s, GSD %.2f m, imaged %s, ingested %s UTC\n", src.id,
                 src.path.c_str(), src.kind.c_str(), src.crs_name.c_str(), src.gsd_m,
-                Thousands(src.landmarks).c_str(), src.ingested_at.c_str());
+                src.acquisition_date.empty() ? "(date not given)" : src.acquisition_date.c_str(),
+                src.ingested_at.c_str());
+    std::printf("       %s landmarks over %.2f km2: %.0f per km2\n",
+                Thousands(src.landmarks).c_str(), src.area_km2,
+                src.area_km2 > 0 ? src.landmarks / src.area_km2 : 0.0);
+    std::printf("       NavRank by 32s (0-31 .. 224-255):");
+    for (int64_t n : src.navrank_histogram) std::printf(" %s", Thousands(n).c_str());
+    std::printf("\n");
   }
   return 0;
 }
@@ -122,7 +123,12 @@ void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action) {
       return 0;
     };
   });
-  CLI::App* summary = db->add_subcommand("summary", "print what the database holds");
+  CLI::App* summary = db->add_subcommand(
+      "summary",
+      "print what the database holds: totals, and per source its date, kind, count, "
+      "density and NavRank histogram");
+  summary->footer(
+      "Example:\n  navmark db summary\n  navmark db summary --db 'host=db.example dbname=navmark'");
   summary->add_option("--db", db_url, "libpq connection string (default: the embedded cluster)");
   summary->callback([&] {
     action = [&] {

@@ -15,8 +15,10 @@ int main(int argc, char** argv) {
       "  navmark locate flight --out run        fine tracking over a flight, from the cache\n"
       "  navmark upload run/flight.journal --token-file t   post-flight upload\n"
       "  navmark eval flight --run run          metrics and plots of a run\n"
-      "  navmark calibrate flight --out cam.json   camera and source bias from a calibration flight\n"
+      "  navmark calibrate flight --out cam.json   camera and source bias from a calibration "
+      "flight\n"
       "  navmark corrections list --token-file t   position corrections (operator)\n"
+      "  navmark coverage --token-file t --corridor ... --agl 1500 --png c.png   blind spots\n"
       "\n"
       "The aircraft's commands (preload, cache, locate, upload) are also in navmark-onboard,\n"
       "which links no database, GDAL or simulator.",
@@ -37,5 +39,6 @@ int main(int argc, char** argv) {
   RegisterUpload(app, g, action);
   RegisterCalibrate(app, g, action);
   RegisterMaintenance(app, g, action);
+  RegisterCoverage(app, g, action);
   return Run(app, g, action, argc, argv);
 }

@@ -59,20 +59,25 @@ Status ValidateLonLat(double lon, double lat, const std::string& what) {
   return OkStatus();
 }
 
+std::pair<double, double> TileCoordinates(double lon_deg, double lat_deg, int z) {
+  constexpr double kPi = std::numbers::pi;
+  const double lambda = lon_deg * kPi / 180.0;
+  const double phi = lat_deg * kPi / 180.0;
+  const double n = std::ldexp(1.0, z);
+  // eq. 2 and eq. 3
+  return {(lambda + kPi) / (2.0 * kPi) * n,
+          (1.0 - std::log(std::tan(phi) + 1.0 / std::cos(phi)) / kPi) * n / 2.0};
+}
+
 StatusOr<TileId> TileForLonLat(double lon_deg, double lat_deg, int z) {
   if (z < 0 || z > kMaxTileZoom) {
     return InvalidArgument("tile zoom " + std::to_string(z) + " is out of range [0, 30]");
   }
   NAVMARK_RETURN_IF_ERROR(ValidateLonLat(lon_deg, lat_deg, "the coordinate"));
-  constexpr double kPi = std::numbers::pi;
-  const double lambda = lon_deg * kPi / 180.0;
-  const double phi = lat_deg * kPi / 180.0;
-  const double n = std::ldexp(1.0, z);
-  // eq. 2
-  double tx = std::floor((lambda + kPi) / (2.0 * kPi) * n);
-  // eq. 3
-  double ty = std::floor((1.0 - std::log(std::tan(phi) + 1.0 / std::cos(phi)) / kPi) * n / 2.0);
-  const double last = n - 1.0;
+  const auto [fx, fy] = TileCoordinates(lon_deg, lat_deg, z);
+  double tx = std::floor(fx);
+  double ty = std::floor(fy);
+  const double last = std::ldexp(1.0, z) - 1.0;
   tx = std::clamp(tx, 0.0, last);
   ty = std::clamp(ty, 0.0, last);
   return TileId{z, static_cast<uint32_t>(tx), static_cast<uint32_t>(ty)};

@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 
 #include "common/status.h"
 
@@ -48,6 +49,9 @@ Status ValidateLonLat(double lon, double lat, const std::string& what);
 StatusOr<TileId> TileForLonLat(double lon_deg, double lat_deg, int z);
 
 LonLatBox TileBounds(const TileId& tile);
+// Eq. 2 and 3 before the floor: (x, y) in tile units at zoom z, for drawing maps. The point
+// must be valid (ValidateLonLat).
+std::pair<double, double> TileCoordinates(double lon_deg, double lat_deg, int z);
 
 uint64_t PackTileId(const TileId& tile);
 StatusOr<TileId> UnpackTileId(uint64_t id);

@@ -133,6 +133,8 @@ navmark_test(sim_trajectory_test unit/sim/trajectory_test.cc LIBS navmark_sim na
 navmark_test(sim_world_test unit/sim/world_test.cc LIBS navmark_sim navmark_test_support)
 navmark_test(sim_appearance_test unit/sim/appearance_test.cc LIBS navmark_sim)
 navmark_test(eval_eval_test unit/eval/eval_test.cc LIBS navmark_eval)
+navmark_test(plan_coverage_test unit/plan/coverage_test.cc LIBS navmark_plan GDAL::GDAL
+             opencv_imgcodecs)
 add_test(NAME e2e_cli_sim
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_sim_test.sh
                  $<TARGET_FILE:navmark> ${NAVMARK_SAMPLE_DATA_DIR})

@@ -44,14 +44,9 @@ int64_t NowUnix() {
              std::chrono::system_clock::now().time_since_epoch())
       .count();
 }
-}  // namespace
 
-PreloadReport PreloadRegion(const std::shared_ptr<grpc::Channel>& channel, const std::string& token,
-                            TileCache& cache, v1::StreamRegionRequest request,
-                            const StreamPreloadOptions& options) {
-  PreloadReport rep;
-  const common::Stopwatch t0;
-  // Held tiles: plan the region locally (a polygon by its bounding box) and offer what is cached.
+// Held tiles: plan the region locally (a polygon by its bounding box) and offer what is cached.
+void AddHeldTiles(TileCache& cache, v1::StreamRegionRequest& request) {
   common::StatusOr<std::vector<common::TileId>> plan = common::InvalidArgument("no region");
   const int z = static_cast<int>(request.zoom());
   if (request.has_bbox()) {
@@ -78,6 +73,16 @@ PreloadReport PreloadRegion(const std::shared_ptr<grpc::Channel>& channel, const
       h->set_etag(cached->response.etag());
     }
   }
+}
+
+}  // namespace
+
+PreloadReport PreloadRegion(const std::shared_ptr<grpc::Channel>& channel, const std::string& token,
+                            TileCache& cache, v1::StreamRegionRequest request,
+                            const StreamPreloadOptions& options) {
+  PreloadReport rep;
+  const common::Stopwatch t0;
+  AddHeldTiles(cache, request);
   auto stub = v1::TileService::NewStub(channel);
   for (int attempt = 0;; ++attempt) {
     grpc::ClientContext ctx;
@@ -126,6 +131,49 @@ PreloadReport PreloadRegion(const std::shared_ptr<grpc::Channel>& channel, const
   }
   rep.seconds = t0.Seconds();
   rep.cache_bytes = cache.bytes();
+  return rep;
+}
+
+SurveyReport SurveyRegion(const std::shared_ptr<grpc::Channel>& channel, const std::string& token,
+                          TileCache* cache, v1::StreamRegionRequest request,
+                          const StreamPreloadOptions& options) {
+  SurveyReport rep;
+  const common::Stopwatch t0;
+  if (cache) AddHeldTiles(*cache, request);
+  auto stub = v1::TileService::NewStub(channel);
+  for (int attempt = 0;; ++attempt) {
+    grpc::ClientContext ctx;
+    ctx.AddMetadata("authorization", "Bearer " + token);
+    ctx.set_deadline(std::chrono::system_clock::now() + options.deadline);
+    auto reader = stub->SurveyRegion(&ctx, request);
+    v1::TileSurvey msg;
+    while (reader->Read(&msg)) {
+      // A resumed stream starts at the token's index: nothing is counted twice.
+      if (msg.index() != rep.tiles.size()) {
+        rep.error = "the survey stream skipped from tile " + std::to_string(rep.tiles.size()) +
+                    " to " + std::to_string(msg.index());
+        ctx.TryCancel();
+        (void)reader->Finish();
+        rep.seconds = t0.Seconds();
+        return rep;
+      }
+      request.set_resume_token(msg.resume_token());
+      const int64_t done = msg.index() + 1, total = msg.total();
+      rep.tiles.push_back(std::move(msg));
+      if (options.progress) options.progress(done, total);
+    }
+    const grpc::Status st = reader->Finish();
+    if (st.ok()) break;
+    const bool link = st.error_code() == grpc::StatusCode::UNAVAILABLE ||
+                      st.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED;
+    if (!link || attempt >= options.max_resumes) {
+      rep.error = "region survey: " + st.error_message();
+      break;
+    }
+    ++rep.resumes;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200 * (attempt + 1)));
+  }
+  rep.seconds = t0.Seconds();
   return rep;
 }
 

@@ -43,4 +43,18 @@ PreloadReport PreloadRegion(const std::shared_ptr<grpc::Channel>& channel, const
                             TileCache& cache, v1::StreamRegionRequest request,
                             const StreamPreloadOptions& options = {});
 
+struct SurveyReport {
+  std::vector<v1::TileSurvey> tiles;  // one per tile of the region, in stream order
+  int64_t resumes = 0;
+  double seconds = 0;
+  std::string error;  // empty when every tile was surveyed
+};
+
+// What PreloadRegion would fetch, through TileService.SurveyRegion: per tile its landmarks,
+// NavRank histogram and reply size, and (with a cache) whether the cached copy is current.
+// Nothing is written to the cache. A broken stream is resumed with the last token.
+SurveyReport SurveyRegion(const std::shared_ptr<grpc::Channel>& channel, const std::string& token,
+                          TileCache* cache, v1::StreamRegionRequest request,
+                          const StreamPreloadOptions& options = {});
+
 }  // namespace navmark::client::cache

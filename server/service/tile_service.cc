@@ -57,7 +57,8 @@ grpc::Status TileServiceImpl::GetTile(grpc::ServerContext* ctx, const v1::GetTil
   return log.Done(ToGrpc(Fetch(*req, resp)));
 }
 
-common::Status TileServiceImpl::Fetch(const v1::GetTileRequest& req, v1::GetTileResponse* resp) {
+common::StatusOr<TileServiceImpl::TileRequest> TileServiceImpl::Parse(
+    const v1::GetTileRequest& req) const {
   if (!req.has_tile()) return common::InvalidArgument("tile is required");
   const common::TileId tile{static_cast<int>(req.tile().z()), req.tile().x(), req.tile().y()};
   if (req.tile().z() > static_cast<uint32_t>(common::kMaxTileZoom)) {
@@ -66,17 +67,32 @@ common::Status TileServiceImpl::Fetch(const v1::GetTileRequest& req, v1::GetTile
   }
   NAVMARK_RETURN_IF_ERROR(common::ValidateTile(tile));
   NAVMARK_ASSIGN_OR_RETURN(const auto filter, FilterFrom(req.query(), config_));
-  NAVMARK_ASSIGN_OR_RETURN(auto lease, pool_.Acquire());
-  store::Transaction tx(lease.conn());
-  // One snapshot for the version and the landmarks, so the etag describes what is sent.
-  NAVMARK_RETURN_IF_ERROR(tx.Begin("ISOLATION LEVEL REPEATABLE READ READ ONLY"));
+  return TileRequest{tile, filter};
+}
+
+// The etag names the tile, the query and the versions of the base tiles it draws on, read in
+// the caller's snapshot, so that it describes what that snapshot sends.
+common::StatusOr<std::string> TileServiceImpl::Etag(ConnectionPool::Lease& lease,
+                                                    const common::TileId& tile,
+                                                    const v1::TileQuery& query) {
   const int base = lease.store().base_zoom();
   const common::TileId at_base = tile.z >= base ? common::ParentTile(tile, base) : tile;
   const auto range = common::DescendantRange(at_base, std::max(base, at_base.z));
   NAVMARK_ASSIGN_OR_RETURN(const store::TileVersion v, store::VersionOfTiles(lease.conn(), range));
-  const std::string key = common::ToString(tile) + "|" + req.query().SerializeAsString() + "|" +
+  const std::string key = common::ToString(tile) + "|" + query.SerializeAsString() + "|" +
                           std::to_string(v.sum) + "|" + std::to_string(v.tiles);
-  const std::string etag = "\"" + geodata::Sha256Hex(key).substr(0, 24) + "\"";
+  return "\"" + geodata::Sha256Hex(key).substr(0, 24) + "\"";
+}
+
+common::Status TileServiceImpl::Fetch(const v1::GetTileRequest& req, v1::GetTileResponse* resp) {
+  NAVMARK_ASSIGN_OR_RETURN(const TileRequest one, Parse(req));
+  const common::TileId& tile = one.tile;
+  const store::LandmarkFilter& filter = one.filter;
+  NAVMARK_ASSIGN_OR_RETURN(auto lease, pool_.Acquire());
+  store::Transaction tx(lease.conn());
+  // One snapshot for the version and the landmarks, so the etag describes what is sent.
+  NAVMARK_RETURN_IF_ERROR(tx.Begin("ISOLATION LEVEL REPEATABLE READ READ ONLY"));
+  NAVMARK_ASSIGN_OR_RETURN(const std::string etag, Etag(lease, tile, req.query()));
   *resp->mutable_tile() = req.tile();
   resp->set_etag(etag);
   if (!req.if_none_match().empty() && req.if_none_match() == etag) {
@@ -99,6 +115,30 @@ common::Status TileServiceImpl::Fetch(const v1::GetTileRequest& req, v1::GetTile
   c->mutable_source_id()->Assign(set.source_id.begin(), set.source_id.end());
   c->set_descriptor_bytes(static_cast<uint32_t>(set.descriptor_bytes));
   c->set_descriptors(std::string(set.descriptors.begin(), set.descriptors.end()));
+  return common::OkStatus();
+}
+
+common::Status TileServiceImpl::Survey(const v1::GetTileRequest& req, v1::TileSurvey* out) {
+  NAVMARK_ASSIGN_OR_RETURN(const TileRequest one, Parse(req));
+  NAVMARK_ASSIGN_OR_RETURN(auto lease, pool_.Acquire());
+  store::Transaction tx(lease.conn());
+  NAVMARK_RETURN_IF_ERROR(tx.Begin("ISOLATION LEVEL REPEATABLE READ READ ONLY"));
+  NAVMARK_ASSIGN_OR_RETURN(const std::string etag, Etag(lease, one.tile, req.query()));
+  NAVMARK_ASSIGN_OR_RETURN(const store::TileSurvey counted,
+                           lease.store().SurveyTile(one.tile, one.filter));
+  NAVMARK_RETURN_IF_ERROR(tx.Commit());
+  *out->mutable_tile() = req.tile();
+  out->set_etag(etag);
+  out->set_held_current(!req.if_none_match().empty() && req.if_none_match() == etag);
+  out->set_landmarks(static_cast<uint32_t>(counted.landmarks));
+  for (int64_t n : counted.navrank_histogram) out->add_navrank_histogram(static_cast<uint32_t>(n));
+  // Per landmark: lat, lon, height (8 bytes each); scale, orientation, response, two sigmas (4
+  // each); NavRank (1); source id (1 for ids under 128); id (5 for ids under 2^35); the
+  // descriptor. Plus the tile and etag.
+  const uint64_t per =
+      3 * 8 + 5 * 4 + 1 + 1 + 5 + static_cast<uint64_t>(common::Info(one.filter.kind).bytes);
+  out->set_reply_bytes(counted.landmarks ? 64 + per * static_cast<uint64_t>(counted.landmarks)
+                                         : 48);
   return common::OkStatus();
 }
 
@@ -186,38 +226,39 @@ common::StatusOr<std::vector<common::TileId>> TileServiceImpl::PlanRegion(
   }
 }
 
-grpc::Status TileServiceImpl::StreamRegion(grpc::ServerContext* ctx,
-                                           const v1::StreamRegionRequest* req,
-                                           grpc::ServerWriter<v1::RegionTile>* writer) {
-  CallLog log("StreamRegion");
-  auto who = tokens_.Authorize(*ctx, {Role::kPlanner, Role::kAircraft}, "StreamRegion");
+grpc::Status TileServiceImpl::WalkRegion(
+    grpc::ServerContext* ctx, const v1::StreamRegionRequest& req, const std::string& rpc,
+    const std::function<common::Status(const v1::GetTileRequest&, uint32_t index, uint32_t total,
+                                       const std::string& resume_token)>& emit) {
+  CallLog log(rpc.c_str());
+  auto who = tokens_.Authorize(*ctx, {Role::kPlanner, Role::kAircraft}, rpc.c_str());
   if (!who.ok()) return log.Done(ToGrpc(who.status()));
   log.set_caller(who->name);
-  auto tiles = PlanRegion(*req, [ctx] { return ctx->IsCancelled(); });
+  auto tiles = PlanRegion(req, [ctx] { return ctx->IsCancelled(); });
   if (!tiles.ok()) return log.Done(ToGrpc(tiles.status()));
   if (tiles->size() > config_.max_region_tiles) {
     return log.Done(ToGrpc(common::Status(common::StatusCode::kResourceExhausted,
                                           "the region has " + std::to_string(tiles->size()) +
-                                              " tiles at zoom " + std::to_string(req->zoom()) +
+                                              " tiles at zoom " + std::to_string(req.zoom()) +
                                               "; this server streams at most " +
                                               std::to_string(config_.max_region_tiles) +
                                               ": split the region or use a coarser zoom")));
   }
-  // The token names the region and query (not the held tiles) and the next index.
-  v1::StreamRegionRequest identity = *req;
+  // The token names the RPC, the region and query (not the held tiles) and the next index.
+  v1::StreamRegionRequest identity = req;
   identity.clear_held();
   identity.clear_resume_token();
-  const std::string request = identity.SerializeAsString();
+  const std::string request = rpc + "|" + identity.SerializeAsString();
   size_t start = 0;
-  if (!req->resume_token().empty()) {
-    auto index = resume_.Parse(req->resume_token(), request);
+  if (!req.resume_token().empty()) {
+    auto index = resume_.Parse(req.resume_token(), request);
     if (!index.ok()) return log.Done(ToGrpc(index.status()));
     start = *index;
     if (start > tiles->size())
       return log.Done(ToGrpc(common::InvalidArgument("the resume token is past the end")));
   }
   std::map<std::string, std::string> held;
-  for (const auto& h : req->held()) {
+  for (const auto& h : req.held()) {
     held[std::to_string(h.tile().z()) + "/" + std::to_string(h.tile().x()) + "/" +
          std::to_string(h.tile().y())] = h.etag();
   }
@@ -227,19 +268,50 @@ grpc::Status TileServiceImpl::StreamRegion(grpc::ServerContext* ctx,
     const auto& t = (*tiles)[i];
     v1::GetTileRequest one;
     one.mutable_tile()->set_z(t.z), one.mutable_tile()->set_x(t.x), one.mutable_tile()->set_y(t.y);
-    *one.mutable_query() = req->query();
+    *one.mutable_query() = req.query();
     if (auto it = held.find(common::ToString(t)); it != held.end())
       one.set_if_none_match(it->second);
-    v1::RegionTile out;
-    const auto s = Fetch(one, out.mutable_tile());
-    if (!s.ok()) return log.Done(ToGrpc(s));
-    out.set_index(static_cast<uint32_t>(i));
-    out.set_total(static_cast<uint32_t>(tiles->size()));
-    out.set_resume_token(resume_.Make(request, static_cast<uint32_t>(i + 1)));
-    if (!writer->Write(out))
-      return log.Done(grpc::Status(grpc::StatusCode::CANCELLED, "the stream was cut"));
+    const auto s = emit(one, static_cast<uint32_t>(i), static_cast<uint32_t>(tiles->size()),
+                        resume_.Make(request, static_cast<uint32_t>(i + 1)));
+    if (!s.ok()) {
+      if (s.code() == common::StatusCode::kCancelled)
+        return log.Done(grpc::Status(grpc::StatusCode::CANCELLED, "the stream was cut"));
+      return log.Done(ToGrpc(s));
+    }
   }
   return log.Done(grpc::Status::OK);
+}
+
+grpc::Status TileServiceImpl::StreamRegion(grpc::ServerContext* ctx,
+                                           const v1::StreamRegionRequest* req,
+                                           grpc::ServerWriter<v1::RegionTile>* writer) {
+  return WalkRegion(ctx, *req, "StreamRegion",
+                    [&](const v1::GetTileRequest& one, uint32_t index, uint32_t total,
+                        const std::string& token) -> common::Status {
+                      v1::RegionTile out;
+                      NAVMARK_RETURN_IF_ERROR(Fetch(one, out.mutable_tile()));
+                      out.set_index(index);
+                      out.set_total(total);
+                      out.set_resume_token(token);
+                      if (!writer->Write(out)) return common::Cancelled("the stream was cut");
+                      return common::OkStatus();
+                    });
+}
+
+grpc::Status TileServiceImpl::SurveyRegion(grpc::ServerContext* ctx,
+                                           const v1::StreamRegionRequest* req,
+                                           grpc::ServerWriter<v1::TileSurvey>* writer) {
+  return WalkRegion(ctx, *req, "SurveyRegion",
+                    [&](const v1::GetTileRequest& one, uint32_t index, uint32_t total,
+                        const std::string& token) -> common::Status {
+                      v1::TileSurvey out;
+                      NAVMARK_RETURN_IF_ERROR(Survey(one, &out));
+                      out.set_index(index);
+                      out.set_total(total);
+                      out.set_resume_token(token);
+                      if (!writer->Write(out)) return common::Cancelled("the stream was cut");
+                      return common::OkStatus();
+                    });
 }
 
 }  // namespace navmark::server::service

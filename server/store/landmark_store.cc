@@ -31,18 +31,31 @@ struct Statement {
   std::string sql;
 };
 
+// Where a tile at, above or below the base zoom finds its landmarks (BestInTile's three plans).
+constexpr const char* kTileAtBase = " AND base_tile = $6";
+constexpr const char* kTileAbove = " AND base_tile >= $6 AND base_tile < $7";
+// Finer than the base zoom: the base tile cut to the tile's bounds, half-open as eq. 2-3
+// assign points (west and north edges belong to the tile). Exact double comparisons:
+// PostGIS's && alone compares float4 boxes and would misplace points near an edge.
+constexpr const char* kTileBelow =
+    " AND base_tile = $6 AND ST_X(position) >= $7 AND ST_Y(position) > $8 "
+    "AND ST_X(position) < $9 AND ST_Y(position) <= $10";
+
+// A survey counts what BestInTile would send, by NavRank bins of 32, without reading it out.
+std::string SurveySql(const char* where) {
+  return std::string("SELECT navrank / 32, count(*) FROM (SELECT navrank FROM landmarks WHERE ") +
+         kFilters + where + kOrder + ") q GROUP BY 1";
+}
+
 std::vector<Statement> Statements() {
   const std::string head = std::string("SELECT ") + kColumns + " FROM landmarks WHERE " + kFilters;
   return {
-      {"lm_tile", head + " AND base_tile = $6" + kOrder},
-      {"lm_tile_range", head + " AND base_tile >= $6 AND base_tile < $7" + kOrder},
-      // Finer than the base zoom: the base tile cut to the tile's bounds, half-open as eq. 2-3
-      // assign points (west and north edges belong to the tile). Exact double comparisons:
-      // PostGIS's && alone compares float4 boxes and would misplace points near an edge.
-      {"lm_tile_sub", head +
-                          " AND base_tile = $6 AND ST_X(position) >= $7 AND ST_Y(position) > $8 "
-                          "AND ST_X(position) < $9 AND ST_Y(position) <= $10" +
-                          kOrder},
+      {"lm_tile", head + kTileAtBase + kOrder},
+      {"lm_tile_range", head + kTileAbove + kOrder},
+      {"lm_tile_sub", head + kTileBelow + kOrder},
+      {"lm_tile_survey", SurveySql(kTileAtBase)},
+      {"lm_tile_range_survey", SurveySql(kTileAbove)},
+      {"lm_tile_sub_survey", SurveySql(kTileBelow)},
       {"lm_box",
        head + " AND ST_Intersects(position, ST_MakeEnvelope($6, $7, $8, $9, 4326))" + kOrder},
       {"lm_box2", head +
@@ -204,6 +217,22 @@ StatusOr<LandmarkSet> LandmarkStore::BestInTile(const TileId& tile, const Landma
   return Run(plan, filter);
 }
 
+StatusOr<TileSurvey> LandmarkStore::SurveyTile(const TileId& tile, const LandmarkFilter& filter) {
+  NAVMARK_ASSIGN_OR_RETURN(auto plan, PlanBestInTile(tile, filter));
+  NAVMARK_ASSIGN_OR_RETURN(auto r, conn_->QueryPrepared(plan.statement + "_survey", plan.params));
+  TileSurvey s;
+  for (int i = 0; i < r.rows(); ++i) {
+    const int64_t bin = r.Int(i, 0);
+    if (bin < 0 || bin >= TileSurvey::kNavRankBins) {
+      return common::DataLoss("a landmark's NavRank is outside 0-255 (bin " + std::to_string(bin) +
+                              ")");
+    }
+    s.navrank_histogram[static_cast<size_t>(bin)] = r.Int(i, 1);
+    s.landmarks += r.Int(i, 1);
+  }
+  return s;
+}
+
 StatusOr<std::string> LandmarkStore::ExplainBestInTile(const TileId& tile,
                                                        const LandmarkFilter& filter) {
   NAVMARK_ASSIGN_OR_RETURN(auto plan, PlanBestInTile(tile, filter));
@@ -310,14 +339,38 @@ StatusOr<StoreSummary> LandmarkStore::Summary() {
   for (int i = 0; i < k.rows(); ++i)
     s.landmarks_by_kind.emplace_back(std::string(k.Text(i, 0)), k.Int(i, 1));
   NAVMARK_ASSIGN_OR_RETURN(
-      auto src, conn_->Query("SELECT s.id, s.path, k.name, s.crs_name, s.gsd_m, s.landmark_count, "
-                             "to_char(s.ingested_at AT TIME ZONE 'UTC', 'YYYY-MM-DD HH24:MI:SS') "
+      auto src, conn_->Query("SELECT s.id, s.path, k.name, s.crs_name, s.gsd_m, "
+                             "to_char(s.ingested_at AT TIME ZONE 'UTC', 'YYYY-MM-DD HH24:MI:SS'), "
+                             "coalesce(to_char(s.acquisition_date, 'YYYY-MM-DD'), ''), "
+                             "ST_Area(s.footprint::geography) / 1e6 "
                              "FROM reference_sources s JOIN descriptor_kinds k "
                              "ON k.id = s.descriptor_kind ORDER BY s.id"));
   for (int i = 0; i < src.rows(); ++i) {
-    s.sources.push_back({static_cast<int>(src.Int(i, 0)), std::string(src.Text(i, 1)),
-                         std::string(src.Text(i, 2)), std::string(src.Text(i, 3)), src.Double(i, 4),
-                         src.Int(i, 5), std::string(src.Text(i, 6))});
+    SourceSummary r;
+    r.id = static_cast<int>(src.Int(i, 0));
+    r.path = std::string(src.Text(i, 1));
+    r.kind = std::string(src.Text(i, 2));
+    r.crs_name = std::string(src.Text(i, 3));
+    r.gsd_m = src.Double(i, 4);
+    r.ingested_at = std::string(src.Text(i, 5));
+    r.acquisition_date = std::string(src.Text(i, 6));
+    r.area_km2 = src.Double(i, 7);
+    s.sources.push_back(std::move(r));
+  }
+  // One pass over the landmarks for every source's histogram (source_id, bin, count); the
+  // counts are the landmarks as stored, not reference_sources.landmark_count as ingested.
+  NAVMARK_ASSIGN_OR_RETURN(auto h,
+                           conn_->Query("SELECT source_id, navrank / 32, count(*) FROM landmarks "
+                                        "GROUP BY 1, 2 ORDER BY 1, 2"));
+  for (int i = 0; i < h.rows(); ++i) {
+    const int id = static_cast<int>(h.Int(i, 0));
+    const int64_t bin = h.Int(i, 1);
+    for (auto& r : s.sources) {
+      if (r.id == id && bin >= 0 && bin < SourceSummary::kNavRankBins) {
+        r.navrank_histogram[static_cast<size_t>(bin)] = h.Int(i, 2);
+        r.landmarks += h.Int(i, 2);
+      }
+    }
   }
   return s;
 }

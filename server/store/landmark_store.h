@@ -3,6 +3,7 @@
 // absolute-scale window and a NavRank floor. Statements are prepared once per connection.
 #pragma once
 
+#include <array>
 #include <limits>
 #include <string>
 #include <utility>
@@ -24,12 +25,24 @@ struct LandmarkFilter {
   Status Validate() const;
 };
 
+// What BestInTile would return, counted: how many, by NavRank bins of 32.
+struct TileSurvey {
+  static constexpr int kNavRankBins = 8;
+  int64_t landmarks = 0;
+  std::array<int64_t, kNavRankBins> navrank_histogram{};
+};
+
 struct SourceSummary {
-  int id;
+  int id = 0;
   std::string path, kind, crs_name;
-  double gsd_m;
-  int64_t landmarks;
+  double gsd_m = 0;
+  int64_t landmarks = 0;  // as stored now
   std::string ingested_at;
+  std::string acquisition_date;  // YYYY-MM-DD, empty when the ingest was given none
+  double area_km2 = 0;           // the footprint's area on the ellipsoid
+  // Landmarks by NavRank in equal bins of 0..255 (bin i: ranks 32 i .. 32 i + 31).
+  static constexpr int kNavRankBins = TileSurvey::kNavRankBins;
+  std::array<int64_t, kNavRankBins> navrank_histogram{};
 };
 
 struct StoreSummary {
@@ -63,6 +76,9 @@ class LandmarkStore {
   // Landmarks inside a polygon given as a (lon, lat) ring in degrees; closing it is optional.
   StatusOr<LandmarkSet> InPolygon(const std::vector<std::pair<double, double>>& ring,
                                   const LandmarkFilter& filter);
+  // BestInTile's answer counted, not read out (for coverage maps and preload plans): one
+  // scan of the same rows, returning 8 numbers instead of k landmarks.
+  StatusOr<TileSurvey> SurveyTile(const common::TileId& tile, const LandmarkFilter& filter);
   // EXPLAIN (ANALYZE) of the query BestInTile runs, for tests and tuning.
   StatusOr<std::string> ExplainBestInTile(const common::TileId& tile, const LandmarkFilter& filter);
 

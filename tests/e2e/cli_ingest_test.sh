@@ -86,11 +86,40 @@ spid=$!
 for _ in $(seq 1 100); do grep -q "listening" "$home/server.log" && break; sleep 0.1; done
 check "navmark-server started" grep -q "listening on port $port" "$home/server.log"
 bbox="-34.911,-8.036,-34.831,-7.956"
+# The plan first: what the preload would fetch, with nothing fetched or written.
+out=$("$navmark" preload --server "127.0.0.1:$port" --token-file "$home/aircraft.token" --bbox "$bbox" --cache "$home/cache" --dry-run 2>&1)
+echo "$out"
+plan_tiles=$(sed -n 's/^  would fetch : \([0-9,]*\) tiles.*/\1/p' <<<"$out" | tr -d ,)
+plan_landmarks=$(sed -n 's/^  would fetch : [0-9,]* tiles, \([0-9,]*\) landmarks.*/\1/p' <<<"$out" | tr -d ,)
+check "preload --dry-run counts every landmark of the store ($plan_landmarks of $n)" test "$plan_landmarks" = "$n"
+check "preload --dry-run writes no cache folder" test ! -e "$home/cache"
 out=$("$navmark" preload --server "127.0.0.1:$port" --token-file "$home/aircraft.token" --bbox "$bbox" --cache "$home/cache" 2>&1)
 check "preload fetched the scene's tiles" grep -qE "fetched [1-9][0-9]*, unchanged 0, failed 0" <<<"$out"
 echo "$out" | tail -3
 cached=$(grep -oE "^  [0-9]+ landmarks" <<<"$out" | grep -oE "[0-9]+")
 check "preloaded every landmark of the store ($cached of $n)" test "$cached" = "$n"
+check "the plan named the tiles the preload fetched ($plan_tiles)" grep -q "^preloaded $plan_tiles tiles" <<<"$out"
+out=$("$navmark" preload --server "127.0.0.1:$port" --token-file "$home/aircraft.token" --bbox "$bbox" --cache "$home/cache" --dry-run 2>&1)
+check "after the preload, the plan fetches nothing" grep -q "would fetch : 0 tiles, 0 landmarks" <<<"$out"
+check "and finds every tile current in the cache" grep -q "current     : $plan_tiles tiles already in" <<<"$out"
+# The planner's coverage: every landmark when the scale window is open; a corridor's
+# footprints; GIS layers that OGR opens and a PNG over the scene.
+out=$("$navmark" coverage --server "127.0.0.1:$port" --token-file "$home/aircraft.token" --bbox "$bbox" \
+  --image-size 480,360 --focal 240 --agl 6000 --min-scale 0 --max-scale 1e6 --out "$home/cov.gpkg" 2>&1)
+echo "$out"
+covered=$(sed -n 's/^  tiles     : \([0-9,]*\) landmarks in all.*/\1/p' <<<"$out" | tr -d ,)
+check "coverage of an open scale window counts every landmark ($covered of $n)" test "$covered" = "$n"
+check "coverage tiles layer has the plan's tiles" grep -q "Feature Count: $plan_tiles\$" <<<"$(ogrinfo -ro -so "$home/cov.gpkg" tiles 2>&1)"
+out=$("$navmark" coverage --server "127.0.0.1:$port" --token-file "$home/aircraft.token" \
+  --corridor "-34.905 -8.030, -34.840 -7.965" --width 3000 --image-size 480,360 --focal 240 --agl 6000 --spacing 1000 \
+  --out "$home/cov.geojson" --png "$home/cov.png" --background "$tif" 2>&1)
+echo "$out"
+nfp=$(sed -n 's/^  corridor  : \([0-9]*\) footprints.*/\1/p' <<<"$out")
+check "coverage lays a footprint every 1 km of the 10.2 km corridor and one at its end ($nfp)" test "${nfp:-0}" -eq 12
+check "the footprints layer holds them" grep -q "Feature Count: $nfp\$" <<<"$(ogrinfo -ro -so "$home/cov.footprints.geojson" footprints 2>&1)"
+check "coverage draws its PNG map" test -s "$home/cov.png"
+out=$("$navmark" coverage --server "127.0.0.1:$port" --token-file "$home/aircraft.token" --bbox "$bbox" --agl 6000 2>&1)
+check "coverage without a camera says which flags to give" grep -q "image-size W,H and --focal" <<<"$out"
 out=$("$navmark" preload --server "127.0.0.1:$port" --token-file "$home/aircraft.token" --bbox "$bbox" --cache "$home/cache" 2>&1)
 check "second preload changes nothing" grep -qE "fetched 0, unchanged [1-9][0-9]*, failed 0" <<<"$out"
 out=$("$navmark" cache list --cache "$home/cache" 2>&1)
@@ -239,6 +268,17 @@ out=$("$navmark" db summary 2>&1)
 check "summary lists the source" grep -q "L7_ETMs.tif" <<<"$out"
 total=$((n + templates))
 check "summary counts the landmarks" grep -q "landmarks : $(printf "%'d" "$total" 2>/dev/null || echo "$total")" <<<"$out"
+check "summary gives each source its density" grep -qE "landmarks over [0-9.]+ km2: [0-9]+ per km2" <<<"$out"
+check "summary gives each source its NavRank histogram" grep -q "NavRank by 32s" <<<"$out"
+check "summary gives the date the image was taken" grep -q "imaged 2002-07-30" <<<"$out"
+# The store in GIS: OGR's PostgreSQL driver sees the raw table and the view with human columns.
+layers=$(ogrinfo -ro -q "PG:$url" 2>&1)
+check "ogrinfo lists the landmarks table and the landmarks_gis view" \
+  grep -qE "landmarks_gis \(Point\)" <<<"$layers"
+gis=$(ogrinfo -ro -so "PG:$url" landmarks_gis 2>&1)
+echo "$gis" | head -n 12
+check "ogrinfo counts every landmark in landmarks_gis ($total)" grep -q "Feature Count: $total\$" <<<"$gis"
+check "landmarks_gis is in WGS 84 with its NavRank column" grep -q "navrank: Integer" <<<"$gis"
 "$navmark" db stop >/dev/null
 "$navmark" db status >/dev/null
 check "db status exits 3 when stopped" test $? -eq 3

@@ -388,9 +388,9 @@ TEST_F(HostileInputTest, EveryRpcUnderEveryCredentialGetsTheRightStatusAndWrites
   correct.set_source_id(1);
   correct.set_bias_east_m(0.1);
   correct.set_origin("auth matrix");
-  enum Rpc { kGet, kStream, kUpload, kApply, kList, kUndo, kRecompute };
-  const char* names[] = {"GetTile",         "StreamRegion",   "UploadBatch",     "ApplyCorrection",
-                         "ListCorrections", "UndoCorrection", "RecomputeNavRank"};
+  enum Rpc { kGet, kStream, kUpload, kApply, kList, kUndo, kRecompute, kSurvey };  // kSurvey last
+  const char* names[] = {"GetTile",         "StreamRegion",   "UploadBatch",      "ApplyCorrection",
+                         "ListCorrections", "UndoCorrection", "RecomputeNavRank", "SurveyRegion"};
   // Who may call what (the operator may call everything).
   const std::map<Rpc, std::set<std::string>> allowed = {{kGet, {"planner", "aircraft"}},
                                                         {kStream, {"planner", "aircraft"}},
@@ -398,7 +398,8 @@ TEST_F(HostileInputTest, EveryRpcUnderEveryCredentialGetsTheRightStatusAndWrites
                                                         {kApply, {}},
                                                         {kList, {}},
                                                         {kUndo, {}},
-                                                        {kRecompute, {}}};
+                                                        {kRecompute, {}},
+                                                        {kSurvey, {"planner", "aircraft"}}};
   auto call = [&](Rpc rpc, const std::string& header) -> grpc::Status {
     grpc::ClientContext ctx;
     if (!header.empty()) ctx.AddMetadata("authorization", header);
@@ -437,6 +438,13 @@ TEST_F(HostileInputTest, EveryRpcUnderEveryCredentialGetsTheRightStatusAndWrites
         v1::RecomputeNavRankResponse r;
         return maint_->RecomputeNavRank(&ctx, {}, &r);
       }
+      case kSurvey: {
+        auto reader = tiles_->SurveyRegion(&ctx, region);
+        v1::TileSurvey t;
+        while (reader->Read(&t)) {
+        }
+        return reader->Finish();
+      }
     }
     return grpc::Status(grpc::StatusCode::INTERNAL, "no such rpc");
   };
@@ -450,7 +458,7 @@ TEST_F(HostileInputTest, EveryRpcUnderEveryCredentialGetsTheRightStatusAndWrites
   const std::string wrong = "wrong-token-0123456789";
   const std::map<std::string, std::string> roles = {{"planner", kPlannerToken},
                                                     {"aircraft", kAircraftToken}};
-  for (int i = 0; i <= kRecompute; ++i) {
+  for (int i = 0; i <= kSurvey; ++i) {
     const Rpc rpc = static_cast<Rpc>(i);
     for (const std::string& header :
          {std::string(), "Bearer " + wrong, "Basic " + wrong, std::string("Bearer")}) {
@@ -469,7 +477,7 @@ TEST_F(HostileInputTest, EveryRpcUnderEveryCredentialGetsTheRightStatusAndWrites
   }
   EXPECT_EQ(written(), before) << "a refused call wrote to the store";
   // And those allowed get past the door (the operator everywhere).
-  for (int i = 0; i <= kRecompute; ++i) {
+  for (int i = 0; i <= kSurvey; ++i) {
     const Rpc rpc = static_cast<Rpc>(i);
     std::vector<std::pair<std::string, std::string>> callers = {{"operator", kOperatorToken}};
     for (const auto& [role, token] : roles) {

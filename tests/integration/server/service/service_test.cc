@@ -582,6 +582,98 @@ TEST_F(ServiceTest, RegionStreamRefusesBadRequests) {
   EXPECT_LT(tiles.size(), box.size());
 }
 
+// SurveyRegion counts exactly what StreamRegion sends: per tile the same etag, as many
+// landmarks, their NavRank histogram, the reply's size within a few bytes per landmark; held
+// tiles are current until a landmark of theirs changes; its tokens resume only a survey.
+TEST_F(ServiceTest, RegionSurveyCountsWhatTheStreamSends) {
+  const auto fp = Footprint();
+  v1::StreamRegionRequest req;
+  req.mutable_bbox()->set_west(fp.min_lon), req.mutable_bbox()->set_east(fp.max_lon);
+  req.mutable_bbox()->set_south(fp.min_lat), req.mutable_bbox()->set_north(fp.max_lat);
+  req.set_zoom(15);
+  *req.mutable_query() = Query(150);
+  auto survey = [&](const v1::StreamRegionRequest& r, grpc::Status* st) {
+    auto ctx = Ctx(kPlanner);
+    auto reader = tiles_->SurveyRegion(ctx.get(), r);
+    std::vector<v1::TileSurvey> out;
+    for (v1::TileSurvey t; reader->Read(&t);) out.push_back(t);
+    *st = reader->Finish();
+    return out;
+  };
+  grpc::Status st;
+  const auto counted = survey(req, &st);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  auto ctx = Ctx(kPlanner);
+  auto reader = tiles_->StreamRegion(ctx.get(), req);
+  const auto sent = ReadStream(reader.get());
+  ASSERT_TRUE(reader->Finish().ok());
+  ASSERT_EQ(counted.size(), sent.size());
+  ASSERT_GE(sent.size(), 4u);
+  int with_landmarks = 0, capped = 0;
+  for (size_t i = 0; i < sent.size(); ++i) {
+    const auto& c = counted[i];
+    const auto& t = sent[i].tile();
+    EXPECT_EQ(c.tile().SerializeAsString(), t.tile().SerializeAsString());
+    EXPECT_EQ(c.index(), i);
+    EXPECT_EQ(c.etag(), t.etag());
+    EXPECT_FALSE(c.held_current());
+    ASSERT_EQ(c.landmarks(), static_cast<uint32_t>(t.landmarks().id_size()));
+    std::vector<uint32_t> bins(8, 0);
+    for (unsigned char r : t.landmarks().navrank()) ++bins[r / 32];
+    EXPECT_EQ(std::vector<uint32_t>(c.navrank_histogram().begin(), c.navrank_histogram().end()),
+              bins);
+    const double actual = static_cast<double>(t.ByteSizeLong());
+    if (c.landmarks() > 0) {
+      EXPECT_NEAR(static_cast<double>(c.reply_bytes()), actual, 8.0 * c.landmarks() + 64) << i;
+    }
+    with_landmarks += c.landmarks() > 0;
+    capped += c.landmarks() == 150;
+  }
+  EXPECT_GE(with_landmarks, 2);
+  EXPECT_GE(capped, 1) << "k = 150 caps the busiest tile";
+  // Held with the current etags: current; one landmark moved: its tile is not.
+  auto held = req;
+  for (const auto& c : counted) {
+    auto* h = held.add_held();
+    *h->mutable_tile() = c.tile();
+    h->set_etag(c.etag());
+  }
+  const auto again = survey(held, &st);
+  ASSERT_TRUE(st.ok());
+  for (const auto& c : again) EXPECT_TRUE(c.held_current()) << c.index();
+  ASSERT_TRUE(db_.conn()
+                  .Execute("UPDATE landmarks SET navrank = 255 - navrank WHERE id = (SELECT id "
+                           "FROM landmarks WHERE base_tile = " +
+                           std::to_string(common::PackTileId(tile_)) + " ORDER BY id LIMIT 1)")
+                  .ok());
+  const auto after = survey(held, &st);
+  ASSERT_TRUE(st.ok());
+  int stale = 0;
+  for (const auto& c : after) {
+    const bool busiest = c.tile().x() == tile_.x && c.tile().y() == tile_.y;
+    EXPECT_EQ(c.held_current(), !busiest) << c.index();
+    stale += !c.held_current();
+  }
+  EXPECT_EQ(stale, 1);
+  // A survey's token resumes the survey where it stopped, and is refused by StreamRegion.
+  auto resume = req;
+  resume.set_resume_token(counted[1].resume_token());
+  const auto rest = survey(resume, &st);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  ASSERT_EQ(rest.size(), counted.size() - 2);
+  EXPECT_EQ(rest.front().index(), 2u);
+  auto ctx2 = Ctx(kPlanner);
+  auto r2 = tiles_->StreamRegion(ctx2.get(), resume);
+  ReadStream(r2.get());
+  EXPECT_EQ(r2->Finish().error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  // The same limits as the stream.
+  auto huge = req;
+  huge.mutable_bbox()->set_west(-100), huge.mutable_bbox()->set_south(47);
+  huge.mutable_bbox()->set_east(-98), huge.mutable_bbox()->set_north(48);
+  survey(huge, &st);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+}
+
 // Makes a self-signed certificate for localhost and 127.0.0.1 with the openssl tool.
 void MakeCertificate(const std::string& dir, const std::string& name) {
   const std::string cmd =

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <random>
 #include <sstream>
 
@@ -252,6 +253,40 @@ TEST_F(LandmarkStoreTest, BadQueriesSayWhatIsWrong) {
   EXPECT_EQ(bowtie.status().code(), common::StatusCode::kInvalidArgument);
   EXPECT_NE(bowtie.status().message().find("not valid"), std::string::npos);
   EXPECT_FALSE(store_->InPolygon({{0, 0}, {1, 1}}, f).ok());
+}
+
+// db summary's per-source figures: counts as stored, a NavRank histogram by 32s and the
+// footprint's area on the ellipsoid (the fixture's triangle (0 0, 1 0, 1 1): half a square
+// degree at the equator, 0.5 x 111.32 x 110.57 km).
+TEST_F(LandmarkStoreTest, SummaryPerSourceHasCountsHistogramAndArea) {
+  ASSERT_TRUE(
+      db_.conn().Execute("UPDATE reference_sources SET acquisition_date = '2012-07-31'").ok());
+  auto s = store_->Summary();
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  ASSERT_EQ(s->sources.size(), 1u);
+  const SourceSummary& src = s->sources[0];
+  std::array<int64_t, SourceSummary::kNavRankBins> want{};
+  for (const auto& r : rows_) ++want[static_cast<size_t>(r.navrank / 32)];
+  EXPECT_EQ(src.navrank_histogram, want);
+  EXPECT_EQ(src.landmarks, static_cast<int64_t>(rows_.size()));
+  EXPECT_EQ(src.acquisition_date, "2012-07-31");
+  EXPECT_NEAR(src.area_km2, 0.5 * 111.32 * 110.57, 20.0);
+}
+
+// The GIS view (migration 0007) shows every landmark once, as a 2-D point with its kind's name.
+TEST_F(LandmarkStoreTest, GisViewHasOneRowPerLandmark) {
+  auto v = db_.conn().Query(
+      "SELECT count(*), count(*) FILTER (WHERE kind = 'orb'), "
+      "bool_and(GeometryType(geom) = 'POINT' AND ST_SRID(geom) = 4326), "
+      "(SELECT type FROM geometry_columns WHERE f_table_name = 'landmarks_gis') "
+      "FROM landmarks_gis");
+  ASSERT_TRUE(v.ok()) << v.status().ToString();
+  const auto orb = std::count_if(rows_.begin(), rows_.end(),
+                                 [](const Row& r) { return r.kind == DescriptorKind::kOrb; });
+  EXPECT_EQ(v->Int(0, 0), static_cast<int64_t>(rows_.size()));
+  EXPECT_EQ(v->Int(0, 1), orb);
+  EXPECT_EQ(v->Text(0, 2), "t");
+  EXPECT_EQ(v->Text(0, 3), "POINT");
 }
 
 TEST(LandmarkStoreAntimeridian, BoxAcross180) {
