@@ -57,15 +57,12 @@ int PreloadPlan(const PreloadFlags& f, const v1::StreamRegionRequest& req, const
     if (!c.ok()) return Fail(c.status().message());
     cache = std::move(*c);
   }
-  std::unique_ptr<common::ProgressBar> bar;
+  common::LazyProgressBar bar("survey");
   client::cache::StreamPreloadOptions opt;
-  opt.progress = [&](int64_t done, int64_t total) {
-    if (!bar) bar = std::make_unique<common::ProgressBar>("survey", total);
-    bar->Update(done);
-  };
+  opt.progress = bar.Callback();
   auto rep = client::cache::SurveyRegion(grpc::CreateChannel(f.server, creds), token, cache.get(),
                                          req, opt);
-  if (bar) bar->Finish();
+  bar.Finish();
   if (!rep.error.empty()) return Fail(rep.error);
   int64_t fetch = 0, current = 0, stale = 0, empty = 0, landmarks = 0, bytes = 0;
   for (const auto& t : rep.tiles) {
@@ -112,15 +109,12 @@ int Preload(const PreloadFlags& f) {
   if (!creds.ok()) return Fail(creds.status().message());
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(256 << 20);
-  std::unique_ptr<common::ProgressBar> bar;
+  common::LazyProgressBar bar("preload");
   client::cache::StreamPreloadOptions opt;
-  opt.progress = [&](int64_t done, int64_t total) {
-    if (!bar) bar = std::make_unique<common::ProgressBar>("preload", total);
-    bar->Update(done);
-  };
+  opt.progress = bar.Callback();
   auto rep = client::cache::PreloadRegion(grpc::CreateCustomChannel(f.server, *creds, args), *token,
                                           **cache, *req, opt);
-  if (bar) bar->Finish();
+  bar.Finish();
   std::printf("preloaded %lld tiles at zoom %d into %s in %.1f s\n",
               static_cast<long long>(rep.tiles), f.region.zoom, f.cache.dir.c_str(), rep.seconds);
   std::printf("  fetched %lld, unchanged %lld, failed %lld, stream resumed %lld time(s)\n",

@@ -85,15 +85,12 @@ int Coverage(const CoverageFlags& f) {
   if (!token.ok()) return Fail(token.status().message());
   auto creds = ChannelCredentials(f.tls_ca);
   if (!creds.ok()) return Fail(creds.status().message());
-  std::unique_ptr<common::ProgressBar> bar;
+  common::LazyProgressBar bar("survey");
   client::cache::StreamPreloadOptions opt;
-  opt.progress = [&](int64_t done, int64_t total) {
-    if (!bar) bar = std::make_unique<common::ProgressBar>("survey", total);
-    bar->Update(done);
-  };
+  opt.progress = bar.Callback();
   auto rep = client::cache::SurveyRegion(grpc::CreateChannel(f.server, *creds), *token, nullptr,
                                          *req, opt);
-  if (bar) bar->Finish();
+  bar.Finish();
   if (!rep.error.empty()) {
     std::string hint;
     if (rep.error.find("ermission") != std::string::npos)

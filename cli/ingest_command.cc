@@ -31,6 +31,8 @@ void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action) {
       "  navmark ingest L7_ETMs.tif --dem olinda_dem_utm25s.tif\n"
       "  navmark ingest naip_2012.tif --terrain-height 480 --detector akaze --date 2012-07-31\n"
       "  navmark ingest naip_2012.tif --terrain-height 480 --detector template --band 4\n"
+      "  navmark ingest naip_2012.tif --terrain-height 480 --detector-threshold 10 "
+      "--max-per-tile 1500\n"
       "  navmark ingest ortho.tif --db 'host=db.example dbname=navmark user=operator'");
   cmd->add_option("raster", o.raster, "orthoimage (GeoTIFF or any GDAL-readable raster)")
       ->required();
@@ -41,6 +43,14 @@ void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action) {
   cmd->add_option("--detector", detector,
                   "brisk, orb, akaze, sift, or template (map patches matched by correlation of "
                   "oriented gradients on board: for imagery of another year or season)")
+      ->capture_default_str();
+  cmd->add_option("--detector-threshold", o.detector_threshold,
+                  "detection threshold of the kind: BRISK/ORB FAST grey levels (30/20), AKAZE "
+                  "response (0.001), SIFT contrast (0.04); lower finds more, weaker keypoints. "
+                  "The aircraft keeps OpenCV's (default: OpenCV's)");
+  cmd->add_option("--max-per-tile", o.max_per_tile,
+                  "keep at most this many landmarks, the strongest, in each base tile (zoom 15, "
+                  "about 0.7 km^2 at 47 deg N); 0: no cap")
       ->capture_default_str();
   cmd->add_option("--template-gsd", o.templates.gsd_m,
                   "template pixel size, m, about the cameras' ground pixel (for --detector "
@@ -114,6 +124,10 @@ void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action) {
       std::printf("  heights   : %s\n", rep->height_source.c_str());
       std::printf("  landmarks : %lld %s in %d block(s)", static_cast<long long>(rep->landmarks),
                   std::string(common::Name(o.kind)).c_str(), rep->blocks);
+      if (rep->dropped_by_cap) {
+        std::printf(", %lld weaker ones beyond --max-per-tile %d left out",
+                    static_cast<long long>(rep->dropped_by_cap), o.max_per_tile);
+      }
       if (rep->dropped_no_height) {
         std::printf(", %lld dropped where the DEM has no data",
                     static_cast<long long>(rep->dropped_no_height));

@@ -250,14 +250,9 @@ int RunSim(SimFlags& f) {
   if (!traj.ok()) return Fail(traj.status().message());
   o.trajectory_json = record.dump();
 
-  std::unique_ptr<common::ProgressBar> bar;
-  auto progress = [&](int64_t done, int64_t total) {
-    if (f.quiet) return;
-    if (!bar) bar = std::make_unique<common::ProgressBar>("rendering", total);
-    bar->Update(done, std::to_string(done) + " frames");
-  };
-  auto rep = sim::Simulate(o, **traj, progress);
-  if (bar) bar->Finish();
+  common::LazyProgressBar bar("rendering", !f.quiet, "frames");
+  auto rep = sim::Simulate(o, **traj, bar.Callback());
+  bar.Finish();
   if (!rep.ok()) return Fail(rep.status().message() + "\nno flight folder was written");
   std::printf("flight written to %s\n", o.out.c_str());
   std::printf("  trajectory: %s, %.0f s\n", (*traj)->Describe().c_str(), (*traj)->Duration());

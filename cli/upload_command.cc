@@ -47,15 +47,11 @@ void RegisterUpload(CLI::App& app, GlobalFlags&, Action& action) {
       client::recorder::UploadOptions o;
       o.batch_landmarks = batch;
       o.flight_id = flight_id;
-      std::unique_ptr<common::ProgressBar> bar;
-      o.progress = [&](int64_t done, int64_t total) {
-        if (quiet) return;
-        if (!bar) bar = std::make_unique<common::ProgressBar>("upload", total);
-        bar->Update(done, std::to_string(done) + " batches");
-      };
+      common::LazyProgressBar bar("upload", !quiet, "batches");
+      o.progress = bar.Callback();
       auto r =
           client::recorder::UploadJournal(grpc::CreateChannel(server, *creds), *token, journal, o);
-      if (bar) bar->Finish();
+      bar.Finish();
       if (!r.ok()) return Fail(r.status().message());
       std::printf("uploaded flight %s: %lld frames, %lld landmarks in %lld batch(es)\n",
                   r->flight_id.c_str(), static_cast<long long>(r->frames),

@@ -62,13 +62,9 @@ void RegisterWorld(CLI::App& app, GlobalFlags&, Action& action) {
                  2) {
         return Fail("--center must be lat,lon in degrees");
       }
-      std::unique_ptr<common::ProgressBar> bar;
-      auto rep = sim::MakeWorld(o, [&](int64_t done, int64_t total) {
-        if (quiet) return;
-        if (!bar) bar = std::make_unique<common::ProgressBar>("world", total);
-        bar->Update(done, std::to_string(done) + " rows");
-      });
-      if (bar) bar->Finish();
+      common::LazyProgressBar bar("world", !quiet, "rows");
+      auto rep = sim::MakeWorld(o, bar.Callback());
+      bar.Finish();
       if (!rep.ok()) return Fail(rep.status().message() + "\nnothing was written");
       std::printf("world written to %s\n", o.out.c_str());
       std::printf("  %d x %d px at %.2f m (%.1f x %.1f km), %s, centre %.6f,%.6f\n", rep->width,

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <utility>
 
 namespace navmark::common {
 
@@ -55,6 +56,21 @@ void ProgressBar::Draw(bool final) {
                static_cast<int>(frac * 100), status_.c_str(), eta.c_str());
   if (final) std::fprintf(out_, " (%.1f s)\n", elapsed);
   std::fflush(out_);
+}
+
+LazyProgressBar::LazyProgressBar(std::string label, bool enabled, std::string unit)
+    : label_(std::move(label)), unit_(std::move(unit)), enabled_(enabled) {}
+
+std::function<void(int64_t, int64_t)> LazyProgressBar::Callback() {
+  return [this](int64_t done, int64_t total) {
+    if (!enabled_) return;
+    if (!bar_) bar_ = std::make_unique<ProgressBar>(label_, total);
+    bar_->Update(done, unit_.empty() ? std::string() : std::to_string(done) + " " + unit_);
+  };
+}
+
+void LazyProgressBar::Finish() {
+  if (bar_) bar_->Finish();
 }
 
 }  // namespace navmark::common

@@ -5,6 +5,8 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
+#include <functional>
+#include <memory>
 #include <string>
 
 namespace navmark::common {
@@ -28,6 +30,22 @@ class ProgressBar {
   int last_decile_ = -1;
   bool finished_ = false;
   std::chrono::steady_clock::time_point start_, last_draw_;
+};
+
+// A bar for a job that reports (done, total) through a callback and learns its total only
+// once it starts: made at the first report, so a job that fails before any work draws none.
+// `unit` (e.g. "frames") adds "12 frames" beside the bar; `enabled` false draws nothing.
+class LazyProgressBar {
+ public:
+  explicit LazyProgressBar(std::string label, bool enabled = true, std::string unit = "");
+  // The callback to hand the job; it refers to this bar, which must outlive the job.
+  std::function<void(int64_t done, int64_t total)> Callback();
+  void Finish();
+
+ private:
+  std::string label_, unit_;
+  bool enabled_;
+  std::unique_ptr<ProgressBar> bar_;
 };
 
 }  // namespace navmark::common

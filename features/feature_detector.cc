@@ -1,6 +1,8 @@
 #include "features/feature_detector.h"
 
+#include <cmath>
 #include <map>
+#include <string>
 #include <utility>
 
 #include "common/stopwatch.h"
@@ -8,22 +10,67 @@
 namespace navmark::features {
 using common::DescriptorKind;
 
+double DefaultThreshold(DescriptorKind kind) {
+  switch (kind) {
+    case DescriptorKind::kBrisk:
+      return 30;
+    case DescriptorKind::kOrb:
+      return 20;
+    case DescriptorKind::kAkaze:
+      return 0.001;
+    case DescriptorKind::kSift:
+      return 0.04;
+    case DescriptorKind::kTemplate:
+      return 0;
+  }
+  return 0;
+}
+
+common::Status ValidateThreshold(DescriptorKind kind, double t) {
+  if (t == 0) return common::OkStatus();
+  const std::string name(common::Name(kind));
+  if (kind == DescriptorKind::kTemplate) {
+    return common::InvalidArgument(
+        "template landmarks have no detector threshold; their density is --template-spacing");
+  }
+  if (kind == DescriptorKind::kBrisk || kind == DescriptorKind::kOrb) {
+    if (!(t >= 1 && t <= 255) || t != std::floor(t)) {
+      return common::InvalidArgument(name + "'s detector threshold is a FAST threshold, a whole " +
+                                     "number of grey levels 1-255 (default " +
+                                     std::to_string(static_cast<int>(DefaultThreshold(kind))) +
+                                     "; lower finds more keypoints)");
+    }
+    return common::OkStatus();
+  }
+  if (!(t > 0 && t < 1)) {
+    return common::InvalidArgument(
+        name + "'s detector threshold lies between 0 and 1 (default " +
+        (kind == DescriptorKind::kAkaze ? std::string("0.001") : std::string("0.04")) +
+        "; lower finds more keypoints)");
+  }
+  return common::OkStatus();
+}
+
 common::StatusOr<FeatureDetector> FeatureDetector::Create(DescriptorKind kind,
-                                                          int max_features_hint) {
+                                                          int max_features_hint, double threshold) {
+  NAVMARK_RETURN_IF_ERROR(ValidateThreshold(kind, threshold));
+  const double t = threshold == 0 ? DefaultThreshold(kind) : threshold;
   FeatureDetector d;
   d.kind_ = kind;
   switch (kind) {
     case DescriptorKind::kBrisk:
-      d.impl_ = cv::BRISK::create();
+      d.impl_ = cv::BRISK::create(static_cast<int>(t));
       break;
     case DescriptorKind::kOrb:
-      d.impl_ = cv::ORB::create(std::max(500, max_features_hint));
+      // OpenCV's defaults but the FAST threshold (the last argument).
+      d.impl_ = cv::ORB::create(std::max(500, max_features_hint), 1.2f, 8, 31, 0, 2,
+                                cv::ORB::HARRIS_SCORE, 31, static_cast<int>(t));
       break;
     case DescriptorKind::kAkaze:
-      d.impl_ = cv::AKAZE::create();
+      d.impl_ = cv::AKAZE::create(cv::AKAZE::DESCRIPTOR_MLDB, 0, 3, static_cast<float>(t));
       break;
     case DescriptorKind::kSift:
-      d.impl_ = cv::SIFT::create();
+      d.impl_ = cv::SIFT::create(0, 3, t);
       break;
     case DescriptorKind::kTemplate:
       return common::InvalidArgument(

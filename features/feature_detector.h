@@ -13,11 +13,21 @@
 
 namespace navmark::features {
 
+// OpenCV's own detection threshold of each kind, the one the aircraft describes frames with:
+// BRISK's and ORB's FAST threshold (grey levels, 30 and 20), AKAZE's detector response
+// (0.001) and SIFT's contrast threshold (0.04). Lower finds more, weaker keypoints.
+double DefaultThreshold(common::DescriptorKind kind);
+
+// Checks a threshold typed for `kind` (0 stands for the default): FAST thresholds are whole
+// grey levels 1-255, AKAZE's and SIFT's lie in (0, 1).
+common::Status ValidateThreshold(common::DescriptorKind kind, double threshold);
+
 class FeatureDetector {
  public:
   // `max_features_hint` bounds detectors that need a count (ORB); others find all keypoints.
+  // `threshold` is the kind's detection threshold (see DefaultThreshold; 0: the default).
   static common::StatusOr<FeatureDetector> Create(common::DescriptorKind kind,
-                                                  int max_features_hint);
+                                                  int max_features_hint, double threshold = 0);
 
   // Keypoints (in image coordinates, pixel centres at integers) and one descriptor row per
   // keypoint, `Info(kind).bytes` bytes each.

@@ -1,7 +1,9 @@
 # Shared by the experiment scripts (sourced, not run): the navmark tools, the common options,
 # and a throw-away embedded PostGIS with a navmark-server on a free port.
-#   experiment_options "$@"   parses --terrain-height M and --band N into the arrays
-#                             `terrain` and `band`; the rest is left in `rest`
+#   experiment_options "$@"   parses --terrain-height M, --band N and --ingest "FLAGS" (more
+#                             flags for navmark ingest, e.g. "--detector-threshold 10") into
+#                             the arrays `terrain`, `band` and `ingest_flags`; the rest is
+#                             left in `rest`
 #   experiment_out DIR        (re)creates DIR as `out`, absolute
 #   start_stack NAME DIR      NAVMARK_HOME=DIR/home, db start, sets `url`; then
 #   start_server NAME DIR     navmark-server on a free port for DIR/tokens, sets `link` (an
@@ -17,11 +19,13 @@ server=${NAVMARK_BIN:-$root/build/bin}/navmark-server
 experiment_options() {
   terrain=(--terrain-height 0)
   band=()
+  ingest_flags=()
   rest=()
   while [[ $# -gt 0 ]]; do
     case $1 in
       --terrain-height) terrain=(--terrain-height "$2"); shift 2 ;;
       --band) band=(--band "$2"); shift 2 ;;
+      --ingest) read -r -a ingest_flags <<<"$2"; shift 2 ;;
       --*) echo "unknown option $1" >&2; exit 2 ;;
       *) rest+=("$1"); shift ;;
     esac

@@ -10,22 +10,24 @@
 #       so ground the training flights never saw keeps landmarks too)
 # and the evaluation of the fourth flight against each (fixes, errors), as report.md.
 #
-# Usage: scripts/navrank_experiment.sh DB_IMAGE FLIGHT_IMAGE [--terrain-height M] [--band N] [OUT_DIR]
+# Usage: scripts/navrank_experiment.sh DB_IMAGE FLIGHT_IMAGE [--terrain-height M] [--band N]
+#          [--ingest "INGEST_FLAGS"] [OUT_DIR]
 #   e.g. scripts/navrank_experiment.sh naip_2012.tif naip_2014.tif --terrain-height 480
 # --band N builds the database from band N and renders the flights in it (a camera of that
-# band; band 4 of NAIP is near-infrared, which lasts across years). Flights render with
+# band; band 4 of NAIP is near-infrared, which lasts across years); --ingest passes flags to
+# navmark ingest (density: "--detector-threshold 10 --max-per-tile 1500"). Flights render with
 # sensor change (blur, gain, read-out noise, JPEG). Needs a build (scripts/build.sh); starts
 # its own throw-away embedded PostGIS and server.
 set -euo pipefail
 source "$(dirname "$0")/experiment_lib.sh"
 experiment_options "$@"
 set -- "${rest[@]}"
-[[ $# -ge 2 ]] || { sed -n '2,18p' "$0"; exit 2; }
+[[ $# -ge 2 ]] || { sed -n '2,20p' "$0"; exit 2; }
 db_image=$(realpath "$1")
 flight_image=$(realpath "$2")
 experiment_out "${3:-$root/.navmark/navrank-experiment}"
 start_stack experiment "$out"
-"$navmark" ingest "$db_image" "${terrain[@]}" "${band[@]}" -q | head -n 1
+"$navmark" ingest "$db_image" "${terrain[@]}" "${band[@]}" "${ingest_flags[@]}" -q | sed -n '1p;/landmarks :/p'
 start_server experiment "$out"
 bbox=$("$navmark" sim "$db_image" --print-bbox)
 sim=("${terrain[@]}" "${band[@]}" --agl 1500 --image-size 640x480 --fx 375 --rate 0.5 --blur 0.7 --noise 2

@@ -46,6 +46,7 @@ navmark_test(common_navrank_test unit/common/navrank_test.cc LIBS navmark_common
 navmark_test(common_geodesy_test unit/common/geodesy_test.cc LIBS navmark_common)
 navmark_test(common_descriptor_kind_test unit/common/descriptor_kind_test.cc LIBS navmark_common)
 navmark_test(common_camera_footprint_test unit/common/camera_footprint_test.cc LIBS navmark_common)
+navmark_test(common_progress_test unit/common/progress_test.cc LIBS navmark_common)
 navmark_test(features_feature_detector_test unit/features/feature_detector_test.cc
              LIBS navmark_features)
 navmark_test(features_template_patch_test unit/features/template_patch_test.cc

@@ -75,6 +75,43 @@ void AddHeldTiles(TileCache& cache, v1::StreamRegionRequest& request) {
   }
 }
 
+// What a region stream's handler of one message asks for next.
+enum class Next { kRead, kResume, kStop };
+
+// A server-streaming region call (StreamRegion, SurveyRegion) that resumes from the last
+// message's token when the link fails or the handler asks: the server continues after the
+// last tile received, so a handler sees each tile once. Returns the stream's final error, or
+// "" when it ended, or when the handler stopped it (the handler then says why).
+template <typename Message, typename Call, typename Handler>
+std::string ResumingRegionStream(const Call& call, const std::string& token,
+                                 v1::StreamRegionRequest& request,
+                                 const StreamPreloadOptions& options, const Handler& handle,
+                                 int64_t* resumes) {
+  for (int attempt = 0;; ++attempt) {
+    grpc::ClientContext ctx;
+    ctx.AddMetadata("authorization", "Bearer " + token);
+    ctx.set_deadline(std::chrono::system_clock::now() + options.deadline);
+    auto reader = call(&ctx, request);
+    Message msg;
+    Next next = Next::kRead;
+    while (next == Next::kRead && reader->Read(&msg)) {
+      request.set_resume_token(msg.resume_token());
+      next = handle(msg);
+    }
+    if (next != Next::kRead) ctx.TryCancel();
+    const grpc::Status st = reader->Finish();
+    if (next == Next::kStop || (st.ok() && next == Next::kRead)) return "";
+    const bool link = next == Next::kResume || st.error_code() == grpc::StatusCode::UNAVAILABLE ||
+                      st.error_code() == grpc::StatusCode::CANCELLED ||
+                      st.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED;
+    if (!link || attempt >= options.max_resumes) {
+      return st.ok() ? std::string("cut too often") : st.error_message();
+    }
+    ++*resumes;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200 * (attempt + 1)));
+  }
+}
+
 }  // namespace
 
 PreloadReport PreloadRegion(const std::shared_ptr<grpc::Channel>& channel, const std::string& token,
@@ -84,50 +121,36 @@ PreloadReport PreloadRegion(const std::shared_ptr<grpc::Channel>& channel, const
   const common::Stopwatch t0;
   AddHeldTiles(cache, request);
   auto stub = v1::TileService::NewStub(channel);
-  for (int attempt = 0;; ++attempt) {
-    grpc::ClientContext ctx;
-    ctx.AddMetadata("authorization", "Bearer " + token);
-    ctx.set_deadline(std::chrono::system_clock::now() + options.deadline);
-    auto reader = stub->StreamRegion(&ctx, request);
-    v1::RegionTile msg;
-    int64_t in_stream = 0;
-    bool cut = false;
-    while (reader->Read(&msg)) {
-      rep.tiles = msg.total();
-      const auto& r = msg.tile();
-      const common::TileId t{static_cast<int>(r.tile().z()), r.tile().x(), r.tile().y()};
-      common::Status s = r.not_modified() ? cache.Touch(t, request.query(), NowUnix())
-                                          : cache.Put(r, request.query(), NowUnix());
-      if (!s.ok()) {
-        ++rep.failed;
-        if (rep.errors.size() < 5) rep.errors.push_back(s.message());
-      } else if (r.not_modified()) {
-        ++rep.not_modified;
-      } else {
-        ++rep.fetched;
-        rep.landmarks += r.landmarks().id_size();
-      }
-      rep.wire_bytes += static_cast<int64_t>(msg.ByteSizeLong());
-      request.set_resume_token(msg.resume_token());
-      if (options.progress) options.progress(msg.index() + 1, msg.total());
-      if (options.cut_after && options.cut_after(++in_stream)) {
-        ctx.TryCancel();
-        cut = true;
-        break;
-      }
-    }
-    const grpc::Status st = reader->Finish();
-    if (st.ok() && !cut) break;
-    const bool link = cut || st.error_code() == grpc::StatusCode::UNAVAILABLE ||
-                      st.error_code() == grpc::StatusCode::CANCELLED ||
-                      st.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED;
-    if (!link || attempt >= options.max_resumes) {
-      ++rep.failed;
-      rep.errors.push_back("region stream: " + st.error_message());
-      break;
-    }
-    ++rep.resumes;
-    std::this_thread::sleep_for(std::chrono::milliseconds(200 * (attempt + 1)));
+  int64_t in_stream = 0;
+  const std::string error = ResumingRegionStream<v1::RegionTile>(
+      [&](grpc::ClientContext* ctx, const v1::StreamRegionRequest& req) {
+        in_stream = 0;
+        return stub->StreamRegion(ctx, req);
+      },
+      token, request, options,
+      [&](const v1::RegionTile& msg) {
+        rep.tiles = msg.total();
+        const auto& r = msg.tile();
+        const common::TileId t{static_cast<int>(r.tile().z()), r.tile().x(), r.tile().y()};
+        common::Status s = r.not_modified() ? cache.Touch(t, request.query(), NowUnix())
+                                            : cache.Put(r, request.query(), NowUnix());
+        if (!s.ok()) {
+          ++rep.failed;
+          if (rep.errors.size() < 5) rep.errors.push_back(s.message());
+        } else if (r.not_modified()) {
+          ++rep.not_modified;
+        } else {
+          ++rep.fetched;
+          rep.landmarks += r.landmarks().id_size();
+        }
+        rep.wire_bytes += static_cast<int64_t>(msg.ByteSizeLong());
+        if (options.progress) options.progress(msg.index() + 1, msg.total());
+        return options.cut_after && options.cut_after(++in_stream) ? Next::kResume : Next::kRead;
+      },
+      &rep.resumes);
+  if (!error.empty()) {
+    ++rep.failed;
+    rep.errors.push_back("region stream: " + error);
   }
   rep.seconds = t0.Seconds();
   rep.cache_bytes = cache.bytes();
@@ -141,38 +164,24 @@ SurveyReport SurveyRegion(const std::shared_ptr<grpc::Channel>& channel, const s
   const common::Stopwatch t0;
   if (cache) AddHeldTiles(*cache, request);
   auto stub = v1::TileService::NewStub(channel);
-  for (int attempt = 0;; ++attempt) {
-    grpc::ClientContext ctx;
-    ctx.AddMetadata("authorization", "Bearer " + token);
-    ctx.set_deadline(std::chrono::system_clock::now() + options.deadline);
-    auto reader = stub->SurveyRegion(&ctx, request);
-    v1::TileSurvey msg;
-    while (reader->Read(&msg)) {
-      // A resumed stream starts at the token's index: nothing is counted twice.
-      if (msg.index() != rep.tiles.size()) {
-        rep.error = "the survey stream skipped from tile " + std::to_string(rep.tiles.size()) +
-                    " to " + std::to_string(msg.index());
-        ctx.TryCancel();
-        (void)reader->Finish();
-        rep.seconds = t0.Seconds();
-        return rep;
-      }
-      request.set_resume_token(msg.resume_token());
-      const int64_t done = msg.index() + 1, total = msg.total();
-      rep.tiles.push_back(std::move(msg));
-      if (options.progress) options.progress(done, total);
-    }
-    const grpc::Status st = reader->Finish();
-    if (st.ok()) break;
-    const bool link = st.error_code() == grpc::StatusCode::UNAVAILABLE ||
-                      st.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED;
-    if (!link || attempt >= options.max_resumes) {
-      rep.error = "region survey: " + st.error_message();
-      break;
-    }
-    ++rep.resumes;
-    std::this_thread::sleep_for(std::chrono::milliseconds(200 * (attempt + 1)));
-  }
+  const std::string error = ResumingRegionStream<v1::TileSurvey>(
+      [&](grpc::ClientContext* ctx, const v1::StreamRegionRequest& req) {
+        return stub->SurveyRegion(ctx, req);
+      },
+      token, request, options,
+      [&](const v1::TileSurvey& msg) {
+        // A resumed stream starts at the token's index: nothing is counted twice.
+        if (msg.index() != rep.tiles.size()) {
+          rep.error = "the survey stream skipped from tile " + std::to_string(rep.tiles.size()) +
+                      " to " + std::to_string(msg.index());
+          return Next::kStop;
+        }
+        rep.tiles.push_back(msg);
+        if (options.progress) options.progress(msg.index() + 1, msg.total());
+        return Next::kRead;
+      },
+      &rep.resumes);
+  if (!error.empty()) rep.error = "region survey: " + error;
   rep.seconds = t0.Seconds();
   return rep;
 }

@@ -152,6 +152,11 @@ Status ValidateOptions(const IngestOptions& o) {
     }
   }
   if (o.kind == common::DescriptorKind::kTemplate) NAVMARK_RETURN_IF_ERROR(o.templates.Validate());
+  NAVMARK_RETURN_IF_ERROR(features::ValidateThreshold(o.kind, o.detector_threshold));
+  if (o.max_per_tile < 0 || o.max_per_tile > 10000000) {
+    return common::InvalidArgument("--max-per-tile " + std::to_string(o.max_per_tile) +
+                                   " must be 0 (no cap) or a count up to 10,000,000");
+  }
   return o.thresholds.Validate();
 }
 
@@ -219,7 +224,11 @@ std::string SettingsText(const IngestOptions& o, const Inputs& in, double gsd_m)
        {o.thresholds.tau_r0, o.thresholds.tau_r1, o.thresholds.tau_r2, o.thresholds.tau_max}},
       {"opencv", CV_VERSION},
   };
-  // Only when set, so that a source ingested without it keeps its identity.
+  // Only when set, so that a source ingested without them keeps its identity.
+  if (o.detector_threshold != 0 && o.detector_threshold != features::DefaultThreshold(o.kind)) {
+    settings["detector_threshold"] = o.detector_threshold;
+  }
+  if (o.max_per_tile > 0) settings["max_per_tile"] = o.max_per_tile;
   if (!o.offset_ned.isZero()) {
     settings["offset_ned_m"] = {o.offset_ned.x(), o.offset_ned.y(), o.offset_ned.z()};
   }
@@ -362,9 +371,10 @@ StatusOr<IngestReport> Ingest(store::Connection& conn, const IngestOptions& o) {
     return rep;
   }
   rep.source_id = *inserted;
-  NAVMARK_ASSIGN_OR_RETURN(auto writer,
-                           store::LandmarkWriter::Begin(conn, rep.source_id, o.kind,
-                                                        {o.thresholds, o.rebuild_indexes_from}));
+  NAVMARK_ASSIGN_OR_RETURN(
+      auto writer,
+      store::LandmarkWriter::Begin(conn, rep.source_id, o.kind,
+                                   {o.thresholds, o.rebuild_indexes_from, o.max_per_tile}));
   write_s += t_sql.Seconds();
 
   const bool templates = o.kind == common::DescriptorKind::kTemplate;
@@ -385,7 +395,8 @@ StatusOr<IngestReport> Ingest(store::Connection& conn, const IngestOptions& o) {
   std::optional<features::FeatureDetector> detector;
   if (!templates) {
     NAVMARK_ASSIGN_OR_RETURN(
-        detector, features::FeatureDetector::Create(o.kind, o.block_size * o.block_size / 100));
+        detector, features::FeatureDetector::Create(o.kind, o.block_size * o.block_size / 100,
+                                                    o.detector_threshold));
   }
   common::ProgressBar bar("ingest " + fs::path(o.raster).filename().string(), rep.blocks,
                           o.progress ? stderr : nullptr);
@@ -406,6 +417,7 @@ StatusOr<IngestReport> Ingest(store::Connection& conn, const IngestOptions& o) {
   }
   NAVMARK_ASSIGN_OR_RETURN(const auto written, writer.Finish());
   rep.landmarks = written.landmarks;
+  rep.dropped_by_cap = written.dropped_by_cap;
   rep.rescaled = written.rescaled;
   rep.max_response = written.max_response;
   rep.rebuilt_indexes = written.rebuilt_indexes;

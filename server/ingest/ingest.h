@@ -21,14 +21,20 @@ struct IngestOptions {
   double terrain_height_m = 0;  // MSL height used when there is no DEM
   common::DescriptorKind kind = common::DescriptorKind::kBrisk;
   features::TemplateOptions templates;  // for kind kTemplate
-  int band = 0;                         // 1-based; 0 = automatic (see ImageSource)
-  int block_size = 2048;                // pixels per block side
-  int overlap = 96;                     // pixels read beyond each block edge
-  double georef_sigma_m = 0;            // stated 1-sigma horizontal error of the orthoimage
-  double dem_sigma_m = 5;               // 1-sigma vertical error of the DEM
-  double terrain_sigma_m = 30;          // 1-sigma vertical error of the constant terrain height
-  std::string geoid;                    // empty: EGM96 from PROJ's data
-  std::string acquisition_date;         // optional, YYYY-MM-DD
+  // Density control (issue: tools for operators). The detector's threshold (0: OpenCV's, see
+  // features::DefaultThreshold) sets how many keypoints are found; `max_per_tile` (0: no cap)
+  // keeps only the strongest of each base tile, so busy ground does not crowd the store while
+  // texture-poor ground keeps all it has.
+  double detector_threshold = 0;
+  int max_per_tile = 0;
+  int band = 0;                  // 1-based; 0 = automatic (see ImageSource)
+  int block_size = 2048;         // pixels per block side
+  int overlap = 96;              // pixels read beyond each block edge
+  double georef_sigma_m = 0;     // stated 1-sigma horizontal error of the orthoimage
+  double dem_sigma_m = 5;        // 1-sigma vertical error of the DEM
+  double terrain_sigma_m = 30;   // 1-sigma vertical error of the constant terrain height
+  std::string geoid;             // empty: EGM96 from PROJ's data
+  std::string acquisition_date;  // optional, YYYY-MM-DD
   // Added to every landmark's position (m north, east, down, in its local frame): a source whose
   // georeference is off by a known vector, to measure bias estimation against (§5.5.2).
   Eigen::Vector3d offset_ned = Eigen::Vector3d::Zero();
@@ -45,6 +51,7 @@ struct IngestReport {
   bool already_present = false;  // same content and settings were ingested before
   int64_t landmarks = 0;
   int64_t dropped_no_height = 0;  // keypoints where the DEM had no data
+  int64_t dropped_by_cap = 0;     // weaker keypoints beyond max_per_tile in their base tile
   int blocks = 0;
   int width = 0, height = 0;
   double gsd_m = 0;

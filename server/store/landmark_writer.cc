@@ -62,7 +62,7 @@ void LandmarkWriter::Add(const StagedLandmark& l) {
 StatusOr<WriteReport> LandmarkWriter::Finish() {
   WriteReport rep;
   NAVMARK_RETURN_IF_ERROR(copy_->Finish());
-  rep.landmarks = copy_->rows();
+  const int64_t staged = copy_->rows();
   rep.copy_seconds = copy_->io_seconds();
   const common::Stopwatch t;
   // r_max of eq. 80 is per descriptor kind over the whole store. If this source raises it,
@@ -94,7 +94,7 @@ StatusOr<WriteReport> LandmarkWriter::Finish() {
   // First load of a large source into an empty table: build the indexes after the insert.
   // Their definitions are read back from the catalogue, so migrations stay the only owner.
   std::vector<std::pair<std::string, std::string>> indexes;
-  if (rep.landmarks >= options_.rebuild_indexes_from) {
+  if (staged >= options_.rebuild_indexes_from) {
     NAVMARK_ASSIGN_OR_RETURN(auto empty,
                              conn_->Query("SELECT NOT EXISTS (SELECT 1 FROM landmarks)"));
     if (empty.Text(0, 0) == "t") {
@@ -110,6 +110,14 @@ StatusOr<WriteReport> LandmarkWriter::Finish() {
       rep.rebuilt_indexes = true;
     }
   }
+  // The density cap keeps each base tile's strongest; ties in response go to the lower
+  // position, so the same source and settings always store the same landmarks.
+  const std::string from =
+      options_.max_per_tile > 0
+          ? "(SELECT *, row_number() OVER (PARTITION BY tile ORDER BY response DESC, lon, lat) "
+            "AS tile_rank FROM landmark_staging) s WHERE tile_rank <= " +
+                std::to_string(options_.max_per_tile)
+          : std::string("landmark_staging");
   // Sorted by tile and rank, so each tile's best landmarks sit together on few heap pages.
   NAVMARK_ASSIGN_OR_RETURN(
       auto moved,
@@ -117,12 +125,14 @@ StatusOr<WriteReport> LandmarkWriter::Finish() {
                    "sigma_v_m, base_tile, abs_scale_m, orientation_deg, response, navrank, "
                    "descriptor) SELECT $2, $1, ST_SetSRID(ST_MakePoint(lon, lat, h), 4326), "
                    "sigma_h, sigma_v, tile, scale, orient, response, " +
-                       NavRankSql(options_.thresholds, r_max_sql) +
-                       ", descriptor FROM landmark_staging ORDER BY tile, response DESC",
+                       NavRankSql(options_.thresholds, r_max_sql) + ", descriptor FROM " + from +
+                       " ORDER BY tile, response DESC",
                    {kind_id, std::to_string(source_id_)}));
-  if (moved.affected_rows() != rep.landmarks) {
-    return common::Internal("staged " + std::to_string(rep.landmarks) + " landmarks but stored " +
-                            std::to_string(moved.affected_rows()));
+  rep.landmarks = moved.affected_rows();
+  rep.dropped_by_cap = staged - rep.landmarks;
+  if (rep.landmarks > staged || (options_.max_per_tile == 0 && rep.dropped_by_cap != 0)) {
+    return common::Internal("staged " + std::to_string(staged) + " landmarks but stored " +
+                            std::to_string(rep.landmarks));
   }
   NAVMARK_RETURN_IF_ERROR(conn_->Execute("DROP TABLE landmark_staging"));
   for (const auto& [name, def] : indexes) {

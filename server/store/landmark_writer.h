@@ -21,7 +21,8 @@ struct StagedLandmark {
 };
 
 struct WriteReport {
-  int64_t landmarks = 0;
+  int64_t landmarks = 0;         // stored
+  int64_t dropped_by_cap = 0;    // staged but beyond max_per_tile in their base tile
   double max_response = 0;       // r_max now in force for the kind
   int64_t rescaled = 0;          // landmarks of earlier sources re-ranked for a raised r_max
   double copy_seconds = 0;       // time in COPY (sending and the server's verdict)
@@ -36,6 +37,8 @@ struct WriterOptions {
   // row by row (1M landmarks: 11.9 s against 22.2 s). It holds an exclusive lock on the table
   // until commit, which an empty table's readers cannot notice.
   int64_t rebuild_indexes_from = 100000;
+  // Keep only the strongest (by response) this many landmarks of each base tile; 0 keeps all.
+  int max_per_tile = 0;
 };
 
 class LandmarkWriter {

@@ -50,6 +50,36 @@ TEST(FeatureDetector, OrbHonoursItsCount) {
   EXPECT_GT(many->keypoints.size(), few->keypoints.size());
 }
 
+// A lower threshold finds more keypoints for every kind; 0 is OpenCV's default, which the
+// aircraft's frame features use.
+TEST(FeatureDetector, LowerThresholdFindsMoreAndZeroIsTheDefault) {
+  const cv::Mat img = testing::MakeTexture(640, 480, 5);
+  struct Case {
+    DescriptorKind kind;
+    double low;
+  };
+  for (const Case c : {Case{DescriptorKind::kBrisk, 10}, Case{DescriptorKind::kOrb, 8},
+                       Case{DescriptorKind::kAkaze, 0.0002}, Case{DescriptorKind::kSift, 0.01}}) {
+    SCOPED_TRACE(std::string(common::Name(c.kind)));
+    auto count = [&](double t) {
+      auto det = FeatureDetector::Create(c.kind, 100000, t);
+      EXPECT_TRUE(det.ok()) << det.status().ToString();
+      std::vector<cv::KeyPoint> kps;
+      cv::Mat desc;
+      EXPECT_TRUE(det->DetectAndDescribe(img, cv::Mat(), &kps, &desc).ok());
+      return kps.size();
+    };
+    const size_t by_default = count(0);
+    EXPECT_EQ(count(DefaultThreshold(c.kind)), by_default);
+    EXPECT_GT(count(c.low), by_default);
+  }
+  EXPECT_FALSE(FeatureDetector::Create(DescriptorKind::kBrisk, 0, 0.5).ok());
+  EXPECT_FALSE(FeatureDetector::Create(DescriptorKind::kBrisk, 0, 300).ok());
+  EXPECT_FALSE(FeatureDetector::Create(DescriptorKind::kAkaze, 0, 1.5).ok());
+  EXPECT_FALSE(FeatureDetector::Create(DescriptorKind::kSift, 0, -0.1).ok());
+  EXPECT_FALSE(ValidateThreshold(DescriptorKind::kTemplate, 5).ok());
+}
+
 TEST(DescriptorPadding, PadsToWholeWordsWithZeros) {
   EXPECT_EQ(PaddedDescriptorBytes(61), 64);
   EXPECT_EQ(PaddedDescriptorBytes(64), 64);

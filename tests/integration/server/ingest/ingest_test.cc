@@ -334,6 +334,58 @@ TEST_F(IngestTest, InterruptedIngestLeavesNothing) {
   EXPECT_FALSE(again->already_present);
 }
 
+// Density control: a lower detector threshold finds more landmarks, and a cap per base tile
+// keeps exactly the strongest of each tile, so a busy tile is cut and a sparse one keeps all.
+TEST_F(IngestTest, DensityIsSetByThresholdAndCappedPerTileKeepingTheStrongest) {
+  ScratchDatabase db;
+  IngestOptions all = Options();
+  all.detector_threshold = 20;
+  auto full = Ingest(db.conn(), all);
+  ASSERT_TRUE(full.ok()) << full.status().ToString();
+  auto plain = Ingest(db.conn(), Options());
+  ASSERT_TRUE(plain.ok()) << plain.status().ToString();
+  EXPECT_FALSE(plain->already_present);
+  EXPECT_GT(full->landmarks, plain->landmarks * 5 / 4);
+  const std::string per_tile = "SELECT base_tile, count(*) AS n FROM landmarks WHERE source_id = " +
+                               std::to_string(full->source_id) + " GROUP BY base_tile";
+  const int max_n = std::stoi(db.Scalar("SELECT max(n) FROM (" + per_tile + ") t"));
+  const int min_n = std::stoi(db.Scalar("SELECT min(n) FROM (" + per_tile + ") t"));
+  ASSERT_GT(max_n, min_n) << "the fixture needs tiles of different counts";
+  const int cap = (max_n + min_n) / 2;
+
+  IngestOptions capped_options = all;
+  capped_options.max_per_tile = cap;
+  auto capped = Ingest(db.conn(), capped_options);
+  ASSERT_TRUE(capped.ok()) << capped.status().ToString();
+  EXPECT_FALSE(capped->already_present);
+  const std::string src = std::to_string(capped->source_id);
+  const std::string full_src = std::to_string(full->source_id);
+  // Each tile keeps min(its count, cap): what the uncapped source has, cut at the cap.
+  const std::string expected =
+      db.Scalar("SELECT sum(least(n, " + std::to_string(cap) + ")) FROM (" + per_tile + ") t");
+  EXPECT_EQ(std::to_string(capped->landmarks), expected);
+  EXPECT_EQ(capped->dropped_by_cap, full->landmarks - capped->landmarks);
+  EXPECT_GT(capped->dropped_by_cap, 0);
+  EXPECT_EQ(db.Scalar("SELECT max(n) FROM (SELECT count(*) AS n FROM landmarks WHERE source_id = " +
+                      src + " GROUP BY base_tile) t"),
+            std::to_string(cap));
+  EXPECT_EQ(db.Scalar("SELECT count(*) FROM reference_sources WHERE id = " + src +
+                      " AND landmark_count = " + std::to_string(capped->landmarks)),
+            "1");
+  // No landmark left out of a tile is stronger than one kept there.
+  EXPECT_EQ(db.Scalar("SELECT count(*) FROM landmarks f WHERE f.source_id = " + full_src +
+                      " AND NOT EXISTS (SELECT 1 FROM landmarks c WHERE c.source_id = " + src +
+                      " AND c.position = f.position AND c.descriptor = f.descriptor) AND "
+                      "f.response > (SELECT min(c.response) FROM landmarks c WHERE c.source_id = " +
+                      src + " AND c.base_tile = f.base_tile)"),
+            "0");
+  // The same cap again is the same source.
+  auto again = Ingest(db.conn(), capped_options);
+  ASSERT_TRUE(again.ok());
+  EXPECT_TRUE(again->already_present);
+  EXPECT_EQ(again->source_id, capped->source_id);
+}
+
 TEST_F(IngestTest, BadInputIsRefusedAndWritesNothing) {
   ScratchDatabase db;
   struct Case {
@@ -409,6 +461,19 @@ TEST_F(IngestTest, BadInputIsRefusedAndWritesNothing) {
   IngestOptions date = Options();
   date.acquisition_date = "2012/07/31";
   cases.push_back({"bad date", date, "YYYY-MM-DD"});
+
+  IngestOptions fast = Options();
+  fast.detector_threshold = 2.5;
+  cases.push_back({"fractional FAST threshold", fast, "whole number of grey levels 1-255"});
+
+  IngestOptions contrast = Options();
+  contrast.kind = common::DescriptorKind::kSift;
+  contrast.detector_threshold = 4;
+  cases.push_back({"SIFT threshold above 1", contrast, "between 0 and 1"});
+
+  IngestOptions cap = Options();
+  cap.max_per_tile = -5;
+  cases.push_back({"negative cap", cap, "--max-per-tile -5"});
 
   for (const auto& c : cases) {
     auto r = Ingest(db.conn(), c.options);
