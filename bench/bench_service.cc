@@ -1,10 +1,13 @@
 // Service and cache benchmarks (issue: gRPC landmark service and onboard cache):
 //  - C concurrent clients fetching distinct 10,000-landmark BRISK tiles over gRPC: tiles/s,
 //    p50/p99 latency, beside the same fetches made directly against the store by C threads;
+//    from a server without its tile reply cache, then from one with it: cold (first fetch of
+//    each tile) and warm (the same tiles again, replies kept by etag), with the cache's bytes
+//    and the process's RSS;
 //  - bytes on the wire per landmark against the raw payload;
 //  - cache-hit latency for a 10,000-landmark tile, beside a fetch of the same tile from the server;
 //  - preload of a 20 km corridor into an empty cache: time and MB.
-//   bench_service [--clients 16] [--rounds 10]
+//   bench_service [--clients 16] [--rounds 10] [--tile-cache-mb 512]
 #include <grpcpp/create_channel.h>
 
 #include <CLI/CLI.hpp>
@@ -175,6 +178,8 @@ int main(int argc, char** argv) {
   app.add_option("--clients", clients, "concurrent clients");
   app.add_option("--rounds", strip.rounds, "fetches per client");
   app.add_option("--per-tile", per_tile, "landmarks stored per tile");
+  int64_t cache_mb = 512;
+  app.add_option("--tile-cache-mb", cache_mb, "the second server's tile reply cache");
   CLI11_PARSE(app, argc, argv);
 
   bench::ThrowawayPostgis pg;
@@ -187,22 +192,35 @@ int main(int argc, char** argv) {
   const auto w = bench::WriteSyntheticLandmarks(*conn, strip.origin, strip.nx, strip.ny, per_tile);
   bench::Check(conn->Execute("VACUUM ANALYZE landmarks"), "analyze");
 
-  server::service::ServerOptions so;
-  so.listen = "127.0.0.1:0";
-  so.db = db;
-  so.pool_size = 8;
-  so.tokens.Add(kToken, server::service::Role::kAircraft, "bench");
-  auto server = server::service::NavmarkServer::Start(std::move(so));
-  bench::Check(server.status(), "server");
-  const std::string addr = "127.0.0.1:" + std::to_string((*server)->port());
+  auto start = [&](int64_t cache_bytes) {
+    server::service::ServerOptions so;
+    so.listen = "127.0.0.1:0";
+    so.db = db;
+    so.pool_size = 8;
+    so.config.tile_cache_bytes = cache_bytes;
+    so.tokens.Add(kToken, server::service::Role::kAircraft, "bench");
+    auto s = server::service::NavmarkServer::Start(std::move(so));
+    bench::Check(s.status(), "server");
+    return std::move(*s);
+  };
+  auto plain = start(0);
+  auto server = start(cache_mb << 20);
+  const std::string plain_addr = "127.0.0.1:" + std::to_string(plain->port());
+  const std::string addr = "127.0.0.1:" + std::to_string(server->port());
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(256 << 20);
   v1::TileQuery q;
   q.set_kind(v1::DESCRIPTOR_KIND_BRISK);
   q.set_k(10000);
 
-  const Fetches g = GrpcFetches(addr, args, strip, q, clients);
+  const Fetches g = GrpcFetches(plain_addr, args, strip, q, clients);
   const Fetches d = StoreFetches(db, strip, clients);
+  const int64_t rss_before = bench::RssBytes();
+  const Fetches cold = GrpcFetches(addr, args, strip, q, clients);
+  const Fetches warm = GrpcFetches(addr, args, strip, q, clients);
+  const auto kept = server->tile_reply_cache_stats();
+  const int64_t rss_after = bench::RssBytes();
+  plain->Shutdown(std::chrono::seconds(1));
   const double fetches = static_cast<double>(clients) * strip.rounds;
   // Raw payload per landmark: id 8, lat/lon/height 24, scale/orientation/response/sigmas 20,
   // NavRank 1, BRISK descriptor 64.
@@ -218,8 +236,22 @@ int main(int argc, char** argv) {
       static_cast<long long>(w.landmarks), strip.nx, strip.ny, clients, strip.rounds);
   std::printf("machine: %s\n", bench::MachineLine().c_str());
   std::printf(
-      "  gRPC GetTile, %2d concurrent clients      : %6.1f tiles/s   p50 %7.1f ms  p99 %7.1f ms\n",
+      "  gRPC GetTile, %2d clients, no reply cache : %6.1f tiles/s   p50 %7.1f ms  p99 %7.1f ms\n",
       clients, fetches / g.seconds, bench::Percentile(g.ms, 50), bench::Percentile(g.ms, 99));
+  std::printf(
+      "  with the reply cache, cold (first fetch)  : %6.1f tiles/s   p50 %7.1f ms  p99 %7.1f ms\n",
+      fetches / cold.seconds, bench::Percentile(cold.ms, 50), bench::Percentile(cold.ms, 99));
+  std::printf(
+      "  with the reply cache, warm (same tiles)   : %6.1f tiles/s   p50 %7.1f ms  p99 %7.1f ms"
+      "  (%.1fx the tiles/s without)\n",
+      fetches / warm.seconds, bench::Percentile(warm.ms, 50), bench::Percentile(warm.ms, 99),
+      g.seconds / warm.seconds);
+  std::printf(
+      "  reply cache: %lld replies, %.1f MB of a %lld MB budget, %lld hits, %lld misses; process "
+      "RSS %.0f MB -> %.0f MB\n",
+      static_cast<long long>(kept.entries), kept.bytes / 1e6, static_cast<long long>(cache_mb),
+      static_cast<long long>(kept.hits), static_cast<long long>(kept.misses), rss_before / 1e6,
+      rss_after / 1e6);
   std::printf(
       "  baseline: same queries straight to the store: %6.1f tiles/s   p50 %7.1f ms  p99 %7.1f "
       "ms\n",

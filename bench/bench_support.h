@@ -49,6 +49,7 @@ server::store::WriteReport WriteSyntheticLandmarks(
 double Percentile(std::vector<double> v, double p);  // p in [0, 100]
 double Median(std::vector<double> v);
 std::string MachineLine();  // "cpu: ..., 2 cores, 24 GB"
+int64_t RssBytes();         // this process's resident set now (/proc/self/status VmRSS)
 
 // Dies with a message when `s` is not OK (benchmarks have no one to return an error to).
 void Check(const common::Status& s, const std::string& what);

@@ -21,6 +21,12 @@ void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action) {
       "and orientation (degrees clockwise from true north), ranks it by response (eq. 80)\n"
       "and writes the whole source in one transaction. Re-running with the same file and\n"
       "settings adds nothing.\n\n"
+      "Density: BRISK is detected at threshold 10 (OpenCV's 30 finds ~160 landmarks per km^2\n"
+      "in 5 m NAIP) and each base tile keeps its 600 strongest. Over every pair of NAIP\n"
+      "years (NIR band, scripts/density_matrix.sh) this fixed 275 of 492 frames against 242\n"
+      "at OpenCV's defaults, and NavRank's top 10 % kept 92 % of those fixes against 78 %,\n"
+      "for 2.3 times the landmarks. --detector-threshold 30 --max-per-tile 0 ingests as\n"
+      "before.\n\n"
       "Detectors: brisk (default), orb, akaze, sift. SURF is not available: it is in OpenCV's\n"
       "non-free module, which Debian's OpenCV does not build.\n"
       "template: 32 x 32 north-up patches at --template-gsd, one per --template-spacing\n"
@@ -45,13 +51,13 @@ void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action) {
                   "oriented gradients on board: for imagery of another year or season)")
       ->capture_default_str();
   cmd->add_option("--detector-threshold", o.detector_threshold,
-                  "detection threshold of the kind: BRISK/ORB FAST grey levels (30/20), AKAZE "
-                  "response (0.001), SIFT contrast (0.04); lower finds more, weaker keypoints. "
-                  "The aircraft keeps OpenCV's (default: OpenCV's)");
+                  "detection threshold: BRISK/ORB FAST grey levels, AKAZE response, SIFT "
+                  "contrast; lower finds more, weaker keypoints (default: brisk 10, measured; "
+                  "orb 20, akaze 0.001, sift 0.04, OpenCV's)");
   cmd->add_option("--max-per-tile", o.max_per_tile,
                   "keep at most this many landmarks, the strongest, in each base tile (zoom 15, "
-                  "about 0.7 km^2 at 47 deg N); 0: no cap")
-      ->capture_default_str();
+                  "about 0.7 km^2 at 47 deg N); 0: no cap (default: brisk 600, measured; others "
+                  "none)");
   cmd->add_option("--template-gsd", o.templates.gsd_m,
                   "template pixel size, m, about the cameras' ground pixel (for --detector "
                   "template; default: the image's own, at least 4 m)");
@@ -125,8 +131,10 @@ void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action) {
       std::printf("  landmarks : %lld %s in %d block(s)", static_cast<long long>(rep->landmarks),
                   std::string(common::Name(o.kind)).c_str(), rep->blocks);
       if (rep->dropped_by_cap) {
-        std::printf(", %lld weaker ones beyond --max-per-tile %d left out",
-                    static_cast<long long>(rep->dropped_by_cap), o.max_per_tile);
+        std::printf(
+            ", %lld weaker ones beyond --max-per-tile %d left out",
+            static_cast<long long>(rep->dropped_by_cap),
+            o.max_per_tile >= 0 ? o.max_per_tile : server::ingest::DefaultMaxPerTile(o.kind));
       }
       if (rep->dropped_no_height) {
         std::printf(", %lld dropped where the DEM has no data",

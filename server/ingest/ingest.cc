@@ -123,6 +123,23 @@ std::vector<int> DropTwins(const std::vector<cv::KeyPoint>& kps, std::vector<int
 
 }  // namespace
 
+double DefaultIngestThreshold(common::DescriptorKind kind) {
+  return kind == common::DescriptorKind::kBrisk ? 10 : features::DefaultThreshold(kind);
+}
+
+int DefaultMaxPerTile(common::DescriptorKind kind) {
+  return kind == common::DescriptorKind::kBrisk ? 600 : 0;
+}
+
+namespace {
+double ThresholdOf(const IngestOptions& o) {
+  return o.detector_threshold != 0 ? o.detector_threshold : DefaultIngestThreshold(o.kind);
+}
+int CapOf(const IngestOptions& o) {
+  return o.max_per_tile >= 0 ? o.max_per_tile : DefaultMaxPerTile(o.kind);
+}
+}  // namespace
+
 Status ValidateOptions(const IngestOptions& o) {
   if (o.raster.empty())
     return common::InvalidArgument("no raster given: name the orthoimage to ingest");
@@ -153,7 +170,7 @@ Status ValidateOptions(const IngestOptions& o) {
   }
   if (o.kind == common::DescriptorKind::kTemplate) NAVMARK_RETURN_IF_ERROR(o.templates.Validate());
   NAVMARK_RETURN_IF_ERROR(features::ValidateThreshold(o.kind, o.detector_threshold));
-  if (o.max_per_tile < 0 || o.max_per_tile > 10000000) {
+  if (o.max_per_tile < -1 || o.max_per_tile > 10000000) {
     return common::InvalidArgument("--max-per-tile " + std::to_string(o.max_per_tile) +
                                    " must be 0 (no cap) or a count up to 10,000,000");
   }
@@ -225,10 +242,12 @@ std::string SettingsText(const IngestOptions& o, const Inputs& in, double gsd_m)
       {"opencv", CV_VERSION},
   };
   // Only when set, so that a source ingested without them keeps its identity.
-  if (o.detector_threshold != 0 && o.detector_threshold != features::DefaultThreshold(o.kind)) {
-    settings["detector_threshold"] = o.detector_threshold;
+  // OpenCV's threshold and no cap are how sources were ingested before these settings existed.
+  if (o.kind != common::DescriptorKind::kTemplate &&
+      ThresholdOf(o) != features::DefaultThreshold(o.kind)) {
+    settings["detector_threshold"] = ThresholdOf(o);
   }
-  if (o.max_per_tile > 0) settings["max_per_tile"] = o.max_per_tile;
+  if (CapOf(o) > 0) settings["max_per_tile"] = CapOf(o);
   if (!o.offset_ned.isZero()) {
     settings["offset_ned_m"] = {o.offset_ned.x(), o.offset_ned.y(), o.offset_ned.z()};
   }
@@ -372,9 +391,8 @@ StatusOr<IngestReport> Ingest(store::Connection& conn, const IngestOptions& o) {
   }
   rep.source_id = *inserted;
   NAVMARK_ASSIGN_OR_RETURN(
-      auto writer,
-      store::LandmarkWriter::Begin(conn, rep.source_id, o.kind,
-                                   {o.thresholds, o.rebuild_indexes_from, o.max_per_tile}));
+      auto writer, store::LandmarkWriter::Begin(conn, rep.source_id, o.kind,
+                                                {o.thresholds, o.rebuild_indexes_from, CapOf(o)}));
   write_s += t_sql.Seconds();
 
   const bool templates = o.kind == common::DescriptorKind::kTemplate;
@@ -396,7 +414,7 @@ StatusOr<IngestReport> Ingest(store::Connection& conn, const IngestOptions& o) {
   if (!templates) {
     NAVMARK_ASSIGN_OR_RETURN(
         detector, features::FeatureDetector::Create(o.kind, o.block_size * o.block_size / 100,
-                                                    o.detector_threshold));
+                                                    ThresholdOf(o)));
   }
   common::ProgressBar bar("ingest " + fs::path(o.raster).filename().string(), rep.blocks,
                           o.progress ? stderr : nullptr);

@@ -21,12 +21,12 @@ struct IngestOptions {
   double terrain_height_m = 0;  // MSL height used when there is no DEM
   common::DescriptorKind kind = common::DescriptorKind::kBrisk;
   features::TemplateOptions templates;  // for kind kTemplate
-  // Density control (issue: tools for operators). The detector's threshold (0: OpenCV's, see
-  // features::DefaultThreshold) sets how many keypoints are found; `max_per_tile` (0: no cap)
-  // keeps only the strongest of each base tile, so busy ground does not crowd the store while
-  // texture-poor ground keeps all it has.
+  // Density control: the detector's threshold sets how many keypoints are found, and
+  // `max_per_tile` keeps only the strongest of each base tile, so busy ground does not crowd
+  // the store while texture-poor ground keeps all it has. 0 and -1 take the kind's defaults
+  // (DefaultIngestThreshold, DefaultMaxPerTile); a cap of 0 keeps every landmark.
   double detector_threshold = 0;
-  int max_per_tile = 0;
+  int max_per_tile = -1;
   int band = 0;                  // 1-based; 0 = automatic (see ImageSource)
   int block_size = 2048;         // pixels per block side
   int overlap = 96;              // pixels read beyond each block edge
@@ -63,6 +63,14 @@ struct IngestReport {
   double write_seconds = 0;    // COPY, insert into landmarks, commit
   double total_seconds = 0;
 };
+
+// Ingest's detection threshold for `kind`, chosen by measurement for BRISK (scripts/
+// density_matrix.sh over every pair of NAIP years, README "Density"): 10, a third of OpenCV's
+// 30, which the 5 m imagery needs to give a tile enough landmarks. Other kinds: OpenCV's.
+double DefaultIngestThreshold(common::DescriptorKind kind);
+// Ingest's cap per base tile for `kind`: 600 for BRISK (with threshold 10 it kept 98 % of the
+// uncapped fixes with 65 % of the landmarks); 0 (none) for the others.
+int DefaultMaxPerTile(common::DescriptorKind kind);
 
 // Checks the options a person typed before any work starts.
 common::Status ValidateOptions(const IngestOptions& options);

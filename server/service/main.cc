@@ -36,6 +36,12 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--max-message-bytes", o.max_message_bytes, "gRPC message size limit")
       ->capture_default_str();
+  int64_t tile_cache_mb = o.config.tile_cache_bytes >> 20;
+  app.add_option("--tile-cache-mb", tile_cache_mb,
+                 "memory for tile replies kept by etag (a tile's reply is computed once per "
+                 "version); 0: none")
+      ->capture_default_str()
+      ->check(CLI::Range(int64_t{0}, int64_t{1} << 20));
   app.add_option("--tls-cert", o.tls_cert, "PEM certificate chain (with --tls-key: TLS)");
   app.add_option("--tls-key", o.tls_key, "PEM private key");
   app.add_option("--tau-r0", o.config.thresholds.tau_r0, "NavRank of outliers (eq. 80)")
@@ -48,6 +54,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("-v,--verbose", verbose, "log requests and lifecycle");
   CLI11_PARSE(app, argc, argv);
+  o.config.tile_cache_bytes = tile_cache_mb << 20;
   if (verbose) navmark::common::log::SetLevel(navmark::common::log::Level::kInfo);
 
   auto st = o.config.thresholds.Validate();

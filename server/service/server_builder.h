@@ -32,6 +32,7 @@ class NavmarkServer {
   static common::StatusOr<std::unique_ptr<NavmarkServer>> Start(ServerOptions options);
   ~NavmarkServer();
   int port() const { return port_; }
+  TileReplyCache::Stats tile_reply_cache_stats() const { return tiles_->reply_cache_stats(); }
   // Stops accepting calls, lets in-flight calls finish until `grace` has passed.
   void Shutdown(std::chrono::milliseconds grace);
   void Wait() { server_->Wait(); }

@@ -89,11 +89,28 @@ common::Status TileServiceImpl::Fetch(const v1::GetTileRequest& req, v1::GetTile
   const common::TileId& tile = one.tile;
   const store::LandmarkFilter& filter = one.filter;
   NAVMARK_ASSIGN_OR_RETURN(auto lease, pool_.Acquire());
+  *resp->mutable_tile() = req.tile();
+  // The fast path, one statement: the current etag, then a 304 or the reply kept under it.
+  // A single statement sees one committed state, and an etag names exactly one state of the
+  // tile, so what is kept under it is that state's reply.
+  {
+    NAVMARK_ASSIGN_OR_RETURN(const std::string etag, Etag(lease, tile, req.query()));
+    if (!req.if_none_match().empty() && req.if_none_match() == etag) {
+      resp->set_etag(etag);
+      resp->set_not_modified(true);
+      return common::OkStatus();
+    }
+    if (auto kept = replies_.Find(etag)) {
+      resp->set_etag(etag);
+      *resp->mutable_landmarks() = *kept;
+      return common::OkStatus();
+    }
+  }
   store::Transaction tx(lease.conn());
-  // One snapshot for the version and the landmarks, so the etag describes what is sent.
+  // One snapshot for the version and the landmarks, so the etag describes what is sent (the
+  // tile may have changed since the fast path read its etag).
   NAVMARK_RETURN_IF_ERROR(tx.Begin("ISOLATION LEVEL REPEATABLE READ READ ONLY"));
   NAVMARK_ASSIGN_OR_RETURN(const std::string etag, Etag(lease, tile, req.query()));
-  *resp->mutable_tile() = req.tile();
   resp->set_etag(etag);
   if (!req.if_none_match().empty() && req.if_none_match() == etag) {
     resp->set_not_modified(true);
@@ -115,6 +132,7 @@ common::Status TileServiceImpl::Fetch(const v1::GetTileRequest& req, v1::GetTile
   c->mutable_source_id()->Assign(set.source_id.begin(), set.source_id.end());
   c->set_descriptor_bytes(static_cast<uint32_t>(set.descriptor_bytes));
   c->set_descriptors(std::string(set.descriptors.begin(), set.descriptors.end()));
+  replies_.Insert(etag, std::make_shared<const v1::LandmarkColumns>(*c));
   return common::OkStatus();
 }
 

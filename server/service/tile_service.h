@@ -12,6 +12,7 @@
 #include "server/service/connection_pool.h"
 #include "server/service/resume_token.h"
 #include "server/service/service_config.h"
+#include "server/service/tile_reply_cache.h"
 
 namespace navmark::server::service {
 
@@ -20,13 +21,18 @@ class TileServiceImpl final : public v1::TileService::Service {
   // `resume_key`: the store's resume-token key (store::LoadResumeTokenKey).
   TileServiceImpl(ConnectionPool& pool, const TokenTable& tokens, const ServiceConfig& config,
                   std::string resume_key)
-      : pool_(pool), tokens_(tokens), config_(config), resume_(std::move(resume_key)) {}
+      : pool_(pool),
+        tokens_(tokens),
+        config_(config),
+        resume_(std::move(resume_key)),
+        replies_(config.tile_cache_bytes) {}
   grpc::Status GetTile(grpc::ServerContext* ctx, const v1::GetTileRequest* req,
                        v1::GetTileResponse* resp) override;
   grpc::Status StreamRegion(grpc::ServerContext* ctx, const v1::StreamRegionRequest* req,
                             grpc::ServerWriter<v1::RegionTile>* writer) override;
   grpc::Status SurveyRegion(grpc::ServerContext* ctx, const v1::StreamRegionRequest* req,
                             grpc::ServerWriter<v1::TileSurvey>* writer) override;
+  TileReplyCache::Stats reply_cache_stats() const { return replies_.stats(); }
 
  private:
   struct TileRequest {
@@ -53,6 +59,7 @@ class TileServiceImpl final : public v1::TileService::Service {
   const TokenTable& tokens_;
   const ServiceConfig& config_;
   ResumeTokens resume_;
+  TileReplyCache replies_;
 };
 
 }  // namespace navmark::server::service

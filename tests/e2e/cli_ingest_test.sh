@@ -267,7 +267,9 @@ check "unreachable --db says what to do" grep -q "cannot connect to PostgreSQL" 
 out=$("$navmark" db summary 2>&1)
 check "summary lists the source" grep -q "L7_ETMs.tif" <<<"$out"
 total=$((n + templates))
-check "summary counts the landmarks" grep -q "landmarks : $(printf "%'d" "$total" 2>/dev/null || echo "$total")" <<<"$out"
+# Grouped by thousands with commas, whatever the locale.
+grouped=$(sed ':a;s/\B[0-9]\{3\}\>/,&/;ta' <<<"$total")
+check "summary counts the landmarks" grep -q "landmarks : $grouped in" <<<"$out"
 check "summary gives each source its density" grep -qE "landmarks over [0-9.]+ km2: [0-9]+ per km2" <<<"$out"
 check "summary gives each source its NavRank histogram" grep -q "NavRank by 32s" <<<"$out"
 check "summary gives the date the image was taken" grep -q "imaged 2002-07-30" <<<"$out"

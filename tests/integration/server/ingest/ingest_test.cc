@@ -340,9 +340,13 @@ TEST_F(IngestTest, DensityIsSetByThresholdAndCappedPerTileKeepingTheStrongest) {
   ScratchDatabase db;
   IngestOptions all = Options();
   all.detector_threshold = 20;
+  all.max_per_tile = 0;
   auto full = Ingest(db.conn(), all);
   ASSERT_TRUE(full.ok()) << full.status().ToString();
-  auto plain = Ingest(db.conn(), Options());
+  IngestOptions opencv = Options();  // as before density control: OpenCV's 30, no cap
+  opencv.detector_threshold = 30;
+  opencv.max_per_tile = 0;
+  auto plain = Ingest(db.conn(), opencv);
   ASSERT_TRUE(plain.ok()) << plain.status().ToString();
   EXPECT_FALSE(plain->already_present);
   EXPECT_GT(full->landmarks, plain->landmarks * 5 / 4);
@@ -384,6 +388,17 @@ TEST_F(IngestTest, DensityIsSetByThresholdAndCappedPerTileKeepingTheStrongest) {
   ASSERT_TRUE(again.ok());
   EXPECT_TRUE(again->already_present);
   EXPECT_EQ(again->source_id, capped->source_id);
+  // BRISK's defaults are threshold 10 and a cap of 600: the same source as asking for them.
+  auto by_default = Ingest(db.conn(), Options());
+  ASSERT_TRUE(by_default.ok()) << by_default.status().ToString();
+  IngestOptions spelled = Options();
+  spelled.detector_threshold = 10;
+  spelled.max_per_tile = 600;
+  auto same = Ingest(db.conn(), spelled);
+  ASSERT_TRUE(same.ok());
+  EXPECT_TRUE(same->already_present);
+  EXPECT_EQ(same->source_id, by_default->source_id);
+  EXPECT_GT(by_default->landmarks, full->landmarks);
 }
 
 TEST_F(IngestTest, BadInputIsRefusedAndWritesNothing) {

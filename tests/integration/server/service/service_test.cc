@@ -180,6 +180,45 @@ TEST_F(ServiceTest, UploadAppliesEachBatchOnceAndNavRankFollowsEq80) {
   EXPECT_EQ(after.landmarks().id(0), ids[1]);  // the 4/4 inlier now ranks first
 }
 
+// Replies kept by etag: a second fetch of an unchanged tile is served from memory and equals
+// the first byte for byte; an upload that changes NavRank is visible on the very next fetch,
+// and a write made straight to the store (no server involved) is too.
+TEST_F(ServiceTest, KeptRepliesAreTheStoresCurrentOnes) {
+  v1::GetTileResponse first, second;
+  ASSERT_TRUE(Get(TileRequest(100), &first).ok());
+  const auto before = server_->tile_reply_cache_stats();
+  ASSERT_TRUE(Get(TileRequest(100), &second).ok());
+  const auto after = server_->tile_reply_cache_stats();
+  EXPECT_EQ(after.hits, before.hits + 1);
+  EXPECT_EQ(second.SerializeAsString(), first.SerializeAsString());
+  EXPECT_GT(after.bytes, 0);
+
+  const auto& ids = first.landmarks().id();
+  ASSERT_GE(ids.size(), 60);
+  const int64_t last = ids[59];  // ranked 60th: four inliers make it first
+  v1::UploadBatchResponse r;
+  ASSERT_TRUE(
+      obs_->UploadBatch(Ctx(kAircraft).get(), Batch("CACHE", 0, {{last, 4, 4, 0}}), &r).ok());
+  v1::GetTileResponse third;
+  ASSERT_TRUE(Get(TileRequest(100), &third).ok());
+  EXPECT_NE(third.etag(), first.etag());
+  EXPECT_EQ(third.landmarks().id(0), last);
+  EXPECT_EQ(static_cast<uint8_t>(third.landmarks().navrank()[0]), 255);
+
+  // Behind the server's back: the trigger bumps the tile's version, so the etag moves.
+  ASSERT_TRUE(db_.conn()
+                  .Execute("UPDATE landmarks SET navrank = 1 WHERE id = " + std::to_string(last))
+                  .ok());
+  v1::GetTileResponse fourth;
+  ASSERT_TRUE(Get(TileRequest(100), &fourth).ok());
+  EXPECT_NE(fourth.etag(), third.etag());
+  EXPECT_NE(fourth.landmarks().id(0), last);
+  EXPECT_EQ(db_.Scalar("SELECT count(*) FROM landmarks WHERE id = " +
+                       std::to_string(fourth.landmarks().id(0)) + " AND navrank = " +
+                       std::to_string(static_cast<uint8_t>(fourth.landmarks().navrank()[0]))),
+            "1");
+}
+
 TEST_F(ServiceTest, EveryErrorSaysWhatIsWrong) {
   struct Case {
     const char* name;
