@@ -243,8 +243,8 @@ std::string SettingsText(const IngestOptions& o, const Inputs& in, double gsd_m)
   };
   // Only when set, so that a source ingested without them keeps its identity.
   // OpenCV's threshold and no cap are how sources were ingested before these settings existed.
-  if (o.kind != common::DescriptorKind::kTemplate &&
-      ThresholdOf(o) != features::DefaultThreshold(o.kind)) {
+  // (Templates have no threshold: ValidateThreshold refuses one, and theirs is 0.)
+  if (ThresholdOf(o) != features::DefaultThreshold(o.kind)) {
     settings["detector_threshold"] = ThresholdOf(o);
   }
   if (CapOf(o) > 0) settings["max_per_tile"] = CapOf(o);

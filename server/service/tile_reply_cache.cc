@@ -16,16 +16,19 @@ std::shared_ptr<const v1::LandmarkColumns> TileReplyCache::Find(const std::strin
   return it->second.columns;
 }
 
-void TileReplyCache::Insert(const std::string& etag,
-                            std::shared_ptr<const v1::LandmarkColumns> columns) {
-  if (!columns) return;
-  const int64_t bytes =
-      static_cast<int64_t>(columns->SpaceUsedLong() + etag.size() + sizeof(Entry));
+void TileReplyCache::Insert(const std::string& etag, const v1::LandmarkColumns& columns) {
+  const int64_t bytes = static_cast<int64_t>(columns.SpaceUsedLong() + etag.size() + sizeof(Entry));
   if (bytes > budget_ / 4) return;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (entries_.count(etag)) return;  // another call made the same reply meanwhile
+  }
+  // Copied outside the lock: other fetches go on meanwhile.
+  auto kept = std::make_shared<const v1::LandmarkColumns>(columns);
   std::lock_guard<std::mutex> lock(mu_);
-  if (entries_.count(etag)) return;  // another call made the same reply meanwhile
+  if (entries_.count(etag)) return;
   by_age_.push_front(etag);
-  entries_.emplace(etag, Entry{std::move(columns), bytes, by_age_.begin()});
+  entries_.emplace(etag, Entry{std::move(kept), bytes, by_age_.begin()});
   stats_.bytes += bytes;
   ++stats_.entries;
   while (stats_.bytes > budget_ && !by_age_.empty()) {

@@ -22,9 +22,10 @@ class TileReplyCache {
   explicit TileReplyCache(int64_t budget_bytes) : budget_(budget_bytes) {}
 
   std::shared_ptr<const v1::LandmarkColumns> Find(const std::string& etag);
-  // Keeps `columns` under `etag`, dropping the least recently used past the budget. A reply
-  // larger than a quarter of the budget is not kept: it would push out many others.
-  void Insert(const std::string& etag, std::shared_ptr<const v1::LandmarkColumns> columns);
+  // Keeps a copy of `columns` under `etag`, dropping the least recently used past the budget.
+  // A reply larger than a quarter of the budget is not kept (it would push out many others),
+  // and is not copied.
+  void Insert(const std::string& etag, const v1::LandmarkColumns& columns);
 
   struct Stats {
     int64_t entries = 0, bytes = 0, hits = 0, misses = 0, evictions = 0;

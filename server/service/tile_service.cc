@@ -132,7 +132,7 @@ common::Status TileServiceImpl::Fetch(const v1::GetTileRequest& req, v1::GetTile
   c->mutable_source_id()->Assign(set.source_id.begin(), set.source_id.end());
   c->set_descriptor_bytes(static_cast<uint32_t>(set.descriptor_bytes));
   c->set_descriptors(std::string(set.descriptors.begin(), set.descriptors.end()));
-  replies_.Insert(etag, std::make_shared<const v1::LandmarkColumns>(*c));
+  replies_.Insert(etag, *c);
   return common::OkStatus();
 }
 

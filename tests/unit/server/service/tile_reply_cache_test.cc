@@ -5,15 +5,15 @@
 namespace navmark::server::service {
 namespace {
 
-std::shared_ptr<const v1::LandmarkColumns> Reply(int landmarks) {
-  auto c = std::make_shared<v1::LandmarkColumns>();
-  for (int i = 0; i < landmarks; ++i) c->add_id(i), c->add_lat_deg(i * 1e-6);
-  c->set_descriptors(std::string(static_cast<size_t>(landmarks) * 64, 'd'));
+v1::LandmarkColumns Reply(int landmarks) {
+  v1::LandmarkColumns c;
+  for (int i = 0; i < landmarks; ++i) c.add_id(i), c.add_lat_deg(i * 1e-6);
+  c.set_descriptors(std::string(static_cast<size_t>(landmarks) * 64, 'd'));
   return c;
 }
 
 TEST(TileReplyCache, KeepsRepliesUnderItsBudgetDroppingTheLeastRecentlyUsed) {
-  const int64_t one = static_cast<int64_t>(Reply(1000)->SpaceUsedLong());
+  const int64_t one = static_cast<int64_t>(Reply(1000).SpaceUsedLong());
   TileReplyCache cache(4 * one + one / 2);  // room for four
   for (int i = 0; i < 4; ++i) cache.Insert("e" + std::to_string(i), Reply(1000));
   EXPECT_EQ(cache.stats().entries, 4);
@@ -36,7 +36,7 @@ TEST(TileReplyCache, RepliesTooLargeOrABudgetOfZeroKeepNothing) {
   none.Insert("a", Reply(10));
   EXPECT_EQ(none.Find("a"), nullptr);
   EXPECT_EQ(none.stats().bytes, 0);
-  const int64_t big = static_cast<int64_t>(Reply(4000)->SpaceUsedLong());
+  const int64_t big = static_cast<int64_t>(Reply(4000).SpaceUsedLong());
   TileReplyCache small(big);  // a reply over a quarter of the budget is not kept
   small.Insert("big", Reply(4000));
   EXPECT_EQ(small.Find("big"), nullptr);
