@@ -77,6 +77,13 @@ int64_t NowNs() {
 }
 
 Status Errno(const std::string& what) {
+  // A full disk is the aircraft's to fix, not a bug: say so, and how.
+  if (errno == ENOSPC || errno == EDQUOT || errno == EFBIG) {
+    return Status(common::StatusCode::kResourceExhausted,
+                  what + ": " + std::strerror(errno) +
+                      "; the cache's disk is full. Entries already cached are intact; free space "
+                      "on that disk or set --budget-mb below its free space");
+  }
   return common::Internal(what + ": " + std::strerror(errno));
 }
 
@@ -243,8 +250,10 @@ Status TileCache::WriteEntry(const fs::path& p, const v1::GetTileResponse& r, in
   h.checksum = EntryChecksum(h, payload.data(), payload.size());
   std::error_code ec;
   fs::create_directories(p.parent_path(), ec);
-  if (ec)
-    return common::Internal("cannot create " + p.parent_path().string() + ": " + ec.message());
+  if (ec) {
+    errno = ec.value();
+    return Errno("cannot create " + p.parent_path().string());
+  }
   static thread_local std::mt19937_64 rng(std::random_device{}());
   const fs::path tmp =
       p.string() + ".tmp." + std::to_string(getpid()) + "." + std::to_string(rng());

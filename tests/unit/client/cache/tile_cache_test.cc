@@ -1,7 +1,13 @@
 #include "client/cache/tile_cache.h"
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sched.h>
+#include <sys/mount.h>
+#include <unistd.h>
 
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <thread>
@@ -195,6 +201,93 @@ TEST(TileCache, VerifyFindsCorruptionAndHalfWrittenFilesAreIgnored) {
   EXPECT_EQ(rep.corrupt_dropped, 1);
   ASSERT_TRUE((*cache)->Clear().ok());
   EXPECT_EQ((*cache)->List().size(), 0u);
+}
+
+// Runs in the child of a death test, which exits 0 only if every check held. The cache's disk
+// is a 256 KiB tmpfs mounted in a private mount namespace (a user namespace too when not root,
+// so no privilege is needed and nothing is mounted outside the child).
+[[noreturn]] void FillTheDiskAndCheck(const std::string& dir) {
+  auto fail = [](const std::string& why) {
+    std::fprintf(stderr, "disk-full check failed: %s\n", why.c_str());
+    std::_Exit(1);
+  };
+  auto write_file = [&](const char* path, const std::string& text) {
+    const int fd = ::open(path, O_WRONLY | O_CLOEXEC);
+    if (fd < 0 || ::write(fd, text.data(), text.size()) != static_cast<ssize_t>(text.size()))
+      fail(std::string("cannot write ") + path + ": " + std::strerror(errno));
+    ::close(fd);
+  };
+  const uid_t uid = geteuid();
+  const gid_t gid = getegid();
+  if (unshare(uid == 0 ? CLONE_NEWNS : CLONE_NEWUSER | CLONE_NEWNS) != 0) {
+    fail(std::string("unshare: ") + std::strerror(errno) +
+         " (this test needs mount namespaces: root, or unprivileged user namespaces enabled)");
+  }
+  if (uid != 0) {
+    write_file("/proc/self/setgroups", "deny");
+    write_file("/proc/self/uid_map", "0 " + std::to_string(uid) + " 1");
+    write_file("/proc/self/gid_map", "0 " + std::to_string(gid) + " 1");
+  }
+  if (mount(nullptr, "/", nullptr, MS_REC | MS_PRIVATE, nullptr) != 0)
+    fail(std::string("making / private: ") + std::strerror(errno));
+  if (mount("tmpfs", dir.c_str(), "tmpfs", 0, "size=256k") != 0)
+    fail(std::string("mounting a tmpfs: ") + std::strerror(errno));
+
+  const int64_t fetched = 1700000000;
+  int stored = 0;
+  common::Status full;
+  {
+    auto cache = TileCache::Open(dir, 64 << 20);  // a budget far above the disk
+    if (!cache.ok()) fail(cache.status().ToString());
+    for (uint32_t x = 0; x < 100 && full.ok(); ++x) {
+      full = (*cache)->Put(MakeTile(x, 200), Query(), fetched + x);
+      if (full.ok()) ++stored;
+    }
+    if (full.ok()) fail("100 entries of 16 kB fit on a 256 KiB disk");
+    if (stored < 3) fail("only " + std::to_string(stored) + " entries fit before the disk filled");
+    if (full.code() != common::StatusCode::kResourceExhausted ||
+        full.message().find("disk is full") == std::string::npos) {
+      fail("a full disk was reported as " + full.ToString());
+    }
+    // Rewriting an entry (the server confirmed it) on a full disk fails and keeps the old one.
+    if ((*cache)->Touch({15, 0, 100}, Query(), fetched + 1000).ok())
+      fail("a rewrite succeeded on a full disk");
+    for (int x = 0; x < stored; ++x) {
+      auto got = (*cache)->Get({15, static_cast<uint32_t>(x), 100}, Query());
+      if (!got.ok()) fail("entry " + std::to_string(x) + ": " + got.status().ToString());
+      if (got->response.SerializeAsString() != MakeTile(x, 200).SerializeAsString() ||
+          got->fetched_unix != fetched + x) {
+        fail("entry " + std::to_string(x) + " changed");
+      }
+    }
+  }
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (e.path().filename().string().find(".tmp.") != std::string::npos)
+      fail("a half-written file was left: " + e.path().string());
+  }
+  // Reopened, every entry verifies; a budget below the free space makes room for new entries.
+  auto again = TileCache::Open(dir, 64 << 20);
+  if (!again.ok()) fail(again.status().ToString());
+  const auto rep = (*again)->Verify();
+  if (rep.entries != stored || rep.corrupt_dropped != 0) {
+    fail("verify after the disk filled: " + std::to_string(rep.entries) + " entries, " +
+         std::to_string(rep.corrupt_dropped) + " corrupt, of " + std::to_string(stored));
+  }
+  const int64_t per_entry = rep.bytes / stored;
+  auto smaller = TileCache::Open(dir, per_entry * (stored - 2) + per_entry / 2);
+  if (!smaller.ok()) fail(smaller.status().ToString());
+  const auto put = (*smaller)->Put(MakeTile(500, 200), Query(), fetched);
+  if (!put.ok()) fail("after a lower budget evicted two entries: " + put.ToString());
+  std::fprintf(stderr, "the cache held on a full disk: %d entries intact\n", stored);
+  std::_Exit(0);
+}
+
+// Disk full while caching (issue: faults): the write that does not fit fails with a clear
+// RESOURCE_EXHAUSTED, leaves no partial file, and every entry cached before stays sound.
+TEST(TileCacheDeathTest, AFullDiskKeepsEveryOldEntrySound) {
+  testing::TempDir dir;
+  EXPECT_EXIT(FillTheDiskAndCheck(dir.path()), ::testing::ExitedWithCode(0),
+              "the cache held on a full disk");
 }
 
 }  // namespace
