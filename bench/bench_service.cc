@@ -2,12 +2,13 @@
 //  - C concurrent clients fetching distinct 10,000-landmark BRISK tiles over gRPC: tiles/s,
 //    p50/p99 latency, beside the same fetches made directly against the store by C threads;
 //    from a server without its tile reply cache, then from one with it: cold (first fetch of
-//    each tile) and warm (the same tiles again, replies kept by etag), with the cache's bytes
-//    and the process's RSS;
+//    each tile) and warm (the same tiles again, replies kept by etag), the warm passes with
+//    glibc's default heap and then with the freed heap kept as navmark-server keeps it, with
+//    the cache's bytes and the process's RSS;
 //  - bytes on the wire per landmark against the raw payload;
 //  - cache-hit latency for a 10,000-landmark tile, beside a fetch of the same tile from the server;
 //  - preload of a 20 km corridor into an empty cache: time and MB.
-//   bench_service [--clients 16] [--rounds 10] [--tile-cache-mb 512]
+//   bench_service [--clients 16] [--rounds 9] [--warm-passes 5] [--tile-cache-mb 512]
 #include <grpcpp/create_channel.h>
 
 #include <CLI/CLI.hpp>
@@ -21,6 +22,7 @@
 #include "client/cache/preload.h"
 #include "common/geodesy.h"
 #include "common/stopwatch.h"
+#include "server/service/heap_tuning.h"
 #include "server/service/server_builder.h"
 
 using namespace navmark;
@@ -32,7 +34,7 @@ constexpr const char* kToken = "bench-aircraft-token";
 // Distinct tiles for every client: a strip of nx x ny base tiles from `origin`.
 struct Strip {
   common::TileId origin;
-  int nx = 36, ny = 4, rounds = 10;
+  int nx = 36, ny = 4, rounds = 9;  // 16 x 9 = 144: every cold fetch a distinct tile
   common::TileId TileOf(int client, int round) const {
     const int i = (client * rounds + round) % (nx * ny);
     return common::TileId{15, origin.x + static_cast<uint32_t>(i % nx),
@@ -178,6 +180,9 @@ int main(int argc, char** argv) {
   app.add_option("--clients", clients, "concurrent clients");
   app.add_option("--rounds", strip.rounds, "fetches per client");
   app.add_option("--per-tile", per_tile, "landmarks stored per tile");
+  int warm_passes = 5;
+  app.add_option("--warm-passes", warm_passes,
+                 "warm passes each way (the median pass's tiles/s; latencies of all)");
   int64_t cache_mb = 512;
   app.add_option("--tile-cache-mb", cache_mb, "the second server's tile reply cache");
   CLI11_PARSE(app, argc, argv);
@@ -217,11 +222,29 @@ int main(int argc, char** argv) {
   const Fetches d = StoreFetches(db, strip, clients);
   const int64_t rss_before = bench::RssBytes();
   const Fetches cold = GrpcFetches(addr, args, strip, q, clients);
-  const Fetches warm = GrpcFetches(addr, args, strip, q, clients);
+  // Everything above ran with glibc's default heap; navmark-server keeps freed heap for reuse
+  // (server/service/heap_tuning.h). The warm pass runs both ways, in this order. In this
+  // process the setting covers the bench's clients too.
+  const double fetches = static_cast<double>(clients) * strip.rounds;
+  // `warm_passes` passes: the median pass's tiles/s, the latencies of all of them.
+  auto warm_passes_of = [&] {
+    Fetches all;
+    std::vector<double> rates;
+    for (int i = 0; i < std::max(1, warm_passes); ++i) {
+      const Fetches one = GrpcFetches(addr, args, strip, q, clients);
+      rates.push_back(fetches / one.seconds);
+      all.ms.insert(all.ms.end(), one.ms.begin(), one.ms.end());
+    }
+    all.seconds = fetches / bench::Percentile(rates, 50);
+    return all;
+  };
+  const Fetches warm_default = warm_passes_of();
+  const int64_t rss_default = bench::RssBytes();
+  server::service::KeepFreedHeapForReuse();
+  const Fetches warm = warm_passes_of();
   const auto kept = server->tile_reply_cache_stats();
   const int64_t rss_after = bench::RssBytes();
   plain->Shutdown(std::chrono::seconds(1));
-  const double fetches = static_cast<double>(clients) * strip.rounds;
   // Raw payload per landmark: id 8, lat/lon/height 24, scale/orientation/response/sigmas 20,
   // NavRank 1, BRISK descriptor 64.
   const double raw = 8 + 24 + 20 + 1 + 64;
@@ -242,16 +265,22 @@ int main(int argc, char** argv) {
       "  with the reply cache, cold (first fetch)  : %6.1f tiles/s   p50 %7.1f ms  p99 %7.1f ms\n",
       fetches / cold.seconds, bench::Percentile(cold.ms, 50), bench::Percentile(cold.ms, 99));
   std::printf(
-      "  with the reply cache, warm (same tiles)   : %6.1f tiles/s   p50 %7.1f ms  p99 %7.1f ms"
+      "  warm (same tiles), glibc's default heap   : %6.1f tiles/s   p50 %7.1f ms  p99 %7.1f ms"
+      "  (%.1fx the tiles/s without)\n",
+      fetches / warm_default.seconds, bench::Percentile(warm_default.ms, 50),
+      bench::Percentile(warm_default.ms, 99), g.seconds / warm_default.seconds);
+  std::printf(
+      "  warm, freed heap kept (as navmark-server) : %6.1f tiles/s   p50 %7.1f ms  p99 %7.1f ms"
       "  (%.1fx the tiles/s without)\n",
       fetches / warm.seconds, bench::Percentile(warm.ms, 50), bench::Percentile(warm.ms, 99),
       g.seconds / warm.seconds);
   std::printf(
       "  reply cache: %lld replies, %.1f MB of a %lld MB budget, %lld hits, %lld misses; process "
-      "RSS %.0f MB -> %.0f MB\n",
+      "RSS %.0f MB before, %.0f MB after the default heap's passes, %.0f MB after the kept "
+      "heap's\n",
       static_cast<long long>(kept.entries), kept.bytes / 1e6, static_cast<long long>(cache_mb),
       static_cast<long long>(kept.hits), static_cast<long long>(kept.misses), rss_before / 1e6,
-      rss_after / 1e6);
+      rss_default / 1e6, rss_after / 1e6);
   std::printf(
       "  baseline: same queries straight to the store: %6.1f tiles/s   p50 %7.1f ms  p99 %7.1f "
       "ms\n",

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "common/log.h"
+#include "server/service/heap_tuning.h"
 #include "server/service/server_builder.h"
 #include "server/store/migrations.h"
 
@@ -69,6 +70,7 @@ int main(int argc, char** argv) {
         navmark::server::store::ApplyMigrations(*conn, navmark::server::store::BuiltinMigrations());
     if (!mig.ok()) return std::fprintf(stderr, "error: %s\n", mig.status().message().c_str()), 1;
   }
+  navmark::server::service::KeepFreedHeapForReuse();
   // SIGTERM and SIGINT are taken by this thread only; gRPC's threads inherit the mask.
   sigset_t signals;
   sigemptyset(&signals);

@@ -4,31 +4,30 @@
 
 namespace navmark::server::service {
 
-std::shared_ptr<const v1::LandmarkColumns> TileReplyCache::Find(const std::string& etag) {
+int64_t TileReplyCache::EntryBytes(const std::string& etag, size_t reply_bytes) {
+  // The key twice (map and age list), the entry, and two nodes' worth of pointers.
+  return static_cast<int64_t>(reply_bytes + 2 * etag.size() + sizeof(Entry) + 8 * sizeof(void*));
+}
+
+std::optional<grpc::Slice> TileReplyCache::Find(const std::string& etag) {
   std::lock_guard<std::mutex> lock(mu_);
   auto it = entries_.find(etag);
   if (it == entries_.end()) {
     ++stats_.misses;
-    return nullptr;
+    return std::nullopt;
   }
   ++stats_.hits;
   by_age_.splice(by_age_.begin(), by_age_, it->second.age);
-  return it->second.columns;
+  return it->second.reply;
 }
 
-void TileReplyCache::Insert(const std::string& etag, const v1::LandmarkColumns& columns) {
-  const int64_t bytes = static_cast<int64_t>(columns.SpaceUsedLong() + etag.size() + sizeof(Entry));
+void TileReplyCache::Insert(const std::string& etag, const grpc::Slice& reply) {
+  const int64_t bytes = EntryBytes(etag, reply.size());
   if (bytes > budget_ / 4) return;
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    if (entries_.count(etag)) return;  // another call made the same reply meanwhile
-  }
-  // Copied outside the lock: other fetches go on meanwhile.
-  auto kept = std::make_shared<const v1::LandmarkColumns>(columns);
   std::lock_guard<std::mutex> lock(mu_);
-  if (entries_.count(etag)) return;
+  if (entries_.count(etag)) return;  // another call made the same reply meanwhile
   by_age_.push_front(etag);
-  entries_.emplace(etag, Entry{std::move(kept), bytes, by_age_.begin()});
+  entries_.emplace(etag, Entry{reply, bytes, by_age_.begin()});
   stats_.bytes += bytes;
   ++stats_.entries;
   while (stats_.bytes > budget_ && !by_age_.empty()) {

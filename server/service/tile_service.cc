@@ -1,5 +1,7 @@
 #include "server/service/tile_service.h"
 
+#include <google/protobuf/io/coded_stream.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -48,13 +50,33 @@ common::StatusOr<store::LandmarkFilter> FilterFrom(const v1::TileQuery& q, const
 
 }  // namespace
 
-grpc::Status TileServiceImpl::GetTile(grpc::ServerContext* ctx, const v1::GetTileRequest* req,
-                                      v1::GetTileResponse* resp) {
+grpc::Status TileServiceImpl::GetTileBytes(grpc::ServerContext* ctx, TileReplyStream* stream) {
   CallLog log("GetTile");
   auto who = tokens_.Authorize(*ctx, {Role::kPlanner, Role::kAircraft}, "GetTile");
   if (!who.ok()) return log.Done(ToGrpc(who.status()));
   log.set_caller(who->name);
-  return log.Done(ToGrpc(Fetch(*req, resp)));
+  v1::GetTileRequest req;
+  if (!stream->Read(&req)) {
+    return log.Done(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                                 "the request is not a navmark.v1.GetTileRequest"));
+  }
+  auto reply = Reply(req);
+  if (!reply.ok()) return log.Done(ToGrpc(reply.status()));
+  if (auto fits = FitsReplyLimit(reply->size()); !fits.ok()) return log.Done(ToGrpc(fits));
+  if (!stream->Write(grpc::ByteBuffer(&*reply, 1))) {
+    return log.Done(grpc::Status(grpc::StatusCode::CANCELLED, "the client went away"));
+  }
+  return log.Done(grpc::Status::OK);
+}
+
+common::Status TileServiceImpl::FitsReplyLimit(size_t bytes) const {
+  if (static_cast<int64_t>(bytes) <= config_.max_reply_bytes) return common::OkStatus();
+  return common::Status(common::StatusCode::kResourceExhausted,
+                        "the tile's reply is " + std::to_string(bytes) +
+                            " bytes, over this server's " +
+                            std::to_string(config_.max_reply_bytes) +
+                            "-byte message limit; ask for fewer landmarks (query.k) or a smaller "
+                            "tile");
 }
 
 common::StatusOr<TileServiceImpl::TileRequest> TileServiceImpl::Parse(
@@ -84,41 +106,49 @@ common::StatusOr<std::string> TileServiceImpl::Etag(ConnectionPool::Lease& lease
   return "\"" + geodata::Sha256Hex(key).substr(0, 24) + "\"";
 }
 
-common::Status TileServiceImpl::Fetch(const v1::GetTileRequest& req, v1::GetTileResponse* resp) {
+namespace {
+
+grpc::Slice Serialised(const v1::GetTileResponse& r) {
+  grpc::Slice out(r.ByteSizeLong());
+  r.SerializeWithCachedSizesToArray(const_cast<uint8_t*>(out.begin()));
+  return out;
+}
+
+}  // namespace
+
+common::StatusOr<grpc::Slice> TileServiceImpl::Reply(const v1::GetTileRequest& req) {
   NAVMARK_ASSIGN_OR_RETURN(const TileRequest one, Parse(req));
   const common::TileId& tile = one.tile;
   const store::LandmarkFilter& filter = one.filter;
   NAVMARK_ASSIGN_OR_RETURN(auto lease, pool_.Acquire());
-  *resp->mutable_tile() = req.tile();
+  v1::GetTileResponse resp;
+  *resp.mutable_tile() = req.tile();
   // The fast path, one statement: the current etag, then a 304 or the reply kept under it.
   // A single statement sees one committed state, and an etag names exactly one state of the
-  // tile, so what is kept under it is that state's reply.
+  // tile (and the tile and query themselves), so what is kept under it is that state's reply.
   {
     NAVMARK_ASSIGN_OR_RETURN(const std::string etag, Etag(lease, tile, req.query()));
     if (!req.if_none_match().empty() && req.if_none_match() == etag) {
-      resp->set_etag(etag);
-      resp->set_not_modified(true);
-      return common::OkStatus();
+      resp.set_etag(etag);
+      resp.set_not_modified(true);
+      return Serialised(resp);
     }
-    if (auto kept = replies_.Find(etag)) {
-      resp->set_etag(etag);
-      *resp->mutable_landmarks() = *kept;
-      return common::OkStatus();
-    }
+    if (auto kept = replies_.Find(etag)) return std::move(*kept);
   }
   store::Transaction tx(lease.conn());
   // One snapshot for the version and the landmarks, so the etag describes what is sent (the
   // tile may have changed since the fast path read its etag).
   NAVMARK_RETURN_IF_ERROR(tx.Begin("ISOLATION LEVEL REPEATABLE READ READ ONLY"));
   NAVMARK_ASSIGN_OR_RETURN(const std::string etag, Etag(lease, tile, req.query()));
-  resp->set_etag(etag);
+  resp.set_etag(etag);
   if (!req.if_none_match().empty() && req.if_none_match() == etag) {
-    resp->set_not_modified(true);
-    return tx.Commit();
+    resp.set_not_modified(true);
+    NAVMARK_RETURN_IF_ERROR(tx.Commit());
+    return Serialised(resp);
   }
   NAVMARK_ASSIGN_OR_RETURN(auto set, lease.store().BestInTile(tile, filter));
   NAVMARK_RETURN_IF_ERROR(tx.Commit());
-  auto* c = resp->mutable_landmarks();
+  auto* c = resp.mutable_landmarks();
   c->mutable_id()->Assign(set.id.begin(), set.id.end());
   c->mutable_lat_deg()->Assign(set.lat_deg.begin(), set.lat_deg.end());
   c->mutable_lon_deg()->Assign(set.lon_deg.begin(), set.lon_deg.end());
@@ -132,8 +162,9 @@ common::Status TileServiceImpl::Fetch(const v1::GetTileRequest& req, v1::GetTile
   c->mutable_source_id()->Assign(set.source_id.begin(), set.source_id.end());
   c->set_descriptor_bytes(static_cast<uint32_t>(set.descriptor_bytes));
   c->set_descriptors(std::string(set.descriptors.begin(), set.descriptors.end()));
-  replies_.Insert(etag, *c);
-  return common::OkStatus();
+  grpc::Slice bytes = Serialised(resp);
+  replies_.Insert(etag, bytes);
+  return bytes;
 }
 
 common::Status TileServiceImpl::Survey(const v1::GetTileRequest& req, v1::TileSurvey* out) {
@@ -300,20 +331,36 @@ grpc::Status TileServiceImpl::WalkRegion(
   return log.Done(grpc::Status::OK);
 }
 
-grpc::Status TileServiceImpl::StreamRegion(grpc::ServerContext* ctx,
-                                           const v1::StreamRegionRequest* req,
-                                           grpc::ServerWriter<v1::RegionTile>* writer) {
-  return WalkRegion(ctx, *req, "StreamRegion",
-                    [&](const v1::GetTileRequest& one, uint32_t index, uint32_t total,
-                        const std::string& token) -> common::Status {
-                      v1::RegionTile out;
-                      NAVMARK_RETURN_IF_ERROR(Fetch(one, out.mutable_tile()));
-                      out.set_index(index);
-                      out.set_total(total);
-                      out.set_resume_token(token);
-                      if (!writer->Write(out)) return common::Cancelled("the stream was cut");
-                      return common::OkStatus();
-                    });
+grpc::Status TileServiceImpl::StreamRegionBytes(grpc::ServerContext* ctx,
+                                                RegionTileStream* stream) {
+  v1::StreamRegionRequest req;
+  if (!stream->Read(&req)) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                        "the request is not a navmark.v1.StreamRegionRequest");
+  }
+  return WalkRegion(
+      ctx, req, "StreamRegion",
+      [&](const v1::GetTileRequest& one, uint32_t index, uint32_t total,
+          const std::string& token) -> common::Status {
+        NAVMARK_ASSIGN_OR_RETURN(const grpc::Slice tile, Reply(one));
+        // RegionTile field 1 (tile) as length-delimited bytes, then its other fields.
+        uint8_t head[1 + 5];
+        head[0] = (1 << 3) | 2;
+        const uint8_t* head_end = google::protobuf::io::CodedOutputStream::WriteVarint32ToArray(
+            static_cast<uint32_t>(tile.size()), head + 1);
+        v1::RegionTile rest;
+        rest.set_index(index);
+        rest.set_total(total);
+        rest.set_resume_token(token);
+        const std::string tail = rest.SerializeAsString();
+        const grpc::Slice parts[3] = {grpc::Slice(head, static_cast<size_t>(head_end - head)), tile,
+                                      grpc::Slice(tail)};
+        NAVMARK_RETURN_IF_ERROR(
+            FitsReplyLimit(parts[0].size() + parts[1].size() + parts[2].size()));
+        if (!stream->Write(grpc::ByteBuffer(parts, 3)))
+          return common::Cancelled("the stream was cut");
+        return common::OkStatus();
+      });
 }
 
 grpc::Status TileServiceImpl::SurveyRegion(grpc::ServerContext* ctx,

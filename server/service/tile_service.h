@@ -2,6 +2,8 @@
 // surveyed (counted, not sent).
 #pragma once
 
+#include <grpcpp/support/byte_buffer.h>
+
 #include <functional>
 #include <string>
 #include <vector>
@@ -25,16 +27,38 @@ class TileServiceImpl final : public v1::TileService::Service {
         tokens_(tokens),
         config_(config),
         resume_(std::move(resume_key)),
-        replies_(config.tile_cache_bytes) {}
-  grpc::Status GetTile(grpc::ServerContext* ctx, const v1::GetTileRequest* req,
-                       v1::GetTileResponse* resp) override;
-  grpc::Status StreamRegion(grpc::ServerContext* ctx, const v1::StreamRegionRequest* req,
-                            grpc::ServerWriter<v1::RegionTile>* writer) override;
+        replies_(config.tile_cache_bytes) {
+    // GetTile answers with bytes already serialised (a GetTileResponse's), sent by reference
+    // from the reply cache. gRPC's "streamed unary" handler is its supported way for a sync
+    // service to own a unary method's read and write; it is used here only so that the reply's
+    // type can be a ByteBuffer. The wire and the client see a plain unary GetTile. Method 0 is
+    // GetTile, the first in tiles.proto (the service tests fetch through it).
+    MarkMethodStreamed(
+        0, new grpc::internal::StreamedUnaryHandler<v1::GetTileRequest, grpc::ByteBuffer>(
+               [this](grpc::ServerContext* ctx, TileReplyStream* stream) {
+                 return GetTileBytes(ctx, stream);
+               }));
+    // StreamRegion likewise (gRPC's "split streaming"): each RegionTile is written as the kept
+    // reply's bytes between a few bytes of its own (protobuf's wire format lets a message field
+    // be sent as its bytes). Method 1 is StreamRegion.
+    MarkMethodStreamed(
+        1,
+        new grpc::internal::SplitServerStreamingHandler<v1::StreamRegionRequest, grpc::ByteBuffer>(
+            [this](grpc::ServerContext* ctx, RegionTileStream* stream) {
+              return StreamRegionBytes(ctx, stream);
+            }));
+  }
   grpc::Status SurveyRegion(grpc::ServerContext* ctx, const v1::StreamRegionRequest* req,
                             grpc::ServerWriter<v1::TileSurvey>* writer) override;
   TileReplyCache::Stats reply_cache_stats() const { return replies_.stats(); }
 
  private:
+  using TileReplyStream = grpc::ServerUnaryStreamer<v1::GetTileRequest, grpc::ByteBuffer>;
+  using RegionTileStream = grpc::ServerSplitStreamer<v1::StreamRegionRequest, grpc::ByteBuffer>;
+  grpc::Status GetTileBytes(grpc::ServerContext* ctx, TileReplyStream* stream);
+  grpc::Status StreamRegionBytes(grpc::ServerContext* ctx, RegionTileStream* stream);
+  // RESOURCE_EXHAUSTED, saying what to ask instead, if a reply of `bytes` exceeds the send limit.
+  common::Status FitsReplyLimit(size_t bytes) const;
   struct TileRequest {
     common::TileId tile;
     store::LandmarkFilter filter;
@@ -53,7 +77,9 @@ class TileServiceImpl final : public v1::TileService::Service {
   // The region's tiles in stream order; stops (CANCELLED) when `cancelled` turns true.
   common::StatusOr<std::vector<common::TileId>> PlanRegion(const v1::StreamRegionRequest& req,
                                                            const std::function<bool()>& cancelled);
-  common::Status Fetch(const v1::GetTileRequest& req, v1::GetTileResponse* resp);
+  // The reply to one GetTile, serialised: a 304, the reply kept under the current etag, or one
+  // read from the store (and kept).
+  common::StatusOr<grpc::Slice> Reply(const v1::GetTileRequest& req);
   common::Status Survey(const v1::GetTileRequest& req, v1::TileSurvey* out);
   ConnectionPool& pool_;
   const TokenTable& tokens_;

@@ -1,6 +1,7 @@
 // navmark-server as a real process: SIGKILLed in the middle of an upload, restarted, the
 // upload retried in full: the store ends exactly as after one clean upload. Then SIGTERM
-// stops it gracefully.
+// stops it gracefully. Then 100 kills at random points of one upload stream: nothing lost,
+// nothing doubled.
 #include <arpa/inet.h>
 #include <grpcpp/create_channel.h>
 #include <gtest/gtest.h>
@@ -12,6 +13,7 @@
 
 #include <atomic>
 #include <fstream>
+#include <random>
 #include <thread>
 
 #include "navmark/v1/observations.grpc.pb.h"
@@ -146,6 +148,122 @@ TEST(ServerProcess, KilledMidUploadThenRetriedCountsOnce) {
   kill(pid, SIGTERM);
   waitpid(pid, &status, 0);
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << status;
+}
+
+// Issue (faults): SIGKILL at random points of an upload stream, not one fixed point. The
+// aircraft sends its batches in order and, after each kill, resends from the first one not
+// acknowledged (so a batch committed but not acknowledged comes again). The kill lands anywhere
+// from the server's first second of life to the middle of a commit.
+TEST(ServerProcess, AHundredKillsAtRandomPointsLoseNothingAndDoubleNothing) {
+  testing::TempDir dir;
+  testing::ScratchDatabase db;
+  testing::GeoTiffSpec s;
+  s.geotransform = {600000, 2, 0, 5250000, 0, -2};
+  ASSERT_TRUE(testing::WriteGeoTiff(dir.Path("o.tif"), testing::MakeTexture(1200, 900, 9), s));
+  server::ingest::IngestOptions o;
+  o.raster = dir.Path("o.tif");
+  ASSERT_TRUE(server::ingest::Ingest(db.conn(), o).ok());
+  auto ids = db.conn().Query("SELECT id FROM landmarks ORDER BY id LIMIT 500");
+  ASSERT_TRUE(ids.ok());
+  ASSERT_EQ(ids->rows(), 500);
+  const std::string tokens = dir.Path("tokens.txt");
+  std::ofstream(tokens) << "aircraft-token-0042 aircraft test-aircraft\n";
+
+  // 600 batches of 5 landmarks (overlapping: batch b starts at landmark 5b mod 500), each with
+  // counts that differ by batch, so a lost or doubled batch changes the sums.
+  constexpr int kBatches = 600, kPer = 5, kKills = 100;
+  auto batch = [&](int b) {
+    v1::UploadBatchRequest r;
+    r.set_flight_id("random-kills");
+    r.set_seq(static_cast<uint32_t>(b));
+    for (int j = 0; j < kPer; ++j) {
+      r.mutable_counts()->add_landmark_id(ids->Int((b * kPer + j) % 500, 0));
+      r.mutable_counts()->add_queried(4 + b % 7);
+      r.mutable_counts()->add_inliers(1 + b % 2);
+      r.mutable_counts()->add_outliers(b % 3);
+    }
+    return r;
+  };
+  int64_t want_q = 0, want_i = 0, want_o = 0;
+  for (int b = 0; b < kBatches; ++b)
+    want_q += kPer * (4 + b % 7), want_i += kPer * (1 + b % 2), want_o += kPer * (b % 3);
+
+  std::mt19937 rng(20261216);
+  // Reconnect within 50 ms of the restarted server listening, not after gRPC's default 1 s.
+  grpc::ChannelArguments quick;
+  quick.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 50);
+  quick.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 50);
+  quick.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 100);
+  const int port = FreePort();
+  const std::string addr = "127.0.0.1:" + std::to_string(port);
+  std::atomic<int> next{0};  // the first batch not acknowledged
+  int kills = 0, mid_stream = 0;
+  int64_t already = 0;
+  std::string last_error;
+  auto send_from = [&](v1::ObservationService::Stub& stub, int deadline_s) {
+    while (next < kBatches) {
+      grpc::ClientContext ctx;
+      ctx.AddMetadata("authorization", "Bearer aircraft-token-0042");
+      ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(deadline_s));
+      v1::UploadBatchResponse resp;
+      const auto st = stub.UploadBatch(&ctx, batch(next), &resp);
+      if (!st.ok()) {
+        last_error = "batch " + std::to_string(next) + ": " + st.error_message();
+        return false;
+      }
+      already += resp.already_applied();
+      ++next;
+    }
+    return true;
+  };
+  for (; kills < kKills && next < kBatches; ++kills) {
+    const pid_t pid = StartServer(db.conninfo(), tokens, port);
+    auto ch = grpc::CreateCustomChannel(addr, grpc::InsecureChannelCredentials(), quick);
+    ASSERT_TRUE(WaitReady(ch)) << "the server did not come back after kill " << kills;
+    auto stub = v1::ObservationService::NewStub(ch);
+    const int before = next;
+    // One kill in five while the stream starts (connecting, the first call's database
+    // connection); the others a random 0-40 ms into a flowing stream.
+    const bool at_start = std::uniform_int_distribution<int>(0, 4)(rng) == 0;
+    const int at_us = std::uniform_int_distribution<int>(0, at_start ? 20000 : 40000)(rng);
+    std::thread killer([&, pid] {
+      const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+      while (!at_start && next == before && std::chrono::steady_clock::now() < give_up)
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+      std::this_thread::sleep_for(std::chrono::microseconds(at_us));
+      kill(pid, SIGKILL);
+    });
+    send_from(*stub, 5);
+    killer.join();
+    int status = 0;
+    waitpid(pid, &status, 0);
+    if (!WIFSIGNALED(status)) kill(pid, SIGKILL);
+    ASSERT_TRUE(WIFSIGNALED(status)) << "kill " << kills << " found the server already gone";
+    if (next > before) ++mid_stream;
+  }
+  EXPECT_EQ(kills, kKills) << "the upload finished before the kills did: lengthen it";
+  EXPECT_GE(mid_stream, kKills / 2) << "most kills should land after some batches went through";
+  EXPECT_LT(mid_stream, kKills) << "some kills should land before any batch went through";
+  // The last server lives; the aircraft finishes the flight.
+  const pid_t pid = StartServer(db.conninfo(), tokens, port);
+  auto ch = grpc::CreateCustomChannel(addr, grpc::InsecureChannelCredentials(), quick);
+  ASSERT_TRUE(WaitReady(ch));
+  auto stub = v1::ObservationService::NewStub(ch);
+  const bool finished = send_from(*stub, 30);
+  if (!finished) kill(pid, SIGKILL), waitpid(pid, nullptr, 0);
+  ASSERT_TRUE(finished) << last_error;
+  EXPECT_EQ(db.Scalar("SELECT count(*) FROM upload_batches WHERE flight_id = 'random-kills'"),
+            std::to_string(kBatches));
+  EXPECT_EQ(db.Scalar("SELECT sum(queried) FROM landmark_stats"), std::to_string(want_q));
+  EXPECT_EQ(db.Scalar("SELECT sum(inliers) FROM landmark_stats"), std::to_string(want_i));
+  EXPECT_EQ(db.Scalar("SELECT sum(outliers) FROM landmark_stats"), std::to_string(want_o));
+  std::printf(
+      "%d kills, %d after some batches of the stream; %lld batches came again after a "
+      "kill between their commit and its acknowledgement\n",
+      kills, mid_stream, static_cast<long long>(already));
+  kill(pid, SIGTERM);
+  int status = 0;
+  waitpid(pid, &status, 0);
 }
 
 }  // namespace

@@ -346,6 +346,24 @@ TEST_F(HostileInputTest, RepliesFitTheMessageLimit) {
   } while (!lr.page_token().empty() && pages < 20);
   EXPECT_EQ(listed, 45u);
   EXPECT_GE(pages, 2);
+  // A tile's reply over the limit is refused with what to ask instead, before anything is sent;
+  // a smaller k of the same tile fits.
+  auto tiles = v1::TileService::NewStub(channel_);
+  v1::GetTileRequest get;
+  get.mutable_tile()->set_z(static_cast<uint32_t>(tile_.z));
+  get.mutable_tile()->set_x(tile_.x), get.mutable_tile()->set_y(tile_.y);
+  *get.mutable_query() = Query(50000);
+  v1::GetTileResponse whole;
+  const auto too_big = tiles->GetTile(Ctx(kAircraftToken).get(), get, &whole);
+  EXPECT_EQ(too_big.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_NE(too_big.error_message().find("message limit; ask for fewer landmarks"),
+            std::string::npos)
+      << too_big.error_message();
+  *get.mutable_query() = Query(100);
+  v1::GetTileResponse some;
+  const auto fits = tiles->GetTile(Ctx(kAircraftToken).get(), get, &some);
+  ASSERT_TRUE(fits.ok()) << fits.error_message();
+  EXPECT_EQ(some.landmarks().id_size(), 100);
   // Too small a limit is refused at start, with the reason.
   StopServer();
   max_message_bytes_ = 1000;
