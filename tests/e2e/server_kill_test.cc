@@ -62,21 +62,30 @@ bool WaitReady(const std::shared_ptr<grpc::Channel>& ch) {
   return ch->WaitForConnected(std::chrono::system_clock::now() + std::chrono::seconds(20));
 }
 
-TEST(ServerProcess, KilledMidUploadThenRetriedCountsOnce) {
+// A store holding the landmarks of a synthetic orthoimage, and an aircraft's token.
+class ServerProcess : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    testing::GeoTiffSpec s;
+    s.geotransform = {600000, 2, 0, 5250000, 0, -2};
+    ASSERT_TRUE(testing::WriteGeoTiff(dir.Path("o.tif"), testing::MakeTexture(1200, 900, 9), s));
+    server::ingest::IngestOptions o;
+    o.raster = dir.Path("o.tif");
+    ASSERT_TRUE(server::ingest::Ingest(db.conn(), o).ok());
+    auto rows = db.conn().Query("SELECT id FROM landmarks ORDER BY id LIMIT 3000");
+    ASSERT_TRUE(rows.ok());
+    for (int r = 0; r < rows->rows(); ++r) ids.push_back(rows->Int(r, 0));
+    ASSERT_GE(ids.size(), 1200u);
+    tokens = dir.Path("tokens.txt");
+    std::ofstream(tokens) << "aircraft-token-0042 aircraft test-aircraft\n";
+  }
   testing::TempDir dir;
   testing::ScratchDatabase db;
-  testing::GeoTiffSpec s;
-  s.geotransform = {600000, 2, 0, 5250000, 0, -2};
-  ASSERT_TRUE(testing::WriteGeoTiff(dir.Path("o.tif"), testing::MakeTexture(1200, 900, 9), s));
-  server::ingest::IngestOptions o;
-  o.raster = dir.Path("o.tif");
-  ASSERT_TRUE(server::ingest::Ingest(db.conn(), o).ok());
-  auto ids = db.conn().Query("SELECT id FROM landmarks ORDER BY id LIMIT 3000");
-  ASSERT_TRUE(ids.ok());
-  ASSERT_GE(ids->rows(), 1200);
-  const std::string tokens = dir.Path("tokens.txt");
-  std::ofstream(tokens) << "aircraft-token-0042 aircraft test-aircraft\n";
+  std::vector<int64_t> ids;  // the first landmarks by id
+  std::string tokens;        // the token file
+};
 
+TEST_F(ServerProcess, KilledMidUploadThenRetriedCountsOnce) {
   // 120 batches of 10 landmarks; landmark j of batch b gets (q, i, o) = (3, 2, 1) + b % 3.
   constexpr int kBatches = 120, kPer = 10;
   auto batch = [&](int b) {
@@ -84,7 +93,7 @@ TEST(ServerProcess, KilledMidUploadThenRetriedCountsOnce) {
     r.set_flight_id("kill-test");
     r.set_seq(static_cast<uint32_t>(b));
     for (int j = 0; j < kPer; ++j) {
-      r.mutable_counts()->add_landmark_id(ids->Int(b * kPer + j, 0));
+      r.mutable_counts()->add_landmark_id(ids[size_t(b * kPer + j)]);
       r.mutable_counts()->add_queried(3 + b % 3);
       r.mutable_counts()->add_inliers(2);
       r.mutable_counts()->add_outliers(1);
@@ -154,21 +163,7 @@ TEST(ServerProcess, KilledMidUploadThenRetriedCountsOnce) {
 // aircraft sends its batches in order and, after each kill, resends from the first one not
 // acknowledged (so a batch committed but not acknowledged comes again). The kill lands anywhere
 // from the server's first second of life to the middle of a commit.
-TEST(ServerProcess, AHundredKillsAtRandomPointsLoseNothingAndDoubleNothing) {
-  testing::TempDir dir;
-  testing::ScratchDatabase db;
-  testing::GeoTiffSpec s;
-  s.geotransform = {600000, 2, 0, 5250000, 0, -2};
-  ASSERT_TRUE(testing::WriteGeoTiff(dir.Path("o.tif"), testing::MakeTexture(1200, 900, 9), s));
-  server::ingest::IngestOptions o;
-  o.raster = dir.Path("o.tif");
-  ASSERT_TRUE(server::ingest::Ingest(db.conn(), o).ok());
-  auto ids = db.conn().Query("SELECT id FROM landmarks ORDER BY id LIMIT 500");
-  ASSERT_TRUE(ids.ok());
-  ASSERT_EQ(ids->rows(), 500);
-  const std::string tokens = dir.Path("tokens.txt");
-  std::ofstream(tokens) << "aircraft-token-0042 aircraft test-aircraft\n";
-
+TEST_F(ServerProcess, AHundredKillsAtRandomPointsLoseNothingAndDoubleNothing) {
   // 600 batches of 5 landmarks (overlapping: batch b starts at landmark 5b mod 500), each with
   // counts that differ by batch, so a lost or doubled batch changes the sums.
   constexpr int kBatches = 600, kPer = 5, kKills = 100;
@@ -177,7 +172,7 @@ TEST(ServerProcess, AHundredKillsAtRandomPointsLoseNothingAndDoubleNothing) {
     r.set_flight_id("random-kills");
     r.set_seq(static_cast<uint32_t>(b));
     for (int j = 0; j < kPer; ++j) {
-      r.mutable_counts()->add_landmark_id(ids->Int((b * kPer + j) % 500, 0));
+      r.mutable_counts()->add_landmark_id(ids[size_t((b * kPer + j) % 500)]);
       r.mutable_counts()->add_queried(4 + b % 7);
       r.mutable_counts()->add_inliers(1 + b % 2);
       r.mutable_counts()->add_outliers(b % 3);
