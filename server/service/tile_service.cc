@@ -123,16 +123,19 @@ common::StatusOr<grpc::Slice> TileServiceImpl::Reply(const v1::GetTileRequest& r
   NAVMARK_ASSIGN_OR_RETURN(auto lease, pool_.Acquire());
   v1::GetTileResponse resp;
   *resp.mutable_tile() = req.tile();
+  // The client already holds this state of the tile: a "not modified" reply.
+  auto held = [&](const std::string& etag) {
+    if (req.if_none_match().empty() || req.if_none_match() != etag) return false;
+    resp.set_etag(etag);
+    resp.set_not_modified(true);
+    return true;
+  };
   // The fast path, one statement: the current etag, then a 304 or the reply kept under it.
   // A single statement sees one committed state, and an etag names exactly one state of the
   // tile (and the tile and query themselves), so what is kept under it is that state's reply.
   {
     NAVMARK_ASSIGN_OR_RETURN(const std::string etag, Etag(lease, tile, req.query()));
-    if (!req.if_none_match().empty() && req.if_none_match() == etag) {
-      resp.set_etag(etag);
-      resp.set_not_modified(true);
-      return Serialised(resp);
-    }
+    if (held(etag)) return Serialised(resp);
     if (auto kept = replies_.Find(etag)) return std::move(*kept);
   }
   store::Transaction tx(lease.conn());
@@ -140,12 +143,11 @@ common::StatusOr<grpc::Slice> TileServiceImpl::Reply(const v1::GetTileRequest& r
   // tile may have changed since the fast path read its etag).
   NAVMARK_RETURN_IF_ERROR(tx.Begin("ISOLATION LEVEL REPEATABLE READ READ ONLY"));
   NAVMARK_ASSIGN_OR_RETURN(const std::string etag, Etag(lease, tile, req.query()));
-  resp.set_etag(etag);
-  if (!req.if_none_match().empty() && req.if_none_match() == etag) {
-    resp.set_not_modified(true);
+  if (held(etag)) {
     NAVMARK_RETURN_IF_ERROR(tx.Commit());
     return Serialised(resp);
   }
+  resp.set_etag(etag);
   NAVMARK_ASSIGN_OR_RETURN(auto set, lease.store().BestInTile(tile, filter));
   NAVMARK_RETURN_IF_ERROR(tx.Commit());
   auto* c = resp.mutable_landmarks();
