@@ -57,11 +57,12 @@ int PreloadPlan(const PreloadFlags& f, const v1::StreamRegionRequest& req, const
     if (!c.ok()) return Fail(c.status().message());
     cache = std::move(*c);
   }
+  auto channel = ServerChannel(f.server, creds);
+  if (!channel.ok()) return Fail(channel.status().message());
   common::LazyProgressBar bar("survey");
   client::cache::StreamPreloadOptions opt;
   opt.progress = bar.Callback();
-  auto rep = client::cache::SurveyRegion(grpc::CreateChannel(f.server, creds), token, cache.get(),
-                                         req, opt);
+  auto rep = client::cache::SurveyRegion(*channel, token, cache.get(), req, opt);
   bar.Finish();
   if (!rep.error.empty()) return Fail(rep.error);
   int64_t fetch = 0, current = 0, stale = 0, empty = 0, landmarks = 0, bytes = 0;
@@ -109,11 +110,12 @@ int Preload(const PreloadFlags& f) {
   if (!creds.ok()) return Fail(creds.status().message());
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(256 << 20);
+  auto channel = ServerChannel(f.server, *creds, args);
+  if (!channel.ok()) return Fail(channel.status().message());
   common::LazyProgressBar bar("preload");
   client::cache::StreamPreloadOptions opt;
   opt.progress = bar.Callback();
-  auto rep = client::cache::PreloadRegion(grpc::CreateCustomChannel(f.server, *creds, args), *token,
-                                          **cache, *req, opt);
+  auto rep = client::cache::PreloadRegion(*channel, *token, **cache, *req, opt);
   bar.Finish();
   std::printf("preloaded %lld tiles at zoom %d into %s in %.1f s\n",
               static_cast<long long>(rep.tiles), f.region.zoom, f.cache.dir.c_str(), rep.seconds);
@@ -142,7 +144,7 @@ void RegisterPreload(CLI::App& app, Action& action) {
       "  navmark preload --token-file aircraft.token --bbox -97.70,47.37,-97.64,47.40\n"
       "  navmark preload --token-file aircraft.token --corridor \"-97.7 47.38, -97.5 47.40\" "
       "--width 2000");
-  pre->add_option("--server", f.server, "navmark-server address")->capture_default_str();
+  pre->add_option("--server", f.server, kServerHelp)->capture_default_str();
   pre->add_option("--token-file", f.token_file, "file holding the bearer token")->required();
   pre->add_option("--tls-ca", f.tls_ca, "PEM of the CA that signed the server's certificate (TLS)");
   AddRegionFlags(pre, f.region);

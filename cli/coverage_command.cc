@@ -85,11 +85,12 @@ int Coverage(const CoverageFlags& f) {
   if (!token.ok()) return Fail(token.status().message());
   auto creds = ChannelCredentials(f.tls_ca);
   if (!creds.ok()) return Fail(creds.status().message());
+  auto channel = ServerChannel(f.server, *creds);
+  if (!channel.ok()) return Fail(channel.status().message());
   common::LazyProgressBar bar("survey");
   client::cache::StreamPreloadOptions opt;
   opt.progress = bar.Callback();
-  auto rep = client::cache::SurveyRegion(grpc::CreateChannel(f.server, *creds), *token, nullptr,
-                                         *req, opt);
+  auto rep = client::cache::SurveyRegion(*channel, *token, nullptr, *req, opt);
   bar.Finish();
   if (!rep.error.empty()) {
     std::string hint;
@@ -173,7 +174,7 @@ void RegisterCoverage(CLI::App& app, GlobalFlags&, Action& action) {
       "  navmark coverage --token-file planner.token --corridor \"-97.70 47.37, -97.62 47.40\"\n"
       "      --image-size 640,480 --focal 800 --agl 1500 --out cov.gpkg --png cov.png\n"
       "      --background ortho.tif");
-  cmd->add_option("--server", f.server, "navmark-server address")->capture_default_str();
+  cmd->add_option("--server", f.server, kServerHelp)->capture_default_str();
   cmd->add_option("--token-file", f.token_file, "file holding a planner (or other) token")
       ->required();
   cmd->add_option("--tls-ca", f.tls_ca, "PEM of the CA that signed the server's certificate (TLS)");

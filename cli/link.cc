@@ -3,6 +3,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "client/cache/server_channel.h"
+
 namespace navmark::cli {
 
 common::StatusOr<std::string> ReadToken(const std::string& token_file) {
@@ -23,6 +25,14 @@ common::StatusOr<std::shared_ptr<grpc::ChannelCredentials>> ChannelCredentials(
   grpc::SslCredentialsOptions o;
   o.pem_root_certs = pem.str();
   return grpc::SslCredentials(o);
+}
+
+common::StatusOr<std::shared_ptr<grpc::Channel>> ServerChannel(
+    const std::string& servers, const std::shared_ptr<grpc::ChannelCredentials>& creds,
+    grpc::ChannelArguments args) {
+  auto ch = client::cache::ServerChannel(servers, creds, std::move(args));
+  if (!ch.ok()) return common::InvalidArgument("--server: " + std::string(ch.status().message()));
+  return ch;
 }
 
 }  // namespace navmark::cli

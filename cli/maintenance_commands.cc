@@ -20,7 +20,7 @@ struct ServerFlags {
 };
 
 void AddServerFlags(CLI::App* cmd, ServerFlags& f) {
-  cmd->add_option("--server", f.server, "navmark-server address")->capture_default_str();
+  cmd->add_option("--server", f.server, kServerHelp)->capture_default_str();
   cmd->add_option("--token-file", f.token_file, "file holding an operator token")->required();
   cmd->add_option("--tls-ca", f.tls_ca, "PEM of the CA that signed the server's certificate (TLS)");
   cmd->add_option("--timeout", f.timeout_s, "seconds to wait for the server")
@@ -37,7 +37,8 @@ struct Call {
 common::Status Connect(const ServerFlags& f, Call* call) {
   NAVMARK_ASSIGN_OR_RETURN(const std::string token, ReadToken(f.token_file));
   NAVMARK_ASSIGN_OR_RETURN(auto creds, ChannelCredentials(f.tls_ca));
-  call->stub = v1::MaintenanceService::NewStub(grpc::CreateChannel(f.server, creds));
+  NAVMARK_ASSIGN_OR_RETURN(auto channel, ServerChannel(f.server, creds));
+  call->stub = v1::MaintenanceService::NewStub(channel);
   call->ctx.AddMetadata("authorization", "Bearer " + token);
   call->ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(f.timeout_s));
   return common::OkStatus();

@@ -30,7 +30,7 @@ void RegisterUpload(CLI::App& app, GlobalFlags&, Action& action) {
       "  navmark upload runs/pass-3dof/flight.journal --token-file aircraft.token");
   cmd->add_option("journal", journal, "flight journal (flight.journal in a run folder)")
       ->required();
-  cmd->add_option("--server", server, "navmark-server address")->capture_default_str();
+  cmd->add_option("--server", server, kServerHelp)->capture_default_str();
   cmd->add_option("--token-file", token_file, "file holding an aircraft (or operator) token")
       ->required();
   cmd->add_option("--tls-ca", tls_ca, "PEM of the CA that signed the server's certificate (TLS)");
@@ -44,13 +44,14 @@ void RegisterUpload(CLI::App& app, GlobalFlags&, Action& action) {
       if (!token.ok()) return Fail(token.status().message());
       auto creds = ChannelCredentials(tls_ca);
       if (!creds.ok()) return Fail(creds.status().message());
+      auto channel = ServerChannel(server, *creds);
+      if (!channel.ok()) return Fail(channel.status().message());
       client::recorder::UploadOptions o;
       o.batch_landmarks = batch;
       o.flight_id = flight_id;
       common::LazyProgressBar bar("upload", !quiet, "batches");
       o.progress = bar.Callback();
-      auto r =
-          client::recorder::UploadJournal(grpc::CreateChannel(server, *creds), *token, journal, o);
+      auto r = client::recorder::UploadJournal(*channel, *token, journal, o);
       bar.Finish();
       if (!r.ok()) return Fail(r.status().message());
       std::printf("uploaded flight %s: %lld frames, %lld landmarks in %lld batch(es)\n",

@@ -53,6 +53,8 @@ navmark_test(features_template_patch_test unit/features/template_patch_test.cc
              LIBS navmark_features navmark_test_files)
 navmark_test(flight_flight_folder_test unit/flight/flight_folder_test.cc LIBS navmark_flight)
 navmark_test(client_tile_cache_test unit/client/cache/tile_cache_test.cc LIBS navmark_client_cache)
+navmark_test(client_server_channel_test unit/client/cache/server_channel_test.cc
+  LIBS navmark_client_cache)
 navmark_test(client_cached_landmarks_test unit/client/cache/cached_landmarks_test.cc
              LIBS navmark_client_cache)
 navmark_test(client_scale_filter_test unit/client/match/scale_filter_test.cc
@@ -123,7 +125,8 @@ navmark_test(service_hostile_input_test integration/server/service/hostile_input
              support/service_fixture.cc DB LIBS navmark_service navmark_ingest)
 navmark_test(client_tile_client_test integration/client/cache/tile_client_test.cc
              support/service_fixture.cc DB LIBS navmark_service navmark_ingest navmark_client_cache)
-navmark_test(e2e_server_kill_test e2e/server_kill_test.cc DB LIBS navmark_grpc navmark_ingest)
+navmark_test(e2e_server_kill_test e2e/server_kill_test.cc DB LIBS navmark_grpc navmark_ingest
+             navmark_client_cache)
 target_compile_definitions(e2e_server_kill_test PRIVATE NAVMARK_SERVER_BINARY="$<TARGET_FILE:navmark-server>")
 add_dependencies(e2e_server_kill_test navmark-server)
 navmark_test(client_upload_test integration/client/recorder/upload_test.cc support/service_fixture.cc

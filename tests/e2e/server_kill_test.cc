@@ -1,7 +1,8 @@
 // navmark-server as a real process: SIGKILLed in the middle of an upload, restarted, the
 // upload retried in full: the store ends exactly as after one clean upload. Then SIGTERM
 // stops it gracefully. Then 100 kills at random points of one upload stream: nothing lost,
-// nothing doubled.
+// nothing doubled. Then two stateless servers over one store behind one round-robin channel,
+// one SIGKILLed in the middle of a preload: the preload completes on the other, every tile once.
 #include <arpa/inet.h>
 #include <grpcpp/create_channel.h>
 #include <gtest/gtest.h>
@@ -14,9 +15,14 @@
 #include <atomic>
 #include <fstream>
 #include <random>
+#include <set>
 #include <thread>
 
+#include "client/cache/preload.h"
+#include "client/cache/server_channel.h"
+#include "client/cache/tile_cache.h"
 #include "navmark/v1/observations.grpc.pb.h"
+#include "navmark/v1/tiles.grpc.pb.h"
 #include "server/ingest/ingest.h"
 #include "support/postgis_env.h"
 #include "support/raster_fixtures.h"
@@ -259,6 +265,134 @@ TEST_F(ServerProcess, AHundredKillsAtRandomPointsLoseNothingAndDoubleNothing) {
   kill(pid, SIGTERM);
   int status = 0;
   waitpid(pid, &status, 0);
+}
+
+// Issue (serve a fleet): stateless servers. Two navmark-server processes over the same store,
+// one channel to both (client::cache::ServerChannel: round robin, retries). A preload's stream
+// lands on one of them; when it is the one SIGKILLed after a third of the tiles, the stream
+// resumes with its token on the other, and the preload ends with every tile fetched exactly
+// once. Streams alternate between the servers, so a round whose stream was on the survivor
+// restarts the victim and goes again (round robin makes that at most a round or two).
+TEST_F(ServerProcess, TwoServersOneKilledMidPreloadEveryTileOnce) {
+  auto ext = db.conn().Query(
+      "SELECT ST_XMin(e), ST_YMin(e), ST_XMax(e), ST_YMax(e) FROM "
+      "(SELECT ST_Extent(position)::geometry AS e FROM landmarks) s");
+  ASSERT_TRUE(ext.ok()) << ext.status().ToString();
+  v1::StreamRegionRequest req;
+  req.mutable_bbox()->set_west(ext->Double(0, 0)), req.mutable_bbox()->set_south(ext->Double(0, 1));
+  req.mutable_bbox()->set_east(ext->Double(0, 2)), req.mutable_bbox()->set_north(ext->Double(0, 3));
+  req.set_zoom(17);
+  req.mutable_query()->set_kind(v1::DESCRIPTOR_KIND_BRISK);
+  req.mutable_query()->set_k(400);
+  const auto want = client::cache::TilesInBox(
+      {ext->Double(0, 0), ext->Double(0, 1), ext->Double(0, 2), ext->Double(0, 3)}, 17);
+  ASSERT_TRUE(want.ok());
+  const int64_t total = static_cast<int64_t>(want->size());
+  ASSERT_GE(total, 30) << "the region should take a stream long enough to be cut";
+
+  const int port_a = FreePort(), port_b = FreePort();
+  ASSERT_NE(port_a, port_b);
+  pid_t a = StartServer(db.conninfo(), tokens, port_a);
+  pid_t b = StartServer(db.conninfo(), tokens, port_b);
+  // A failed assertion leaves no server behind.
+  struct Reap {
+    pid_t *a, *b;
+    ~Reap() {
+      for (pid_t* p : {a, b})
+        if (*p > 0 && kill(*p, SIGKILL) == 0) waitpid(*p, nullptr, 0);
+    }
+  } reap{&a, &b};
+  for (int port : {port_a, port_b})
+    ASSERT_TRUE(WaitReady(grpc::CreateChannel("127.0.0.1:" + std::to_string(port),
+                                              grpc::InsecureChannelCredentials())));
+  grpc::ChannelArguments quick;  // reconnect to a restarted server within 100 ms
+  quick.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 50);
+  quick.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 50);
+  quick.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 100);
+  quick.SetMaxReceiveMessageSize(64 << 20);
+  auto ch = client::cache::ServerChannel(
+      "127.0.0.1:" + std::to_string(port_a) + ",127.0.0.1:" + std::to_string(port_b),
+      grpc::InsecureChannelCredentials(), quick);
+  ASSERT_TRUE(ch.ok()) << ch.status().ToString();
+  ASSERT_TRUE(WaitReady(*ch));
+  // One GetTile through the shared channel; the port of the server that answered it.
+  auto stub = v1::TileService::NewStub(*ch);
+  auto get_peer_port = [&](int i, std::string* error) {
+    grpc::ClientContext ctx;
+    ctx.AddMetadata("authorization", "Bearer aircraft-token-0042");
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    v1::GetTileRequest g;
+    const auto& t = (*want)[size_t(i) % want->size()];
+    g.mutable_tile()->set_z(static_cast<uint32_t>(t.z));
+    g.mutable_tile()->set_x(t.x), g.mutable_tile()->set_y(t.y);
+    *g.mutable_query() = req.query();
+    v1::GetTileResponse r;
+    const auto st = stub->GetTile(&ctx, g, &r);
+    if (!st.ok()) {
+      if (error) *error = st.error_message();
+      return -1;
+    }
+    const std::string peer = ctx.peer();  // ipv4:127.0.0.1:PORT
+    return std::stoi(peer.substr(peer.rfind(':') + 1));
+  };
+  // Round robin: with both up, consecutive calls go to both servers.
+  std::set<int> answered;
+  for (int i = 0; i < 8; ++i) answered.insert(get_peer_port(i, nullptr));
+  EXPECT_EQ(answered, (std::set<int>{port_a, port_b})) << "calls were not spread over both";
+
+  bool failed_over = false;
+  for (int round = 0; round < 6 && !failed_over; ++round) {
+    testing::TempDir cache_dir;
+    auto cache = client::cache::TileCache::Open(cache_dir.path(), 256 << 20);
+    ASSERT_TRUE(cache.ok());
+    std::vector<int64_t> seen;  // `done` after each tile: 1, 2, ..., total when each comes once
+    bool killed = false;
+    client::cache::StreamPreloadOptions opt;
+    opt.progress = [&](int64_t done, int64_t) {
+      seen.push_back(done);
+      if (done == total / 3 && !killed) killed = kill(a, SIGKILL) == 0;
+    };
+    const auto rep = client::cache::PreloadRegion(*ch, "aircraft-token-0042", **cache, req, opt);
+    ASSERT_TRUE(killed) << "round " << round << ": the preload never reached a third";
+    waitpid(a, nullptr, 0);
+    a = -1;
+    ASSERT_EQ(rep.failed, 0) << (rep.errors.empty() ? "" : rep.errors[0]);
+    EXPECT_EQ(rep.tiles, total);
+    EXPECT_EQ(rep.fetched + rep.not_modified, total) << "round " << round;
+    EXPECT_EQ(rep.fetched, total) << "a fresh cache holds nothing: every tile is fetched";
+    ASSERT_EQ(static_cast<int64_t>(seen.size()), total) << "each tile reported once";
+    for (int64_t i = 0; i < total; ++i) ASSERT_EQ(seen[size_t(i)], i + 1);
+    for (const auto& t : *want)
+      EXPECT_TRUE((*cache)->Get(t, req.query()).ok()) << common::ToString(t) << " not cached";
+    failed_over = rep.resumes > 0;
+    std::printf("round %d: %lld tiles, %lld resume(s): the stream was on the %s server\n", round,
+                static_cast<long long>(total), static_cast<long long>(rep.resumes),
+                failed_over ? "killed" : "surviving");
+    if (!failed_over) {
+      // With the victim down, calls keep working, all on the survivor.
+      for (int i = 0; i < 10; ++i) {
+        std::string error;
+        EXPECT_EQ(get_peer_port(i, &error), port_b) << "call " << i << ": " << error;
+      }
+      a = StartServer(db.conninfo(), tokens, port_a);
+      // The shared channel reconnects to it: calls reach it again, so the next stream may too.
+      bool back = false;
+      for (int i = 0; i < 200 && !back; ++i) {
+        back = get_peer_port(i, nullptr) == port_a;
+        if (!back) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
+      ASSERT_TRUE(back) << "the restarted server got no calls in 10 s";
+      // Round robin alternates: after a call on the victim one on the survivor, so that the
+      // next round's stream is put on the victim.
+      EXPECT_EQ(get_peer_port(0, nullptr), port_b);
+    }
+  }
+  EXPECT_TRUE(failed_over) << "no stream in six rounds was on the server killed";
+  kill(b, SIGTERM);
+  int status = 0;
+  waitpid(b, &status, 0);
+  b = -1;
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << status;
 }
 
 }  // namespace
