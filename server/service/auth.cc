@@ -1,5 +1,7 @@
 #include "server/service/auth.h"
 
+#include <algorithm>
+#include <cctype>
 #include <fstream>
 #include <sstream>
 
@@ -65,8 +67,13 @@ common::StatusOr<Principal> TokenTable::Authorize(const grpc::ServerContext& ctx
                           "no credentials: send the header 'authorization: Bearer <token>'");
   }
   const std::string value(it->second.data(), it->second.size());
-  const std::string prefix = "Bearer ";
-  if (value.rfind(prefix, 0) != 0) {
+  // The scheme is case-insensitive (RFC 7235 section 2.1): "Bearer", "bearer", "BEARER".
+  const std::string prefix = "bearer ";
+  const bool bearer = value.size() >= prefix.size() &&
+                      std::equal(prefix.begin(), prefix.end(), value.begin(), [](char p, char v) {
+                        return p == std::tolower(static_cast<unsigned char>(v));
+                      });
+  if (!bearer) {
     return common::Status(common::StatusCode::kUnauthenticated,
                           "the authorization header must be 'Bearer <token>'");
   }

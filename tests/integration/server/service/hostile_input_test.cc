@@ -1,6 +1,7 @@
 // The service under a fleet at once and under hostile input: concurrent uploads of any overlap,
 // malformed regions and counts, forged resume tokens, replies within the message limit. A real
 // server on loopback over a real PostGIS, called through real gRPC stubs.
+#include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
@@ -8,11 +9,13 @@
 #include <cctype>
 #include <chrono>
 #include <cmath>
+#include <future>
 #include <limits>
 #include <map>
 #include <set>
 #include <thread>
 
+#include "common/log.h"
 #include "common/navrank.h"
 #include "navmark/v1/maintenance.grpc.pb.h"
 #include "navmark/v1/observations.grpc.pb.h"
@@ -474,12 +477,19 @@ TEST_F(HostileInputTest, EveryRpcUnderEveryCredentialGetsTheRightStatusAndWrites
   };
   const std::string before = written();
   const std::string wrong = "wrong-token-0123456789";
+  std::string near = kOperatorToken;  // the operator's token with its last character changed
+  near.back() = near.back() == '1' ? '2' : '1';
   const std::map<std::string, std::string> roles = {{"planner", kPlannerToken},
                                                     {"aircraft", kAircraftToken}};
+  // Tokens never reach the server's log, even at its most verbose.
+  const auto level = common::log::GetLevel();
+  common::log::SetLevel(common::log::Level::kDebug);
+  ::testing::internal::CaptureStderr();
   for (int i = 0; i <= kSurvey; ++i) {
     const Rpc rpc = static_cast<Rpc>(i);
     for (const std::string& header :
-         {std::string(), "Bearer " + wrong, "Basic " + wrong, std::string("Bearer")}) {
+         {std::string(), "Bearer " + wrong, "Basic " + wrong, std::string("Bearer"),
+          "Bearer " + near, std::string(kOperatorToken), "bearer " + near}) {
       const auto st = call(rpc, header);
       EXPECT_EQ(st.error_code(), grpc::StatusCode::UNAUTHENTICATED)
           << names[i] << " with '" << header << "': " << st.error_message();
@@ -491,9 +501,28 @@ TEST_F(HostileInputTest, EveryRpcUnderEveryCredentialGetsTheRightStatusAndWrites
       EXPECT_EQ(st.error_code(), grpc::StatusCode::PERMISSION_DENIED)
           << names[i] << " as " << role << ": " << st.error_message();
       EXPECT_EQ(st.error_message().find(token), std::string::npos) << st.error_message();
+      // It says what was refused and what it takes: "UploadBatch needs the role aircraft,
+      // operator; 'planner' is planner".
+      EXPECT_NE(st.error_message().find(std::string(names[i]) + " needs the role"),
+                std::string::npos)
+          << st.error_message();
+      EXPECT_NE(st.error_message().find("is " + role), std::string::npos) << st.error_message();
     }
   }
   EXPECT_EQ(written(), before) << "a refused call wrote to the store";
+  // Health answers anyone (a load balancer asks it without a token).
+  grpc::GenericStub generic(channel_);
+  for (const std::string& header : {std::string(), "Bearer " + wrong}) {
+    grpc::ClientContext ctx;
+    if (!header.empty()) ctx.AddMetadata("authorization", header);
+    grpc::Slice empty(std::string(""));
+    grpc::ByteBuffer req(&empty, 1), resp;
+    std::promise<grpc::Status> done;
+    generic.UnaryCall(&ctx, "/grpc.health.v1.Health/Check", grpc::StubOptions(), &req, &resp,
+                      [&](grpc::Status st) { done.set_value(std::move(st)); });
+    const grpc::Status st = done.get_future().get();
+    EXPECT_TRUE(st.ok()) << "health with '" << header << "': " << st.error_message();
+  }
   // And those allowed get past the door (the operator everywhere).
   for (int i = 0; i <= kSurvey; ++i) {
     const Rpc rpc = static_cast<Rpc>(i);
@@ -510,6 +539,16 @@ TEST_F(HostileInputTest, EveryRpcUnderEveryCredentialGetsTheRightStatusAndWrites
       }
     }
   }
+  // The scheme is case-insensitive (RFC 7235): "bearer" is "Bearer".
+  for (const char* scheme : {"bearer ", "BEARER "}) {
+    const auto st = call(kGet, scheme + std::string(kPlannerToken));
+    EXPECT_TRUE(st.ok()) << scheme << ": " << st.error_message();
+  }
+  const std::string log = ::testing::internal::GetCapturedStderr();
+  common::log::SetLevel(level);
+  for (const std::string& token : {std::string(kPlannerToken), std::string(kAircraftToken),
+                                   std::string(kOperatorToken), wrong, near})
+    EXPECT_EQ(log.find(token), std::string::npos) << token << " in the server's log:\n" << log;
 }
 
 }  // namespace
