@@ -5,13 +5,16 @@
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cctype>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <future>
 #include <limits>
 #include <map>
+#include <mutex>
 #include <set>
 #include <thread>
 
@@ -72,6 +75,30 @@ class HostileInputTest : public testing::ServiceFixture {
     return r;
   }
 
+  // Every landmark's counts are `want` (q, i, o) exactly, none awaits a recompute, and every
+  // NavRank is eq. 80 of its final counts.
+  void ExpectCountsAndNavRank(const std::map<int64_t, std::array<int64_t, 3>>& want) {
+    EXPECT_EQ(db_.Scalar("SELECT count(*) FROM landmark_stats WHERE dirty"), "0");
+    auto rows = db_.conn().Query(
+        "SELECT s.landmark_id, s.queried, s.inliers, s.outliers, l.response, l.navrank, "
+        "k.max_response FROM landmark_stats s JOIN landmarks l ON l.id = s.landmark_id "
+        "JOIN descriptor_kinds k ON k.id = l.descriptor_kind");
+    ASSERT_TRUE(rows.ok());
+    ASSERT_EQ(size_t(rows->rows()), want.size());
+    int wrong_counts = 0, wrong_ranks = 0;
+    for (int i = 0; i < rows->rows(); ++i) {
+      const auto& w = want.at(rows->Int(i, 0));
+      if (rows->Int(i, 1) != w[0] || rows->Int(i, 2) != w[1] || rows->Int(i, 3) != w[2])
+        ++wrong_counts;
+      const int rank =
+          common::NavRank(static_cast<float>(rows->Double(i, 4)),
+                          static_cast<float>(rows->Double(i, 6)), w[0], w[1], w[2], {});
+      if (rows->Int(i, 5) != rank) ++wrong_ranks;
+    }
+    EXPECT_EQ(wrong_counts, 0);
+    EXPECT_EQ(wrong_ranks, 0);
+  }
+
   std::unique_ptr<v1::TileService::Stub> tiles_;
   std::unique_ptr<v1::ObservationService::Stub> obs_;
   std::unique_ptr<v1::MaintenanceService::Stub> maint_;
@@ -121,24 +148,138 @@ TEST_F(HostileInputTest, ConcurrentUploadsOfAnyOverlapAllSucceedAndNavRankFollow
   for (auto& t : senders) t.join();
   for (int s = 0; s < kSenders; ++s) EXPECT_EQ(failures[size_t(s)], "") << "sender " << s;
   EXPECT_EQ(db_.Scalar("SELECT count(*) FROM upload_batches"), std::to_string(kSenders * kBatches));
-  EXPECT_EQ(db_.Scalar("SELECT count(*) FROM landmark_stats WHERE dirty"), "0");
-  auto rows = db_.conn().Query(
-      "SELECT s.landmark_id, s.queried, s.inliers, s.outliers, l.response, l.navrank, "
-      "k.max_response FROM landmark_stats s JOIN landmarks l ON l.id = s.landmark_id "
-      "JOIN descriptor_kinds k ON k.id = l.descriptor_kind");
+  ExpectCountsAndNavRank(want);
+}
+
+// The soak: 8 aircraft uploading while 16 clients fetch tiles (revalidating with the etags they
+// hold half the time) and a planner streams a corridor over and over, for a bounded time
+// (NAVMARK_SOAK_SECONDS, default 12). Nothing fails, every acknowledged batch is counted once,
+// NavRank is eq. 80 of the final counts, every stream is whole and in order; GetTile's latency
+// percentiles are printed.
+TEST_F(HostileInputTest, SoakUploadsTilesAndAStreamAtOnce) {
+  const char* env = std::getenv("NAVMARK_SOAK_SECONDS");
+  const auto soak = std::chrono::seconds(env ? std::atoi(env) : 12);
+  const auto ids = LandmarkIds(400);
+  ASSERT_EQ(ids.size(), 400u);
+  std::vector<common::TileId> tiles;
+  auto rows = db_.conn().Query("SELECT DISTINCT base_tile FROM landmarks ORDER BY 1");
   ASSERT_TRUE(rows.ok());
-  ASSERT_EQ(size_t(rows->rows()), want.size());
-  int wrong_counts = 0, wrong_ranks = 0;
-  for (int i = 0; i < rows->rows(); ++i) {
-    const auto& w = want[rows->Int(i, 0)];
-    if (rows->Int(i, 1) != w[0] || rows->Int(i, 2) != w[1] || rows->Int(i, 3) != w[2])
-      ++wrong_counts;
-    const int rank = common::NavRank(static_cast<float>(rows->Double(i, 4)),
-                                     static_cast<float>(rows->Double(i, 6)), w[0], w[1], w[2], {});
-    if (rows->Int(i, 5) != rank) ++wrong_ranks;
+  for (int i = 0; i < rows->rows(); ++i)
+    tiles.push_back(*common::UnpackTileId(static_cast<uint64_t>(rows->Int(i, 0))));
+  ASSERT_GE(tiles.size(), 4u);
+  const auto fp = Footprint();
+  const auto corridor = Corridor({{fp.min_lon, fp.min_lat}, {fp.max_lon, fp.max_lat}});
+
+  const auto end = std::chrono::steady_clock::now() + soak;
+  std::mutex mu;  // guards what the threads report
+  std::vector<std::string> failures;
+  std::map<int64_t, std::array<int64_t, 3>> want;  // of acknowledged batches
+  std::vector<double> get_ms;
+  int64_t batches = 0, not_modified = 0, streams = 0;
+  auto fail = [&](const std::string& what) {
+    std::lock_guard lock(mu);
+    if (failures.size() < 20) failures.push_back(what);
+  };
+  std::vector<std::thread> threads;
+  for (int a = 0; a < 8; ++a) {
+    threads.emplace_back([&, a] {
+      auto stub = v1::ObservationService::NewStub(NewChannel());
+      for (uint32_t seq = 0; std::chrono::steady_clock::now() < end; ++seq) {
+        v1::UploadBatchRequest req;
+        req.set_flight_id("soak-" + std::to_string(a));
+        req.set_seq(seq);
+        std::map<int64_t, std::array<int64_t, 3>> mine;
+        for (int k = 0; k < 40; ++k) {
+          const int64_t id = ids[size_t((a * 37 + int(seq) * 11 + k * (a % 2 ? 3 : 7)) % 400)];
+          if (mine.count(id)) continue;  // one entry per landmark per batch
+          const int q = 1 + (a + int(seq) + k) % 5, in = (a + k) % (q + 1), out = (q - in) / 2;
+          req.mutable_counts()->add_landmark_id(id);
+          req.mutable_counts()->add_queried(uint32_t(q));
+          req.mutable_counts()->add_inliers(uint32_t(in));
+          req.mutable_counts()->add_outliers(uint32_t(out));
+          mine[id] = {q, in, out};
+        }
+        v1::UploadBatchResponse resp;
+        const auto st = stub->UploadBatch(Ctx(kAircraftToken).get(), req, &resp);
+        if (!st.ok()) {
+          fail("upload " + req.flight_id() + "/" + std::to_string(seq) + ": " + st.error_message());
+          continue;
+        }
+        std::lock_guard lock(mu);
+        ++batches;
+        for (const auto& [id, c] : mine)
+          for (int j = 0; j < 3; ++j) want[id][size_t(j)] += c[size_t(j)];
+      }
+    });
   }
-  EXPECT_EQ(wrong_counts, 0);
-  EXPECT_EQ(wrong_ranks, 0);
+  for (int c = 0; c < 16; ++c) {
+    threads.emplace_back([&, c] {
+      auto stub = v1::TileService::NewStub(NewChannel());
+      std::map<size_t, std::string> etags;  // what this client holds
+      std::vector<double> ms;
+      int64_t nm = 0;
+      for (size_t i = size_t(c); std::chrono::steady_clock::now() < end; ++i) {
+        const size_t t = i % tiles.size();
+        v1::GetTileRequest req;
+        req.mutable_tile()->set_z(uint32_t(tiles[t].z));
+        req.mutable_tile()->set_x(tiles[t].x), req.mutable_tile()->set_y(tiles[t].y);
+        *req.mutable_query() = Query(1000);
+        if (i % 2 && etags.count(t)) req.set_if_none_match(etags[t]);
+        v1::GetTileResponse resp;
+        const auto t0 = std::chrono::steady_clock::now();
+        const auto st = stub->GetTile(Ctx(kPlannerToken).get(), req, &resp);
+        ms.push_back(
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                .count());
+        if (!st.ok()) {
+          fail("GetTile " + common::ToString(tiles[t]) + ": " + st.error_message());
+          continue;
+        }
+        if (resp.etag().empty()) fail("GetTile without an etag");
+        if (resp.not_modified()) {
+          ++nm;
+          if (resp.etag() != req.if_none_match()) fail("not modified under another etag");
+        } else if (resp.landmarks().id_size() == 0) {
+          fail("GetTile " + common::ToString(tiles[t]) + " came back empty");
+        }
+        etags[t] = resp.etag();
+      }
+      std::lock_guard lock(mu);
+      get_ms.insert(get_ms.end(), ms.begin(), ms.end());
+      not_modified += nm;
+    });
+  }
+  threads.emplace_back([&] {
+    while (std::chrono::steady_clock::now() < end) {
+      std::vector<v1::RegionTile> got;
+      const auto st = Stream(corridor, &got);
+      if (!st.ok()) {
+        fail("StreamRegion: " + st.error_message());
+        continue;
+      }
+      for (size_t i = 0; i < got.size(); ++i)
+        if (got[i].index() != i || got[i].total() != got.size())
+          fail("StreamRegion: tile " + std::to_string(i) + " came as " +
+               std::to_string(got[i].index()) + " of " + std::to_string(got[i].total()));
+      std::lock_guard lock(mu);
+      ++streams;
+    }
+  });
+  for (auto& t : threads) t.join();
+  for (const auto& f : failures) ADD_FAILURE() << f;
+  EXPECT_GE(batches, 8) << "every aircraft should get batches through";
+  EXPECT_GE(streams, 1);
+  ASSERT_GE(get_ms.size(), 16u);
+  EXPECT_EQ(db_.Scalar("SELECT count(*) FROM upload_batches"), std::to_string(batches));
+  ExpectCountsAndNavRank(want);
+  std::sort(get_ms.begin(), get_ms.end());
+  auto pct = [&](double p) { return get_ms[size_t(p * double(get_ms.size() - 1))]; };
+  std::printf(
+      "soak %lld s: %lld batches, %zu GetTile (%lld not modified), %lld corridor streams; "
+      "GetTile p50 %.1f ms, p99 %.1f ms, max %.1f ms\n",
+      static_cast<long long>(soak.count()), static_cast<long long>(batches), get_ms.size(),
+      static_cast<long long>(not_modified), static_cast<long long>(streams), pct(0.5), pct(0.99),
+      get_ms.back());
 }
 
 TEST_F(HostileInputTest, ImplausibleCountsAndEveryUint32SeqAreHandled) {
