@@ -119,6 +119,8 @@ endif()
 navmark_test(service_service_test integration/server/service/service_test.cc
              support/service_fixture.cc DB LIBS navmark_service navmark_ingest)
 navmark_test(service_grpc_status_test unit/server/service/grpc_status_test.cc LIBS navmark_service)
+navmark_test(service_request_checks_test unit/server/service/request_checks_test.cc
+  LIBS navmark_service)
 navmark_test(service_tile_reply_cache_test unit/server/service/tile_reply_cache_test.cc
   LIBS navmark_service)
 navmark_test(service_hostile_input_test integration/server/service/hostile_input_test.cc

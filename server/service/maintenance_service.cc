@@ -5,6 +5,7 @@
 
 #include "server/service/call_log.h"
 #include "server/service/grpc_status.h"
+#include "server/service/request_checks.h"
 #include "server/store/corrections.h"
 #include "server/store/navrank_update.h"
 
@@ -59,20 +60,10 @@ grpc::Status MaintenanceServiceImpl::ListCorrections(grpc::ServerContext* ctx,
   auto who = tokens_.Authorize(*ctx, {}, "ListCorrections");
   if (!who.ok()) return log.Done(ToGrpc(who.status()));
   log.set_caller(who->name);
-  // The page token is the last id listed, in decimal.
-  int64_t after = 0;
-  const std::string& token = req->page_token();
-  if (!token.empty()) {
-    if (token.size() > 10 || token.find_first_not_of("0123456789") != std::string::npos) {
-      return log.Done(ToGrpc(common::InvalidArgument(
-          "the page token is not one this server made: pass next_page_token unchanged")));
-    }
-    after = std::stoll(token);
-  }
-  if (req->page_size() > 1000) {
-    return log.Done(ToGrpc(common::InvalidArgument("page_size may be at most 1000")));
-  }
-  const int page = req->page_size() == 0 ? 100 : static_cast<int>(req->page_size());
+  const auto page_req = CheckListCorrections(*req);
+  if (!page_req.ok()) return log.Done(ToGrpc(page_req.status()));
+  const int64_t after = page_req->after;
+  const int page = page_req->size;
   auto lease = pool_.Acquire();
   if (!lease.ok()) return log.Done(ToGrpc(lease.status()));
   auto list = store::ListCorrections(lease->conn(), after, page + 1);

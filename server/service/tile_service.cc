@@ -3,52 +3,16 @@
 #include <google/protobuf/io/coded_stream.h>
 
 #include <algorithm>
-#include <cmath>
-#include <limits>
 #include <map>
 
-#include "common/number_text.h"
-#include "common/region.h"
 #include "common/tiles.h"
 #include "geodata/checksum.h"
 #include "server/service/call_log.h"
 #include "server/service/grpc_status.h"
+#include "server/service/request_checks.h"
 #include "server/store/tile_queries.h"
 
 namespace navmark::server::service {
-namespace {
-
-common::StatusOr<store::LandmarkFilter> FilterFrom(const v1::TileQuery& q, const ServiceConfig& c) {
-  store::LandmarkFilter f;
-  if (q.kind() == v1::DESCRIPTOR_KIND_UNSPECIFIED) {
-    return common::InvalidArgument(
-        "query.kind is required: one of DESCRIPTOR_KIND_BRISK, _ORB, "
-        "_AKAZE, _SIFT, _TEMPLATE");
-  }
-  auto kind = common::DescriptorKindFromId(q.kind());
-  if (!kind.ok()) return kind.status();
-  f.kind = *kind;
-  if (q.k() == 0) return common::InvalidArgument("query.k must be at least 1");
-  if (q.k() > c.max_k) {
-    return common::Status(common::StatusCode::kResourceExhausted,
-                          "query.k = " + std::to_string(q.k()) +
-                              " is over this server's limit of " + std::to_string(c.max_k) +
-                              " landmarks per tile: ask for fewer, or for finer tiles");
-  }
-  f.limit = q.k();
-  if (!std::isfinite(q.max_scale_m()) || !std::isfinite(q.min_scale_m())) {
-    return common::InvalidArgument(
-        "query scale window must be finite numbers (got NaN or infinity)");
-  }
-  f.min_scale_m = q.min_scale_m();
-  f.max_scale_m = q.max_scale_m() > 0 ? q.max_scale_m() : std::numeric_limits<double>::infinity();
-  if (q.min_navrank() > 255) return common::InvalidArgument("query.min_navrank must be 0-255");
-  f.min_navrank = static_cast<int>(q.min_navrank());
-  NAVMARK_RETURN_IF_ERROR(f.Validate());
-  return f;
-}
-
-}  // namespace
 
 grpc::Status TileServiceImpl::GetTileBytes(grpc::ServerContext* ctx, TileReplyStream* stream) {
   CallLog log("GetTile");
@@ -79,19 +43,6 @@ common::Status TileServiceImpl::FitsReplyLimit(size_t bytes) const {
                             "tile");
 }
 
-common::StatusOr<TileServiceImpl::TileRequest> TileServiceImpl::Parse(
-    const v1::GetTileRequest& req) const {
-  if (!req.has_tile()) return common::InvalidArgument("tile is required");
-  const common::TileId tile{static_cast<int>(req.tile().z()), req.tile().x(), req.tile().y()};
-  if (req.tile().z() > static_cast<uint32_t>(common::kMaxTileZoom)) {
-    return common::InvalidArgument("tile zoom " + std::to_string(req.tile().z()) +
-                                   " is out of range [0, 30]");
-  }
-  NAVMARK_RETURN_IF_ERROR(common::ValidateTile(tile));
-  NAVMARK_ASSIGN_OR_RETURN(const auto filter, FilterFrom(req.query(), config_));
-  return TileRequest{tile, filter};
-}
-
 // The etag names the tile, the query and the versions of the base tiles it draws on, read in
 // the caller's snapshot, so that it describes what that snapshot sends.
 common::StatusOr<std::string> TileServiceImpl::Etag(ConnectionPool::Lease& lease,
@@ -117,7 +68,7 @@ grpc::Slice Serialised(const v1::GetTileResponse& r) {
 }  // namespace
 
 common::StatusOr<grpc::Slice> TileServiceImpl::Reply(const v1::GetTileRequest& req) {
-  NAVMARK_ASSIGN_OR_RETURN(const TileRequest one, Parse(req));
+  NAVMARK_ASSIGN_OR_RETURN(const TileRequest one, CheckTileRequest(req, config_));
   const common::TileId& tile = one.tile;
   const store::LandmarkFilter& filter = one.filter;
   NAVMARK_ASSIGN_OR_RETURN(auto lease, pool_.Acquire());
@@ -170,7 +121,7 @@ common::StatusOr<grpc::Slice> TileServiceImpl::Reply(const v1::GetTileRequest& r
 }
 
 common::Status TileServiceImpl::Survey(const v1::GetTileRequest& req, v1::TileSurvey* out) {
-  NAVMARK_ASSIGN_OR_RETURN(const TileRequest one, Parse(req));
+  NAVMARK_ASSIGN_OR_RETURN(const TileRequest one, CheckTileRequest(req, config_));
   NAVMARK_ASSIGN_OR_RETURN(auto lease, pool_.Acquire());
   store::Transaction tx(lease.conn());
   NAVMARK_RETURN_IF_ERROR(tx.Begin("ISOLATION LEVEL REPEATABLE READ READ ONLY"));
@@ -195,86 +146,18 @@ common::Status TileServiceImpl::Survey(const v1::GetTileRequest& req, v1::TileSu
 
 common::StatusOr<std::vector<common::TileId>> TileServiceImpl::PlanRegion(
     const v1::StreamRegionRequest& req, const std::function<bool()>& cancelled) {
-  const int z = static_cast<int>(req.zoom());
-  if (z < 1 || z > common::kMaxTileZoom) {
-    return common::InvalidArgument("zoom must be 1-30 (the store's base zoom is the usual choice)");
-  }
-  switch (req.region_case()) {
-    case v1::StreamRegionRequest::kBbox: {
-      const auto& b = req.bbox();
-      for (double v : {b.west(), b.south(), b.east(), b.north()}) {
-        if (!std::isfinite(v))
-          return common::InvalidArgument("bbox coordinates must be finite numbers");
-      }
-      return common::TilesInBox({b.west(), b.south(), b.east(), b.north()}, z);
-    }
-    case v1::StreamRegionRequest::kCorridor: {
-      std::vector<common::LonLat> line;
-      for (const auto& p : req.corridor().line()) line.emplace_back(p.lon(), p.lat());
-      common::PlanLimits limits;
-      // Never more work than a region this server would stream, with room for the margin.
-      limits.max_candidate_tiles = std::max<uint64_t>(100000, config_.max_region_tiles * 20ull);
-      limits.cancelled = cancelled;
-      return common::TilesAlongCorridor(line, req.corridor().width_m(), z, limits);
-    }
-    case v1::StreamRegionRequest::kPolygon: {
-      const auto& ring = req.polygon().ring();
-      if (ring.size() > 100000) {
-        return common::InvalidArgument("a polygon may have at most 100,000 points");
-      }
-      // The ring without a closing repeat of its first point, checked before PostGIS sees it.
-      std::vector<common::LonLat> pts;
-      for (int i = 0; i < ring.size(); ++i) {
-        NAVMARK_RETURN_IF_ERROR(common::ValidateLonLat(ring[i].lon(), ring[i].lat(),
-                                                       "polygon point " + std::to_string(i + 1)));
-        pts.emplace_back(ring[i].lon(), ring[i].lat());
-      }
-      if (pts.size() > 1 && pts.front() == pts.back()) pts.pop_back();
-      auto sorted = pts;
-      std::sort(sorted.begin(), sorted.end());
-      const auto distinct = std::unique(sorted.begin(), sorted.end()) - sorted.begin();
-      if (distinct < 3) {
-        return common::InvalidArgument("a polygon needs at least 3 distinct points; this one has " +
-                                       std::to_string(distinct));
-      }
-      double twice_area = 0;  // shoelace, in square degrees
-      for (size_t i = 0; i < pts.size(); ++i) {
-        const auto& a = pts[i];
-        const auto& b = pts[(i + 1) % pts.size()];
-        twice_area += (a.first - pts[0].first) * (b.second - pts[0].second) -
-                      (b.first - pts[0].first) * (a.second - pts[0].second);
-      }
-      if (twice_area == 0) {
-        return common::InvalidArgument("the polygon has no area (its points are on one line)");
-      }
-      common::LonLatBox box{180, 90, -180, -90};
-      std::string wkt = "POLYGON((";
-      for (size_t i = 0; i <= pts.size(); ++i) {
-        const auto& p = pts[i % pts.size()];
-        box.min_lon = std::min(box.min_lon, p.first), box.max_lon = std::max(box.max_lon, p.first);
-        box.min_lat = std::min(box.min_lat, p.second),
-        box.max_lat = std::max(box.max_lat, p.second);
-        wkt += (i ? "," : "") + common::ExactText(p.first) + " " + common::ExactText(p.second);
-      }
-      wkt += "))";
-      NAVMARK_ASSIGN_OR_RETURN(auto candidates, common::TilesInBox(box, z));
-      if (candidates.size() > config_.max_region_tiles * 4ull) {
-        return common::Status(common::StatusCode::kResourceExhausted, "the polygon is too large");
-      }
-      // PostGIS decides which candidate tiles the polygon touches.
-      std::vector<common::LonLatBox> boxes;
-      boxes.reserve(candidates.size());
-      for (const auto& c : candidates) boxes.push_back(common::TileBounds(c));
-      NAVMARK_ASSIGN_OR_RETURN(auto lease, pool_.Acquire());
-      NAVMARK_ASSIGN_OR_RETURN(const std::vector<int> hit,
-                               store::BoxesTouchingPolygon(lease.conn(), wkt, boxes));
-      std::vector<common::TileId> out;
-      for (int i : hit) out.push_back(candidates[size_t(i)]);
-      return out;
-    }
-    default:
-      return common::InvalidArgument("give a region: bbox, corridor or polygon");
-  }
+  NAVMARK_ASSIGN_OR_RETURN(RegionPlan plan, PlanRegionShape(req, config_, cancelled));
+  if (plan.polygon_wkt.empty()) return std::move(plan.tiles);
+  // PostGIS decides which candidate tiles the polygon touches.
+  std::vector<common::LonLatBox> boxes;
+  boxes.reserve(plan.tiles.size());
+  for (const auto& c : plan.tiles) boxes.push_back(common::TileBounds(c));
+  NAVMARK_ASSIGN_OR_RETURN(auto lease, pool_.Acquire());
+  NAVMARK_ASSIGN_OR_RETURN(const std::vector<int> hit,
+                           store::BoxesTouchingPolygon(lease.conn(), plan.polygon_wkt, boxes));
+  std::vector<common::TileId> out;
+  for (int i : hit) out.push_back(plan.tiles[size_t(i)]);
+  return out;
 }
 
 grpc::Status TileServiceImpl::WalkRegion(

@@ -12,6 +12,7 @@
 #include "navmark/v1/tiles.grpc.pb.h"
 #include "server/service/auth.h"
 #include "server/service/connection_pool.h"
+#include "server/service/request_checks.h"
 #include "server/service/resume_token.h"
 #include "server/service/service_config.h"
 #include "server/service/tile_reply_cache.h"
@@ -59,12 +60,6 @@ class TileServiceImpl final : public v1::TileService::Service {
   grpc::Status StreamRegionBytes(grpc::ServerContext* ctx, RegionTileStream* stream);
   // RESOURCE_EXHAUSTED, saying what to ask instead, if a reply of `bytes` exceeds the send limit.
   common::Status FitsReplyLimit(size_t bytes) const;
-  struct TileRequest {
-    common::TileId tile;
-    store::LandmarkFilter filter;
-  };
-  // A GetTile request checked: the tile exists, the query is within this server's limits.
-  common::StatusOr<TileRequest> Parse(const v1::GetTileRequest& req) const;
   // The tile's etag for `query` in the lease's current snapshot.
   static common::StatusOr<std::string> Etag(ConnectionPool::Lease& lease,
                                             const common::TileId& tile, const v1::TileQuery& query);

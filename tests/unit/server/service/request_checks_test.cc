@@ -1,0 +1,134 @@
+// The checks every RPC's request passes before the store is asked anything (request_checks.h),
+// without a server or database; the RPC-level behaviour is service_hostile_input_test's.
+#include "server/service/request_checks.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "common/region.h"
+
+namespace navmark::server::service {
+namespace {
+
+v1::GetTileRequest Get(uint32_t z, uint32_t x, uint32_t y, uint32_t k) {
+  v1::GetTileRequest r;
+  r.mutable_tile()->set_z(z), r.mutable_tile()->set_x(x), r.mutable_tile()->set_y(y);
+  r.mutable_query()->set_kind(v1::DESCRIPTOR_KIND_BRISK);
+  r.mutable_query()->set_k(k);
+  return r;
+}
+
+TEST(RequestChecks, TileRequests) {
+  const ServiceConfig c;
+  auto ok = CheckTileRequest(Get(15, 7712, 11400, 500), c);
+  ASSERT_TRUE(ok.ok()) << ok.status().ToString();
+  EXPECT_EQ(ok->tile, (common::TileId{15, 7712, 11400}));
+  EXPECT_EQ(ok->filter.limit, 500);
+  EXPECT_TRUE(std::isinf(ok->filter.max_scale_m)) << "max 0 is no upper bound";
+  EXPECT_EQ(CheckTileRequest(Get(31, 0, 0, 5), c).status().code(),
+            common::StatusCode::kInvalidArgument);
+  EXPECT_EQ(CheckTileRequest(Get(3, 8, 0, 5), c).status().code(),
+            common::StatusCode::kInvalidArgument)
+      << "x = 8 is off a zoom-3 grid";
+  EXPECT_EQ(CheckTileRequest(Get(15, 1, 1, 0), c).status().code(),
+            common::StatusCode::kInvalidArgument);
+  auto big = CheckTileRequest(Get(15, 1, 1, c.max_k + 1), c);
+  EXPECT_EQ(big.status().code(), common::StatusCode::kResourceExhausted);
+  EXPECT_NE(big.status().message().find("ask for fewer"), std::string::npos);
+  auto nan = Get(15, 1, 1, 5);
+  nan.mutable_query()->set_min_scale_m(NAN);
+  EXPECT_EQ(CheckTileRequest(nan, c).status().code(), common::StatusCode::kInvalidArgument);
+  auto no_kind = Get(15, 1, 1, 5);
+  no_kind.mutable_query()->clear_kind();
+  EXPECT_NE(CheckTileRequest(no_kind, c).status().message().find("query.kind is required"),
+            std::string::npos);
+}
+
+TEST(RequestChecks, RegionShapes) {
+  const ServiceConfig c;
+  const auto never = [] { return false; };
+  v1::StreamRegionRequest box;
+  box.set_zoom(15);
+  box.mutable_bbox()->set_west(-97.75), box.mutable_bbox()->set_south(47.25);
+  box.mutable_bbox()->set_east(-97.5), box.mutable_bbox()->set_north(47.5);
+  auto b = PlanRegionShape(box, c, never);
+  ASSERT_TRUE(b.ok()) << b.status().ToString();
+  EXPECT_EQ(b->tiles, *common::TilesInBox({-97.75, 47.25, -97.5, 47.5}, 15));
+  EXPECT_TRUE(b->polygon_wkt.empty()) << "a box's tiles are final";
+
+  v1::StreamRegionRequest tri = box;
+  for (auto [lon, lat] :
+       {std::pair{-97.75, 47.25}, {-97.5, 47.25}, {-97.625, 47.5}, {-97.75, 47.25}}) {
+    auto* p = tri.mutable_polygon()->add_ring();
+    p->set_lon(lon), p->set_lat(lat);
+  }
+  auto t = PlanRegionShape(tri, c, never);
+  ASSERT_TRUE(t.ok()) << t.status().ToString();
+  EXPECT_EQ(t->tiles, b->tiles) << "a polygon's candidates are its bounding box's tiles";
+  EXPECT_EQ(t->polygon_wkt, "POLYGON((-97.75 47.25,-97.5 47.25,-97.625 47.5,-97.75 47.25))");
+
+  v1::StreamRegionRequest line = tri;
+  line.mutable_polygon()->mutable_ring(2)->set_lon(-97.625);  // onto the line of the others
+  line.mutable_polygon()->mutable_ring(2)->set_lat(47.25);
+  EXPECT_NE(PlanRegionShape(line, c, never).status().message().find("no area"), std::string::npos);
+  v1::StreamRegionRequest zoom = box;
+  zoom.set_zoom(0);
+  EXPECT_EQ(PlanRegionShape(zoom, c, never).status().code(), common::StatusCode::kInvalidArgument);
+  v1::StreamRegionRequest none;
+  none.set_zoom(15);
+  EXPECT_NE(PlanRegionShape(none, c, never).status().message().find("give a region"),
+            std::string::npos);
+}
+
+TEST(RequestChecks, UploadBatches) {
+  const ServiceConfig c;
+  v1::UploadBatchRequest u;
+  u.set_flight_id("flight-7:pass.2");
+  u.mutable_counts()->add_landmark_id(10);
+  u.mutable_counts()->add_queried(5);
+  u.mutable_counts()->add_inliers(3);
+  u.mutable_counts()->add_outliers(2);
+  auto sum = CheckUploadBatch(u, c);
+  ASSERT_TRUE(sum.ok()) << sum.status().ToString();
+  EXPECT_EQ(sum->size(), 64u);
+  auto other = u;
+  other.mutable_counts()->set_inliers(0, 2);
+  EXPECT_NE(*CheckUploadBatch(other, c), *sum) << "other content, other checksum";
+  auto too_many = u;
+  too_many.mutable_counts()->set_outliers(0, 3);
+  EXPECT_NE(CheckUploadBatch(too_many, c).status().message().find("queried only 5"),
+            std::string::npos);
+  auto day = u;
+  day.mutable_counts()->set_queried(0, 864001);
+  EXPECT_NE(CheckUploadBatch(day, c).status().message().find("Nothing was applied"),
+            std::string::npos);
+  auto bad_id = u;
+  bad_id.set_flight_id("flight 7");
+  EXPECT_EQ(CheckUploadBatch(bad_id, c).status().code(), common::StatusCode::kInvalidArgument);
+  auto ragged = u;
+  ragged.mutable_counts()->add_queried(1);
+  EXPECT_NE(CheckUploadBatch(ragged, c).status().message().find("differ in length"),
+            std::string::npos);
+}
+
+TEST(RequestChecks, CorrectionPages) {
+  v1::ListCorrectionsRequest r;
+  auto first = CheckListCorrections(r);
+  ASSERT_TRUE(first.ok());
+  EXPECT_EQ(first->after, 0);
+  EXPECT_EQ(first->size, 100);
+  r.set_page_token("17"), r.set_page_size(5);
+  EXPECT_EQ(CheckListCorrections(r)->after, 17);
+  EXPECT_EQ(CheckListCorrections(r)->size, 5);
+  for (const char* bad : {"x", "-1", "17 ", "12345678901"}) {
+    r.set_page_token(bad);
+    EXPECT_FALSE(CheckListCorrections(r).ok()) << bad;
+  }
+  r.set_page_token("");
+  r.set_page_size(1001);
+  EXPECT_FALSE(CheckListCorrections(r).ok());
+}
+
+}  // namespace
+}  // namespace navmark::server::service
