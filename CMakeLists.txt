@@ -16,6 +16,7 @@ option(NAVMARK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSaniti
 option(NAVMARK_BUILD_TESTS "Build the test suite" ON)
 option(NAVMARK_BUILD_BENCHMARKS "Build the benchmarks (not part of the test suite)" ON)
 option(NAVMARK_WERROR "Treat warnings as errors" OFF)
+option(NAVMARK_FUZZ "Build the libFuzzer targets in fuzz/ (clang only; scripts/fuzz.sh)" OFF)
 option(NAVMARK_ONBOARD_ONLY
   "Build only the aircraft side (common, features, flight, client, navmark-onboard and their \
 tests) without looking for GDAL, PROJ or PostgreSQL" OFF)
@@ -26,6 +27,17 @@ if(NAVMARK_WERROR)
 endif()
 if(NAVMARK_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(NAVMARK_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "NAVMARK_FUZZ needs clang (libFuzzer): configure with "
+      "-DCMAKE_CXX_COMPILER=clang++-14, or run scripts/fuzz.sh")
+  endif()
+  # Everything instrumented for coverage and checked by ASan + UBSan; only the fuzz targets
+  # link libFuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+    -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -62,6 +74,9 @@ if(NOT NAVMARK_ONBOARD_ONLY)
 endif()
 add_subdirectory(cli)
 
+if(NAVMARK_FUZZ AND NOT NAVMARK_ONBOARD_ONLY)
+  add_subdirectory(fuzz)
+endif()
 if(NAVMARK_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -67,7 +67,7 @@ navmark_test(client_histogram_filter_test unit/client/search/histogram_filter_te
 navmark_test(client_binary_ivf_test unit/client/search/binary_ivf_test.cc LIBS navmark_client_search)
 navmark_test(client_pose_test unit/client/pose/pose_test.cc LIBS navmark_client_pose)
 navmark_test(client_flight_journal_test unit/client/recorder/flight_journal_test.cc
-             LIBS navmark_client_recorder)
+             LIBS navmark_client_recorder xxhash)
 navmark_test(client_navigator_test unit/client/navigator_test.cc LIBS navmark_client)
 add_test(NAME e2e_onboard_deps
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/onboard_deps_test.sh

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -77,7 +78,12 @@ struct Cursor {
     int64_t prev = 0;
     for (uint64_t i = 0; i < n && ok; ++i) {
       const uint64_t v = Varint();
-      prev = i == 0 ? int64_t(v >> 1) ^ -int64_t(v & 1) : prev + int64_t(v);
+      if (i == 0) {
+        prev = int64_t(v >> 1) ^ -int64_t(v & 1);
+      } else if (v > uint64_t(INT64_MAX) || __builtin_add_overflow(prev, int64_t(v), &prev)) {
+        ok = false;  // a delta no sorted list of int64 ids has (found by fuzz_flight_journal)
+        break;
+      }
       ids.push_back(prev);
     }
     return ids;
@@ -170,8 +176,12 @@ common::StatusOr<JournalContents> ReadJournal(const std::string& path) {
     uint64_t sum;
     std::memcpy(&sum, payload + len, 8);
     FrameObservations o;
-    if (sum != Checksum(seq, payload, len) || !Decode(payload, len, &o)) {
+    if (sum != Checksum(seq, payload, len)) {
       j.damage = "record " + std::to_string(seq) + " fails its checksum";
+      break;
+    }
+    if (!Decode(payload, len, &o)) {
+      j.damage = "record " + std::to_string(seq) + " passes its checksum but cannot be decoded";
       break;
     }
     j.records.push_back(std::move(o));

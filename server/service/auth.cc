@@ -24,8 +24,15 @@ void TokenTable::Add(const std::string& token, Role role, const std::string& nam
 }
 
 common::StatusOr<TokenTable> TokenTable::LoadFile(const std::string& path) {
-  std::ifstream in(path);
+  std::ifstream in(path, std::ios::binary);
   if (!in) return common::NotFound("cannot read the tokens file '" + path + "'");
+  std::stringstream text;
+  text << in.rdbuf();
+  return Parse(text.str(), path);
+}
+
+common::StatusOr<TokenTable> TokenTable::Parse(std::string_view text, const std::string& path) {
+  std::istringstream in{std::string(text)};
   TokenTable t;
   std::string line;
   int n = 0;
@@ -44,8 +51,10 @@ common::StatusOr<TokenTable> TokenTable::LoadFile(const std::string& path) {
     } else if (role == "operator") {
       r = Role::kOperator;
     } else {
-      return common::InvalidArgument(path + ":" + std::to_string(n) + ": role '" + role +
-                                     "' is not one of planner, aircraft, operator");
+      // A role of token length is likely a token in the wrong column: not echoed to the log.
+      const std::string shown = role.size() < 16 ? "'" + role + "'" : "of 16 characters or more";
+      return common::InvalidArgument(path + ":" + std::to_string(n) + ": the role " + shown +
+                                     " is not one of planner, aircraft, operator");
     }
     if (token.size() < 16) {
       return common::InvalidArgument(path + ":" + std::to_string(n) +

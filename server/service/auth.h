@@ -8,6 +8,7 @@
 #include <initializer_list>
 #include <map>
 #include <string>
+#include <string_view>
 
 #include "common/status.h"
 
@@ -25,6 +26,8 @@ struct Principal {
 class TokenTable {
  public:
   static common::StatusOr<TokenTable> LoadFile(const std::string& path);
+  // The same from the file's text; errors name `where` (the file) and the line.
+  static common::StatusOr<TokenTable> Parse(std::string_view text, const std::string& where);
   void Add(const std::string& token, Role role, const std::string& name);
 
   // UNAUTHENTICATED without a known bearer token, PERMISSION_DENIED for a role not in

@@ -8,9 +8,11 @@
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <xxhash.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -111,6 +113,54 @@ TEST(FlightJournal, TornAndDamagedRecords) {
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r->records.size(), 4u);
   EXPECT_NE(r->damage.find("record 4"), std::string::npos) << r->damage;
+}
+
+// A record whose checksum holds (a journal written by something else, or crafted) but whose id
+// deltas overflow int64 is refused as undecodable, not wrapped into unsorted ids (found by
+// fuzz/fuzz_flight_journal.cc: signed overflow in the delta sum).
+TEST(FlightJournal, ACheckedRecordWithOverflowingIdsIsRefused) {
+  auto varint = [](std::string& s, uint64_t v) {
+    for (; v >= 0x80; v >>= 7) s += char(v | 0x80);
+    s += char(v);
+  };
+  auto journal = [&](uint64_t delta) {
+    std::string payload(16, '\0');           // frame 0, time 0
+    varint(payload, 2);                      // two queried ids:
+    varint(payload, 2 * 95577);              //   95577 (zigzag)
+    varint(payload, delta);                  //   and 95577 + delta
+    varint(payload, 0), varint(payload, 0);  // no inliers, no outliers
+    std::string f = "NMJ1";
+    f += std::string("\1\0", 2) + "f";
+    const uint32_t magic = 0x4352'4D4E, len = uint32_t(payload.size());
+    const uint64_t seq = 0;
+    f.append(reinterpret_cast<const char*>(&magic), 4)
+        .append(reinterpret_cast<const char*>(&len), 4);
+    f.append(reinterpret_cast<const char*>(&seq), 8) += payload;
+    XXH3_state_t* st = XXH3_createState();
+    XXH3_64bits_reset(st);
+    XXH3_64bits_update(st, &seq, 8);
+    XXH3_64bits_update(st, payload.data(), payload.size());
+    const uint64_t sum = XXH3_64bits_digest(st);
+    XXH3_freeState(st);
+    return f.append(reinterpret_cast<const char*>(&sum), 8);
+  };
+  testing::TempDir dir;
+  const std::string path = dir.Path("j");
+  std::ofstream(path, std::ios::binary) << journal(5);  // a sound record first: it reads
+  auto ok = ReadJournal(path);
+  ASSERT_TRUE(ok.ok());
+  ASSERT_EQ(ok->records.size(), 1u);
+  EXPECT_EQ(ok->records[0].queried, (std::vector<int64_t>{95577, 95582}));
+  for (uint64_t delta : {uint64_t(INT64_MAX) - 10, uint64_t(INT64_MAX) + 1, ~uint64_t(0)}) {
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << journal(delta);
+    auto r = ReadJournal(path);
+    ASSERT_TRUE(r.ok()) << r.status().ToString();
+    EXPECT_EQ(r->records.size(), 0u) << "delta " << delta;
+    EXPECT_NE(r->damage.find("record 0 passes its checksum but cannot be decoded"),
+              std::string::npos)
+        << r->damage;
+    EXPECT_EQ(r->valid_bytes + r->torn_bytes, int64_t(std::filesystem::file_size(path)));
+  }
 }
 
 TEST(FlightJournal, PowerLostAtAnyByteKeepsEveryCompleteRecord) {

@@ -1,0 +1,122 @@
+// Every RPC's request as a client could send it: the first byte picks the message
+// (GetTileRequest, StreamRegionRequest, UploadBatchRequest, ListCorrectionsRequest), the rest
+// is parsed as it, as gRPC would, and handed to the server's checks (request_checks.h), which
+// run before the store is asked anything. What a check lets through must be what the store can
+// take: a valid tile, a bounded region at its zoom, plausible counts.
+#include <cstddef>
+#include <cstdint>
+
+#include "fuzz/fuzz_support.h"
+#include "server/service/request_checks.h"
+
+namespace {
+using namespace navmark;
+using server::service::ServiceConfig;
+
+std::string Seed(char kind, const google::protobuf::Message& m) {
+  return std::string(1, kind) + m.SerializeAsString();
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  v1::GetTileRequest get;
+  get.mutable_tile()->set_z(15), get.mutable_tile()->set_x(7712), get.mutable_tile()->set_y(11400);
+  get.mutable_query()->set_kind(v1::DESCRIPTOR_KIND_BRISK);
+  get.mutable_query()->set_k(1000);
+  get.mutable_query()->set_max_scale_m(40);
+  v1::StreamRegionRequest box;
+  box.set_zoom(15);
+  box.mutable_bbox()->set_west(-97.7), box.mutable_bbox()->set_south(47.3);
+  box.mutable_bbox()->set_east(-97.5), box.mutable_bbox()->set_north(47.4);
+  *box.mutable_query() = get.query();
+  v1::StreamRegionRequest corridor = box;
+  corridor.mutable_corridor()->set_width_m(2000);
+  for (auto [lon, lat] : {std::pair{-97.7, 47.38}, {-97.5, 47.4}, {-97.45, 47.5}}) {
+    auto* p = corridor.mutable_corridor()->add_line();
+    p->set_lon(lon), p->set_lat(lat);
+  }
+  v1::StreamRegionRequest polygon = box;
+  for (auto [lon, lat] : {std::pair{-97.7, 47.3}, {-97.5, 47.3}, {-97.6, 47.4}}) {
+    auto* p = polygon.mutable_polygon()->add_ring();
+    p->set_lon(lon), p->set_lat(lat);
+  }
+  v1::UploadBatchRequest upload;
+  upload.set_flight_id("flight-7:pass.2");
+  upload.set_seq(3);
+  for (int i = 0; i < 4; ++i) {
+    upload.mutable_counts()->add_landmark_id(1000 + i);
+    upload.mutable_counts()->add_queried(5);
+    upload.mutable_counts()->add_inliers(uint32_t(i));
+    upload.mutable_counts()->add_outliers(1);
+  }
+  v1::ListCorrectionsRequest list;
+  list.set_page_size(50);
+  list.set_page_token("17");
+  fuzz::WriteSeedsIfAsked({Seed(0, get), Seed(1, box), Seed(1, corridor), Seed(1, polygon),
+                           Seed(2, upload), Seed(3, list)});
+  return 0;
+}
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  if (size < 1) return 0;
+  static const ServiceConfig config;
+  const void* body = data + 1;
+  const int n = static_cast<int>(size - 1);
+  switch (data[0] % 4) {
+    case 0: {
+      v1::GetTileRequest req;
+      if (!req.ParseFromArray(body, n)) return 0;
+      auto r = server::service::CheckTileRequest(req, config);
+      if (r.ok()) {
+        fuzz::Check(common::ValidateTile(r->tile).ok(), "a GetTile let through an invalid tile");
+        fuzz::Check(r->filter.limit >= 1 && r->filter.limit <= config.max_k,
+                    "a GetTile let through a k outside 1..max_k");
+        fuzz::Check(r->filter.Validate().ok(), "a GetTile let through an invalid filter");
+      }
+      break;
+    }
+    case 1: {
+      v1::StreamRegionRequest req;
+      if (!req.ParseFromArray(body, n)) return 0;
+      auto plan = server::service::PlanRegionShape(req, config, [] { return false; });
+      if (plan.ok()) {
+        fuzz::Check(
+            plan->tiles.size() <= 4ull * config.max_region_tiles || plan->polygon_wkt.empty(),
+            "a polygon's candidates exceed the bound");
+        fuzz::Check(plan->tiles.size() <= 1000000 || !plan->polygon_wkt.empty(),
+                    "a region plan exceeds a million tiles");
+        for (const auto& t : plan->tiles) {
+          fuzz::Check(t.z == static_cast<int>(req.zoom()), "a planned tile at another zoom");
+          fuzz::Check(common::ValidateTile(t).ok(), "a planned tile that does not exist");
+        }
+      }
+      break;
+    }
+    case 2: {
+      v1::UploadBatchRequest req;
+      if (!req.ParseFromArray(body, n)) return 0;
+      auto sum = server::service::CheckUploadBatch(req, config);
+      if (sum.ok()) {
+        const auto& c = req.counts();
+        fuzz::Check(sum->size() == 64, "a batch checksum that is not SHA-256 hex");
+        fuzz::Check(c.landmark_id_size() > 0, "an empty batch let through");
+        for (int i = 0; i < c.landmark_id_size(); ++i)
+          fuzz::Check(
+              uint64_t(c.inliers(i)) + c.outliers(i) <= c.queried(i) && c.queried(i) <= 864000,
+              "implausible counts let through");
+      }
+      break;
+    }
+    case 3: {
+      v1::ListCorrectionsRequest req;
+      if (!req.ParseFromArray(body, n)) return 0;
+      auto page = server::service::CheckListCorrections(req);
+      if (page.ok())
+        fuzz::Check(page->size >= 1 && page->size <= 1000 && page->after >= 0,
+                    "a corrections page out of range");
+      break;
+    }
+  }
+  return 0;
+}
