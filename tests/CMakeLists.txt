@@ -131,6 +131,11 @@ navmark_test(e2e_server_kill_test e2e/server_kill_test.cc DB LIBS navmark_grpc n
              navmark_client_cache)
 target_compile_definitions(e2e_server_kill_test PRIVATE NAVMARK_SERVER_BINARY="$<TARGET_FILE:navmark-server>")
 add_dependencies(e2e_server_kill_test navmark-server)
+navmark_test(e2e_postgres_kill_test e2e/postgres_kill_test.cc
+             LIBS navmark_grpc navmark_ingest navmark_test_support)
+target_compile_definitions(e2e_postgres_kill_test PRIVATE NAVMARK_SERVER_BINARY="$<TARGET_FILE:navmark-server>")
+add_dependencies(e2e_postgres_kill_test navmark-server)
+set_tests_properties(e2e_postgres_kill_test PROPERTIES LABELS e2e)
 navmark_test(client_upload_test integration/client/recorder/upload_test.cc support/service_fixture.cc
              DB LIBS navmark_service navmark_ingest navmark_client_recorder)
 

@@ -1,0 +1,225 @@
+// PostgreSQL SIGKILLed at random points of an upload stream, with every process of the cluster
+// (the postmaster and its backends, as a power loss of the database machine), and restarted by
+// crash recovery each time. navmark-server, a real process, is never restarted: it recovers by
+// itself. The aircraft resends from its first unacknowledged batch, so a batch whose commit
+// the kill raced comes again: nothing lost, nothing doubled. NAVMARK_PG_KILLS sets how many
+// kills (default 8 in the suite, as each restart is a crash recovery; README has a 100-kill run).
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <grpcpp/create_channel.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
+#include <random>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "navmark/v1/observations.grpc.pb.h"
+#include "server/embedded/cluster.h"
+#include "server/ingest/ingest.h"
+#include "support/raster_fixtures.h"
+
+namespace navmark {
+namespace {
+namespace fs = std::filesystem;
+
+int FreePort() {
+  int s = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  socklen_t len = sizeof a;
+  getsockname(s, reinterpret_cast<sockaddr*>(&a), &len);
+  close(s);
+  return ntohs(a.sin_port);
+}
+
+// The postmaster's pid (postmaster.pid's first line) and every process whose parent it is.
+std::vector<pid_t> ClusterProcesses(const fs::path& data_dir) {
+  std::ifstream pidfile(data_dir / "postmaster.pid");
+  pid_t postmaster = 0;
+  if (!(pidfile >> postmaster) || postmaster <= 0) return {};
+  std::vector<pid_t> out = {postmaster};
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string name = e.path().filename();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream stat(e.path() / "stat");
+    std::string line;
+    if (!std::getline(stat, line)) continue;
+    // pid (comm) state ppid ...: comm may hold spaces, so read after the last ')'.
+    std::istringstream rest(line.substr(line.rfind(')') + 1));
+    char state;
+    pid_t ppid = 0;
+    if (rest >> state >> ppid && ppid == postmaster) out.push_back(std::stoi(name));
+  }
+  return out;
+}
+
+// SIGKILLs the whole cluster at once and waits until none of it is left.
+void KillCluster(const fs::path& data_dir) {
+  const auto procs = ClusterProcesses(data_dir);
+  for (pid_t p : procs) kill(p, SIGKILL);
+  for (int i = 0; i < 500; ++i) {
+    bool alive = false;
+    for (pid_t p : procs) alive |= kill(p, 0) == 0;
+    if (!alive) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
+TEST(PostgresKill, RandomKillsOfTheStoreLoseNothingAndDoubleNothing) {
+  const char* env = std::getenv("NAVMARK_PG_KILLS");
+  const int kKills = env ? std::atoi(env) : 8;
+  testing::TempDir dir;
+  // The cluster account must be able to enter the folder.
+  fs::permissions(dir.path(),
+                  fs::perms::owner_all | fs::perms::group_exec | fs::perms::others_exec);
+  server::embedded::ClusterOptions co;
+  co.root = dir.Path("db");
+  auto cluster = server::embedded::Cluster::Locate(co);
+  ASSERT_TRUE(cluster.ok()) << cluster.status().ToString();
+  ASSERT_TRUE(cluster->Start().ok());
+  std::vector<int64_t> ids;
+  {
+    auto conn = server::store::Connection::Open(cluster->ConnInfo());
+    ASSERT_TRUE(conn.ok()) << conn.status().ToString();
+    testing::GeoTiffSpec s;
+    s.geotransform = {600000, 2, 0, 5250000, 0, -2};
+    ASSERT_TRUE(testing::WriteGeoTiff(dir.Path("o.tif"), testing::MakeTexture(600, 600, 3), s));
+    server::ingest::IngestOptions o;
+    o.raster = dir.Path("o.tif");
+    ASSERT_TRUE(server::ingest::Ingest(*conn, o).ok());
+    auto rows = conn->Query("SELECT id FROM landmarks ORDER BY id LIMIT 300");
+    ASSERT_TRUE(rows.ok());
+    for (int r = 0; r < rows->rows(); ++r) ids.push_back(rows->Int(r, 0));
+  }
+  ASSERT_EQ(ids.size(), 300u);
+  const std::string tokens = dir.Path("tokens.txt");
+  std::ofstream(tokens) << "aircraft-token-0042 aircraft test-aircraft\n";
+
+  const int port = FreePort();
+  const std::string listen = "127.0.0.1:" + std::to_string(port);
+  const std::string db = cluster->ConnInfo();
+  const std::string log = dir.Path("server.log");
+  const pid_t server = fork();
+  if (server == 0) {
+    // The server's log to a file: the outage's details go there, not to the aircraft.
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) dup2(fd, STDERR_FILENO);
+    execl(NAVMARK_SERVER_BINARY, NAVMARK_SERVER_BINARY, "--db", db.c_str(), "--tokens",
+          tokens.c_str(), "--listen", listen.c_str(), "--pool", "2", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  auto ch = grpc::CreateChannel(listen, grpc::InsecureChannelCredentials());
+  ASSERT_TRUE(ch->WaitForConnected(std::chrono::system_clock::now() + std::chrono::seconds(20)));
+  auto stub = v1::ObservationService::NewStub(ch);
+
+  // Batches of 6 landmarks with counts that differ by batch: a lost or doubled one shows.
+  const int kBatches = 40 * kKills + 60;
+  auto batch = [&](int b) {
+    v1::UploadBatchRequest r;
+    r.set_flight_id("store-kills");
+    r.set_seq(static_cast<uint32_t>(b));
+    for (int j = 0; j < 6; ++j) {
+      r.mutable_counts()->add_landmark_id(ids[size_t((b * 7 + j * 3) % 300)]);
+      r.mutable_counts()->add_queried(3 + b % 5);
+      r.mutable_counts()->add_inliers(1 + b % 2);
+      r.mutable_counts()->add_outliers(b % 2);
+    }
+    return r;
+  };
+  int64_t want_q = 0, want_i = 0, want_o = 0;
+  for (int b = 0; b < kBatches; ++b)
+    want_q += 6 * (3 + b % 5), want_i += 6 * (1 + b % 2), want_o += 6 * (b % 2);
+
+  std::atomic<int> next{0};  // the first batch not acknowledged
+  std::atomic<bool> done{false};
+  int64_t failed_calls = 0, already = 0;
+  std::set<std::string> failure_codes;
+  std::thread aircraft([&] {
+    while (next < kBatches) {
+      grpc::ClientContext ctx;
+      ctx.AddMetadata("authorization", "Bearer aircraft-token-0042");
+      ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+      v1::UploadBatchResponse resp;
+      const auto st = stub->UploadBatch(&ctx, batch(next), &resp);
+      if (!st.ok()) {
+        ++failed_calls;
+        failure_codes.insert(std::to_string(st.error_code()) + " " + st.error_message());
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        continue;
+      }
+      already += resp.already_applied();
+      ++next;
+    }
+    done = true;
+  });
+  std::mt19937 rng(20261216);
+  int kills = 0;
+  double outage_s = 0;
+  for (; kills < kKills && !done; ++kills) {
+    // Once batches flow again, a random 0-60 ms into the stream: mid-statement, mid-commit.
+    const int before = next;
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (next == before && !done && std::chrono::steady_clock::now() < give_up)
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    ASSERT_FALSE(next == before && !done) << "no batch went through after restart " << kills;
+    std::this_thread::sleep_for(
+        std::chrono::microseconds(std::uniform_int_distribution<int>(0, 60000)(rng)));
+    const auto t0 = std::chrono::steady_clock::now();
+    KillCluster(cluster->data_dir());
+    const auto restarted = cluster->Start();  // crash recovery
+    ASSERT_TRUE(restarted.ok()) << "kill " << kills << ": " << restarted.ToString();
+    outage_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  aircraft.join();
+  EXPECT_EQ(kills, kKills) << "the upload finished before the kills did: lengthen it";
+  EXPECT_GT(failed_calls, 0) << "the outages should have failed some calls";
+  for (const auto& f : failure_codes) {
+    // A store outage reaches the aircraft as UNAVAILABLE (14) or a conflict (10), never as
+    // PostgreSQL's own words.
+    EXPECT_TRUE(f.rfind("14 ", 0) == 0 || f.rfind("10 ", 0) == 0) << f;
+    EXPECT_EQ(f.find("postgres"), std::string::npos) << f;
+    EXPECT_EQ(f.find("SQLSTATE"), std::string::npos) << f;
+  }
+  auto conn = server::store::Connection::Open(cluster->ConnInfo());
+  ASSERT_TRUE(conn.ok());
+  auto scalar = [&](const std::string& sql) {
+    auto r = conn->Query(sql);
+    if (!r.ok() || r->rows() != 1) return "error: " + std::string(r.status().message());
+    return std::string(r->Text(0, 0));
+  };
+  EXPECT_EQ(scalar("SELECT count(*) FROM upload_batches WHERE flight_id = 'store-kills'"),
+            std::to_string(kBatches));
+  EXPECT_EQ(scalar("SELECT sum(queried) FROM landmark_stats"), std::to_string(want_q));
+  EXPECT_EQ(scalar("SELECT sum(inliers) FROM landmark_stats"), std::to_string(want_i));
+  EXPECT_EQ(scalar("SELECT sum(outliers) FROM landmark_stats"), std::to_string(want_o));
+  std::printf(
+      "%d kills of the store (mean outage %.2f s), %lld failed calls retried, %lld batches came "
+      "again after a commit the kill took the answer of\n",
+      kills, kills ? outage_s / kills : 0.0, static_cast<long long>(failed_calls),
+      static_cast<long long>(already));
+  std::ifstream log_in(log);
+  const std::string server_log((std::istreambuf_iterator<char>(log_in)), {});
+  EXPECT_NE(server_log.find("event=rpc_error_detail"), std::string::npos)
+      << "the outage's detail should be in the server's log";
+  kill(server, SIGTERM);
+  int status = 0;
+  waitpid(server, &status, 0);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "the server survived: " << status;
+  (void)cluster->Stop();
+}
+
+}  // namespace
+}  // namespace navmark
