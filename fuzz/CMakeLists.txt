@@ -1,5 +1,5 @@
 # libFuzzer targets: every reader of outside bytes (RPC requests, resume tokens, the tokens
-# file, the flight journal, onboard cache entries, flight folders). scripts/fuzz.sh builds them
+# file, the server's config file, the flight journal, onboard cache entries, flight folders). scripts/fuzz.sh builds them
 # with clang and runs them; README "Fuzzing".
 add_library(navmark_fuzz_support STATIC fuzz_support.cc)
 target_include_directories(navmark_fuzz_support PUBLIC ${PROJECT_SOURCE_DIR})
@@ -16,6 +16,7 @@ endfunction()
 navmark_fuzzer(fuzz_requests navmark_service)
 navmark_fuzzer(fuzz_resume_token navmark_service)
 navmark_fuzzer(fuzz_tokens_file navmark_service)
+navmark_fuzzer(fuzz_server_config navmark_service)
 navmark_fuzzer(fuzz_flight_journal navmark_client_recorder xxhash)
 navmark_fuzzer(fuzz_tile_cache_entry navmark_client_cache)
 navmark_fuzzer(fuzz_flight_folder navmark_flight)

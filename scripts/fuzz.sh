@@ -29,7 +29,7 @@ cmake -S "$root" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DNAVMARK_BUILD_TESTS=OFF -DNAVMARK_BUILD_BENCHMARKS=OFF >/dev/null
 cmake --build "$dir" --target navmark_fuzzers --parallel "$(nproc)"
 if [[ ${#targets[@]} -eq 0 ]]; then
-  targets=(fuzz_requests fuzz_resume_token fuzz_tokens_file fuzz_flight_journal
+  targets=(fuzz_requests fuzz_resume_token fuzz_tokens_file fuzz_server_config fuzz_flight_journal
            fuzz_tile_cache_entry fuzz_flight_folder)
 fi
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
