@@ -4,13 +4,10 @@
 // itself. The aircraft resends from its first unacknowledged batch, so a batch whose commit
 // the kill raced comes again: nothing lost, nothing doubled. NAVMARK_PG_KILLS sets how many
 // kills (default 8 in the suite, as each restart is a crash recovery; README has a 100-kill run).
-#include <arpa/inet.h>
 #include <fcntl.h>
 #include <grpcpp/create_channel.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
 #include <signal.h>
-#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -33,17 +30,7 @@ namespace navmark {
 namespace {
 namespace fs = std::filesystem;
 
-int FreePort() {
-  int s = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t len = sizeof a;
-  getsockname(s, reinterpret_cast<sockaddr*>(&a), &len);
-  close(s);
-  return ntohs(a.sin_port);
-}
+using testing::FreePort;
 
 // The postmaster's pid (postmaster.pid's first line) and every process whose parent it is.
 std::vector<pid_t> ClusterProcesses(const fs::path& data_dir) {

@@ -3,12 +3,9 @@
 // stops it gracefully. Then 100 kills at random points of one upload stream: nothing lost,
 // nothing doubled. Then two stateless servers over one store behind one round-robin channel,
 // one SIGKILLed in the middle of a preload: the preload completes on the other, every tile once.
-#include <arpa/inet.h>
 #include <grpcpp/create_channel.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
 #include <signal.h>
-#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -30,17 +27,7 @@
 namespace navmark {
 namespace {
 
-int FreePort() {
-  int s = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t len = sizeof a;
-  getsockname(s, reinterpret_cast<sockaddr*>(&a), &len);
-  close(s);
-  return ntohs(a.sin_port);
-}
+using testing::FreePort;
 
 // The same server, configured by a file instead of flags.
 pid_t StartServerFromConfig(const std::string& config) {

@@ -24,4 +24,7 @@ class TempDir {
   std::string dir_;
 };
 
+// A loopback TCP port free at the time of asking, for a server process a test starts.
+int FreePort();
+
 }  // namespace navmark::testing
