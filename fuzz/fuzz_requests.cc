@@ -1,8 +1,10 @@
 // Every RPC's request as a client could send it: the first byte picks the message
-// (GetTileRequest, StreamRegionRequest, UploadBatchRequest, ListCorrectionsRequest), the rest
+// (GetTileRequest, StreamRegionRequest, UploadBatchRequest, ListCorrectionsRequest,
+// ApplyCorrectionRequest, UndoCorrectionRequest, RecomputeNavRankRequest), the rest
 // is parsed as it, as gRPC would, and handed to the server's checks (request_checks.h), which
 // run before the store is asked anything. What a check lets through must be what the store can
 // take: a valid tile, a bounded region at its zoom, plausible counts.
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 
@@ -53,8 +55,18 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
   v1::ListCorrectionsRequest list;
   list.set_page_size(50);
   list.set_page_token("17");
+  v1::ApplyCorrectionRequest correct;
+  *correct.mutable_region() = box.bbox();
+  correct.set_bias_north_m(2.5), correct.set_bias_east_m(-1), correct.set_bias_down_m(0.25);
+  correct.set_origin("calibration flight 12");
+  correct.set_source_id(2);
+  v1::UndoCorrectionRequest undo;
+  undo.set_id(7);
+  v1::RecomputeNavRankRequest recompute;
+  recompute.set_scope(v1::RecomputeNavRankRequest::SCOPE_ALL);
   fuzz::WriteSeedsIfAsked({Seed(0, get), Seed(1, box), Seed(1, corridor), Seed(1, polygon),
-                           Seed(2, upload), Seed(3, list)});
+                           Seed(2, upload), Seed(3, list), Seed(4, correct), Seed(5, undo),
+                           Seed(6, recompute)});
   return 0;
 }
 
@@ -63,7 +75,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static const ServiceConfig config;
   const void* body = data + 1;
   const int n = static_cast<int>(size - 1);
-  switch (data[0] % 4) {
+  switch (data[0] % 7) {
     case 0: {
       v1::GetTileRequest req;
       if (!req.ParseFromArray(body, n)) return 0;
@@ -115,6 +127,49 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       if (page.ok())
         fuzz::Check(page->size >= 1 && page->size <= 1000 && page->after >= 0,
                     "a corrections page out of range");
+      break;
+    }
+    case 4: {
+      v1::ApplyCorrectionRequest req;
+      if (!req.ParseFromArray(body, n)) return 0;
+      auto spec = server::service::CheckApplyCorrection(req);
+      if (spec.ok()) {
+        fuzz::Check(spec->region.has_value() || spec->source_id > 0,
+                    "a correction of the whole store let through");
+        if (spec->region) {
+          const auto& b = *spec->region;
+          fuzz::Check(b.min_lon < b.max_lon && b.min_lat < b.max_lat && b.min_lon >= -180 &&
+                          b.max_lon <= 180 && b.min_lat >= -90 && b.max_lat <= 90,
+                      "a correction's region off the globe let through");
+        }
+        fuzz::Check(spec->source_id >= 0, "a negative source id let through");
+        fuzz::Check(spec->bias_ned.allFinite() && spec->bias_ned.norm() <= 10000 &&
+                        !spec->bias_ned.isZero(),
+                    "a bias that is not finite, over 10 km or zero let through");
+        for (int i = 0; i < 3; ++i)
+          fuzz::Check(spec->bias_ned[i] == 0 || std::abs(spec->bias_ned[i]) >= 1e-9,
+                      "a sub-nanometre (or subnormal) bias component let through");
+        fuzz::Check(!spec->origin.empty() && spec->origin.size() <= 1000,
+                    "a correction without an origin, or with one over 1000 bytes");
+      }
+      break;
+    }
+    case 5: {
+      v1::UndoCorrectionRequest req;
+      if (!req.ParseFromArray(body, n)) return 0;
+      auto id = server::service::CheckUndoCorrection(req);
+      if (id.ok()) fuzz::Check(*id >= 1 && uint32_t(*id) == req.id(), "an undo id changed");
+      break;
+    }
+    case 6: {
+      v1::RecomputeNavRankRequest req;
+      if (!req.ParseFromArray(body, n)) return 0;
+      auto all = server::service::CheckRecomputeNavRank(req);
+      fuzz::Check(all.ok() == v1::RecomputeNavRankRequest::Scope_IsValid(req.scope()),
+                  "a known scope refused, or an unknown one let through");
+      if (all.ok())
+        fuzz::Check(*all == (req.scope() == v1::RecomputeNavRankRequest::SCOPE_ALL),
+                    "a scope read as another");
       break;
     }
   }

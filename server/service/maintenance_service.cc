@@ -1,8 +1,5 @@
 #include "server/service/maintenance_service.h"
 
-#include <climits>
-#include <optional>
-
 #include "server/service/call_log.h"
 #include "server/service/grpc_status.h"
 #include "server/service/request_checks.h"
@@ -18,10 +15,11 @@ grpc::Status MaintenanceServiceImpl::RecomputeNavRank(grpc::ServerContext* ctx,
   auto who = tokens_.Authorize(*ctx, {}, "RecomputeNavRank");
   if (!who.ok()) return log.Done(ToGrpc(who.status()));
   log.set_caller(who->name);
+  const auto all = CheckRecomputeNavRank(*req);
+  if (!all.ok()) return log.Done(ToGrpc(all.status()));
   auto lease = pool_.Acquire();
   if (!lease.ok()) return log.Done(ToGrpc(lease.status()));
-  auto n = store::RecomputeNavRank(
-      lease->conn(), req->scope() == v1::RecomputeNavRankRequest::SCOPE_ALL, config_.thresholds);
+  auto n = store::RecomputeNavRank(lease->conn(), *all, config_.thresholds);
   if (!n.ok()) return log.Done(ToGrpc(n.status()));
   resp->set_landmarks_updated(static_cast<uint64_t>(*n));
   return log.Done(grpc::Status::OK);
@@ -34,20 +32,11 @@ grpc::Status MaintenanceServiceImpl::ApplyCorrection(grpc::ServerContext* ctx,
   auto who = tokens_.Authorize(*ctx, {}, "ApplyCorrection");
   if (!who.ok()) return log.Done(ToGrpc(who.status()));
   log.set_caller(who->name);
+  const auto spec = CheckApplyCorrection(*req);
+  if (!spec.ok()) return log.Done(ToGrpc(spec.status()));
   auto lease = pool_.Acquire();
   if (!lease.ok()) return log.Done(ToGrpc(lease.status()));
-  std::optional<common::LonLatBox> region;
-  if (req->has_region()) {
-    const auto& r = req->region();
-    region = common::LonLatBox{r.west(), r.south(), r.east(), r.north()};
-  }
-  if (req->source_id() > uint32_t(INT32_MAX)) {
-    return log.Done(ToGrpc(common::InvalidArgument("there is no reference source " +
-                                                   std::to_string(req->source_id()))));
-  }
-  auto c = store::ApplyCorrection(lease->conn(), region, static_cast<int>(req->source_id()),
-                                  {req->bias_north_m(), req->bias_east_m(), req->bias_down_m()},
-                                  req->origin());
+  auto c = store::ApplyCorrection(lease->conn(), *spec);
   if (!c.ok()) return log.Done(ToGrpc(c.status()));
   *resp = std::move(*c);
   return log.Done(grpc::Status::OK);
@@ -90,9 +79,11 @@ grpc::Status MaintenanceServiceImpl::UndoCorrection(grpc::ServerContext* ctx,
   auto who = tokens_.Authorize(*ctx, {}, "UndoCorrection");
   if (!who.ok()) return log.Done(ToGrpc(who.status()));
   log.set_caller(who->name);
+  const auto id = CheckUndoCorrection(*req);
+  if (!id.ok()) return log.Done(ToGrpc(id.status()));
   auto lease = pool_.Acquire();
   if (!lease.ok()) return log.Done(ToGrpc(lease.status()));
-  auto c = store::UndoCorrection(lease->conn(), static_cast<int>(req->id()));
+  auto c = store::UndoCorrection(lease->conn(), *id);
   if (!c.ok()) return log.Done(ToGrpc(c.status()));
   *resp = std::move(*c);
   return log.Done(grpc::Status::OK);

@@ -212,4 +212,43 @@ common::StatusOr<CorrectionsPage> CheckListCorrections(const v1::ListCorrections
   return out;
 }
 
+common::StatusOr<store::CorrectionSpec> CheckApplyCorrection(
+    const v1::ApplyCorrectionRequest& req) {
+  // Ids are int4 in the store; a larger one names no source.
+  if (req.source_id() > uint32_t(std::numeric_limits<int32_t>::max())) {
+    return common::NotFound("there is no reference source " + std::to_string(req.source_id()) +
+                            " (`navmark db summary` lists them)");
+  }
+  store::CorrectionSpec spec;
+  if (req.has_region()) {
+    const auto& r = req.region();
+    spec.region = common::LonLatBox{r.west(), r.south(), r.east(), r.north()};
+  }
+  spec.source_id = static_cast<int>(req.source_id());
+  spec.bias_ned = {req.bias_north_m(), req.bias_east_m(), req.bias_down_m()};
+  spec.origin = req.origin();
+  return store::CheckCorrection(std::move(spec));
+}
+
+common::StatusOr<int> CheckUndoCorrection(const v1::UndoCorrectionRequest& req) {
+  if (req.id() == 0 || req.id() > uint32_t(std::numeric_limits<int32_t>::max())) {
+    return common::NotFound("there is no correction " + std::to_string(req.id()) +
+                            " (`navmark corrections list` lists them)");
+  }
+  return static_cast<int>(req.id());
+}
+
+common::StatusOr<bool> CheckRecomputeNavRank(const v1::RecomputeNavRankRequest& req) {
+  switch (req.scope()) {
+    case v1::RecomputeNavRankRequest::SCOPE_UNSPECIFIED:
+    case v1::RecomputeNavRankRequest::SCOPE_TOUCHED:
+      return false;
+    case v1::RecomputeNavRankRequest::SCOPE_ALL:
+      return true;
+    default:
+      return common::InvalidArgument("scope " + std::to_string(req.scope()) +
+                                     " is not one of SCOPE_TOUCHED, SCOPE_ALL");
+  }
+}
+
 }  // namespace navmark::server::service

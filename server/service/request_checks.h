@@ -13,6 +13,7 @@
 #include "navmark/v1/observations.pb.h"
 #include "navmark/v1/tiles.pb.h"
 #include "server/service/service_config.h"
+#include "server/store/corrections.h"
 #include "server/store/landmark_store.h"
 
 namespace navmark::server::service {
@@ -49,5 +50,15 @@ struct CorrectionsPage {
   int size = 100;
 };
 common::StatusOr<CorrectionsPage> CheckListCorrections(const v1::ListCorrectionsRequest& req);
+
+// An ApplyCorrection request checked (store::CheckCorrection, and a source id that is an id):
+// the correction as it will be applied.
+common::StatusOr<store::CorrectionSpec> CheckApplyCorrection(const v1::ApplyCorrectionRequest& req);
+
+// An UndoCorrection request's correction id (1 .. 2^31 - 1; others name no correction).
+common::StatusOr<int> CheckUndoCorrection(const v1::UndoCorrectionRequest& req);
+
+// A RecomputeNavRank request's scope: true for every landmark, false for those touched.
+common::StatusOr<bool> CheckRecomputeNavRank(const v1::RecomputeNavRankRequest& req);
 
 }  // namespace navmark::server::service

@@ -95,12 +95,9 @@ common::StatusOr<v1::Correction> Load(Connection& conn, int id, bool lock) {
 
 }  // namespace
 
-common::StatusOr<v1::Correction> ApplyCorrection(Connection& conn,
-                                                 std::optional<common::LonLatBox> region,
-                                                 int source_id, const Eigen::Vector3d& bias,
-                                                 const std::string& origin) {
-  if (region) {
-    const common::LonLatBox& b = *region;
+common::StatusOr<CorrectionSpec> CheckCorrection(CorrectionSpec spec) {
+  if (spec.region) {
+    const common::LonLatBox& b = *spec.region;
     for (double v : {b.min_lon, b.min_lat, b.max_lon, b.max_lat}) {
       if (!std::isfinite(v))
         return common::InvalidArgument("the region's coordinates must be finite");
@@ -110,29 +107,38 @@ common::StatusOr<v1::Correction> ApplyCorrection(Connection& conn,
       return common::InvalidArgument(
           "the region must be west < east, south < north, within the globe");
     }
-  } else if (source_id <= 0) {
+  } else if (spec.source_id <= 0) {
     return common::InvalidArgument(
         "give a region, a reference source, or both (a correction of the whole store is a "
         "mistake more often than not)");
   }
-  if (source_id < 0) return common::InvalidArgument("a source id is positive");
+  if (spec.source_id < 0) return common::InvalidArgument("a source id is positive");
+  const Eigen::Vector3d& bias = spec.bias_ned;
   if (!bias.allFinite() || bias.norm() > kMaxBiasM) {
     return common::InvalidArgument("the bias must be finite and under 10 km (got " +
                                    ExactText(bias.norm()) + " m): is it in metres?");
   }
-  if (origin.empty())
+  if (spec.origin.empty())
     return common::InvalidArgument("say where the correction comes from (origin)");
-  if (origin.size() > 1000) {
-    return common::InvalidArgument("the origin is " + std::to_string(origin.size()) +
+  if (spec.origin.size() > 1000) {
+    return common::InvalidArgument("the origin is " + std::to_string(spec.origin.size()) +
                                    " bytes; say where the correction comes from in at most 1000");
   }
   // Below a nanometre is no correction: such components are zero (subnormal numbers included).
-  Eigen::Vector3d applied = bias;
   for (int i = 0; i < 3; ++i) {
-    if (std::abs(applied[i]) < 1e-9) applied[i] = 0;
+    if (std::abs(spec.bias_ned[i]) < 1e-9) spec.bias_ned[i] = 0;
   }
-  if (applied.isZero())
+  if (spec.bias_ned.isZero())
     return common::InvalidArgument("the bias is zero: there is nothing to correct");
+  return spec;
+}
+
+common::StatusOr<v1::Correction> ApplyCorrection(Connection& conn, const CorrectionSpec& asked) {
+  NAVMARK_ASSIGN_OR_RETURN(const CorrectionSpec spec, CheckCorrection(asked));
+  const std::optional<common::LonLatBox>& region = spec.region;
+  const int source_id = spec.source_id;
+  const Eigen::Vector3d& applied = spec.bias_ned;
+  const std::string& origin = spec.origin;
   Transaction tx(conn);
   NAVMARK_RETURN_IF_ERROR(tx.Begin());
   NAVMARK_RETURN_IF_ERROR(LockLandmarkUpdates(conn));

@@ -130,5 +130,78 @@ TEST(RequestChecks, CorrectionPages) {
   EXPECT_FALSE(CheckListCorrections(r).ok());
 }
 
+v1::ApplyCorrectionRequest Correction(double north, double east, double down) {
+  v1::ApplyCorrectionRequest r;
+  r.mutable_region()->set_west(-97.75), r.mutable_region()->set_south(47.25);
+  r.mutable_region()->set_east(-97.5), r.mutable_region()->set_north(47.5);
+  r.set_bias_north_m(north), r.set_bias_east_m(east), r.set_bias_down_m(down);
+  r.set_origin("calibration flight 12");
+  return r;
+}
+
+TEST(RequestChecks, Corrections) {
+  auto ok = CheckApplyCorrection(Correction(2.5, -1, 1e-12));
+  ASSERT_TRUE(ok.ok()) << ok.status().ToString();
+  ASSERT_TRUE(ok->region.has_value());
+  EXPECT_EQ(ok->region->min_lon, -97.75);
+  EXPECT_EQ(ok->region->max_lat, 47.5);
+  EXPECT_EQ(ok->source_id, 0);
+  EXPECT_EQ(ok->bias_ned, Eigen::Vector3d(2.5, -1, 0)) << "under a nanometre is no correction";
+  EXPECT_EQ(ok->origin, "calibration flight 12");
+
+  auto code = [](const v1::ApplyCorrectionRequest& r) {
+    return CheckApplyCorrection(r).status().code();
+  };
+  using common::StatusCode;
+  EXPECT_EQ(code(Correction(4.9e-324, 0, -4.9e-324)), StatusCode::kInvalidArgument)
+      << "subnormal components are zero, and a zero bias corrects nothing";
+  EXPECT_EQ(code(Correction(NAN, 0, 0)), StatusCode::kInvalidArgument);
+  EXPECT_EQ(code(Correction(0, 1e4 + 1, 0)), StatusCode::kInvalidArgument) << "over 10 km";
+  auto r = Correction(1, 0, 0);
+  r.mutable_region()->set_west(-97.4);
+  EXPECT_EQ(code(r), StatusCode::kInvalidArgument) << "west of east";
+  r = Correction(1, 0, 0);
+  r.mutable_region()->set_north(90.5);
+  EXPECT_EQ(code(r), StatusCode::kInvalidArgument) << "off the globe";
+  r = Correction(1, 0, 0);
+  r.clear_region();
+  EXPECT_NE(CheckApplyCorrection(r).status().message().find("give a region, a reference source"),
+            std::string::npos);
+  r.set_source_id(3);
+  EXPECT_TRUE(CheckApplyCorrection(r).ok()) << "a source without a region: all its landmarks";
+  r.set_source_id(uint32_t(1) << 31);
+  EXPECT_EQ(code(r), StatusCode::kNotFound) << "ids are int4: 2^31 names no source";
+  EXPECT_NE(CheckApplyCorrection(r).status().message().find("2147483648"), std::string::npos);
+  r = Correction(1, 0, 0);
+  r.clear_origin();
+  EXPECT_EQ(code(r), StatusCode::kInvalidArgument);
+  r.set_origin(std::string(1001, 'o'));
+  EXPECT_EQ(code(r), StatusCode::kInvalidArgument);
+  r.set_origin(std::string(1000, 'o'));
+  EXPECT_TRUE(CheckApplyCorrection(r).ok());
+}
+
+TEST(RequestChecks, UndoAndRecompute) {
+  v1::UndoCorrectionRequest undo;
+  EXPECT_EQ(CheckUndoCorrection(undo).status().code(), common::StatusCode::kNotFound);
+  undo.set_id(7);
+  EXPECT_EQ(*CheckUndoCorrection(undo), 7);
+  undo.set_id(uint32_t(1) << 31);
+  auto big = CheckUndoCorrection(undo);
+  EXPECT_EQ(big.status().code(), common::StatusCode::kNotFound);
+  EXPECT_NE(big.status().message().find("no correction 2147483648"), std::string::npos)
+      << "not the id wrapped negative: " << big.status().message();
+
+  v1::RecomputeNavRankRequest rec;
+  EXPECT_EQ(*CheckRecomputeNavRank(rec), false) << "unspecified is touched";
+  rec.set_scope(v1::RecomputeNavRankRequest::SCOPE_TOUCHED);
+  EXPECT_EQ(*CheckRecomputeNavRank(rec), false);
+  rec.set_scope(v1::RecomputeNavRankRequest::SCOPE_ALL);
+  EXPECT_EQ(*CheckRecomputeNavRank(rec), true);
+  rec.set_scope(static_cast<v1::RecomputeNavRankRequest::Scope>(5));
+  EXPECT_EQ(CheckRecomputeNavRank(rec).status().code(), common::StatusCode::kInvalidArgument)
+      << "an unknown scope is refused, not read as touched";
+}
+
 }  // namespace
 }  // namespace navmark::server::service
