@@ -57,56 +57,95 @@ void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action) {
       "The cluster lives in a folder of the checkout (--home, NAVMARK_HOME), listens on a\n"
       "private unix socket only, and runs as the 'postgres' account when started by root.\n\n"
       "Examples:\n  navmark db start\n  psql \"$(navmark db url)\"\n  navmark db summary\n"
-      "  navmark db migrate --db 'host=db.example dbname=navmark user=operator'\n  navmark db "
-      "stop");
+      "  navmark db migrate --db 'host=db.example dbname=navmark user=operator'\n"
+      "  navmark db start --replica r1   (a read replica of it)\n  navmark db stop");
   db->require_subcommand(1);
 
-  db->add_subcommand("start", "create the cluster on first use, start it, apply migrations")
-      ->callback([&] {
-        action = [&] {
-          auto c = LocateCluster(g.home);
-          if (!c.ok()) return Fail(c.status().message());
-          server::store::MigrationReport rep;
-          auto s = c->Start(&rep);
-          if (!s.ok()) return Fail(s.message());
-          std::printf(
-              "embedded PostGIS running in %s (schema version %d, %d migration(s) applied now)\n",
-              c->root().string().c_str(), rep.schema_version, rep.applied);
-          std::printf("connect with: psql \"%s\"\n", c->ConnInfo().c_str());
-          return 0;
-        };
-      });
-  db->add_subcommand("stop", "stop the embedded cluster (fast shutdown; data is kept)")
-      ->callback([&] {
-        action = [&] {
-          auto c = LocateCluster(g.home);
-          if (!c.ok()) return Fail(c.status().message());
-          auto s = c->Stop();
-          if (!s.ok()) return Fail(s.message());
-          std::printf("embedded PostGIS stopped (%s)\n", c->root().string().c_str());
-          return 0;
-        };
-      });
-  db->add_subcommand("status", "say whether the embedded cluster runs; exit 0 if it does, 3 if not")
-      ->callback([&] {
-        action = [&] {
-          auto c = LocateCluster(g.home);
-          if (!c.ok()) return Fail(c.status().message());
-          auto running = c->IsRunning();
-          if (!running.ok()) return Fail(running.status().message());
-          std::printf("%s: %s\n", c->root().string().c_str(), *running ? "running" : "stopped");
-          return *running ? 0 : 3;
-        };
-      });
-  db->add_subcommand("url", "print the libpq connection string (psql \"$(navmark db url)\")")
-      ->callback([&] {
-        action = [&] {
-          auto url = ResolveDatabase("", g.home);
-          if (!url.ok()) return Fail(url.status().message());
-          std::printf("%s\n", url->c_str());
-          return 0;
-        };
-      });
+  // --replica NAME on start, stop, status and url: a hot standby of the embedded cluster.
+  static std::string replica;
+  const auto add_replica = [](CLI::App* sub) {
+    sub->add_option("--replica", replica,
+                    "a read replica of the embedded cluster instead (a hot standby in "
+                    "<home>/replicas/NAME with its own socket, copied on first start)");
+  };
+  CLI::App* start =
+      db->add_subcommand("start", "create the cluster on first use, start it, apply migrations");
+  add_replica(start);
+  start->footer(
+      "A replica follows the primary by PostgreSQL's streaming replication; the primary must\n"
+      "be running when the replica is first started (it is copied with pg_basebackup).\n\n"
+      "Examples:\n  navmark db start\n  navmark db start --replica r1\n"
+      "  psql \"$(navmark db url --replica r1)\"");
+  start->callback([&] {
+    action = [&] {
+      auto c = LocateCluster(g.home, replica);
+      if (!c.ok()) return Fail(c.status().message());
+      server::store::MigrationReport rep;
+      auto s = c->Start(&rep);
+      if (!s.ok()) return Fail(s.message());
+      if (c->is_replica()) {
+        std::printf("read replica running in %s, following the embedded primary\n",
+                    c->root().string().c_str());
+      } else {
+        std::printf(
+            "embedded PostGIS running in %s (schema version %d, %d migration(s) applied now)\n",
+            c->root().string().c_str(), rep.schema_version, rep.applied);
+      }
+      std::printf("connect with: psql \"%s\"\n", c->ConnInfo().c_str());
+      return 0;
+    };
+  });
+  CLI::App* stop =
+      db->add_subcommand("stop", "stop the embedded cluster (fast shutdown; data is kept)");
+  add_replica(stop);
+  stop->callback([&] {
+    action = [&] {
+      auto c = LocateCluster(g.home, replica);
+      if (!c.ok()) return Fail(c.status().message());
+      auto s = c->Stop();
+      if (!s.ok()) return Fail(s.message());
+      std::printf("%s stopped (%s)\n", c->is_replica() ? "read replica" : "embedded PostGIS",
+                  c->root().string().c_str());
+      return 0;
+    };
+  });
+  CLI::App* status = db->add_subcommand(
+      "status", "say whether the embedded cluster runs; exit 0 if it does, 3 if not");
+  add_replica(status);
+  status->callback([&] {
+    action = [&] {
+      auto c = LocateCluster(g.home, replica);
+      if (!c.ok()) return Fail(c.status().message());
+      auto running = c->IsRunning();
+      if (!running.ok()) return Fail(running.status().message());
+      std::printf("%s: %s\n", c->root().string().c_str(), *running ? "running" : "stopped");
+      return *running ? 0 : 3;
+    };
+  });
+  CLI::App* url =
+      db->add_subcommand("url", "print the libpq connection string (psql \"$(navmark db url)\")");
+  add_replica(url);
+  url->callback([&] {
+    action = [&] {
+      if (!replica.empty()) {
+        auto c = LocateCluster(g.home, replica);
+        if (!c.ok()) return Fail(c.status().message());
+        auto running = c->IsRunning();
+        if (!running.ok()) return Fail(running.status().message());
+        if (!*running) {
+          return Fail("the read replica " + replica + " (" + c->root().string() +
+                      ") is not running: start it with `navmark db start --replica " + replica +
+                      "`");
+        }
+        std::printf("%s\n", c->ConnInfo().c_str());
+        return 0;
+      }
+      auto u = ResolveDatabase("", g.home);
+      if (!u.ok()) return Fail(u.status().message());
+      std::printf("%s\n", u->c_str());
+      return 0;
+    };
+  });
   static std::string db_url;
   CLI::App* migrate = db->add_subcommand("migrate", "apply pending migrations to a database");
   migrate->add_option("--db", db_url, "libpq connection string (default: the embedded cluster)");

@@ -26,6 +26,24 @@ common::StatusOr<server::embedded::Cluster> LocateCluster(const std::string& hom
   return server::embedded::Cluster::Locate(o);
 }
 
+common::StatusOr<server::embedded::Cluster> LocateCluster(const std::string& home,
+                                                          const std::string& replica_name) {
+  if (replica_name.empty()) return LocateCluster(home);
+  const bool valid =
+      replica_name.size() <= 32 && replica_name.find_first_not_of(
+                                       "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                       "0123456789_-") == std::string::npos;
+  if (!valid) {
+    return common::InvalidArgument("a replica's name is 1-32 letters, digits, '_' or '-' (got '" +
+                                   replica_name.substr(0, 40) + "')");
+  }
+  NAVMARK_ASSIGN_OR_RETURN(auto primary, LocateCluster(home));
+  server::embedded::ClusterOptions o;
+  o.root = primary.root().parent_path() / "replicas" / replica_name;
+  o.primary_conninfo = primary.ConnInfo();
+  return server::embedded::Cluster::Locate(o);
+}
+
 common::StatusOr<std::string> ResolveDatabase(const std::string& db_flag, const std::string& home) {
   if (!db_flag.empty()) return db_flag;
   NAVMARK_ASSIGN_OR_RETURN(auto cluster, LocateCluster(home));

@@ -15,6 +15,11 @@ std::filesystem::path DefaultHome();
 
 common::StatusOr<server::embedded::Cluster> LocateCluster(const std::string& home);
 
+// The read replica `name` of the embedded cluster: a hot standby in <home>/replicas/<name>, with
+// its own socket, following the embedded primary. Empty `name`: the primary itself.
+common::StatusOr<server::embedded::Cluster> LocateCluster(const std::string& home,
+                                                          const std::string& replica_name);
+
 // The connection string to use: --db if given, else the running embedded cluster's.
 common::StatusOr<std::string> ResolveDatabase(const std::string& db_flag, const std::string& home);
 

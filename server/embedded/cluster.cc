@@ -129,7 +129,7 @@ StatusOr<bool> Cluster::IsRunning() const {
   return r.exit_code == 0;
 }
 
-Status Cluster::InitDb() {
+Status Cluster::PrepareRoot() {
   std::error_code ec;
   fs::create_directories(root_, ec);
   if (ec) return common::Internal("cannot create " + root_.string() + ": " + ec.message());
@@ -140,15 +140,13 @@ Status Cluster::InitDb() {
     NAVMARK_RETURN_IF_ERROR(ChownTree(root_, *run_as_));
     NAVMARK_RETURN_IF_ERROR(ChownTree(socket_dir_, *run_as_));
   }
-  NAVMARK_ASSIGN_OR_RETURN(
-      auto r, Run({Bin("initdb"), "-D", data_dir().string(), "-U", "navmark", "--auth=trust",
-                   "--encoding=UTF8", "--locale=C", "--no-instructions"}));
-  if (r.exit_code != 0) {
-    return common::Internal("initdb failed (exit " + std::to_string(r.exit_code) + "):\n" +
-                            r.output);
-  }
-  // Private unix socket only: no TCP listener, nobody else on the machine can connect.
-  std::ofstream conf(data_dir() / "navmark.conf");
+  return common::OkStatus();
+}
+
+// Private unix socket only: no TCP listener, nobody else on the machine can connect. A replica
+// rewrites the copy of its primary's file: its socket and port are its own.
+Status Cluster::WriteConfig(bool include_from_main) {
+  std::ofstream conf(data_dir() / "navmark.conf", std::ios::trunc);
   conf << "listen_addresses = ''\n"
        << "unix_socket_directories = '" << socket_dir_.string() << "'\n"
        << "unix_socket_permissions = 0700\n"
@@ -160,17 +158,62 @@ Status Cluster::InitDb() {
        << "checkpoint_timeout = 15min\n"
        << "log_min_messages = warning\n";
   conf.close();
-  std::ofstream main_conf(data_dir() / "postgresql.conf", std::ios::app);
-  main_conf << "\ninclude_if_exists = 'navmark.conf'\n";
-  main_conf.close();
-  if (!conf || !main_conf) return common::Internal("cannot write the cluster configuration");
+  bool main_ok = true;
+  if (include_from_main) {
+    std::ofstream main_conf(data_dir() / "postgresql.conf", std::ios::app);
+    main_conf << "\ninclude_if_exists = 'navmark.conf'\n";
+    main_conf.close();
+    main_ok = bool(main_conf);
+  }
+  if (!conf || !main_ok) return common::Internal("cannot write the cluster configuration");
   if (run_as_) NAVMARK_RETURN_IF_ERROR(ChownTree(root_, *run_as_));
+  return common::OkStatus();
+}
+
+Status Cluster::InitDb() {
+  NAVMARK_RETURN_IF_ERROR(PrepareRoot());
+  NAVMARK_ASSIGN_OR_RETURN(
+      auto r, Run({Bin("initdb"), "-D", data_dir().string(), "-U", "navmark", "--auth=trust",
+                   "--encoding=UTF8", "--locale=C", "--no-instructions"}));
+  if (r.exit_code != 0) {
+    return common::Internal("initdb failed (exit " + std::to_string(r.exit_code) + "):\n" +
+                            r.output);
+  }
+  NAVMARK_RETURN_IF_ERROR(WriteConfig(/*include_from_main=*/true));
   common::log::Info("db.initialised", {{"data", data_dir().string()}});
   return common::OkStatus();
 }
 
+// A base backup of the primary, streaming the WAL it needs (-X stream), with standby.signal and
+// primary_conninfo written (-R) so that it starts as a hot standby. Into a temporary folder
+// renamed at the end: a copy cut short is never taken for a replica.
+Status Cluster::CopyFromPrimary() {
+  NAVMARK_RETURN_IF_ERROR(PrepareRoot());
+  const fs::path partial = root_ / "data.partial";
+  std::error_code ec;
+  fs::remove_all(partial, ec);
+  NAVMARK_ASSIGN_OR_RETURN(
+      auto r, Run({Bin("pg_basebackup"), "-d", options_.primary_conninfo, "-D", partial.string(),
+                   "-R", "-X", "stream", "-c", "fast", "--no-password"}));
+  if (r.exit_code != 0) {
+    fs::remove_all(partial, ec);
+    return common::Unavailable(
+        "cannot copy the primary for a replica (pg_basebackup exit " + std::to_string(r.exit_code) +
+        "): " + r.output +
+        "start the primary first (`navmark db start`); the replica copies it from " +
+        options_.primary_conninfo);
+  }
+  fs::rename(partial, data_dir(), ec);
+  if (ec) return common::Internal("cannot rename " + partial.string() + ": " + ec.message());
+  NAVMARK_RETURN_IF_ERROR(WriteConfig(/*include_from_main=*/false));
+  common::log::Info("db.replica_copied",
+                    {{"data", data_dir().string()}, {"primary", options_.primary_conninfo}});
+  return common::OkStatus();
+}
+
 Status Cluster::Start(store::MigrationReport* report) {
-  if (!fs::exists(data_dir() / "PG_VERSION")) NAVMARK_RETURN_IF_ERROR(InitDb());
+  if (!fs::exists(data_dir() / "PG_VERSION"))
+    NAVMARK_RETURN_IF_ERROR(is_replica() ? CopyFromPrimary() : InitDb());
   NAVMARK_ASSIGN_OR_RETURN(bool running, IsRunning());
   if (!running) {
     std::error_code ec;
@@ -191,6 +234,18 @@ Status Cluster::Start(store::MigrationReport* report) {
                                  std::to_string(r.exit_code) + "): " + r.output +
                                  "\nlast lines of " + log_file().string() + ":\n" + tail);
     }
+  }
+  if (is_replica()) {
+    // The primary's database and schema arrive by replication; a standby cannot write.
+    NAVMARK_ASSIGN_OR_RETURN(auto conn, store::Connection::Open(ConnInfo()));
+    NAVMARK_ASSIGN_OR_RETURN(auto rec, conn.Query("SELECT pg_is_in_recovery()"));
+    if (rec.Text(0, 0) != "t") {
+      return common::FailedPrecondition(
+          data_dir().string() +
+          " was a replica but runs as a primary now (promoted?): start it without a primary");
+    }
+    if (report) *report = store::MigrationReport{};
+    return common::OkStatus();
   }
   NAVMARK_ASSIGN_OR_RETURN(auto admin, store::Connection::Open(ConnInfoFor("postgres")));
   NAVMARK_ASSIGN_OR_RETURN(auto exists, admin.Query("SELECT 1 FROM pg_database WHERE datname = $1",

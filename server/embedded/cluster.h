@@ -17,6 +17,10 @@ struct ClusterOptions {
   std::string database = "navmark";
   int port = 5432;         // names the unix socket; no TCP listener is opened
   std::string pg_bin_dir;  // empty: NAVMARK_PG_BINDIR, else the newest /usr/lib/postgresql/*/bin
+  // Non-empty: this cluster is a hot standby (read replica) of the primary this libpq
+  // connection string reaches, by PostgreSQL's streaming replication. It is created with
+  // pg_basebackup and follows the primary's WAL; migrations are the primary's, never its own.
+  std::string primary_conninfo;
 };
 
 class Cluster {
@@ -25,7 +29,8 @@ class Cluster {
   static common::StatusOr<Cluster> Locate(const ClusterOptions& options);
 
   // initdb on first use, start the server if it is not running, create the database and apply
-  // migrations. Safe to call when already running.
+  // migrations. Safe to call when already running. A replica is instead copied from its
+  // primary on first use (pg_basebackup), started, and checked to be in recovery.
   common::Status Start(store::MigrationReport* report = nullptr);
   // Fast shutdown; waits until the server has exited. A stopped cluster is not an error.
   common::Status Stop();
@@ -37,10 +42,14 @@ class Cluster {
   const std::filesystem::path& root() const { return root_; }
   std::filesystem::path data_dir() const { return root_ / "data"; }
   std::filesystem::path log_file() const { return root_ / "postgres.log"; }
+  bool is_replica() const { return !options_.primary_conninfo.empty(); }
 
  private:
   Cluster() = default;
   common::Status InitDb();
+  common::Status CopyFromPrimary();
+  common::Status PrepareRoot();
+  common::Status WriteConfig(bool include_from_main);
   common::StatusOr<ProcessResult> Run(const std::vector<std::string>& args) const;
   std::string Bin(const std::string& program) const { return options_.pg_bin_dir + "/" + program; }
 
