@@ -236,8 +236,9 @@ Status Cluster::Start(store::MigrationReport* report) {
     }
   }
   if (is_replica()) {
-    // The primary's database and schema arrive by replication; a standby cannot write.
-    NAVMARK_ASSIGN_OR_RETURN(auto conn, store::Connection::Open(ConnInfo()));
+    // The primary's databases and schema arrive by replication; a standby cannot write. Asked
+    // on `postgres`, which every cluster has: the primary need not hold options_.database.
+    NAVMARK_ASSIGN_OR_RETURN(auto conn, store::Connection::Open(ConnInfoFor("postgres")));
     NAVMARK_ASSIGN_OR_RETURN(auto rec, conn.Query("SELECT pg_is_in_recovery()"));
     if (rec.Text(0, 0) != "t") {
       return common::FailedPrecondition(
