@@ -4,7 +4,9 @@
 //    from a server without its tile reply cache, then from one with it: cold (first fetch of
 //    each tile) and warm (the same tiles again, replies kept by etag), the warm passes with
 //    glibc's default heap and then with the freed heap kept as navmark-server keeps it, with
-//    the cache's bytes and the process's RSS;
+//    the cache's bytes and the process's RSS; and from a server reading a streaming hot standby
+//    of the store (--db-replica), without the reply cache, beside the first (same machine: the
+//    replica shares its cores, so this is the cost of the freshness checks, not a gain);
 //  - bytes on the wire per landmark against the raw payload;
 //  - cache-hit latency for a 10,000-landmark tile, beside a fetch of the same tile from the server;
 //  - preload of a 20 km corridor into an empty cache: time and MB.
@@ -197,10 +199,12 @@ int main(int argc, char** argv) {
   const auto w = bench::WriteSyntheticLandmarks(*conn, strip.origin, strip.nx, strip.ny, per_tile);
   bench::Check(conn->Execute("VACUUM ANALYZE landmarks"), "analyze");
 
-  auto start = [&](int64_t cache_bytes) {
+  const std::string replica_db = pg.StartReplica("bench_service");
+  auto start = [&](int64_t cache_bytes, std::vector<std::string> replicas = {}) {
     server::service::ServerOptions so;
     so.listen = "127.0.0.1:0";
     so.db = db;
+    so.db_replicas = std::move(replicas);
     so.pool_size = 8;
     so.config.tile_cache_bytes = cache_bytes;
     so.tokens.Add(kToken, server::service::Role::kAircraft, "bench");
@@ -220,6 +224,17 @@ int main(int argc, char** argv) {
 
   const Fetches g = GrpcFetches(plain_addr, args, strip, q, clients);
   const Fetches d = StoreFetches(db, strip, clients);
+  // The same fetches from a server reading the replica (once it has replayed the writes).
+  auto on_replica = start(0, {replica_db});
+  const std::string replica_addr = "127.0.0.1:" + std::to_string(on_replica->port());
+  for (int i = 0; i < 200 && on_replica->read_replica_stats().replica_reads == 0; ++i) {
+    (void)GrpcFetches(replica_addr, args, Strip{strip.origin, 1, 1, 1}, q, 1);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  const auto r0 = on_replica->read_replica_stats();
+  const Fetches rep = GrpcFetches(replica_addr, args, strip, q, clients);
+  const auto r1 = on_replica->read_replica_stats();
+  on_replica->Shutdown(std::chrono::seconds(1));
   const int64_t rss_before = bench::RssBytes();
   const Fetches cold = GrpcFetches(addr, args, strip, q, clients);
   // Everything above ran with glibc's default heap; navmark-server keeps freed heap for reuse
@@ -261,6 +276,16 @@ int main(int argc, char** argv) {
   std::printf(
       "  gRPC GetTile, %2d clients, no reply cache : %6.1f tiles/s   p50 %7.1f ms  p99 %7.1f ms\n",
       clients, fetches / g.seconds, bench::Percentile(g.ms, 50), bench::Percentile(g.ms, 99));
+  std::printf(
+      "  reads on a streaming replica, no cache    : %6.1f tiles/s   p50 %7.1f ms  p99 %7.1f ms"
+      "  (%.2fx the tiles/s on the primary; of %.0f: %llu from the replica, on the primary %llu "
+      "with its connections busy, %llu behind, %llu stale)\n",
+      fetches / rep.seconds, bench::Percentile(rep.ms, 50), bench::Percentile(rep.ms, 99),
+      g.seconds / rep.seconds, fetches,
+      static_cast<unsigned long long>(r1.replica_reads - r0.replica_reads),
+      static_cast<unsigned long long>(r1.busy - r0.busy),
+      static_cast<unsigned long long>(r1.behind - r0.behind),
+      static_cast<unsigned long long>(r1.position_stale - r0.position_stale));
   std::printf(
       "  with the reply cache, cold (first fetch)  : %6.1f tiles/s   p50 %7.1f ms  p99 %7.1f ms\n",
       fetches / cold.seconds, bench::Percentile(cold.ms, 50), bench::Percentile(cold.ms, 99));

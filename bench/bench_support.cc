@@ -45,6 +45,7 @@ ThrowawayPostgis::ThrowawayPostgis() {
 }
 
 ThrowawayPostgis::~ThrowawayPostgis() {
+  if (replica_) (void)replica_->Stop();
   (void)cluster_->Stop();
   std::error_code ec;
   fs::remove_all(dir_, ec);
@@ -61,6 +62,17 @@ std::string ThrowawayPostgis::FreshDatabase(const std::string& name) {
   Check(server::store::ApplyMigrations(*conn, server::store::BuiltinMigrations()).status(),
         "migrate");
   return info;
+}
+
+std::string ThrowawayPostgis::StartReplica(const std::string& database) {
+  server::embedded::ClusterOptions o;
+  o.root = fs::path(dir_) / "replica";
+  o.primary_conninfo = cluster_->ConnInfoFor("postgres");
+  auto c = server::embedded::Cluster::Locate(o);
+  Check(c.status(), "locating the replica");
+  replica_ = std::make_unique<server::embedded::Cluster>(std::move(*c));
+  Check(replica_->Start(), "starting the replica");
+  return replica_->ConnInfoFor(database);
 }
 
 void InsertSyntheticSource(server::store::Connection& conn, int id) {

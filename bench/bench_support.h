@@ -19,10 +19,14 @@ class ThrowawayPostgis {
   ~ThrowawayPostgis();
   // Creates (or recreates) a migrated database and returns its connection string.
   std::string FreshDatabase(const std::string& name);
+  // Starts a streaming hot standby of this cluster (the embedded tooling's, in this folder) and
+  // returns the connection string of `database` on it. Stopped with the cluster.
+  std::string StartReplica(const std::string& database);
 
  private:
   std::string dir_;
   std::unique_ptr<server::embedded::Cluster> cluster_;
+  std::unique_ptr<server::embedded::Cluster> replica_;
 };
 
 // A temporary folder, removed on destruction.

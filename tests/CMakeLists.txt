@@ -125,6 +125,8 @@ navmark_test(service_tile_reply_cache_test unit/server/service/tile_reply_cache_
   LIBS navmark_service)
 navmark_test(service_hostile_input_test integration/server/service/hostile_input_test.cc
              support/service_fixture.cc DB LIBS navmark_service navmark_ingest)
+navmark_test(service_read_replicas_test integration/server/service/read_replicas_test.cc
+             support/service_fixture.cc DB LIBS navmark_service navmark_ingest navmark_embedded)
 navmark_test(client_tile_client_test integration/client/cache/tile_client_test.cc
              support/service_fixture.cc DB LIBS navmark_service navmark_ingest navmark_client_cache)
 navmark_test(e2e_server_kill_test e2e/server_kill_test.cc DB LIBS navmark_grpc navmark_ingest

@@ -1,7 +1,7 @@
 # gRPC services over the store: tiles, observation uploads, maintenance; auth and limits.
 add_library(navmark_service STATIC
   auth.cc connection_pool.cc grpc_status.cc heap_tuning.cc request_checks.cc tile_reply_cache.cc
-  tile_service.cc
+  read_replicas.cc tile_service.cc
   observation_service.cc
   maintenance_service.cc resume_token.cc server_builder.cc server_flags.cc)
 target_link_libraries(navmark_service PUBLIC navmark_store navmark_grpc gRPC::grpc++_reflection

@@ -17,11 +17,16 @@ common::StatusOr<std::unique_ptr<PooledConnection>> ConnectionPool::Connect() {
 
 common::StatusOr<std::unique_ptr<ConnectionPool>> ConnectionPool::Open(const std::string& conninfo,
                                                                        int size,
-                                                                       int statement_timeout_ms) {
+                                                                       int statement_timeout_ms,
+                                                                       bool connect_now) {
   auto pool = std::unique_ptr<ConnectionPool>(new ConnectionPool());
   pool->conninfo_ = conninfo;
   pool->statement_timeout_ms_ = statement_timeout_ms;
   for (int i = 0; i < size; ++i) {
+    if (!connect_now) {
+      pool->free_.push_back(std::make_unique<PooledConnection>());  // opened on first lease
+      continue;
+    }
     NAVMARK_ASSIGN_OR_RETURN(auto c, pool->Connect());
     pool->free_.push_back(std::move(c));
   }
@@ -38,8 +43,25 @@ common::StatusOr<ConnectionPool::Lease> ConnectionPool::Acquire(std::chrono::mil
     c = std::move(free_.back());
     free_.pop_back();
   }
+  return Reopened(std::move(c));
+}
+
+common::StatusOr<std::optional<ConnectionPool::Lease>> ConnectionPool::TryAcquire() {
+  std::unique_ptr<PooledConnection> c;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (free_.empty()) return std::optional<Lease>();
+    c = std::move(free_.back());
+    free_.pop_back();
+  }
+  NAVMARK_ASSIGN_OR_RETURN(auto lease, Reopened(std::move(c)));
+  return std::optional<Lease>(std::move(lease));
+}
+
+common::StatusOr<ConnectionPool::Lease> ConnectionPool::Reopened(
+    std::unique_ptr<PooledConnection> c) {
   if (PQstatus(c->conn.raw()) != CONNECTION_OK) {
-    // The previous call lost it (database restarted): open a fresh one.
+    // The previous call lost it (database restarted), or it was never opened: open a fresh one.
     auto fresh = Connect();
     if (!fresh.ok()) {
       Return(std::move(c));

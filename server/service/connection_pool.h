@@ -22,9 +22,12 @@ struct PooledConnection {
 class ConnectionPool {
  public:
   // `statement_timeout_ms` > 0 bounds every statement: longer ones end in DEADLINE_EXCEEDED.
+  // Without `connect_now`, connections open on their first lease (a replica may be down at
+  // start).
   static common::StatusOr<std::unique_ptr<ConnectionPool>> Open(const std::string& conninfo,
                                                                 int size,
-                                                                int statement_timeout_ms = 0);
+                                                                int statement_timeout_ms = 0,
+                                                                bool connect_now = true);
 
   // A connection for the duration of a call; returned to the pool on destruction.
   class Lease {
@@ -45,9 +48,12 @@ class ConnectionPool {
 
   // UNAVAILABLE if none is free within `wait`.
   common::StatusOr<Lease> Acquire(std::chrono::milliseconds wait = std::chrono::seconds(10));
+  // A free connection now, or none if all are busy; an error if it cannot be (re)opened.
+  common::StatusOr<std::optional<Lease>> TryAcquire();
 
  private:
   common::StatusOr<std::unique_ptr<PooledConnection>> Connect();
+  common::StatusOr<Lease> Reopened(std::unique_ptr<PooledConnection> c);
   void Return(std::unique_ptr<PooledConnection> c);
   std::string conninfo_;
   int statement_timeout_ms_ = 0;

@@ -21,6 +21,7 @@ grpc::Status MaintenanceServiceImpl::RecomputeNavRank(grpc::ServerContext* ctx,
   if (!lease.ok()) return log.Done(ToGrpc(lease.status()));
   auto n = store::RecomputeNavRank(lease->conn(), *all, config_.thresholds);
   if (!n.ok()) return log.Done(ToGrpc(n.status()));
+  NoteWrite(replicas_, lease->conn());
   resp->set_landmarks_updated(static_cast<uint64_t>(*n));
   return log.Done(grpc::Status::OK);
 }
@@ -38,6 +39,7 @@ grpc::Status MaintenanceServiceImpl::ApplyCorrection(grpc::ServerContext* ctx,
   if (!lease.ok()) return log.Done(ToGrpc(lease.status()));
   auto c = store::ApplyCorrection(lease->conn(), *spec);
   if (!c.ok()) return log.Done(ToGrpc(c.status()));
+  NoteWrite(replicas_, lease->conn());
   *resp = std::move(*c);
   return log.Done(grpc::Status::OK);
 }
@@ -85,6 +87,7 @@ grpc::Status MaintenanceServiceImpl::UndoCorrection(grpc::ServerContext* ctx,
   if (!lease.ok()) return log.Done(ToGrpc(lease.status()));
   auto c = store::UndoCorrection(lease->conn(), *id);
   if (!c.ok()) return log.Done(ToGrpc(c.status()));
+  NoteWrite(replicas_, lease->conn());
   *resp = std::move(*c);
   return log.Done(grpc::Status::OK);
 }

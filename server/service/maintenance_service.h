@@ -5,15 +5,17 @@
 #include "navmark/v1/maintenance.grpc.pb.h"
 #include "server/service/auth.h"
 #include "server/service/connection_pool.h"
+#include "server/service/read_replicas.h"
 #include "server/service/service_config.h"
 
 namespace navmark::server::service {
 
 class MaintenanceServiceImpl final : public v1::MaintenanceService::Service {
  public:
+  // `replicas` (may be null) learn of each write, so that reads after it see it.
   MaintenanceServiceImpl(ConnectionPool& pool, const TokenTable& tokens,
-                         const ServiceConfig& config)
-      : pool_(pool), tokens_(tokens), config_(config) {}
+                         const ServiceConfig& config, ReadReplicas* replicas = nullptr)
+      : pool_(pool), tokens_(tokens), config_(config), replicas_(replicas) {}
   grpc::Status RecomputeNavRank(grpc::ServerContext* ctx, const v1::RecomputeNavRankRequest* req,
                                 v1::RecomputeNavRankResponse* resp) override;
   grpc::Status ApplyCorrection(grpc::ServerContext* ctx, const v1::ApplyCorrectionRequest* req,
@@ -27,6 +29,7 @@ class MaintenanceServiceImpl final : public v1::MaintenanceService::Service {
   ConnectionPool& pool_;
   const TokenTable& tokens_;
   const ServiceConfig& config_;
+  ReadReplicas* replicas_;
 };
 
 }  // namespace navmark::server::service

@@ -52,6 +52,9 @@ grpc::Status ObservationServiceImpl::UploadBatch(grpc::ServerContext* ctx,
       common::log::Warn("navrank_deferred",
                         {{"flight", req->flight_id()}, {"error", n.status().message()}});
     }
+    if (replicas_) {
+      if (auto lease = pool_.Acquire(); lease.ok()) NoteWrite(replicas_, lease->conn());
+    }
   }
   return log.Done(ToGrpc(applied));
 }

@@ -36,6 +36,12 @@ common::StatusOr<std::unique_ptr<NavmarkServer>> NavmarkServer::Start(ServerOpti
         std::to_string(kMinMessageBytes) +
         ": every reply but a tile's or a list page's must fit, and those are split to fit");
   }
+  if (options.replica_sample_ms < 1 || options.replica_sample_ms > 60000) {
+    return common::InvalidArgument("--replica-sample-ms " +
+                                   std::to_string(options.replica_sample_ms) +
+                                   " is outside 1..60000: it bounds how stale a replica's read may "
+                                   "be after a write through another server");
+  }
   std::unique_ptr<NavmarkServer> s(new NavmarkServer());
   s->options_ = std::move(options);
   s->options_.config.max_reply_bytes = s->options_.max_message_bytes;
@@ -47,9 +53,22 @@ common::StatusOr<std::unique_ptr<NavmarkServer>> NavmarkServer::Start(ServerOpti
     NAVMARK_ASSIGN_OR_RETURN(auto lease, s->pool_->Acquire());
     NAVMARK_ASSIGN_OR_RETURN(resume_key, store::LoadResumeTokenKey(lease.conn()));
   }
-  s->tiles_ = std::make_unique<TileServiceImpl>(*s->pool_, o.tokens, o.config, resume_key);
-  s->observations_ = std::make_unique<ObservationServiceImpl>(*s->pool_, o.tokens, o.config);
-  s->maintenance_ = std::make_unique<MaintenanceServiceImpl>(*s->pool_, o.tokens, o.config);
+  if (!o.db_replicas.empty()) {
+    ReadReplicas::Options ro;
+    ro.primary = o.db;
+    ro.replicas = o.db_replicas;
+    ro.pool_size = o.pool_size;
+    ro.statement_timeout_ms = o.statement_timeout_ms;
+    ro.sample_period = std::chrono::milliseconds(o.replica_sample_ms);
+    NAVMARK_ASSIGN_OR_RETURN(s->replicas_, ReadReplicas::Open(std::move(ro)));
+  }
+  ReadReplicas* replicas = s->replicas_.get();
+  s->tiles_ =
+      std::make_unique<TileServiceImpl>(*s->pool_, o.tokens, o.config, resume_key, replicas);
+  s->observations_ =
+      std::make_unique<ObservationServiceImpl>(*s->pool_, o.tokens, o.config, replicas);
+  s->maintenance_ =
+      std::make_unique<MaintenanceServiceImpl>(*s->pool_, o.tokens, o.config, replicas);
 
   std::shared_ptr<grpc::ServerCredentials> creds;
   if (o.tls_cert.empty() != o.tls_key.empty()) {

@@ -7,6 +7,15 @@ void AddServerFlags(CLI::App& app, ServerFlags& f) {
   app.set_config("--config", "", "read flags from this file");
   app.add_option("--db", o.db, "libpq connection string of the PostGIS store")->required();
   app.add_option("--tokens", f.tokens_file, "bearer tokens file")->required();
+  app.add_option("--db-replica", o.db_replicas,
+                 "libpq connection string of a hot standby of --db to read tiles from (repeat for "
+                 "several; e.g. navmark db url --replica NAME). A read goes to the primary when no "
+                 "replica is up and has replayed this server's writes and the primary's last "
+                 "sampled position (--replica-sample-ms)");
+  app.add_option("--replica-sample-ms", o.replica_sample_ms,
+                 "how often the primary's WAL position is read: a write through another server "
+                 "is seen by this server's replica reads within about this long")
+      ->capture_default_str();
   app.add_option("--listen", o.listen, "address:port to listen on")->capture_default_str();
   app.add_option("--pool", o.pool_size, "database connections")->capture_default_str();
   app.add_option("--statement-timeout-ms", o.statement_timeout_ms,

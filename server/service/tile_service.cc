@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <map>
 
+#include "common/log.h"
 #include "common/tiles.h"
 #include "geodata/checksum.h"
 #include "server/service/call_log.h"
@@ -69,9 +70,29 @@ grpc::Slice Serialised(const v1::GetTileResponse& r) {
 
 common::StatusOr<grpc::Slice> TileServiceImpl::Reply(const v1::GetTileRequest& req) {
   NAVMARK_ASSIGN_OR_RETURN(const TileRequest one, CheckTileRequest(req, config_));
+  if (replicas_) {
+    if (auto read = replicas_->AcquireFresh()) {
+      auto r = ReplyOn(read->lease, one, req, /*on_replica=*/true);
+      if (r.ok() && r->has_value()) return std::move(**r);
+      if (!r.ok()) {
+        // Whatever the replica's trouble (gone, a query cancelled by recovery), the primary
+        // answers; the caller's own mistakes were refused before any database was asked.
+        common::log::Warn("replica_read_failed", {{"error", r.status().message()}});
+        replicas_->Failed(read->replica);
+      }
+    }
+  }
+  NAVMARK_ASSIGN_OR_RETURN(auto lease, pool_.Acquire());
+  NAVMARK_ASSIGN_OR_RETURN(auto reply, ReplyOn(lease, one, req, /*on_replica=*/false));
+  return std::move(*reply);
+}
+
+common::StatusOr<std::optional<grpc::Slice>> TileServiceImpl::ReplyOn(ConnectionPool::Lease& lease,
+                                                                      const TileRequest& one,
+                                                                      const v1::GetTileRequest& req,
+                                                                      bool on_replica) {
   const common::TileId& tile = one.tile;
   const store::LandmarkFilter& filter = one.filter;
-  NAVMARK_ASSIGN_OR_RETURN(auto lease, pool_.Acquire());
   v1::GetTileResponse resp;
   *resp.mutable_tile() = req.tile();
   // The client already holds this state of the tile: a "not modified" reply.
@@ -86,8 +107,11 @@ common::StatusOr<grpc::Slice> TileServiceImpl::Reply(const v1::GetTileRequest& r
   // tile (and the tile and query themselves), so what is kept under it is that state's reply.
   {
     NAVMARK_ASSIGN_OR_RETURN(const std::string etag, Etag(lease, tile, req.query()));
-    if (held(etag)) return Serialised(resp);
-    if (auto kept = replies_.Find(etag)) return std::move(*kept);
+    if (held(etag)) return std::optional<grpc::Slice>(Serialised(resp));
+    // A replica whose state differs from the one the client holds may be older than it (an
+    // etag does not say which is newer): only the primary may answer with another state.
+    if (on_replica && !req.if_none_match().empty()) return std::optional<grpc::Slice>();
+    if (auto kept = replies_.Find(etag)) return std::optional<grpc::Slice>(std::move(*kept));
   }
   store::Transaction tx(lease.conn());
   // One snapshot for the version and the landmarks, so the etag describes what is sent (the
@@ -96,8 +120,9 @@ common::StatusOr<grpc::Slice> TileServiceImpl::Reply(const v1::GetTileRequest& r
   NAVMARK_ASSIGN_OR_RETURN(const std::string etag, Etag(lease, tile, req.query()));
   if (held(etag)) {
     NAVMARK_RETURN_IF_ERROR(tx.Commit());
-    return Serialised(resp);
+    return std::optional<grpc::Slice>(Serialised(resp));
   }
+  if (on_replica && !req.if_none_match().empty()) return std::optional<grpc::Slice>();
   resp.set_etag(etag);
   NAVMARK_ASSIGN_OR_RETURN(auto set, lease.store().BestInTile(tile, filter));
   NAVMARK_RETURN_IF_ERROR(tx.Commit());
@@ -117,7 +142,7 @@ common::StatusOr<grpc::Slice> TileServiceImpl::Reply(const v1::GetTileRequest& r
   c->set_descriptors(std::string(set.descriptors.begin(), set.descriptors.end()));
   grpc::Slice bytes = Serialised(resp);
   replies_.Insert(etag, bytes);
-  return bytes;
+  return std::optional<grpc::Slice>(std::move(bytes));
 }
 
 common::Status TileServiceImpl::Survey(const v1::GetTileRequest& req, v1::TileSurvey* out) {

@@ -5,6 +5,7 @@
 #include <grpcpp/support/byte_buffer.h>
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,7 @@
 #include "navmark/v1/tiles.grpc.pb.h"
 #include "server/service/auth.h"
 #include "server/service/connection_pool.h"
+#include "server/service/read_replicas.h"
 #include "server/service/request_checks.h"
 #include "server/service/resume_token.h"
 #include "server/service/service_config.h"
@@ -22,9 +24,11 @@ namespace navmark::server::service {
 class TileServiceImpl final : public v1::TileService::Service {
  public:
   // `resume_key`: the store's resume-token key (store::LoadResumeTokenKey).
+  // `replicas` (may be null): hot standbys GetTile and StreamRegion read from when fresh enough.
   TileServiceImpl(ConnectionPool& pool, const TokenTable& tokens, const ServiceConfig& config,
-                  std::string resume_key)
+                  std::string resume_key, ReadReplicas* replicas = nullptr)
       : pool_(pool),
+        replicas_(replicas),
         tokens_(tokens),
         config_(config),
         resume_(std::move(resume_key)),
@@ -75,8 +79,15 @@ class TileServiceImpl final : public v1::TileService::Service {
   // The reply to one GetTile, serialised: a 304, the reply kept under the current etag, or one
   // read from the store (and kept).
   common::StatusOr<grpc::Slice> Reply(const v1::GetTileRequest& req);
+  // Reply on one connection. On a replica, none (ask the primary) when the client holds a state
+  // of the tile other than the replica's.
+  common::StatusOr<std::optional<grpc::Slice>> ReplyOn(ConnectionPool::Lease& lease,
+                                                       const TileRequest& one,
+                                                       const v1::GetTileRequest& req,
+                                                       bool on_replica);
   common::Status Survey(const v1::GetTileRequest& req, v1::TileSurvey* out);
   ConnectionPool& pool_;
+  ReadReplicas* replicas_;
   const TokenTable& tokens_;
   const ServiceConfig& config_;
   ResumeTokens resume_;

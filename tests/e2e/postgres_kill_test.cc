@@ -31,39 +31,7 @@ namespace {
 namespace fs = std::filesystem;
 
 using testing::FreePort;
-
-// The postmaster's pid (postmaster.pid's first line) and every process whose parent it is.
-std::vector<pid_t> ClusterProcesses(const fs::path& data_dir) {
-  std::ifstream pidfile(data_dir / "postmaster.pid");
-  pid_t postmaster = 0;
-  if (!(pidfile >> postmaster) || postmaster <= 0) return {};
-  std::vector<pid_t> out = {postmaster};
-  for (const auto& e : fs::directory_iterator("/proc")) {
-    const std::string name = e.path().filename();
-    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::ifstream stat(e.path() / "stat");
-    std::string line;
-    if (!std::getline(stat, line)) continue;
-    // pid (comm) state ppid ...: comm may hold spaces, so read after the last ')'.
-    std::istringstream rest(line.substr(line.rfind(')') + 1));
-    char state;
-    pid_t ppid = 0;
-    if (rest >> state >> ppid && ppid == postmaster) out.push_back(std::stoi(name));
-  }
-  return out;
-}
-
-// SIGKILLs the whole cluster at once and waits until none of it is left.
-void KillCluster(const fs::path& data_dir) {
-  const auto procs = ClusterProcesses(data_dir);
-  for (pid_t p : procs) kill(p, SIGKILL);
-  for (int i = 0; i < 500; ++i) {
-    bool alive = false;
-    for (pid_t p : procs) alive |= kill(p, 0) == 0;
-    if (!alive) return;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-}
+using testing::KillCluster;
 
 TEST(PostgresKill, RandomKillsOfTheStoreLoseNothingAndDoubleNothing) {
   const char* env = std::getenv("NAVMARK_PG_KILLS");
@@ -165,7 +133,7 @@ TEST(PostgresKill, RandomKillsOfTheStoreLoseNothingAndDoubleNothing) {
     std::this_thread::sleep_for(
         std::chrono::microseconds(std::uniform_int_distribution<int>(0, 60000)(rng)));
     const auto t0 = std::chrono::steady_clock::now();
-    KillCluster(cluster->data_dir());
+    KillCluster(cluster->data_dir().string());
     const auto restarted = cluster->Start();  // crash recovery
     ASSERT_TRUE(restarted.ok()) << "kill " << kills << ": " << restarted.ToString();
     outage_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -28,6 +28,8 @@ void ServiceFixture::StartServer() {
   server::service::ServerOptions so;
   so.listen = "127.0.0.1:0";
   so.db = db_.conninfo();
+  so.db_replicas = db_replicas_;
+  so.replica_sample_ms = replica_sample_ms_;
   so.pool_size = pool_size_;
   so.max_message_bytes = max_message_bytes_;
   so.tls_cert = tls_cert_;

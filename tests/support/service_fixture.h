@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "common/tiles.h"
 #include "server/service/server_builder.h"
@@ -36,6 +38,8 @@ class ServiceFixture : public ::testing::Test {
   std::string tls_cert_, tls_key_;  // set before StartServer() for a TLS server
   int pool_size_ = 2;               // database connections of the server
   int max_message_bytes_ = 64 << 20;
+  std::vector<std::string> db_replicas_;  // hot standbys the server reads tiles from
+  int replica_sample_ms_ = 50;
   TempDir dir_;
   ScratchDatabase db_;
   common::TileId tile_;  // the base tile holding the most landmarks

@@ -2,11 +2,17 @@
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
+#include <signal.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <thread>
+#include <vector>
 
 namespace navmark::testing {
 
@@ -45,6 +51,43 @@ TempDir::TempDir() {
 TempDir::~TempDir() {
   std::error_code ec;
   if (dir_ != "/tmp") std::filesystem::remove_all(dir_, ec);
+}
+
+namespace {
+namespace fs = std::filesystem;
+
+// The postmaster's pid (postmaster.pid's first line) and every process whose parent it is.
+std::vector<pid_t> ClusterProcesses(const fs::path& data_dir) {
+  std::ifstream pidfile(data_dir / "postmaster.pid");
+  pid_t postmaster = 0;
+  if (!(pidfile >> postmaster) || postmaster <= 0) return {};
+  std::vector<pid_t> out = {postmaster};
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string name = e.path().filename();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream stat(e.path() / "stat");
+    std::string line;
+    if (!std::getline(stat, line)) continue;
+    // pid (comm) state ppid ...: comm may hold spaces, so read after the last ')'.
+    std::istringstream rest(line.substr(line.rfind(')') + 1));
+    char state;
+    pid_t ppid = 0;
+    if (rest >> state >> ppid && ppid == postmaster) out.push_back(std::stoi(name));
+  }
+  return out;
+}
+
+}  // namespace
+
+void KillCluster(const std::string& data_dir) {
+  const auto procs = ClusterProcesses(data_dir);
+  for (pid_t p : procs) kill(p, SIGKILL);
+  for (int i = 0; i < 500; ++i) {
+    bool alive = false;
+    for (pid_t p : procs) alive |= kill(p, 0) == 0;
+    if (!alive) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
 }
 
 int FreePort() {

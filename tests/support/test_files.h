@@ -27,4 +27,8 @@ class TempDir {
 // A loopback TCP port free at the time of asking, for a server process a test starts.
 int FreePort();
 
+// SIGKILLs a PostgreSQL cluster whole (its postmaster, from `data_dir`/postmaster.pid, and every
+// process whose parent it is) at once, and waits until none of it is left.
+void KillCluster(const std::string& data_dir);
+
 }  // namespace navmark::testing

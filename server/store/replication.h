@@ -1,0 +1,19 @@
+// Positions in PostgreSQL's write-ahead log (bytes since 0/0), so that a read on a hot standby
+// can be held to "no older than a write": a standby has applied a commit once its replay
+// position reaches the primary's position taken after that commit.
+#pragma once
+
+#include <cstdint>
+
+#include "server/store/connection.h"
+
+namespace navmark::server::store {
+
+// Where the primary's WAL ends now: every transaction committed before this call lies at or
+// before it. FAILED_PRECONDITION on a standby.
+common::StatusOr<int64_t> WalPosition(Connection& conn);
+
+// How far a standby has replayed its primary's WAL. FAILED_PRECONDITION on a primary.
+common::StatusOr<int64_t> ReplayPosition(Connection& conn);
+
+}  // namespace navmark::server::store
