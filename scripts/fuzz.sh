@@ -5,6 +5,7 @@
 #   --runs N      stop each target after N executions
 #   --seconds S   stop each target after S seconds
 #   --seed N      libFuzzer's random seed (CI: a short run with a fixed seed, so it is repeatable)
+#   TARGET       fuzz_requests or requests, fuzz_flight_journal or flight_journal, ... (fuzz/)
 # A crash, leak or failed property stops with the input saved in build-fuzz/crashes/TARGET/;
 # replay it with build-fuzz/bin/TARGET FILE. Corpora grow in build-fuzz/corpus/TARGET/.
 set -euo pipefail
@@ -17,21 +18,26 @@ while [[ $# -gt 0 ]]; do
     --runs) limit=(-runs="$2"); shift 2 ;;
     --seconds) limit=(-max_total_time="$2"); shift 2 ;;
     --seed) seed=(-seed="$2"); shift 2 ;;
-    -h|--help) sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,10p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "fuzz.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
     *) targets+=("$1"); shift ;;
   esac
 done
+known="fuzz_requests fuzz_resume_token fuzz_tokens_file fuzz_server_config fuzz_flight_journal fuzz_tile_cache_entry fuzz_flight_folder"
+for i in "${!targets[@]}"; do
+  [[ ${targets[$i]} == fuzz_* ]] || targets[$i]=fuzz_${targets[$i]}  # flight_journal = fuzz_flight_journal
+  [[ " $known " == *" ${targets[$i]} "* ]] ||
+    { echo "fuzz.sh: unknown target ${targets[$i]} (known: $known)" >&2; exit 2; }
+done
+if [[ ${#targets[@]} -eq 0 ]]; then
+  read -r -a targets <<<"$known"
+fi
 dir=$root/build-fuzz
 command -v clang++-14 >/dev/null || { echo "fuzz.sh: clang++-14 is missing: run scripts/setup.sh" >&2; exit 1; }
 cmake -S "$root" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 -DNAVMARK_FUZZ=ON \
   -DNAVMARK_BUILD_TESTS=OFF -DNAVMARK_BUILD_BENCHMARKS=OFF >/dev/null
 cmake --build "$dir" --target navmark_fuzzers --parallel "$(nproc)"
-if [[ ${#targets[@]} -eq 0 ]]; then
-  targets=(fuzz_requests fuzz_resume_token fuzz_tokens_file fuzz_server_config fuzz_flight_journal
-           fuzz_tile_cache_entry fuzz_flight_folder)
-fi
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 printf '%-24s %12s %10s %8s %s\n' target executions exec/s corpus result
 failed=0
