@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/atomic_file.h"
+#include "flight/json_int.h"
 
 namespace navmark::flight {
 
@@ -38,8 +39,8 @@ common::StatusOr<common::PinholeIntrinsics> ParseCamera(const json& c, const std
                                      c.at("model").get<std::string>() +
                                      "' is not known (pinhole-radial is)");
     }
-    k.width = c.at("width");
-    k.height = c.at("height");
+    k.width = IntAt(c, "width");
+    k.height = IntAt(c, "height");
     k.fx = c.at("fx");
     k.fy = c.at("fy");
     k.cx = c.at("cx");
@@ -97,7 +98,7 @@ common::StatusOr<CameraFile> ReadCameraFile(const std::string& path) {
                                      "' is not a NavMark camera file (\"format\": "
                                      "\"navmark-camera\")");
     }
-    f.format_version = j.at("format_version").get<int>();
+    f.format_version = IntAt(j, "format_version");
     if (j.contains("estimate")) f.estimate_json = j.at("estimate").dump();
   } catch (const json::exception& e) {
     return common::InvalidArgument("the camera file '" + path + "' is damaged: " + e.what());

@@ -10,6 +10,7 @@
 #include "common/atomic_file.h"
 #include "common/number_text.h"
 #include "flight/camera_file.h"
+#include "flight/json_int.h"
 
 namespace navmark::flight {
 namespace fs = std::filesystem;
@@ -149,7 +150,7 @@ common::StatusOr<FlightInfo> ReadFlightInfo(const std::string& dir) {
       return common::InvalidArgument("'" + jpath.string() +
                                      "' is not a NavMark flight description");
     }
-    i.format_version = j.at("format_version").get<int>();
+    i.format_version = IntAt(j, "format_version");
     if (i.format_version > kFlightFormatVersion) {
       return common::FailedPrecondition(
           "flight '" + dir + "' has format version " + std::to_string(i.format_version) +
@@ -173,7 +174,7 @@ common::StatusOr<FlightInfo> ReadFlightInfo(const std::string& dir) {
     i.ortho_path = o.at("path");
     i.ortho_copy = o.at("copy");
     i.ortho_sha256 = o.at("sha256");
-    i.ortho_band = o.at("band");
+    i.ortho_band = IntAt(o, "band");
     i.ortho_band_description = o.at("band_description");
     const json& t = j.at("terrain");
     i.terrain_kind = t.at("kind");

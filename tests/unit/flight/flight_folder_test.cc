@@ -189,5 +189,36 @@ TEST(FlightFolder, RefusesDamage) {
   EXPECT_EQ(ReadFlight(empty.path()).status().code(), common::StatusCode::kNotFound);
 }
 
+// Whole-number fields read as int: a number past int's range was converted with undefined
+// behaviour (fuzz_flight_folder, "height": 7.6e126); it and a fraction are damage, 768.0 is
+// 768.
+TEST(FlightFolder, RefusesIntegerFieldsOutOfRange) {
+  testing::TempDir dir;
+  ASSERT_TRUE(WriteFlightFiles(dir.path(), SomeInfo(), SomeFrames(1)).ok());
+  const nlohmann::json good = nlohmann::json::parse(std::ifstream(dir.Path("flight.json")));
+  auto read_with = [&](const nlohmann::json::json_pointer& at, const nlohmann::json& value) {
+    nlohmann::json j = good;
+    j[at] = value;
+    std::ofstream(dir.Path("flight.json")) << j.dump(2);
+    return ReadFlight(dir.path(), /*check_frames=*/false);
+  };
+  const auto height = "/camera/height"_json_pointer;
+  for (const nlohmann::json& bad : {nlohmann::json(7.6e126), nlohmann::json(-1e300),
+                                    nlohmann::json(511.5), nlohmann::json(uint64_t{1} << 40),
+                                    nlohmann::json(int64_t{-1} << 40), nlohmann::json("768")}) {
+    auto r = read_with(height, bad);
+    ASSERT_FALSE(r.ok()) << bad.dump();
+    EXPECT_EQ(r.status().code(), common::StatusCode::kInvalidArgument) << bad.dump();
+  }
+  auto band = read_with("/orthoimage/band"_json_pointer, 1e20);
+  ASSERT_FALSE(band.ok());
+  EXPECT_NE(band.status().message().find("\"band\""), std::string::npos) << band.status().message();
+  auto version = read_with("/format_version"_json_pointer, 1e10);
+  EXPECT_FALSE(version.ok());
+  auto whole = read_with(height, 768.0);
+  ASSERT_TRUE(whole.ok()) << whole.status().ToString();
+  EXPECT_EQ(whole->info.camera.height, 768);
+}
+
 }  // namespace
 }  // namespace navmark::flight
