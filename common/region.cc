@@ -8,7 +8,7 @@
 
 namespace navmark::common {
 
-StatusOr<std::vector<TileId>> TilesInBox(const LonLatBox& b, int z) {
+StatusOr<std::vector<TileId>> TilesInBox(const LonLatBox& b, int z, uint64_t max_tiles) {
   NAVMARK_RETURN_IF_ERROR(ValidateLonLat(b.min_lon, b.min_lat, "the box's south-west corner"));
   NAVMARK_RETURN_IF_ERROR(ValidateLonLat(b.max_lon, b.max_lat, "the box's north-east corner"));
   if (b.min_lon > b.max_lon || b.min_lat > b.max_lat) {
@@ -19,10 +19,11 @@ StatusOr<std::vector<TileId>> TilesInBox(const LonLatBox& b, int z) {
   NAVMARK_ASSIGN_OR_RETURN(auto nw, TileForLonLat(b.min_lon, b.max_lat, z));
   NAVMARK_ASSIGN_OR_RETURN(auto se, TileForLonLat(b.max_lon, b.min_lat, z));
   const uint64_t count = static_cast<uint64_t>(se.x - nw.x + 1) * (se.y - nw.y + 1);
-  if (count > 1000000) {
-    return Status(StatusCode::kResourceExhausted, "the box covers " + std::to_string(count) +
-                                                      " tiles at zoom " + std::to_string(z) +
-                                                      ": choose a smaller box or a coarser zoom");
+  if (count > max_tiles) {
+    return Status(StatusCode::kResourceExhausted,
+                  "the box covers " + std::to_string(count) + " tiles at zoom " +
+                      std::to_string(z) + "; at most " + std::to_string(max_tiles) +
+                      " are allowed: choose a smaller box or a coarser zoom");
   }
   std::vector<TileId> out;
   for (uint32_t y = nw.y; y <= se.y; ++y) {

@@ -14,8 +14,10 @@ namespace navmark::common {
 
 using LonLat = std::pair<double, double>;  // degrees
 
-// Tiles at zoom z intersecting a box (west, south, east, north in degrees). At most 1,000,000.
-StatusOr<std::vector<TileId>> TilesInBox(const LonLatBox& box, int z);
+// Tiles at zoom z intersecting a box (west, south, east, north in degrees), in row order. A box
+// of more than max_tiles is refused (RESOURCE_EXHAUSTED) before any tile is listed.
+StatusOr<std::vector<TileId>> TilesInBox(const LonLatBox& box, int z,
+                                         uint64_t max_tiles = 1'000'000);
 
 // Bounds on the work of planning a region, checked before and during it, so that a request
 // cannot keep a core busy after its caller has gone.

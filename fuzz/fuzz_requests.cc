@@ -4,6 +4,8 @@
 // is parsed as it, as gRPC would, and handed to the server's checks (request_checks.h), which
 // run before the store is asked anything. What a check lets through must be what the store can
 // take: a valid tile, a bounded region at its zoom, plausible counts.
+#include <google/protobuf/stubs/logging.h>
+
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -22,6 +24,9 @@ std::string Seed(char kind, const google::protobuf::Message& m) {
 }  // namespace
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  // Protobuf logs every string field of invalid UTF-8 it refuses: most inputs, and a log of
+  // gigabytes over a long run. The refusal itself is what the target checks.
+  google::protobuf::SetLogHandler(nullptr);
   v1::GetTileRequest get;
   get.mutable_tile()->set_z(15), get.mutable_tile()->set_x(7712), get.mutable_tile()->set_y(11400);
   get.mutable_query()->set_kind(v1::DESCRIPTOR_KIND_BRISK);
@@ -70,9 +75,20 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
   return 0;
 }
 
+// A server that streams at most 64 tiles per region: the planning code is the same at any
+// bound, and small plans keep a region input as cheap as the others (about 10^4 runs a second
+// instead of 10^2), so the fuzzer explores rather than lists tiles.
+namespace {
+ServiceConfig SmallRegions() {
+  ServiceConfig c;
+  c.max_region_tiles = 64;
+  return c;
+}
+}  // namespace
+
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size < 1) return 0;
-  static const ServiceConfig config;
+  static const ServiceConfig config = SmallRegions();
   const void* body = data + 1;
   const int n = static_cast<int>(size - 1);
   switch (data[0] % 7) {
@@ -93,11 +109,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       if (!req.ParseFromArray(body, n)) return 0;
       auto plan = server::service::PlanRegionShape(req, config, [] { return false; });
       if (plan.ok()) {
-        fuzz::Check(
-            plan->tiles.size() <= 4ull * config.max_region_tiles || plan->polygon_wkt.empty(),
-            "a polygon's candidates exceed the bound");
-        fuzz::Check(plan->tiles.size() <= 1000000 || !plan->polygon_wkt.empty(),
-                    "a region plan exceeds a million tiles");
+        // The bounds of request_checks.cc: a box as streamed, a polygon's candidates 4x, a
+        // corridor's examined tiles 20x.
+        const uint64_t bound = req.has_bbox()      ? config.max_region_tiles
+                               : req.has_polygon() ? 4ull * config.max_region_tiles
+                                                   : 20ull * config.max_region_tiles;
+        fuzz::Check(plan->tiles.size() <= bound, "a region plan exceeds its bound");
+        fuzz::Check(plan->polygon_wkt.empty() == !req.has_polygon(),
+                    "a polygon's plan without its WKT, or another's with one");
         for (const auto& t : plan->tiles) {
           fuzz::Check(t.z == static_cast<int>(req.zoom()), "a planned tile at another zoom");
           fuzz::Check(common::ValidateTile(t).ok(), "a planned tile that does not exist");

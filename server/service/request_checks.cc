@@ -82,8 +82,10 @@ common::StatusOr<RegionPlan> PlanRegionShape(const v1::StreamRegionRequest& req,
         if (!std::isfinite(v))
           return common::InvalidArgument("bbox coordinates must be finite numbers");
       }
+      // Refused before it is listed when larger than this server streams.
       NAVMARK_ASSIGN_OR_RETURN(auto tiles,
-                               common::TilesInBox({b.west(), b.south(), b.east(), b.north()}, z));
+                               common::TilesInBox({b.west(), b.south(), b.east(), b.north()}, z,
+                                                  config.max_region_tiles));
       return RegionPlan{std::move(tiles), ""};
     }
     case v1::StreamRegionRequest::kCorridor: {
@@ -91,7 +93,7 @@ common::StatusOr<RegionPlan> PlanRegionShape(const v1::StreamRegionRequest& req,
       for (const auto& p : req.corridor().line()) line.emplace_back(p.lon(), p.lat());
       common::PlanLimits limits;
       // Never more work than a region this server would stream, with room for the margin.
-      limits.max_candidate_tiles = std::max<uint64_t>(100000, config.max_region_tiles * 20ull);
+      limits.max_candidate_tiles = config.max_region_tiles * 20ull;
       limits.cancelled = cancelled;
       NAVMARK_ASSIGN_OR_RETURN(
           auto tiles, common::TilesAlongCorridor(line, req.corridor().width_m(), z, limits));
@@ -137,11 +139,16 @@ common::StatusOr<RegionPlan> PlanRegionShape(const v1::StreamRegionRequest& req,
         wkt += (i ? "," : "") + common::ExactText(p.first) + " " + common::ExactText(p.second);
       }
       wkt += "))";
-      NAVMARK_ASSIGN_OR_RETURN(auto candidates, common::TilesInBox(box, z));
-      if (candidates.size() > config.max_region_tiles * 4ull) {
-        return common::Status(common::StatusCode::kResourceExhausted, "the polygon is too large");
+      const uint64_t max_candidates = config.max_region_tiles * 4ull;
+      auto candidates = common::TilesInBox(box, z, max_candidates);
+      if (candidates.status().code() == common::StatusCode::kResourceExhausted) {
+        return common::Status(common::StatusCode::kResourceExhausted,
+                              "the polygon's bounding box covers more than " +
+                                  std::to_string(max_candidates) + " tiles at zoom " +
+                                  std::to_string(z) + ": split it or use a coarser zoom");
       }
-      return RegionPlan{std::move(candidates), std::move(wkt)};
+      if (!candidates.ok()) return candidates.status();
+      return RegionPlan{std::move(candidates).value(), std::move(wkt)};
     }
     default:
       return common::InvalidArgument("give a region: bbox, corridor or polygon");

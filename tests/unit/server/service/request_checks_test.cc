@@ -81,6 +81,53 @@ TEST(RequestChecks, RegionShapes) {
             std::string::npos);
 }
 
+// A region larger than the server streams is refused before its tiles are listed: a box at
+// the stream's bound, a polygon's candidates at 4x and a corridor's examined tiles at 20x.
+TEST(RequestChecks, RegionsAreBoundedByTheServersStreamLimit) {
+  const auto never = [] { return false; };
+  v1::StreamRegionRequest box;
+  box.set_zoom(15);
+  box.mutable_bbox()->set_west(-97.75), box.mutable_bbox()->set_south(47.25);
+  box.mutable_bbox()->set_east(-97.5), box.mutable_bbox()->set_north(47.5);
+  const auto n =
+      static_cast<uint32_t>(common::TilesInBox({-97.75, 47.25, -97.5, 47.5}, 15)->size());
+  ASSERT_GT(n, 100u);
+  ServiceConfig c;
+  c.max_region_tiles = n;
+  EXPECT_TRUE(PlanRegionShape(box, c, never).ok()) << "a box of exactly the bound";
+  c.max_region_tiles = n - 1;
+  auto over = PlanRegionShape(box, c, never);
+  EXPECT_EQ(over.status().code(), common::StatusCode::kResourceExhausted);
+  EXPECT_NE(over.status().message().find("at most " + std::to_string(n - 1)), std::string::npos)
+      << over.status().message();
+
+  v1::StreamRegionRequest tri = box;
+  for (auto [lon, lat] : {std::pair{-97.75, 47.25}, {-97.5, 47.25}, {-97.625, 47.5}}) {
+    auto* p = tri.mutable_polygon()->add_ring();
+    p->set_lon(lon), p->set_lat(lat);
+  }
+  c.max_region_tiles = (n + 3) / 4;  // 4x holds the candidates
+  EXPECT_TRUE(PlanRegionShape(tri, c, never).ok());
+  c.max_region_tiles = (n - 1) / 4;
+  auto big = PlanRegionShape(tri, c, never);
+  EXPECT_EQ(big.status().code(), common::StatusCode::kResourceExhausted);
+  EXPECT_NE(big.status().message().find("polygon"), std::string::npos) << big.status().message();
+
+  v1::StreamRegionRequest corridor = box;
+  corridor.mutable_corridor()->set_width_m(2000);
+  for (auto [lon, lat] : {std::pair{-97.75, 47.3}, {-97.5, 47.45}}) {
+    auto* p = corridor.mutable_corridor()->add_line();
+    p->set_lon(lon), p->set_lat(lat);
+  }
+  c = ServiceConfig{};
+  auto all = PlanRegionShape(corridor, c, never);
+  ASSERT_TRUE(all.ok()) << all.status().ToString();
+  // A bound too small for what the corridor examines; no floor under it (README: 20x).
+  c.max_region_tiles = static_cast<uint32_t>(all->tiles.size() / 20);
+  EXPECT_EQ(PlanRegionShape(corridor, c, never).status().code(),
+            common::StatusCode::kResourceExhausted);
+}
+
 TEST(RequestChecks, UploadBatches) {
   const ServiceConfig c;
   v1::UploadBatchRequest u;
