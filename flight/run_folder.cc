@@ -1,5 +1,6 @@
 #include "flight/run_folder.h"
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -8,6 +9,7 @@
 
 #include "common/atomic_file.h"
 #include "common/number_text.h"
+#include "flight/json_int.h"
 
 namespace navmark::flight {
 namespace fs = std::filesystem;
@@ -53,6 +55,16 @@ class Table {
                               s + "' is not a number");
     }
     return v;
+  }
+  // A count or frame number: a whole number of at most 2^53 in magnitude. Converting any
+  // other double to int64_t (1e300, NaN) would be undefined behaviour.
+  common::StatusOr<int64_t> WholeNumber(size_t r, const std::string& c) const {
+    NAVMARK_ASSIGN_OR_RETURN(const double v, Number(r, c));
+    if (!(v == std::floor(v) && std::abs(v) <= 9007199254740992.0)) {
+      return common::DataLoss("'" + path_ + "' line " + std::to_string(r + 2) + ": " + c + " '" +
+                              Text(r, c) + "' is not a whole number within +-2^53");
+    }
+    return static_cast<int64_t>(v);
   }
 
  private:
@@ -132,7 +144,7 @@ common::Status ReadRunJson(const fs::path& jpath, const std::string& dir, RunOut
     if (j.value("format", "") != "navmark-run") {
       return common::InvalidArgument("'" + jpath.string() + "' is not a NavMark run description");
     }
-    if (j.value("format_version", 0) > kRunFormatVersion) {
+    if (j.contains("format_version") && IntAt(j, "format_version") > kRunFormatVersion) {
       return common::FailedPrecondition("run '" + dir + "' is of a newer format: upgrade NavMark");
     }
     if (!j.value("label", "").empty()) run->label = j["label"];
@@ -153,8 +165,7 @@ common::Status ReadFixes(const fs::path& fixes, RunOutput* run) {
   run->has_fixes = true;
   for (size_t r = 0; r < t.rows(); ++r) {
     FixRow f;
-    NAVMARK_ASSIGN_OR_RETURN(const double frame, t.Number(r, "frame"));
-    f.frame = int64_t(frame);
+    NAVMARK_ASSIGN_OR_RETURN(f.frame, t.WholeNumber(r, "frame"));
     NAVMARK_ASSIGN_OR_RETURN(f.time_s, t.Number(r, "time_s"));
     f.status = t.Text(r, "status");
     f.reason = t.Text(r, "reason");
@@ -172,10 +183,8 @@ common::Status ReadFixes(const fs::path& fixes, RunOutput* run) {
     for (auto& [name, ptr] : nums) {
       NAVMARK_ASSIGN_OR_RETURN(*ptr, t.Number(r, name));
     }
-    NAVMARK_ASSIGN_OR_RETURN(const double inl, t.Number(r, "inliers"));
-    NAVMARK_ASSIGN_OR_RETURN(const double cand, t.Number(r, "candidates"));
-    f.inliers = int64_t(inl);
-    f.candidates = int64_t(cand);
+    NAVMARK_ASSIGN_OR_RETURN(f.inliers, t.WholeNumber(r, "inliers"));
+    NAVMARK_ASSIGN_OR_RETURN(f.candidates, t.WholeNumber(r, "candidates"));
     run->fixes.push_back(std::move(f));
   }
   return common::OkStatus();
@@ -189,8 +198,7 @@ common::Status ReadSearch(const fs::path& search, RunOutput* run) {
   run->has_search = true;
   for (size_t r = 0; r < t.rows(); ++r) {
     SearchRow s;
-    NAVMARK_ASSIGN_OR_RETURN(const double frame, t.Number(r, "frame"));
-    s.frame = int64_t(frame);
+    NAVMARK_ASSIGN_OR_RETURN(s.frame, t.WholeNumber(r, "frame"));
     std::pair<const char*, double*> nums[] = {{"time_s", &s.time_s},
                                               {"peak_min_lat_deg", &s.peak_min_lat_deg},
                                               {"peak_min_lon_deg", &s.peak_min_lon_deg},

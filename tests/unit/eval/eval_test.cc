@@ -219,6 +219,55 @@ TEST(Eval, RunFoldersRoundTripAndFiguresShowTheData) {
   EXPECT_NE(bad.status().message().find("cells"), std::string::npos);
 }
 
+// Frame numbers and counts are whole numbers: 1e300 or 2.5 is damage, reported with the file,
+// line and column (converting 1e300 to an integer would be undefined behaviour), and so is a
+// format_version past int's range in run.json.
+TEST(Eval, ReadRunRefusesCountsThatAreNotWholeNumbers) {
+  testing::TempDir dir;
+  flight::RunOutput run;
+  run.has_fixes = run.has_search = true;
+  run.fixes.push_back({});
+  run.fixes[0].status = "fix", run.fixes[0].mode = "6dof", run.fixes[0].inliers = 12;
+  run.search.push_back({});
+  ASSERT_TRUE(flight::WriteRun(dir.Path("run"), run).ok());
+  ASSERT_TRUE(flight::ReadRun(dir.Path("run")).ok());
+  auto rewrite = [&](const std::string& name, auto&& edit) {
+    std::ifstream in(dir.Path("run/" + name));
+    std::string text((std::istreambuf_iterator<char>(in)), {});
+    const std::string sound = text;
+    edit(text);
+    EXPECT_NE(text, sound) << name << " was not changed";
+    std::ofstream(dir.Path("run/" + name)) << text;
+    auto r = flight::ReadRun(dir.Path("run"));
+    std::ofstream(dir.Path("run/" + name)) << sound;
+    return r;
+  };
+  auto first_cell = [](std::string with) {
+    return [with](std::string& t) { t.replace(t.find('\n') + 1, 1, with); };
+  };
+  for (const char* bad : {"1e300", "2.5", "-1e20", "nan"}) {
+    auto fixes = rewrite("fixes.csv", first_cell(bad));
+    ASSERT_FALSE(fixes.ok()) << bad;
+    EXPECT_NE(
+        fixes.status().message().find("frame '" + std::string(bad) + "' is not a whole number"),
+        std::string::npos)
+        << fixes.status().message();
+    auto search = rewrite("search.csv", first_cell(bad));
+    ASSERT_FALSE(search.ok()) << bad;
+    EXPECT_NE(search.status().message().find("search.csv"), std::string::npos);
+  }
+  auto json = rewrite("run.json", [](std::string& t) {
+    const auto at = t.find("\"format_version\"");
+    ASSERT_NE(at, std::string::npos);
+    const auto colon = t.find(':', at), end = t.find_first_of(",}", colon);
+    t.replace(colon + 1, end - colon - 1, " 1e300");
+  });
+  ASSERT_FALSE(json.ok());
+  EXPECT_NE(json.status().message().find("format_version"), std::string::npos)
+      << json.status().message();
+  EXPECT_TRUE(flight::ReadRun(dir.Path("run")).ok()) << "every file restored";
+}
+
 TEST(Eval, MapZoomSplitsTheTrackIntoAboutTwelveTiles) {
   // 0.05 degrees of longitude: 12 tiles of 360 / 2^z degrees -> z = log2(12 * 360 / 0.05).
   EXPECT_EQ(MapZoomFor(-99.1, -99.05, 46.9, 46.91), 16);
