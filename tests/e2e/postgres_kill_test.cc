@@ -37,9 +37,7 @@ TEST(PostgresKill, RandomKillsOfTheStoreLoseNothingAndDoubleNothing) {
   const char* env = std::getenv("NAVMARK_PG_KILLS");
   const int kKills = env ? std::atoi(env) : 8;
   testing::TempDir dir;
-  // The cluster account must be able to enter the folder.
-  fs::permissions(dir.path(),
-                  fs::perms::owner_all | fs::perms::group_exec | fs::perms::others_exec);
+  testing::LetTheClusterAccountEnter(dir.path());
   server::embedded::ClusterOptions co;
   co.root = dir.Path("db");
   auto cluster = server::embedded::Cluster::Locate(co);

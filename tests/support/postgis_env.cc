@@ -10,6 +10,7 @@
 
 #include "server/embedded/cluster.h"
 #include "server/store/migrations.h"
+#include "support/test_files.h"
 
 namespace navmark::testing {
 namespace fs = std::filesystem;
@@ -38,9 +39,7 @@ Server& TheServer() {
       std::abort();
     }
     srv->dir = tmpl;
-    // The cluster account must be able to enter the folder.
-    fs::permissions(srv->dir,
-                    fs::perms::owner_all | fs::perms::group_exec | fs::perms::others_exec);
+    LetTheClusterAccountEnter(srv->dir.string());
     server::embedded::ClusterOptions o;
     o.root = srv->dir / "db";
     o.database = "navmark_admin";

@@ -53,6 +53,11 @@ TempDir::~TempDir() {
   if (dir_ != "/tmp") std::filesystem::remove_all(dir_, ec);
 }
 
+void LetTheClusterAccountEnter(const std::string& dir) {
+  namespace fs = std::filesystem;
+  fs::permissions(dir, fs::perms::owner_all | fs::perms::group_exec | fs::perms::others_exec);
+}
+
 namespace {
 namespace fs = std::filesystem;
 

@@ -24,6 +24,10 @@ class TempDir {
   std::string dir_;
 };
 
+// Lets every account enter (not list) `dir`: a cluster started by root runs as the 'postgres'
+// account (server/embedded), which must reach its data folder inside a test's folder.
+void LetTheClusterAccountEnter(const std::string& dir);
+
 // A loopback TCP port free at the time of asking, for a server process a test starts.
 int FreePort();
 

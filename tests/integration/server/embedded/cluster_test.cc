@@ -15,8 +15,7 @@ namespace fs = std::filesystem;
 
 TEST(Cluster, StartsStopsAndKeepsItsData) {
   testing::TempDir dir;
-  fs::permissions(dir.path(),
-                  fs::perms::owner_all | fs::perms::others_exec | fs::perms::group_exec);
+  testing::LetTheClusterAccountEnter(dir.path());
   ClusterOptions o;
   o.root = fs::path(dir.path()) / "db";
   auto c = Cluster::Locate(o);
@@ -69,8 +68,7 @@ bool Eventually(const std::string& conninfo, const std::string& sql, const std::
 
 TEST(Cluster, AReplicaFollowsItsPrimaryRefusesWritesAndCatchesUpAfterARestart) {
   testing::TempDir dir;
-  fs::permissions(dir.path(),
-                  fs::perms::owner_all | fs::perms::others_exec | fs::perms::group_exec);
+  testing::LetTheClusterAccountEnter(dir.path());
   ClusterOptions po;
   po.root = fs::path(dir.path()) / "primary";
   auto primary = Cluster::Locate(po);

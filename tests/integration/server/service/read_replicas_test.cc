@@ -26,8 +26,7 @@ class ReadReplicaTest : public testing::ServiceFixture {
  protected:
   void SetUp() override {
     ServiceFixture::SetUp();  // the primary's landmarks, a server without replicas
-    fs::permissions(replica_dir_.path(),
-                    fs::perms::owner_all | fs::perms::group_exec | fs::perms::others_exec);
+    testing::LetTheClusterAccountEnter(replica_dir_.path());
     embedded::ClusterOptions o;
     o.root = fs::path(replica_dir_.path()) / "replica";
     o.primary_conninfo = testing::AdminConnInfo();
