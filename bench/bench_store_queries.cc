@@ -2,9 +2,17 @@
 // 4-tile bounding box, beside a baseline in the same run: the same k-best answer through the
 // spatial (GiST) index and a sort, as a store without the (kind, tile, NavRank) index would.
 // Also the bulk write rate of LandmarkWriter for the whole synthetic set.
-//   bench_store_queries [--landmarks 1000000] [--tiles-side 8] [--queries 200]
+// With --scale-to N, the store then grows to N landmarks (more tiles of the same density, in
+// the same zoom-2 partition: the worst case for partitioning) and the same tiles are queried
+// again, so the two sizes are compared in one run.
+// With --compare-partitions, only the bulk write is timed, into a partitioned store (all
+// migrations) and an unpartitioned one (up to 0007) in turn, three times each.
+//   bench_store_queries [--landmarks 1000000] [--tiles-side 8] [--queries 200] [--scale-to N]
+//                       [--compare-partitions]
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <random>
 
@@ -34,14 +42,17 @@ Times MeasureQueries(server::store::Connection* conn, server::store::LandmarkSto
   f.limit = k;
   Times tm;
   auto& [tile_ms, gist_ms, box_ms, raw_ms, returned] = tm;
-  bench::Check(
-      conn->Prepare("gist_kbest",
-                    "SELECT id, source_id, position, "
-                    "sigma_h_m, sigma_v_m, base_tile, abs_scale_m, orientation_deg, "
-                    "response, navrank, descriptor FROM landmarks WHERE descriptor_kind = 1 "
-                    "AND position && ST_MakeEnvelope($1, $2, $3, $4, 4326) "
-                    "ORDER BY navrank DESC, id LIMIT $5"),
-      "prepare");
+  static bool prepared = false;  // once per connection; the growing run measures twice
+  if (!prepared)
+    bench::Check(
+        conn->Prepare("gist_kbest",
+                      "SELECT id, source_id, position, "
+                      "sigma_h_m, sigma_v_m, base_tile, abs_scale_m, orientation_deg, "
+                      "response, navrank, descriptor FROM landmarks WHERE descriptor_kind = 1 "
+                      "AND position && ST_MakeEnvelope($1, $2, $3, $4, 4326) "
+                      "ORDER BY navrank DESC, id LIMIT $5"),
+        "prepare");
+  prepared = true;
   for (size_t qi = 0; qi < tiles.size(); ++qi) {
     const auto& t = tiles[qi];
     const auto b = common::TileBounds(t);
@@ -115,6 +126,44 @@ void PrintPlans(server::store::Connection* conn, server::store::LandmarkStore* s
 
 }  // namespace
 
+namespace {
+
+// The bulk write of the same synthetic set into a store whose landmarks are partitioned
+// (migration 0008) and one whose are not (migrations up to 0007), alternating, three of each.
+int ComparePartitionedWrites(int64_t total, int side, bool incremental) {
+  bench::ThrowawayPostgis pg;
+  const common::TileId origin = *common::TileForLonLat(-99.4, 47.2, 15);
+  server::store::WriterOptions wopt;
+  if (incremental) wopt.rebuild_indexes_from = INT64_MAX;
+  std::vector<double> rate[2];
+  for (int round = 0; round < 3; ++round) {
+    for (int partitioned : {1, 0}) {
+      const std::string db = pg.FreshDatabase("bench_write", partitioned ? 1 << 30 : 7);
+      auto conn = server::store::Connection::Open(db);
+      bench::Check(conn.status(), "connect");
+      const common::Stopwatch t;
+      const auto rep =
+          bench::WriteSyntheticLandmarks(*conn, origin, side, side, total / (side * side), wopt);
+      rate[partitioned].push_back(rep.landmarks / (t.Ms() / 1000));
+      std::fprintf(stderr, "\r  round %d of 3", round + 1);
+    }
+  }
+  std::fprintf(stderr, "\n");
+  std::printf("bench_store_queries --compare-partitions: %lld BRISK landmarks, %s, 3 writes each\n",
+              static_cast<long long>(total),
+              incremental ? "indexes maintained" : "indexes built after (first load)");
+  std::printf("machine: %s\n", bench::MachineLine().c_str());
+  std::printf("  partitioned (0008)     : median %.0f landmarks/s\n",
+              bench::Percentile(rate[1], 50));
+  std::printf("  unpartitioned (to 0007): median %.0f landmarks/s\n",
+              bench::Percentile(rate[0], 50));
+  std::printf("  ratio                  : %.2fx\n",
+              bench::Percentile(rate[1], 50) / bench::Percentile(rate[0], 50));
+  return 0;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{"Landmark store query latency (k best of a tile, bounding box) with a baseline"};
   int64_t total = 1000000;
@@ -128,7 +177,20 @@ int main(int argc, char** argv) {
       "--incremental", incremental,
       "maintain indexes row by row during the bulk write (the path for a non-empty store)");
   app.add_flag("--explain", explain, "print the query plans");
+  int64_t scale_to = 0;
+  app.add_option("--scale-to", scale_to,
+                 "then grow the store to this many landmarks and time the same tile queries")
+      ->check(CLI::PositiveNumber);
+  bool compare_partitions = false;
+  app.add_flag("--compare-partitions", compare_partitions,
+               "time the bulk write into a partitioned and an unpartitioned store, and stop");
   CLI11_PARSE(app, argc, argv);
+  if (compare_partitions) return ComparePartitionedWrites(total, side, incremental);
+  if (scale_to != 0 && scale_to <= total) {
+    std::fprintf(stderr, "bench_store_queries: --scale-to must exceed --landmarks (%lld)\n",
+                 static_cast<long long>(total));
+    return 2;
+  }
 
   bench::ThrowawayPostgis pg;
   const std::string db = pg.FreshDatabase("bench_store");
@@ -158,8 +220,9 @@ int main(int argc, char** argv) {
   const Times tm = MeasureQueries(&*conn, &*store, tiles, origin, side, k);
   const auto& [tile_ms, gist_ms, box_ms, raw_ms, returned] = tm;
   if (explain) PrintPlans(&*conn, &*store, tiles, k);
-  auto size =
-      conn->Query("SELECT pg_total_relation_size('landmarks'), pg_relation_size('landmarks')");
+  auto size = conn->Query(
+      "SELECT sum(pg_total_relation_size(relid)), sum(pg_relation_size(relid)) "
+      "FROM pg_partition_tree('landmarks')");
   bench::Check(size.status(), "size");
 
   std::printf(
@@ -185,5 +248,38 @@ int main(int argc, char** argv) {
               bench::Percentile(gist_ms, 50) / bench::Percentile(tile_ms, 50));
   std::printf("  bounding box of 4 tiles (all in it)    : p50 %7.2f ms  p99 %7.2f ms\n",
               bench::Percentile(box_ms, 50), bench::Percentile(box_ms, 99));
+  if (scale_to == 0) return 0;
+
+  // The same density over more tiles: blocks of side x side east of the first, each its own
+  // source, written into the non-empty store (indexes maintained row by row).
+  const int64_t per_tile = total / (side * side);
+  const common::Stopwatch t_grow;
+  int64_t grown = total;
+  const int64_t blocks = std::max<int64_t>(1, std::llround(double(scale_to - total) / total));
+  for (int block = 1; block <= blocks; ++block) {
+    const common::TileId o{15, origin.x + static_cast<uint32_t>(block * side), origin.y};
+    grown +=
+        bench::WriteSyntheticLandmarks(*conn, o, side, side, per_tile, {}, 1 + block).landmarks;
+    std::fprintf(stderr, "\r  growing the store: %lld of about %lld landmarks",
+                 static_cast<long long>(grown), static_cast<long long>(scale_to));
+  }
+  std::fprintf(stderr, "\n");
+  const double grow_s = t_grow.Ms() / 1000;
+  bench::Check(conn->Execute("VACUUM ANALYZE landmarks"), "analyze");
+  for (int w = 0; w < 5; ++w) bench::Check(store->BestInTile(tiles[w], f).status(), "warm");
+  const Times big = MeasureQueries(&*conn, &*store, tiles, origin, side, k);
+  if (explain) PrintPlans(&*conn, &*store, tiles, k);
+  std::printf(
+      "grown to %lld landmarks (%.0f landmarks/s into the non-empty store), same %d tiles:\n",
+      static_cast<long long>(grown), (grown - total) / grow_s, queries);
+  std::printf("  k = %d best of a tile (tile index)   : p50 %7.2f ms  p99 %7.2f ms\n", k,
+              bench::Percentile(big.tile_ms, 50), bench::Percentile(big.tile_ms, 99));
+  std::printf("  p50 at %lld / p50 at %lld           : %.2fx (goal: within 1.5x)\n",
+              static_cast<long long>(grown), static_cast<long long>(total),
+              bench::Percentile(big.tile_ms, 50) / bench::Percentile(tile_ms, 50));
+  std::printf("  baseline GiST + sort at %lld: p50 %7.2f ms (%.2fx of its p50 at %lld)\n",
+              static_cast<long long>(grown), bench::Percentile(big.gist_ms, 50),
+              bench::Percentile(big.gist_ms, 50) / bench::Percentile(gist_ms, 50),
+              static_cast<long long>(total));
   return 0;
 }

@@ -51,7 +51,7 @@ ThrowawayPostgis::~ThrowawayPostgis() {
   fs::remove_all(dir_, ec);
 }
 
-std::string ThrowawayPostgis::FreshDatabase(const std::string& name) {
+std::string ThrowawayPostgis::FreshDatabase(const std::string& name, int up_to_version) {
   auto admin = server::store::Connection::Open(cluster_->ConnInfoFor("postgres"));
   Check(admin.status(), "connecting");
   Check(admin->Execute("DROP DATABASE IF EXISTS " + name + " WITH (FORCE)"), "drop");
@@ -59,8 +59,10 @@ std::string ThrowawayPostgis::FreshDatabase(const std::string& name) {
   const std::string info = cluster_->ConnInfoFor(name);
   auto conn = server::store::Connection::Open(info);
   Check(conn.status(), "connecting");
-  Check(server::store::ApplyMigrations(*conn, server::store::BuiltinMigrations()).status(),
-        "migrate");
+  std::vector<server::store::Migration> migrations;
+  for (const auto& m : server::store::BuiltinMigrations())
+    if (m.version <= up_to_version) migrations.push_back(m);
+  Check(server::store::ApplyMigrations(*conn, migrations).status(), "migrate");
   return info;
 }
 
@@ -79,8 +81,8 @@ void InsertSyntheticSource(server::store::Connection& conn, int id) {
   Check(conn.Execute("INSERT INTO reference_sources (id, path, content_sha256, settings_sha256, "
                      "settings, descriptor_kind, crs_name, crs_wkt, gsd_m, width_px, height_px, "
                      "footprint) VALUES (" +
-                     std::to_string(id) +
-                     ", 'synthetic', 'a', 'b', '{}', 1, "
+                     std::to_string(id) + ", 'synthetic', 'a', 'b" + std::to_string(id) +
+                     "', '{}', 1, "
                      "'none', '', 1, 1, 1, ST_GeomFromText('POLYGON((0 0,1 0,1 1,0 0))', 4326))"),
         "inserting a synthetic source");
 }
@@ -88,14 +90,15 @@ void InsertSyntheticSource(server::store::Connection& conn, int id) {
 server::store::WriteReport WriteSyntheticLandmarks(server::store::Connection& conn,
                                                    const common::TileId& origin, int nx, int ny,
                                                    int64_t per_tile,
-                                                   const server::store::WriterOptions& options) {
-  InsertSyntheticSource(conn, 1);
-  std::mt19937_64 rng(1);
+                                                   const server::store::WriterOptions& options,
+                                                   int source_id) {
+  InsertSyntheticSource(conn, source_id);
+  std::mt19937_64 rng(source_id);
   std::uniform_real_distribution<double> u(0, 1);
   std::vector<uint8_t> desc(64);
   Check(conn.Execute("BEGIN"), "begin");
-  auto writer =
-      server::store::LandmarkWriter::Begin(conn, 1, common::DescriptorKind::kBrisk, options);
+  auto writer = server::store::LandmarkWriter::Begin(conn, source_id,
+                                                     common::DescriptorKind::kBrisk, options);
   Check(writer.status(), "writer");
   const int64_t total = per_tile * nx * ny;
   for (int64_t i = 0; i < total; ++i) {

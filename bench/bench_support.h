@@ -17,8 +17,9 @@ class ThrowawayPostgis {
  public:
   ThrowawayPostgis();
   ~ThrowawayPostgis();
-  // Creates (or recreates) a migrated database and returns its connection string.
-  std::string FreshDatabase(const std::string& name);
+  // Creates (or recreates) a database migrated up to `up_to_version` (all by default) and
+  // returns its connection string.
+  std::string FreshDatabase(const std::string& name, int up_to_version = 1 << 30);
   // Starts a streaming hot standby of this cluster (the embedded tooling's, in this folder) and
   // returns the connection string of `database` on it. Stopped with the cluster.
   std::string StartReplica(const std::string& database);
@@ -44,11 +45,13 @@ class TempFolder {
 void InsertSyntheticSource(server::store::Connection& conn, int id);
 
 // Writes nx x ny base tiles (zoom 15, from `origin` east- and southwards) of `per_tile` random
-// BRISK landmarks each through LandmarkWriter, in one transaction, as source 1 (created here).
-// Returns the write report.
-server::store::WriteReport WriteSyntheticLandmarks(
-    server::store::Connection& conn, const common::TileId& origin, int nx, int ny, int64_t per_tile,
-    const server::store::WriterOptions& options = {});
+// BRISK landmarks each through LandmarkWriter, in one transaction, as source `source_id`
+// (created here). Returns the write report.
+server::store::WriteReport WriteSyntheticLandmarks(server::store::Connection& conn,
+                                                   const common::TileId& origin, int nx, int ny,
+                                                   int64_t per_tile,
+                                                   const server::store::WriterOptions& options = {},
+                                                   int source_id = 1);
 
 double Percentile(std::vector<double> v, double p);  // p in [0, 100]
 double Median(std::vector<double> v);

@@ -318,8 +318,8 @@ StatusOr<StoreSummary> LandmarkStore::Summary() {
                            "coalesce(ST_YMax(ST_Extent(position)), 0), "
                            "coalesce(min(ST_Z(position)), 0), coalesce(max(ST_Z(position)), 0), "
                            "coalesce(min(navrank), 0), coalesce(max(navrank), 0), "
-                           "coalesce(avg(navrank), 0), pg_total_relation_size('landmarks') "
-                           "FROM landmarks"));
+                           "coalesce(avg(navrank), 0), (SELECT sum(pg_total_relation_size(relid)) "
+                           "FROM pg_partition_tree('landmarks')) FROM landmarks"));
   s.landmarks = a.Int(0, 0);
   s.tiles = a.Int(0, 1);
   s.min_lon = a.Double(0, 2);

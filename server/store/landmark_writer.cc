@@ -104,7 +104,11 @@ StatusOr<WriteReport> LandmarkWriter::Finish() {
                                   "WHERE x.indrelid = 'landmarks'::regclass AND NOT x.indisprimary "
                                   "AND NOT x.indisunique ORDER BY i.relname"));
       for (int i = 0; i < defs.rows(); ++i) {
-        indexes.emplace_back(std::string(defs.Text(i, 0)), std::string(defs.Text(i, 1)));
+        // A partitioned index reads back as "ON ONLY landmarks", which would build the parent
+        // alone, left invalid; without ONLY it is built on every partition (migration 0008).
+        std::string def(defs.Text(i, 1));
+        if (auto at = def.find(" ON ONLY "); at != std::string::npos) def.erase(at + 3, 5);
+        indexes.emplace_back(std::string(defs.Text(i, 0)), std::move(def));
         NAVMARK_RETURN_IF_ERROR(conn_->Execute("DROP INDEX \"" + indexes.back().first + "\""));
       }
       rep.rebuilt_indexes = true;

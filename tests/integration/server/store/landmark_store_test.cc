@@ -195,7 +195,11 @@ TEST_F(LandmarkStoreTest, BaseTileQueryIsOneIndexRangeScan) {
   auto plan = store_->ExplainBestInTile(center_, f);
   ASSERT_TRUE(plan.ok()) << plan.status().ToString();
   std::cout << "EXPLAIN (k = 100 best of tile " << common::ToString(center_) << "):\n" << *plan;
-  EXPECT_NE(plan->find("Index Scan using landmarks_tile_rank_idx"), std::string::npos) << *plan;
+  // On the tile's partition's copy of landmarks_tile_rank_idx (migration 0008).
+  EXPECT_NE(plan->find("Index Scan using landmarks_q" + common::QuadKey(center_).substr(0, 2) +
+                       "_descriptor_kind_base_tile_navrank_id_idx"),
+            std::string::npos)
+      << *plan;
   EXPECT_EQ(plan->find("Sort"), std::string::npos) << *plan;
   EXPECT_EQ(plan->find("Seq Scan"), std::string::npos) << *plan;
 }
