@@ -13,9 +13,18 @@
 namespace navmark::bench {
 namespace fs = std::filesystem;
 
+namespace {
+std::vector<ThrowawayPostgis*>& LiveClusters() {
+  static std::vector<ThrowawayPostgis*> live;
+  return live;
+}
+}  // namespace
+
 void Check(const common::Status& s, const std::string& what) {
   if (s.ok()) return;
   std::fprintf(stderr, "bench: %s: %s\n", what.c_str(), s.ToString().c_str());
+  // A copy: TearDown() leaves the list alone, but exit must not walk a list being changed.
+  for (ThrowawayPostgis* pg : std::vector<ThrowawayPostgis*>(LiveClusters())) pg->TearDown();
   std::exit(1);
 }
 
@@ -41,14 +50,23 @@ ThrowawayPostgis::ThrowawayPostgis() {
   auto c = server::embedded::Cluster::Locate(o);
   Check(c.status(), "locating PostgreSQL");
   cluster_ = std::make_unique<server::embedded::Cluster>(std::move(*c));
+  LiveClusters().push_back(this);
   Check(cluster_->Start(), "starting the benchmark cluster");
 }
 
-ThrowawayPostgis::~ThrowawayPostgis() {
+void ThrowawayPostgis::TearDown() {
   if (replica_) (void)replica_->Stop();
-  (void)cluster_->Stop();
+  if (cluster_) (void)cluster_->Stop();
+  replica_.reset(), cluster_.reset();
   std::error_code ec;
-  fs::remove_all(dir_, ec);
+  if (!dir_.empty()) fs::remove_all(dir_, ec);
+  dir_.clear();
+}
+
+ThrowawayPostgis::~ThrowawayPostgis() {
+  TearDown();
+  auto& live = LiveClusters();
+  live.erase(std::remove(live.begin(), live.end(), this), live.end());
 }
 
 std::string ThrowawayPostgis::FreshDatabase(const std::string& name, int up_to_version) {

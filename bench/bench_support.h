@@ -24,6 +24,10 @@ class ThrowawayPostgis {
   // returns the connection string of `database` on it. Stopped with the cluster.
   std::string StartReplica(const std::string& database);
 
+  // Stops the clusters and removes the folder; also run by Check() before a failing bench
+  // exits, which skips destructors and would leave the clusters running.
+  void TearDown();
+
  private:
   std::string dir_;
   std::unique_ptr<server::embedded::Cluster> cluster_;
