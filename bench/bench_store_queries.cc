@@ -42,17 +42,6 @@ Times MeasureQueries(server::store::Connection* conn, server::store::LandmarkSto
   f.limit = k;
   Times tm;
   auto& [tile_ms, gist_ms, box_ms, raw_ms, returned] = tm;
-  static bool prepared = false;  // once per connection; the growing run measures twice
-  if (!prepared)
-    bench::Check(
-        conn->Prepare("gist_kbest",
-                      "SELECT id, source_id, position, "
-                      "sigma_h_m, sigma_v_m, base_tile, abs_scale_m, orientation_deg, "
-                      "response, navrank, descriptor FROM landmarks WHERE descriptor_kind = 1 "
-                      "AND position && ST_MakeEnvelope($1, $2, $3, $4, 4326) "
-                      "ORDER BY navrank DESC, id LIMIT $5"),
-        "prepare");
-  prepared = true;
   for (size_t qi = 0; qi < tiles.size(); ++qi) {
     const auto& t = tiles[qi];
     const auto b = common::TileBounds(t);
@@ -124,10 +113,6 @@ void PrintPlans(server::store::Connection* conn, server::store::LandmarkStore* s
   for (int i = 0; i < g->rows(); ++i) std::printf("%s\n", std::string(g->Text(i, 0)).c_str());
 }
 
-}  // namespace
-
-namespace {
-
 // The bulk write of the same synthetic set into a store whose landmarks are partitioned
 // (migration 0008) and one whose are not (migrations up to 0007), alternating, three of each.
 int ComparePartitionedWrites(int64_t total, int side, bool incremental) {
@@ -138,7 +123,8 @@ int ComparePartitionedWrites(int64_t total, int side, bool incremental) {
   std::vector<double> rate[2];
   for (int round = 0; round < 3; ++round) {
     for (int partitioned : {1, 0}) {
-      const std::string db = pg.FreshDatabase("bench_write", partitioned ? 1 << 30 : 7);
+      const std::string db = pg.FreshDatabase(
+          "bench_write", partitioned ? bench::ThrowawayPostgis::kAllMigrations : 7);
       auto conn = server::store::Connection::Open(db);
       bench::Check(conn.status(), "connect");
       const common::Stopwatch t;
@@ -196,6 +182,15 @@ int main(int argc, char** argv) {
   const std::string db = pg.FreshDatabase("bench_store");
   auto conn = server::store::Connection::Open(db);
   bench::Check(conn.status(), "connect");
+  // The baseline of MeasureQueries, prepared once: a growing run measures twice.
+  bench::Check(
+      conn->Prepare("gist_kbest",
+                    "SELECT id, source_id, position, "
+                    "sigma_h_m, sigma_v_m, base_tile, abs_scale_m, orientation_deg, "
+                    "response, navrank, descriptor FROM landmarks WHERE descriptor_kind = 1 "
+                    "AND position && ST_MakeEnvelope($1, $2, $3, $4, 4326) "
+                    "ORDER BY navrank DESC, id LIMIT $5"),
+      "prepare");
   const common::TileId origin = *common::TileForLonLat(-99.4, 47.2, 15);
   std::mt19937_64 rng(2);
   server::store::WriterOptions wopt;

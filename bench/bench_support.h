@@ -2,6 +2,7 @@
 #pragma once
 
 #include <chrono>
+#include <climits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -17,9 +18,10 @@ class ThrowawayPostgis {
  public:
   ThrowawayPostgis();
   ~ThrowawayPostgis();
+  static constexpr int kAllMigrations = INT_MAX;
   // Creates (or recreates) a database migrated up to `up_to_version` (all by default) and
   // returns its connection string.
-  std::string FreshDatabase(const std::string& name, int up_to_version = 1 << 30);
+  std::string FreshDatabase(const std::string& name, int up_to_version = kAllMigrations);
   // Starts a streaming hot standby of this cluster (the embedded tooling's, in this folder) and
   // returns the connection string of `database` on it. Stopped with the cluster.
   std::string StartReplica(const std::string& database);
