@@ -35,10 +35,13 @@ if(NAVMARK_FUZZ)
       "-DCMAKE_CXX_COMPILER=clang++-14, or run scripts/fuzz.sh")
   endif()
   # Everything instrumented for coverage and checked by ASan + UBSan; only the fuzz targets
-  # link libFuzzer's main.
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+  # link libFuzzer's main. Long campaigns of allocation-heavy targets may drop ASan
+  # (NAVMARK_FUZZ_SANITIZERS=undefined): its allocator bookkeeping is most of their time.
+  set(NAVMARK_FUZZ_SANITIZERS "address,undefined" CACHE STRING
+    "Sanitizers of the fuzz build: address,undefined (default) or undefined")
+  add_compile_options(-fsanitize=fuzzer-no-link,${NAVMARK_FUZZ_SANITIZERS} -fno-omit-frame-pointer
     -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+  add_link_options(-fsanitize=${NAVMARK_FUZZ_SANITIZERS})
 endif()
 
 # The aircraft side's dependencies.

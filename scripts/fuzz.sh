@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets (fuzz/) with clang, ASan and UBSan in build-fuzz/, and runs each
 # from its corpus (seeded on first use by the target itself, from the real writers).
-# Usage: scripts/fuzz.sh [--runs N | --seconds S] [--seed N] [TARGET...]  (default: 60 s, all)
-#   --runs N      stop each target after N executions
+# Usage: scripts/fuzz.sh [--runs N | --seconds S] [--seed N] [--ubsan-only] [TARGET...]
+#   --runs N      stop each target after N executions (default: 60 s each, all targets)
 #   --seconds S   stop each target after S seconds
 #   --seed N      libFuzzer's random seed (CI: a short run with a fixed seed, so it is repeatable)
+#   --ubsan-only  build without ASan, in build-fuzz-ubsan/, for long campaigns (several times faster)
 #   TARGET       fuzz_requests or requests, fuzz_flight_journal or flight_journal, ... (fuzz/)
 # A crash, leak or failed property stops with the input saved in build-fuzz/crashes/TARGET/;
 # replay it with build-fuzz/bin/TARGET FILE. Corpora grow in build-fuzz/corpus/TARGET/.
@@ -13,12 +14,14 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 limit=(-max_total_time=60)
 seed=()
 targets=()
+sanitizers=address,undefined
 while [[ $# -gt 0 ]]; do
   case $1 in
     --runs) limit=(-runs="$2"); shift 2 ;;
     --seconds) limit=(-max_total_time="$2"); shift 2 ;;
     --seed) seed=(-seed="$2"); shift 2 ;;
-    -h|--help) sed -n '2,10p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --ubsan-only) sanitizers=undefined; shift ;;
+    -h|--help) sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "fuzz.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
     *) targets+=("$1"); shift ;;
   esac
@@ -32,17 +35,21 @@ done
 if [[ ${#targets[@]} -eq 0 ]]; then
   read -r -a targets <<<"$known"
 fi
-dir=$root/build-fuzz
+# The corpora and crashes are shared by both builds; only the binaries differ.
+out=$root/build-fuzz
+dir=$out
+[[ $sanitizers == undefined ]] && dir=$root/build-fuzz-ubsan
 command -v clang++-14 >/dev/null || { echo "fuzz.sh: clang++-14 is missing: run scripts/setup.sh" >&2; exit 1; }
 cmake -S "$root" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 -DNAVMARK_FUZZ=ON \
+  -DNAVMARK_FUZZ_SANITIZERS="$sanitizers" \
   -DNAVMARK_BUILD_TESTS=OFF -DNAVMARK_BUILD_BENCHMARKS=OFF >/dev/null
 cmake --build "$dir" --target navmark_fuzzers --parallel "$(nproc)"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 printf '%-24s %12s %10s %8s %s\n' target executions exec/s corpus result
 failed=0
 for t in "${targets[@]}"; do
-  corpus=$dir/corpus/$t crashes=$dir/crashes/$t log=$dir/logs/$t.log
+  corpus=$out/corpus/$t crashes=$out/crashes/$t log=$out/logs/$t.log
   mkdir -p "$corpus" "$crashes" "$(dirname "$log")"
   if [[ -z $(ls -A "$corpus") ]]; then NAVMARK_FUZZ_SEEDS=$corpus "$dir/bin/$t" -runs=0 "$corpus" >/dev/null 2>&1; fi
   result=clean
