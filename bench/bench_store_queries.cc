@@ -5,8 +5,8 @@
 // With --scale-to N, the store then grows to N landmarks (more tiles of the same density, in
 // the same zoom-2 partition: the worst case for partitioning) and the same tiles are queried
 // again, so the two sizes are compared in one run.
-// With --compare-partitions, only the bulk write is timed, into a partitioned store (all
-// migrations) and an unpartitioned one (up to 0007) in turn, three times each.
+// With --compare-partitions, only the bulk write is timed, into stores of all migrations, of
+// those up to 0008 and up to 0007 (unpartitioned) in turn, three times each.
 //   bench_store_queries [--landmarks 1000000] [--tiles-side 8] [--queries 200] [--scale-to N]
 //                       [--compare-partitions]
 #include <CLI/CLI.hpp>
@@ -113,24 +113,40 @@ void PrintPlans(server::store::Connection* conn, server::store::LandmarkStore* s
   for (int i = 0; i < g->rows(); ++i) std::printf("%s\n", std::string(g->Text(i, 0)).c_str());
 }
 
-// The bulk write of the same synthetic set into a store whose landmarks are partitioned
-// (migration 0008) and one whose are not (migrations up to 0007), alternating, three of each.
+// The bulk write of the same synthetic set into three stores, in turn, three times each: all
+// migrations; up to 0008 (partitioned, with the abs_scale_m index 0009 dropped); up to 0007
+// (unpartitioned). The first is the baseline of the ratios.
 int ComparePartitionedWrites(int64_t total, int side, bool incremental) {
   bench::ThrowawayPostgis pg;
   const common::TileId origin = *common::TileForLonLat(-99.4, 47.2, 15);
   server::store::WriterOptions wopt;
   if (incremental) wopt.rebuild_indexes_from = INT64_MAX;
-  std::vector<double> rate[2];
+  struct Schema {
+    const char* label;
+    int up_to;
+  };
+  const Schema schemas[] = {
+      {"all migrations             ", bench::ThrowawayPostgis::kAllMigrations},
+      {"to 0008 (with scale index) ", 8},
+      {"to 0007 (unpartitioned)    ", 7}};
+  constexpr int kSchemas = 3;
+  // Where the time goes, per schema: COPY, the sorted insert, the index builds, and the rest
+  // (generating the synthetic rows on the client, r_max).
+  std::vector<double> rate[kSchemas], copy_s[kSchemas], insert_s[kSchemas], index_s[kSchemas],
+      total_s[kSchemas];
   for (int round = 0; round < 3; ++round) {
-    for (int partitioned : {1, 0}) {
-      const std::string db = pg.FreshDatabase(
-          "bench_write", partitioned ? bench::ThrowawayPostgis::kAllMigrations : 7);
+    for (int i = 0; i < kSchemas; ++i) {
+      const std::string db = pg.FreshDatabase("bench_write", schemas[i].up_to);
       auto conn = server::store::Connection::Open(db);
       bench::Check(conn.status(), "connect");
       const common::Stopwatch t;
       const auto rep =
           bench::WriteSyntheticLandmarks(*conn, origin, side, side, total / (side * side), wopt);
-      rate[partitioned].push_back(rep.landmarks / (t.Ms() / 1000));
+      rate[i].push_back(rep.landmarks / (t.Ms() / 1000));
+      total_s[i].push_back(t.Ms() / 1000);
+      copy_s[i].push_back(rep.copy_seconds);
+      insert_s[i].push_back(rep.insert_seconds);
+      index_s[i].push_back(rep.index_seconds);
       std::fprintf(stderr, "\r  round %d of 3", round + 1);
     }
   }
@@ -139,12 +155,15 @@ int ComparePartitionedWrites(int64_t total, int side, bool incremental) {
               static_cast<long long>(total),
               incremental ? "indexes maintained" : "indexes built after (first load)");
   std::printf("machine: %s\n", bench::MachineLine().c_str());
-  std::printf("  partitioned (0008)     : median %.0f landmarks/s\n",
-              bench::Percentile(rate[1], 50));
-  std::printf("  unpartitioned (to 0007): median %.0f landmarks/s\n",
-              bench::Percentile(rate[0], 50));
-  std::printf("  ratio                  : %.2fx\n",
-              bench::Percentile(rate[1], 50) / bench::Percentile(rate[0], 50));
+  for (int i = 0; i < kSchemas; ++i) {
+    const double all = bench::Median(total_s[i]), copy = bench::Median(copy_s[i]),
+                 insert = bench::Median(insert_s[i]), index = bench::Median(index_s[i]);
+    std::printf(
+        "  %s: median %6.0f landmarks/s, %.2fx (%.2f s: COPY %.2f, insert %.2f, indexes %.2f, "
+        "rest %.2f)\n",
+        schemas[i].label, bench::Median(rate[i]), bench::Median(rate[i]) / bench::Median(rate[0]),
+        all, copy, insert, index, all - copy - insert - index);
+  }
   return 0;
 }
 
@@ -168,8 +187,9 @@ int main(int argc, char** argv) {
                  "then grow the store to this many landmarks and time the same tile queries")
       ->check(CLI::PositiveNumber);
   bool compare_partitions = false;
-  app.add_flag("--compare-partitions", compare_partitions,
-               "time the bulk write into a partitioned and an unpartitioned store, and stop");
+  app.add_flag(
+      "--compare-partitions", compare_partitions,
+      "time the bulk write into stores of all migrations, up to 0008 and up to 0007, and stop");
   CLI11_PARSE(app, argc, argv);
   if (compare_partitions) return ComparePartitionedWrites(total, side, incremental);
   if (scale_to != 0 && scale_to <= total) {

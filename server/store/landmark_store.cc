@@ -131,9 +131,10 @@ StatusOr<LandmarkStore> LandmarkStore::Open(Connection& conn) {
   }
   if (r->rows() != 1) return common::FailedPrecondition("store_settings must hold one row");
   LandmarkStore store(conn, static_cast<int>(r->Int(0, 0)));
-  // Plan each execution with its real parameters. A cached generic plan cannot see that the
-  // scale window is usually open, and ANDs a scan of the whole abs_scale_m index into every
-  // tile query: measured 65 ms instead of 13 ms for k = 10,000 of 1M (bench_store_queries).
+  // Plan each execution with its real parameters. A cached generic plan could not see that the
+  // scale window is usually open, and ANDed a scan of the whole abs_scale_m index (dropped by
+  // migration 0009) into every tile query: 65 ms instead of 13 ms for k = 10,000 of 1M
+  // (bench_store_queries). Custom plans also prune to the tile's partition at planning time.
   // Planning these statements costs ~0.2 ms.
   NAVMARK_RETURN_IF_ERROR(conn.Execute("SET plan_cache_mode = force_custom_plan"));
   for (const auto& s : Statements()) {

@@ -123,6 +123,7 @@ StatusOr<WriteReport> LandmarkWriter::Finish() {
                 std::to_string(options_.max_per_tile)
           : std::string("landmark_staging");
   // Sorted by tile and rank, so each tile's best landmarks sit together on few heap pages.
+  const common::Stopwatch t_insert;
   NAVMARK_ASSIGN_OR_RETURN(
       auto moved,
       conn_->Query("INSERT INTO landmarks (source_id, descriptor_kind, position, sigma_h_m, "
@@ -132,6 +133,7 @@ StatusOr<WriteReport> LandmarkWriter::Finish() {
                        NavRankSql(options_.thresholds, r_max_sql) + ", descriptor FROM " + from +
                        " ORDER BY tile, response DESC",
                    {kind_id, std::to_string(source_id_)}));
+  rep.insert_seconds = t_insert.Seconds();
   rep.landmarks = moved.affected_rows();
   rep.dropped_by_cap = staged - rep.landmarks;
   if (rep.landmarks > staged || (options_.max_per_tile == 0 && rep.dropped_by_cap != 0)) {
@@ -139,9 +141,11 @@ StatusOr<WriteReport> LandmarkWriter::Finish() {
                             std::to_string(rep.landmarks));
   }
   NAVMARK_RETURN_IF_ERROR(conn_->Execute("DROP TABLE landmark_staging"));
+  const common::Stopwatch t_index;
   for (const auto& [name, def] : indexes) {
     NAVMARK_RETURN_IF_ERROR(conn_->Execute(def).WithContext("rebuilding index " + name));
   }
+  rep.index_seconds = t_index.Seconds();
   rep.max_response = new_r_max;
   rep.finish_seconds = t.Seconds();
   return rep;

@@ -26,7 +26,9 @@ struct WriteReport {
   double max_response = 0;       // r_max now in force for the kind
   int64_t rescaled = 0;          // landmarks of earlier sources re-ranked for a raised r_max
   double copy_seconds = 0;       // time in COPY (sending and the server's verdict)
-  double finish_seconds = 0;     // r_max, re-rank and the sorted insert
+  double finish_seconds = 0;     // r_max, re-rank, the sorted insert and any index rebuild
+  double insert_seconds = 0;     // of finish_seconds: the sorted insert
+  double index_seconds = 0;      // of finish_seconds: rebuilding the indexes (first load)
   bool rebuilt_indexes = false;  // the first-load path below was taken
 };
 

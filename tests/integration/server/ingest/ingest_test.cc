@@ -306,11 +306,11 @@ TEST_F(IngestTest, FirstLargeLoadRebuildsTheSameIndexes) {
   EXPECT_EQ(
       db.Scalar("SELECT bool_and(indisvalid) FROM pg_index WHERE indrelid = 'landmarks'::regclass"),
       "t");
-  // Rebuilt on every partition too: 5 indexes (the key and four) on each of 17.
+  // Rebuilt on every partition too: 4 indexes (the key and three) on each of 17.
   EXPECT_EQ(db.Scalar("SELECT count(*) FILTER (WHERE indisvalid) || '/' || count(*) FROM pg_index "
                       "WHERE indrelid IN (SELECT relid FROM pg_partition_tree('landmarks') "
                       "WHERE isleaf)"),
-            "85/85");
+            "68/68");
   // The store is no longer empty: the next source maintains the indexes row by row.
   o.kind = common::DescriptorKind::kOrb;
   auto second = Ingest(db.conn(), o);
