@@ -40,3 +40,5 @@ endif()
 add_executable(bench_wide_area bench_wide_area.cc)
 target_link_libraries(bench_wide_area PRIVATE navmark_bench_support navmark_client navmark_ingest navmark_sim
   CLI11::CLI11)
+add_executable(bench_uploads bench_uploads.cc)
+target_link_libraries(bench_uploads PRIVATE navmark_bench_support CLI11::CLI11)
