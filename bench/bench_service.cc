@@ -3,8 +3,10 @@
 //    p50/p99 latency, beside the same fetches made directly against the store by C threads;
 //    from a server without its tile reply cache, then from one with it: cold (first fetch of
 //    each tile) and warm (the same tiles again, replies kept by etag), the warm passes with
-//    glibc's default heap and then with the freed heap kept as navmark-server keeps it, with
-//    the cache's bytes and the process's RSS; and from a server reading a streaming hot standby
+//    glibc's default heap and then with the freed heap kept as navmark-server keeps it, then
+//    with clients that count the reply's bytes without parsing them (an aircraft parses on its
+//    own processor; here the clients share the server's cores), with the cache's bytes and the
+//    process's RSS; and from a server reading a streaming hot standby
 //    of the store (--db-replica), without the reply cache, beside the first (same machine: the
 //    replica shares its cores, so this is the cost of the freshness checks, not a gain);
 //  - bytes on the wire per landmark against the raw payload;
@@ -12,12 +14,14 @@
 //  - preload of a 20 km corridor into an empty cache: time and MB.
 //   bench_service [--clients 16] [--rounds 9] [--warm-passes 5] [--tile-cache-mb 512]
 #include <grpcpp/create_channel.h>
+#include <grpcpp/generic/generic_stub.h>
 
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <future>
 #include <thread>
 
 #include "bench_support.h"
@@ -85,16 +89,34 @@ Fetches RunConcurrently(int clients, int rounds, Fetch&& make_fetcher) {
   return out;
 }
 
-// 1. Concurrent gRPC fetches of distinct tiles.
+// 1. Concurrent gRPC fetches of distinct tiles. With `decode` false the clients take the reply
+// as bytes (a generic call) and only count them: the bench's clients share the server's two
+// cores, and parsing a 1.1 MB reply is the aircraft's work, on its own processor.
 Fetches GrpcFetches(const std::string& addr, const grpc::ChannelArguments& args, const Strip& strip,
-                    const v1::TileQuery& q, int clients) {
+                    const v1::TileQuery& q, int clients, bool decode = true) {
+  static const std::string method =
+      std::string("/") + v1::TileService::service_full_name() + "/GetTile";
   return RunConcurrently(clients, strip.rounds, [&] {
-    std::shared_ptr<v1::TileService::Stub> stub = v1::TileService::NewStub(
-        grpc::CreateCustomChannel(addr, grpc::InsecureChannelCredentials(), args));
-    return [&, stub](int c, int r) {
+    auto channel = grpc::CreateCustomChannel(addr, grpc::InsecureChannelCredentials(), args);
+    std::shared_ptr<v1::TileService::Stub> stub = v1::TileService::NewStub(channel);
+    auto generic = std::make_shared<grpc::GenericStub>(channel);
+    return [&, stub, generic](int c, int r) {
       const v1::GetTileRequest req = RequestFor(strip.TileOf(c, r), q);
       grpc::ClientContext ctx;
       ctx.AddMetadata("authorization", std::string("Bearer ") + kToken);
+      if (!decode) {
+        const std::string bytes = req.SerializeAsString();
+        grpc::Slice slice(bytes);
+        const grpc::ByteBuffer request(&slice, 1);
+        grpc::ByteBuffer reply;
+        std::promise<grpc::Status> done;
+        generic->UnaryCall(&ctx, method, grpc::StubOptions(), &request, &reply,
+                           [&done](grpc::Status st) { done.set_value(std::move(st)); });
+        const grpc::Status st = done.get_future().get();
+        if (!st.ok())
+          std::fprintf(stderr, "GetTile: %s\n", st.error_message().c_str()), std::exit(1);
+        return std::pair<int64_t, int64_t>(static_cast<int64_t>(reply.Length()), 0);
+      }
       v1::GetTileResponse resp;
       const auto st = stub->GetTile(&ctx, req, &resp);
       if (!st.ok()) std::fprintf(stderr, "GetTile: %s\n", st.error_message().c_str()), std::exit(1);
@@ -242,21 +264,22 @@ int main(int argc, char** argv) {
   // process the setting covers the bench's clients too.
   const double fetches = static_cast<double>(clients) * strip.rounds;
   // `warm_passes` passes: the median pass's tiles/s, the latencies of all of them.
-  auto warm_passes_of = [&] {
+  auto warm_passes_of = [&](bool decode) {
     Fetches all;
     std::vector<double> rates;
     for (int i = 0; i < std::max(1, warm_passes); ++i) {
-      const Fetches one = GrpcFetches(addr, args, strip, q, clients);
+      const Fetches one = GrpcFetches(addr, args, strip, q, clients, decode);
       rates.push_back(fetches / one.seconds);
       all.ms.insert(all.ms.end(), one.ms.begin(), one.ms.end());
     }
     all.seconds = fetches / bench::Percentile(rates, 50);
     return all;
   };
-  const Fetches warm_default = warm_passes_of();
+  const Fetches warm_default = warm_passes_of(true);
   const int64_t rss_default = bench::RssBytes();
   server::service::KeepFreedHeapForReuse();
-  const Fetches warm = warm_passes_of();
+  const Fetches warm = warm_passes_of(true);
+  const Fetches warm_raw = warm_passes_of(false);
   const auto kept = server->tile_reply_cache_stats();
   const int64_t rss_after = bench::RssBytes();
   plain->Shutdown(std::chrono::seconds(1));
@@ -299,6 +322,11 @@ int main(int argc, char** argv) {
       "  (%.1fx the tiles/s without)\n",
       fetches / warm.seconds, bench::Percentile(warm.ms, 50), bench::Percentile(warm.ms, 99),
       g.seconds / warm.seconds);
+  std::printf(
+      "  same, clients not decoding (raw bytes)    : %6.1f tiles/s   p50 %7.1f ms  p99 %7.1f ms"
+      "  (%.1fx the tiles/s without)\n",
+      fetches / warm_raw.seconds, bench::Percentile(warm_raw.ms, 50),
+      bench::Percentile(warm_raw.ms, 99), g.seconds / warm_raw.seconds);
   std::printf(
       "  reply cache: %lld replies, %.1f MB of a %lld MB budget, %lld hits, %lld misses; process "
       "RSS %.0f MB before, %.0f MB after the default heap's passes, %.0f MB after the kept "
