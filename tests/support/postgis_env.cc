@@ -153,4 +153,13 @@ std::string ScratchDatabase::Scalar(const std::string& sql) {
   return std::string(r->Text(0, 0));
 }
 
+void ScratchDatabase::InsertSyntheticSource() {
+  const common::Status st = conn_.Execute(
+      "INSERT INTO reference_sources (id, path, content_sha256, settings_sha256, settings, "
+      "descriptor_kind, crs_name, crs_wkt, gsd_m, width_px, height_px, footprint) VALUES "
+      "(1, 'synthetic', 'a', 'b', '{}', 1, 'WGS 84', '', 1, 1, 1, "
+      "ST_GeomFromText('POLYGON((0 0,1 0,1 1,0 0))', 4326)) ON CONFLICT DO NOTHING");
+  if (!st.ok()) ADD_FAILURE() << "inserting the synthetic reference source: " << st.ToString();
+}
+
 }  // namespace navmark::testing

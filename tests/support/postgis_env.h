@@ -27,6 +27,9 @@ class ScratchDatabase {
   server::store::Connection& conn() { return conn_; }
   // One scalar query result as text (fails the test on error).
   std::string Scalar(const std::string& sql);
+  // Reference source 1, a synthetic BRISK record, for landmarks inserted through SQL; a no-op
+  // when it exists (fails the test on error).
+  void InsertSyntheticSource();
 
  private:
   std::string name_, conninfo_;

@@ -33,14 +33,7 @@ std::string Array(const std::vector<std::string>& v) {
 
 // Inserts rows through SQL (independent of the ingest path) and fills in their ids.
 void Insert(ScratchDatabase& db, std::vector<Row>& rows) {
-  ASSERT_TRUE(
-      db.conn()
-          .Execute(
-              "INSERT INTO reference_sources (id, path, content_sha256, settings_sha256, settings, "
-              "descriptor_kind, crs_name, crs_wkt, gsd_m, width_px, height_px, footprint) VALUES "
-              "(1, 'synthetic', 'a', 'b', '{}', 1, 'WGS 84', '', 1, 1, 1, "
-              "ST_GeomFromText('POLYGON((0 0,1 0,1 1,0 0))', 4326)) ON CONFLICT DO NOTHING")
-          .ok());
+  db.InsertSyntheticSource();
   std::vector<std::string> lon, lat, h, tile, scale, rank, kind, desc;
   for (const auto& r : rows) {
     char b[64];

@@ -26,17 +26,6 @@ std::string Partition(const TileId& base) {
   return "landmarks_q" + common::QuadKey(base).substr(0, 2);
 }
 
-void InsertSource(ScratchDatabase& db) {
-  ASSERT_TRUE(
-      db.conn()
-          .Execute(
-              "INSERT INTO reference_sources (id, path, content_sha256, settings_sha256, settings, "
-              "descriptor_kind, crs_name, crs_wkt, gsd_m, width_px, height_px, footprint) VALUES "
-              "(1, 'synthetic', 'a', 'b', '{}', 1, 'WGS 84', '', 1, 1, 1, "
-              "ST_GeomFromText('POLYGON((0 0,1 0,1 1,0 0))', 4326))")
-          .ok());
-}
-
 // Three landmarks at each place, of NavRank 10, 20 and 30, through SQL.
 void InsertLandmarks(ScratchDatabase& db) {
   for (const auto& p : kPlaces) {
@@ -68,7 +57,7 @@ TEST(Partitions, MigrationFromTheUnpartitionedTableKeepsRowsIdsAndEtags) {
     if (m.version < 8) before.push_back(m);
   ASSERT_TRUE(ApplyMigrations(db.conn(), before).ok());
   ASSERT_EQ(db.Scalar("SELECT relkind FROM pg_class WHERE relname = 'landmarks'"), "r");
-  InsertSource(db);
+  db.InsertSyntheticSource();
   InsertLandmarks(db);
   ASSERT_TRUE(db.conn()
                   .Execute("INSERT INTO landmark_stats (landmark_id, queried, inliers) "
@@ -106,7 +95,7 @@ TEST(Partitions, MigrationFromTheUnpartitionedTableKeepsRowsIdsAndEtags) {
 
 TEST(Partitions, TheRangesCoverEveryBaseTileWithNoGap) {
   ScratchDatabase db;
-  InsertSource(db);
+  db.InsertSyntheticSource();
   EXPECT_EQ(db.Scalar("SELECT count(*) FROM pg_partition_tree('landmarks') WHERE isleaf"), "17");
   // Base tiles at zoom 15 are [4^15, 2 x 4^15); each square holds 4^13 of them. The first and
   // last, and the last of one square and the first of the next, go to their own square.
@@ -133,7 +122,7 @@ TEST(Partitions, TheRangesCoverEveryBaseTileWithNoGap) {
 
 TEST(Partitions, TileQueriesArePrunedToTheirOwnPartitions) {
   ScratchDatabase db;
-  InsertSource(db);
+  db.InsertSyntheticSource();
   InsertLandmarks(db);
   ASSERT_TRUE(db.conn().Execute("ANALYZE landmarks").ok());
   auto store = LandmarkStore::Open(db.conn());
