@@ -5,10 +5,12 @@
 #   --runs N      stop each target after N executions (default: 60 s each, all targets)
 #   --seconds S   stop each target after S seconds
 #   --seed N      libFuzzer's random seed (CI: a short run with a fixed seed, so it is repeatable)
-#   --ubsan-only  build without ASan, in build-fuzz-ubsan/, for long campaigns (several times faster)
+#   --ubsan-only  build without ASan (so no leak or memory-error checks), in build-fuzz-ubsan/,
+#                 for long campaigns: about 2x the executions/s of fuzz_server_config
 #   TARGET       fuzz_requests or requests, fuzz_flight_journal or flight_journal, ... (fuzz/)
 # A crash, leak or failed property stops with the input saved in build-fuzz/crashes/TARGET/;
-# replay it with build-fuzz/bin/TARGET FILE. Corpora grow in build-fuzz/corpus/TARGET/.
+# replay it with build-fuzz/bin/TARGET FILE (or build-fuzz-ubsan/bin/). Corpora grow in
+# build-fuzz/corpus/TARGET/, shared by both builds.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 limit=(-max_total_time=60)
@@ -21,7 +23,7 @@ while [[ $# -gt 0 ]]; do
     --seconds) limit=(-max_total_time="$2"); shift 2 ;;
     --seed) seed=(-seed="$2"); shift 2 ;;
     --ubsan-only) sanitizers=undefined; shift ;;
-    -h|--help) sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "fuzz.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
     *) targets+=("$1"); shift ;;
   esac
