@@ -6,7 +6,9 @@
 // the same zoom-2 partition: the worst case for partitioning) and the same tiles are queried
 // again, so the two sizes are compared in one run.
 // With --compare-partitions, only the bulk write is timed, into stores of all migrations, of
-// those up to 0008 and up to 0007 (unpartitioned) in turn, three times each.
+// those up to 0008 and up to 0007 (unpartitioned) in turn, three times each; and into a store
+// of all migrations with the sort left to the server (the writer before it sorted on the
+// client), the baseline of the ratios.
 //   bench_store_queries [--landmarks 1000000] [--tiles-side 8] [--queries 200] [--scale-to N]
 //                       [--compare-partitions]
 #include <CLI/CLI.hpp>
@@ -113,9 +115,10 @@ void PrintPlans(server::store::Connection* conn, server::store::LandmarkStore* s
   for (int i = 0; i < g->rows(); ++i) std::printf("%s\n", std::string(g->Text(i, 0)).c_str());
 }
 
-// The bulk write of the same synthetic set into three stores, in turn, three times each: all
-// migrations; up to 0008 (partitioned, with the abs_scale_m index 0009 dropped); up to 0007
-// (unpartitioned). The first is the baseline of the ratios.
+// The bulk write of the same synthetic set into four stores, in turn, three times each: all
+// migrations with the sort left to the server (the baseline of the ratios); all migrations;
+// up to 0008 (partitioned, with the abs_scale_m index 0009 dropped); up to 0007
+// (unpartitioned).
 int ComparePartitionedWrites(int64_t total, int side, bool incremental) {
   bench::ThrowawayPostgis pg;
   const common::TileId origin = *common::TileForLonLat(-99.4, 47.2, 15);
@@ -124,27 +127,32 @@ int ComparePartitionedWrites(int64_t total, int side, bool incremental) {
   struct Schema {
     const char* label;
     int up_to;
+    bool server_sorts;
   };
-  const Schema schemas[] = {
-      {"all migrations             ", bench::ThrowawayPostgis::kAllMigrations},
-      {"to 0008 (with scale index) ", 8},
-      {"to 0007 (unpartitioned)    ", 7}};
-  constexpr int kSchemas = 3;
-  // Where the time goes, per schema: COPY, the sorted insert, the index builds, and the rest
-  // (generating the synthetic rows on the client, r_max).
+  constexpr int kAll = bench::ThrowawayPostgis::kAllMigrations;
+  const Schema schemas[] = {{"all migrations, server sorts", kAll, true},
+                            {"all migrations              ", kAll, false},
+                            {"to 0008 (with scale index)  ", 8, false},
+                            {"to 0007 (unpartitioned)     ", 7, false}};
+  constexpr int kSchemas = 4;
+  // Where the time goes, per schema: the client's sort, COPY, the insert, the index builds, and
+  // the rest (generating the synthetic rows on the client, staging them, r_max).
   std::vector<double> rate[kSchemas], copy_s[kSchemas], insert_s[kSchemas], index_s[kSchemas],
-      total_s[kSchemas];
+      total_s[kSchemas], sort_s[kSchemas];
   for (int round = 0; round < 3; ++round) {
     for (int i = 0; i < kSchemas; ++i) {
       const std::string db = pg.FreshDatabase("bench_write", schemas[i].up_to);
       auto conn = server::store::Connection::Open(db);
       bench::Check(conn.status(), "connect");
+      server::store::WriterOptions o = wopt;
+      if (schemas[i].server_sorts) o.sort_buffer_bytes = 0;
       const common::Stopwatch t;
       const auto rep =
-          bench::WriteSyntheticLandmarks(*conn, origin, side, side, total / (side * side), wopt);
+          bench::WriteSyntheticLandmarks(*conn, origin, side, side, total / (side * side), o);
       rate[i].push_back(rep.landmarks / (t.Ms() / 1000));
       total_s[i].push_back(t.Ms() / 1000);
       copy_s[i].push_back(rep.copy_seconds);
+      sort_s[i].push_back(rep.sort_seconds);
       insert_s[i].push_back(rep.insert_seconds);
       index_s[i].push_back(rep.index_seconds);
       std::fprintf(stderr, "\r  round %d of 3", round + 1);
@@ -157,12 +165,13 @@ int ComparePartitionedWrites(int64_t total, int side, bool incremental) {
   std::printf("machine: %s\n", bench::MachineLine().c_str());
   for (int i = 0; i < kSchemas; ++i) {
     const double all = bench::Median(total_s[i]), copy = bench::Median(copy_s[i]),
-                 insert = bench::Median(insert_s[i]), index = bench::Median(index_s[i]);
+                 insert = bench::Median(insert_s[i]), index = bench::Median(index_s[i]),
+                 sort = bench::Median(sort_s[i]);
     std::printf(
-        "  %s: median %6.0f landmarks/s, %.2fx (%.2f s: COPY %.2f, insert %.2f, indexes %.2f, "
-        "rest %.2f)\n",
+        "  %s: median %6.0f landmarks/s, %.2fx (%.2f s: client sort %.2f, COPY %.2f, insert "
+        "%.2f, indexes %.2f, rest %.2f)\n",
         schemas[i].label, bench::Median(rate[i]), bench::Median(rate[i]) / bench::Median(rate[0]),
-        all, copy, insert, index, all - copy - insert - index);
+        all, sort, copy, insert, index, all - sort - copy - insert - index);
   }
   return 0;
 }

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -123,7 +124,11 @@ server::store::WriteReport WriteSyntheticLandmarks(server::store::Connection& co
     const common::TileId t{15, origin.x + static_cast<uint32_t>(i % nx),
                            origin.y + static_cast<uint32_t>((i / nx) % ny)};
     const auto b = common::TileBounds(t);
-    for (auto& c : desc) c = static_cast<uint8_t>(rng());
+    // Eight bytes from each draw: one draw a byte took longer than the writer's own sort.
+    for (size_t j = 0; j < desc.size(); j += 8) {
+      const uint64_t r = rng();
+      std::memcpy(desc.data() + j, &r, 8);
+    }
     writer->Add({b.min_lon + u(rng) * (b.max_lon - b.min_lon),
                  b.min_lat + u(rng) * (b.max_lat - b.min_lat), 500 + 50 * u(rng), 1.0f, 5.0f,
                  static_cast<int64_t>(common::PackTileId(t)), static_cast<float>(2 + 60 * u(rng)),

@@ -100,6 +100,7 @@ navmark_test(calib_calibrate_camera_test unit/calib/calibrate_camera_test.cc
 navmark_test(store_migrations_test integration/server/store/migrations_test.cc DB)
 navmark_test(store_landmark_store_test integration/server/store/landmark_store_test.cc DB)
 navmark_test(store_partitions_test integration/server/store/partitions_test.cc DB)
+navmark_test(store_landmark_writer_test integration/server/store/landmark_writer_test.cc DB)
 navmark_test(ingest_ingest_test integration/server/ingest/ingest_test.cc DB LIBS navmark_ingest)
 navmark_test(embedded_cluster_test integration/server/embedded/cluster_test.cc
              LIBS navmark_test_support)

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <utility>
 #include <vector>
 
@@ -17,6 +18,24 @@ std::string NavRankSql(const common::NavRankThresholds& t, const std::string& r_
   return "navmark_navrank(response, " + r_max_sql + ", NULL, NULL, NULL, " +
          std::to_string(t.tau_r0) + ", " + std::to_string(t.tau_r1) + ", " +
          std::to_string(t.tau_r2) + ", " + std::to_string(t.tau_max) + ")";
+}
+
+// PostgreSQL's order for float4 and float8: NaN above every number and equal to itself.
+template <typename F>
+bool PgLess(F a, F b) {
+  if (std::isnan(a)) return false;
+  return std::isnan(b) || a < b;
+}
+
+// An unsigned integer whose ascending order is PostgreSQL's descending order of float4: NaN
+// first, then +inf down to -inf, with -0 equal to +0.
+uint32_t DescendingOrder(float f) {
+  if (std::isnan(f)) return 0;
+  if (f == 0) f = 0;  // -0
+  uint32_t u;
+  std::memcpy(&u, &f, 4);
+  const uint32_t ascending = (u & 0x80000000u) ? ~u : (u | 0x80000000u);
+  return ~ascending;  // +inf gives 0x007fffff, above NaN's 0
 }
 }  // namespace
 
@@ -42,28 +61,104 @@ StatusOr<LandmarkWriter> LandmarkWriter::Begin(Connection& conn, int source_id,
   return w;
 }
 
-void LandmarkWriter::Add(const StagedLandmark& l) {
+void LandmarkWriter::Stage(const Held& h, const uint8_t* descriptor) {
   CopyBinaryWriter& c = *copy_;
   c.StartRow(10);
-  c.Float8(l.lon_deg);
-  c.Float8(l.lat_deg);
-  c.Float8(l.height_m);
-  c.Float4(l.sigma_h_m);
-  c.Float4(l.sigma_v_m);
-  c.Int8(l.base_tile);
-  c.Float4(l.abs_scale_m);
+  c.Float8(h.lon_deg);
+  c.Float8(h.lat_deg);
+  c.Float8(h.height_m);
+  c.Float4(h.sigma_h_m);
+  c.Float4(h.sigma_v_m);
+  c.Int8(h.base_tile);
+  c.Float4(h.abs_scale_m);
   // Float rounding must not turn 359.99999 into 360, which the schema refuses.
-  c.Float4(std::min(l.orientation_deg, std::nextafter(360.0f, 0.0f)));
-  c.Float4(l.response);
-  c.Bytes(l.descriptor, common::Info(kind_).bytes);
+  c.Float4(std::min(h.orientation_deg, std::nextafter(360.0f, 0.0f)));
+  c.Float4(h.response);
+  c.Bytes(descriptor, common::Info(kind_).bytes);
+}
+
+void LandmarkWriter::Add(const StagedLandmark& l) {
+  const Held h{l.lon_deg,   l.lat_deg,     l.height_m,        l.sigma_h_m, l.sigma_v_m,
+               l.base_tile, l.abs_scale_m, l.orientation_deg, l.response};
   max_response_ = std::max(max_response_, static_cast<double>(l.response));
+  ++added_;
+  // Without a sort buffer, each landmark is staged as it comes.
+  if (options_.sort_buffer_bytes == 0) return Stage(h, l.descriptor);
+  const size_t bytes = common::Info(kind_).bytes;
+  if (per_block_ == 0) per_block_ = std::max<size_t>(1, (size_t{1} << 20) / bytes);
+  if (held_.size() % per_block_ == 0) {
+    descriptor_blocks_.push_back(std::make_unique_for_overwrite<uint8_t[]>(per_block_ * bytes));
+  }
+  std::memcpy(descriptor_blocks_.back().get() + (held_.size() % per_block_) * bytes, l.descriptor,
+              bytes);
+  held_.push_back(h);
+}
+
+const uint8_t* LandmarkWriter::HeldDescriptor(size_t i) const {
+  return descriptor_blocks_[i / per_block_].get() + (i % per_block_) * common::Info(kind_).bytes;
+}
+
+size_t LandmarkWriter::HeldBytes() const {
+  return held_.size() * (sizeof(Held) + common::Info(kind_).bytes);
+}
+
+StatusOr<int64_t> LandmarkWriter::SendHeld(bool cap) {
+  // The order of the insert below, and of the density cap's ranking: ties in response go to
+  // the lower position, so the same source and settings always store the same landmarks.
+  // Sorting 16-byte keys rather than the landmarks is about 3x faster on 1M.
+  const common::Stopwatch t;
+  struct Key {
+    int64_t tile;
+    uint32_t rank;  // DescendingOrder(response)
+    uint32_t at;    // index in held_
+  };
+  std::vector<Key> keys(held_.size());
+  for (size_t i = 0; i < held_.size(); ++i) {
+    keys[i] = {held_[i].base_tile, DescendingOrder(held_[i].response), static_cast<uint32_t>(i)};
+  }
+  std::sort(keys.begin(), keys.end(), [this](const Key& a, const Key& b) {
+    if (a.tile != b.tile) return a.tile < b.tile;
+    if (a.rank != b.rank) return a.rank < b.rank;
+    const Held &x = held_[a.at], &y = held_[b.at];
+    if (PgLess(x.lon_deg, y.lon_deg) || PgLess(y.lon_deg, x.lon_deg)) {
+      return PgLess(x.lon_deg, y.lon_deg);
+    }
+    return PgLess(x.lat_deg, y.lat_deg);
+  });
+  sort_seconds_ += t.Seconds();
+  int64_t sent = 0, in_tile = 0;
+  for (size_t i = 0; i < keys.size(); ++i) {
+    in_tile = i > 0 && keys[i].tile == keys[i - 1].tile ? in_tile + 1 : 0;
+    if (cap && options_.max_per_tile > 0 && in_tile >= options_.max_per_tile) continue;
+    Stage(held_[keys[i].at], HeldDescriptor(keys[i].at));
+    ++sent;
+    if (sent % 4096 == 0) NAVMARK_RETURN_IF_ERROR(copy_->MaybeFlush());
+  }
+  std::deque<Held>().swap(held_);
+  descriptor_blocks_.clear();
+  return sent;
+}
+
+Status LandmarkWriter::MaybeFlush() {
+  // (A key's index is 32 bits, which no buffer of a sane size reaches.)
+  if (options_.sort_buffer_bytes > 0 &&
+      (HeldBytes() >= options_.sort_buffer_bytes || held_.size() >= UINT32_MAX)) {
+    // Too large to sort here whole: this run is staged sorted and the server sorts them all.
+    NAVMARK_RETURN_IF_ERROR(SendHeld(/*cap=*/false).status());
+    ++runs_sent_;
+  }
+  return copy_->MaybeFlush();
 }
 
 StatusOr<WriteReport> LandmarkWriter::Finish() {
   WriteReport rep;
+  // Sorted (and capped) here when the whole source was held; else the server sorts and caps.
+  const bool server_sorts = options_.sort_buffer_bytes == 0 || runs_sent_ > 0;
+  NAVMARK_RETURN_IF_ERROR(SendHeld(/*cap=*/!server_sorts).status());
   NAVMARK_RETURN_IF_ERROR(copy_->Finish());
-  const int64_t staged = copy_->rows();
+  const int64_t staged = added_, sent = copy_->rows();
   rep.copy_seconds = copy_->io_seconds();
+  rep.sort_seconds = sort_seconds_;
   const common::Stopwatch t;
   // r_max of eq. 80 is per descriptor kind over the whole store. If this source raises it,
   // re-rank the never-classified landmarks of earlier sources so that all share one scale.
@@ -91,9 +186,10 @@ StatusOr<WriteReport> LandmarkWriter::Finish() {
                               {kind_id, std::to_string(source_id_)}));
     rep.rescaled = up.affected_rows();
   }
-  // First load of a large source into an empty table: build the indexes after the insert.
+  // First load of a large source into an empty table: build the indexes, and the primary key,
+  // after the insert; a sorted build is cheaper than a million row-by-row inserts into each.
   // Their definitions are read back from the catalogue, so migrations stay the only owner.
-  std::vector<std::pair<std::string, std::string>> indexes;
+  std::vector<std::pair<std::string, std::string>> rebuild;  // what, the statement that builds it
   if (staged >= options_.rebuild_indexes_from) {
     NAVMARK_ASSIGN_OR_RETURN(auto empty,
                              conn_->Query("SELECT NOT EXISTS (SELECT 1 FROM landmarks)"));
@@ -108,21 +204,44 @@ StatusOr<WriteReport> LandmarkWriter::Finish() {
         // alone, left invalid; without ONLY it is built on every partition (migration 0008).
         std::string def(defs.Text(i, 1));
         if (auto at = def.find(" ON ONLY "); at != std::string::npos) def.erase(at + 3, 5);
-        indexes.emplace_back(std::string(defs.Text(i, 0)), std::move(def));
-        NAVMARK_RETURN_IF_ERROR(conn_->Execute("DROP INDEX \"" + indexes.back().first + "\""));
+        rebuild.emplace_back("index " + std::string(defs.Text(i, 0)), std::move(def));
+        NAVMARK_RETURN_IF_ERROR(
+            conn_->Execute("DROP INDEX \"" + std::string(defs.Text(i, 0)) + "\""));
+      }
+      // Nothing references the key since migration 0008 dropped landmark_stats' foreign key;
+      // a schema before it keeps the key (and maintains it row by row).
+      NAVMARK_ASSIGN_OR_RETURN(
+          auto pk, conn_->Query("SELECT conname, pg_get_constraintdef(oid) FROM pg_constraint "
+                                "WHERE conrelid = 'landmarks'::regclass AND contype = 'p' AND "
+                                "NOT EXISTS (SELECT 1 FROM pg_constraint f "
+                                "WHERE f.confrelid = 'landmarks'::regclass)"));
+      for (int i = 0; i < pk.rows(); ++i) {
+        const std::string name = "\"" + std::string(pk.Text(i, 0)) + "\"";
+        rebuild.emplace_back(
+            "primary key " + std::string(pk.Text(i, 0)),
+            "ALTER TABLE landmarks ADD CONSTRAINT " + name + " " + std::string(pk.Text(i, 1)));
+        NAVMARK_RETURN_IF_ERROR(conn_->Execute("ALTER TABLE landmarks DROP CONSTRAINT " + name));
       }
       rep.rebuilt_indexes = true;
     }
   }
+  // Sorted by tile and rank, so each tile's best landmarks sit together on few heap pages. The
+  // writer staged them in that order when it held the whole source, and a temporary table's
+  // sequential scan returns its rows in the order they were written (no synchronised scans of
+  // local buffers, no parallel workers), so the server need not sort them again; if it ever
+  // did not, only the heap's locality would suffer, not the answers.
   // The density cap keeps each base tile's strongest; ties in response go to the lower
   // position, so the same source and settings always store the same landmarks.
-  const std::string from =
-      options_.max_per_tile > 0
-          ? "(SELECT *, row_number() OVER (PARTITION BY tile ORDER BY response DESC, lon, lat) "
-            "AS tile_rank FROM landmark_staging) s WHERE tile_rank <= " +
-                std::to_string(options_.max_per_tile)
-          : std::string("landmark_staging");
-  // Sorted by tile and rank, so each tile's best landmarks sit together on few heap pages.
+  std::string from = "landmark_staging", order;
+  if (server_sorts) {
+    order = " ORDER BY tile, response DESC";
+    if (options_.max_per_tile > 0) {
+      from =
+          "(SELECT *, row_number() OVER (PARTITION BY tile ORDER BY response DESC, lon, lat) "
+          "AS tile_rank FROM landmark_staging) s WHERE tile_rank <= " +
+          std::to_string(options_.max_per_tile);
+    }
+  }
   const common::Stopwatch t_insert;
   NAVMARK_ASSIGN_OR_RETURN(
       auto moved,
@@ -131,19 +250,20 @@ StatusOr<WriteReport> LandmarkWriter::Finish() {
                    "descriptor) SELECT $2, $1, ST_SetSRID(ST_MakePoint(lon, lat, h), 4326), "
                    "sigma_h, sigma_v, tile, scale, orient, response, " +
                        NavRankSql(options_.thresholds, r_max_sql) + ", descriptor FROM " + from +
-                       " ORDER BY tile, response DESC",
+                       order,
                    {kind_id, std::to_string(source_id_)}));
   rep.insert_seconds = t_insert.Seconds();
   rep.landmarks = moved.affected_rows();
   rep.dropped_by_cap = staged - rep.landmarks;
-  if (rep.landmarks > staged || (options_.max_per_tile == 0 && rep.dropped_by_cap != 0)) {
-    return common::Internal("staged " + std::to_string(staged) + " landmarks but stored " +
+  if (rep.landmarks > sent || (!server_sorts && rep.landmarks != sent) ||
+      (options_.max_per_tile == 0 && rep.dropped_by_cap != 0)) {
+    return common::Internal("staged " + std::to_string(sent) + " landmarks but stored " +
                             std::to_string(rep.landmarks));
   }
   NAVMARK_RETURN_IF_ERROR(conn_->Execute("DROP TABLE landmark_staging"));
   const common::Stopwatch t_index;
-  for (const auto& [name, def] : indexes) {
-    NAVMARK_RETURN_IF_ERROR(conn_->Execute(def).WithContext("rebuilding index " + name));
+  for (const auto& [what, def] : rebuild) {
+    NAVMARK_RETURN_IF_ERROR(conn_->Execute(def).WithContext("rebuilding " + what));
   }
   rep.index_seconds = t_index.Seconds();
   rep.max_response = new_r_max;
