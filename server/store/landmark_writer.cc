@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -36,6 +37,45 @@ uint32_t DescendingOrder(float f) {
   std::memcpy(&u, &f, 4);
   const uint32_t ascending = (u & 0x80000000u) ? ~u : (u | 0x80000000u);
   return ~ascending;  // +inf gives 0x007fffff, above NaN's 0
+}
+// An index or key dropped for a first load, and the statement that builds it again.
+struct Rebuild {
+  std::string what, sql;
+};
+
+// Drops the secondary indexes and the primary key of `landmarks`. Their definitions are read
+// back from the catalogue, so migrations stay the only owner.
+StatusOr<std::vector<Rebuild>> DropIndexesAndKey(Connection& conn) {
+  std::vector<Rebuild> out;
+  NAVMARK_ASSIGN_OR_RETURN(
+      auto defs, conn.Query("SELECT i.relname, pg_get_indexdef(x.indexrelid) FROM pg_index x "
+                            "JOIN pg_class i ON i.oid = x.indexrelid "
+                            "WHERE x.indrelid = 'landmarks'::regclass AND NOT x.indisprimary "
+                            "AND NOT x.indisunique ORDER BY i.relname"));
+  for (int i = 0; i < defs.rows(); ++i) {
+    // A partitioned index reads back as "ON ONLY landmarks", which would build the parent
+    // alone, left invalid; without ONLY it is built on every partition (migration 0008).
+    const std::string name(defs.Text(i, 0));
+    std::string def(defs.Text(i, 1));
+    if (auto at = def.find(" ON ONLY "); at != std::string::npos) def.erase(at + 3, 5);
+    NAVMARK_RETURN_IF_ERROR(conn.Execute("DROP INDEX \"" + name + "\""));
+    out.push_back({"index " + name, std::move(def)});
+  }
+  // Nothing references the key since migration 0008 dropped landmark_stats' foreign key; a
+  // schema before it keeps the key (and maintains it row by row).
+  NAVMARK_ASSIGN_OR_RETURN(
+      auto pk, conn.Query("SELECT conname, pg_get_constraintdef(oid) FROM pg_constraint "
+                          "WHERE conrelid = 'landmarks'::regclass AND contype = 'p' AND "
+                          "NOT EXISTS (SELECT 1 FROM pg_constraint f "
+                          "WHERE f.confrelid = 'landmarks'::regclass)"));
+  for (int i = 0; i < pk.rows(); ++i) {
+    const std::string name = "\"" + std::string(pk.Text(i, 0)) + "\"";
+    NAVMARK_RETURN_IF_ERROR(conn.Execute("ALTER TABLE landmarks DROP CONSTRAINT " + name));
+    out.push_back(
+        {"primary key " + std::string(pk.Text(i, 0)),
+         "ALTER TABLE landmarks ADD CONSTRAINT " + name + " " + std::string(pk.Text(i, 1))});
+  }
+  return out;
 }
 }  // namespace
 
@@ -188,40 +228,12 @@ StatusOr<WriteReport> LandmarkWriter::Finish() {
   }
   // First load of a large source into an empty table: build the indexes, and the primary key,
   // after the insert; a sorted build is cheaper than a million row-by-row inserts into each.
-  // Their definitions are read back from the catalogue, so migrations stay the only owner.
-  std::vector<std::pair<std::string, std::string>> rebuild;  // what, the statement that builds it
+  std::vector<Rebuild> rebuild;
   if (staged >= options_.rebuild_indexes_from) {
     NAVMARK_ASSIGN_OR_RETURN(auto empty,
                              conn_->Query("SELECT NOT EXISTS (SELECT 1 FROM landmarks)"));
     if (empty.Text(0, 0) == "t") {
-      NAVMARK_ASSIGN_OR_RETURN(
-          auto defs, conn_->Query("SELECT i.relname, pg_get_indexdef(x.indexrelid) FROM pg_index x "
-                                  "JOIN pg_class i ON i.oid = x.indexrelid "
-                                  "WHERE x.indrelid = 'landmarks'::regclass AND NOT x.indisprimary "
-                                  "AND NOT x.indisunique ORDER BY i.relname"));
-      for (int i = 0; i < defs.rows(); ++i) {
-        // A partitioned index reads back as "ON ONLY landmarks", which would build the parent
-        // alone, left invalid; without ONLY it is built on every partition (migration 0008).
-        std::string def(defs.Text(i, 1));
-        if (auto at = def.find(" ON ONLY "); at != std::string::npos) def.erase(at + 3, 5);
-        rebuild.emplace_back("index " + std::string(defs.Text(i, 0)), std::move(def));
-        NAVMARK_RETURN_IF_ERROR(
-            conn_->Execute("DROP INDEX \"" + std::string(defs.Text(i, 0)) + "\""));
-      }
-      // Nothing references the key since migration 0008 dropped landmark_stats' foreign key;
-      // a schema before it keeps the key (and maintains it row by row).
-      NAVMARK_ASSIGN_OR_RETURN(
-          auto pk, conn_->Query("SELECT conname, pg_get_constraintdef(oid) FROM pg_constraint "
-                                "WHERE conrelid = 'landmarks'::regclass AND contype = 'p' AND "
-                                "NOT EXISTS (SELECT 1 FROM pg_constraint f "
-                                "WHERE f.confrelid = 'landmarks'::regclass)"));
-      for (int i = 0; i < pk.rows(); ++i) {
-        const std::string name = "\"" + std::string(pk.Text(i, 0)) + "\"";
-        rebuild.emplace_back(
-            "primary key " + std::string(pk.Text(i, 0)),
-            "ALTER TABLE landmarks ADD CONSTRAINT " + name + " " + std::string(pk.Text(i, 1)));
-        NAVMARK_RETURN_IF_ERROR(conn_->Execute("ALTER TABLE landmarks DROP CONSTRAINT " + name));
-      }
+      NAVMARK_ASSIGN_OR_RETURN(rebuild, DropIndexesAndKey(*conn_));
       rep.rebuilt_indexes = true;
     }
   }
@@ -262,8 +274,8 @@ StatusOr<WriteReport> LandmarkWriter::Finish() {
   }
   NAVMARK_RETURN_IF_ERROR(conn_->Execute("DROP TABLE landmark_staging"));
   const common::Stopwatch t_index;
-  for (const auto& [what, def] : rebuild) {
-    NAVMARK_RETURN_IF_ERROR(conn_->Execute(def).WithContext("rebuilding " + what));
+  for (const Rebuild& r : rebuild) {
+    NAVMARK_RETURN_IF_ERROR(conn_->Execute(r.sql).WithContext("rebuilding " + r.what));
   }
   rep.index_seconds = t_index.Seconds();
   rep.max_response = new_r_max;
