@@ -39,9 +39,10 @@ struct WriteReport {
 struct WriterOptions {
   common::NavRankThresholds thresholds;
   // When the landmarks table is empty and at least this many landmarks are staged, drop the
-  // secondary indexes, insert, and build them again: about 2x faster than maintaining them
-  // row by row (1M landmarks: 11.9 s against 22.2 s). It holds an exclusive lock on the table
-  // until commit, which an empty table's readers cannot notice.
+  // secondary indexes and the primary key, insert, and build them again: about 2x faster than
+  // maintaining them row by row (1M landmarks: 11.9 s against 22.2 s, before the key was
+  // included). It holds an exclusive lock on the table until commit, which an empty table's
+  // readers cannot notice.
   int64_t rebuild_indexes_from = 100000;
   // Keep only the strongest (by response) this many landmarks of each base tile; 0 keeps all.
   int max_per_tile = 0;
