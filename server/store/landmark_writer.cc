@@ -145,7 +145,7 @@ size_t LandmarkWriter::HeldBytes() const {
 StatusOr<int64_t> LandmarkWriter::SendHeld(bool cap) {
   // The order of the insert below, and of the density cap's ranking: ties in response go to
   // the lower position, so the same source and settings always store the same landmarks.
-  // Sorting 16-byte keys rather than the landmarks is about 3x faster on 1M.
+  // 16-byte keys are sorted, not the landmarks (64 bytes, and their descriptors elsewhere).
   const common::Stopwatch t;
   struct Key {
     int64_t tile;
