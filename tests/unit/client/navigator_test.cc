@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -93,7 +94,8 @@ World* MakeWorld() {
 }
 
 World& TheWorld() {
-  static World* w = MakeWorld();
+  // Destroyed at exit, so that its temporary folder is removed.
+  static const std::unique_ptr<World> w(MakeWorld());
   return *w;
 }
 

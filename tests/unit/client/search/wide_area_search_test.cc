@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <memory>
 #include <numeric>
 #include <opencv2/features2d.hpp>
 #include <optional>
@@ -118,7 +119,8 @@ World* MakeWorld() {
 }
 
 World& TheWorld() {
-  static World* w = MakeWorld();
+  // Destroyed at exit, so that its temporary folder is removed.
+  static const std::unique_ptr<World> w(MakeWorld());
   return *w;
 }
 
