@@ -246,9 +246,13 @@ TEST_F(IngestTest, OrientationIsTrueNorthWhateverTheImageRotation) {
   ASSERT_TRUE(Ingest(db.conn(), a).ok());
   auto rb = Ingest(db.conn(), b);
   ASSERT_TRUE(rb.ok()) << rb.status().ToString();
+  // The box of 1e-5 degrees (at least 0.75 m here, at 47 degrees N) holds the 0.5 m circle and
+  // lets the GiST index find the candidates: the geography distance alone scanned every
+  // landmark of source 2 for each of source 1 (38 s of the suite).
   auto pairs = db.conn().Query(
       "SELECT a.orientation_deg, b.orientation_deg FROM landmarks a JOIN LATERAL ("
       " SELECT orientation_deg FROM landmarks b WHERE b.source_id = 2 AND "
+      " b.position && ST_Expand(a.position, 1e-5) AND "
       " ST_DWithin(a.position::geography, b.position::geography, 0.5) LIMIT 1) b ON true "
       "WHERE a.source_id = 1");
   ASSERT_TRUE(pairs.ok()) << pairs.status().ToString();

@@ -45,6 +45,17 @@ class HostileInputTest : public testing::ServiceFixture {
     maint_ = v1::MaintenanceService::NewStub(channel_);
   }
 
+  // A corner of the source's footprint, a hundredth of its width and height: the paging tests
+  // apply dozens of corrections, and one over the whole source moves all its landmarks (0.5 s).
+  v1::BoundingBox CornerOfFootprint() {
+    const auto fp = Footprint();
+    v1::BoundingBox b;
+    b.set_west(fp.min_lon), b.set_south(fp.min_lat);
+    b.set_east(fp.min_lon + (fp.max_lon - fp.min_lon) / 100);
+    b.set_north(fp.min_lat + (fp.max_lat - fp.min_lat) / 100);
+    return b;
+  }
+
   std::vector<int64_t> LandmarkIds(int n) {
     std::vector<int64_t> ids;
     auto r = db_.conn().Query("SELECT id FROM landmarks ORDER BY id LIMIT " + std::to_string(n));
@@ -435,9 +446,16 @@ TEST_F(HostileInputTest, CorrectionsRefuseSubnormalOrHugeInputAndListInPages) {
   EXPECT_EQ(c.bias_north_m(), 0.0);
   st = apply(0.5, 0, 0, std::string(5000, 'x'), &c);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-  // 45 corrections list in pages of 20, each its own call, all of them once.
+  // 45 corrections list in pages of 20, each its own call, all of them once. The 44 more are of
+  // a corner of the source (what they move does not matter to the listing).
+  const v1::BoundingBox corner = CornerOfFootprint();
   for (int i = 0; i < 44; ++i) {
-    ASSERT_TRUE(apply(0.01 * (i % 2 ? 1 : -1), 0, 0, "page test " + std::to_string(i), &c).ok());
+    v1::ApplyCorrectionRequest req;
+    req.set_source_id(1);
+    *req.mutable_region() = corner;
+    req.set_bias_north_m(0.01 * (i % 2 ? 1 : -1));
+    req.set_origin("page test " + std::to_string(i));
+    ASSERT_TRUE(maint_->ApplyCorrection(Ctx(kOperatorToken).get(), req, &c).ok());
   }
   v1::ListCorrectionsRequest lr;
   lr.set_page_size(20);
@@ -466,10 +484,13 @@ TEST_F(HostileInputTest, RepliesFitTheMessageLimit) {
   max_message_bytes_ = 64 << 10;
   StartServer();
   maint_ = v1::MaintenanceService::NewStub(channel_);
-  // 45 of 900 bytes each: more than half the limit, so at least two pages.
+  // 45 of 900 bytes each: more than half the limit, so at least two pages (each of a corner of
+  // the source, as above).
+  const v1::BoundingBox corner = CornerOfFootprint();
   for (int i = 0; i < 45; ++i) {
     v1::ApplyCorrectionRequest req;
     req.set_source_id(1);
+    *req.mutable_region() = corner;
     req.set_bias_east_m(i % 2 ? 0.01 : -0.01);
     req.set_origin(std::string(900, 'a' + i % 26));
     v1::Correction c;
