@@ -21,6 +21,28 @@ option(NAVMARK_ONBOARD_ONLY
   "Build only the aircraft side (common, features, flight, client, navmark-onboard and their \
 tests) without looking for GDAL, PROJ or PostgreSQL" OFF)
 
+# ccache, where it is installed, with paths taken relative to the checkout and the build folder
+# left out of the hash: build/ and build-onboard/ share the aircraft side's objects, and a fresh
+# clone elsewhere on the same machine rebuilds from the cache (README "Tests": CI's stages).
+option(NAVMARK_CCACHE "Compile through ccache when it is installed" ON)
+if(NAVMARK_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  find_program(NAVMARK_CCACHE_PROGRAM ccache)
+  if(NAVMARK_CCACHE_PROGRAM)
+    set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${PROJECT_SOURCE_DIR}
+      CCACHE_NOHASHDIR=true ${NAVMARK_CCACHE_PROGRAM})
+  endif()
+endif()
+# Line tables only (-g1: file, line and function, no variables) in place of full debug info:
+# enough for sanitizer reports, backtraces and profiles, and about 30 % less compile time at
+# -O2 (scripts/build.sh sets it for its release and sanitizer builds; a debugger wants Debug).
+option(NAVMARK_LINE_TABLES_ONLY "Emit line tables (-g1) instead of full debug info (-g)" OFF)
+if(NAVMARK_LINE_TABLES_ONLY)
+  foreach(config RELWITHDEBINFO DEBUG)
+    string(REGEX REPLACE "(^| )-g( |$)" "\\1-g1\\2" CMAKE_CXX_FLAGS_${config}
+      "${CMAKE_CXX_FLAGS_${config}}")
+  endforeach()
+endif()
+
 add_compile_options(-Wall -Wextra)
 if(NAVMARK_WERROR)
   add_compile_options(-Werror)

@@ -4,6 +4,9 @@
 #   asan    -> build-asan/     AddressSanitizer + UndefinedBehaviorSanitizer
 #   onboard -> build-onboard/  the aircraft side alone (NAVMARK_ONBOARD_ONLY: no GDAL, PROJ or
 #                              PostgreSQL looked for), navmark-onboard and its tests
+# Each carries line tables only (NAVMARK_LINE_TABLES_ONLY) and compiles through ccache where it
+# is installed; release and onboard use the same flags, so the onboard build's objects are the
+# release build's, taken from the cache.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 kind=${1:-release}
@@ -15,5 +18,5 @@ case $kind in
   onboard) dir=$root/build-onboard; flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DNAVMARK_ONBOARD_ONLY=ON) ;;
   *) echo "usage: $0 [release|asan|onboard]" >&2; exit 2 ;;
 esac
-cmake -S "$root" -B "$dir" -G Ninja -DNAVMARK_WERROR=ON "${flags[@]}" >/dev/null
+cmake -S "$root" -B "$dir" -G Ninja -DNAVMARK_WERROR=ON -DNAVMARK_LINE_TABLES_ONLY=ON "${flags[@]}" >/dev/null
 cmake --build "$dir" --parallel "$(nproc)"

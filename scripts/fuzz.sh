@@ -44,7 +44,7 @@ dir=$out
 command -v clang++-14 >/dev/null || { echo "fuzz.sh: clang++-14 is missing: run scripts/setup.sh" >&2; exit 1; }
 cmake -S "$root" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 -DNAVMARK_FUZZ=ON \
-  -DNAVMARK_FUZZ_SANITIZERS="$sanitizers" \
+  -DNAVMARK_FUZZ_SANITIZERS="$sanitizers" -DNAVMARK_LINE_TABLES_ONLY=ON \
   -DNAVMARK_BUILD_TESTS=OFF -DNAVMARK_BUILD_BENCHMARKS=OFF >/dev/null
 cmake --build "$dir" --target navmark_fuzzers --parallel "$(nproc)"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1

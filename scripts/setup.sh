@@ -2,6 +2,8 @@
 # Installs every package NavMark needs on Debian 12 (idempotent: skips apt when all are present).
 # Why each is here:
 #   build-essential cmake ninja-build pkg-config git clang-format   build and format
+#   ccache                   compiler cache: a rebuild, another build folder or a fresh clone
+#                            on the same machine reuses what was compiled (scripts/build.sh)
 #   clang-14 libclang-rt-14-dev   libFuzzer and its sanitizers (scripts/fuzz.sh)
 #   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler   the wire (gRPC, Protobuf)
 #   libpq-dev postgresql-15 postgresql-15-postgis-3 postgresql-client-15   the store and its embedded cluster
@@ -21,7 +23,7 @@
 #   openssl                  the TLS test makes its own certificates
 set -euo pipefail
 packages=(
-  build-essential cmake ninja-build pkg-config git clang-format clang-14 libclang-rt-14-dev
+  build-essential cmake ninja-build pkg-config git clang-format ccache clang-14 libclang-rt-14-dev
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libpq-dev postgresql-15 postgresql-15-postgis-3 postgresql-client-15
   libopencv-dev libeigen3-dev libceres-dev libgeographiclib-dev
