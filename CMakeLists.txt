@@ -66,6 +66,16 @@ if(NAVMARK_FUZZ)
   add_link_options(-fsanitize=${NAVMARK_FUZZ_SANITIZERS})
 endif()
 
+# navmark_optimize_when_sanitized(TARGET): -O1 for a library of per-pixel and least-squares
+# loops (Eigen, Ceres' Jets) in the sanitizer build, whose -O0 made them 10-100x slower than in
+# release (a calibration of the e2e test: 78 s). ASan and UBSan check as much at -O1 (ASan's own
+# advice); the rest of that build stays at -O0, which compiles faster than it would run.
+function(navmark_optimize_when_sanitized target)
+  if(NAVMARK_SANITIZE)
+    target_compile_options(${target} PRIVATE -O1)
+  endif()
+endfunction()
+
 # The aircraft side's dependencies.
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc features2d imgcodecs calib3d)

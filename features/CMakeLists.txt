@@ -8,3 +8,4 @@ target_link_libraries(navmark_features PUBLIC navmark_common opencv_core opencv_
 target_include_directories(navmark_features SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 # The per-pixel channel loops are a large share of a template frame's time; -O3 vectorises them.
 set_source_files_properties(oriented_gradients.cc PROPERTIES COMPILE_OPTIONS -O3)
+navmark_optimize_when_sanitized(navmark_features)

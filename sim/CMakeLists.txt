@@ -6,3 +6,4 @@ add_library(navmark_sim STATIC
   simulate.cc world.cc)
 target_link_libraries(navmark_sim PUBLIC navmark_common navmark_geodata navmark_flight ${OpenCV_LIBS}
   PRIVATE nlohmann_json::nlohmann_json)
+navmark_optimize_when_sanitized(navmark_sim)

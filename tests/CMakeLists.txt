@@ -164,11 +164,11 @@ navmark_test(client_wide_area_search_test unit/client/search/wide_area_search_te
              LIBS navmark_client navmark_sim navmark_test_support)
 
 # The longest tests start first (ctest orders by COST when it has no timings of its own, as in a
-# fresh clone), so two long ones do not end up last, side by side. Seconds in a release build.
+# fresh clone), so two long ones do not end up last, side by side (seconds in a release build; e2e_cli_ingest by its time under ASan).
 set_tests_properties(e2e_server_kill_test PROPERTIES COST 44)
 set_tests_properties(service_hostile_input_test PROPERTIES COST 27)
 set_tests_properties(ingest_ingest_test PROPERTIES COST 27)
-set_tests_properties(e2e_cli_ingest PROPERTIES COST 23)
+set_tests_properties(e2e_cli_ingest PROPERTIES COST 60)  # 205 s under ASan: the longest there
 set_tests_properties(e2e_postgres_kill_test PROPERTIES COST 23)
 set_tests_properties(service_read_replicas_test PROPERTIES COST 22)
 set_tests_properties(service_service_test PROPERTIES COST 19)

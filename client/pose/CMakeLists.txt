@@ -5,3 +5,4 @@ add_library(navmark_client_pose STATIC correspondence.cc absolute_pose.cc transl
 target_link_libraries(navmark_client_pose PUBLIC navmark_client_match navmark_common opencv_core
   opencv_calib3d Ceres::ceres)
 target_include_directories(navmark_client_pose SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+navmark_optimize_when_sanitized(navmark_client_pose)

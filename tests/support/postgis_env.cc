@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <memory>
 
 #include "server/embedded/cluster.h"
@@ -117,17 +118,56 @@ std::atomic<int> g_counter{0};
 
 const std::string& AdminConnInfo() { return TheServer().admin; }
 
+const std::string& FilledTemplate(const std::string& name,
+                                  const std::function<void(server::store::Connection&)>& fill) {
+  static std::map<std::string, std::string> made;  // name -> database
+  if (auto it = made.find(name); it != made.end()) return it->second;
+  EnsureTemplate();
+  const std::string db = "navmark_test_" + name + "_" + std::to_string(getpid());
+  auto admin = server::store::Connection::Open(DbConn("postgres"));
+  if (!admin.ok()) {
+    std::fprintf(stderr, "test harness: %s\n", admin.status().ToString().c_str());
+    std::abort();
+  }
+  Must(*admin, "DROP DATABASE IF EXISTS " + db);
+  Must(*admin,
+       "CREATE DATABASE " + db + " TEMPLATE navmark_test_template_" + std::to_string(getpid()));
+  {
+    // Closed before any copy is made: CREATE DATABASE ... TEMPLATE needs the template idle.
+    auto c = server::store::Connection::Open(DbConn(db));
+    if (!c.ok()) {
+      std::fprintf(stderr, "test harness: %s\n", c.status().ToString().c_str());
+      std::abort();
+    }
+    fill(*c);
+  }
+  if (::testing::Test::HasFatalFailure() || ::testing::Test::HasNonfatalFailure()) {
+    std::fprintf(stderr, "test harness: filling the template database %s failed\n", db.c_str());
+    std::abort();
+  }
+  return made.emplace(name, db).first->second;
+}
+
 ScratchDatabase::ScratchDatabase(bool migrated) {
   TheServer();
   if (migrated) EnsureTemplate();
+  Create(migrated ? "navmark_test_template_" + std::to_string(getpid()) : "");
+}
+
+ScratchDatabase::ScratchDatabase(const CopyOf& from) {
+  TheServer();
+  Create(from.template_db);
+}
+
+void ScratchDatabase::Create(const std::string& template_db) {
   name_ = "navmark_test_" + std::to_string(getpid()) + "_" + std::to_string(g_counter++);
   auto admin = server::store::Connection::Open(DbConn("postgres"));
   if (!admin.ok()) {
     ADD_FAILURE() << admin.status().ToString();
     return;
   }
-  Must(*admin, "CREATE DATABASE " + name_ +
-                   (migrated ? " TEMPLATE navmark_test_template_" + std::to_string(getpid()) : ""));
+  Must(*admin,
+       "CREATE DATABASE " + name_ + (template_db.empty() ? "" : " TEMPLATE " + template_db));
   conninfo_ = DbConn(name_);
   auto c = server::store::Connection::Open(conninfo_);
   if (!c.ok()) {

@@ -4,6 +4,7 @@
 // database per test.
 #pragma once
 
+#include <functional>
 #include <string>
 
 #include "server/store/connection.h"
@@ -13,11 +14,24 @@ namespace navmark::testing {
 // Connection string of the admin database of the test server.
 const std::string& AdminConnInfo();
 
+// Names a database to copy (see FilledTemplate).
+struct CopyOf {
+  std::string template_db;
+};
+
+// A migrated database that `fill` fills once per test binary (an ingest, say), made the first
+// time `name` is asked for; ScratchDatabase(CopyOf{...}) copies it in a fraction of the time the
+// fill takes. Aborts with the reason when it cannot be made.
+const std::string& FilledTemplate(const std::string& name,
+                                  const std::function<void(server::store::Connection&)>& fill);
+
 // A database created for one test and dropped after it.
 class ScratchDatabase {
  public:
   // `migrated`: copy of a template that has all built-in migrations applied.
   explicit ScratchDatabase(bool migrated = true);
+  // A copy of `from.template_db` (a FilledTemplate).
+  explicit ScratchDatabase(const CopyOf& from);
   ~ScratchDatabase();
   ScratchDatabase(const ScratchDatabase&) = delete;
   ScratchDatabase& operator=(const ScratchDatabase&) = delete;
@@ -32,6 +46,8 @@ class ScratchDatabase {
   void InsertSyntheticSource();
 
  private:
+  void Create(const std::string& template_db);  // "" for an empty database
+
   std::string name_, conninfo_;
   server::store::Connection conn_;
 };

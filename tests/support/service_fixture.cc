@@ -6,16 +6,23 @@
 
 namespace navmark::testing {
 
+const std::string& ServiceFixture::IngestedTemplate() {
+  // The orthoimage stays for the binary's lifetime: its source record names it.
+  static const TempDir image_dir;
+  return FilledTemplate("ingested", [](server::store::Connection& conn) {
+    GeoTiffSpec s;
+    s.geotransform = {600000, 2, 0, 5250000, 0, -2};
+    const std::string image = image_dir.Path("ortho.tif");
+    ASSERT_TRUE(WriteGeoTiff(image, MakeTexture(1200, 900, 5), s));
+    server::ingest::IngestOptions o;
+    o.raster = image;
+    o.terrain_height_m = 400;
+    auto rep = server::ingest::Ingest(conn, o);
+    ASSERT_TRUE(rep.ok()) << rep.status().ToString();
+  });
+}
+
 void ServiceFixture::SetUp() {
-  GeoTiffSpec s;
-  s.geotransform = {600000, 2, 0, 5250000, 0, -2};
-  const std::string image = dir_.Path("ortho.tif");
-  ASSERT_TRUE(WriteGeoTiff(image, MakeTexture(1200, 900, 5), s));
-  server::ingest::IngestOptions o;
-  o.raster = image;
-  o.terrain_height_m = 400;
-  auto rep = server::ingest::Ingest(db_.conn(), o);
-  ASSERT_TRUE(rep.ok()) << rep.status().ToString();
   auto busiest = db_.conn().Query(
       "SELECT base_tile FROM landmarks GROUP BY 1 ORDER BY count(*) DESC, 1 LIMIT 1");
   ASSERT_TRUE(busiest.ok());

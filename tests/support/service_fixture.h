@@ -34,6 +34,8 @@ class ServiceFixture : public ::testing::Test {
   v1::TileQuery Query(uint32_t k) const;
   // The bounding box of the (first) reference source.
   common::LonLatBox Footprint();
+  // The database that every test's db_ copies (made on first use).
+  static const std::string& IngestedTemplate();
 
   std::string tls_cert_, tls_key_;  // set before StartServer() for a TLS server
   int pool_size_ = 2;               // database connections of the server
@@ -41,7 +43,8 @@ class ServiceFixture : public ::testing::Test {
   std::vector<std::string> db_replicas_;  // hot standbys the server reads tiles from
   int replica_sample_ms_ = 50;
   TempDir dir_;
-  ScratchDatabase db_;
+  // A copy of the landmarks of one synthetic orthoimage, ingested once per test binary.
+  ScratchDatabase db_{CopyOf{IngestedTemplate()}};
   common::TileId tile_;  // the base tile holding the most landmarks
   std::unique_ptr<server::service::NavmarkServer> server_;
   std::shared_ptr<grpc::Channel> channel_;
