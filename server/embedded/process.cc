@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <grp.h>
 #include <pwd.h>
+#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -21,35 +22,45 @@ common::StatusOr<UserId> LookupUser(const std::string& name) {
   return UserId{pw.pw_uid, pw.pw_gid, name};
 }
 
+// posix_spawn, not fork: glibc's posix_spawn starts the child with clone(CLONE_VFORK) and runs no
+// fork handlers, where fork() in this multithreaded process (gRPC's threads, a test's) ran
+// libproj's handler in the child, which deadlocked on an allocator lock (ASan's, then a hung
+// e2e_postgres_kill_test) held by a thread that does not exist there. The account is switched by
+// util-linux's setpriv (Debian: essential), so the child does nothing but exec.
 common::StatusOr<ProcessResult> RunProcess(const std::vector<std::string>& argv,
                                            const std::optional<UserId>& run_as,
                                            const std::string& cwd) {
   if (argv.empty()) return common::InvalidArgument("RunProcess needs a program");
+  constexpr const char* kSetpriv = "/usr/bin/setpriv";
+  std::vector<std::string> full;
+  if (run_as) {
+    if (access(kSetpriv, X_OK) != 0) {
+      return common::FailedPrecondition(
+          std::string("running the database as '") + run_as->name + "' needs " + kSetpriv +
+          " (Debian's util-linux): install it, or start NavMark as that account");
+    }
+    full = {kSetpriv, "--reuid=" + std::to_string(run_as->uid),
+            "--regid=" + std::to_string(run_as->gid), "--clear-groups", "--"};
+  }
+  full.insert(full.end(), argv.begin(), argv.end());
+  std::vector<char*> args;
+  for (const auto& a : full) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
   int fds[2];
   if (pipe2(fds, O_CLOEXEC) != 0) return common::Internal(std::string("pipe: ") + strerror(errno));
-  std::vector<char*> args;
-  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-  args.push_back(nullptr);
-  pid_t pid = fork();
-  if (pid < 0) return common::Internal(std::string("fork: ") + strerror(errno));
-  if (pid == 0) {
-    // Child: only async-signal-safe calls from here on.
-    int devnull = open("/dev/null", O_RDONLY);
-    if (devnull >= 0) dup2(devnull, 0);
-    dup2(fds[1], 1);
-    dup2(fds[1], 2);
-    if (run_as) {
-      if (setgroups(0, nullptr) != 0 || setgid(run_as->gid) != 0 || setuid(run_as->uid) != 0) {
-        const char msg[] = "cannot switch to the database account\n";
-        (void)!write(2, msg, sizeof msg - 1);
-        _exit(126);
-      }
-    }
-    if (chdir(cwd.c_str()) != 0) _exit(126);
-    execv(args[0], args.data());
-    const char msg[] = "cannot execute program\n";
-    (void)!write(2, msg, sizeof msg - 1);
-    _exit(127);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_adddup2(&actions, fds[1], 1);
+  posix_spawn_file_actions_adddup2(&actions, fds[1], 2);
+  posix_spawn_file_actions_addchdir_np(&actions, cwd.c_str());
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0) {
+    close(fds[0]);
+    close(fds[1]);
+    return common::Internal("cannot run " + full[0] + " in " + cwd + ": " + strerror(rc));
   }
   close(fds[1]);
   ProcessResult result;

@@ -65,15 +65,11 @@ TEST(PostgresKill, RandomKillsOfTheStoreLoseNothingAndDoubleNothing) {
   const std::string listen = "127.0.0.1:" + std::to_string(port);
   const std::string db = cluster->ConnInfo();
   const std::string log = dir.Path("server.log");
-  const pid_t server = fork();
-  if (server == 0) {
-    // The server's log to a file: the outage's details go there, not to the aircraft.
-    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) dup2(fd, STDERR_FILENO);
-    execl(NAVMARK_SERVER_BINARY, NAVMARK_SERVER_BINARY, "--db", db.c_str(), "--tokens",
-          tokens.c_str(), "--listen", listen.c_str(), "--pool", "2", static_cast<char*>(nullptr));
-    _exit(127);
-  }
+  // The server's log to a file: the outage's details go there, not to the aircraft.
+  const pid_t server = testing::SpawnProcess(
+      {NAVMARK_SERVER_BINARY, "--db", db, "--tokens", tokens, "--listen", listen, "--pool", "2"},
+      log);
+  ASSERT_GT(server, 0);
   auto ch = grpc::CreateChannel(listen, grpc::InsecureChannelCredentials());
   ASSERT_TRUE(ch->WaitForConnected(std::chrono::system_clock::now() + std::chrono::seconds(20)));
   auto stub = v1::ObservationService::NewStub(ch);

@@ -31,24 +31,12 @@ using testing::FreePort;
 
 // The same server, configured by a file instead of flags.
 pid_t StartServerFromConfig(const std::string& config) {
-  pid_t pid = fork();
-  if (pid == 0) {
-    execl(NAVMARK_SERVER_BINARY, NAVMARK_SERVER_BINARY, "--config", config.c_str(),
-          static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  return pid;
+  return testing::SpawnProcess({NAVMARK_SERVER_BINARY, "--config", config});
 }
 
 pid_t StartServer(const std::string& db, const std::string& tokens, int port) {
-  pid_t pid = fork();
-  if (pid == 0) {
-    const std::string listen = "127.0.0.1:" + std::to_string(port);
-    execl(NAVMARK_SERVER_BINARY, NAVMARK_SERVER_BINARY, "--db", db.c_str(), "--tokens",
-          tokens.c_str(), "--listen", listen.c_str(), "--pool", "2", static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  return pid;
+  return testing::SpawnProcess({NAVMARK_SERVER_BINARY, "--db", db, "--tokens", tokens, "--listen",
+                                "127.0.0.1:" + std::to_string(port), "--pool", "2"});
 }
 
 bool WaitReady(const std::shared_ptr<grpc::Channel>& ch) {

@@ -3,9 +3,12 @@
 // GeoTIFFs for the ground side).
 #pragma once
 
+#include <sys/types.h>
+
 #include <cstdint>
 #include <opencv2/core.hpp>
 #include <string>
+#include <vector>
 
 namespace navmark::testing {
 
@@ -30,6 +33,12 @@ void LetTheClusterAccountEnter(const std::string& dir);
 
 // A loopback TCP port free at the time of asking, for a server process a test starts.
 int FreePort();
+
+// Starts argv[0] (an absolute path) with posix_spawn, its stderr to `stderr_path` if given; the
+// pid, or -1 with the reason on stderr. Not fork(): in a process with threads, the child of a
+// fork runs libraries' fork handlers and can deadlock on a lock another thread held (seen under
+// ASan, libproj's handler on the allocator's lock).
+pid_t SpawnProcess(const std::vector<std::string>& argv, const std::string& stderr_path = "");
 
 // SIGKILLs a PostgreSQL cluster whole (its postmaster, from `data_dir`/postmaster.pid, and every
 // process whose parent it is) at once, and waits until none of it is left.
