@@ -1,7 +1,6 @@
 #include "server/embedded/process.h"
 
 #include <fcntl.h>
-#include <grp.h>
 #include <pwd.h>
 #include <spawn.h>
 #include <sys/wait.h>

@@ -91,12 +91,15 @@ void Must(server::store::Connection& c, const std::string& sql) {
   }
 }
 
+// The migrated database every scratch database and filled template is copied from.
+std::string MigratedTemplate() { return "navmark_test_template_" + std::to_string(getpid()); }
+
 void EnsureTemplate() {
   Server& s = TheServer();
   if (s.template_ready) return;
   auto admin = server::store::Connection::Open(DbConn("postgres"));
   if (!admin.ok()) std::abort();
-  const std::string tname = "navmark_test_template_" + std::to_string(getpid());
+  const std::string tname = MigratedTemplate();
   Must(*admin, "DROP DATABASE IF EXISTS " + tname);
   Must(*admin, "CREATE DATABASE " + tname);
   {
@@ -130,8 +133,7 @@ const std::string& FilledTemplate(const std::string& name,
     std::abort();
   }
   Must(*admin, "DROP DATABASE IF EXISTS " + db);
-  Must(*admin,
-       "CREATE DATABASE " + db + " TEMPLATE navmark_test_template_" + std::to_string(getpid()));
+  Must(*admin, "CREATE DATABASE " + db + " TEMPLATE " + MigratedTemplate());
   {
     // Closed before any copy is made: CREATE DATABASE ... TEMPLATE needs the template idle.
     auto c = server::store::Connection::Open(DbConn(db));
@@ -151,7 +153,7 @@ const std::string& FilledTemplate(const std::string& name,
 ScratchDatabase::ScratchDatabase(bool migrated) {
   TheServer();
   if (migrated) EnsureTemplate();
-  Create(migrated ? "navmark_test_template_" + std::to_string(getpid()) : "");
+  Create(migrated ? MigratedTemplate() : "");
 }
 
 ScratchDatabase::ScratchDatabase(const CopyOf& from) {
