@@ -47,8 +47,9 @@ client::NavigatorOptions NavigatorOptionsFor(const LocateFlags& f, common::Descr
   return o;
 }
 
-flight::SearchRow SearchRowOf(const flight::FramePose& p, const client::search::SearchStep& st,
+flight::SearchRow SearchRowOf(const flight::FramePose& p, const client::FrameOutcome& o,
                               const client::search::SearchGrid& grid) {
+  const client::search::SearchStep& st = o.search;
   const auto b = grid.Bounds(st.peak);
   flight::SearchRow sr;
   sr.frame = p.frame;
@@ -60,6 +61,10 @@ flight::SearchRow SearchRowOf(const flight::FramePose& p, const client::search::
   sr.peak_mass = st.peak_mass;
   sr.confident = st.confident;
   sr.likelihood_ms = st.likelihood_ms;
+  sr.event = o.event.empty() ? (o.tracked ? "tracking" : "searching") : o.event;
+  if (o.handover && o.event.empty()) sr.event = "handover";
+  sr.check_ms = st.check_ms;
+  sr.check_inliers = st.check_inliers;
   return sr;
 }
 
@@ -95,7 +100,8 @@ flight::FixRow FixRowOf(const flight::FramePose& p, const client::FrameOutcome& 
 }
 
 std::string SettingsJson(const LocateFlags& f, const std::string& flight_name,
-                         const std::vector<common::TileId>& damaged) {
+                         const std::vector<common::TileId>& damaged,
+                         const client::search::TemplateSearch* ts) {
   const TrackFlags& t = f.track;
   nlohmann::json j{{"mode", ModeOf(t)},
                    {"camera", t.camera_file.empty() ? "nominal" : t.camera_file},
@@ -105,6 +111,17 @@ std::string SettingsJson(const LocateFlags& f, const std::string& flight_name,
                    {"zoom", t.zoom},
                    {"kind", t.kind},
                    {"flight", flight_name}};
+  if (f.search) j["search"] = ts ? "template" : "keypoint";
+  if (ts) {
+    // The map the search correlated with, and the share of the extent it did not hold.
+    j["template_search"] = {{"map_width_px", ts->map_size().width},
+                            {"map_height_px", ts->map_size().height},
+                            {"gsd_m", ts->gsd_m()},
+                            {"memory_mb", double(ts->memory_bytes()) / 1e6},
+                            {"build_ms", ts->build_ms()},
+                            {"extent_km2", ts->extent_km2()},
+                            {"unmapped_fraction", ts->unmapped_fraction()}};
+  }
   // Only when there were any, so that a clean run's settings read as before.
   if (!damaged.empty()) {
     auto& d = j["damaged_tiles"] = nlohmann::json::array();
@@ -145,13 +162,20 @@ int Locate(const LocateFlags& f) {
     fs::remove_all(f.out, ec);  // nothing was located: leave no empty run folder behind
     return Fail(nav.status().message());
   }
-  const client::search::WideAreaSearch* search = (*nav)->search();
+  const client::search::HistogramFilter* search = (*nav)->search_filter();
+  if (const auto* ts = (*nav)->template_search()) {
+    if (!f.quiet) {
+      std::printf("template search: %.0f km^2, a %d x %d map at %.1f m, %.0f MB, built in %.1f s\n",
+                  ts->extent_km2(), ts->map_size().width, ts->map_size().height, ts->gsd_m(),
+                  double(ts->memory_bytes()) / 1e6, ts->build_ms() / 1e3);
+    }
+  }
 
   flight::RunOutput run;
   run.label = f.label.empty() ? fs::path(f.out).filename().string() : f.label;
   run.has_fixes = true;
   run.has_search = search != nullptr;
-  std::vector<double> posterior_sum(search ? size_t(search->filter().grid().size()) : 0, 0.0);
+  std::vector<double> posterior_sum(search ? size_t(search->grid().size()) : 0, 0.0);
   std::unique_ptr<common::ProgressBar> bar;
   if (!f.quiet) bar = std::make_unique<common::ProgressBar>("locating", n);
   int fixes = 0;
@@ -162,9 +186,8 @@ int Locate(const LocateFlags& f) {
     auto o = (*nav)->Step(p.frame, p.time_s, *grey, InsAt(p));
     if (!o.ok()) return Fail("frame " + std::to_string(p.frame) + ": " + o.status().message());
     if (o->searched) {
-      for (size_t c = 0; c < posterior_sum.size(); ++c)
-        posterior_sum[c] += search->filter().posterior()[c];
-      run.search.push_back(SearchRowOf(p, o->search, search->filter().grid()));
+      for (size_t c = 0; c < posterior_sum.size(); ++c) posterior_sum[c] += search->posterior()[c];
+      run.search.push_back(SearchRowOf(p, *o, search->grid()));
     }
     run.fixes.push_back(FixRowOf(p, *o, ModeOf(f.track)));
     if (o->fix()) ++fixes;
@@ -172,16 +195,22 @@ int Locate(const LocateFlags& f) {
   }
   if (bar) bar->Finish();
   if (search) {
-    for (int c = 0; c < search->filter().grid().size(); ++c) {
-      const auto b = search->filter().grid().Bounds(c);
+    for (int c = 0; c < search->grid().size(); ++c) {
+      const auto b = search->grid().Bounds(c);
       run.posterior.push_back({b.min_lat, b.min_lon, b.max_lat, b.max_lon, posterior_sum[c]});
     }
   }
   const auto damaged = (*nav)->damaged_tiles();
-  run.settings_json = SettingsJson(f, flight->info.name, damaged);
+  run.settings_json = SettingsJson(f, flight->info.name, damaged, (*nav)->template_search());
   if (auto s = flight::WriteRun(f.out, run); !s.ok()) return Fail(s.message());
   std::printf("located %lld frames of %s: %d fixes (%.1f %%)\n", static_cast<long long>(n),
               flight->info.name.c_str(), fixes, n ? 100.0 * fixes / n : 0.0);
+  if (const auto* ts = (*nav)->template_search(); ts && ts->unmapped_fraction() > 0.01) {
+    std::printf(
+        "  %.0f %% of the search extent's cells hold no template (not cached, or featureless "
+        "ground): the search could not find the aircraft there; preload the whole extent\n",
+        100 * ts->unmapped_fraction());
+  }
   if (!damaged.empty()) {
     std::printf(
         "  %zu cache entries failed their checksum and were not used (run.json "
@@ -221,7 +250,9 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
   AddTrackFlags(cmd, f.track);
   cmd->add_option("--frames", f.max_frames, "stop after this many frames");
   cmd->add_flag("--search", f.search,
-                "wide-area search first (ch. IV): track only once its peak is confident");
+                "wide-area search first (ch. IV): track only once its peak is confident; over "
+                "keypoints (brisk|orb|akaze: 2-NN votes) or templates (the rectified frame "
+                "correlated with a map of the cached templates)");
   cmd->add_option("--search-k", f.search_k, "landmarks in the search's reference set (k)")
       ->capture_default_str();
   cmd->add_option("--search-f", f.search_f, "query keypoints per frame for the search (f)")

@@ -11,12 +11,14 @@
 #include "common/camera_footprint.h"
 #include "common/camera_pose.h"
 #include "common/geodesy.h"
+#include "common/stopwatch.h"
 
 namespace navmark::client {
 namespace {
 
 struct BuiltSearch {
   std::unique_ptr<search::WideAreaSearch> search;
+  std::unique_ptr<search::TemplateSearch> templates;
   double agl_m = 0;
   std::vector<common::TileId> damaged;
 };
@@ -66,6 +68,13 @@ common::StatusOr<BuiltSearch> BuildSearch(cache::TileCache* cache, const Navigat
   NAVMARK_ASSIGN_OR_RETURN(const int zoom, search::SearchZoom(camera, built.agl_m, first.lat_deg));
   NAVMARK_ASSIGN_OR_RETURN(auto grid,
                            search::SearchGrid::Around(first.lat_deg, first.lon_deg, sn, se, zoom));
+  if (o.kind == common::DescriptorKind::kTemplate) {
+    // Templates: one map of the extent, correlated with the rectified frame.
+    NAVMARK_ASSIGN_OR_RETURN(
+        built.templates,
+        search::TemplateSearch::Create(grid, tiles, camera, built.agl_m, o.template_search));
+    return built;
+  }
   const std::vector<v1::LandmarkColumns> cells = BinIntoCells(grid, tiles);
   std::vector<const v1::LandmarkColumns*> ptrs;
   for (const auto& c : cells) ptrs.push_back(&c);
@@ -111,11 +120,6 @@ common::StatusOr<std::unique_ptr<Navigator>> Navigator::Start(
         "the aircraft matches binary descriptors (brisk, orb, akaze) or templates; a sift "
         "database cannot be used: ingest with --detector brisk|orb|akaze|template");
   }
-  if (options.kind == common::DescriptorKind::kTemplate && options.search) {
-    return common::InvalidArgument(
-        "the wide-area search matches keypoint descriptors; template landmarks track from a "
-        "prior: locate without --search, or search over a brisk|orb|akaze preload");
-  }
   NAVMARK_RETURN_IF_ERROR(camera.Validate());
   BuiltSearch built;
   if (options.search) {
@@ -125,6 +129,7 @@ common::StatusOr<std::unique_ptr<Navigator>> Navigator::Start(
   std::unique_ptr<Navigator> n(
       new Navigator(cache, camera, mount, std::move(options), std::move(journal)));
   n->search_ = std::move(built.search);
+  n->template_search_ = std::move(built.templates);
   n->search_agl_m_ = built.agl_m;
   n->search_damaged_ = std::move(built.damaged);
   return n;
@@ -179,7 +184,10 @@ common::StatusOr<FrameOutcome> Navigator::Step(int64_t frame, double time_s, con
   // Detected once, for the search and for tracking.
   NAVMARK_ASSIGN_OR_RETURN(const features::FrameFeatures features,
                            features::DetectFrameFeatures(grey, o_.kind, o_.locator.max_keypoints));
-  out.tracked = !search_ || tracking;
+  out.tracked = (!search_ && !template_search_) || tracking;
+  if (template_search_) {
+    NAVMARK_RETURN_IF_ERROR(TemplateSearchStep(features, ins, tracking, prior, &out));
+  }
   if (search_) {
     SearchStep(features, ins, &out);
     if (!tracking && out.search.confident) {
@@ -197,8 +205,34 @@ common::StatusOr<FrameOutcome> Navigator::Step(int64_t frame, double time_s, con
     NAVMARK_RETURN_IF_ERROR(journal_.Append(obs));
     return out;
   }
-  NAVMARK_ASSIGN_OR_RETURN(out.locate, locator_.Locate(features, prior));
+  if (!out.handover || !template_search_) {
+    NAVMARK_ASSIGN_OR_RETURN(out.locate, locator_.Locate(features, prior));
+  }
   RecordTrack(out.locate, ins);
+  if (template_search_ && tracking) {
+    out.event = "tracking";
+    if (out.locate.track.fix) {
+      // The fix keeps the search's posterior where the aircraft is: a lost lock then restarts
+      // from there, and the peak the run reports follows the track. The search's cells hold
+      // the ground under the image centre (in a bank, hundreds of metres from the nadir).
+      const pose::TrackResult& t = out.locate.track;
+      const double sigma = std::max(2 * template_search_->gsd_m(),
+                                    std::sqrt(std::max(t.cov_ned(0, 0), t.cov_ned(1, 1))));
+      pose::PosePrior at = prior;
+      at.body = t.body;
+      at.attitude = t.attitude;
+      const Eigen::Vector2d off =
+          CentreOffsetNe(camera_, mount_, at, t.body.height - template_search_->terrain_height_m());
+      const common::Geodetic c = common::LocalNed(t.body).FromNed({off.x(), off.y(), 0});
+      template_search_->Observe(common::RadToDeg(c.lat), common::RadToDeg(c.lon), sigma);
+      const search::SearchGrid& grid = template_search_->filter().grid();
+      out.search.peak = template_search_->filter().Peak();
+      out.search.peak_mass = template_search_->filter().PeakMass();
+      out.search.confident =
+          grid.CellOf(common::RadToDeg(c.lat), common::RadToDeg(c.lon)) == out.search.peak;
+      out.search.handover_cell = out.search.peak;
+    }
+  }
   const pose::TrackResult& t = out.locate.track;
   obs.queried = t.queried;
   if (t.fix) {
@@ -225,6 +259,85 @@ void Navigator::SearchStep(const features::FrameFeatures& features, const InsSam
   out->searched = true;
   out->search = search_->Step(top.descriptors.data(), top.size(), d.x(), d.y(), ins.dvar_n_m2 + 1,
                               ins.dvar_e_m2 + 1, xy.data(), camera_.width, camera_.height);
+}
+
+common::Status Navigator::TemplateSearchStep(const features::FrameFeatures& features,
+                                             const InsSample& ins, bool tracking,
+                                             const pose::PosePrior& prior, FrameOutcome* out) {
+  search::TemplateSearch& ts = *template_search_;
+  if (!tracking && frames_since_fix_ == o_.track_frames_after_fix + 1) {
+    // Tracking just lost its lock: search again, from the last fix carried by the INS delta,
+    // as wide as the INS error grown since (and a floor everywhere else, should the track
+    // have been wrong).
+    // At the previous frame, which this frame's INS delta then moves; the ground under the
+    // image centre, which is what the search's cells hold.
+    const Eigen::Vector3d d =
+        common::LocalNed(ins_at_fix_).ToNed(InsPosition(has_previous_ ? previous_ : ins));
+    const common::Geodetic body = common::LocalNed(fix_body_).FromNed(d);
+    const Eigen::Vector2d off =
+        CentreOffsetNe(camera_, mount_, prior, body.height - ts.terrain_height_m());
+    const common::Geodetic at = common::LocalNed(body).FromNed({off.x(), off.y(), 0});
+    const Eigen::Matrix3d c = fix_cov_ + carried_cov_;
+    ts.Restart(common::RadToDeg(at.lat), common::RadToDeg(at.lon),
+               std::sqrt(std::max(c(0, 0), 1.0)) * 2, std::sqrt(std::max(c(1, 1), 1.0)) * 2);
+    out->event = "lost";
+  }
+  Eigen::Vector3d d = Eigen::Vector3d::Zero();
+  if (has_previous_) d = common::LocalNed(InsPosition(previous_)).ToNed(InsPosition(ins));
+  NAVMARK_ASSIGN_OR_RETURN(const search::TemplateSearchStep st,
+                           ts.Step(features.grey, camera_, mount_, prior.body, prior.attitude,
+                                   d.x(), d.y(), ins.dvar_n_m2 + 1, ins.dvar_e_m2 + 1));
+  out->searched = true;
+  out->search.peak = st.peak;
+  out->search.peak_mass = st.peak_mass;
+  out->search.likelihood_ms = st.likelihood_ms;
+  out->search.votes = st.cells;
+  if (out->event.empty()) out->event = tracking ? "tracking" : "searching";
+  if (tracking) return common::OkStatus();
+  if (!st.has_candidate || st.peak_mass < o_.template_check_mass) {
+    pending_check_ = false;
+    return common::OkStatus();
+  }
+  // The geometric check: fine template tracking at the peak cell's best shift, with the
+  // coarse map's own uncertainty (two of its pixels).
+  const common::Stopwatch clock;
+  pose::PosePrior at = prior;
+  at.body = {common::DegToRad(st.body_lat_deg), common::DegToRad(st.body_lon_deg), ins.height_m};
+  const double sc = std::max(30.0, 2 * ts.gsd_m());
+  at.cov_ned = Eigen::Vector3d(sc * sc, sc * sc, std::max(1.0, ins.var_d_m2)).asDiagonal();
+  NAVMARK_ASSIGN_OR_RETURN(LocateResult r, locator_.Locate(features, at));
+  out->search.check_ms = clock.Ms();
+  out->search.centre_lat_deg = st.centre_lat_deg;
+  out->search.centre_lon_deg = st.centre_lon_deg;
+  if (!r.track.fix) {
+    pending_check_ = false;
+    return common::OkStatus();
+  }
+  out->search.checked_cell = st.peak;
+  out->search.check_inliers = r.track.inliers;
+  // Confirmed when the previous frame's check, moved by the INS delta, lands within 3 of the
+  // coarse map's sigmas of this one: a random agreement of templates does not repeat there.
+  bool confirmed = false;
+  if (pending_check_) {
+    const Eigen::Vector3d dd = common::LocalNed(pending_ins_).ToNed(InsPosition(ins));
+    const common::Geodetic moved = common::LocalNed(pending_body_).FromNed(dd);
+    const Eigen::Vector3d gap = common::LocalNed(r.track.body).ToNed(moved);
+    confirmed = std::hypot(gap.x(), gap.y()) < 3 * sc;
+  }
+  pending_check_ = true;
+  pending_body_ = r.track.body;
+  pending_ins_ = InsPosition(ins);
+  if (!confirmed) {
+    out->event = "candidate";
+    return common::OkStatus();
+  }
+  pending_check_ = false;
+  out->event = "handover";
+  out->search.confident = true;
+  out->search.handover_cell = st.peak;
+  out->handover = out->tracked = true;
+  out->locate = std::move(r);
+  return common::OkStatus();
 }
 
 void Navigator::HandOver(const search::SearchStep& st, const InsSample& ins,

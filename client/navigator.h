@@ -15,6 +15,7 @@
 #include "client/cache/tile_cache.h"
 #include "client/onboard_locator.h"
 #include "client/recorder/flight_journal.h"
+#include "client/search/template_search.h"
 #include "client/search/wide_area_search.h"
 #include "common/camera.h"
 #include "common/descriptor_kind.h"
@@ -37,7 +38,11 @@ struct NavigatorOptions {
   common::DescriptorKind kind = common::DescriptorKind::kBrisk;  // the database's detector
   // Wide-area search first (ch. IV); without it tracking starts from the INS prior.
   bool search = false;
-  search::SearchOptions search_options;
+  search::SearchOptions search_options;           // over keypoints
+  search::TemplateSearchOptions template_search;  // over templates (kind template)
+  // Templates: the fine check runs at the peak once it holds this much of the posterior, and
+  // two consecutive checks that agree hand over.
+  double template_check_mass = 0.05;
   int64_t search_k = 200000;  // landmarks in the search's reference set
   int search_f = 1000;        // query keypoints per frame
   // Tracking holds for this many frames after the last fix (the prior carried from it).
@@ -51,9 +56,16 @@ struct FrameOutcome {
   bool handover = false;  // the search's confident peak started fine tracking here
   bool tracked = false;   // fine tracking ran (else still searching)
   LocateResult locate;    // when tracked
+  // What the search did this frame: searching, candidate (a check passed, awaiting its
+  // confirmation), handover, tracking, lost (tracking lost its lock: the search restarts from
+  // the last fix carried by the INS).
+  std::string event;
   bool fix() const { return tracked && locate.track.fix; }
   // Why there is no fix ("" with one).
-  std::string reason() const { return tracked ? locate.track.reason : "searching"; }
+  std::string reason() const {
+    if (tracked) return locate.track.reason;
+    return event == "candidate" ? "search: candidate awaiting confirmation" : "searching";
+  }
 };
 
 class Navigator {
@@ -72,8 +84,14 @@ class Navigator {
   common::StatusOr<FrameOutcome> Step(int64_t frame, double time_s, const cv::Mat& grey,
                                       const InsSample& ins);
 
-  // The search (null without it).
+  // The search over keypoints, over templates (null without it).
   const search::WideAreaSearch* search() const { return search_.get(); }
+  const search::TemplateSearch* template_search() const { return template_search_.get(); }
+  // The search's histogram filter, whichever search runs (null without one).
+  const search::HistogramFilter* search_filter() const {
+    return search_ ? &search_->filter()
+                   : (template_search_ ? &template_search_->filter() : nullptr);
+  }
   // Cache entries that failed their checksum this flight (cache/cached_landmarks.h).
   std::vector<common::TileId> damaged_tiles() const;
 
@@ -85,6 +103,8 @@ class Navigator {
   void SearchStep(const features::FrameFeatures& features, const InsSample& ins, FrameOutcome* out);
   void HandOver(const search::SearchStep& step, const InsSample& ins, pose::PosePrior* prior) const;
   void RecordTrack(const LocateResult& r, const InsSample& ins);
+  common::Status TemplateSearchStep(const features::FrameFeatures& features, const InsSample& ins,
+                                    bool tracking, const pose::PosePrior& prior, FrameOutcome* out);
 
   common::PinholeIntrinsics camera_;
   common::CameraMount mount_;
@@ -92,6 +112,10 @@ class Navigator {
   OnboardLocator locator_;
   recorder::FlightJournal journal_;
   std::unique_ptr<search::WideAreaSearch> search_;
+  std::unique_ptr<search::TemplateSearch> template_search_;
+  // The last frame's passed check (templates), which the next one must confirm.
+  bool pending_check_ = false;
+  common::Geodetic pending_body_, pending_ins_;
   double search_agl_m_ = 0;  // the aircraft's height above the search extent's landmarks
   std::vector<common::TileId> search_damaged_;
   // The previous frame's INS solution (the search's INS delta).

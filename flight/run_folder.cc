@@ -45,6 +45,7 @@ class Table {
     return t;
   }
   size_t rows() const { return rows_.size(); }
+  bool Has(const std::string& c) const { return col_.count(c) != 0; }
   const std::string& Text(size_t r, const std::string& c) const { return rows_[r][col_.at(c)]; }
   common::StatusOr<double> Number(size_t r, const std::string& c) const {
     const std::string& s = Text(r, c);
@@ -117,11 +118,12 @@ common::Status WriteRun(const std::string& dir, const RunOutput& run) {
   if (run.has_search) {
     std::string s =
         "frame,time_s,peak_min_lat_deg,peak_min_lon_deg,peak_max_lat_deg,peak_max_lon_deg,"
-        "peak_mass,confident,likelihood_ms\n";
+        "peak_mass,confident,likelihood_ms,event,check_ms,check_inliers\n";
     for (const SearchRow& r : run.search) {
       s += std::to_string(r.frame) + "," + N(r.time_s) + "," + N(r.peak_min_lat_deg) + "," +
            N(r.peak_min_lon_deg) + "," + N(r.peak_max_lat_deg) + "," + N(r.peak_max_lon_deg) + "," +
-           N(r.peak_mass) + "," + (r.confident ? "1" : "0") + "," + N(r.likelihood_ms) + "\n";
+           N(r.peak_mass) + "," + (r.confident ? "1" : "0") + "," + N(r.likelihood_ms) + "," +
+           r.event + "," + N(r.check_ms) + "," + std::to_string(r.check_inliers) + "\n";
     }
     NAVMARK_RETURN_IF_ERROR(common::WriteFileAtomically(fs::path(dir) / "search.csv", s));
     std::string p = "min_lat_deg,min_lon_deg,max_lat_deg,max_lon_deg,mass\n";
@@ -211,6 +213,14 @@ common::Status ReadSearch(const fs::path& search, RunOutput* run) {
     }
     NAVMARK_ASSIGN_OR_RETURN(const double conf, t.Number(r, "confident"));
     s.confident = conf != 0;
+    // Added later: a run folder written before them reads as it was.
+    if (t.Has("event")) s.event = t.Text(r, "event");
+    if (t.Has("check_ms")) {
+      NAVMARK_ASSIGN_OR_RETURN(s.check_ms, t.Number(r, "check_ms"));
+    }
+    if (t.Has("check_inliers")) {
+      NAVMARK_ASSIGN_OR_RETURN(s.check_inliers, t.WholeNumber(r, "check_inliers"));
+    }
     run->search.push_back(s);
   }
   return common::OkStatus();

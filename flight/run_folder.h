@@ -43,6 +43,11 @@ struct SearchRow {
   double peak_mass = 0;  // posterior probability of the peak cell
   bool confident = false;
   double likelihood_ms = 0;
+  // What the navigator did: searching, candidate, handover, tracking or lost (client/navigator.h);
+  // empty in runs written before it.
+  std::string event;
+  double check_ms = 0;        // the geometric check's time
+  int64_t check_inliers = 0;  // its inliers (0: none passed)
   bool operator==(const SearchRow&) const = default;
 };
 

@@ -69,6 +69,8 @@ navmark_test(client_pose_test unit/client/pose/pose_test.cc LIBS navmark_client_
 navmark_test(client_flight_journal_test unit/client/recorder/flight_journal_test.cc
              LIBS navmark_client_recorder xxhash)
 navmark_test(client_navigator_test unit/client/navigator_test.cc LIBS navmark_client)
+navmark_test(client_navigator_template_search_test unit/client/navigator_template_search_test.cc
+             LIBS navmark_client)
 add_test(NAME e2e_onboard_deps
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/onboard_deps_test.sh
                  $<TARGET_FILE:navmark-onboard>)

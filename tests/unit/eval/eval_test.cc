@@ -173,6 +173,9 @@ TEST(Eval, RunFoldersRoundTripAndFiguresShowTheData) {
     s.peak_mass = 0.3;
     s.confident = true;
     s.likelihood_ms = 31.25;
+    s.event = p.frame < 2 ? "searching" : "tracking";
+    s.check_ms = p.frame == 1 ? 12.5 : 0;
+    s.check_inliers = p.frame == 1 ? 40 : 0;
     run.search.push_back(s);
   }
   for (int i = 0; i < 10; ++i) {
@@ -217,6 +220,42 @@ TEST(Eval, RunFoldersRoundTripAndFiguresShowTheData) {
   auto bad = flight::ReadRun(dir.Path("run"));
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.status().message().find("cells"), std::string::npos);
+}
+
+// search.csv gained columns (event, check_ms, check_inliers): a run folder written before them
+// still reads, its rows without them.
+TEST(Eval, ReadRunReadsASearchTableWithoutTheLaterColumns) {
+  testing::TempDir dir;
+  flight::RunOutput run;
+  run.has_search = true;
+  flight::SearchRow row;
+  row.frame = 3, row.peak_mass = 0.5, row.confident = true, row.likelihood_ms = 2;
+  row.event = "handover", row.check_ms = 7.5, row.check_inliers = 31;
+  run.search.push_back(row);
+  ASSERT_TRUE(flight::WriteRun(dir.Path("run"), run).ok());
+  auto now = flight::ReadRun(dir.Path("run"));
+  ASSERT_TRUE(now.ok()) << now.status().ToString();
+  EXPECT_EQ(now->search, run.search);
+  // The table as it was written before: the first nine columns.
+  std::ifstream in(dir.Path("run/search.csv"));
+  std::string line, old;
+  while (std::getline(in, line)) {
+    size_t at = 0;
+    for (int i = 0; i < 9; ++i) at = line.find(',', at) + 1;
+    old += line.substr(0, at - 1) + "\n";
+  }
+  in.close();
+  EXPECT_EQ(old.substr(0, old.find('\n')),
+            "frame,time_s,peak_min_lat_deg,peak_min_lon_deg,peak_max_lat_deg,peak_max_lon_deg,"
+            "peak_mass,confident,likelihood_ms");
+  std::ofstream(dir.Path("run/search.csv")) << old;
+  auto before = flight::ReadRun(dir.Path("run"));
+  ASSERT_TRUE(before.ok()) << before.status().ToString();
+  ASSERT_EQ(before->search.size(), 1u);
+  EXPECT_EQ(before->search[0].frame, 3);
+  EXPECT_TRUE(before->search[0].confident);
+  EXPECT_EQ(before->search[0].event, "");
+  EXPECT_EQ(before->search[0].check_inliers, 0);
 }
 
 // Frame numbers and counts are whole numbers: 1e300 or 2.5 is damage, reported with the file,
