@@ -216,8 +216,9 @@ common::StatusOr<FrameOutcome> Navigator::Step(int64_t frame, double time_s, con
       // from there, and the peak the run reports follows the track. The search's cells hold
       // the ground under the image centre (in a bank, hundreds of metres from the nadir).
       const pose::TrackResult& t = out.locate.track;
-      const double sigma = std::max(2 * template_search_->gsd_m(),
-                                    std::sqrt(std::max(t.cov_ned(0, 0), t.cov_ned(1, 1))));
+      // The fix's own sigma (at least 5 m): near a cell's edge the fix, not one frame's
+      // correlation, decides which side the aircraft is on.
+      const double sigma = std::max(5.0, std::sqrt(std::max(t.cov_ned(0, 0), t.cov_ned(1, 1))));
       pose::PosePrior at = prior;
       at.body = t.body;
       at.attitude = t.attitude;
@@ -243,11 +244,23 @@ common::StatusOr<FrameOutcome> Navigator::Step(int64_t frame, double time_s, con
   return out;
 }
 
+Eigen::Vector3d Navigator::SearchDelta(const InsSample& ins, const pose::PosePrior& prior,
+                                       double agl_m) const {
+  if (!has_previous_) return Eigen::Vector3d::Zero();
+  // The search's cells hold the ground under the image centre (what it estimates), so the
+  // posterior moves as that ground does: the body's INS delta plus the change of the centre's
+  // offset from the nadir with the INS attitude. Rolling into a 28 degree bank at 1,500 m
+  // swings it 800 m in one frame, which the body's delta alone would leave behind.
+  Eigen::Vector3d d = common::LocalNed(InsPosition(previous_)).ToNed(InsPosition(ins));
+  d.head<2>() += CentreOffsetNe(camera_, mount_, prior, agl_m) -
+                 CentreOffsetNe(camera_, mount_, PriorFromIns(previous_), agl_m);
+  return d;
+}
+
 void Navigator::SearchStep(const features::FrameFeatures& features, const InsSample& ins,
                            FrameOutcome* out) {
   // The INS delta since the previous frame moves the posterior (§4.3.4).
-  Eigen::Vector3d d = Eigen::Vector3d::Zero();
-  if (has_previous_) d = common::LocalNed(InsPosition(previous_)).ToNed(InsPosition(ins));
+  const Eigen::Vector3d d = SearchDelta(ins, PriorFromIns(ins), search_agl_m_);
   const auto top =
       match::StrongestKeypoints(features.keypoints, features.descriptors, size_t(o_.search_f));
   std::vector<float> xy;
@@ -282,8 +295,7 @@ common::Status Navigator::TemplateSearchStep(const features::FrameFeatures& feat
                std::sqrt(std::max(c(0, 0), 1.0)) * 2, std::sqrt(std::max(c(1, 1), 1.0)) * 2);
     out->event = "lost";
   }
-  Eigen::Vector3d d = Eigen::Vector3d::Zero();
-  if (has_previous_) d = common::LocalNed(InsPosition(previous_)).ToNed(InsPosition(ins));
+  const Eigen::Vector3d d = SearchDelta(ins, prior, prior.body.height - ts.terrain_height_m());
   NAVMARK_ASSIGN_OR_RETURN(const search::TemplateSearchStep st,
                            ts.Step(features.grey, camera_, mount_, prior.body, prior.attitude,
                                    d.x(), d.y(), ins.dvar_n_m2 + 1, ins.dvar_e_m2 + 1));

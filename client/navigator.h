@@ -101,6 +101,9 @@ class Navigator {
             recorder::FlightJournal journal);
   pose::PosePrior PriorFromIns(const InsSample& ins) const;
   void SearchStep(const features::FrameFeatures& features, const InsSample& ins, FrameOutcome* out);
+  // The search posterior's motion since the previous frame (north, east, down metres).
+  Eigen::Vector3d SearchDelta(const InsSample& ins, const pose::PosePrior& prior,
+                              double agl_m) const;
   void HandOver(const search::SearchStep& step, const InsSample& ins, pose::PosePrior* prior) const;
   void RecordTrack(const LocateResult& r, const InsSample& ins);
   common::Status TemplateSearchStep(const features::FrameFeatures& features, const InsSample& ins,

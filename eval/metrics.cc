@@ -154,6 +154,7 @@ common::Status EvaluateSearch(const flight::Flight& flight, const flight::RunOut
   std::vector<double> lik;
   double t0 = flight.frames.empty() ? 0 : flight.frames.front().time_s;
   int after = 0, after_correct = 0;
+  double lost_at = -1;
   for (const flight::SearchRow& r : run.search) {
     NAVMARK_ASSIGN_OR_RETURN(const flight::FramePose* p, truth.Of(r.frame));
     const Eigen::Vector2d c = GroundUnderImageCentre(flight, *p);
@@ -163,12 +164,23 @@ common::Status EvaluateSearch(const flight::Flight& flight, const flight::RunOut
     s.correct += ok;
     lik.push_back(r.likelihood_ms);
     if (r.confident && !ok) ++s.confident_wrong;
+    if (r.event == "lost") {
+      ++s.lost_locks;
+      if (lost_at < 0) lost_at = r.time_s;
+    }
+    if (r.event == "handover") {
+      ++s.handovers;
+      s.wrong_handovers += !ok;
+      if (lost_at >= 0) s.reacquire_s_max = std::max(s.reacquire_s_max, r.time_s - lost_at);
+      lost_at = -1;
+    }
     if (s.first_correct_peak_s < 0 && r.confident && ok) s.first_correct_peak_s = p->time_s - t0;
     if (s.first_correct_peak_s >= 0) {
       ++after;
       after_correct += ok;
     }
   }
+  s.reacquired_all = lost_at < 0;
   s.detection_rate = s.frames ? double(s.correct) / s.frames : 0;
   if (after) s.detection_rate_after_fix = double(after_correct) / after;
   s.likelihood_ms = Summarise(lik);

@@ -52,7 +52,7 @@ struct TrackingMetrics {
   // right, worse than a refusal.
   int beyond_5sigma = 0;
   double first_fix_s = -1;  // time of the first fix since the flight's first frame; -1: never
-  Summary total_ms;  // extract + match + RANSAC + refine, per tried frame
+  Summary total_ms;         // extract + match + RANSAC + refine, per tried frame
   Summary extract_ms, match_ms, ransac_ms, refine_ms;
   std::map<std::string, int> refusals;  // reason -> frames
   std::vector<FixError> errors;
@@ -65,6 +65,12 @@ struct SearchMetrics {
   double detection_rate_after_fix = -1;  // from the first correct peak on; -1 without one
   double first_correct_peak_s = -1;      // the first confident, correct peak; -1: never
   int confident_wrong = 0;               // confident peaks that were wrong (false handovers)
+  // From search.csv's event column (runs that have it): handovers to fine tracking, handovers
+  // whose peak was wrong, tracking's lost locks, and the longest time from a lost lock to the
+  // next handover (-1: none lost, or never found again).
+  int handovers = 0, wrong_handovers = 0, lost_locks = 0;
+  double reacquire_s_max = -1;
+  bool reacquired_all = true;  // every lost lock was followed by a handover
   Summary likelihood_ms;
   std::vector<bool> correct_by_row;
 };

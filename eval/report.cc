@@ -137,6 +137,27 @@ std::string MarkdownReport(const flight::Flight& flight, const std::vector<RunMe
            " | " + std::to_string(q.confident_wrong) + " | " + M(q.likelihood_ms) + " |\n";
     }
     s += "\n";
+    // The navigator's events (runs written with them): handovers, lost locks, re-acquisition.
+    std::string events;
+    for (const auto& r : runs) {
+      const auto& q = r.search;
+      if (!r.has_search || q.handovers + q.lost_locks == 0) continue;
+      events += "- " + r.label + ": " + std::to_string(q.handovers) + " handover(s), " +
+                std::to_string(q.wrong_handovers) + " of them at a wrong cell; " +
+                std::to_string(q.lost_locks) + " lost lock(s)";
+      if (q.lost_locks > 0) {
+        events += q.reacquire_s_max >= 0
+                      ? ", found again within " + F("%.1f", q.reacquire_s_max) + " s" +
+                            (q.reacquired_all ? "" : " (the last one never)")
+                      : ", never found again";
+      }
+      events += "\n";
+    }
+    if (!events.empty()) {
+      s += "Handovers and lost locks (search.csv's event column; a lost lock restarts the search "
+           "from the last fix carried by the INS):\n\n" +
+           events + "\n";
+    }
   }
   if (!figures.empty()) {
     s += "## Figures\n\n";
@@ -156,7 +177,8 @@ std::string MetricsCsv(const std::vector<RunMetrics>& runs) {
       "rss_p95_m,horizontal_mean_m,inliers_mean,within_1sigma_n,within_1sigma_e,within_1sigma_d,"
       "track_ms_median,search_frames,detection_rate,detection_rate_after_fix,time_to_first_fix_s,"
       "confident_wrong,likelihood_ms_mean,likelihood_ms_median,leg_frames,leg_fixes,turn_frames,"
-      "turn_fixes,beyond_5sigma,first_correct_peak_s\n";
+      "turn_fixes,beyond_5sigma,first_correct_peak_s,handovers,wrong_handovers,lost_locks,"
+      "reacquire_s_max\n";
   auto x = [](double v) { return common::ExactText(v); };
   // A figure of no fix is no figure: empty, not 0.
   auto over = [&](const Summary& m, double v) { return m.n ? x(v) : std::string(); };
@@ -194,6 +216,13 @@ std::string MetricsCsv(const std::vector<RunMetrics>& runs) {
       s += ",,,,,";
     }
     s += "," + (r.has_search ? x(q.first_correct_peak_s) : std::string());
+    if (r.has_search) {
+      s += "," + std::to_string(q.handovers) + "," + std::to_string(q.wrong_handovers) + "," +
+           std::to_string(q.lost_locks) + "," +
+           (q.lost_locks > 0 && q.reacquire_s_max >= 0 ? x(q.reacquire_s_max) : std::string());
+    } else {
+      s += ",,,,";
+    }
     s += "\n";
   }
   return s;

@@ -119,7 +119,7 @@ for band in $bands; do
       # metrics.csv columns: see eval/report.cc (MetricsCsv).
       tail -n +2 "$out/report/b$band-$y-$p/metrics.csv" | while IFS=, read -r label frames fixes \
         _rate _n _e _d rss_mean rss_median rss_p95 _h _inl w_n w_e w_d ms _sf _dr _dra _ttf _cw \
-        _lm _lmm leg_frames leg_fixes turn_frames turn_fixes beyond; do
+        _lm _lmm leg_frames leg_fixes turn_frames turn_fixes beyond _rest; do
         kind=${label%% *} pair=${label#* } db=${pair%->*}
         gap=0
         for d in ${db//+/ }; do

@@ -18,14 +18,16 @@
 #
 # Usage: scripts/search_matrix.sh IMAGE IMAGE [IMAGE...] [--terrain-height M] [--size 20x20]
 #          [--ins-sigma 3000] [--frames 80] [--kinds "template brisk"] [--profiles "s50 s60"]
-#          [--seeds "14"] [--band N] [--length 3000] [--out DIR]
+#          [--seeds "14"] [--band N] [--length 3000] [--cloud FIRST-LAST] [--out DIR]
+#   --cloud 30-59: frames 30 to 59 of every flight see only cloud (uniform grey), which breaks
+#   tracking's lock: the search must find the aircraft again by itself
 #   e.g. scripts/search_matrix.sh naip_2009.tif naip_2012.tif naip_2014.tif --terrain-height 480
 # A year is the first 8-digit date (YYYYMMDD) in an image's file name, else the name itself.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 source "$root/scripts/experiment_lib.sh"
 kinds="template brisk" profiles="s50 s60" size=20x20 ins_sigma=3000 frames=80 seeds=14
-terrain=(--terrain-height 0) band=() length=3000
+terrain=(--terrain-height 0) band=() length=3000 cloud=
 out=$root/.navmark/search-matrix
 images=()
 while [[ $# -gt 0 ]]; do
@@ -39,6 +41,7 @@ while [[ $# -gt 0 ]]; do
     --seeds) seeds=$2; shift 2 ;;
     --band) band=(--band "$2"); shift 2 ;;
     --length) length=$2; shift 2 ;;
+    --cloud) cloud=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
     --*) echo "unknown option $1 (see --help)" >&2; exit 2 ;;
@@ -90,6 +93,30 @@ for kind in $kinds; do
   done
 done
 
+# Overwrites frames FIRST..LAST of a flight folder with uniform grey PNGs (cloud).
+cloud_frames() {
+  python3 - "$1" "$2" <<'PY'
+import csv, struct, sys, zlib
+folder, span = sys.argv[1], sys.argv[2]
+first, last = (int(v) for v in span.split("-"))
+rows = list(csv.DictReader(open(f"{folder}/poses.csv")))
+def chunk(kind, data):
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+for r in rows:
+    if not first <= int(r["frame"]) <= last:
+        continue
+    path = f"{folder}/{r['image']}"
+    with open(path, "rb") as f:
+        w, h = struct.unpack(">II", f.read(24)[16:24])
+    raw = b"".join(b"\0" + bytes([200]) * w for _ in range(h))
+    png = (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 0, 0, 0, 0)) +
+           chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
+    open(path + ".tmp", "wb").write(png)
+    import os
+    os.replace(path + ".tmp", path)
+PY
+}
+
 echo "rendering $(( ${#years[@]} * $(wc -w <<<"$profiles") * $(wc -w <<<"$seeds") )) flights..." >&2
 for y in "${years[@]}"; do
   for p in $profiles; do
@@ -105,6 +132,11 @@ for y in "${years[@]}"; do
         --heading 90 --length "$length" --rate 0.5 --frames "$frames" --blur 0.7 --noise 2 --gain 1.1 \
         --jpeg 90 --ins-position-sigma 10 --seed "$seed" -q \
         --out "$out/flight/$y-$p-$seed-good" >/dev/null
+      if [[ -n $cloud ]]; then
+        for f in "$out/flight/$y-$p-$seed" "$out/flight/$y-$p-$seed-good"; do
+          cloud_frames "$f" "$cloud"
+        done
+      fi
     done
   done
 done

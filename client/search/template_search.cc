@@ -380,10 +380,12 @@ common::StatusOr<TemplateSearchStep> TemplateSearch::Step(
         if (cx < 0 || cx >= size_.width) continue;
         const int cell = cellrow[cx];
         if (cell < 0 || post[size_t(cell)] < thr) continue;
-        // Windows mostly off the map say little and their NCC is noisy: at least 40 % known,
-        // and scaled by the known share (the unknown part counts as uncorrelated).
+        // The NCC of a window partly off the map (uncached, or without templates: water)
+        // is scaled by its known share, as if the unknown part were uncorrelated: that evens
+        // out the noise of fewer pixels. At least a tenth of it must be known (a coast, the
+        // edge of the cache).
         const double known = box(i0, tx, ty);
-        if (known < 0.4 * nwin) continue;
+        if (known < o_.min_known * nwin) continue;
         const double s1 = box(i1, tx, ty), s2 = box(i2, tx, ty);
         const double var = s2 - s1 * s1 / (nwin * kC);
         if (!(var > 1e-9)) continue;

@@ -47,6 +47,8 @@ struct TemplateSearchOptions {
   // A frame whose channels' mean length per pixel is below this is featureless (cloud, water):
   // no evidence, the posterior only moves (textured ground: 0.6-1; sensor noise alone: < 0.2).
   double min_structure = 0.3;
+  // Shifts where less than this share of the frame's box lies on known map are not scored.
+  double min_known = 0.1;
 };
 
 struct TemplateSearchStep {

@@ -154,6 +154,40 @@ TEST(Eval, SearchDetectionAndTimeToFirstFix) {
   EXPECT_DOUBLE_EQ(m->search.likelihood_ms.median, 19.5);
 }
 
+// The navigator's events: a handover at frame 3 (at the right cell), a wrong one at 8, tracking
+// lost at frame 12 and found again at frame 18 (0.5 s apart: 3 s), lost again at 30 for good.
+TEST(Eval, HandoversLostLocksAndReacquisition) {
+  const flight::Flight flight = MakeFlight(40);
+  flight::RunOutput run;
+  run.has_search = true;
+  for (const auto& p : flight.frames) {
+    flight::SearchRow r;
+    r.frame = p.frame;
+    r.time_s = p.time_s;
+    const double off = p.frame == 8 ? 0.01 : 0;
+    r.peak_min_lat_deg = p.lat_deg - 0.001 + off;
+    r.peak_max_lat_deg = p.lat_deg + 0.001 + off;
+    r.peak_min_lon_deg = p.lon_deg - 0.001;
+    r.peak_max_lon_deg = p.lon_deg + 0.001;
+    r.event = p.frame == 3 || p.frame == 8 || p.frame == 18 ? "handover"
+              : p.frame == 12 || p.frame == 30              ? "lost"
+                                                            : "tracking";
+    run.search.push_back(r);
+  }
+  auto m = Evaluate(flight, run);
+  ASSERT_TRUE(m.ok());
+  EXPECT_EQ(m->search.handovers, 3);
+  EXPECT_EQ(m->search.wrong_handovers, 1);
+  EXPECT_EQ(m->search.lost_locks, 2);
+  EXPECT_DOUBLE_EQ(m->search.reacquire_s_max, 3.0);
+  EXPECT_FALSE(m->search.reacquired_all);
+  const std::string md = MarkdownReport(flight, {*m}, {});
+  EXPECT_NE(md.find("3 handover(s), 1 of them at a wrong cell; 2 lost lock(s), found again within "
+                    "3.0 s (the last one never)"),
+            std::string::npos)
+      << md;
+}
+
 TEST(Eval, RunFoldersRoundTripAndFiguresShowTheData) {
   testing::TempDir dir;
   const flight::Flight flight = MakeFlight(60);
@@ -369,7 +403,7 @@ TEST(Eval, LegsTurnsAndConfidentWrongFixes) {
   EXPECT_EQ(m->tracking.turn_fixes, 5);
   EXPECT_EQ(m->tracking.beyond_5sigma, 1);
   const std::string csv = MetricsCsv({*m});
-  EXPECT_NE(csv.find(",10,10,10,5,1,\n"), std::string::npos) << csv;  // no search: no peak
+  EXPECT_NE(csv.find(",10,10,10,5,1,,,,,\n"), std::string::npos) << csv;  // no search: no peak
   EXPECT_NE(MarkdownReport(flight, {*m}, {}).find("10/10 (100 %) / 5/10 (50 %)"),
             std::string::npos);
 }
