@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "client/cache/cached_landmarks.h"
 #include "client/cache/landmark_columns.h"
@@ -142,7 +143,8 @@ Navigator::Navigator(cache::TileCache* cache, const common::PinholeIntrinsics& c
       mount_(mount),
       o_(std::move(options)),
       locator_(cache, camera, mount, o_.locator),
-      journal_(std::move(journal)) {}
+      journal_(std::move(journal)),
+      filter_(o_.fusion) {}
 
 std::vector<common::TileId> Navigator::damaged_tiles() const {
   std::vector<common::TileId> all = search_damaged_;
@@ -171,15 +173,32 @@ common::StatusOr<FrameOutcome> Navigator::Step(int64_t frame, double time_s, con
                                                const InsSample& ins) {
   FrameOutcome out;
   pose::PosePrior prior = PriorFromIns(ins);
-  if (has_previous_) {
-    carried_cov_.diagonal() += Eigen::Vector3d(ins.dvar_n_m2, ins.dvar_e_m2, ins.dvar_d_m2);
+  // The navigation solution moves with the INS sample; a sample it cannot take (out of order,
+  // not finite, a clock jump) is noted and the solution coasts on the last one.
+  if (filter_.started()) {
+    last_nav_position_ = filter_.position();
+    last_nav_cov_ = filter_.position_cov_ned();
   }
-  const bool tracking = frames_since_fix_ <= o_.track_frames_after_fix;
+  fusion::InsReading reading;
+  reading.time_s = time_s;
+  reading.position = prior.body;
+  reading.cov_ned = prior.cov_ned;
+  if (auto s = filter_.Predict(reading); !s.ok()) out.nav.ins_note = s.message();
+  // Tracking holds while the last fix is recent and the solution's sigma is one tracking can
+  // search; its prior is the fused solution.
+  const Eigen::Matrix3d fused_cov = filter_.position_cov_ned();
+  const double fused_sigma_h = std::sqrt(std::max(fused_cov(0, 0), fused_cov(1, 1)));
+  const bool tracking = frames_since_fix_ <= o_.track_frames_after_fix &&
+                        fused_sigma_h <= o_.max_track_sigma_m && filter_.started();
   if (tracking) {
-    // The last fix moved by the INS delta since it, with the INS error grown since.
-    const Eigen::Vector3d d = common::LocalNed(ins_at_fix_).ToNed(prior.body);
-    prior.body = common::LocalNed(fix_body_).FromNed(d);
-    prior.cov_ned = fix_cov_ + carried_cov_ + Eigen::Matrix3d::Identity();
+    // Widened by twice the map's error per axis: the fixes' errors are correlated over tens
+    // of seconds (the map under the footprint, the held attitude), so the solution can lag a
+    // fix by more than its own sigma says, and tracking's window and its prior gate must not
+    // refuse the frame for it.
+    const double m = 2 * o_.fusion.map_sigma_m;
+    prior.body = filter_.position();
+    prior.cov_ned = fused_cov;
+    prior.cov_ned.diagonal() += Eigen::Vector3d(m * m + 1, m * m + 1, 1);
   }
   // Detected once, for the search and for tracking.
   NAVMARK_ASSIGN_OR_RETURN(const features::FrameFeatures features,
@@ -202,13 +221,14 @@ common::StatusOr<FrameOutcome> Navigator::Step(int64_t frame, double time_s, con
   obs.time_s = time_s;
   if (!out.tracked) {
     ++frames_since_fix_;
+    FillNav(&out.nav);
     NAVMARK_RETURN_IF_ERROR(journal_.Append(obs));
     return out;
   }
   if (!out.handover || !template_search_) {
     NAVMARK_ASSIGN_OR_RETURN(out.locate, locator_.Locate(features, prior));
   }
-  RecordTrack(out.locate, ins);
+  RecordTrack(out.locate, out.handover, prior, TerrainUnder(out.locate), &out.nav);
   if (template_search_ && tracking) {
     out.event = "tracking";
     if (out.locate.track.fix) {
@@ -234,6 +254,7 @@ common::StatusOr<FrameOutcome> Navigator::Step(int64_t frame, double time_s, con
       out.search.handover_cell = out.search.peak;
     }
   }
+  FillNav(&out.nav);
   const pose::TrackResult& t = out.locate.track;
   obs.queried = t.queried;
   if (t.fix) {
@@ -282,15 +303,13 @@ common::Status Navigator::TemplateSearchStep(const features::FrameFeatures& feat
     // Tracking just lost its lock: search again, from the last fix carried by the INS delta,
     // as wide as the INS error grown since (and a floor everywhere else, should the track
     // have been wrong).
-    // At the previous frame, which this frame's INS delta then moves; the ground under the
-    // image centre, which is what the search's cells hold.
-    const Eigen::Vector3d d =
-        common::LocalNed(ins_at_fix_).ToNed(InsPosition(has_previous_ ? previous_ : ins));
-    const common::Geodetic body = common::LocalNed(fix_body_).FromNed(d);
+    // At the previous frame's solution, which this frame's INS delta then moves; the ground
+    // under the image centre, which is what the search's cells hold.
+    const common::Geodetic body = last_nav_position_;
     const Eigen::Vector2d off =
         CentreOffsetNe(camera_, mount_, prior, body.height - ts.terrain_height_m());
     const common::Geodetic at = common::LocalNed(body).FromNed({off.x(), off.y(), 0});
-    const Eigen::Matrix3d c = fix_cov_ + carried_cov_;
+    const Eigen::Matrix3d c = last_nav_cov_;
     ts.Restart(common::RadToDeg(at.lat), common::RadToDeg(at.lon),
                std::sqrt(std::max(c(0, 0), 1.0)) * 2, std::sqrt(std::max(c(1, 1), 1.0)) * 2);
     out->event = "lost";
@@ -376,16 +395,72 @@ void Navigator::HandOver(const search::SearchStep& st, const InsSample& ins,
   }
 }
 
-void Navigator::RecordTrack(const LocateResult& r, const InsSample& ins) {
+void Navigator::RecordTrack(const LocateResult& r, bool handover, const pose::PosePrior& prior,
+                            double terrain_m, NavOutcome* nav) {
   if (!r.track.fix) {
     ++frames_since_fix_;
     return;
   }
+  // The fix into the navigation solution, gated by its Mahalanobis distance there; one the
+  // solution refuses does not hold tracking's lock either.
+  fusion::FixReading fix{r.track.body, r.track.cov_ned, Eigen::Matrix3d::Zero()};
+  if (!o_.locator.tracker.six_dof) {
+    // Solved with the INS attitude held: what that attitude's error does to the fix, -J
+    // dtheta, with J the change of the ground under the image centre per radian (the fix
+    // moves so that the same ground stays there).
+    pose::PosePrior at = prior;
+    at.body = r.track.body;
+    const double agl = r.track.body.height - terrain_m;
+    constexpr double kStep = 1e-4;
+    for (int k = 0; k < 3; ++k) {
+      pose::PosePrior a = at, b = at;
+      double* pa[] = {&a.attitude.roll, &a.attitude.pitch, &a.attitude.yaw};
+      double* pb[] = {&b.attitude.roll, &b.attitude.pitch, &b.attitude.yaw};
+      *pa[k] += kStep;
+      *pb[k] -= kStep;
+      fix.attitude_jacobian.block<2, 1>(0, k) =
+          (CentreOffsetNe(camera_, mount_, a, agl) - CentreOffsetNe(camera_, mount_, b, agl)) /
+          (2 * kStep);
+    }
+  }
+  fusion::FixDecision d = filter_.Update(fix);
+  nav->fix = d.used ? "used" : "refused";
+  nav->fix_d2 = d.mahalanobis2;
+  nav->fix_reason = d.reason;
+  if (!d.used && handover && d.mahalanobis2 > 0) {
+    // The search found the aircraft (two agreeing checks over a posterior of many frames) where
+    // the solution says it cannot be: the INS drifted beyond its error model. The search is
+    // the independent one; the solution starts again there.
+    const double off = common::LocalNed(filter_.position()).ToNed(r.track.body).head<2>().norm();
+    d = filter_.Reset(fix);
+    if (d.used) {
+      char b[160];
+      std::snprintf(b, sizeof b, "the search's handover lies %.0f m from the solution (d^2 %.0f",
+                    off, nav->fix_d2);
+      nav->fix = "reset";
+      nav->fix_reason =
+          std::string(b) +
+          "): the INS drifted beyond its error model; the solution restarts at the fix";
+    }
+  }
+  if (!d.used) {
+    ++frames_since_fix_;
+    return;
+  }
   frames_since_fix_ = 0;
-  fix_body_ = r.track.body;
-  fix_cov_ = r.track.cov_ned;
-  carried_cov_.setZero();
-  ins_at_fix_ = InsPosition(ins);
+}
+
+double Navigator::TerrainUnder(const LocateResult& r) const { return r.terrain_m; }
+
+void Navigator::FillNav(NavOutcome* nav) const {
+  nav->valid = filter_.started();
+  if (!nav->valid) return;
+  nav->position = filter_.position();
+  nav->cov_ned = filter_.position_cov_ned();
+  nav->velocity_error = filter_.velocity_error();
+  nav->velocity_sigma = filter_.velocity_sigma();
+  nav->attitude_error = filter_.attitude_error();
+  nav->attitude_sigma = filter_.attitude_sigma();
 }
 
 }  // namespace navmark::client

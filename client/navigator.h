@@ -1,7 +1,8 @@
 // One flight on board (dissertation ch. IV-V): fed one camera frame and the INS solution at
 // that frame at a time, it runs the wide-area search until its peak is confident, hands over
-// to fine tracking from the tile cache, carries the last fix forward by the INS delta while
-// tracking holds, and records every frame in the flight recorder (eq. 75-79). Everything the
+// to fine tracking from the tile cache, fuses each fix with the INS (client/fusion/) and tracks
+// from that solution while it holds, and records every frame in the flight recorder (eq.
+// 75-79). Everything the
 // aircraft does to navigate lives here; `navmark locate` adds only flags, folders and reports.
 #pragma once
 
@@ -13,6 +14,7 @@
 #include <vector>
 
 #include "client/cache/tile_cache.h"
+#include "client/fusion/ins_error_filter.h"
 #include "client/onboard_locator.h"
 #include "client/recorder/flight_journal.h"
 #include "client/search/template_search.h"
@@ -45,8 +47,30 @@ struct NavigatorOptions {
   double template_check_mass = 0.05;
   int64_t search_k = 200000;  // landmarks in the search's reference set
   int search_f = 1000;        // query keypoints per frame
-  // Tracking holds for this many frames after the last fix (the prior carried from it).
+  // Tracking holds for this many frames after the last fix used, while the navigation
+  // solution's horizontal sigma stays within max_track_sigma_m (beyond it tracking's window
+  // would be wider than it can search: the search takes over).
   int track_frames_after_fix = 10;
+  double max_track_sigma_m = 300;
+  // The navigation solution: the INS's error spec, the fixes' gate.
+  fusion::FusionOptions fusion;
+};
+
+// The navigation solution after a frame (client/fusion/ins_error_filter.h).
+struct NavOutcome {
+  bool valid = false;  // the filter has an INS sample
+  common::Geodetic position;
+  Eigen::Matrix3d cov_ned = Eigen::Matrix3d::Zero();         // m^2, NED
+  Eigen::Vector2d velocity_error = Eigen::Vector2d::Zero();  // the INS's, m/s north, east
+  Eigen::Vector2d velocity_sigma = Eigen::Vector2d::Zero();
+  // The INS attitude error (rad, roll, pitch, yaw: the INS's minus the truth) and its sigma.
+  Eigen::Vector3d attitude_error = Eigen::Vector3d::Zero();
+  Eigen::Vector3d attitude_sigma = Eigen::Vector3d::Zero();
+  // This frame's fix: "used", "refused" (with the reason and its Mahalanobis d^2), "reset" (the
+  // search's handover restarted a solution that refused it), or "" (none).
+  std::string fix, fix_reason;
+  double fix_d2 = 0;
+  std::string ins_note;  // the INS sample was refused: why (the solution coasted)
 };
 
 // What one frame did.
@@ -56,6 +80,7 @@ struct FrameOutcome {
   bool handover = false;  // the search's confident peak started fine tracking here
   bool tracked = false;   // fine tracking ran (else still searching)
   LocateResult locate;    // when tracked
+  NavOutcome nav;         // the fused solution after this frame
   // What the search did this frame: searching, candidate (a check passed, awaiting its
   // confirmation), handover, tracking, lost (tracking lost its lock: the search restarts from
   // the last fix carried by the INS).
@@ -105,7 +130,11 @@ class Navigator {
   Eigen::Vector3d SearchDelta(const InsSample& ins, const pose::PosePrior& prior,
                               double agl_m) const;
   void HandOver(const search::SearchStep& step, const InsSample& ins, pose::PosePrior* prior) const;
-  void RecordTrack(const LocateResult& r, const InsSample& ins);
+  void RecordTrack(const LocateResult& r, bool handover, const pose::PosePrior& prior,
+                   double terrain_m, NavOutcome* nav);
+  // The terrain height under a located frame (the landmarks'), for the fix's geometry.
+  double TerrainUnder(const LocateResult& r) const;
+  void FillNav(NavOutcome* nav) const;
   common::Status TemplateSearchStep(const features::FrameFeatures& features, const InsSample& ins,
                                     bool tracking, const pose::PosePrior& prior, FrameOutcome* out);
 
@@ -124,10 +153,11 @@ class Navigator {
   // The previous frame's INS solution (the search's INS delta).
   bool has_previous_ = false;
   InsSample previous_;
-  // Tracking continues from the last fix, carried forward by the INS delta.
+  // The navigation solution, and tracking's lock on it.
+  fusion::InsErrorFilter filter_;
   int frames_since_fix_ = 1 << 20;
-  common::Geodetic fix_body_, ins_at_fix_;
-  Eigen::Matrix3d fix_cov_ = Eigen::Matrix3d::Zero(), carried_cov_ = Eigen::Matrix3d::Zero();
+  common::Geodetic last_nav_position_;  // the solution after the previous frame
+  Eigen::Matrix3d last_nav_cov_ = Eigen::Matrix3d::Zero();
 };
 
 }  // namespace navmark::client

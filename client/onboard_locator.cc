@@ -52,6 +52,7 @@ common::StatusOr<LocateResult> OnboardLocator::Locate(const features::FrameFeatu
     return r;
   }
   terrain /= double(heights);
+  out.terrain_m = terrain;
   const double agl = prior.body.height - terrain;
   if (!(agl > 1)) {
     LocateResult r;

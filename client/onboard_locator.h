@@ -32,6 +32,7 @@ struct LocateResult {
   int tiles = 0, tiles_missing = 0;
   int landmarks = 0, keypoints = 0;
   double extract_ms = 0, load_ms = 0;
+  double terrain_m = 0;  // the terrain height the frame was located over (the landmarks')
 };
 
 class OnboardLocator {

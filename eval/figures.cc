@@ -243,6 +243,41 @@ int MapZoomFor(double min_lon, double max_lon, double min_lat, double max_lat, i
   return std::clamp(int(std::lround(std::log2(tiles * 360.0 / span))), 1, 22);
 }
 
+// The navigation solution's horizontal error against time with its 3-sigma bound, the raw
+// fixes' errors as points and the INS alone's on its own axis below.
+common::StatusOr<std::string> NavFigure(const RunMetrics& r, int index, const std::string& dir) {
+  Canvas c(1200, 720, "Navigation solution: " + r.label);
+  const auto& pts = r.nav.points;
+  double t0 = pts.front().time_s, t1 = pts.back().time_s, hi = 1e-3, ins_hi = 1e-3;
+  for (const auto& p : pts) {
+    hi = std::max({hi, std::hypot(p.n, p.e), 3 * std::max(p.sigma_n, p.sigma_e), p.fix_h});
+    ins_hi = std::max(ins_hi, p.ins_h);
+  }
+  if (t1 <= t0) t1 = t0 + 1;
+  auto a = c.AddAxes({90, 60, 1000, 380}, t0, t1, 0, hi * 1.05, "", "horizontal error (m)");
+  std::vector<double> x, y, sig, fx, fy, ins;
+  for (const auto& p : pts) {
+    x.push_back(p.time_s);
+    y.push_back(std::hypot(p.n, p.e));
+    sig.push_back(3 * std::max(p.sigma_n, p.sigma_e));
+    ins.push_back(p.ins_h);
+    if (p.fix_h >= 0) fx.push_back(p.time_s), fy.push_back(p.fix_h);
+  }
+  c.Polyline(a, x, sig, {160, 160, 160}, 1);
+  c.Points(a, fx, fy, RunColor(1), 2);
+  c.Polyline(a, x, y, RunColor(0), 2);
+  auto b = c.AddAxes({90, 500, 1000, 160}, t0, t1, 0, ins_hi * 1.05, "time (s)", "INS alone (m)");
+  c.Polyline(b, x, ins, RunColor(2), 1);
+  c.Legend({820, 70}, {{"solution", RunColor(0)},
+                       {"3 sigma (largest axis)", {160, 160, 160}},
+                       {"raw fixes", RunColor(1)},
+                       {"INS alone (below)", RunColor(2)}});
+  const std::string path =
+      (fs::path(dir) / ("nav_" + std::to_string(index) + "_" + Slug(r.label) + ".png")).string();
+  NAVMARK_RETURN_IF_ERROR(c.Save(path));
+  return path;
+}
+
 common::StatusOr<std::vector<std::string>> DrawFigures(const flight::Flight& flight,
                                                        const std::vector<flight::RunOutput>& runs,
                                                        const std::vector<RunMetrics>& metrics,
@@ -259,6 +294,12 @@ common::StatusOr<std::vector<std::string>> DrawFigures(const flight::Flight& fli
     out.push_back(b);
     for (size_t i = 0; i < tracking.size(); ++i) {
       NAVMARK_ASSIGN_OR_RETURN(auto p, ErrorMap(flight, tracking[i], int(i), dir));
+      out.push_back(p);
+    }
+  }
+  for (size_t i = 0; i < metrics.size(); ++i) {
+    if (metrics[i].has_nav && metrics[i].nav.scored > 1) {
+      NAVMARK_ASSIGN_OR_RETURN(auto p, NavFigure(metrics[i], int(i), dir));
       out.push_back(p);
     }
   }

@@ -202,6 +202,10 @@ common::StatusOr<RunMetrics> Evaluate(const flight::Flight& flight, const flight
     m.has_search = true;
     NAVMARK_RETURN_IF_ERROR(EvaluateSearch(flight, run, truth, m.search));
   }
+  if (run.has_nav) {
+    m.has_nav = true;
+    NAVMARK_ASSIGN_OR_RETURN(m.nav, EvaluateNav(flight, run));
+  }
   return m;
 }
 

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "common/status.h"
+#include "eval/nav_metrics.h"
 #include "flight/flight_folder.h"
 #include "flight/run_folder.h"
 
@@ -78,9 +79,10 @@ struct SearchMetrics {
 struct RunMetrics {
   std::string label;
   std::string settings_json;
-  bool has_tracking = false, has_search = false;
+  bool has_tracking = false, has_search = false, has_nav = false;
   TrackingMetrics tracking;
   SearchMetrics search;
+  NavMetrics nav;
 };
 
 // Fails when the run names frames the flight does not have.

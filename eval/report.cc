@@ -1,5 +1,6 @@
 #include "eval/report.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -159,6 +160,40 @@ std::string MarkdownReport(const flight::Flight& flight, const std::vector<RunMe
            events + "\n";
     }
   }
+  const bool any_nav = std::any_of(runs.begin(), runs.end(),
+                                   [](const RunMetrics& r) { return r.has_nav && r.nav.scored; });
+  if (any_nav) {
+    s += "## Navigation solution (nav.csv: the INS fused with the fixes)\n\n"
+         "From the first fix used on. Horizontal error of the solution, then on the frames "
+         "with a raw fix: the solution, the fixes themselves and the INS alone (m). NEES: the "
+         "position's normalised estimation error squared (3 degrees of freedom: mean 3, 95 % "
+         "of frames under 7.81 when the covariance is honest). Coasts: stretches of 5 or more "
+         "frames without a fix used; at the worst one's end, the error in its sigmas and as a "
+         "share of the INS alone's.\n\n"
+         "| run | fixes used / refused / reset | horizontal mean / p95 | on fix frames: solution / "
+         "fixes / INS | solution over fixes | NEES mean / under 7.81 | within 1σ N / E / D | "
+         "coasts (longest s): worst σ, over INS |\n"
+         "|---|---|---|---|---|---|---|---|\n";
+    for (const auto& r : runs) {
+      if (!r.has_nav || !r.nav.scored) continue;
+      const NavMetrics& n = r.nav;
+      s += "| " + r.label + " | " + std::to_string(n.used) + " / " + std::to_string(n.refused) +
+           " / " + std::to_string(n.reset) + " | " + F("%.2f", n.horizontal_mean) + " / " +
+           F("%.2f", n.horizontal_p95) + " | " +
+           (n.with_fix ? F("%.2f", n.nav_on_fixes) + " / " + F("%.2f", n.fix_mean) + " / " +
+                             F("%.0f", n.ins_mean)
+                       : std::string("-")) +
+           " | " + (n.with_fix && n.fix_mean > 0 ? F("%.2f", n.nav_on_fixes / n.fix_mean) : "-") +
+           " | " + F("%.2f", n.nees_mean) + " / " + Pct(n.nees_within_95) + " | " +
+           Pct(n.within_1sigma_n) + " / " + Pct(n.within_1sigma_e) + " / " +
+           Pct(n.within_1sigma_d) + " | " +
+           (n.coasts ? std::to_string(n.coasts) + " (" + F("%.0f", n.coast_longest_s) + "): " +
+                           F("%.1f", n.coast_worst_sigmas) + ", " + Pct(n.coast_worst_over_ins)
+                     : std::string("none")) +
+           " |\n";
+    }
+    s += "\n";
+  }
   if (!figures.empty()) {
     s += "## Figures\n\n";
     for (const auto& f : figures) {
@@ -178,7 +213,9 @@ std::string MetricsCsv(const std::vector<RunMetrics>& runs) {
       "track_ms_median,search_frames,detection_rate,detection_rate_after_fix,time_to_first_fix_s,"
       "confident_wrong,likelihood_ms_mean,likelihood_ms_median,leg_frames,leg_fixes,turn_frames,"
       "turn_fixes,beyond_5sigma,first_correct_peak_s,handovers,wrong_handovers,lost_locks,"
-      "reacquire_s_max\n";
+      "reacquire_s_max,nav_horizontal_mean_m,nav_on_fixes_m,nav_fix_mean_m,nav_ins_mean_m,"
+      "nav_nees_mean,nav_within_1sigma_n,nav_within_1sigma_e,nav_fixes_used,nav_fixes_refused,"
+      "nav_coasts,nav_coast_worst_sigmas\n";
   auto x = [](double v) { return common::ExactText(v); };
   // A figure of no fix is no figure: empty, not 0.
   auto over = [&](const Summary& m, double v) { return m.n ? x(v) : std::string(); };
@@ -222,6 +259,16 @@ std::string MetricsCsv(const std::vector<RunMetrics>& runs) {
            (q.lost_locks > 0 && q.reacquire_s_max >= 0 ? x(q.reacquire_s_max) : std::string());
     } else {
       s += ",,,,";
+    }
+    if (r.has_nav && r.nav.scored) {
+      const NavMetrics& n = r.nav;
+      s += "," + x(n.horizontal_mean) + "," + x(n.nav_on_fixes) + "," + x(n.fix_mean) + "," +
+           x(n.ins_mean) + "," + x(n.nees_mean) + "," + x(n.within_1sigma_n) + "," +
+           x(n.within_1sigma_e) + "," + std::to_string(n.used) + "," + std::to_string(n.refused) +
+           "," + std::to_string(n.coasts) + "," +
+           (n.coasts ? x(n.coast_worst_sigmas) : std::string());
+    } else {
+      s += ",,,,,,,,,,,";
     }
     s += "\n";
   }

@@ -115,6 +115,25 @@ common::Status WriteRun(const std::string& dir, const RunOutput& run) {
     }
     NAVMARK_RETURN_IF_ERROR(common::WriteFileAtomically(fs::path(dir) / "fixes.csv", s));
   }
+  if (run.has_nav) {
+    std::string s =
+        "frame,time_s,lat_deg,lon_deg,height_m,var_n_m2,var_e_m2,var_d_m2,cov_ne_m2,"
+        "vel_err_n_mps,vel_err_e_mps,sigma_vel_n_mps,sigma_vel_e_mps,att_err_roll_deg,"
+        "att_err_pitch_deg,att_err_yaw_deg,sigma_att_roll_deg,sigma_att_pitch_deg,"
+        "sigma_att_yaw_deg,fix,fix_d2,reason\n";
+    for (const NavRow& r : run.nav) {
+      std::string reason = r.reason;
+      for (char& c : reason) c = (c == ',' || c == '\n') ? ';' : c;
+      s += std::to_string(r.frame) + "," + N(r.time_s) + "," + N(r.lat_deg) + "," + N(r.lon_deg) +
+           "," + N(r.height_m) + "," + N(r.var_n_m2) + "," + N(r.var_e_m2) + "," + N(r.var_d_m2) +
+           "," + N(r.cov_ne_m2) + "," + N(r.vel_err_n_mps) + "," + N(r.vel_err_e_mps) + "," +
+           N(r.sigma_vel_n_mps) + "," + N(r.sigma_vel_e_mps) + "," + N(r.att_err_roll_deg) + "," +
+           N(r.att_err_pitch_deg) + "," + N(r.att_err_yaw_deg) + "," + N(r.sigma_att_roll_deg) +
+           "," + N(r.sigma_att_pitch_deg) + "," + N(r.sigma_att_yaw_deg) + "," + r.fix + "," +
+           N(r.fix_d2) + "," + reason + "\n";
+    }
+    NAVMARK_RETURN_IF_ERROR(common::WriteFileAtomically(fs::path(dir) / "nav.csv", s));
+  }
   if (run.has_search) {
     std::string s =
         "frame,time_s,peak_min_lat_deg,peak_min_lon_deg,peak_max_lat_deg,peak_max_lon_deg,"
@@ -192,6 +211,62 @@ common::Status ReadFixes(const fs::path& fixes, RunOutput* run) {
   return common::OkStatus();
 }
 
+common::Status ReadNav(const fs::path& nav, RunOutput* run) {
+  NAVMARK_ASSIGN_OR_RETURN(auto t, Table::Read(nav, {"frame",
+                                                     "time_s",
+                                                     "lat_deg",
+                                                     "lon_deg",
+                                                     "height_m",
+                                                     "var_n_m2",
+                                                     "var_e_m2",
+                                                     "var_d_m2",
+                                                     "cov_ne_m2",
+                                                     "vel_err_n_mps",
+                                                     "vel_err_e_mps",
+                                                     "sigma_vel_n_mps",
+                                                     "sigma_vel_e_mps",
+                                                     "att_err_roll_deg",
+                                                     "att_err_pitch_deg",
+                                                     "att_err_yaw_deg",
+                                                     "sigma_att_roll_deg",
+                                                     "sigma_att_pitch_deg",
+                                                     "sigma_att_yaw_deg",
+                                                     "fix",
+                                                     "fix_d2",
+                                                     "reason"}));
+  run->has_nav = true;
+  for (size_t r = 0; r < t.rows(); ++r) {
+    NavRow n;
+    NAVMARK_ASSIGN_OR_RETURN(n.frame, t.WholeNumber(r, "frame"));
+    std::pair<const char*, double*> nums[] = {{"time_s", &n.time_s},
+                                              {"lat_deg", &n.lat_deg},
+                                              {"lon_deg", &n.lon_deg},
+                                              {"height_m", &n.height_m},
+                                              {"var_n_m2", &n.var_n_m2},
+                                              {"var_e_m2", &n.var_e_m2},
+                                              {"var_d_m2", &n.var_d_m2},
+                                              {"cov_ne_m2", &n.cov_ne_m2},
+                                              {"vel_err_n_mps", &n.vel_err_n_mps},
+                                              {"vel_err_e_mps", &n.vel_err_e_mps},
+                                              {"sigma_vel_n_mps", &n.sigma_vel_n_mps},
+                                              {"sigma_vel_e_mps", &n.sigma_vel_e_mps},
+                                              {"att_err_roll_deg", &n.att_err_roll_deg},
+                                              {"att_err_pitch_deg", &n.att_err_pitch_deg},
+                                              {"att_err_yaw_deg", &n.att_err_yaw_deg},
+                                              {"sigma_att_roll_deg", &n.sigma_att_roll_deg},
+                                              {"sigma_att_pitch_deg", &n.sigma_att_pitch_deg},
+                                              {"sigma_att_yaw_deg", &n.sigma_att_yaw_deg},
+                                              {"fix_d2", &n.fix_d2}};
+    for (auto& [name, ptr] : nums) {
+      NAVMARK_ASSIGN_OR_RETURN(*ptr, t.Number(r, name));
+    }
+    n.fix = t.Text(r, "fix");
+    n.reason = t.Text(r, "reason");
+    run->nav.push_back(n);
+  }
+  return common::OkStatus();
+}
+
 common::Status ReadSearch(const fs::path& search, RunOutput* run) {
   NAVMARK_ASSIGN_OR_RETURN(
       auto t, Table::Read(search, {"frame", "time_s", "peak_min_lat_deg", "peak_min_lon_deg",
@@ -255,6 +330,8 @@ common::StatusOr<RunOutput> ReadRun(const std::string& dir) {
   if (fs::exists(jpath)) NAVMARK_RETURN_IF_ERROR(ReadRunJson(jpath, dir, &run));
   const fs::path fixes = fs::path(dir) / "fixes.csv";
   if (fs::exists(fixes)) NAVMARK_RETURN_IF_ERROR(ReadFixes(fixes, &run));
+  const fs::path nav = fs::path(dir) / "nav.csv";
+  if (fs::exists(nav)) NAVMARK_RETURN_IF_ERROR(ReadNav(nav, &run));
   const fs::path search = fs::path(dir) / "search.csv";
   if (fs::exists(search)) {
     NAVMARK_RETURN_IF_ERROR(ReadSearch(search, &run));

@@ -7,6 +7,9 @@
 //   search.csv         wide-area search, one row per frame: peak cell, its posterior mass,
 //                      whether it was confident (handed over), likelihood time
 //   posterior_sum.csv  the search grid with the posterior summed over the flight (Figure 18)
+//   nav.csv            the navigation solution (the INS fused with the fixes), one row per
+//                      frame: position, covariance, the INS velocity error, and what became of
+//                      the frame's fix
 //
 // Each file is optional: a tracking-only run has no search files and the other way round.
 #pragma once
@@ -57,6 +60,21 @@ struct PosteriorCell {
   bool operator==(const PosteriorCell&) const = default;
 };
 
+struct NavRow {
+  int64_t frame = 0;
+  double time_s = 0;
+  double lat_deg = 0, lon_deg = 0, height_m = 0;
+  double var_n_m2 = 0, var_e_m2 = 0, var_d_m2 = 0, cov_ne_m2 = 0;
+  double vel_err_n_mps = 0, vel_err_e_mps = 0, sigma_vel_n_mps = 0, sigma_vel_e_mps = 0;
+  // The INS attitude error (the INS's minus the truth, degrees) and its sigma.
+  double att_err_roll_deg = 0, att_err_pitch_deg = 0, att_err_yaw_deg = 0;
+  double sigma_att_roll_deg = 0, sigma_att_pitch_deg = 0, sigma_att_yaw_deg = 0;
+  std::string fix;     // used, refused, reset or "" (no fix this frame)
+  double fix_d2 = 0;   // the fix's Mahalanobis distance squared in the solution
+  std::string reason;  // why refused or reset; why the INS sample was skipped; no commas
+  bool operator==(const NavRow&) const = default;
+};
+
 struct RunOutput {
   std::string dir;
   std::string label;
@@ -64,7 +82,8 @@ struct RunOutput {
   std::vector<FixRow> fixes;
   std::vector<SearchRow> search;
   std::vector<PosteriorCell> posterior;
-  bool has_fixes = false, has_search = false;
+  std::vector<NavRow> nav;
+  bool has_fixes = false, has_search = false, has_nav = false;
 };
 
 // Writes the run's files into `dir` (created if missing), each by write-then-rename.

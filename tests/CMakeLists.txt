@@ -68,6 +68,8 @@ navmark_test(client_binary_ivf_test unit/client/search/binary_ivf_test.cc LIBS n
 navmark_test(client_pose_test unit/client/pose/pose_test.cc LIBS navmark_client_pose)
 navmark_test(client_flight_journal_test unit/client/recorder/flight_journal_test.cc
              LIBS navmark_client_recorder xxhash)
+navmark_test(client_ins_error_filter_test unit/client/fusion/ins_error_filter_test.cc
+             LIBS navmark_client_fusion)
 navmark_test(client_navigator_test unit/client/navigator_test.cc LIBS navmark_client)
 navmark_test(client_navigator_template_search_test unit/client/navigator_template_search_test.cc
              LIBS navmark_client)

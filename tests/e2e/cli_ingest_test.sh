@@ -146,6 +146,10 @@ echo "$out"
 fixes=$(sed -n 's/.*: \([0-9]*\) fixes.*/\1/p' <<<"$out")
 check "locate fixes most frames from the cache alone ($fixes of 34)" test "${fixes:-0}" -ge 17
 check "locate writes the recorder's journal" test -s "$home/run/flight.journal"
+check "and the navigation solution, a row per frame" test "$(wc -l <"$home/run/nav.csv")" -eq 35
+check "nav.csv has the columns an autopilot reads" grep -q \
+  "^frame,time_s,lat_deg,lon_deg,height_m,var_n_m2,var_e_m2,var_d_m2,cov_ne_m2," "$home/run/nav.csv"
+check "locate says how many fixes the solution used" grep -qE "navigation solution \(nav.csv\): used [1-9][0-9]* fixes" <<<"$out"
 out=$("$navmark" locate "$home/flight" --cache "$home/nocache" --out "$home/run2" 2>&1)
 check "locate without a preloaded cache says what to do" grep -q "navmark preload" <<<"$out"
 before=$(psql "$url" -Atc "SELECT count(*) FROM landmark_stats")
@@ -162,6 +166,8 @@ check "a second upload sends nothing" grep -q "sent 0" <<<"$out"
 check "and changes no statistics" test "$(psql "$url" -Atc "SELECT count(*) FROM landmark_stats")" -eq "$after"
 out=$("$navmark" eval "$home/flight" --run "$home/run" --out "$home/report" 2>&1)
 check "eval reports the run" grep -q "| run | $fixes / 34 |" <<<"$out"
+check "and its navigation solution" grep -q "## Navigation solution" <<<"$out"
+check "with a figure" test -s "$home/report/nav_0_run.png"
 # Wide-area search first, tracking after its confident peak.
 "$navmark" locate "$home/flight" --cache "$home/cache13" --zoom 13 --out "$home/runs" --search -q \
   >/dev/null 2>&1

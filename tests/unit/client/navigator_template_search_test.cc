@@ -173,10 +173,13 @@ TEST(NavigatorTemplateSearch, FindsTheAircraftOverAMapOfAnotherAppearance) {
   ASSERT_NE((*nav)->search_filter(), nullptr);
   EXPECT_LT(ts->unmapped_fraction(), 0.3);
   int handover = -1, fixes = 0;
+  NavOutcome last_nav;
   for (size_t f = 0; f < flight.size(); ++f) {
     auto o = (*nav)->Step(int64_t(f), double(f), flight[f].grey, flight[f].ins);
     ASSERT_TRUE(o.ok()) << o.status().ToString();
     EXPECT_TRUE(o->searched) << "the search runs on every frame";
+    ASSERT_TRUE(o->nav.valid);
+    last_nav = o->nav;
     if (handover < 0) {
       if (!o->handover) {
         EXPECT_FALSE(o->tracked);
@@ -199,6 +202,10 @@ TEST(NavigatorTemplateSearch, FindsTheAircraftOverAMapOfAnotherAppearance) {
     }
   }
   ASSERT_GE(handover, 0) << "never found in " << flight.size() << " frames";
+  EXPECT_EQ(last_nav.fix, "used") << last_nav.fix_reason;
+  EXPECT_LT(HorizontalError(flight.back().truth, last_nav.position), 15)
+      << "the navigation solution follows the fixes";
+  EXPECT_LT(std::sqrt(last_nav.cov_ned(0, 0)), 20) << "and knows it";
   EXPECT_LE(handover, 3) << "a candidate and its confirmation take two frames";
   EXPECT_GE(fixes, int(flight.size()) - handover - 1);
   // The peak follows the track.
@@ -231,7 +238,15 @@ TEST(NavigatorTemplateSearch, FindsItselfAgainAfterCloudBrokeTheLock) {
   for (size_t f = 0; f < flight.size(); ++f) {
     auto o = (*nav)->Step(int64_t(f), double(f), flight[f].grey, flight[f].ins);
     ASSERT_TRUE(o.ok()) << o.status().ToString();
-    if (o->handover) handovers.push_back(int(f));
+    if (o->handover) {
+      handovers.push_back(int(f));
+      // After the cloud the INS has drifted 350 m beyond what it claims: the solution refuses
+      // the search's handover, and restarts there (saying why) rather than lose the aircraft.
+      if (handovers.size() == 2) {
+        EXPECT_EQ(o->nav.fix, "reset") << o->nav.fix_reason;
+        EXPECT_NE(o->nav.fix_reason.find("drifted beyond its error model"), std::string::npos);
+      }
+    }
     if (o->event == "lost") lost = int(f);
     if (cloudy(int(f))) {
       EXPECT_FALSE(o->fix()) << "a fix in cloud at frame " << f;

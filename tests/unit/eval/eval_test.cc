@@ -403,7 +403,8 @@ TEST(Eval, LegsTurnsAndConfidentWrongFixes) {
   EXPECT_EQ(m->tracking.turn_fixes, 5);
   EXPECT_EQ(m->tracking.beyond_5sigma, 1);
   const std::string csv = MetricsCsv({*m});
-  EXPECT_NE(csv.find(",10,10,10,5,1,,,,,\n"), std::string::npos) << csv;  // no search: no peak
+  EXPECT_NE(csv.find(",10,10,10,5,1,,,,,,,,,,,,,,,,\n"), std::string::npos)
+      << csv;  // no search: no peak
   EXPECT_NE(MarkdownReport(flight, {*m}, {}).find("10/10 (100 %) / 5/10 (50 %)"),
             std::string::npos);
 }

@@ -1,0 +1,246 @@
+#include "client/fusion/ins_error_filter.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <cstdio>
+
+namespace navmark::client::fusion {
+namespace {
+
+constexpr int kPn = 0, kPe = 3, kDb = 6, kDg = 7, kAtt = 8, kMap = 11;
+
+std::string Num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
+}
+
+bool Finite(const common::Geodetic& g) {
+  return std::isfinite(g.lat) && std::isfinite(g.lon) && std::isfinite(g.height);
+}
+
+// Symmetric (to rounding) and positive semi-definite, every entry finite.
+bool IsCovariance(const Eigen::Matrix3d& c, bool definite) {
+  if (!c.allFinite()) return false;
+  if ((c - c.transpose()).cwiseAbs().maxCoeff() > 1e-9 * (1 + c.cwiseAbs().maxCoeff())) {
+    return false;
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(c);
+  return definite ? es.eigenvalues().minCoeff() > 0 : es.eigenvalues().minCoeff() >= -1e-9;
+}
+
+}  // namespace
+
+common::Status InsErrorSpec::Validate() const {
+  for (double v : {velocity_sigma_mps, accel_bias_sigma_mps2, velocity_random_walk,
+                   baro_bias_sigma_m, baro_sigma_m, attitude_sigma_rad}) {
+    if (!(v >= 0) || !std::isfinite(v)) {
+      return common::InvalidArgument("the INS error spec's sigmas must be finite and >= 0");
+    }
+  }
+  if (!(baro_tau_s > 0) || !std::isfinite(baro_tau_s) || !(attitude_tau_s > 0) ||
+      !std::isfinite(attitude_tau_s)) {
+    return common::InvalidArgument("the INS error spec's correlation times must be > 0");
+  }
+  return common::OkStatus();
+}
+
+common::Status InsErrorFilter::Predict(const InsReading& ins) {
+  if (!std::isfinite(ins.time_s) || !Finite(ins.position)) {
+    return common::InvalidArgument("INS sample at t = " + Num(ins.time_s) +
+                                   " s: time or position is not a finite number; skipped");
+  }
+  if (!IsCovariance(ins.cov_ned, false)) {
+    return common::InvalidArgument("INS sample at t = " + Num(ins.time_s) +
+                                   " s: its covariance is not a symmetric positive "
+                                   "semi-definite matrix of finite numbers; skipped");
+  }
+  if (!started_) {
+    NAVMARK_RETURN_IF_ERROR(o_.ins.Validate());
+    const InsErrorSpec& s = o_.ins;
+    P_.setZero();
+    P_(kPn, kPn) = ins.cov_ned(0, 0);
+    P_(kPe, kPe) = ins.cov_ned(1, 1);
+    P_(kPn, kPe) = P_(kPe, kPn) = ins.cov_ned(0, 1);
+    for (int a : {kPn, kPe}) {
+      P_(a + 1, a + 1) = s.velocity_sigma_mps * s.velocity_sigma_mps;
+      P_(a + 2, a + 2) = s.accel_bias_sigma_mps2 * s.accel_bias_sigma_mps2;
+    }
+    // The reported height variance split between the bias and the Gauss-Markov part as the
+    // spec splits it.
+    const double b2 = s.baro_bias_sigma_m * s.baro_bias_sigma_m,
+                 g2 = s.baro_sigma_m * s.baro_sigma_m;
+    const double k = b2 + g2 > 0 && ins.cov_ned(2, 2) > 0 ? ins.cov_ned(2, 2) / (b2 + g2) : 1.0;
+    P_(kDb, kDb) = k * b2;
+    P_(kDg, kDg) = k * g2;
+    for (int i = 0; i < 3; ++i)
+      P_(kAtt + i, kAtt + i) = s.attitude_sigma_rad * s.attitude_sigma_rad;
+    for (int i = 0; i < 2; ++i) P_(kMap + i, kMap + i) = o_.map_sigma_m * o_.map_sigma_m;
+    x_.setZero();
+    started_ = true;
+    time_s_ = ins.time_s;
+    ins_ = ins;
+    return common::OkStatus();
+  }
+  double dt = ins.time_s - time_s_;
+  if (rejoin_) {
+    // After a refused jump: a sample that follows the refused one on (its own clock) rejoins.
+    const double since = ins.time_s - pending_time_s_;
+    if (since > 0 && since <= o_.max_step_s) {
+      dt = since;
+      rejoin_ = false;
+    }
+  }
+  if (!(dt > 0) || dt > o_.max_step_s) {
+    rejoin_ = true;
+    pending_time_s_ = ins.time_s;
+    return common::InvalidArgument(
+        "INS sample at t = " + Num(ins.time_s) + " s " +
+        (dt > 0 ? "is " + Num(dt) + " s after the last (more than " + Num(o_.max_step_s) +
+                      " s: a clock jump or a gap)"
+                : "is not after the last one (t = " + Num(time_s_) + " s: out of order)") +
+        "; skipped, the solution coasts on the last sample");
+  }
+  // Horizontal, per axis: position, velocity, bias; the velocity random walk q integrated
+  // exactly over dt.
+  Eigen::Matrix<double, kN, kN> F = Eigen::Matrix<double, kN, kN>::Identity();
+  Eigen::Matrix<double, kN, kN> Q = Eigen::Matrix<double, kN, kN>::Zero();
+  const double q = o_.ins.velocity_random_walk * o_.ins.velocity_random_walk;
+  for (int a : {kPn, kPe}) {
+    F(a, a + 1) = dt;
+    F(a, a + 2) = dt * dt / 2;
+    F(a + 1, a + 2) = dt;
+    Q(a, a) = q * dt * dt * dt / 3;
+    Q(a, a + 1) = Q(a + 1, a) = q * dt * dt / 2;
+    Q(a + 1, a + 1) = q * dt;
+  }
+  const double g = std::exp(-dt / o_.ins.baro_tau_s);
+  F(kDg, kDg) = g;
+  Q(kDg, kDg) = o_.ins.baro_sigma_m * o_.ins.baro_sigma_m * (1 - g * g);
+  const double ga = std::exp(-dt / o_.ins.attitude_tau_s);
+  for (int i = 0; i < 3; ++i) {
+    F(kAtt + i, kAtt + i) = ga;
+    Q(kAtt + i, kAtt + i) = o_.ins.attitude_sigma_rad * o_.ins.attitude_sigma_rad * (1 - ga * ga);
+  }
+  const double gm = o_.map_tau_s > 0 ? std::exp(-dt / o_.map_tau_s) : 0.0;
+  for (int i = 0; i < 2; ++i) {
+    F(kMap + i, kMap + i) = gm;
+    Q(kMap + i, kMap + i) = o_.map_sigma_m * o_.map_sigma_m * (1 - gm * gm);
+  }
+  x_ = F * x_;
+  P_ = F * P_ * F.transpose() + Q;
+  P_ = 0.5 * (P_ + P_.transpose());
+  // On the sample's own clock from here (after a jump, the new one).
+  time_s_ = ins.time_s;
+  ins_ = ins;
+  return common::OkStatus();
+}
+
+FixDecision InsErrorFilter::Update(const FixReading& fix) {
+  FixDecision d;
+  auto refuse = [&](std::string why) {
+    d.reason = std::move(why);
+    ++refused_;
+    return d;
+  };
+  if (!started_) return refuse("no INS sample yet");
+  if (!Finite(fix.position)) return refuse("the fix's position is not a finite number");
+  if (!IsCovariance(fix.cov_ned, true)) {
+    return refuse("the fix's covariance is not symmetric positive definite");
+  }
+  if (!fix.attitude_jacobian.allFinite())
+    return refuse("the fix's attitude Jacobian is not finite");
+  Eigen::Matrix3d R = fix.cov_ned;
+  const double floor = o_.min_fix_sigma_m * o_.min_fix_sigma_m;
+  for (int i = 0; i < 3; ++i) R(i, i) = std::max(R(i, i), floor);
+  // z = reported - fix (NED at the INS position) measures the INS position error plus what
+  // its attitude error did to the fix: e + J dtheta.
+  const Eigen::Vector3d z = -common::LocalNed(ins_.position).ToNed(fix.position);
+  Eigen::Matrix<double, 3, kN> H = Eigen::Matrix<double, 3, kN>::Zero();
+  H(0, kPn) = H(1, kPe) = H(2, kDb) = H(2, kDg) = 1;
+  H.block<3, 3>(0, kAtt) = fix.attitude_jacobian;
+  H(0, kMap) = H(1, kMap + 1) = -1;  // fix = truth + map error + ...
+  const Eigen::Vector3d y = z - H * x_;
+  const Eigen::Matrix3d S = H * P_ * H.transpose() + R;
+  const Eigen::LLT<Eigen::Matrix3d> llt(S);
+  if (llt.info() != Eigen::Success)
+    return refuse("the innovation covariance is not positive definite");
+  d.mahalanobis2 = y.dot(llt.solve(y));
+  if (!(d.mahalanobis2 <= o_.gate_chi2)) {
+    return refuse("inconsistent with the navigation solution: Mahalanobis d^2 " +
+                  Num(d.mahalanobis2) + " > " + Num(o_.gate_chi2) + " (" + Num(y.head<2>().norm()) +
+                  " m off horizontally)");
+  }
+  const Eigen::Matrix<double, kN, 3> K =
+      P_ * H.transpose() * llt.solve(Eigen::Matrix3d::Identity());
+  x_ += K * y;
+  // Joseph form: stays symmetric positive definite under rounding.
+  const Eigen::Matrix<double, kN, kN> A = Eigen::Matrix<double, kN, kN>::Identity() - K * H;
+  P_ = A * P_ * A.transpose() + K * R * K.transpose();
+  P_ = 0.5 * (P_ + P_.transpose());
+  d.used = true;
+  ++used_;
+  return d;
+}
+
+FixDecision InsErrorFilter::Reset(const FixReading& fix) {
+  FixDecision d;
+  if (!started_) d.reason = "no INS sample yet";
+  if (!Finite(fix.position)) d.reason = "the fix's position is not a finite number";
+  if (!IsCovariance(fix.cov_ned, true)) {
+    d.reason = "the fix's covariance is not symmetric positive definite";
+  }
+  if (!d.reason.empty()) {
+    ++refused_;
+    return d;
+  }
+  const InsErrorSpec& s = o_.ins;
+  const Eigen::Vector3d z = -common::LocalNed(ins_.position).ToNed(fix.position);
+  Eigen::Matrix3d R = fix.cov_ned;
+  for (int i = 0; i < 3; ++i) R(i, i) = std::max(R(i, i), o_.min_fix_sigma_m * o_.min_fix_sigma_m);
+  x_.setZero();
+  P_.setZero();
+  x_(kPn) = z.x();
+  x_(kPe) = z.y();
+  P_(kPn, kPn) = R(0, 0);
+  P_(kPe, kPe) = R(1, 1);
+  P_(kPn, kPe) = P_(kPe, kPn) = R(0, 1);
+  for (int a : {kPn, kPe}) {
+    P_(a + 1, a + 1) = s.velocity_sigma_mps * s.velocity_sigma_mps;
+    P_(a + 2, a + 2) = s.accel_bias_sigma_mps2 * s.accel_bias_sigma_mps2;
+  }
+  // The height error split as the spec splits it, the whole of it measured.
+  const double b2 = s.baro_bias_sigma_m * s.baro_bias_sigma_m, g2 = s.baro_sigma_m * s.baro_sigma_m;
+  const double wb = b2 + g2 > 0 ? b2 / (b2 + g2) : 0.5;
+  x_(kDb) = wb * z.z();
+  x_(kDg) = (1 - wb) * z.z();
+  P_(kDb, kDb) = wb * R(2, 2);
+  P_(kDg, kDg) = (1 - wb) * R(2, 2);
+  for (int i = 0; i < 3; ++i) P_(kAtt + i, kAtt + i) = s.attitude_sigma_rad * s.attitude_sigma_rad;
+  for (int i = 0; i < 2; ++i) P_(kMap + i, kMap + i) = o_.map_sigma_m * o_.map_sigma_m;
+  d.used = true;
+  ++used_;
+  return d;
+}
+
+common::Geodetic InsErrorFilter::position() const {
+  const Eigen::Vector3d e(x_(kPn), x_(kPe), x_(kDb) + x_(kDg));
+  return common::LocalNed(ins_.position).FromNed(-e);
+}
+
+Eigen::Matrix3d InsErrorFilter::position_cov_ned() const {
+  Eigen::Matrix<double, 3, kN> H = Eigen::Matrix<double, 3, kN>::Zero();
+  H(0, kPn) = H(1, kPe) = H(2, kDb) = H(2, kDg) = 1;
+  return H * P_ * H.transpose();
+}
+
+Eigen::Vector3d InsErrorFilter::attitude_sigma() const {
+  return P_.diagonal().segment<3>(kAtt).cwiseSqrt();
+}
+
+Eigen::Vector2d InsErrorFilter::velocity_sigma() const {
+  return {std::sqrt(P_(kPn + 1, kPn + 1)), std::sqrt(P_(kPe + 1, kPe + 1))};
+}
+
+}  // namespace navmark::client::fusion

@@ -1,0 +1,135 @@
+// The navigation solution on board: an error-state Kalman filter over the INS solution, fed
+// the INS samples and NavMark's fixes with their covariances. The state is the INS's own error
+// (what it reports minus the truth), not the aircraft's motion, so the filter needs no IMU
+// data and runs at whatever rate the INS samples come (Maybeck 1979, ch. 6; the "indirect"
+// filter of aided inertial navigation, Groves 2013, §14.1):
+//   north and east, each: position error, velocity error, accelerometer bias (constant), the
+//     velocity random walk driving the velocity (a free inertial navigator's t^1.5 and t^2
+//     growth);
+//   down: a barometric altitude bias (constant) plus a first-order Gauss-Markov error;
+//   attitude: roll, pitch and yaw errors, each first-order Gauss-Markov. A fix solved with the
+//     INS attitude held (3-DoF) is off by what that attitude error does to it (J dtheta, J from
+//     the camera's geometry at the fix), so each fix also measures the attitude error, and the
+//     fix's slowly varying error (tens of seconds, metres at 1.5 km) is the INS's, not noise;
+//   the map's error under the footprint, north and east, first-order Gauss-Markov: the
+//     landmarks a frame sees are mostly the ones the frames before it saw, so their errors
+//     (a template's localisation across years, its orthoimage's registration) stay in the
+//     fixes for as long as the footprint takes to pass over them, and leave as it moves on.
+// Each fix is gated by its Mahalanobis distance in the full 3-D innovation covariance before
+// it is used; a fix refused says why. The fused position is the INS's minus the estimated error.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+
+#include "common/geodesy.h"
+#include "common/status.h"
+
+namespace navmark::client::fusion {
+
+// The INS's error model, as its datasheet states it (defaults: a tactical-grade unit, as
+// `navmark sim` models one).
+struct InsErrorSpec {
+  double velocity_sigma_mps = 0.05;     // at the start, per horizontal axis
+  double accel_bias_sigma_mps2 = 5e-4;  // residual accelerometer bias
+  double velocity_random_walk = 0.01;   // m/s/sqrt(s)
+  double baro_bias_sigma_m = 10;        // of the height: constant part
+  double baro_sigma_m = 3;              // Gauss-Markov part, stationary
+  double baro_tau_s = 300;
+  double attitude_sigma_rad = 0.1 * 3.14159265358979323846 / 180;  // per axis, stationary
+  double attitude_tau_s = 60;
+  common::Status Validate() const;
+};
+
+struct FusionOptions {
+  InsErrorSpec ins;
+  // A fix's 3-D Mahalanobis distance squared beyond this is refused: chi-square with 3 degrees
+  // of freedom at 99.9 %.
+  double gate_chi2 = 16.27;
+  // A fix's sigma is at least this per axis (m), so that a fix claiming millimetres cannot
+  // lock the filter.
+  double min_fix_sigma_m = 0.5;
+  // The map's error under the footprint (per horizontal axis, stationary sigma, m) and how
+  // long it stays (s; about the footprint's length over the ground speed).
+  double map_sigma_m = 2.5;
+  double map_tau_s = 30;
+  // A step in the INS's time longer than this is a clock jump (or a gap): refused, the filter
+  // keeps its state and waits for the next sample.
+  double max_step_s = 60;
+};
+
+// The INS solution at one time: its position and the covariance it reports (m^2, NED).
+struct InsReading {
+  double time_s = 0;
+  common::Geodetic position;
+  Eigen::Matrix3d cov_ned = Eigen::Matrix3d::Zero();
+};
+
+// A fine fix: the body's position and its covariance (m^2, NED), and how the INS attitude
+// error it was solved with moves it: fix - truth = -J (INS attitude - true attitude), J in
+// metres per radian (roll, pitch, yaw columns; zero for a fix that solved its own attitude).
+struct FixReading {
+  common::Geodetic position;
+  Eigen::Matrix3d cov_ned = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d attitude_jacobian = Eigen::Matrix3d::Zero();
+};
+
+// What became of a fix.
+struct FixDecision {
+  bool used = false;
+  double mahalanobis2 = 0;  // d^2 of its innovation
+  std::string reason;       // why it was refused
+};
+
+class InsErrorFilter {
+ public:
+  explicit InsErrorFilter(FusionOptions options = {}) : o_(options) {}
+
+  // The next INS sample. The first starts the filter with the INS's reported position
+  // covariance and the spec's velocity, bias and baro uncertainties. Refused (INVALID_ARGUMENT,
+  // the state untouched): a time or position that is not a finite number, a covariance that is
+  // not symmetric positive semi-definite, a time not after the last one, a step longer than
+  // max_step_s (the filter then restarts its clock at the next sample that follows on).
+  common::Status Predict(const InsReading& ins);
+  // A fix at the time of the last INS sample. Never an error: a bad fix is refused with the
+  // reason (no INS sample yet, not finite, covariance not positive definite, beyond the gate).
+  FixDecision Update(const FixReading& fix);
+
+  // Starts the solution again at a fix, as the first INS sample starts it but with the fix's
+  // position and covariance: for a fix known to be right that the solution refused, because
+  // the INS drifted beyond its error model (the wide-area search's confirmed handover after a
+  // lost lock). Refused as Update refuses a malformed fix.
+  FixDecision Reset(const FixReading& fix);
+
+  bool started() const { return started_; }
+  double time_s() const { return time_s_; }
+  // The fused position (the INS's minus the estimated error) and its covariance (m^2, NED).
+  common::Geodetic position() const;
+  Eigen::Matrix3d position_cov_ned() const;
+  // The estimated INS velocity error (m/s, north and east) and its standard deviation.
+  Eigen::Vector2d velocity_error() const { return {x_(1), x_(4)}; }
+  Eigen::Vector2d velocity_sigma() const;
+  // The estimated INS attitude error (rad, roll, pitch, yaw: the INS's minus the truth) and its
+  // standard deviation.
+  Eigen::Vector3d attitude_error() const { return x_.segment<3>(8); }
+  Eigen::Vector3d attitude_sigma() const;
+  // The last INS sample.
+  const InsReading& ins() const { return ins_; }
+  int fixes_used() const { return used_; }
+  int fixes_refused() const { return refused_; }
+
+  static constexpr int kN = 13;  // pn vn bn pe ve be d_bias d_gm roll pitch yaw map_n map_e
+
+ private:
+  FusionOptions o_;
+  bool started_ = false;
+  bool rejoin_ = false;        // after a refused sample: one that follows it on rejoins
+  double pending_time_s_ = 0;  // the refused sample's time
+  double time_s_ = 0;
+  InsReading ins_;
+  Eigen::Matrix<double, kN, 1> x_ = Eigen::Matrix<double, kN, 1>::Zero();
+  Eigen::Matrix<double, kN, kN> P_ = Eigen::Matrix<double, kN, kN>::Zero();
+  int used_ = 0, refused_ = 0;
+};
+
+}  // namespace navmark::client::fusion

@@ -1,0 +1,256 @@
+// The INS error filter against INS errors drawn from the model it assumes (a free inertial
+// navigator's position, velocity and bias error per horizontal axis, a baro bias and
+// Gauss-Markov error in height) and fixes with honest white errors: consistent (NEES inside the
+// chi-square band over many seeds), better than the fixes alone, coasting within its sigma,
+// refusing wrong fixes and bad samples without losing its state.
+#include "client/fusion/ins_error_filter.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+#include <cmath>
+#include <random>
+#include <vector>
+
+namespace navmark::client::fusion {
+namespace {
+
+constexpr double kDt = 2;            // s between frames (0.5 Hz)
+constexpr double kFixSigma = 3;      // m, per axis, honest
+constexpr double kInsSigma0 = 1000;  // the INS's position sigma at the start
+const common::Geodetic kStart{0.82, -1.73, 1980};
+
+// The INS error as the filter models it, drawn exactly (as navmark sim draws it).
+struct InsErrors {
+  explicit InsErrors(uint64_t seed) : rng(seed) {
+    for (int i = 0; i < 2; ++i)
+      p[i] = kInsSigma0 * N(), v[i] = s.velocity_sigma_mps * N(),
+      b[i] = s.accel_bias_sigma_mps2 * N();
+    bias = s.baro_bias_sigma_m * N();
+    gm = s.baro_sigma_m * N();
+    for (double& a : att) a = s.attitude_sigma_rad * N();
+  }
+  double N() { return normal(rng); }
+  void Step(double dt) {
+    const double q = s.velocity_random_walk * s.velocity_random_walk;
+    for (int i = 0; i < 2; ++i) {
+      const double z1 = N(), z2 = N();
+      p[i] += v[i] * dt + b[i] * dt * dt / 2 +
+              std::sqrt(q * dt * dt * dt) * (z1 / 2 + z2 / std::sqrt(12.0));
+      v[i] += b[i] * dt + std::sqrt(q * dt) * z1;
+    }
+    const double a = std::exp(-dt / s.baro_tau_s);
+    gm = a * gm + std::sqrt(1 - a * a) * s.baro_sigma_m * N();
+    const double g = std::exp(-dt / s.attitude_tau_s);
+    for (double& x : att) x = g * x + std::sqrt(1 - g * g) * s.attitude_sigma_rad * N();
+  }
+  Eigen::Vector3d ned() const { return {p[0], p[1], bias + gm}; }  // reported - truth
+  InsErrorSpec s;
+  std::mt19937_64 rng;
+  std::normal_distribution<double> normal{0, 1};
+  double p[2], v[2], b[2], bias = 0, gm = 0;
+  double att[3];  // INS attitude minus truth (rad)
+};
+
+// A nadir camera 1,500 m up, heading psi: rolling right by d shifts a 3-DoF fix h d towards
+// the left wing, pitching up by d h d backwards (fix - truth = -J dtheta), yaw nothing.
+Eigen::Matrix3d NadirJacobian(double psi) {
+  constexpr double h = 1500;
+  const Eigen::Vector2d fwd(std::cos(psi), std::sin(psi)), right(-std::sin(psi), std::cos(psi));
+  Eigen::Matrix3d J = Eigen::Matrix3d::Zero();
+  J.block<2, 1>(0, 0) = h * right;
+  J.block<2, 1>(0, 1) = -h * fwd;
+  return J;
+}
+
+struct Step {
+  common::Geodetic truth;
+  InsReading ins;
+  FixReading fix;
+};
+
+// Flying east at 50 m/s; the INS reports truth + error with a covariance that grows as the
+// filter's would; the fix is the truth plus white noise of kFixSigma and, with `turning` (a
+// circle every 250 s), what the INS attitude error does to a 3-DoF fix.
+std::vector<Step> Fly(uint64_t seed, int steps, bool turning = false) {
+  InsErrors e(seed);
+  std::mt19937_64 rng(seed * 7 + 1);
+  std::normal_distribution<double> n(0, kFixSigma);
+  std::vector<Step> out;
+  for (int k = 0; k < steps; ++k) {
+    if (k > 0) e.Step(kDt);
+    Step s;
+    s.truth = common::LocalNed(kStart).FromNed({0, 50 * kDt * k, 0});
+    s.ins.time_s = kDt * k;
+    s.ins.position = common::LocalNed(s.truth).FromNed(e.ned());
+    s.ins.cov_ned =
+        Eigen::Vector3d(kInsSigma0 * kInsSigma0, kInsSigma0 * kInsSigma0, 109).asDiagonal();
+    Eigen::Vector3d off(n(rng), n(rng), n(rng));
+    if (turning) {
+      s.fix.attitude_jacobian = NadirJacobian(0.025 * kDt * k);
+      off -= s.fix.attitude_jacobian * Eigen::Vector3d(e.att[0], e.att[1], e.att[2]);
+    }
+    s.fix.position = common::LocalNed(s.truth).FromNed(off);
+    s.fix.cov_ned = Eigen::Matrix3d::Identity() * kFixSigma * kFixSigma;
+    out.push_back(s);
+  }
+  return out;
+}
+
+// The fixes here carry no map error (their errors are white and honest).
+FusionOptions NoMapError() {
+  FusionOptions o;
+  o.map_sigma_m = 0;
+  return o;
+}
+
+Eigen::Vector3d Error(const InsErrorFilter& f, const common::Geodetic& truth) {
+  return common::LocalNed(truth).ToNed(f.position());
+}
+
+class Consistency : public ::testing::TestWithParam<bool> {};
+
+// Without and with the attitude-induced fix error (turning: the attitude becomes observable).
+TEST_P(Consistency, OverSeedsAndBetterThanTheFixes) {
+  const bool turning = GetParam();
+  constexpr int kSeeds = 40, kSteps = 120;
+  std::vector<double> nees(kSteps, 0);
+  double fused = 0, raw = 0;
+  int inside_n = 0, inside_e = 0, counted = 0, refused = 0;
+  for (int seed = 1; seed <= kSeeds; ++seed) {
+    InsErrorFilter f(NoMapError());
+    for (int k = 0; const Step& s : Fly(seed, kSteps, turning)) {
+      ASSERT_TRUE(f.Predict(s.ins).ok());
+      // The gate refuses an honest fix 0.1 % of the time (chi-square 3 at 99.9 %).
+      refused += !f.Update(s.fix).used;
+      const Eigen::Vector3d e = Error(f, s.truth);
+      const Eigen::Matrix3d P = f.position_cov_ned();
+      nees[size_t(k)] += e.dot(P.ldlt().solve(e)) / kSeeds;
+      if (k >= 20) {
+        fused += e.head<2>().norm();
+        raw += common::LocalNed(s.truth).ToNed(s.fix.position).head<2>().norm();
+        inside_n += std::abs(e.x()) < std::sqrt(P(0, 0));
+        inside_e += std::abs(e.y()) < std::sqrt(P(1, 1));
+        ++counted;
+      }
+      ++k;
+    }
+  }
+  // The 95 % band of the mean of kSeeds chi-square(3) draws.
+  const double lo = 2.28, hi = 3.82;  // chi2(0.025, 120) / 40, chi2(0.975, 120) / 40
+  int in_band = 0;
+  for (double v : nees) in_band += v >= lo && v <= hi;
+  EXPECT_GE(in_band, int(0.9 * kSteps)) << "average NEES inside [" << lo << ", " << hi << "]";
+  EXPECT_GE(double(inside_n) / counted, 0.60);
+  EXPECT_LE(double(inside_n) / counted, 0.76);
+  EXPECT_GE(double(inside_e) / counted, 0.60);
+  EXPECT_LE(double(inside_e) / counted, 0.76);
+  EXPECT_LE(refused, kSeeds * kSteps / 200) << "honest fixes refused";
+  EXPECT_LT(fused, 0.7 * raw) << "fused " << fused / counted << " m, fixes " << raw / counted
+                              << " m";
+}
+
+INSTANTIATE_TEST_SUITE_P(InsErrorFilter, Consistency, ::testing::Bool());
+
+TEST(InsErrorFilter, CoastsWithinItsSigmaAndTakesTheFirstFixAfter) {
+  const std::vector<Step> flight = Fly(5, 72);
+  InsErrorFilter f(NoMapError());
+  // Fixes for 80 s, then 60 s without a usable frame (steps 40-69).
+  for (int k = 0; k < 70; ++k) {
+    ASSERT_TRUE(f.Predict(flight[size_t(k)].ins).ok());
+    if (k < 40) {
+      ASSERT_TRUE(f.Update(flight[size_t(k)].fix).used);
+    }
+  }
+  const Eigen::Vector3d e = Error(f, flight[69].truth);
+  const Eigen::Matrix3d P = f.position_cov_ned();
+  EXPECT_LT(std::abs(e.x()), 3 * std::sqrt(P(0, 0)));
+  EXPECT_LT(std::abs(e.y()), 3 * std::sqrt(P(1, 1)));
+  const Eigen::Vector3d ins = common::LocalNed(flight[69].truth).ToNed(flight[69].ins.position);
+  EXPECT_LT(e.head<2>().norm(), 0.1 * ins.head<2>().norm()) << "below the INS alone";
+  EXPECT_GT(std::sqrt(P(0, 0)), std::sqrt(f.position_cov_ned()(0, 0)) * 0.99);
+  // The first fix after the coast is taken.
+  ASSERT_TRUE(f.Predict(flight[70].ins).ok());
+  const FixDecision d = f.Update(flight[70].fix);
+  EXPECT_TRUE(d.used) << d.reason;
+  EXPECT_LT(std::sqrt(f.position_cov_ned()(0, 0)), std::sqrt(P(0, 0)));
+}
+
+TEST(InsErrorFilter, RefusesWrongFixesAndIsNotPulledByTenInARow) {
+  const std::vector<Step> flight = Fly(9, 60);
+  InsErrorFilter f(NoMapError());
+  for (int k = 0; k < 60; ++k) {
+    ASSERT_TRUE(f.Predict(flight[size_t(k)].ins).ok());
+    FixReading fix = flight[size_t(k)].fix;
+    if (k >= 40 && k < 50) {
+      // 200 m east of the truth, claiming 2 m.
+      fix.position = common::LocalNed(flight[size_t(k)].truth).FromNed({0, 200, 0});
+      fix.cov_ned = Eigen::Matrix3d::Identity() * 4;
+    }
+    const FixDecision d = f.Update(fix);
+    if (k >= 40 && k < 50) {
+      EXPECT_FALSE(d.used) << "step " << k;
+      EXPECT_NE(d.reason.find("Mahalanobis"), std::string::npos) << d.reason;
+      EXPECT_GT(d.mahalanobis2, 100);
+      const Eigen::Vector3d e = Error(f, flight[size_t(k)].truth);
+      EXPECT_LT(std::abs(e.y()), 3 * std::sqrt(f.position_cov_ned()(1, 1))) << "step " << k;
+    } else {
+      EXPECT_TRUE(d.used) << "step " << k << ": " << d.reason;
+    }
+  }
+  EXPECT_EQ(f.fixes_refused(), 10);
+  EXPECT_LT(Error(f, flight.back().truth).head<2>().norm(), 10);
+}
+
+TEST(InsErrorFilter, RefusesBadSamplesAndKeepsRunning) {
+  const std::vector<Step> flight = Fly(3, 12);
+  InsErrorFilter f(NoMapError());
+  EXPECT_FALSE(f.Update(flight[0].fix).used) << "a fix before any INS sample";
+  ASSERT_TRUE(f.Predict(flight[0].ins).ok());
+  ASSERT_TRUE(f.Predict(flight[1].ins).ok());
+  EXPECT_TRUE(f.Update(flight[1].fix).used);
+  const common::Geodetic before = f.position();
+  // Out of order.
+  auto s = f.Predict(flight[0].ins);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("out of order"), std::string::npos) << s.message();
+  // NaN.
+  InsReading nan = flight[2].ins;
+  nan.position.lat = std::nan("");
+  s = f.Predict(nan);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("not a finite number"), std::string::npos) << s.message();
+  // A covariance that is not one.
+  InsReading neg = flight[2].ins;
+  neg.cov_ned(0, 0) = -5;
+  EXPECT_FALSE(f.Predict(neg).ok());
+  EXPECT_DOUBLE_EQ(f.position().lat, before.lat) << "a refused sample leaves the state";
+  // Samples resume.
+  ASSERT_TRUE(f.Predict(flight[2].ins).ok());
+  EXPECT_TRUE(f.Update(flight[2].fix).used);
+  // A fix whose covariance is not positive definite.
+  FixReading bad = flight[2].fix;
+  bad.cov_ned(1, 1) = 0;
+  bad.cov_ned(0, 0) = 0;
+  bad.cov_ned(2, 2) = -1;
+  const FixDecision d = f.Update(bad);
+  EXPECT_FALSE(d.used);
+  EXPECT_NE(d.reason.find("positive definite"), std::string::npos) << d.reason;
+  // A clock that jumps an hour ahead and counts on from there: the jump is refused, the next
+  // sample rejoins, and the solution is still right.
+  InsReading jumped = flight[3].ins;
+  jumped.time_s += 3600;
+  s = f.Predict(jumped);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("clock jump"), std::string::npos) << s.message();
+  for (int k = 4; k < 12; ++k) {
+    InsReading r = flight[size_t(k)].ins;
+    r.time_s += 3600;
+    ASSERT_TRUE(f.Predict(r).ok()) << "step " << k;
+    EXPECT_TRUE(f.Update(flight[size_t(k)].fix).used) << "step " << k;
+  }
+  EXPECT_LT(Error(f, flight.back().truth).head<2>().norm(), 10);
+}
+
+}  // namespace
+}  // namespace navmark::client::fusion
