@@ -36,6 +36,7 @@ struct LocateFlags {
   // settings.ins, as navmark sim wrote it) or else a tactical-grade unit's.
   double ins_velocity_sigma = -1, ins_accel_bias = -1, ins_vrw = -1, ins_baro_bias = -1,
          ins_baro_sigma = -1, ins_baro_tau = -1, ins_attitude_sigma = -1, ins_attitude_tau = -1;
+  double map_sigma = 2.5, map_tau = 30;  // the map's error under the footprint (fusion)
 };
 
 // The INS error spec: each flag given, else flight.json's settings.ins (a simulated flight
@@ -91,6 +92,8 @@ client::NavigatorOptions NavigatorOptionsFor(const LocateFlags& f, common::Descr
   o.search_options.nprobe = f.search_nprobe;
   o.search_options.check = !f.no_search_check;
   o.fusion.ins = ins_spec;
+  o.fusion.map_sigma_m = f.map_sigma;
+  o.fusion.map_tau_s = f.map_tau;
   return o;
 }
 
@@ -382,6 +385,15 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
                   "the INS attitude error per axis, degrees (default: flight.json, else 0.1)");
   cmd->add_option("--ins-attitude-tau", f.ins_attitude_tau,
                   "its correlation time, s (default: flight.json, else 60)");
+  cmd->add_option("--map-sigma", f.map_sigma,
+                  "the map's error under the footprint, m per axis (navigation solution: how far "
+                  "consecutive fixes share an error)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1000.0));
+  cmd->add_option("--map-tau", f.map_tau,
+                  "how long that error stays, s (about the footprint's length over the speed)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.001, 1e6));
   cmd->add_option("--label", f.label, "label of the run in reports (default: the folder's name)");
   cmd->add_flag("--overwrite", f.overwrite, "replace an existing run folder");
   cmd->add_flag("-q,--quiet", f.quiet, "no progress bar");

@@ -141,7 +141,7 @@ for y in "${years[@]}"; do
   done
 done
 
-echo "kind,db,flight,profile,seed,gap_years,frames,detection,after_first_peak,first_peak_s,first_fix_s,false_handovers,fixes,fixes_after_handover,frames_after_handover,rss_mean_m,good_prior_rss_mean_m,likelihood_ms_median,track_ms_median" >"$out/matrix.csv"
+echo "kind,db,flight,profile,seed,gap_years,frames,detection,after_first_peak,first_peak_s,first_fix_s,false_handovers,fixes,fixes_after_handover,frames_after_handover,rss_mean_m,good_prior_rss_mean_m,likelihood_ms_median,track_ms_median,nav_over_fixes,nav_nees_mean" >"$out/matrix.csv"
 for y in "${years[@]}"; do
   for p in $profiles; do
     for seed in $seeds; do
@@ -176,7 +176,9 @@ for m in csv.DictReader(open(metrics)):
         kind, db, year, profile, seed, gap, m["frames"], m["detection_rate"],
         m["detection_rate_after_fix"], m["first_correct_peak_s"], m["time_to_first_fix_s"],
         m["confident_wrong"], m["fixes"], sum(f["status"] == "fix" for f in after), len(after),
-        m["rss_mean_m"], good["rss_mean_m"], m["likelihood_ms_median"], m["track_ms_median"]]))
+        m["rss_mean_m"], good["rss_mean_m"], m["likelihood_ms_median"], m["track_ms_median"],
+        (float(m["nav_on_fixes_m"]) / float(m["nav_fix_mean_m"])) if m.get("nav_fix_mean_m") else "",
+        m.get("nav_nees_mean", "")]))
 PY
     done
   done
@@ -226,6 +228,11 @@ for kind in sorted({r["kind"] for r in rows}):
                      f"fixed after handover worst {100 * min(after):.0f} %")
         if ratio:
             line += f"; error / good prior worst {max(ratio):.2f} best {min(ratio):.2f}"
+        nav = [num(r.get("nav_over_fixes")) for r in found if num(r.get("nav_over_fixes"))]
+        nees = [num(r.get("nav_nees_mean")) for r in found if num(r.get("nav_nees_mean"))]
+        if nav:
+            line += (f"; navigation solution over the fixes worst {max(nav):.2f} best {min(nav):.2f}, "
+                     f"NEES mean {min(nees):.1f}-{max(nees):.1f} (3 if honest)")
         print(line)
 PY
 echo "matrix: $out/matrix.csv; reports: $out/report/"

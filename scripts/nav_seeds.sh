@@ -1,0 +1,105 @@
+#!/usr/bin/env bash
+# The navigation solution's consistency over INS seeds (issue: fuse fixes with the INS): one
+# database of templates from DB_IMAGE's world, the same racetrack flown over FLIGHT_IMAGE's
+# world with --seeds different INS error draws (and sensor noise), each located from the search,
+# optionally with a stretch of cloud; per seed and over all of them: the solution's mean
+# horizontal error over the raw fixes' on the same frames, the INS alone's, the average NEES
+# (3 degrees of freedom; the 95 % band of the mean over the seeds is printed beside it), the
+# share inside 1 sigma per axis, and at the end of the cloud the error in sigmas and against
+# the INS alone.
+#
+# Usage: scripts/nav_seeds.sh DB_IMAGE FLIGHT_IMAGE [--terrain-height M] [--seeds 20]
+#          [--ins-sigma 3000] [--frames 120] [--cloud FIRST-LAST] [--locate "FLAGS"] [--out DIR]
+#   e.g. scripts/nav_seeds.sh naip_2012.tif naip_2014.tif --terrain-height 480 --cloud 60-89
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+source "$root/scripts/experiment_lib.sh"
+seeds=20 ins_sigma=3000 frames=120 cloud= terrain=(--terrain-height 0) locate_flags=()
+out=$root/.navmark/nav-seeds images=()
+while [[ $# -gt 0 ]]; do
+  case $1 in
+    --terrain-height) terrain=(--terrain-height "$2"); shift 2 ;;
+    --seeds) seeds=$2; shift 2 ;;
+    --ins-sigma) ins_sigma=$2; shift 2 ;;
+    --frames) frames=$2; shift 2 ;;
+    --cloud) cloud=$2; shift 2 ;;
+    --locate) read -r -a locate_flags <<<"$2"; shift 2 ;;
+    --out) out=$2; shift 2 ;;
+    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
+    --*) echo "unknown option $1 (see --help)" >&2; exit 2 ;;
+    *) images+=("$(realpath "$1")"); shift ;;
+  esac
+done
+[[ ${#images[@]} -eq 2 ]] || { sed -n '2,14p' "$0"; exit 2; }
+experiment_out "$out"
+cd "$out"
+centre=$("$navmark" sim "${images[0]}" --print-bbox |
+  awk -F, '{ printf "%.6f,%.6f", ($2 + $4) / 2, ($1 + $3) / 2 }')
+"$navmark" world --source "${images[0]}" --seed 7 --center "$centre" --size 20x20 --gsd 5 --out db.tif -q >/dev/null
+"$navmark" world --source "${images[1]}" --seed 7 --center "$centre" --size 20x20 --gsd 5 --out flight.tif -q >/dev/null
+mkdir -p db
+start_stack nav "$out/db"
+"$navmark" ingest db.tif "${terrain[@]}" --detector template -q >/dev/null
+start_server nav "$out/db"
+"$navmark" preload "${link[@]}" --bbox "$("$navmark" sim db.tif --print-bbox)" --cache cache \
+  --zoom 15 --kind template >/dev/null 2>>preload.log
+stop_stack
+for seed in $(seq 1 "$seeds"); do
+  "$navmark" sim flight.tif "${terrain[@]}" --image-size 640x480 --fx 375 --agl 1500 --speed 60 \
+    --max-bank 28 --pattern racetrack --heading 90 --length 3000 --rate 0.5 --frames "$frames" \
+    --blur 0.7 --noise 2 --gain 1.1 --jpeg 90 --ins-position-sigma "$ins_sigma" --seed "$seed" -q \
+    --center "$centre" --out "flight-$seed" >/dev/null
+  if [[ -n $cloud ]]; then
+    # The frames of the stretch become uniform grey (search_matrix.sh's cloud).
+    python3 - "flight-$seed" "$cloud" <<'PY'
+import csv, os, struct, sys, zlib
+folder, span = sys.argv[1], sys.argv[2]
+first, last = (int(v) for v in span.split("-"))
+def chunk(kind, data):
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+for r in csv.DictReader(open(f"{folder}/poses.csv")):
+    if not first <= int(r["frame"]) <= last:
+        continue
+    path = f"{folder}/{r['image']}"
+    with open(path, "rb") as f:
+        w, h = struct.unpack(">II", f.read(24)[16:24])
+    raw = b"".join(b"\0" + bytes([200]) * w for _ in range(h))
+    png = (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 0, 0, 0, 0)) +
+           chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
+    open(path + ".tmp", "wb").write(png)
+    os.replace(path + ".tmp", path)
+PY
+  fi
+  "$navmark" locate "flight-$seed" --cache cache --kind template --search "${locate_flags[@]}" \
+    --out "run-$seed" -q >/dev/null
+  "$navmark" eval "flight-$seed" --run "run-$seed" --out "eval-$seed" --no-plots >/dev/null
+done
+python3 - "$out" "$seeds" "$cloud" <<'PY'
+import csv, math, sys
+out, seeds, cloud = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+rows = []
+for s in range(1, seeds + 1):
+    m = next(csv.DictReader(open(f"{out}/eval-{s}/metrics.csv")))
+    rows.append(m)
+def f(m, k):
+    return float(m[k]) if m.get(k) not in (None, "") else float("nan")
+ratio = [f(m, "nav_on_fixes_m") / f(m, "nav_fix_mean_m") for m in rows]
+nees = [f(m, "nav_nees_mean") for m in rows]
+print("| seed | solution / fixes (m) | ratio | NEES mean | within 1σ N / E | refused | coasts, worst σ at the end |")
+print("|---|---|---|---|---|---|---|")
+for s, m, r in zip(range(1, seeds + 1), rows, ratio):
+    print(f"| {s} | {f(m, 'nav_on_fixes_m'):.2f} / {f(m, 'nav_fix_mean_m'):.2f} | {r:.2f} | "
+          f"{f(m, 'nav_nees_mean'):.1f} | {100 * f(m, 'nav_within_1sigma_n'):.0f} % / "
+          f"{100 * f(m, 'nav_within_1sigma_e'):.0f} % | {m['nav_fixes_refused']} | "
+          f"{m['nav_coasts']}, {m['nav_coast_worst_sigmas'] or '-'} |")
+# The mean of n chi-square(3) draws lies in [chi2(0.025, 3n), chi2(0.975, 3n)] / n; the
+# Wilson-Hilferty approximation of the quantiles.
+k = 3 * seeds
+def q(z):
+    return k * (1 - 2 / (9 * k) + z * math.sqrt(2 / (9 * k))) ** 3 / seeds
+print(f"over {seeds} seeds: solution over fixes mean {sum(ratio) / seeds:.2f} "
+      f"(worst {max(ratio):.2f}, best {min(ratio):.2f}); average NEES {sum(nees) / seeds:.2f} "
+      f"(95 % band of the mean {q(-1.96):.2f}-{q(1.96):.2f}); within 1 sigma N "
+      f"{100 * sum(f(m, 'nav_within_1sigma_n') for m in rows) / seeds:.0f} %, E "
+      f"{100 * sum(f(m, 'nav_within_1sigma_e') for m in rows) / seeds:.0f} %")
+PY
