@@ -18,7 +18,8 @@
 #
 # Usage: scripts/search_matrix.sh IMAGE IMAGE [IMAGE...] [--terrain-height M] [--size 20x20]
 #          [--ins-sigma 3000] [--frames 80] [--kinds "template brisk"] [--profiles "s50 s60"]
-#          [--seeds "14"] [--band N] [--length 3000] [--cloud FIRST-LAST] [--out DIR]
+#          [--seeds "14"] [--band N] [--length 3000] [--cloud FIRST-LAST] [--sim "FLAGS"] [--out DIR]
+#   --sim "FLAGS": more navmark sim flags for every flight, e.g. "--ins-attitude-sigma 1"
 #   --cloud 30-59: frames 30 to 59 of every flight see only cloud (uniform grey), which breaks
 #   tracking's lock: the search must find the aircraft again by itself
 #   e.g. scripts/search_matrix.sh naip_2009.tif naip_2012.tif naip_2014.tif --terrain-height 480
@@ -27,7 +28,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 source "$root/scripts/experiment_lib.sh"
 kinds="template brisk" profiles="s50 s60" size=20x20 ins_sigma=3000 frames=80 seeds=14
-terrain=(--terrain-height 0) band=() length=3000 cloud=
+terrain=(--terrain-height 0) band=() length=3000 cloud= sim_flags=()
 out=$root/.navmark/search-matrix
 images=()
 while [[ $# -gt 0 ]]; do
@@ -42,13 +43,14 @@ while [[ $# -gt 0 ]]; do
     --band) band=(--band "$2"); shift 2 ;;
     --length) length=$2; shift 2 ;;
     --cloud) cloud=$2; shift 2 ;;
+    --sim) read -r -a sim_flags <<<"$2"; shift 2 ;;
     --out) out=$2; shift 2 ;;
-    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,26p' "$0"; exit 0 ;;
     --*) echo "unknown option $1 (see --help)" >&2; exit 2 ;;
     *) images+=("$(realpath "$1")"); shift ;;
   esac
 done
-[[ ${#images[@]} -ge 2 ]] || { sed -n '2,22p' "$0"; exit 2; }
+[[ ${#images[@]} -ge 2 ]] || { sed -n '2,26p' "$0"; exit 2; }
 experiment_out "$out"
 cd "$out"
 declare -A world_of
@@ -124,13 +126,13 @@ for y in "${years[@]}"; do
       # shellcheck disable=SC2046
       "$navmark" sim "${world_of[$y]}" "${terrain[@]}" "${band[@]}" $(profile_flags "$p") --pattern racetrack \
         --heading 90 --length "$length" --rate 0.5 --frames "$frames" --blur 0.7 --noise 2 --gain 1.1 \
-        --jpeg 90 --ins-position-sigma "$ins_sigma" --seed "$seed" -q \
+        --jpeg 90 --ins-position-sigma "$ins_sigma" --seed "$seed" "${sim_flags[@]}" -q \
         --out "$out/flight/$y-$p-$seed" >/dev/null
       # Its twin with a good prior (INS 10 m off): the same frames, tracked without a search,
       # is what the error after a handover is measured against.
       "$navmark" sim "${world_of[$y]}" "${terrain[@]}" "${band[@]}" $(profile_flags "$p") --pattern racetrack \
         --heading 90 --length "$length" --rate 0.5 --frames "$frames" --blur 0.7 --noise 2 --gain 1.1 \
-        --jpeg 90 --ins-position-sigma 10 --seed "$seed" -q \
+        --jpeg 90 --ins-position-sigma 10 --seed "$seed" "${sim_flags[@]}" -q \
         --out "$out/flight/$y-$p-$seed-good" >/dev/null
       if [[ -n $cloud ]]; then
         for f in "$out/flight/$y-$p-$seed" "$out/flight/$y-$p-$seed-good"; do

@@ -25,12 +25,12 @@ while [[ $# -gt 0 ]]; do
     --terrain-height) terrain=(--terrain-height "$2"); shift 2 ;;
     --frames) frames=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
-    -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
     --*) echo "unknown option $1 (see --help)" >&2; exit 2 ;;
     *) images+=("$(realpath "$1")"); shift ;;
   esac
 done
-[[ ${#images[@]} -eq 2 ]] || { sed -n '2,20p' "$0"; exit 2; }
+[[ ${#images[@]} -eq 2 ]] || { sed -n '2,18p' "$0"; exit 2; }
 experiment_out "$out"
 cd "$out"
 centre=$("$navmark" sim "${images[0]}" --print-bbox |
