@@ -9,6 +9,7 @@
 #   start_server NAME DIR     navmark-server on a free port for DIR/tokens, sets `link` (an
 #                             aircraft's) and `operator_link` (an operator's)
 #   stop_stack                stops the server and the cluster (also on exit)
+#   cloud_frames FLIGHT A-B   frames A to B of a flight folder become uniform grey (cloud)
 # NAVMARK_BIN (default build/bin) names the folder of the programs, e.g. a copy that a
 # rebuild during a long experiment does not replace.
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -73,4 +74,28 @@ start_server() {
   [[ -n $port ]] || { cat "$dir/server.log" >&2; exit 1; }
   link=(--server "127.0.0.1:$port" --token-file "$dir/aircraft.token")
   operator_link=(--server "127.0.0.1:$port" --token-file "$dir/operator.token")
+}
+
+# Overwrites frames FIRST..LAST of a flight folder with uniform grey PNGs (cloud).
+cloud_frames() {
+  python3 - "$1" "$2" <<'PY'
+import csv, struct, sys, zlib
+folder, span = sys.argv[1], sys.argv[2]
+first, last = (int(v) for v in span.split("-"))
+rows = list(csv.DictReader(open(f"{folder}/poses.csv")))
+def chunk(kind, data):
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+for r in rows:
+    if not first <= int(r["frame"]) <= last:
+        continue
+    path = f"{folder}/{r['image']}"
+    with open(path, "rb") as f:
+        w, h = struct.unpack(">II", f.read(24)[16:24])
+    raw = b"".join(b"\0" + bytes([200]) * w for _ in range(h))
+    png = (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 0, 0, 0, 0)) +
+           chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
+    open(path + ".tmp", "wb").write(png)
+    import os
+    os.replace(path + ".tmp", path)
+PY
 }

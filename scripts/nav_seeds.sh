@@ -50,25 +50,7 @@ for seed in $(seq 1 "$seeds"); do
     --blur 0.7 --noise 2 --gain 1.1 --jpeg 90 --ins-position-sigma "$ins_sigma" --seed "$seed" -q \
     --center "$centre" --out "flight-$seed" >/dev/null
   if [[ -n $cloud ]]; then
-    # The frames of the stretch become uniform grey (search_matrix.sh's cloud).
-    python3 - "flight-$seed" "$cloud" <<'PY'
-import csv, os, struct, sys, zlib
-folder, span = sys.argv[1], sys.argv[2]
-first, last = (int(v) for v in span.split("-"))
-def chunk(kind, data):
-    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
-for r in csv.DictReader(open(f"{folder}/poses.csv")):
-    if not first <= int(r["frame"]) <= last:
-        continue
-    path = f"{folder}/{r['image']}"
-    with open(path, "rb") as f:
-        w, h = struct.unpack(">II", f.read(24)[16:24])
-    raw = b"".join(b"\0" + bytes([200]) * w for _ in range(h))
-    png = (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 0, 0, 0, 0)) +
-           chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
-    open(path + ".tmp", "wb").write(png)
-    os.replace(path + ".tmp", path)
-PY
+    cloud_frames "flight-$seed" "$cloud"
   fi
   "$navmark" locate "flight-$seed" --cache cache --kind template --search "${locate_flags[@]}" \
     --out "run-$seed" -q >/dev/null

@@ -95,30 +95,6 @@ for kind in $kinds; do
   done
 done
 
-# Overwrites frames FIRST..LAST of a flight folder with uniform grey PNGs (cloud).
-cloud_frames() {
-  python3 - "$1" "$2" <<'PY'
-import csv, struct, sys, zlib
-folder, span = sys.argv[1], sys.argv[2]
-first, last = (int(v) for v in span.split("-"))
-rows = list(csv.DictReader(open(f"{folder}/poses.csv")))
-def chunk(kind, data):
-    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
-for r in rows:
-    if not first <= int(r["frame"]) <= last:
-        continue
-    path = f"{folder}/{r['image']}"
-    with open(path, "rb") as f:
-        w, h = struct.unpack(">II", f.read(24)[16:24])
-    raw = b"".join(b"\0" + bytes([200]) * w for _ in range(h))
-    png = (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 0, 0, 0, 0)) +
-           chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
-    open(path + ".tmp", "wb").write(png)
-    import os
-    os.replace(path + ".tmp", path)
-PY
-}
-
 echo "rendering $(( ${#years[@]} * $(wc -w <<<"$profiles") * $(wc -w <<<"$seeds") )) flights..." >&2
 for y in "${years[@]}"; do
   for p in $profiles; do

@@ -70,9 +70,12 @@ navmark_test(client_flight_journal_test unit/client/recorder/flight_journal_test
              LIBS navmark_client_recorder xxhash)
 navmark_test(client_ins_error_filter_test unit/client/fusion/ins_error_filter_test.cc
              LIBS navmark_client_fusion)
-navmark_test(client_navigator_test unit/client/navigator_test.cc LIBS navmark_client)
+# A world seen as crops of one image, for the navigator's tests without the simulator.
+add_library(navmark_test_crop_world STATIC support/crop_world.cc)
+target_link_libraries(navmark_test_crop_world PUBLIC navmark_test_files navmark_client)
+navmark_test(client_navigator_test unit/client/navigator_test.cc LIBS navmark_test_crop_world)
 navmark_test(client_navigator_template_search_test unit/client/navigator_template_search_test.cc
-             LIBS navmark_client)
+             LIBS navmark_test_crop_world)
 add_test(NAME e2e_onboard_deps
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/onboard_deps_test.sh
                  $<TARGET_FILE:navmark-onboard>)

@@ -9,7 +9,6 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-#include <map>
 #include <memory>
 #include <opencv2/imgproc.hpp>
 
@@ -17,6 +16,7 @@
 #include "client/recorder/flight_journal.h"
 #include "common/tiles.h"
 #include "features/template_patch.h"
+#include "support/crop_world.h"
 #include "support/test_files.h"
 
 namespace navmark::client {
@@ -24,68 +24,20 @@ namespace {
 using common::DegToRad;
 using common::RadToDeg;
 
-constexpr int kZoom = 14;
-constexpr double kGsd = 2.4;     // m per pixel of the world image and of the camera
-constexpr double kAgl = 1200;    // camera height above the world's plane
-constexpr int kSide = 2000;      // world image, pixels: 4.8 x 4.8 km
+constexpr int kZoom = testing::CropWorld::kZoom;
+constexpr double kGsd = testing::CropWorld::kGsd;
 constexpr int kPxPerFrame = 25;  // flying east 60 m between frames
-
-struct World {
-  testing::TempDir dir;
-  cv::Mat image;
-  common::PinholeIntrinsics cam;
-  common::Geodetic corner{DegToRad(47.05), DegToRad(-99.1), 480};  // world pixel (0, 0)
-  v1::TileQuery query;
-  std::string cache_dir;
-  common::Geodetic Ground(double u, double v, double down = 0) const {
-    return common::LocalNed(corner).FromNed({-v * kGsd, u * kGsd, down});
-  }
-};
+using World = testing::CropWorld;
+using Frame = World::Frame;
 
 // The world's templates, as ingest makes them, in a cache at zoom 14.
 World* MakeWorld() {
-  auto* w = new World;
-  w->image = testing::MakeTexture(kSide, kSide, 91);
-  w->cam.width = 640;
-  w->cam.height = 480;
-  w->cam.fx = w->cam.fy = kAgl / kGsd;
-  w->cam.cx = 319.5;
-  w->cam.cy = 239.5;
+  auto* w = new World(91);
   std::vector<cv::KeyPoint> kps;
   cv::Mat desc;
-  EXPECT_TRUE(features::ExtractTemplates(w->image, cv::Mat(), kGsd, {}, &kps, &desc).ok());
+  EXPECT_TRUE(features::ExtractTemplates(w->image(), cv::Mat(), kGsd, {}, &kps, &desc).ok());
   EXPECT_GT(kps.size(), 500u);
-  std::map<uint64_t, v1::GetTileResponse> tiles;
-  for (size_t i = 0; i < kps.size(); ++i) {
-    const common::Geodetic g = w->Ground(kps[i].pt.x, kps[i].pt.y);
-    const double lat = RadToDeg(g.lat), lon = RadToDeg(g.lon);
-    auto t = common::TileForLonLat(lon, lat, kZoom);
-    EXPECT_TRUE(t.ok());
-    v1::GetTileResponse& r = tiles[common::PackTileId(*t)];
-    r.mutable_tile()->set_z(t->z);
-    r.mutable_tile()->set_x(t->x);
-    r.mutable_tile()->set_y(t->y);
-    r.set_etag("\"1\"");
-    auto* l = r.mutable_landmarks();
-    l->add_id(int64_t(i) + 1);
-    l->add_lat_deg(lat);
-    l->add_lon_deg(lon);
-    l->add_height_m(g.height);
-    l->add_abs_scale_m(float(kps[i].size * kGsd));
-    l->add_orientation_deg(0);
-    l->add_response(kps[i].response);
-    l->mutable_navrank()->push_back(char(64));
-    l->add_sigma_h_m(1);
-    l->add_sigma_v_m(1);
-    l->set_descriptor_bytes(uint32_t(desc.cols));
-    l->mutable_descriptors()->append(desc.ptr<char>(int(i)), size_t(desc.cols));
-  }
-  w->query.set_kind(v1::DESCRIPTOR_KIND_TEMPLATE);
-  w->query.set_k(100000);
-  w->cache_dir = w->dir.Path("cache");
-  auto cache = cache::TileCache::Open(w->cache_dir, int64_t(1) << 32);
-  EXPECT_TRUE(cache.ok());
-  for (const auto& [key, r] : tiles) EXPECT_TRUE((*cache)->Put(r, w->query, 1).ok());
+  w->FillCache(kps, desc, v1::DESCRIPTOR_KIND_TEMPLATE, std::vector<uint8_t>(kps.size(), 64));
   return w;
 }
 
@@ -94,16 +46,10 @@ World& TheWorld() {
   return *w;
 }
 
-struct Frame {
-  common::Geodetic truth;
-  cv::Mat grey;
-  InsSample ins;
-};
-
 // Flying east at 60 m/s, a frame a second, level and north up, the view in another year's
-// appearance (inverted, gamma 0.7) with noise; `cloud(f)`: frame f sees only cloud (uniform
-// grey and noise). The INS is `ins_off` (north, east m) off the truth plus `drift(f)` metres
-// east, with a sigma of `sigma` m and a delta it believes exact (1 m^2 a frame).
+// appearance (inverted, gamma 0.7); `cloud(f)`: frame f sees only cloud (uniform grey). The INS
+// is `ins_off` (north, east m) off the truth plus `drift(f)` metres east, with a sigma of
+// `sigma` m and a delta it believes exact (1 m^2 a frame).
 template <typename Cloud, typename Drift>
 std::vector<Frame> Flight(int frames, Eigen::Vector2d ins_off, double sigma, Cloud cloud,
                           Drift drift) {
@@ -114,31 +60,15 @@ std::vector<Frame> Flight(int frames, Eigen::Vector2d ins_off, double sigma, Clo
     lut.at<uint8_t>(i) = uint8_t(255 * std::pow((255 - i) / 255.0, 0.7));
   std::vector<Frame> out;
   for (int f = 0; f < frames; ++f) {
-    Frame fr;
     const int u0 = 300 + kPxPerFrame * f, v0 = 700;
-    fr.truth = w.Ground(u0 + w.cam.cx, v0 + w.cam.cy, -kAgl);
     cv::Mat view;
     if (cloud(f)) {
-      view = cv::Mat(w.cam.height, w.cam.width, CV_8U, cv::Scalar(200));
+      view = cv::Mat(w.camera().height, w.camera().width, CV_8U, cv::Scalar(200));
     } else {
-      cv::LUT(w.image(cv::Rect(u0, v0, w.cam.width, w.cam.height)), lut, view);
+      cv::LUT(w.image()(cv::Rect(u0, v0, w.camera().width, w.camera().height)), lut, view);
       cv::GaussianBlur(view, view, cv::Size(0, 0), 0.6);
     }
-    cv::Mat noise(view.size(), CV_16S), noisy;
-    rng.fill(noise, cv::RNG::NORMAL, 0, 2);
-    view.convertTo(noisy, CV_16S);
-    noisy += noise;
-    noisy.convertTo(fr.grey, CV_8U);
-    const common::Geodetic ins =
-        common::LocalNed(fr.truth).FromNed({ins_off.x(), ins_off.y() + drift(f), 0});
-    fr.ins.lat_deg = RadToDeg(ins.lat);
-    fr.ins.lon_deg = RadToDeg(ins.lon);
-    fr.ins.height_m = fr.truth.height;
-    fr.ins.var_n_m2 = fr.ins.var_e_m2 = sigma * sigma;
-    fr.ins.var_d_m2 = 25;
-    fr.ins.sigma_roll_deg = fr.ins.sigma_pitch_deg = fr.ins.sigma_yaw_deg = 0.05;
-    fr.ins.dvar_n_m2 = fr.ins.dvar_e_m2 = fr.ins.dvar_d_m2 = 1;
-    out.push_back(std::move(fr));
+    out.push_back(w.Shot(u0, v0, view, ins_off + Eigen::Vector2d(0, drift(f)), sigma, rng));
   }
   return out;
 }
@@ -147,7 +77,7 @@ NavigatorOptions Options() {
   NavigatorOptions o;
   o.kind = common::DescriptorKind::kTemplate;
   o.locator.zoom = kZoom;
-  o.locator.query = TheWorld().query;
+  o.locator.query = TheWorld().query();
   o.locator.max_landmarks = 100000;
   o.search = true;
   return o;
@@ -161,10 +91,10 @@ TEST(NavigatorTemplateSearch, FindsTheAircraftOverAMapOfAnotherAppearance) {
   const World& w = TheWorld();
   const auto flight = Flight(
       12, {-700, 900}, 800, [](int) { return false; }, [](int) { return 0.0; });
-  auto cache = cache::TileCache::Open(w.cache_dir, int64_t(1) << 32);
+  auto cache = cache::TileCache::Open(w.cache_dir(), int64_t(1) << 32);
   ASSERT_TRUE(cache.ok());
-  const std::string journal = w.dir.Path("search.journal");
-  auto nav = Navigator::Start(cache->get(), w.cam, common::CameraMount::Downward(0), Options(),
+  const std::string journal = w.dir().Path("search.journal");
+  auto nav = Navigator::Start(cache->get(), w.camera(), common::CameraMount::Downward(0), Options(),
                               flight[0].ins, journal, "template-search");
   ASSERT_TRUE(nav.ok()) << nav.status().ToString();
   EXPECT_EQ((*nav)->search(), nullptr);
@@ -228,10 +158,10 @@ TEST(NavigatorTemplateSearch, FindsItselfAgainAfterCloudBrokeTheLock) {
   auto cloudy = [](int f) { return f >= 5 && f < 19; };
   auto drift = [](int f) { return 25.0 * std::clamp(f - 5, 0, 14); };
   const auto flight = Flight(30, {-700, 900}, 800, cloudy, drift);
-  auto cache = cache::TileCache::Open(w.cache_dir, int64_t(1) << 32);
+  auto cache = cache::TileCache::Open(w.cache_dir(), int64_t(1) << 32);
   ASSERT_TRUE(cache.ok());
-  auto nav = Navigator::Start(cache->get(), w.cam, common::CameraMount::Downward(0), Options(),
-                              flight[0].ins, w.dir.Path("cloud.journal"), "cloud");
+  auto nav = Navigator::Start(cache->get(), w.camera(), common::CameraMount::Downward(0), Options(),
+                              flight[0].ins, w.dir().Path("cloud.journal"), "cloud");
   ASSERT_TRUE(nav.ok()) << nav.status().ToString();
   std::vector<int> handovers;
   int lost = -1, fixes_after = 0;
@@ -274,7 +204,7 @@ TEST(NavigatorTemplateSearch, SearchesWhatIsCachedAndSaysWhatIsNot) {
       8, {-700, 900}, 800, [](int) { return false; }, [](int) { return 0.0; });
   testing::TempDir copy;
   const std::string dir = copy.Path("cache");
-  std::filesystem::copy(w.cache_dir, dir, std::filesystem::copy_options::recursive);
+  std::filesystem::copy(w.cache_dir(), dir, std::filesystem::copy_options::recursive);
   auto cache = cache::TileCache::Open(dir, int64_t(1) << 32);
   ASSERT_TRUE(cache.ok());
   // The tiles east of the flight's end hold nothing.
@@ -290,16 +220,16 @@ TEST(NavigatorTemplateSearch, SearchesWhatIsCachedAndSaysWhatIsNot) {
     empty.mutable_tile()->set_y(key.tile.y);
     empty.set_etag("\"2\"");
     empty.mutable_landmarks()->set_descriptor_bytes(1024);
-    ASSERT_TRUE((*cache)->Put(empty, w.query, 2).ok());
+    ASSERT_TRUE((*cache)->Put(empty, w.query(), 2).ok());
     ++emptied;
   }
   ASSERT_GT(emptied, 0);
-  auto whole = cache::TileCache::Open(w.cache_dir, int64_t(1) << 32);
+  auto whole = cache::TileCache::Open(w.cache_dir(), int64_t(1) << 32);
   ASSERT_TRUE(whole.ok());
-  auto full = Navigator::Start(whole->get(), w.cam, common::CameraMount::Downward(0), Options(),
-                               flight[0].ins, copy.Path("full.journal"), "full");
-  auto part = Navigator::Start(cache->get(), w.cam, common::CameraMount::Downward(0), Options(),
-                               flight[0].ins, copy.Path("part.journal"), "part");
+  auto full = Navigator::Start(whole->get(), w.camera(), common::CameraMount::Downward(0),
+                               Options(), flight[0].ins, copy.Path("full.journal"), "full");
+  auto part = Navigator::Start(cache->get(), w.camera(), common::CameraMount::Downward(0),
+                               Options(), flight[0].ins, copy.Path("part.journal"), "part");
   ASSERT_TRUE(full.ok() && part.ok());
   EXPECT_GT((*part)->template_search()->unmapped_fraction(),
             (*full)->template_search()->unmapped_fraction() + 0.1);
@@ -319,12 +249,12 @@ TEST(NavigatorTemplateSearch, RefusesAnExtentWithoutTemplates) {
   const World& w = TheWorld();
   const auto flight = Flight(
       1, {0, 0}, 800, [](int) { return false; }, [](int) { return 0.0; });
-  auto cache = cache::TileCache::Open(w.cache_dir, int64_t(1) << 32);
+  auto cache = cache::TileCache::Open(w.cache_dir(), int64_t(1) << 32);
   ASSERT_TRUE(cache.ok());
   InsSample far = flight[0].ins;
   far.lat_deg += 1;
-  auto nav = Navigator::Start(cache->get(), w.cam, common::CameraMount::Downward(0), Options(), far,
-                              w.dir.Path("far.journal"), "far");
+  auto nav = Navigator::Start(cache->get(), w.camera(), common::CameraMount::Downward(0), Options(),
+                              far, w.dir().Path("far.journal"), "far");
   ASSERT_FALSE(nav.ok());
   EXPECT_EQ(nav.status().code(), common::StatusCode::kFailedPrecondition);
   EXPECT_NE(nav.status().message().find("preload"), std::string::npos);

@@ -3,23 +3,20 @@
 // off, the search runs, hands over, and fine tracking fixes the position and keeps it while
 // the prior is carried by the INS delta; every frame is in the journal.
 //
-// The world needs no simulator (this test runs in the onboard-only build): a nadir camera
-// with the attitude level and north up, at the height where its pixel covers the world
-// image's pixel, sees a crop of that image. Landmarks lie on the local tangent plane of the
-// world's corner, where the crop geometry is exact to well under a metre over 5 km.
+// The world needs no simulator (this test runs in the onboard-only build): support/crop_world.h.
 #include "client/navigator.h"
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
-#include <map>
 #include <memory>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "client/recorder/flight_journal.h"
 #include "common/tiles.h"
+#include "support/crop_world.h"
 #include "support/test_files.h"
 
 namespace navmark::client {
@@ -28,68 +25,20 @@ namespace fs = std::filesystem;
 using common::DegToRad;
 using common::RadToDeg;
 
-constexpr int kZoom = 14;
-constexpr double kGsd = 2.4;     // m per pixel of the world image and of the camera
-constexpr double kAgl = 1200;    // camera height above the world's plane
-constexpr int kSide = 2000;      // world image, pixels: 4.8 x 4.8 km
+constexpr int kZoom = testing::CropWorld::kZoom;
 constexpr int kPxPerFrame = 25;  // flying east 60 m between frames
+using World = testing::CropWorld;
+using Frame = World::Frame;
 
 // A 4.8 x 4.8 km world, its BRISK landmarks preloaded into a cache at zoom 14.
-struct World {
-  testing::TempDir dir;
-  cv::Mat image;
-  common::PinholeIntrinsics cam;
-  common::Geodetic corner{DegToRad(47.05), DegToRad(-99.1), 480};  // world pixel (0, 0)
-  v1::TileQuery query;
-  std::string cache_dir;
-  // Ground at world pixel (u, v): north up, east right.
-  common::Geodetic Ground(double u, double v, double down = 0) const {
-    return common::LocalNed(corner).FromNed({-v * kGsd, u * kGsd, down});
-  }
-};
-
 World* MakeWorld() {
-  auto* w = new World;
-  w->image = testing::MakeTexture(kSide, kSide, 91);
-  w->cam.width = 640;
-  w->cam.height = 480;
-  w->cam.fx = w->cam.fy = kAgl / kGsd;
-  w->cam.cx = 319.5;
-  w->cam.cy = 239.5;
+  auto* w = new World(91);
   std::vector<cv::KeyPoint> kps;
   cv::Mat desc;
-  cv::BRISK::create()->detectAndCompute(w->image, cv::noArray(), kps, desc);
-  std::map<uint64_t, v1::GetTileResponse> tiles;
-  for (size_t i = 0; i < kps.size(); ++i) {
-    const common::Geodetic g = w->Ground(kps[i].pt.x, kps[i].pt.y);
-    const double lat = RadToDeg(g.lat), lon = RadToDeg(g.lon);
-    auto t = common::TileForLonLat(lon, lat, kZoom);
-    EXPECT_TRUE(t.ok());
-    v1::GetTileResponse& r = tiles[common::PackTileId(*t)];
-    r.mutable_tile()->set_z(t->z);
-    r.mutable_tile()->set_x(t->x);
-    r.mutable_tile()->set_y(t->y);
-    r.set_etag("\"1\"");
-    auto* l = r.mutable_landmarks();
-    l->add_id(int64_t(i) + 1);
-    l->add_lat_deg(lat);
-    l->add_lon_deg(lon);
-    l->add_height_m(g.height);
-    l->add_abs_scale_m(float(kps[i].size * kGsd));
-    l->add_orientation_deg(0);
-    l->add_response(kps[i].response);
-    l->mutable_navrank()->push_back(char(std::min(127.0f, kps[i].response)));
-    l->add_sigma_h_m(1);
-    l->add_sigma_v_m(1);
-    l->set_descriptor_bytes(uint32_t(desc.cols));
-    l->mutable_descriptors()->append(desc.ptr<char>(int(i)), size_t(desc.cols));
-  }
-  w->query.set_kind(v1::DESCRIPTOR_KIND_BRISK);
-  w->query.set_k(100000);
-  w->cache_dir = w->dir.Path("cache");
-  auto cache = cache::TileCache::Open(w->cache_dir, int64_t(1) << 32);
-  EXPECT_TRUE(cache.ok());
-  for (const auto& [key, r] : tiles) EXPECT_TRUE((*cache)->Put(r, w->query, 1).ok());
+  cv::BRISK::create()->detectAndCompute(w->image(), cv::noArray(), kps, desc);
+  std::vector<uint8_t> rank;
+  for (const auto& k : kps) rank.push_back(uint8_t(std::min(127.0f, k.response)));
+  w->FillCache(kps, desc, v1::DESCRIPTOR_KIND_BRISK, rank);
   return w;
 }
 
@@ -99,12 +48,6 @@ World& TheWorld() {
   return *w;
 }
 
-struct Frame {
-  common::Geodetic truth;
-  cv::Mat grey;
-  InsSample ins;
-};
-
 // Flying east at 60 m/s, a frame a second, level and north up; the INS is `ins_off` (north,
 // east m) off the truth with a sigma of `sigma` m, and its delta between frames exact.
 std::vector<Frame> Flight(int frames, Eigen::Vector2d ins_off, double sigma) {
@@ -112,28 +55,12 @@ std::vector<Frame> Flight(int frames, Eigen::Vector2d ins_off, double sigma) {
   cv::RNG rng(17);
   std::vector<Frame> out;
   for (int f = 0; f < frames; ++f) {
-    Frame fr;
     const int u0 = 500 + kPxPerFrame * f, v0 = 700;
-    fr.truth = w.Ground(u0 + w.cam.cx, v0 + w.cam.cy, -kAgl);
     // The camera's view: the crop, slightly blurred, with read-out noise.
     cv::Mat view;
-    cv::GaussianBlur(w.image(cv::Rect(u0, v0, w.cam.width, w.cam.height)), view, cv::Size(0, 0),
-                     0.5);
-    cv::Mat noise(view.size(), CV_16S);
-    rng.fill(noise, cv::RNG::NORMAL, 0, 2);
-    cv::Mat noisy;
-    view.convertTo(noisy, CV_16S);
-    noisy += noise;
-    noisy.convertTo(fr.grey, CV_8U);
-    const common::Geodetic ins = common::LocalNed(fr.truth).FromNed({ins_off.x(), ins_off.y(), 0});
-    fr.ins.lat_deg = RadToDeg(ins.lat);
-    fr.ins.lon_deg = RadToDeg(ins.lon);
-    fr.ins.height_m = fr.truth.height;
-    fr.ins.var_n_m2 = fr.ins.var_e_m2 = sigma * sigma;
-    fr.ins.var_d_m2 = 25;
-    fr.ins.sigma_roll_deg = fr.ins.sigma_pitch_deg = fr.ins.sigma_yaw_deg = 0.05;
-    fr.ins.dvar_n_m2 = fr.ins.dvar_e_m2 = fr.ins.dvar_d_m2 = 1;
-    out.push_back(std::move(fr));
+    cv::GaussianBlur(w.image()(cv::Rect(u0, v0, w.camera().width, w.camera().height)), view,
+                     cv::Size(0, 0), 0.5);
+    out.push_back(w.Shot(u0, v0, view, ins_off, sigma, rng));
   }
   return out;
 }
@@ -141,7 +68,7 @@ std::vector<Frame> Flight(int frames, Eigen::Vector2d ins_off, double sigma) {
 NavigatorOptions Options(bool search) {
   NavigatorOptions o;
   o.locator.zoom = kZoom;
-  o.locator.query = TheWorld().query;
+  o.locator.query = TheWorld().query();
   o.locator.max_landmarks = 100000;
   o.search = search;
   return o;
@@ -154,11 +81,11 @@ double HorizontalError(const common::Geodetic& truth, const common::Geodetic& fi
 TEST(Navigator, SearchesHandsOverAndTracksFromAKilometreOff) {
   const World& w = TheWorld();
   const std::vector<Frame> flight = Flight(10, {-700, 900}, 800);
-  auto cache = cache::TileCache::Open(w.cache_dir, int64_t(1) << 32);
+  auto cache = cache::TileCache::Open(w.cache_dir(), int64_t(1) << 32);
   ASSERT_TRUE(cache.ok());
-  const std::string journal = w.dir.Path("search.journal");
-  auto nav = Navigator::Start(cache->get(), w.cam, common::CameraMount::Downward(0), Options(true),
-                              flight[0].ins, journal, "search-flight");
+  const std::string journal = w.dir().Path("search.journal");
+  auto nav = Navigator::Start(cache->get(), w.camera(), common::CameraMount::Downward(0),
+                              Options(true), flight[0].ins, journal, "search-flight");
   ASSERT_TRUE(nav.ok()) << nav.status().ToString();
   ASSERT_NE((*nav)->search(), nullptr);
   int handover = -1, fixes = 0;
@@ -200,10 +127,11 @@ TEST(Navigator, SearchesHandsOverAndTracksFromAKilometreOff) {
 TEST(Navigator, TracksFromTheInsPriorWithoutSearch) {
   const World& w = TheWorld();
   const std::vector<Frame> flight = Flight(4, {20, -15}, 30);
-  auto cache = cache::TileCache::Open(w.cache_dir, int64_t(1) << 32);
+  auto cache = cache::TileCache::Open(w.cache_dir(), int64_t(1) << 32);
   ASSERT_TRUE(cache.ok());
-  auto nav = Navigator::Start(cache->get(), w.cam, common::CameraMount::Downward(0), Options(false),
-                              flight[0].ins, w.dir.Path("plain.journal"), "plain");
+  auto nav =
+      Navigator::Start(cache->get(), w.camera(), common::CameraMount::Downward(0), Options(false),
+                       flight[0].ins, w.dir().Path("plain.journal"), "plain");
   ASSERT_TRUE(nav.ok()) << nav.status().ToString();
   EXPECT_EQ((*nav)->search(), nullptr);
   for (size_t f = 0; f < flight.size(); ++f) {
@@ -224,8 +152,8 @@ TEST(Navigator, TracksFromTheInsPriorWithoutSearch) {
 TEST(Navigator, TracksOverATileWithoutLandmarks) {
   const World& w = TheWorld();
   const std::vector<Frame> flight = Flight(3, {20, -15}, 30);
-  const std::string dir = w.dir.Path("holed-cache");
-  fs::copy(w.cache_dir, dir, fs::copy_options::recursive);
+  const std::string dir = w.dir().Path("holed-cache");
+  fs::copy(w.cache_dir(), dir, fs::copy_options::recursive);
   auto cache = cache::TileCache::Open(dir, int64_t(1) << 32);
   ASSERT_TRUE(cache.ok());
   for (const Frame& f : flight) {
@@ -237,10 +165,11 @@ TEST(Navigator, TracksOverATileWithoutLandmarks) {
     empty.mutable_tile()->set_y(t->y);
     empty.set_etag("\"2\"");
     empty.mutable_landmarks()->set_descriptor_bytes(64);
-    ASSERT_TRUE((*cache)->Put(empty, w.query, 2).ok());
+    ASSERT_TRUE((*cache)->Put(empty, w.query(), 2).ok());
   }
-  auto nav = Navigator::Start(cache->get(), w.cam, common::CameraMount::Downward(0), Options(false),
-                              flight[0].ins, w.dir.Path("holed.journal"), "holed");
+  auto nav =
+      Navigator::Start(cache->get(), w.camera(), common::CameraMount::Downward(0), Options(false),
+                       flight[0].ins, w.dir().Path("holed.journal"), "holed");
   ASSERT_TRUE(nav.ok()) << nav.status().ToString();
   for (size_t f = 0; f < flight.size(); ++f) {
     auto o = (*nav)->Step(int64_t(f), double(f), flight[f].grey, flight[f].ins);
@@ -253,19 +182,19 @@ TEST(Navigator, TracksOverATileWithoutLandmarks) {
 TEST(Navigator, RefusesWhatItCannotNavigateWith) {
   const World& w = TheWorld();
   const std::vector<Frame> flight = Flight(1, {0, 0}, 30);
-  auto cache = cache::TileCache::Open(w.cache_dir, int64_t(1) << 32);
+  auto cache = cache::TileCache::Open(w.cache_dir(), int64_t(1) << 32);
   ASSERT_TRUE(cache.ok());
   NavigatorOptions sift = Options(false);
   sift.kind = common::DescriptorKind::kSift;
-  auto a = Navigator::Start(cache->get(), w.cam, common::CameraMount::Downward(0), sift,
-                            flight[0].ins, w.dir.Path("a.journal"), "a");
+  auto a = Navigator::Start(cache->get(), w.camera(), common::CameraMount::Downward(0), sift,
+                            flight[0].ins, w.dir().Path("a.journal"), "a");
   ASSERT_FALSE(a.ok());
   EXPECT_NE(a.status().message().find("sift"), std::string::npos);
   // The search over an area the cache does not hold.
   InsSample far = flight[0].ins;
   far.lat_deg += 1;
-  auto b = Navigator::Start(cache->get(), w.cam, common::CameraMount::Downward(0), Options(true),
-                            far, w.dir.Path("b.journal"), "b");
+  auto b = Navigator::Start(cache->get(), w.camera(), common::CameraMount::Downward(0),
+                            Options(true), far, w.dir().Path("b.journal"), "b");
   ASSERT_FALSE(b.ok());
   EXPECT_EQ(b.status().code(), common::StatusCode::kFailedPrecondition);
   EXPECT_NE(b.status().message().find("preload"), std::string::npos);
@@ -275,7 +204,7 @@ TEST(Navigator, RefusesWhatItCannotNavigateWith) {
 TEST(Navigator, DamagedCacheEntriesAreReportedNotFatal) {
   const World& w = TheWorld();
   testing::TempDir copy;
-  fs::copy(w.cache_dir, copy.Path("cache"), fs::copy_options::recursive);
+  fs::copy(w.cache_dir(), copy.Path("cache"), fs::copy_options::recursive);
   for (const auto& e : fs::recursive_directory_iterator(copy.Path("cache"))) {
     if (!e.is_regular_file()) continue;
     std::fstream f(e.path(), std::ios::in | std::ios::out | std::ios::binary);
@@ -285,8 +214,8 @@ TEST(Navigator, DamagedCacheEntriesAreReportedNotFatal) {
   auto cache = cache::TileCache::Open(copy.Path("cache"), int64_t(1) << 32);
   ASSERT_TRUE(cache.ok());
   const std::vector<Frame> flight = Flight(1, {0, 0}, 30);
-  auto nav = Navigator::Start(cache->get(), w.cam, common::CameraMount::Downward(0), Options(false),
-                              flight[0].ins, copy.Path("j"), "damaged");
+  auto nav = Navigator::Start(cache->get(), w.camera(), common::CameraMount::Downward(0),
+                              Options(false), flight[0].ins, copy.Path("j"), "damaged");
   ASSERT_TRUE(nav.ok());
   auto o = (*nav)->Step(0, 0, flight[0].grey, flight[0].ins);
   ASSERT_TRUE(o.ok()) << "a damaged entry must not stop the flight: " << o.status().ToString();
