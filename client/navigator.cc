@@ -229,31 +229,7 @@ common::StatusOr<FrameOutcome> Navigator::Step(int64_t frame, double time_s, con
     NAVMARK_ASSIGN_OR_RETURN(out.locate, locator_.Locate(features, prior));
   }
   RecordTrack(out.locate, out.handover, prior, TerrainUnder(out.locate), &out.nav);
-  if (template_search_ && tracking) {
-    out.event = "tracking";
-    if (out.locate.track.fix) {
-      // The fix keeps the search's posterior where the aircraft is: a lost lock then restarts
-      // from there, and the peak the run reports follows the track. The search's cells hold
-      // the ground under the image centre (in a bank, hundreds of metres from the nadir).
-      const pose::TrackResult& t = out.locate.track;
-      // The fix's own sigma (at least 5 m): near a cell's edge the fix, not one frame's
-      // correlation, decides which side the aircraft is on.
-      const double sigma = std::max(5.0, std::sqrt(std::max(t.cov_ned(0, 0), t.cov_ned(1, 1))));
-      pose::PosePrior at = prior;
-      at.body = t.body;
-      at.attitude = t.attitude;
-      const Eigen::Vector2d off =
-          CentreOffsetNe(camera_, mount_, at, t.body.height - template_search_->terrain_height_m());
-      const common::Geodetic c = common::LocalNed(t.body).FromNed({off.x(), off.y(), 0});
-      template_search_->Observe(common::RadToDeg(c.lat), common::RadToDeg(c.lon), sigma);
-      const search::SearchGrid& grid = template_search_->filter().grid();
-      out.search.peak = template_search_->filter().Peak();
-      out.search.peak_mass = template_search_->filter().PeakMass();
-      out.search.confident =
-          grid.CellOf(common::RadToDeg(c.lat), common::RadToDeg(c.lon)) == out.search.peak;
-      out.search.handover_cell = out.search.peak;
-    }
-  }
+  if (template_search_ && tracking) FollowTrack(prior, &out);
   FillNav(&out.nav);
   const pose::TrackResult& t = out.locate.track;
   obs.queried = t.queried;
@@ -293,6 +269,31 @@ void Navigator::SearchStep(const features::FrameFeatures& features, const InsSam
   out->searched = true;
   out->search = search_->Step(top.descriptors.data(), top.size(), d.x(), d.y(), ins.dvar_n_m2 + 1,
                               ins.dvar_e_m2 + 1, xy.data(), camera_.width, camera_.height);
+}
+
+void Navigator::FollowTrack(const pose::PosePrior& prior, FrameOutcome* out) {
+  out->event = "tracking";
+  // Only a fix the navigation solution took steers the search.
+  if (!out->locate.track.fix || (out->nav.fix != "used" && out->nav.fix != "reset")) return;
+  // The fix keeps the search's posterior where the aircraft is: a lost lock then restarts from
+  // there, and the peak the run reports follows the track. The search's cells hold the ground
+  // under the image centre (in a bank, hundreds of metres from the nadir); near a cell's edge
+  // the fix's own sigma (at least 5 m), not one frame's correlation, decides the side.
+  const pose::TrackResult& t = out->locate.track;
+  const double sigma = std::max(5.0, std::sqrt(std::max(t.cov_ned(0, 0), t.cov_ned(1, 1))));
+  pose::PosePrior at = prior;
+  at.body = t.body;
+  at.attitude = t.attitude;
+  const Eigen::Vector2d off =
+      CentreOffsetNe(camera_, mount_, at, t.body.height - template_search_->terrain_height_m());
+  const common::Geodetic c = common::LocalNed(t.body).FromNed({off.x(), off.y(), 0});
+  template_search_->Observe(common::RadToDeg(c.lat), common::RadToDeg(c.lon), sigma);
+  const search::SearchGrid& grid = template_search_->filter().grid();
+  out->search.peak = template_search_->filter().Peak();
+  out->search.peak_mass = template_search_->filter().PeakMass();
+  out->search.confident =
+      grid.CellOf(common::RadToDeg(c.lat), common::RadToDeg(c.lon)) == out->search.peak;
+  out->search.handover_cell = out->search.peak;
 }
 
 common::Status Navigator::TemplateSearchStep(const features::FrameFeatures& features,

@@ -135,6 +135,9 @@ class Navigator {
   // The terrain height under a located frame (the landmarks'), for the fix's geometry.
   double TerrainUnder(const LocateResult& r) const;
   void FillNav(NavOutcome* nav) const;
+  // While tracking over the template search: the fix into its posterior, and whether the peak
+  // is the fix's cell.
+  void FollowTrack(const pose::PosePrior& prior, FrameOutcome* out);
   common::Status TemplateSearchStep(const features::FrameFeatures& features, const InsSample& ins,
                                     bool tracking, const pose::PosePrior& prior, FrameOutcome* out);
 
