@@ -74,6 +74,8 @@ navmark_test(client_ins_error_filter_test unit/client/fusion/ins_error_filter_te
 add_library(navmark_test_crop_world STATIC support/crop_world.cc)
 target_link_libraries(navmark_test_crop_world PUBLIC navmark_test_files navmark_client)
 navmark_test(client_navigator_test unit/client/navigator_test.cc LIBS navmark_test_crop_world)
+navmark_test(client_template_search_test unit/client/search/template_search_test.cc
+             LIBS navmark_test_crop_world)
 navmark_test(client_navigator_template_search_test unit/client/navigator_template_search_test.cc
              LIBS navmark_test_crop_world)
 add_test(NAME e2e_onboard_deps
