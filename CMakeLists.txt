@@ -2,7 +2,7 @@ cmake_minimum_required(VERSION 3.25)
 project(navmark VERSION 0.1.0 LANGUAGES CXX)
 
 # One build for server, onboard client, tools, tests and benchmarks; with NAVMARK_ONBOARD_ONLY
-# only the aircraft side (README "Layout").
+# only the aircraft side (docs/architecture.md).
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
@@ -23,7 +23,7 @@ tests) without looking for GDAL, PROJ or PostgreSQL" OFF)
 
 # ccache, where it is installed, with paths taken relative to the checkout and the build folder
 # left out of the hash: build/ and build-onboard/ share the aircraft side's objects, and a fresh
-# clone elsewhere on the same machine rebuilds from the cache (README "Tests": CI's stages).
+# clone elsewhere on the same machine rebuilds from the cache (docs/development.md: CI's stages).
 option(NAVMARK_CCACHE "Compile through ccache when it is installed" ON)
 if(NAVMARK_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
   find_program(NAVMARK_CCACHE_PROGRAM ccache)

@@ -476,7 +476,7 @@ void RegisterCalibrate(CLI::App& app, GlobalFlags&, Action& action) {
       "reference source (stored minus true position). Parameters the flight does not observe\n"
       "are held at nominal and named with the reason. Passes repeat until the estimate moves\n"
       "an image point by less than 0.1 px and the lever arm and each bias by 10 cm.\n\n"
-      "Writes the camera file (--out; README \"Calibration and bias correction\") for\n"
+      "Writes the camera file (--out; docs/aircraft.md, \"Calibration and bias correction\") for\n"
       "`locate --camera`, and a report folder: bias.csv, residuals.png (Figures 28-29),\n"
       "bias_map.png (Figure 30).\n"
       "Apply a source's bias with `navmark corrections apply` (operator token).\n\n"

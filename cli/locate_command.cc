@@ -337,7 +337,7 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
       "link needed: preload first), and fixes the position (dissertation ch. V): BRISK\n"
       "keypoints, guided matching around the INS projection, 3-DoF (INS attitude held) or\n"
       "6-DoF LO-RANSAC, Levenberg-Marquardt with landmark uncertainty. Writes a run folder\n"
-      "(run.json, fixes.csv; README \"Run folders\") and the flight recorder's journal\n"
+      "(run.json, fixes.csv; docs/formats.md) and the flight recorder's journal\n"
       "(flight.journal: Q_t, I_t, O_t per frame) for `navmark upload`.\n\n"
       "A cache entry that fails its checksum is not used: its tile counts as not preloaded,\n"
       "and the run names it (run.json \"damaged_tiles\"); `cache verify` and a preload mend it.\n\n"

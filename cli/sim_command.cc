@@ -276,7 +276,7 @@ void RegisterSim(CLI::App& app, GlobalFlags&, Action& action) {
       "renders each frame by casting every pixel's ray onto the terrain (dissertation §2.4.3),\n"
       "adds INS errors of a tactical-grade unit to the reported pose, applies the camera's\n"
       "blur, response, noise and compression, and writes a flight folder: flight.json,\n"
-      "poses.csv, frames/*.png and sources/ (see README, \"Flight folders\").\n\n"
+      "poses.csv, frames/*.png and sources/ (docs/formats.md, \"Flight folders\").\n\n"
       "Patterns: line (default: a pass through --center along --heading), waypoints\n"
       "(--waypoints 'lat,lon;lat,lon;...'), lawnmower (--width --length --spacing),\n"
       "racetrack (--length --laps) and csv (--trajectory FILE with time_s, lat_deg, lon_deg,\n"

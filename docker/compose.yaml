@@ -1,5 +1,5 @@
 # PostGIS and navmark-server. From the repository root, with docker/tokens holding one
-# `TOKEN ROLE NAME` line per client (see README):
+# `TOKEN ROLE NAME` line per client (see docs/operator.md):
 #   docker compose -f docker/compose.yaml up -d
 #   docker compose -f docker/compose.yaml run --rm -v "$PWD/data:/data:ro" --entrypoint navmark \
 #       navmark-server ingest /data/ortho.tif --db "host=postgis dbname=navmark user=navmark password=navmark"

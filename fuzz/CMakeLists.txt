@@ -1,6 +1,6 @@
 # libFuzzer targets: every reader of outside bytes (RPC requests, resume tokens, the tokens
 # file, the server's config file, the flight journal, onboard cache entries, flight folders). scripts/fuzz.sh builds them
-# with clang and runs them; README "Fuzzing".
+# with clang and runs them; docs/development.md, "Fuzzing".
 add_library(navmark_fuzz_support STATIC fuzz_support.cc)
 target_include_directories(navmark_fuzz_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(navmark_fuzz_support PUBLIC navmark_common)

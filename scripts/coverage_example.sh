@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The planner's view of the README (`navmark coverage`): a database from IMAGE (BRISK), then a
+# The planner's view of docs/planner.md (`navmark coverage`): a database from IMAGE (BRISK), then a
 # corridor across it, and past its east edge, for a 640 x 480 camera (f 800 px) at 800 m above
 # ground, written as a GeoPackage and a PNG map over the image itself: the footprints past the
 # imagery are blind.

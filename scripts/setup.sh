@@ -21,6 +21,7 @@
 #   libgtest-dev libgmock-dev libbenchmark-dev   tests and benchmarks
 #   dpkg-dev                 apt-get download / dpkg -x for the sample data (scripts/fetch-sample-data.sh)
 #   openssl                  the TLS test makes its own certificates
+#   python3                  the end-to-end tests' checks (links and flags of the docs, JSON)
 set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config git clang-format ccache clang-14 libclang-rt-14-dev
@@ -29,7 +30,7 @@ packages=(
   libopencv-dev libeigen3-dev libceres-dev libgeographiclib-dev
   libgdal-dev gdal-bin libproj-dev proj-data proj-bin libflann-dev libfaiss-dev
   libssl-dev libcli11-dev nlohmann-json3-dev libxxhash-dev libpng-dev
-  libgtest-dev libgmock-dev libbenchmark-dev dpkg-dev openssl
+  libgtest-dev libgmock-dev libbenchmark-dev dpkg-dev openssl python3
 )
 missing=()
 for p in "${packages[@]}"; do

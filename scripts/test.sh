@@ -8,7 +8,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 # ctest runs this many tests at once: the suite's tests wait on servers, clusters and child
-# processes for much of their time, so one more than the cores keeps both busy (README "Tests").
+# processes for much of their time, so one more than the cores keeps both busy (docs/development.md).
 jobs=${NAVMARK_TEST_JOBS:-$(($(nproc) + 1))}
 
 stages=()
@@ -41,6 +41,6 @@ if [[ ${1:-} == --asan ]]; then
   export LSAN_OPTIONS=suppressions=$root/tests/lsan.supp
   stage test-asan run_ctest "$root/build-asan" 1200
   # A short, seeded run of every fuzz target (clang, libFuzzer, ASan + UBSan) from the seeds
-  # the real writers make; the long runs are scripts/fuzz.sh's (README "Fuzzing").
+  # the real writers make; the long runs are scripts/fuzz.sh's (docs/development.md, "Fuzzing").
   stage fuzz "$root/scripts/fuzz.sh" --seconds 10 --seed 1
 fi

@@ -87,6 +87,12 @@ if(NAVMARK_ONBOARD_ONLY)
   return()
 endif()
 
+# The README's and docs/'s links, and their commands' flags against the real --help.
+add_test(NAME e2e_docs
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/docs_test.sh ${PROJECT_SOURCE_DIR}
+                 $<TARGET_FILE:navmark> $<TARGET_FILE:navmark-onboard>)
+set_tests_properties(e2e_docs PROPERTIES LABELS e2e TIMEOUT 120)
+
 # The ground side: GeoTIFF fixtures, the embedded cluster, the service fixture.
 add_library(navmark_test_support STATIC support/raster_fixtures.cc)
 target_link_libraries(navmark_test_support PUBLIC navmark_test_files navmark_embedded GDAL::GDAL)

@@ -28,7 +28,7 @@ struct TrackerOptions {
   bool six_dof = false;  // attitude free (P3P); otherwise 3-DoF RANSAC with the INS attitude
   // Not six_dof: refine the attitude with the INS attitude as its prior (a MAP pose between
   // 3-DoF and 6-DoF). Over flat ground it corrects the yaw, but roll and pitch trade against
-  // the position, so the fix barely improves: off by default (measured, README).
+  // the position, so the fix barely improves: off by default (measured, docs/aircraft.md).
   bool attitude_prior = false;
   double ratio = 0.8;          // Lowe's ratio test on the two nearest
   uint32_t max_hamming = 100;  // of 512 bits for BRISK
@@ -46,7 +46,8 @@ struct TrackerOptions {
   // > 0: a fix whose horizontal sigma exceeds the INS's times this is refused (it adds nothing
   // the INS did not know). Off by default: at 6 km above the ground the held attitude's share
   // of a fix's sigma alone exceeds a fresh INS's, and the gate halved the fixes of accurate
-  // frames (README, "Across years"); fusing the fix with the INS is the better answer.
+  // frames (docs/operator.md, "Template landmarks"); fusing the fix with the INS is the better
+  // answer.
   double max_sigma_over_prior = 0;
 };
 

@@ -1,5 +1,5 @@
 // Wide-area search over template landmarks: where over thousands of km^2 is the camera looking,
-// when the map is of another year? Keypoint descriptors do not survive the years (README,
+// when the map is of another year? Keypoint descriptors do not survive the years (docs/operator.md,
 // "Across years"); the oriented gradients the templates are tracked with do. So, as the Mars 2020
 // Lander Vision System's coarse stage correlates the whole descent image, projected onto the
 // ground with the altitude and attitude, against the map over the whole prior (Johnson et al.,

@@ -65,8 +65,8 @@ struct IngestReport {
 };
 
 // Ingest's detection threshold for `kind`, chosen by measurement for BRISK (scripts/
-// density_matrix.sh over every pair of NAIP years, README "Density"): 10, a third of OpenCV's
-// 30, which the 5 m imagery needs to give a tile enough landmarks. Other kinds: OpenCV's.
+// density_matrix.sh over every pair of NAIP years, docs/operator.md, "Density"): 10, a third of
+// OpenCV's 30, which the 5 m imagery needs to give a tile enough landmarks. Other kinds: OpenCV's.
 double DefaultIngestThreshold(common::DescriptorKind kind);
 // Ingest's cap per base tile for `kind`: 600 for BRISK (with threshold 10 it kept 98 % of the
 // uncapped fixes with 65 % of the landmarks); 0 (none) for the others.
