@@ -78,6 +78,10 @@ navmark_test(client_template_search_test unit/client/search/template_search_test
              LIBS navmark_test_crop_world)
 navmark_test(client_navigator_template_search_test unit/client/navigator_template_search_test.cc
              LIBS navmark_test_crop_world)
+# The layout's include rules on the sources (docs/architecture.md).
+add_test(NAME e2e_include_rules
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/include_rules_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(e2e_include_rules PROPERTIES LABELS e2e TIMEOUT 60)
 add_test(NAME e2e_onboard_deps
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/onboard_deps_test.sh
                  $<TARGET_FILE:navmark-onboard>)

@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# The layout's include rules (docs/architecture.md, "What may include what"), checked on the
+# sources so that a violation fails the suite rather than waiting for a reviewer's grep:
+#   - the aircraft side (common, features, flight, client) includes nothing of server/,
+#     geodata/, sim/, eval/ or plan/, and no GDAL, OGR, PROJ or libpq header;
+#   - client/pose includes nothing of client/search, client/cache, client/recorder or
+#     client/fusion; client/match nothing above it; cache, recorder and fusion nothing else of
+#     client/;
+#   - no library outside server/ includes server/ headers, except the ground tool's database
+#     commands (cli/db_command.cc, cli/ingest_command.cc, cli/home.*);
+#   - sim/, eval/ and plan/ include nothing of server/.
+# Usage: include_rules_test.sh SOURCE_DIR
+set -uo pipefail
+cd "$1" || exit 2
+failed=0
+# rule NAME DIRS... -- PATTERN: no file under DIRS has an #include matching PATTERN.
+rule() {
+  local name=$1 dirs=() pattern
+  shift
+  while [[ $1 != -- ]]; do dirs+=("$1"); shift; done
+  pattern=$2
+  local hits
+  hits=$(grep -rnE --include='*.h' --include='*.cc' "^#include [<\"]($pattern)" "${dirs[@]}" 2>/dev/null || true)
+  if [[ -n $hits ]]; then
+    echo "FAILED: $name:"
+    sed 's/^/  /' <<<"$hits"
+    failed=1
+  else
+    echo "ok - $name"
+  fi
+}
+rule "the aircraft side includes no ground-side code" common features flight client \
+  -- 'server/|geodata/|sim/|eval/|plan/'
+rule "the aircraft side includes no GDAL, OGR, PROJ or libpq" common features flight client \
+  -- 'gdal|ogr_|ogrsf|cpl_|proj\.h|proj/|libpq|postgres'
+rule "client/pose includes nothing of search, cache, recorder, fusion" client/pose \
+  -- 'client/(search|cache|recorder|fusion)/'
+rule "client/match includes nothing above it" client/match \
+  -- 'client/(pose|search|cache|recorder|fusion)/|client/navigator|client/onboard_locator'
+rule "client/cache, recorder and fusion stand alone in client/" client/cache client/recorder client/fusion \
+  -- 'client/(match|pose|search)/|client/navigator|client/onboard_locator'
+rule "client/fusion includes no other part of client/" client/fusion \
+  -- 'client/(match|pose|search|cache|recorder)/'
+rule "sim, eval and plan include nothing of server" sim eval plan -- 'server/'
+# Outside server/: only the ground tool's database commands.
+hits=$(grep -rlE --include='*.h' --include='*.cc' '^#include "server/' common features flight client \
+  sim eval plan geodata calib cli 2>/dev/null |
+  grep -vE '^cli/(db_command|ingest_command|home)\.(cc|h)$' || true)
+if [[ -n $hits ]]; then
+  echo "FAILED: outside server/, only the ground tool's database commands include server/:"
+  sed 's/^/  /' <<<"$hits"
+  failed=1
+else
+  echo "ok - outside server/, only the ground tool's database commands include server/"
+fi
+exit $failed
