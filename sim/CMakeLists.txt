@@ -4,6 +4,6 @@
 add_library(navmark_sim STATIC
   mip_image.cc terrain.cc orthoimage.cc renderer.cc trajectory.cc ins_model.cc appearance.cc
   simulate.cc world.cc)
-target_link_libraries(navmark_sim PUBLIC navmark_common navmark_geodata navmark_flight ${OpenCV_LIBS}
+target_link_libraries(navmark_sim PUBLIC navmark_common navmark_geodata navmark_digest navmark_flight ${OpenCV_LIBS}
   PRIVATE nlohmann_json::nlohmann_json)
 navmark_optimize_when_sanitized(navmark_sim)

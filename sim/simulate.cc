@@ -11,8 +11,8 @@
 
 #include "common/camera_pose.h"
 #include "common/stopwatch.h"
+#include "digest/sha256.h"
 #include "flight/flight_folder.h"
-#include "geodata/checksum.h"
 
 namespace navmark::sim {
 namespace fs = std::filesystem;
@@ -89,14 +89,14 @@ common::StatusOr<flight::FlightInfo> FlightInfoFor(const SimulationOptions& o,
   info.nominal_mount = nominal ? o.nominal_mount : o.mount;
   info.frame_rate_hz = o.frame_rate_hz;
   info.ortho_path = fs::absolute(o.ortho).string();
-  NAVMARK_ASSIGN_OR_RETURN(info.ortho_sha256, geodata::Sha256File(o.ortho));
+  NAVMARK_ASSIGN_OR_RETURN(info.ortho_sha256, digest::Sha256File(o.ortho));
   info.ortho_band = o.band;
   info.ortho_band_description = ortho.band_description();
   info.terrain_kind = o.dem.empty() ? "plane" : "dem";
   info.terrain_msl_m = o.dem.empty() ? o.terrain_msl_m : 0;
   if (!o.dem.empty()) {
     info.dem_path = fs::absolute(o.dem).string();
-    NAVMARK_ASSIGN_OR_RETURN(info.dem_sha256, geodata::Sha256File(o.dem));
+    NAVMARK_ASSIGN_OR_RETURN(info.dem_sha256, digest::Sha256File(o.dem));
   }
   if (o.include_sources) {
     std::error_code ec;

@@ -91,6 +91,11 @@ if(NAVMARK_ONBOARD_ONLY)
   return()
 endif()
 
+# The server is the store and the wire: no GDAL or PROJ in what it loads (docs/architecture.md).
+add_test(NAME e2e_server_deps
+         COMMAND bash -c "libs=$(ldd \"$1\") || exit 1; echo \"$libs\" | grep -c libgrpc >/dev/null || exit 1; ! echo \"$libs\" | grep -E 'libgdal|libproj'"
+                 _ $<TARGET_FILE:navmark-server>)
+set_tests_properties(e2e_server_deps PROPERTIES LABELS e2e TIMEOUT 60)
 # The README's and docs/'s links, and their commands' flags against the real --help.
 add_test(NAME e2e_docs
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/docs_test.sh ${PROJECT_SOURCE_DIR}

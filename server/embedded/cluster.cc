@@ -6,7 +6,7 @@
 #include <fstream>
 
 #include "common/log.h"
-#include "geodata/checksum.h"
+#include "digest/sha256.h"
 #include "server/store/connection.h"
 
 namespace navmark::server::embedded {
@@ -96,9 +96,8 @@ StatusOr<Cluster> Cluster::Locate(const ClusterOptions& options) {
     c.run_as_ = *pg;
     if (!CanTraverse(c.root_.parent_path(), *pg)) {
       // E.g. a checkout under /root (mode 700): the server account cannot reach it.
-      const fs::path fallback =
-          fs::temp_directory_path() /
-          ("navmark-db-" + geodata::Sha256Hex(c.root_.string()).substr(0, 12));
+      const fs::path fallback = fs::temp_directory_path() /
+                                ("navmark-db-" + digest::Sha256Hex(c.root_.string()).substr(0, 12));
       common::log::Warn("db.cluster_relocated",
                         {{"wanted", c.root_.string()},
                          {"using", fallback.string()},
@@ -109,7 +108,7 @@ StatusOr<Cluster> Cluster::Locate(const ClusterOptions& options) {
   c.socket_dir_ = c.root_ / "run";
   if (c.socket_dir_.string().size() + 16 > kMaxSocketPath) {
     c.socket_dir_ = fs::temp_directory_path() /
-                    ("navmark-sock-" + geodata::Sha256Hex(c.root_.string()).substr(0, 12));
+                    ("navmark-sock-" + digest::Sha256Hex(c.root_.string()).substr(0, 12));
   }
   return c;
 }

@@ -14,8 +14,8 @@
 #include "common/progress.h"
 #include "common/stopwatch.h"
 #include "common/tiles.h"
+#include "digest/sha256.h"
 #include "features/feature_detector.h"
-#include "geodata/checksum.h"
 #include "geodata/dem.h"
 #include "geodata/gdal_util.h"
 #include "geodata/geoid.h"
@@ -63,7 +63,7 @@ StatusOr<OpenedDataset> OpenRaster(const std::string& path) {
 
 // SHA-256 over every file of the dataset (a GeoTIFF is one; ENVI or VRT may be several).
 StatusOr<std::string> DatasetFingerprint(GDALDataset& ds, const std::string& path) {
-  geodata::Sha256 h;
+  digest::Sha256 h;
   char** files = ds.GetFileList();
   std::vector<std::string> list;
   for (char** f = files; f && *f; ++f) {
@@ -74,7 +74,7 @@ StatusOr<std::string> DatasetFingerprint(GDALDataset& ds, const std::string& pat
   if (list.empty()) list.push_back(path);
   std::sort(list.begin(), list.end());
   for (const auto& f : list) {
-    NAVMARK_ASSIGN_OR_RETURN(auto sum, geodata::Sha256File(f));
+    NAVMARK_ASSIGN_OR_RETURN(auto sum, digest::Sha256File(f));
     h.Update(fs::path(f).filename().string());
     h.Update(sum);
   }
@@ -201,7 +201,7 @@ StatusOr<Inputs> OpenInputs(const IngestOptions& o, IngestReport* rep) {
   Inputs in{std::move(raster), std::move(geo), std::move(image), std::move(geoid), nullptr, "", {}};
   if (!o.dem.empty()) {
     NAVMARK_ASSIGN_OR_RETURN(in.dem, geodata::Dem::Open(o.dem));
-    NAVMARK_ASSIGN_OR_RETURN(in.dem_sha, geodata::Sha256File(o.dem));
+    NAVMARK_ASSIGN_OR_RETURN(in.dem_sha, digest::Sha256File(o.dem));
   }
   NAVMARK_ASSIGN_OR_RETURN(in.ring, in.geo.Footprint(16));
   if (in.dem) {
@@ -334,7 +334,7 @@ store::NewSource SourceRecord(const IngestOptions& o, const Inputs& in, double g
   store::NewSource src;
   src.path = fs::absolute(o.raster).lexically_normal().string();
   src.content_sha256 = content_sha;
-  src.settings_sha256 = geodata::Sha256Hex(settings_text);
+  src.settings_sha256 = digest::Sha256Hex(settings_text);
   src.settings_json = settings_text;
   src.kind = o.kind;
   src.crs_name = in.geo.crs_name();
@@ -357,7 +357,7 @@ StatusOr<IngestReport> Ingest(store::Connection& conn, const IngestOptions& o) {
   NAVMARK_ASSIGN_OR_RETURN(const std::string content_sha,
                            DatasetFingerprint(*in.raster.ds, o.raster));
   const std::string settings_text = SettingsText(o, in, rep.gsd_m);
-  const std::string settings_sha = geodata::Sha256Hex(settings_text);
+  const std::string settings_sha = digest::Sha256Hex(settings_text);
   auto existing = [&]() -> StatusOr<int> {
     NAVMARK_ASSIGN_OR_RETURN(auto found, store::FindSource(conn, content_sha, settings_sha));
     if (!found) return 0;

@@ -7,7 +7,7 @@
 
 #include "common/number_text.h"
 #include "common/region.h"
-#include "geodata/checksum.h"
+#include "digest/sha256.h"
 
 namespace navmark::server::service {
 namespace {
@@ -177,7 +177,7 @@ common::StatusOr<std::string> CheckUploadBatch(const v1::UploadBatchRequest& req
                               std::to_string(config.max_batch_landmarks) + " per batch: split it");
   }
   // Canonical text of the batch: its identity for "same batch again" versus "other content".
-  geodata::Sha256 h;
+  digest::Sha256 h;
   for (int i = 0; i < n; ++i) {
     // A landmark is queried at most once per frame: more than a day of frames at 10 Hz in
     // one batch is a client's bug, and would swamp the landmark's NavRank for good.

@@ -7,7 +7,7 @@
 
 #include "common/log.h"
 #include "common/tiles.h"
-#include "geodata/checksum.h"
+#include "digest/sha256.h"
 #include "server/service/call_log.h"
 #include "server/service/grpc_status.h"
 #include "server/service/request_checks.h"
@@ -55,7 +55,7 @@ common::StatusOr<std::string> TileServiceImpl::Etag(ConnectionPool::Lease& lease
   NAVMARK_ASSIGN_OR_RETURN(const store::TileVersion v, store::VersionOfTiles(lease.conn(), range));
   const std::string key = common::ToString(tile) + "|" + query.SerializeAsString() + "|" +
                           std::to_string(v.sum) + "|" + std::to_string(v.tiles);
-  return "\"" + geodata::Sha256Hex(key).substr(0, 24) + "\"";
+  return "\"" + digest::Sha256Hex(key).substr(0, 24) + "\"";
 }
 
 namespace {

@@ -13,5 +13,5 @@ add_library(navmark_store STATIC
   navrank_update.cc observations.cc reference_sources.cc replication.cc server_secrets.cc
   tile_queries.cc write_lock.cc
   ${navmark_embedded_migrations})
-target_link_libraries(navmark_store PUBLIC navmark_common navmark_geodata PostgreSQL::PostgreSQL
+target_link_libraries(navmark_store PUBLIC navmark_common navmark_digest PostgreSQL::PostgreSQL
   PRIVATE OpenSSL::Crypto)

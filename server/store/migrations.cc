@@ -4,7 +4,7 @@
 #include <map>
 #include <set>
 
-#include "geodata/checksum.h"
+#include "digest/sha256.h"
 
 namespace navmark::server::store {
 namespace {
@@ -68,7 +68,7 @@ StatusOr<MigrationReport> ApplyMigrations(Connection& conn, const std::vector<Mi
   for (const auto& m : all) {
     auto it = applied.find(m.version);
     if (it == applied.end()) continue;
-    const std::string sum = geodata::Sha256Hex(m.sql);
+    const std::string sum = digest::Sha256Hex(m.sql);
     if (it->second.second != sum) {
       return common::FailedPrecondition(
           "migration " + m.name +
@@ -95,7 +95,7 @@ StatusOr<MigrationReport> ApplyMigrations(Connection& conn, const std::vector<Mi
     NAVMARK_ASSIGN_OR_RETURN(
         auto ins, conn.Query("INSERT INTO schema_migrations (version, name, checksum_sha256) "
                              "VALUES ($1, $2, $3)",
-                             {std::to_string(m->version), m->name, geodata::Sha256Hex(m->sql)}));
+                             {std::to_string(m->version), m->name, digest::Sha256Hex(m->sql)}));
     (void)ins;
     NAVMARK_RETURN_IF_ERROR(tx.Commit());
     ++report.applied;

@@ -8,7 +8,8 @@
 #     client/;
 #   - no library outside server/ includes server/ headers, except the ground tool's database
 #     commands (cli/db_command.cc, cli/ingest_command.cc, cli/home.*);
-#   - sim/, eval/ and plan/ include nothing of server/.
+#   - sim/, eval/ and plan/ include nothing of server/; the store, the service and the
+#     embedded cluster nothing of geodata/ (navmark-server links no GDAL or PROJ).
 # Usage: include_rules_test.sh SOURCE_DIR
 set -uo pipefail
 cd "$1" || exit 2
@@ -42,6 +43,8 @@ rule "client/cache, recorder and fusion stand alone in client/" client/cache cli
 rule "client/fusion includes no other part of client/" client/fusion \
   -- 'client/(match|pose|search|cache|recorder)/'
 rule "sim, eval and plan include nothing of server" sim eval plan -- 'server/'
+rule "the store, the service and the embedded cluster include no raster code (no GDAL)" \
+  server/store server/service server/embedded -- 'geodata/|gdal|ogr_|cpl_|proj\.h'
 # Outside server/: only the ground tool's database commands.
 hits=$(grep -rlE --include='*.h' --include='*.cc' '^#include "server/' common features flight client \
   sim eval plan geodata calib cli 2>/dev/null |

@@ -9,7 +9,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
-#include "geodata/checksum.h"
+#include "digest/sha256.h"
 #include "sim/orthoimage.h"
 #include "support/raster_fixtures.h"
 
@@ -77,13 +77,13 @@ TEST(World, GeoreferencedCoveredAndReproducible) {
     }
   }
   // Same seed, same world; another seed, another world.
-  const auto sha1 = geodata::Sha256File(o.out);
+  const auto sha1 = digest::Sha256File(o.out);
   o.overwrite = true;
   ASSERT_TRUE(MakeWorld(o).ok());
-  EXPECT_EQ(*geodata::Sha256File(o.out), *sha1);
+  EXPECT_EQ(*digest::Sha256File(o.out), *sha1);
   o.seed = 2;
   ASSERT_TRUE(MakeWorld(o).ok());
-  EXPECT_NE(*geodata::Sha256File(o.out), *sha1);
+  EXPECT_NE(*digest::Sha256File(o.out), *sha1);
   // Only the world itself is left in the folder (no partial files).
   int files = 0;
   for (auto& e : std::filesystem::directory_iterator(dir.path())) files += e.is_regular_file();

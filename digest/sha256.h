@@ -1,4 +1,6 @@
-// SHA-256 (OpenSSL) for migration checksums and source fingerprints.
+// SHA-256 (OpenSSL's EVP) for migration checksums, source fingerprints and etags: the ground
+// side's one digest, apart from the rasters (geodata/) so that the store and the server link no
+// GDAL or PROJ for it.
 #pragma once
 
 #include <cstddef>
@@ -8,7 +10,7 @@
 
 #include "common/status.h"
 
-namespace navmark::geodata {
+namespace navmark::digest {
 
 // Incremental SHA-256.
 class Sha256 {
@@ -31,4 +33,4 @@ std::string Sha256Hex(std::string_view data);
 // Hashes a whole file, reading it in chunks.
 common::StatusOr<std::string> Sha256File(const std::string& path);
 
-}  // namespace navmark::geodata
+}  // namespace navmark::digest

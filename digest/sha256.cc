@@ -1,4 +1,4 @@
-#include "geodata/checksum.h"
+#include "digest/sha256.h"
 
 #include <openssl/evp.h>
 
@@ -7,7 +7,7 @@
 #include <fstream>
 #include <vector>
 
-namespace navmark::geodata {
+namespace navmark::digest {
 
 struct Sha256::Impl {
   EVP_MD_CTX* ctx = nullptr;
@@ -56,4 +56,4 @@ common::StatusOr<std::string> Sha256File(const std::string& path) {
   return h.HexDigest();
 }
 
-}  // namespace navmark::geodata
+}  // namespace navmark::digest
