@@ -341,14 +341,16 @@ common::StatusOr<TemplateSearchStep> TemplateSearch::Step(
   std::vector<cv::Point> best_at(static_cast<size_t>(cells));
   std::vector<double> sample;
   const cv::Rect whole(cv::Point(0, 0), size_);
-  cv::Mat acc, prod, corr, i0, i1, i2;
+  // Per block, reused from block to block (the integrals' inputs are the same size for all).
+  cv::Mat acc(N, N, CV_32F), prod, corr, i0, i1, i2;
+  cv::Mat z0(B + h, B + w, CV_32F), z1(B + h, B + w, CV_32F), z2(B + h, B + w, CV_32F);
   for (const Block& b : blocks_) {
     if (std::none_of(b.cells.begin(), b.cells.end(),
                      [&](int c) { return post[size_t(c)] >= thr; })) {
       continue;
     }
     ++out.blocks;
-    acc = cv::Mat::zeros(N, N, CV_32F);
+    acc.setTo(0);
     for (int c = 0; c < kC; ++c) {
       cv::mulSpectrums(b.spectrum[size_t(c)], fspec[size_t(c)], prod, 0, /*conjB=*/true);
       acc += prod;
@@ -357,9 +359,11 @@ common::StatusOr<TemplateSearchStep> TemplateSearch::Step(
     // The map's energy and known share under the frame's box at each shift (integral images
     // over the block's shifts and the frame beyond them).
     const cv::Rect span(b.origin, cv::Size(B + w, B + h));
-    cv::Mat z0 = cv::Mat::zeros(span.size(), CV_32F), z1 = z0.clone(), z2 = z0.clone();
     const cv::Rect in = span & whole;
     if (in.empty()) continue;
+    z0.setTo(0);
+    z1.setTo(0);
+    z2.setTo(0);
     s0_(in).copyTo(z0(in - b.origin));
     s1_(in).copyTo(z1(in - b.origin));
     s2_(in).copyTo(z2(in - b.origin));
