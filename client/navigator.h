@@ -85,6 +85,9 @@ struct FrameOutcome {
   // confirmation), handover, tracking, lost (tracking lost its lock: the search restarts from
   // the last fix carried by the INS).
   std::string event;
+  // The lost lock's restart lay beyond the search's extent: the search was built again around
+  // the navigation solution (its grid changed).
+  bool search_rebuilt = false;
   bool fix() const { return tracked && locate.track.fix; }
   // Why there is no fix ("" with one).
   std::string reason() const {
@@ -141,6 +144,7 @@ class Navigator {
   common::Status TemplateSearchStep(const features::FrameFeatures& features, const InsSample& ins,
                                     bool tracking, const pose::PosePrior& prior, FrameOutcome* out);
 
+  cache::TileCache* cache_;  // the search is built from it (again, when flown out of it)
   common::PinholeIntrinsics camera_;
   common::CameraMount mount_;
   NavigatorOptions o_;

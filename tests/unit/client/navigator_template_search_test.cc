@@ -196,6 +196,50 @@ TEST(NavigatorTemplateSearch, FindsItselfAgainAfterCloudBrokeTheLock) {
   EXPECT_GE(fixes_after, 30 - handovers[1] - 1);
 }
 
+// An INS that knows itself well (sigma 120 m) gets a small search, which the aircraft flies out
+// of: when the lock breaks in cloud 960 m east of where the search was built, its restart lies
+// beyond the grid, and the search is built again around the navigation solution from the cache.
+TEST(NavigatorTemplateSearch, IsBuiltAgainWhenTheAircraftFliesOutOfIt) {
+  const World& w = TheWorld();
+  auto cloudy = [](int f) { return f >= 5 && f < 19; };
+  const auto flight = Flight(30, {60, -90}, 120, cloudy, [](int) { return 0.0; });
+  auto cache = cache::TileCache::Open(w.cache_dir(), int64_t(1) << 32);
+  ASSERT_TRUE(cache.ok());
+  auto nav = Navigator::Start(cache->get(), w.camera(), common::CameraMount::Downward(0), Options(),
+                              flight[0].ins, w.dir().Path("rebuild.journal"), "rebuild");
+  ASSERT_TRUE(nav.ok()) << nav.status().ToString();
+  {
+    const auto& grid = (*nav)->search_filter()->grid();
+    const common::Geodetic end = flight.back().truth;
+    ASSERT_LT(grid.CellOf(RadToDeg(end.lat), RadToDeg(end.lon)), 0)
+        << "the flight's end must lie outside the first search for this test to mean anything";
+  }
+  std::vector<int> handovers, rebuilt;
+  int lost = -1, fixes_after = 0;
+  for (size_t f = 0; f < flight.size(); ++f) {
+    auto o = (*nav)->Step(int64_t(f), double(f), flight[f].grey, flight[f].ins);
+    ASSERT_TRUE(o.ok()) << o.status().ToString();
+    if (o->handover) handovers.push_back(int(f));
+    if (o->search_rebuilt) rebuilt.push_back(int(f));
+    if (o->event == "lost") lost = int(f);
+    if (o->fix()) {
+      EXPECT_LT(HorizontalError(flight[f].truth, o->locate.track.body), 15) << "frame " << f;
+      if (f >= 19) ++fixes_after;
+    }
+  }
+  EXPECT_EQ(lost, 4 + 11 + 1);
+  ASSERT_EQ(rebuilt.size(), 1u) << "built again once, when the lock broke, not on every frame";
+  EXPECT_EQ(rebuilt[0], lost);
+  ASSERT_EQ(handovers.size(), 2u);
+  EXPECT_GE(handovers[1], 19);
+  EXPECT_LE(handovers[1], 19 + 3) << "found again in the new search within a few clear frames";
+  EXPECT_GE(fixes_after, 30 - handovers[1] - 1);
+  const auto& grid = (*nav)->search_filter()->grid();
+  const common::Geodetic end = flight.back().truth;
+  EXPECT_EQ(grid.CellOf(RadToDeg(end.lat), RadToDeg(end.lon)), (*nav)->search_filter()->Peak())
+      << "the new search's peak follows the aircraft";
+}
+
 // An extent the cache holds only part of is searched over that part, and the search says how
 // much it could not see.
 TEST(NavigatorTemplateSearch, SearchesWhatIsCachedAndSaysWhatIsNot) {
