@@ -1,9 +1,10 @@
 # The command line. navmark_cli holds the aircraft's commands (preload, cache, locate, upload),
 # shared by `navmark-onboard` (aircraft build) and `navmark` (the ground tool, which adds the
 # database, ingest, simulator and evaluation commands).
-add_library(navmark_cli STATIC commands.cc link.cc region_flags.cc cache_commands.cc track_flags.cc locate_command.cc
+add_library(navmark_cli STATIC commands.cc link.cc region_flags.cc cache_commands.cc track_flags.cc nav_flags.cc run_rows.cc locate_command.cc
+  fly_command.cc replay_command.cc
   upload_command.cc)
-target_link_libraries(navmark_cli PUBLIC navmark_client navmark_flight CLI11::CLI11
+target_link_libraries(navmark_cli PUBLIC navmark_client navmark_client_live navmark_flight CLI11::CLI11
   PRIVATE nlohmann_json::nlohmann_json)
 
 add_executable(navmark-onboard onboard_main.cc)

@@ -25,6 +25,8 @@ void RegisterWorld(CLI::App& app, GlobalFlags& g, Action& action);
 void RegisterEval(CLI::App& app, GlobalFlags& g, Action& action);
 void RegisterLocate(CLI::App& app, GlobalFlags& g, Action& action);
 void RegisterUpload(CLI::App& app, GlobalFlags& g, Action& action);
+void RegisterFly(CLI::App& app, GlobalFlags& g, Action& action);     // live on board
+void RegisterReplay(CLI::App& app, GlobalFlags& g, Action& action);  // a flight into it
 void RegisterCalibrate(CLI::App& app, GlobalFlags& g, Action& action);
 void RegisterMaintenance(CLI::App& app, GlobalFlags& g, Action& action);  // corrections, navrank
 void RegisterCoverage(CLI::App& app, GlobalFlags& g, Action& action);

@@ -37,6 +37,8 @@ int main(int argc, char** argv) {
   RegisterEval(app, g, action);
   RegisterLocate(app, g, action);
   RegisterUpload(app, g, action);
+  RegisterFly(app, g, action);
+  RegisterReplay(app, g, action);
   RegisterCalibrate(app, g, action);
   RegisterMaintenance(app, g, action);
   RegisterCoverage(app, g, action);

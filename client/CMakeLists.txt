@@ -12,3 +12,6 @@ add_library(navmark_client STATIC onboard_locator.cc navigator.cc)
 target_link_libraries(navmark_client PUBLIC navmark_client_cache navmark_client_search
   navmark_client_pose navmark_client_match navmark_client_recorder navmark_client_fusion
   navmark_features navmark_common)
+
+# Live on board (`navmark-onboard fly`): above the navigator.
+add_subdirectory(live)

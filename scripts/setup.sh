@@ -22,6 +22,9 @@
 #   dpkg-dev                 apt-get download / dpkg -x for the sample data (scripts/fetch-sample-data.sh)
 #   openssl                  the TLS test makes its own certificates
 #   python3                  the end-to-end tests' checks (links and flags of the docs, JSON)
+#   gpsd                     the live mode's test: gpsd reads fly's NMEA stream (its client,
+#                            gpspipe, is taken from gpsd-clients' package alone, without the 60
+#                            GUI and plotting packages that gpsd-clients depends on)
 set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config git clang-format ccache clang-14 libclang-rt-14-dev
@@ -30,20 +33,40 @@ packages=(
   libopencv-dev libeigen3-dev libceres-dev libgeographiclib-dev
   libgdal-dev gdal-bin libproj-dev proj-data proj-bin libflann-dev libfaiss-dev
   libssl-dev libcli11-dev nlohmann-json3-dev libxxhash-dev libpng-dev
-  libgtest-dev libgmock-dev libbenchmark-dev dpkg-dev openssl python3
+  libgtest-dev libgmock-dev libbenchmark-dev dpkg-dev openssl python3 gpsd
 )
+# gpspipe (gpsd-clients' C client, which needs only libgps) into .navmark/tools/: apt-get
+# download + dpkg -x, as the sample data is fetched.
+gpspipe_tool() {
+  local dest=$root/.navmark/tools
+  [[ -x $dest/gpspipe ]] && return 0
+  local work
+  work=$(mktemp -d)
+  (cd "$work" && apt-get download gpsd-clients >/dev/null 2>&1) || {
+    "${sudo[@]}" apt-get update -qq
+    (cd "$work" && apt-get download gpsd-clients >/dev/null)
+  }
+  dpkg -x "$work"/gpsd-clients_*.deb "$work/x"
+  mkdir -p "$dest"
+  cp "$work/x/usr/bin/gpspipe" "$dest/gpspipe.tmp" && mv "$dest/gpspipe.tmp" "$dest/gpspipe"
+  rm -rf "$work"
+  echo "setup: gpspipe in $dest (from Debian's gpsd-clients)"
+}
+root=$(cd "$(dirname "$0")/.." && pwd)
+sudo=()
+if [[ $(id -u) -ne 0 ]] && command -v sudo >/dev/null; then sudo=(sudo); fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if [[ ${#missing[@]} -eq 0 ]]; then
   echo "setup: all ${#packages[@]} packages present"
+  gpspipe_tool
   exit 0
 fi
-sudo=()
-if [[ $(id -u) -ne 0 ]]; then
-  command -v sudo >/dev/null || { echo "setup: need root (or sudo) to install: ${missing[*]}" >&2; exit 1; }
-  sudo=(sudo)
+if [[ $(id -u) -ne 0 && ${#sudo[@]} -eq 0 ]]; then
+  echo "setup: need root (or sudo) to install: ${missing[*]}" >&2
+  exit 1
 fi
 echo "setup: installing ${#missing[@]} package(s): ${missing[*]}"
 export DEBIAN_FRONTEND=noninteractive
@@ -51,4 +74,5 @@ export DEBIAN_FRONTEND=noninteractive
 "${sudo[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 # Debian's server package starts a default cluster on port 5432; NavMark does not use it
 # (it runs its own cluster on a private socket) and leaves it alone.
+gpspipe_tool
 echo "setup: done"

@@ -70,6 +70,15 @@ navmark_test(client_flight_journal_test unit/client/recorder/flight_journal_test
              LIBS navmark_client_recorder xxhash)
 navmark_test(client_ins_error_filter_test unit/client/fusion/ins_error_filter_test.cc
              LIBS navmark_client_fusion)
+# Live on board: NMEA, the INS's lines, frames as they appear.
+navmark_test(client_live_nmea_test unit/client/live/nmea_test.cc LIBS navmark_client_live)
+navmark_test(client_live_ins_line_test unit/client/live/ins_line_test.cc LIBS navmark_client_live)
+navmark_test(client_live_ins_buffer_test unit/client/live/ins_buffer_test.cc
+             LIBS navmark_client_live)
+navmark_test(client_live_frame_folder_test unit/client/live/frame_folder_test.cc
+             LIBS navmark_client_live)
+navmark_test(client_live_nmea_solution_test unit/client/live/nmea_solution_test.cc
+             LIBS navmark_client_live)
 # A world seen as crops of one image, for the navigator's tests without the simulator.
 add_library(navmark_test_crop_world STATIC support/crop_world.cc)
 target_link_libraries(navmark_test_crop_world PUBLIC navmark_test_files navmark_client)
@@ -186,6 +195,14 @@ navmark_test(client_template_tracker_test unit/client/pose/template_tracker_test
              LIBS navmark_client navmark_sim navmark_test_support)
 navmark_test(client_wide_area_search_test unit/client/search/wide_area_search_test.cc
              LIBS navmark_client navmark_sim navmark_test_support)
+
+# Live on board: replay into fly at real time (fixes equal offline locate's) and 4x (frames
+# dropped and counted), gpsd reading the NMEA, bad input (scripts/setup.sh fetches gpspipe).
+add_test(NAME e2e_cli_live
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_live_test.sh $<TARGET_FILE:navmark>
+                 $<TARGET_FILE:navmark-onboard> $<TARGET_FILE:navmark-server>
+                 ${NAVMARK_SAMPLE_DATA_DIR} ${PROJECT_SOURCE_DIR}/.navmark/tools/gpspipe)
+set_tests_properties(e2e_cli_live PROPERTIES LABELS e2e TIMEOUT ${NAVMARK_TEST_TIMEOUT})
 
 # The longest tests start first (ctest orders by COST when it has no timings of its own, as in a
 # fresh clone), so two long ones do not end up last, side by side (seconds in a release build; e2e_cli_ingest by its time under ASan).
