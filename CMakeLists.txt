@@ -78,7 +78,7 @@ endfunction()
 
 # The aircraft side's dependencies.
 find_package(Eigen3 REQUIRED NO_MODULE)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc features2d imgcodecs calib3d)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc features2d imgcodecs calib3d videoio)
 find_package(Ceres REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(gRPC REQUIRED CONFIG)

@@ -17,3 +17,8 @@ if(NOT NAVMARK_ONBOARD_ONLY)
   target_link_libraries(navmark PRIVATE navmark_cli navmark_embedded navmark_ingest navmark_sim
     navmark_eval navmark_calib navmark_plan nlohmann_json::nlohmann_json)
 endif()
+
+# The camera's grabber: frames from a V4L2 device, a GStreamer pipeline or a video file into the
+# folder `navmark-onboard fly --frames` watches (its own process: client/live/CMakeLists.txt).
+add_executable(navmark-camera camera_main.cc)
+target_link_libraries(navmark-camera PRIVATE navmark_client_camera navmark_flight CLI11::CLI11)

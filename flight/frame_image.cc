@@ -37,4 +37,23 @@ common::StatusOr<cv::Mat> ReadFrameGrey(const std::string& path) {
   return grey;
 }
 
+common::Status WriteFrameGrey(const std::string& path, const cv::Mat& grey) {
+  if (grey.type() != CV_8UC1 || grey.empty()) {
+    return common::InvalidArgument("a frame to write must be 8-bit grey");
+  }
+  png_image image;
+  std::memset(&image, 0, sizeof image);
+  image.version = PNG_IMAGE_VERSION;
+  image.width = png_uint_32(grey.cols);
+  image.height = png_uint_32(grey.rows);
+  image.format = PNG_FORMAT_GRAY;
+  if (!png_image_write_to_file(&image, path.c_str(), 0, grey.data, png_int_32(grey.step[0]),
+                               nullptr)) {
+    const std::string why = image.message;
+    png_image_free(&image);
+    return common::Unavailable("cannot write the frame '" + path + "': " + why);
+  }
+  return common::OkStatus();
+}
+
 }  // namespace navmark::flight

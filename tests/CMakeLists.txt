@@ -79,6 +79,13 @@ navmark_test(client_live_frame_folder_test unit/client/live/frame_folder_test.cc
              LIBS navmark_client_live)
 navmark_test(client_live_nmea_solution_test unit/client/live/nmea_solution_test.cc
              LIBS navmark_client_live)
+navmark_test(client_live_video_camera_test unit/client/live/video_camera_test.cc
+             LIBS navmark_client_camera opencv_videoio)
+navmark_test(e2e_camera_grabber_test e2e/camera_grabber_test.cc
+             LIBS navmark_flight opencv_videoio opencv_imgproc)
+target_compile_definitions(e2e_camera_grabber_test PRIVATE NAVMARK_CAMERA_BINARY="$<TARGET_FILE:navmark-camera>")
+add_dependencies(e2e_camera_grabber_test navmark-camera)
+set_tests_properties(e2e_camera_grabber_test PROPERTIES LABELS e2e)
 # A world seen as crops of one image, for the navigator's tests without the simulator.
 add_library(navmark_test_crop_world STATIC support/crop_world.cc)
 target_link_libraries(navmark_test_crop_world PUBLIC navmark_test_files navmark_client)
