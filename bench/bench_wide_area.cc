@@ -142,13 +142,13 @@ void Fly(client::search::WideAreaSearch& search, const flight::Flight& flight,
     if (i > 0) {
       const auto& q = flight.frames[i - 1];
       d = common::LocalNed(
-              {common::DegToRad(q.ins_lat_deg), common::DegToRad(q.ins_lon_deg), q.ins_height_m})
-              .ToNed({common::DegToRad(p.ins_lat_deg), common::DegToRad(p.ins_lon_deg),
-                      p.ins_height_m});
+              {common::DegToRad(q.ins.lat_deg), common::DegToRad(q.ins.lon_deg), q.ins.height_m})
+              .ToNed({common::DegToRad(p.ins.lat_deg), common::DegToRad(p.ins.lon_deg),
+                      p.ins.height_m});
     }
     const int n = std::min(j, frames[i].desc.rows);
-    const auto s = search.Step(frames[i].desc.data, size_t(n), d.x(), d.y(), p.ins_dvar_n_m2 + 1,
-                               p.ins_dvar_e_m2 + 1, frames[i].xy.data(), cam.width, cam.height);
+    const auto s = search.Step(frames[i].desc.data, size_t(n), d.x(), d.y(), p.ins.dvar_n_m2 + 1,
+                               p.ins.dvar_e_m2 + 1, frames[i].xy.data(), cam.width, cam.height);
     const int truth = grid.CellOf(p.lat_deg, p.lon_deg);
     if (csv) {
       std::fprintf(csv, "%s,%lld,%d,%lld,%d,%d,%.4f,%d,%d,%d\n", flight.info.name.c_str(),
@@ -196,11 +196,11 @@ void RunFlight(const std::string& dir, const Landmarks& lm, const Settings& st, 
   const auto& f0 = flight->frames.front();
   const auto& cam = flight->info.camera;
   const double agl = f0.agl_m;
-  auto zoom = client::search::SearchZoom(cam, agl, f0.ins_lat_deg);
+  auto zoom = client::search::SearchZoom(cam, agl, f0.ins.lat_deg);
   bench::Check(zoom.status(), "zoom");
   auto grid =
-      client::search::SearchGrid::Around(f0.ins_lat_deg, f0.ins_lon_deg, std::sqrt(f0.ins_var_n_m2),
-                                         std::sqrt(f0.ins_var_e_m2), *zoom);
+      client::search::SearchGrid::Around(f0.ins.lat_deg, f0.ins.lon_deg, std::sqrt(f0.ins.var_n_m2),
+                                         std::sqrt(f0.ins.var_e_m2), *zoom);
   bench::Check(grid.status(), "grid");
   auto window = client::match::ResolvableLandmarkScales(cam, agl, 12);
   bench::Check(window.status(), "scale window");
@@ -213,7 +213,7 @@ void RunFlight(const std::string& dir, const Landmarks& lm, const Settings& st, 
       "flight %s: %zu frames at %.2g Hz, grid %dx%d cells at zoom %d (%.1f km), INS "
       "sigma %.0f m, keypoints per frame %d (median)\n",
       flight->info.name.c_str(), frames.size(), flight->info.frame_rate_hz, grid->cols(),
-      grid->rows(), grid->zoom(), grid->cell_m() / 1000, std::sqrt(f0.ins_var_n_m2),
+      grid->rows(), grid->zoom(), grid->cell_m() / 1000, std::sqrt(f0.ins.var_n_m2),
       frames[frames.size() / 2].desc.rows);
   std::fflush(stdout);
   for (int64_t k : st.ks) {

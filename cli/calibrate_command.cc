@@ -106,9 +106,8 @@ common::StatusOr<Pass> LocateOnce(const CalibrateFlags& f, const flight::Flight&
   std::error_code ec;
   fs::remove(journal, ec);
   NAVMARK_ASSIGN_OR_RETURN(
-      auto nav,
-      client::Navigator::Start(cache, camera, mount, NavigatorOptionsFrom(f.track, kind),
-                               InsAt(flight.frames[0]), journal.string(), flight.info.name));
+      auto nav, client::Navigator::Start(cache, camera, mount, NavigatorOptionsFrom(f.track, kind),
+                                         flight.frames[0].ins, journal.string(), flight.info.name));
   std::unique_ptr<common::ProgressBar> bar;
   if (!f.quiet) bar = std::make_unique<common::ProgressBar>("pass " + std::to_string(iteration), n);
   Pass pass;
@@ -119,7 +118,7 @@ common::StatusOr<Pass> LocateOnce(const CalibrateFlags& f, const flight::Flight&
                              flight::ReadFrameGrey((fs::path(f.flight_dir) / p.image).string()));
     // An uncalibrated camera points up to a few degrees off: where the landmarks will appear
     // is that much less certain than the INS alone says (h tan(sigma) on the ground).
-    client::InsSample ins = InsAt(p);
+    client::InsSample ins = p.ins;
     const double spread = std::max(p.agl_m, 0.0) * std::tan(pointing_sigma_rad);
     ins.var_n_m2 += spread * spread;
     ins.var_e_m2 += spread * spread;

@@ -61,7 +61,7 @@ int Locate(const LocateFlags& f) {
   auto nav = client::Navigator::Start(
       cache->get(), camera, mount,
       NavigatorOptionsFor(f.track, f.nav, *kind, f.nav.search && n > 0, ins_spec),
-      n > 0 ? InsAt(flight->frames[0]) : client::InsSample{},
+      n > 0 ? flight->frames[0].ins : client::InsSample{},
       (fs::path(f.out) / "flight.journal").string(), flight->info.name);
   if (!nav.ok()) {
     fs::remove_all(f.out, ec);  // nothing was located: leave no empty run folder behind
@@ -89,7 +89,7 @@ int Locate(const LocateFlags& f) {
     const flight::FramePose& p = flight->frames[i];
     auto grey = flight::ReadFrameGrey((fs::path(f.flight_dir) / p.image).string());
     if (!grey.ok()) return Fail(grey.status().message());
-    auto o = (*nav)->Step(p.frame, p.time_s, *grey, InsAt(p));
+    auto o = (*nav)->Step(p.frame, p.time_s, *grey, p.ins);
     if (!o.ok()) return Fail("frame " + std::to_string(p.frame) + ": " + o.status().message());
     if (o->search_rebuilt) {
       // Built again around the aircraft, on another grid: the summed posterior is the new

@@ -37,7 +37,7 @@ live::TimedIns Between(const flight::FramePose& a, const flight::FramePose& b, d
                        double w_prev) {
   live::TimedIns s;
   s.time_s = a.time_s + (b.time_s - a.time_s) * w;
-  const client::InsSample ia = InsAt(a), ib = InsAt(b);
+  const client::InsSample ia = a.ins, ib = b.ins;
   auto lerp = [w](double x, double y) { return x + (y - x) * w; };
   client::InsSample& o = s.ins;
   o = ib;
@@ -81,7 +81,7 @@ int Replay(const ReplayFlags& f) {
       std::fprintf(stderr, "warning: %s\n", st.message().c_str());
     }
   };
-  live::TimedIns first{frames[0].time_s, InsAt(frames[0])};
+  live::TimedIns first{frames[0].time_s, frames[0].ins};
   first.ins.dvar_n_m2 = first.ins.dvar_e_m2 = first.ins.dvar_d_m2 = 0;
   send(first);
   std::this_thread::sleep_for(std::chrono::duration<double>(f.lead_s));
@@ -102,7 +102,7 @@ int Replay(const ReplayFlags& f) {
       for (int k = 1; k <= steps; ++k) {
         const double w = double(k) / steps;
         live::TimedIns s = Between(frames[i - 1], p, w, double(k - 1) / steps);
-        if (k == steps) s = {p.time_s, InsAt(p)};
+        if (k == steps) s = {p.time_s, p.ins};
         std::this_thread::sleep_until(at(s.time_s));
         send(s);
       }

@@ -82,25 +82,4 @@ common::Status ChooseCamera(const flight::FlightInfo& info, const std::string& c
   return common::OkStatus();
 }
 
-client::InsSample InsAt(const flight::FramePose& p) {
-  client::InsSample s;
-  s.lat_deg = p.ins_lat_deg;
-  s.lon_deg = p.ins_lon_deg;
-  s.height_m = p.ins_height_m;
-  s.roll_deg = p.ins_roll_deg;
-  s.pitch_deg = p.ins_pitch_deg;
-  s.yaw_deg = p.ins_yaw_deg;
-  s.var_n_m2 = p.ins_var_n_m2;
-  s.var_e_m2 = p.ins_var_e_m2;
-  s.var_d_m2 = p.ins_var_d_m2;
-  s.cov_ne_m2 = p.ins_cov_ne_m2;
-  s.sigma_roll_deg = p.ins_sigma_roll_deg;
-  s.sigma_pitch_deg = p.ins_sigma_pitch_deg;
-  s.sigma_yaw_deg = p.ins_sigma_yaw_deg;
-  s.dvar_n_m2 = p.ins_dvar_n_m2;
-  s.dvar_e_m2 = p.ins_dvar_e_m2;
-  s.dvar_d_m2 = p.ins_dvar_d_m2;
-  return s;
-}
-
 }  // namespace navmark::cli

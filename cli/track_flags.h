@@ -35,6 +35,4 @@ client::NavigatorOptions NavigatorOptionsFrom(const TrackFlags& f, common::Descr
 common::Status ChooseCamera(const flight::FlightInfo& info, const std::string& camera_file,
                             common::PinholeIntrinsics* camera, common::CameraMount* mount);
 
-client::InsSample InsAt(const flight::FramePose& p);
-
 }  // namespace navmark::cli

@@ -21,19 +21,13 @@
 #include "client/search/wide_area_search.h"
 #include "common/camera.h"
 #include "common/descriptor_kind.h"
+#include "common/ins_sample.h"
 #include "common/status.h"
 
 namespace navmark::client {
 
-// The INS solution at a frame: position and attitude with their uncertainty, and how much the
-// position variance grew since the previous frame (the INS delta's own error).
-struct InsSample {
-  double lat_deg = 0, lon_deg = 0, height_m = 0;  // ellipsoidal height
-  double roll_deg = 0, pitch_deg = 0, yaw_deg = 0;
-  double var_n_m2 = 0, var_e_m2 = 0, var_d_m2 = 0, cov_ne_m2 = 0;
-  double sigma_roll_deg = 0, sigma_pitch_deg = 0, sigma_yaw_deg = 0;
-  double dvar_n_m2 = 0, dvar_e_m2 = 0, dvar_d_m2 = 0;
-};
+// The INS solution at a frame (common/ins_sample.h), as the navigator takes it.
+using InsSample = common::InsSample;
 
 struct NavigatorOptions {
   LocatorOptions locator;  // tiles as preloaded, k, j, the tracker

@@ -221,8 +221,8 @@ common::StatusOr<std::string> Posterior(const flight::Flight& flight, const flig
   for (const auto& f : flight.frames) {
     x.push_back(MercX(f.lon_deg));
     y.push_back(MercY(f.lat_deg));
-    ix.push_back(MercX(f.ins_lon_deg));
-    iy.push_back(MercY(f.ins_lat_deg));
+    ix.push_back(MercX(f.ins.lon_deg));
+    iy.push_back(MercY(f.ins.lat_deg));
   }
   c.Polyline(ax, ix, iy, {40, 40, 220}, 1);
   c.Polyline(ax, x, y, {255, 255, 255}, 2);

@@ -82,7 +82,7 @@ common::StatusOr<NavMetrics> EvaluateNav(const flight::Flight& flight,
     const Eigen::LDLT<Eigen::Matrix3d> ldlt(P);
     q.nees = ldlt.info() == Eigen::Success && P.determinant() > 0 ? e.dot(ldlt.solve(e)) : 1e9;
     q.ins_h =
-        at.ToNed({common::DegToRad(p.ins_lat_deg), common::DegToRad(p.ins_lon_deg), p.ins_height_m})
+        at.ToNed({common::DegToRad(p.ins.lat_deg), common::DegToRad(p.ins.lon_deg), p.ins.height_m})
             .head<2>()
             .norm();
     if (auto f = fixes.find(r.frame); f != fixes.end()) {

@@ -21,7 +21,10 @@ namespace {
 // Every numeric column with its member, so writer and reader cannot drift apart.
 struct Column {
   const char* name;
-  double FramePose::*member;
+  double FramePose::*member = nullptr;       // a column of the truth, or
+  double common::InsSample::*ins = nullptr;  // one of the INS's (FramePose::ins)
+  double& Of(FramePose& p) const { return ins ? p.ins.*ins : p.*member; }
+  double Of(const FramePose& p) const { return ins ? p.ins.*ins : p.*member; }
 };
 const std::vector<Column>& NumericColumns() {
   static const std::vector<Column> cols = {
@@ -34,22 +37,22 @@ const std::vector<Column>& NumericColumns() {
       {"pitch_deg", &FramePose::pitch_deg},
       {"yaw_deg", &FramePose::yaw_deg},
       {"agl_m", &FramePose::agl_m},
-      {"ins_lat_deg", &FramePose::ins_lat_deg},
-      {"ins_lon_deg", &FramePose::ins_lon_deg},
-      {"ins_height_m", &FramePose::ins_height_m},
-      {"ins_roll_deg", &FramePose::ins_roll_deg},
-      {"ins_pitch_deg", &FramePose::ins_pitch_deg},
-      {"ins_yaw_deg", &FramePose::ins_yaw_deg},
-      {"ins_var_n_m2", &FramePose::ins_var_n_m2},
-      {"ins_var_e_m2", &FramePose::ins_var_e_m2},
-      {"ins_var_d_m2", &FramePose::ins_var_d_m2},
-      {"ins_cov_ne_m2", &FramePose::ins_cov_ne_m2},
-      {"ins_sigma_roll_deg", &FramePose::ins_sigma_roll_deg},
-      {"ins_sigma_pitch_deg", &FramePose::ins_sigma_pitch_deg},
-      {"ins_sigma_yaw_deg", &FramePose::ins_sigma_yaw_deg},
-      {"ins_dvar_n_m2", &FramePose::ins_dvar_n_m2},
-      {"ins_dvar_e_m2", &FramePose::ins_dvar_e_m2},
-      {"ins_dvar_d_m2", &FramePose::ins_dvar_d_m2},
+      {"ins_lat_deg", nullptr, &common::InsSample::lat_deg},
+      {"ins_lon_deg", nullptr, &common::InsSample::lon_deg},
+      {"ins_height_m", nullptr, &common::InsSample::height_m},
+      {"ins_roll_deg", nullptr, &common::InsSample::roll_deg},
+      {"ins_pitch_deg", nullptr, &common::InsSample::pitch_deg},
+      {"ins_yaw_deg", nullptr, &common::InsSample::yaw_deg},
+      {"ins_var_n_m2", nullptr, &common::InsSample::var_n_m2},
+      {"ins_var_e_m2", nullptr, &common::InsSample::var_e_m2},
+      {"ins_var_d_m2", nullptr, &common::InsSample::var_d_m2},
+      {"ins_cov_ne_m2", nullptr, &common::InsSample::cov_ne_m2},
+      {"ins_sigma_roll_deg", nullptr, &common::InsSample::sigma_roll_deg},
+      {"ins_sigma_pitch_deg", nullptr, &common::InsSample::sigma_pitch_deg},
+      {"ins_sigma_yaw_deg", nullptr, &common::InsSample::sigma_yaw_deg},
+      {"ins_dvar_n_m2", nullptr, &common::InsSample::dvar_n_m2},
+      {"ins_dvar_e_m2", nullptr, &common::InsSample::dvar_e_m2},
+      {"ins_dvar_d_m2", nullptr, &common::InsSample::dvar_d_m2},
   };
   return cols;
 }
@@ -116,7 +119,7 @@ common::Status WriteFlightFiles(const std::string& dir, const FlightInfo& info,
   csv += "\n";
   for (const FramePose& f : frames) {
     csv += std::to_string(f.frame) + "," + f.image;
-    for (const auto& c : NumericColumns()) csv += "," + common::ExactText(f.*(c.member));
+    for (const auto& c : NumericColumns()) csv += "," + common::ExactText(c.Of(f));
     csv += "\n";
   }
   return common::WriteFileAtomically(fs::path(dir) / "poses.csv", csv);
@@ -219,7 +222,7 @@ common::StatusOr<std::vector<FramePose>> ReadPoses(const std::string& dir, bool 
     p.image = cells[at["image"]];
     for (const auto& c : NumericColumns()) {
       const std::string& s = cells[at[c.name]];
-      p.*(c.member) = std::strtod(s.c_str(), &end);
+      c.Of(p) = std::strtod(s.c_str(), &end);
       if (s.empty() || *end != '\0') {
         return common::DataLoss("'" + cpath.string() + "' line " + std::to_string(lineno) + ": " +
                                 c.name + " '" + s + "' is not a number");

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "common/camera.h"
+#include "common/ins_sample.h"
 #include "common/status.h"
 
 namespace navmark::flight {
@@ -34,12 +35,8 @@ struct FramePose {
   double lat_deg = 0, lon_deg = 0, height_m = 0;  // truth, camera body origin, ellipsoidal
   double roll_deg = 0, pitch_deg = 0, yaw_deg = 0;
   double agl_m = 0;  // truth height above the terrain below
-  double ins_lat_deg = 0, ins_lon_deg = 0, ins_height_m = 0;
-  double ins_roll_deg = 0, ins_pitch_deg = 0, ins_yaw_deg = 0;
-  double ins_var_n_m2 = 0, ins_var_e_m2 = 0, ins_var_d_m2 = 0, ins_cov_ne_m2 = 0;
-  double ins_sigma_roll_deg = 0, ins_sigma_pitch_deg = 0, ins_sigma_yaw_deg = 0;
-  // Covariance of the INS position change since the previous frame (0 on the first).
-  double ins_dvar_n_m2 = 0, ins_dvar_e_m2 = 0, ins_dvar_d_m2 = 0;
+  // What the INS reported (the ins_ columns); its dvar_* 0 on the first frame.
+  common::InsSample ins;
 
   bool operator==(const FramePose&) const = default;
 };

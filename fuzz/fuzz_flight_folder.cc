@@ -29,8 +29,8 @@ std::string Seed() {
     auto& p = frames[size_t(i)];
     p.frame = i, p.time_s = 0.5 * i, p.image = "frames/00000" + std::to_string(i) + ".png";
     p.coverage = 1, p.lat_deg = 47.3 + 1e-4 * i, p.lon_deg = -97.6, p.height_m = 1480;
-    p.yaw_deg = 90, p.agl_m = 1000, p.ins_lat_deg = p.lat_deg, p.ins_lon_deg = p.lon_deg;
-    p.ins_height_m = p.height_m, p.ins_var_n_m2 = p.ins_var_e_m2 = p.ins_var_d_m2 = 25;
+    p.yaw_deg = 90, p.agl_m = 1000, p.ins.lat_deg = p.lat_deg, p.ins.lon_deg = p.lon_deg;
+    p.ins.height_m = p.height_m, p.ins.var_n_m2 = p.ins.var_e_m2 = p.ins.var_d_m2 = 25;
   }
   const std::string dir = fuzz::ScratchDir() + "/seed-flight";
   std::filesystem::create_directories(dir);

@@ -142,22 +142,22 @@ flight::FramePose PoseRow(int64_t k, double t, const std::string& image,
   p.pitch_deg = common::RadToDeg(truth.attitude.pitch);
   p.yaw_deg = common::RadToDeg(truth.attitude.yaw);
   p.agl_m = truth.position.height - terrain.HeightAt(p.lat_deg, p.lon_deg);
-  p.ins_lat_deg = common::RadToDeg(nav.position.lat);
-  p.ins_lon_deg = common::RadToDeg(nav.position.lon);
-  p.ins_height_m = nav.position.height;
-  p.ins_roll_deg = common::RadToDeg(nav.attitude.roll);
-  p.ins_pitch_deg = common::RadToDeg(nav.attitude.pitch);
-  p.ins_yaw_deg = common::RadToDeg(nav.attitude.yaw);
-  p.ins_var_n_m2 = nav.position_cov_ned(0, 0);
-  p.ins_var_e_m2 = nav.position_cov_ned(1, 1);
-  p.ins_var_d_m2 = nav.position_cov_ned(2, 2);
-  p.ins_cov_ne_m2 = nav.position_cov_ned(0, 1);
-  p.ins_sigma_roll_deg = common::RadToDeg(nav.attitude_sigma[0]);
-  p.ins_sigma_pitch_deg = common::RadToDeg(nav.attitude_sigma[1]);
-  p.ins_sigma_yaw_deg = common::RadToDeg(nav.attitude_sigma[2]);
-  p.ins_dvar_n_m2 = nav.delta_cov_ned(0, 0);
-  p.ins_dvar_e_m2 = nav.delta_cov_ned(1, 1);
-  p.ins_dvar_d_m2 = nav.delta_cov_ned(2, 2);
+  p.ins.lat_deg = common::RadToDeg(nav.position.lat);
+  p.ins.lon_deg = common::RadToDeg(nav.position.lon);
+  p.ins.height_m = nav.position.height;
+  p.ins.roll_deg = common::RadToDeg(nav.attitude.roll);
+  p.ins.pitch_deg = common::RadToDeg(nav.attitude.pitch);
+  p.ins.yaw_deg = common::RadToDeg(nav.attitude.yaw);
+  p.ins.var_n_m2 = nav.position_cov_ned(0, 0);
+  p.ins.var_e_m2 = nav.position_cov_ned(1, 1);
+  p.ins.var_d_m2 = nav.position_cov_ned(2, 2);
+  p.ins.cov_ne_m2 = nav.position_cov_ned(0, 1);
+  p.ins.sigma_roll_deg = common::RadToDeg(nav.attitude_sigma[0]);
+  p.ins.sigma_pitch_deg = common::RadToDeg(nav.attitude_sigma[1]);
+  p.ins.sigma_yaw_deg = common::RadToDeg(nav.attitude_sigma[2]);
+  p.ins.dvar_n_m2 = nav.delta_cov_ned(0, 0);
+  p.ins.dvar_e_m2 = nav.delta_cov_ned(1, 1);
+  p.ins.dvar_d_m2 = nav.delta_cov_ned(2, 2);
   return p;
 }
 

@@ -34,8 +34,8 @@ flight::Flight MakeFlight(int n) {
     p.lat_deg = 46.9 + 0.0003 * k;
     p.lon_deg = -99.1 + 0.0001 * k;
     p.height_m = 1500;
-    p.ins_lat_deg = p.lat_deg + 0.001;
-    p.ins_lon_deg = p.lon_deg;
+    p.ins.lat_deg = p.lat_deg + 0.001;
+    p.ins.lon_deg = p.lon_deg;
     f.frames.push_back(p);
   }
   return f;

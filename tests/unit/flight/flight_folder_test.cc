@@ -56,17 +56,17 @@ std::vector<FramePose> SomeFrames(int n) {
     p.pitch_deg = u(rng);
     p.yaw_deg = u(rng) * 180;
     p.agl_m = 1020 + u(rng);
-    p.ins_lat_deg = p.lat_deg + u(rng) * 1e-4;
-    p.ins_lon_deg = p.lon_deg + 1.0 / 3.0 * 1e-4;
-    p.ins_height_m = p.height_m + 3 * u(rng);
-    p.ins_roll_deg = p.roll_deg + 0.1 * u(rng);
-    p.ins_pitch_deg = p.pitch_deg + 0.1 * u(rng);
-    p.ins_yaw_deg = p.yaw_deg + 0.1 * u(rng);
-    p.ins_var_n_m2 = p.ins_var_e_m2 = 100 + k * 3.7;
-    p.ins_var_d_m2 = 109;
-    p.ins_sigma_roll_deg = p.ins_sigma_pitch_deg = p.ins_sigma_yaw_deg = 0.1;
-    p.ins_dvar_n_m2 = p.ins_dvar_e_m2 = k ? 1e-3 * u(rng) * u(rng) : 0;
-    p.ins_dvar_d_m2 = 1e-5;
+    p.ins.lat_deg = p.lat_deg + u(rng) * 1e-4;
+    p.ins.lon_deg = p.lon_deg + 1.0 / 3.0 * 1e-4;
+    p.ins.height_m = p.height_m + 3 * u(rng);
+    p.ins.roll_deg = p.roll_deg + 0.1 * u(rng);
+    p.ins.pitch_deg = p.pitch_deg + 0.1 * u(rng);
+    p.ins.yaw_deg = p.yaw_deg + 0.1 * u(rng);
+    p.ins.var_n_m2 = p.ins.var_e_m2 = 100 + k * 3.7;
+    p.ins.var_d_m2 = 109;
+    p.ins.sigma_roll_deg = p.ins.sigma_pitch_deg = p.ins.sigma_yaw_deg = 0.1;
+    p.ins.dvar_n_m2 = p.ins.dvar_e_m2 = k ? 1e-3 * u(rng) * u(rng) : 0;
+    p.ins.dvar_d_m2 = 1e-5;
     v.push_back(p);
   }
   return v;
