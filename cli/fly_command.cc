@@ -6,10 +6,13 @@
 // it stops: SIGINT or SIGTERM, or --idle-exit with nothing arriving.
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <condition_variable>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
+#include <deque>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -71,6 +74,7 @@ struct LiveRow {
   double ins_wait_ms = 0, process_ms = 0;
   double latency_ms = -1;  // the frame's arrival to its NMEA sentence written
   std::string note;        // why it was not navigated ("" when it was)
+  double arrival_s = 0;    // steady clock (not written)
 };
 
 double Percentile(std::vector<double> v, double q) {
@@ -123,18 +127,58 @@ void NmeaLoop(const FlyFlags& f, live::InsBuffer& ins, live::NmeaSink& sink, Sha
   }
 }
 
-common::Status WriteLiveCsv(const std::string& path, const std::vector<LiveRow>& rows) {
-  std::ostringstream o;
-  o << "frame,time_s,dropped_before,ins_wait_ms,process_ms,latency_ms,note\n";
-  char b[256];
-  for (const LiveRow& r : rows) {
-    std::snprintf(b, sizeof b, "%lld,%.6f,%lld,%.3f,%.3f,%.3f,", static_cast<long long>(r.frame),
-                  r.time_s, static_cast<long long>(r.dropped_before), r.ins_wait_ms, r.process_ms,
-                  r.latency_ms);
-    o << b << r.note << "\n";
+// live.csv, a row at a time: a navigated frame's row waits (briefly) for its NMEA sentence's
+// latency, which the NMEA thread measures; the latencies are kept for the percentiles alone.
+class LiveLog {
+ public:
+  common::Status Open(const std::string& path) {
+    path_ = path;
+    file_ = std::fopen(path.c_str(), "w");
+    if (!file_) return common::Internal("cannot write '" + path + "': " + std::strerror(errno));
+    std::fputs("frame,time_s,dropped_before,ins_wait_ms,process_ms,latency_ms,note\n", file_);
+    std::fflush(file_);
+    return common::OkStatus();
   }
-  return common::WriteFileAtomically(path, o.str());
-}
+  ~LiveLog() {
+    if (file_) std::fclose(file_);
+  }
+  void Push(LiveRow row) { pending_.push_back(std::move(row)); }
+  // Writes the rows whose latency is known (or that waited 2 s for it, or all of them).
+  void Flush(Shared& sh, bool all) {
+    const double now = SteadyNow();
+    std::lock_guard<std::mutex> l(sh.mu);
+    while (!pending_.empty()) {
+      LiveRow& r = pending_.front();
+      if (r.note.empty()) {
+        auto it = sh.latency_ms.find(r.frame);
+        if (it != sh.latency_ms.end()) {
+          r.latency_ms = it->second;
+          latencies_.push_back(it->second);
+          sh.latency_ms.erase(it);
+        } else if (!all && now - r.arrival_s < 2) {
+          break;
+        }
+      }
+      char b[256];
+      std::snprintf(b, sizeof b, "%lld,%.6f,%lld,%.3f,%.3f,%.3f,", static_cast<long long>(r.frame),
+                    r.time_s, static_cast<long long>(r.dropped_before), r.ins_wait_ms, r.process_ms,
+                    r.latency_ms);
+      if (file_) {
+        std::fputs(b, file_);
+        std::fputs((r.note + "\n").c_str(), file_);
+      }
+      pending_.pop_front();
+    }
+    if (file_) std::fflush(file_);
+  }
+  const std::vector<double>& latencies() const { return latencies_; }
+
+ private:
+  std::string path_;
+  FILE* file_ = nullptr;
+  std::deque<LiveRow> pending_;
+  std::vector<double> latencies_;
+};
 
 // The camera the aircraft flies: --camera FILE, or a flight folder's (--like).
 common::Status CameraFor(const FlyFlags& f, std::string* settings, common::PinholeIntrinsics* k,
@@ -254,16 +298,31 @@ int Fly(const FlyFlags& f) {
   std::printf("fly: navigating (Ctrl-C to stop and write %s)\n", f.out.c_str());
   std::fflush(stdout);
 
-  flight::RunOutput run;
-  run.label = fs::path(f.out).filename().string();
-  run.has_fixes = run.has_nav = true;
-  run.has_search = (*nav)->search_filter() != nullptr;
-  std::vector<LiveRow> live_rows;
+  // The run folder is written as the flight goes (memory does not grow with it, and a run cut
+  // short keeps its rows); run.json when it ends.
+  const bool has_search = (*nav)->search_filter() != nullptr;
+  auto stream = flight::RunStream::Open(f.out, has_search);
+  LiveLog live_log;
+  common::Status opened =
+      stream.ok() ? live_log.Open((fs::path(f.out) / "live.csv").string()) : stream.status();
+  if (!opened.ok()) {
+    stop_threads(&nmea_thread);
+    return Fail(opened.message());
+  }
+  int64_t write_errors = 0;
+  auto record = [&](const common::Status& st) {
+    if (!st.ok() && write_errors++ % 100 == 0) {
+      common::log::Warn("run_not_written",
+                        {{"error", st.message()}, {"what_to_do", "check the disk; navigating on"}});
+    }
+  };
+  int64_t navigated = 0;
   int64_t seen = 0, dropped = 0, dropped_total = 0, fixes = 0, bad_frames = 0, failures = 0;
   double last_frame_s = SteadyNow(), prev_time = NAN;
   bool stalled = false;
   int rc = 0;
   while (!g_stop) {
+    live_log.Flush(sh, /*all=*/false);
     int64_t skipped = 0;
     auto got = frames->Newest(100, &skipped);
     if (!got.ok()) {
@@ -295,6 +354,7 @@ int Fly(const FlyFlags& f) {
     LiveRow row;
     row.frame = seen++;
     row.dropped_before = dropped;
+    row.arrival_s = ff.arrival_s;
     dropped = 0;
     // The frame's time on the INS clock: its name's, else its arrival's.
     double t = ff.time_s;
@@ -310,7 +370,7 @@ int Fly(const FlyFlags& f) {
       row.note = "no INS sample at its time";
       common::log::Warn("frame_without_ins",
                         {{"frame", ff.path}, {"error", sample.status().message()}});
-      live_rows.push_back(row);
+      live_log.Push(row);
       continue;
     }
     auto grey = flight::ReadFrameGrey(ff.path);
@@ -323,7 +383,7 @@ int Fly(const FlyFlags& f) {
       ++bad_frames;
       row.note = "unreadable frame";
       common::log::Warn("frame_refused", {{"frame", ff.path}, {"error", grey.status().message()}});
-      live_rows.push_back(row);
+      live_log.Push(row);
       continue;
     }
     const double p0 = SteadyNow();
@@ -332,7 +392,7 @@ int Fly(const FlyFlags& f) {
     if (!o.ok()) {
       row.note = "navigator failed";
       common::log::Error("frame_failed", {{"frame", ff.path}, {"error", o.status().message()}});
-      live_rows.push_back(row);
+      live_log.Push(row);
       if (++failures >= 10) {
         rc =
             Fail("10 frames in a row failed (last: " + o.status().message() + "): cannot navigate");
@@ -357,14 +417,15 @@ int Fly(const FlyFlags& f) {
       sh.fresh_frame = row.frame;
       sh.fresh_arrival_s = ff.arrival_s;
       sh.cv.notify_all();
-      run.nav.push_back(NavRowOf(row.frame, t, o->nav));
+      record((*stream)->Add(NavRowOf(row.frame, t, o->nav)));
     }
     if (o->searched && (*nav)->search_filter()) {
-      run.search.push_back(SearchRowOf(row.frame, t, *o, (*nav)->search_filter()->grid()));
+      record((*stream)->Add(SearchRowOf(row.frame, t, *o, (*nav)->search_filter()->grid())));
     }
-    run.fixes.push_back(FixRowOf(row.frame, t, *o, ModeOf(f.track)));
+    record((*stream)->Add(FixRowOf(row.frame, t, *o, ModeOf(f.track))));
+    ++navigated;
     fixes += o->fix();
-    live_rows.push_back(row);
+    live_log.Push(row);
     if (!f.quiet) {
       std::printf("\rfly: %lld frames, %lld fixes, %lld dropped", static_cast<long long>(seen),
                   static_cast<long long>(fixes), static_cast<long long>(dropped_total));
@@ -376,13 +437,8 @@ int Fly(const FlyFlags& f) {
   stop_threads(&nmea_thread);
   if (!f.quiet) std::printf("\n");
 
-  std::vector<double> lat;
-  for (LiveRow& r : live_rows) {
-    if (auto it = sh.latency_ms.find(r.frame); it != sh.latency_ms.end()) {
-      r.latency_ms = it->second;
-      lat.push_back(it->second);
-    }
-  }
+  live_log.Flush(sh, /*all=*/true);
+  const std::vector<double>& lat = live_log.latencies();
   nlohmann::json j =
       nlohmann::json::parse(SettingsJson(f.track, f.nav, f.name, (*nav)->damaged_tiles(),
                                          (*nav)->template_search(), ins_spec, ins_spec_from));
@@ -396,15 +452,16 @@ int Fly(const FlyFlags& f) {
                {"nmea_dropped", (*sink)->dropped()},
                {"latency_p50_ms", Percentile(lat, 0.5)},
                {"latency_p99_ms", Percentile(lat, 0.99)}};
-  run.settings_json = j.dump();
-  if (auto s = flight::WriteRun(f.out, run); !s.ok()) return Fail(s.message());
-  if (auto s = WriteLiveCsv((fs::path(f.out) / "live.csv").string(), live_rows); !s.ok()) {
+  const std::vector<flight::PosteriorCell> no_posterior;
+  if (auto s = (*stream)->Finish(fs::path(f.out).filename().string(), j.dump(),
+                                 has_search ? &no_posterior : nullptr);
+      !s.ok()) {
     return Fail(s.message());
   }
   std::printf(
       "flew %lld frames: %lld navigated, %lld fixes, %lld dropped (the navigator was "
       "behind the camera), %lld unreadable\n",
-      static_cast<long long>(seen), static_cast<long long>(run.fixes.size()),
+      static_cast<long long>(seen), static_cast<long long>(navigated),
       static_cast<long long>(fixes), static_cast<long long>(dropped_total),
       static_cast<long long>(bad_frames));
   std::printf("  INS: %lld samples, %lld refused; NMEA: %lld sentence sets, %lld of them no-fix\n",

@@ -1,6 +1,8 @@
 #include "flight/run_folder.h"
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -89,70 +91,152 @@ std::string N(double v) { return common::ExactText(v); }
 
 }  // namespace
 
+std::string FixesCsvHeader() {
+  return "frame,time_s,status,reason,mode,lat_deg,lon_deg,height_m,roll_deg,pitch_deg,yaw_deg,"
+         "var_n_m2,var_e_m2,var_d_m2,inliers,candidates,extract_ms,match_ms,ransac_ms,refine_ms\n";
+}
+
+std::string CsvLine(const FixRow& f) {
+  std::string reason = f.reason;
+  for (char& c : reason) c = (c == ',' || c == '\n') ? ';' : c;
+  return std::to_string(f.frame) + "," + N(f.time_s) + "," + f.status + "," + reason + "," +
+         f.mode + "," + N(f.lat_deg) + "," + N(f.lon_deg) + "," + N(f.height_m) + "," +
+         N(f.roll_deg) + "," + N(f.pitch_deg) + "," + N(f.yaw_deg) + "," + N(f.var_n_m2) + "," +
+         N(f.var_e_m2) + "," + N(f.var_d_m2) + "," + std::to_string(f.inliers) + "," +
+         std::to_string(f.candidates) + "," + N(f.extract_ms) + "," + N(f.match_ms) + "," +
+         N(f.ransac_ms) + "," + N(f.refine_ms) + "\n";
+}
+
+std::string NavCsvHeader() {
+  return "frame,time_s,lat_deg,lon_deg,height_m,var_n_m2,var_e_m2,var_d_m2,cov_ne_m2,"
+         "vel_err_n_mps,vel_err_e_mps,sigma_vel_n_mps,sigma_vel_e_mps,att_err_roll_deg,"
+         "att_err_pitch_deg,att_err_yaw_deg,sigma_att_roll_deg,sigma_att_pitch_deg,"
+         "sigma_att_yaw_deg,fix,fix_d2,reason\n";
+}
+
+std::string CsvLine(const NavRow& r) {
+  std::string reason = r.reason;
+  for (char& c : reason) c = (c == ',' || c == '\n') ? ';' : c;
+  return std::to_string(r.frame) + "," + N(r.time_s) + "," + N(r.lat_deg) + "," + N(r.lon_deg) +
+         "," + N(r.height_m) + "," + N(r.var_n_m2) + "," + N(r.var_e_m2) + "," + N(r.var_d_m2) +
+         "," + N(r.cov_ne_m2) + "," + N(r.vel_err_n_mps) + "," + N(r.vel_err_e_mps) + "," +
+         N(r.sigma_vel_n_mps) + "," + N(r.sigma_vel_e_mps) + "," + N(r.att_err_roll_deg) + "," +
+         N(r.att_err_pitch_deg) + "," + N(r.att_err_yaw_deg) + "," + N(r.sigma_att_roll_deg) + "," +
+         N(r.sigma_att_pitch_deg) + "," + N(r.sigma_att_yaw_deg) + "," + r.fix + "," + N(r.fix_d2) +
+         "," + reason + "\n";
+}
+
+std::string SearchCsvHeader() {
+  return "frame,time_s,peak_min_lat_deg,peak_min_lon_deg,peak_max_lat_deg,peak_max_lon_deg,"
+         "peak_mass,confident,likelihood_ms,event,check_ms,check_inliers\n";
+}
+
+std::string CsvLine(const SearchRow& r) {
+  return std::to_string(r.frame) + "," + N(r.time_s) + "," + N(r.peak_min_lat_deg) + "," +
+         N(r.peak_min_lon_deg) + "," + N(r.peak_max_lat_deg) + "," + N(r.peak_max_lon_deg) + "," +
+         N(r.peak_mass) + "," + (r.confident ? "1" : "0") + "," + N(r.likelihood_ms) + "," +
+         r.event + "," + N(r.check_ms) + "," + std::to_string(r.check_inliers) + "\n";
+}
+
+namespace {
+
+common::Status WriteRunJson(const std::string& dir, const std::string& label,
+                            const std::string& settings_json) {
+  json j = {{"format", "navmark-run"},
+            {"format_version", kRunFormatVersion},
+            {"label", label},
+            {"settings", json::parse(settings_json)}};
+  return common::WriteFileAtomically(fs::path(dir) / "run.json", j.dump(2) + "\n");
+}
+
+common::Status WritePosterior(const std::string& dir, const std::vector<PosteriorCell>& cells) {
+  std::string p = "min_lat_deg,min_lon_deg,max_lat_deg,max_lon_deg,mass\n";
+  for (const PosteriorCell& c : cells) {
+    p += N(c.min_lat_deg) + "," + N(c.min_lon_deg) + "," + N(c.max_lat_deg) + "," +
+         N(c.max_lon_deg) + "," + N(c.mass) + "\n";
+  }
+  return common::WriteFileAtomically(fs::path(dir) / "posterior_sum.csv", p);
+}
+
+template <typename Row>
+std::string Table(const std::string& header, const std::vector<Row>& rows) {
+  std::string s = header;
+  for (const Row& r : rows) s += CsvLine(r);
+  return s;
+}
+
+}  // namespace
+
 common::Status WriteRun(const std::string& dir, const RunOutput& run) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) return common::Internal("cannot create '" + dir + "': " + ec.message());
-  json j = {{"format", "navmark-run"},
-            {"format_version", kRunFormatVersion},
-            {"label", run.label},
-            {"settings", json::parse(run.settings_json)}};
-  NAVMARK_RETURN_IF_ERROR(
-      common::WriteFileAtomically(fs::path(dir) / "run.json", j.dump(2) + "\n"));
+  NAVMARK_RETURN_IF_ERROR(WriteRunJson(dir, run.label, run.settings_json));
   if (run.has_fixes) {
-    std::string s =
-        "frame,time_s,status,reason,mode,lat_deg,lon_deg,height_m,roll_deg,pitch_deg,yaw_deg,"
-        "var_n_m2,var_e_m2,var_d_m2,inliers,candidates,extract_ms,match_ms,ransac_ms,refine_ms\n";
-    for (const FixRow& f : run.fixes) {
-      std::string reason = f.reason;
-      for (char& c : reason) c = (c == ',' || c == '\n') ? ';' : c;
-      s += std::to_string(f.frame) + "," + N(f.time_s) + "," + f.status + "," + reason + "," +
-           f.mode + "," + N(f.lat_deg) + "," + N(f.lon_deg) + "," + N(f.height_m) + "," +
-           N(f.roll_deg) + "," + N(f.pitch_deg) + "," + N(f.yaw_deg) + "," + N(f.var_n_m2) + "," +
-           N(f.var_e_m2) + "," + N(f.var_d_m2) + "," + std::to_string(f.inliers) + "," +
-           std::to_string(f.candidates) + "," + N(f.extract_ms) + "," + N(f.match_ms) + "," +
-           N(f.ransac_ms) + "," + N(f.refine_ms) + "\n";
-    }
-    NAVMARK_RETURN_IF_ERROR(common::WriteFileAtomically(fs::path(dir) / "fixes.csv", s));
+    NAVMARK_RETURN_IF_ERROR(common::WriteFileAtomically(fs::path(dir) / "fixes.csv",
+                                                        Table(FixesCsvHeader(), run.fixes)));
   }
   if (run.has_nav) {
-    std::string s =
-        "frame,time_s,lat_deg,lon_deg,height_m,var_n_m2,var_e_m2,var_d_m2,cov_ne_m2,"
-        "vel_err_n_mps,vel_err_e_mps,sigma_vel_n_mps,sigma_vel_e_mps,att_err_roll_deg,"
-        "att_err_pitch_deg,att_err_yaw_deg,sigma_att_roll_deg,sigma_att_pitch_deg,"
-        "sigma_att_yaw_deg,fix,fix_d2,reason\n";
-    for (const NavRow& r : run.nav) {
-      std::string reason = r.reason;
-      for (char& c : reason) c = (c == ',' || c == '\n') ? ';' : c;
-      s += std::to_string(r.frame) + "," + N(r.time_s) + "," + N(r.lat_deg) + "," + N(r.lon_deg) +
-           "," + N(r.height_m) + "," + N(r.var_n_m2) + "," + N(r.var_e_m2) + "," + N(r.var_d_m2) +
-           "," + N(r.cov_ne_m2) + "," + N(r.vel_err_n_mps) + "," + N(r.vel_err_e_mps) + "," +
-           N(r.sigma_vel_n_mps) + "," + N(r.sigma_vel_e_mps) + "," + N(r.att_err_roll_deg) + "," +
-           N(r.att_err_pitch_deg) + "," + N(r.att_err_yaw_deg) + "," + N(r.sigma_att_roll_deg) +
-           "," + N(r.sigma_att_pitch_deg) + "," + N(r.sigma_att_yaw_deg) + "," + r.fix + "," +
-           N(r.fix_d2) + "," + reason + "\n";
-    }
-    NAVMARK_RETURN_IF_ERROR(common::WriteFileAtomically(fs::path(dir) / "nav.csv", s));
+    NAVMARK_RETURN_IF_ERROR(
+        common::WriteFileAtomically(fs::path(dir) / "nav.csv", Table(NavCsvHeader(), run.nav)));
   }
   if (run.has_search) {
-    std::string s =
-        "frame,time_s,peak_min_lat_deg,peak_min_lon_deg,peak_max_lat_deg,peak_max_lon_deg,"
-        "peak_mass,confident,likelihood_ms,event,check_ms,check_inliers\n";
-    for (const SearchRow& r : run.search) {
-      s += std::to_string(r.frame) + "," + N(r.time_s) + "," + N(r.peak_min_lat_deg) + "," +
-           N(r.peak_min_lon_deg) + "," + N(r.peak_max_lat_deg) + "," + N(r.peak_max_lon_deg) + "," +
-           N(r.peak_mass) + "," + (r.confident ? "1" : "0") + "," + N(r.likelihood_ms) + "," +
-           r.event + "," + N(r.check_ms) + "," + std::to_string(r.check_inliers) + "\n";
-    }
-    NAVMARK_RETURN_IF_ERROR(common::WriteFileAtomically(fs::path(dir) / "search.csv", s));
-    std::string p = "min_lat_deg,min_lon_deg,max_lat_deg,max_lon_deg,mass\n";
-    for (const PosteriorCell& c : run.posterior) {
-      p += N(c.min_lat_deg) + "," + N(c.min_lon_deg) + "," + N(c.max_lat_deg) + "," +
-           N(c.max_lon_deg) + "," + N(c.mass) + "\n";
-    }
-    NAVMARK_RETURN_IF_ERROR(common::WriteFileAtomically(fs::path(dir) / "posterior_sum.csv", p));
+    NAVMARK_RETURN_IF_ERROR(common::WriteFileAtomically(fs::path(dir) / "search.csv",
+                                                        Table(SearchCsvHeader(), run.search)));
+    NAVMARK_RETURN_IF_ERROR(WritePosterior(dir, run.posterior));
   }
   return common::OkStatus();
+}
+
+// ---- RunStream: the same files, a row at a time.
+
+RunStream::~RunStream() {
+  for (FILE* f : {fixes_, nav_, search_}) {
+    if (f) std::fclose(f);
+  }
+}
+
+common::StatusOr<std::unique_ptr<RunStream>> RunStream::Open(const std::string& dir,
+                                                             bool with_search) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) return common::Internal("cannot create '" + dir + "': " + ec.message());
+  std::unique_ptr<RunStream> s(new RunStream());
+  s->dir_ = dir;
+  auto open = [&](const char* name, const std::string& header, FILE** out) -> common::Status {
+    const std::string path = (fs::path(dir) / name).string();
+    *out = std::fopen(path.c_str(), "w");
+    if (!*out) return common::Internal("cannot write '" + path + "': " + std::strerror(errno));
+    if (std::fputs(header.c_str(), *out) < 0 || std::fflush(*out) != 0) {
+      return common::Internal("cannot write '" + path + "': " + std::strerror(errno));
+    }
+    return common::OkStatus();
+  };
+  NAVMARK_RETURN_IF_ERROR(open("fixes.csv", FixesCsvHeader(), &s->fixes_));
+  NAVMARK_RETURN_IF_ERROR(open("nav.csv", NavCsvHeader(), &s->nav_));
+  if (with_search) NAVMARK_RETURN_IF_ERROR(open("search.csv", SearchCsvHeader(), &s->search_));
+  return s;
+}
+
+common::Status RunStream::Append(FILE* f, const char* name, const std::string& line) {
+  if (!f) return common::FailedPrecondition(std::string("this run has no ") + name);
+  if (std::fputs(line.c_str(), f) < 0 || std::fflush(f) != 0) {
+    return common::Internal("cannot write '" + (fs::path(dir_) / name).string() +
+                            "': " + std::strerror(errno));
+  }
+  return common::OkStatus();
+}
+
+common::Status RunStream::Add(const FixRow& r) { return Append(fixes_, "fixes.csv", CsvLine(r)); }
+common::Status RunStream::Add(const NavRow& r) { return Append(nav_, "nav.csv", CsvLine(r)); }
+common::Status RunStream::Add(const SearchRow& r) {
+  return Append(search_, "search.csv", CsvLine(r));
+}
+
+common::Status RunStream::Finish(const std::string& label, const std::string& settings_json,
+                                 const std::vector<PosteriorCell>* posterior) {
+  if (posterior) NAVMARK_RETURN_IF_ERROR(WritePosterior(dir_, *posterior));
+  return WriteRunJson(dir_, label, settings_json);
 }
 
 namespace {

@@ -15,6 +15,8 @@
 #pragma once
 
 #include <cstdint>
+#include <cstdio>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -88,6 +90,38 @@ struct RunOutput {
 
 // Writes the run's files into `dir` (created if missing), each by write-then-rename.
 common::Status WriteRun(const std::string& dir, const RunOutput& run);
+
+// The same files written as a run goes (the live mode): fixes.csv, nav.csv and search.csv a
+// row at a time, each row flushed, so that memory does not grow with the flight and a run cut
+// short keeps every row written; run.json (and posterior_sum.csv) when it ends, by
+// write-then-rename. Lines are byte for byte WriteRun's.
+class RunStream {
+ public:
+  static common::StatusOr<std::unique_ptr<RunStream>> Open(const std::string& dir,
+                                                           bool with_search);
+  ~RunStream();
+  RunStream(const RunStream&) = delete;
+  RunStream& operator=(const RunStream&) = delete;
+  common::Status Add(const FixRow& row);
+  common::Status Add(const NavRow& row);
+  common::Status Add(const SearchRow& row);  // FAILED_PRECONDITION without search
+  common::Status Finish(const std::string& label, const std::string& settings_json,
+                        const std::vector<PosteriorCell>* posterior);
+
+ private:
+  RunStream() = default;
+  common::Status Append(FILE* f, const char* name, const std::string& line);
+  std::string dir_;
+  FILE *fixes_ = nullptr, *nav_ = nullptr, *search_ = nullptr;
+};
+
+// One row of each table as WriteRun writes it (with its newline), and the tables' headers.
+std::string FixesCsvHeader();
+std::string NavCsvHeader();
+std::string SearchCsvHeader();
+std::string CsvLine(const FixRow& row);
+std::string CsvLine(const NavRow& row);
+std::string CsvLine(const SearchRow& row);
 common::StatusOr<RunOutput> ReadRun(const std::string& dir);
 
 }  // namespace navmark::flight
