@@ -52,6 +52,7 @@ navmark_test(features_feature_detector_test unit/features/feature_detector_test.
 navmark_test(features_template_patch_test unit/features/template_patch_test.cc
              LIBS navmark_features navmark_test_files)
 navmark_test(flight_flight_folder_test unit/flight/flight_folder_test.cc LIBS navmark_flight)
+navmark_test(flight_run_folder_test unit/flight/run_folder_test.cc LIBS navmark_flight)
 navmark_test(client_tile_cache_test unit/client/cache/tile_cache_test.cc LIBS navmark_client_cache)
 navmark_test(client_server_channel_test unit/client/cache/server_channel_test.cc
   LIBS navmark_client_cache)
@@ -117,6 +118,11 @@ add_test(NAME e2e_docs
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/docs_test.sh ${PROJECT_SOURCE_DIR}
                  $<TARGET_FILE:navmark> $<TARGET_FILE:navmark-onboard>)
 set_tests_properties(e2e_docs PROPERTIES LABELS e2e TIMEOUT 120)
+# The docs' runnable blocks, run (README's tour, then the pages that go on from it).
+add_test(NAME e2e_docs_run
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/docs_run_test.sh ${PROJECT_SOURCE_DIR}
+                 $<TARGET_FILE_DIR:navmark> ${NAVMARK_SAMPLE_DATA_DIR})
+set_tests_properties(e2e_docs_run PROPERTIES LABELS e2e TIMEOUT ${NAVMARK_TEST_TIMEOUT})
 
 # The ground side: GeoTIFF fixtures, the embedded cluster, the service fixture.
 add_library(navmark_test_support STATIC support/raster_fixtures.cc)

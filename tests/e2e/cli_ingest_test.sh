@@ -13,20 +13,8 @@ set -uo pipefail
 navmark=$1
 data=$2
 server_bin=$3
-tif=$data/L7_ETMs.tif
-dem=$data/olinda_dem_utm25s.tif
-pass=0
-fail=0
-check() {  # check "what" command...
-  local what=$1
-  shift
-  if "$@"; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAILED: $what"; fi
-}
-if [[ ! -f $tif || ! -f $dem ]]; then
-  echo "FAILED: sample data missing in $data: run scripts/fetch-sample-data.sh"
-  echo "0 passed, 1 failed"
-  exit 1
-fi
+source "$(dirname "${BASH_SOURCE[0]}")/check_lib.sh"
+sample_data "$data"
 home=$(mktemp -d /tmp/navmark-e2e-XXXXXX)
 chmod 755 "$home"
 export NAVMARK_HOME=$home

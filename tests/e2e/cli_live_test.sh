@@ -12,19 +12,8 @@ onboard=$2
 server_bin=$3
 data=$4
 gpspipe=${5:-$(command -v gpspipe || true)}
-tif=$data/L7_ETMs.tif
-dem=$data/olinda_dem_utm25s.tif
-pass=0
-fail=0
-check() {  # check "what" command...
-  local what=$1
-  shift
-  if "$@"; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAILED: $what"; fi
-}
-if [[ ! -f $tif || ! -f $dem ]]; then
-  echo "FAILED: sample data missing in $data: run scripts/fetch-sample-data.sh"
-  exit 1
-fi
+source "$(dirname "${BASH_SOURCE[0]}")/check_lib.sh"
+sample_data "$data"
 home=$(mktemp -d /tmp/navmark-live-e2e-XXXXXX)
 chmod 755 "$home"
 export NAVMARK_HOME=$home

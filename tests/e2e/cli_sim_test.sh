@@ -6,20 +6,8 @@
 set -uo pipefail
 navmark=$(realpath "$1")
 data=$(realpath "$2")
-tif=$data/L7_ETMs.tif
-dem=$data/olinda_dem_utm25s.tif
-pass=0
-fail=0
-check() {  # check "what" command...
-  local what=$1
-  shift
-  if "$@"; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAILED: $what"; fi
-}
-if [[ ! -f $tif || ! -f $dem ]]; then
-  echo "FAILED: sample data missing in $data: run scripts/fetch-sample-data.sh"
-  echo "0 passed, 1 failed"
-  exit 1
-fi
+source "$(dirname "${BASH_SOURCE[0]}")/check_lib.sh"
+sample_data "$data"
 work=$(mktemp -d /tmp/navmark-sim-e2e-XXXXXX)
 trap 'rm -rf "$work"' EXIT
 cd "$work" || exit 1

@@ -53,7 +53,7 @@ for path in files:
         elif anchor and dest.endswith(".md") and anchor not in headings(dest):
             failures.append(f"{rel}: link to {target}: no heading '{anchor}' in {os.path.relpath(dest, src)}")
     # Commands in fenced sh blocks.
-    for block in re.findall(r"```sh\n(.*?)```", text, flags=re.S):
+    for block in re.findall(r"```sh[^\n]*\n(.*?)```", text, flags=re.S):
         lines, joined = block.split("\n"), []
         for line in lines:
             if joined and joined[-1].endswith("\\"):
