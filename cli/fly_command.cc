@@ -1,7 +1,7 @@
-// navmark-onboard fly --frames DIR --ins HOST:PORT --nmea SINK --out RUN [tracking flags]
-// Live on board: INS lines from a UDP port, frames as a camera writes them into a folder, the
-// navigator and its navigation solution on each frame as it comes (the newest one: when the
-// navigator falls behind the camera it drops frames, never queues them), and the solution
+// navmark-onboard fly --frames DIR --ins HOST:PORT|DEVICE --nmea SINK --out RUN [tracking flags]
+// Live on board: INS lines from a UDP port or a serial device, frames as a camera writes them into
+// a folder, the navigator and its navigation solution on each frame as it comes (the newest one:
+// when the navigator falls behind the camera it drops frames, never queues them), and the solution
 // out as NMEA 0183 to the autopilot. Writes the run folder `locate` writes (and live.csv) when
 // it stops: SIGINT or SIGTERM, or --idle-exit with nothing arriving.
 #include <algorithm>
@@ -27,9 +27,9 @@
 #include "cli/track_flags.h"
 #include "client/live/frame_folder.h"
 #include "client/live/ins_buffer.h"
+#include "client/live/ins_link.h"
 #include "client/live/nmea_sink.h"
 #include "client/live/nmea_solution.h"
-#include "client/live/udp.h"
 #include "client/navigator.h"
 #include "common/atomic_file.h"
 #include "common/log.h"
@@ -62,7 +62,7 @@ struct FlyFlags {
   double nmea_rate_hz = 5, idle_exit_s = 0, camera_stall_s = 5;
   double utc_epoch = -1;  // Unix time of the INS clock's zero; < 0: from the first sample
   live::NmeaPolicy nmea_policy;
-  int nmea_baud = 115200;
+  int nmea_baud = 115200, ins_baud = 115200;
   bool overwrite = false, quiet = false;
 };
 
@@ -220,7 +220,7 @@ int Fly(const FlyFlags& f) {
   }
   auto frames = live::FrameFolder::Watch(f.frames_dir);
   if (!frames.ok()) return Fail(frames.status().message());
-  auto rx = live::UdpReceiver::Bind(f.ins);
+  auto rx = live::InsLink::Open(f.ins, f.ins_baud);
   if (!rx.ok()) return Fail(rx.status().message() + " (--ins)");
   auto sink = live::NmeaSink::Open(f.nmea, f.nmea_baud);
   if (!sink.ok()) return Fail(sink.status().message() + " (--nmea)");
@@ -228,8 +228,9 @@ int Fly(const FlyFlags& f) {
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   std::signal(SIGPIPE, SIG_IGN);
-  std::printf("fly: INS lines on udp %s, frames from %s, NMEA to %s at %.1f Hz\n", f.ins.c_str(),
-              f.frames_dir.c_str(), (*sink)->describe().c_str(), f.nmea_rate_hz);
+  std::printf("fly: INS lines on %s, frames from %s, NMEA to %s at %.1f Hz\n",
+              (*rx)->describe().c_str(), f.frames_dir.c_str(), (*sink)->describe().c_str(),
+              f.nmea_rate_hz);
   std::fflush(stdout);
 
   // The INS, received on its own thread so that a long frame never backs up its samples.
@@ -238,7 +239,7 @@ int Fly(const FlyFlags& f) {
   std::thread rx_thread([&] {
     int64_t bad = 0;
     while (!done) {
-      auto d = rx->Receive(100);
+      auto d = (*rx)->Receive(100);
       if (!d.ok()) {
         common::log::Error("ins_receive_failed", {{"error", d.status().message()}});
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
@@ -483,7 +484,8 @@ void RegisterFly(CLI::App& app, GlobalFlags&, Action& action) {
       "fly", "live on board: frames and INS as they come, the navigation solution out as NMEA");
   cmd->footer(
       "Navigates in the loop (docs/aircraft.md, \"Live\"): INS samples arrive as lines on a UDP\n"
-      "port (docs/formats.md, \"INS lines\"), frames as PNG files a camera process renames into\n"
+      "port or a serial device (docs/formats.md, \"INS lines\"), frames as PNG files a camera "
+      "process renames into\n"
       "a folder (named by their capture time on the INS clock, e.g. 12.500000.png, or timed on\n"
       "arrival). Each frame is navigated as it comes; when the navigator is behind the camera it\n"
       "takes the newest and drops the rest (counted in live.csv). The fused solution goes out as\n"
@@ -496,8 +498,10 @@ void RegisterFly(CLI::App& app, GlobalFlags&, Action& action) {
       "      --camera camera.json --cache cache --kind template --out runs/live\n"
       "  navmark-onboard replay flights/pass --frames-to /run/camera --ins-to 127.0.0.1:10120");
   cmd->add_option("--frames", f.frames_dir, "folder the camera's frames appear in")->required();
-  cmd->add_option("--ins", f.ins, "UDP HOST:PORT to receive the INS lines on")
+  cmd->add_option("--ins", f.ins,
+                  "where the INS lines come in: UDP HOST:PORT, or a serial device (/dev/ttyUSB1)")
       ->capture_default_str();
+  cmd->add_option("--ins-baud", f.ins_baud, "baud rate of a serial --ins")->capture_default_str();
   cmd->add_option("--nmea", f.nmea,
                   "where the NMEA stream goes: udp:HOST:PORT, pty:PATH (a pseudo-terminal linked "
                   "at PATH) or a serial device")

@@ -80,6 +80,7 @@ navmark_test(client_live_frame_folder_test unit/client/live/frame_folder_test.cc
              LIBS navmark_client_live)
 navmark_test(client_live_nmea_solution_test unit/client/live/nmea_solution_test.cc
              LIBS navmark_client_live)
+navmark_test(client_live_ins_link_test unit/client/live/ins_link_test.cc LIBS navmark_client_live)
 navmark_test(client_live_video_camera_test unit/client/live/video_camera_test.cc
              LIBS navmark_client_camera opencv_videoio)
 navmark_test(e2e_camera_grabber_test e2e/camera_grabber_test.cc

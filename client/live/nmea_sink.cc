@@ -9,6 +9,7 @@
 #include <cstring>
 #include <filesystem>
 
+#include "client/live/serial_port.h"
 #include "client/live/udp.h"
 
 namespace navmark::client::live {
@@ -77,48 +78,9 @@ class FdSink : public NmeaSink {
   int baud_;
 };
 
-speed_t BaudConstant(int baud) {
-  switch (baud) {
-    case 4800:
-      return B4800;
-    case 9600:
-      return B9600;
-    case 19200:
-      return B19200;
-    case 38400:
-      return B38400;
-    case 57600:
-      return B57600;
-    case 115200:
-      return B115200;
-    case 230400:
-      return B230400;
-    default:
-      return 0;
-  }
-}
-
-void MakeRaw(int fd, speed_t speed) {
-  termios t{};
-  if (tcgetattr(fd, &t) != 0) return;
-  cfmakeraw(&t);
-  if (speed) {
-    cfsetispeed(&t, speed);
-    cfsetospeed(&t, speed);
-  }
-  tcsetattr(fd, TCSANOW, &t);
-}
-
 common::StatusOr<int> FdSink::OpenDevice(const std::string& path, int baud) {
-  const bool is_device = path.rfind("/dev/", 0) == 0;
-  const int flags =
-      O_WRONLY | O_NOCTTY | O_NONBLOCK | O_CLOEXEC | (is_device ? 0 : O_CREAT | O_APPEND);
-  const int fd = open(path.c_str(), flags, 0644);
-  if (fd < 0) {
-    return common::Unavailable("cannot open '" + path +
-                               "' for the NMEA stream: " + std::strerror(errno));
-  }
-  if (isatty(fd)) MakeRaw(fd, BaudConstant(baud));
+  auto fd = OpenSerial(path, O_WRONLY, baud);
+  if (!fd.ok()) return common::Unavailable(fd.status().message() + " (the NMEA stream)");
   return fd;
 }
 
@@ -151,7 +113,7 @@ common::StatusOr<std::unique_ptr<NmeaSink>> NmeaSink::Open(const std::string& sp
     }
     // The slave raw, so that a reader gets the sentences as written (no echo, no CR mapping).
     if (const int s = open(name, O_RDWR | O_NOCTTY | O_CLOEXEC); s >= 0) {
-      MakeRaw(s, B115200);
+      MakeRawTerminal(s, 115200);
       close(s);
     }
     // The link by write-then-rename, so that a reader never finds a half-made one.

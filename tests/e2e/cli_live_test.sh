@@ -3,8 +3,9 @@
 # real Landsat scene is served and preloaded; a flight over it is located offline, then played
 # into `navmark-onboard fly` by `navmark-onboard replay` at its own pace (the fixes must equal
 # the offline ones: nothing dropped) and 4x faster (frames dropped and counted, the solution
-# within its sigma); gpsd reads fly's NMEA from a pseudo-terminal and gpspipe -w shows the
-# positions and errors fly sent; bad INS lines and frames are refused and the process goes on.
+# within its sigma), and with the INS on a serial device; gpsd reads fly's NMEA from a
+# pseudo-terminal and gpspipe -w shows the positions and errors fly sent; bad INS lines and
+# frames are refused and the process goes on.
 # Usage: cli_live_test.sh NAVMARK NAVMARK_ONBOARD NAVMARK_SERVER SAMPLE_DATA_DIR [GPSPIPE]
 set -uo pipefail
 navmark=$1
@@ -72,7 +73,7 @@ start_fly() {
     "${track[@]}" --out "$home/$run" --idle-exit 3 -q "$@" >"$home/$run.log" 2>&1 &
   fly_pid=$!
   pids+=($fly_pid)
-  for _ in $(seq 100); do grep -q "^fly: INS lines" "$home/$run.log" && break; sleep 0.05; done
+  for _ in $(seq 100); do grep -qs "^fly: INS lines" "$home/$run.log" && break; sleep 0.05; done
 }
 
 # At the flight's own pace: every frame navigated, the fixes the offline ones.
@@ -203,6 +204,34 @@ EOF
     echo "gpsd's log:"; cat "$home/gpsd.log"; echo "gpspipe -w:"; head -c 2000 "$home/gpspipe.json"
   fi
 fi
+
+# The INS on a serial device: replay's lines bridged from UDP onto a pseudo-terminal, which fly
+# reads as it would /dev/ttyUSB1.
+bridge_port=$(free_udp_port)
+python3 -c '
+import os, pty, socket, sys, tty
+m, s = pty.openpty(); tty.setraw(s)
+open(sys.argv[2] + ".tmp", "w").write(os.ttyname(s)); os.rename(sys.argv[2] + ".tmp", sys.argv[2])
+u = socket.socket(socket.AF_INET, socket.SOCK_DGRAM); u.bind(("127.0.0.1", int(sys.argv[1]))); u.settimeout(30)
+try:
+    while True: os.write(m, u.recv(65536))
+except socket.timeout: pass' "$bridge_port" "$home/serial.name" &
+pids+=($!)
+for _ in $(seq 100); do [[ -s $home/serial.name ]] && break; sleep 0.05; done
+mkdir -p "$home/camera-serial"
+"$onboard" fly --frames "$home/camera-serial" --ins "$(cat "$home/serial.name")" --ins-baud 115200 \
+  --like "$home/flight" "${track[@]}" --out "$home/liveserial" --idle-exit 3 -q \
+  --nmea "udp:127.0.0.1:$(free_udp_port)" >"$home/liveserial.log" 2>&1 &
+fly_pid=$!
+pids+=($fly_pid)
+for _ in $(seq 100); do grep -qs "^fly: INS lines" "$home/liveserial.log" && break; sleep 0.05; done
+"$onboard" replay "$home/flight" --frames-to "$home/camera-serial" --ins-to "127.0.0.1:$bridge_port" \
+  --lead 2 --frames 4 --ins-rate 20 -q >/dev/null 2>&1
+wait "$fly_pid"
+cat "$home/liveserial.log"
+check "fly reads the INS from a serial device" grep -q "^fly: INS lines on serial /dev/pts/" "$home/liveserial.log"
+check "and navigates on it (4 frames, none dropped)" \
+  grep -q "^flew 4 frames: 4 navigated, 4 fixes, 0 dropped" "$home/liveserial.log"
 
 # Bad input: INS lines that do not parse, a frame of the wrong size: logged, navigating goes on.
 start_fly livebad --nmea "udp:127.0.0.1:$(free_udp_port)"
