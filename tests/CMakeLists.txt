@@ -221,6 +221,8 @@ set_tests_properties(e2e_cli_live PROPERTIES LABELS e2e TIMEOUT ${NAVMARK_TEST_T
 # The longest tests start first (ctest orders by COST when it has no timings of its own, as in a
 # fresh clone), so two long ones do not end up last, side by side (seconds in a release build; e2e_cli_ingest by its time under ASan).
 set_tests_properties(e2e_server_kill_test PROPERTIES COST 44)
+set_tests_properties(e2e_cli_live PROPERTIES COST 40)  # 60 s release, 75 s under ASan: real time
+set_tests_properties(e2e_docs_run PROPERTIES COST 20)
 set_tests_properties(service_hostile_input_test PROPERTIES COST 27)
 set_tests_properties(ingest_ingest_test PROPERTIES COST 27)
 set_tests_properties(e2e_cli_ingest PROPERTIES COST 60)  # 205 s under ASan: the longest there

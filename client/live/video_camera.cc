@@ -19,12 +19,14 @@ bool AllDigits(const std::string& s) {
 }
 
 // Opens the spec with the backend it names: an index or /dev/video* through V4L2, a pipeline
-// through GStreamer, anything else (a file) through whichever backend reads it.
+// through GStreamer, a file through FFmpeg or OpenCV's MJPEG reader.
 bool OpenCapture(cv::VideoCapture& cap, const std::string& spec) {
   if (AllDigits(spec)) return cap.open(std::stoi(spec), cv::CAP_V4L2);
   if (spec.rfind("/dev/video", 0) == 0) return cap.open(spec, cv::CAP_V4L2);
   if (spec.find('!') != std::string::npos) return cap.open(spec, cv::CAP_GSTREAMER);
-  return cap.open(spec, cv::CAP_ANY);
+  // A file through FFmpeg, else OpenCV's own MJPEG reader; not through every backend in turn
+  // (GStreamer's, tried on a file that is no video, loads its plugin registry and leaks it).
+  return cap.open(spec, cv::CAP_FFMPEG) || cap.open(spec, cv::CAP_OPENCV_MJPEG);
 }
 
 }  // namespace
