@@ -132,7 +132,6 @@ void NmeaLoop(const FlyFlags& f, live::InsBuffer& ins, live::NmeaSink& sink, Sha
 class LiveLog {
  public:
   common::Status Open(const std::string& path) {
-    path_ = path;
     file_ = std::fopen(path.c_str(), "w");
     if (!file_) return common::Internal("cannot write '" + path + "': " + std::strerror(errno));
     std::fputs("frame,time_s,dropped_before,ins_wait_ms,process_ms,latency_ms,note\n", file_);
@@ -174,7 +173,6 @@ class LiveLog {
   const std::vector<double>& latencies() const { return latencies_; }
 
  private:
-  std::string path_;
   FILE* file_ = nullptr;
   std::deque<LiveRow> pending_;
   std::vector<double> latencies_;

@@ -15,6 +15,7 @@
 #include "client/live/ins_line.h"
 #include "client/live/udp.h"
 #include "common/atomic_file.h"
+#include "common/ins_sample.h"
 #include "common/progress.h"
 #include "flight/flight_folder.h"
 
@@ -37,24 +38,11 @@ live::TimedIns Between(const flight::FramePose& a, const flight::FramePose& b, d
                        double w_prev) {
   live::TimedIns s;
   s.time_s = a.time_s + (b.time_s - a.time_s) * w;
-  const client::InsSample ia = a.ins, ib = b.ins;
-  auto lerp = [w](double x, double y) { return x + (y - x) * w; };
   client::InsSample& o = s.ins;
-  o = ib;
-  o.lat_deg = lerp(ia.lat_deg, ib.lat_deg);
-  o.lon_deg = lerp(ia.lon_deg, ib.lon_deg);
-  o.height_m = lerp(ia.height_m, ib.height_m);
-  const double dyaw = std::remainder(ib.yaw_deg - ia.yaw_deg, 360.0);
-  o.yaw_deg = std::remainder(ia.yaw_deg + dyaw * w, 360.0);
-  o.roll_deg = lerp(ia.roll_deg, ib.roll_deg);
-  o.pitch_deg = lerp(ia.pitch_deg, ib.pitch_deg);
-  o.var_n_m2 = lerp(ia.var_n_m2, ib.var_n_m2);
-  o.var_e_m2 = lerp(ia.var_e_m2, ib.var_e_m2);
-  o.var_d_m2 = lerp(ia.var_d_m2, ib.var_d_m2);
-  o.cov_ne_m2 = lerp(ia.cov_ne_m2, ib.cov_ne_m2);
-  o.dvar_n_m2 = ib.dvar_n_m2 * (w - w_prev);
-  o.dvar_e_m2 = ib.dvar_e_m2 * (w - w_prev);
-  o.dvar_d_m2 = ib.dvar_d_m2 * (w - w_prev);
+  o = common::Interpolate(a.ins, b.ins, w);
+  o.dvar_n_m2 = b.ins.dvar_n_m2 * (w - w_prev);
+  o.dvar_e_m2 = b.ins.dvar_e_m2 * (w - w_prev);
+  o.dvar_d_m2 = b.ins.dvar_d_m2 * (w - w_prev);
   return s;
 }
 

@@ -15,4 +15,9 @@ struct InsSample {
   bool operator==(const InsSample&) const = default;
 };
 
+// The sample a fraction w (0..1) of the way from a to b: positions, attitudes (the short way
+// round), covariances and sigmas interpolated; dvar_* are b's (what they mean between two
+// samples is the caller's to say).
+InsSample Interpolate(const InsSample& a, const InsSample& b, double w);
+
 }  // namespace navmark::common

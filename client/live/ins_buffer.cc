@@ -7,14 +7,6 @@ namespace navmark::client::live {
 namespace {
 
 double Lerp(double a, double b, double w) { return a + (b - a) * w; }
-// Angles in degrees, the short way round.
-double LerpDeg(double a, double b, double w) {
-  double d = std::fmod(b - a + 540.0, 360.0) - 180.0;
-  double v = a + d * w;
-  if (v > 180) v -= 360;
-  if (v <= -180) v += 360;
-  return v;
-}
 
 }  // namespace
 
@@ -92,23 +84,7 @@ common::StatusOr<InsSample> InsBuffer::At(double t, double since_s, double wait_
     while (q_[i].s.time_s < t) ++i;
     const InsSample &a = q_[i - 1].s.ins, &b = q_[i].s.ins;
     const double w = (t - q_[i - 1].s.time_s) / (q_[i].s.time_s - q_[i - 1].s.time_s);
-    if (w == 1.0) {
-      out = b;
-    } else {
-      out.lat_deg = Lerp(a.lat_deg, b.lat_deg, w);
-      out.lon_deg = LerpDeg(a.lon_deg, b.lon_deg, w);
-      out.height_m = Lerp(a.height_m, b.height_m, w);
-      out.roll_deg = LerpDeg(a.roll_deg, b.roll_deg, w);
-      out.pitch_deg = Lerp(a.pitch_deg, b.pitch_deg, w);
-      out.yaw_deg = LerpDeg(a.yaw_deg, b.yaw_deg, w);
-      out.var_n_m2 = Lerp(a.var_n_m2, b.var_n_m2, w);
-      out.var_e_m2 = Lerp(a.var_e_m2, b.var_e_m2, w);
-      out.var_d_m2 = Lerp(a.var_d_m2, b.var_d_m2, w);
-      out.cov_ne_m2 = Lerp(a.cov_ne_m2, b.cov_ne_m2, w);
-      out.sigma_roll_deg = Lerp(a.sigma_roll_deg, b.sigma_roll_deg, w);
-      out.sigma_pitch_deg = Lerp(a.sigma_pitch_deg, b.sigma_pitch_deg, w);
-      out.sigma_yaw_deg = Lerp(a.sigma_yaw_deg, b.sigma_yaw_deg, w);
-    }
+    out = common::Interpolate(a, b, w);
   }
   // The variance the INS position gained since the previous frame: the samples' own dvar,
   // summed over what lies between. With one sample per frame it is that sample's.

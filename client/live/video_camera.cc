@@ -120,7 +120,6 @@ void VideoCamera::Run() {
       std::lock_guard<std::mutex> lock(mu_);
       if (newest_) ++passed_over_;
       newest_ = std::move(f);
-      ++read_;
     }
     cv_.notify_all();
   }

@@ -57,7 +57,7 @@ class VideoCamera {
   std::mutex mu_;
   std::condition_variable cv_;
   std::optional<CameraFrame> newest_;
-  int64_t read_ = 0, passed_over_ = 0;
+  int64_t passed_over_ = 0;
 };
 
 }  // namespace navmark::client::live
