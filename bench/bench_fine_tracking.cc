@@ -159,7 +159,7 @@ void MeasureFrame(int f, const Options& o, const common::PinholeIntrinsics& cam,
   prior.attitude_sigma_rad = s;
   for (bool six : {false, true}) {
     client::pose::TrackerOptions to;
-    to.six_dof = six;
+    to.attitude = six ? client::pose::AttitudeMode::kFree : client::pose::AttitudeMode::kHold;
     const common::Stopwatch t1;
     const auto res = client::pose::TrackFrame(ik, lm, cam, mount, prior, to);
     const double total = t1.Ms();

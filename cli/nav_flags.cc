@@ -113,6 +113,7 @@ std::string SettingsJson(const TrackFlags& t, const NavFlags& f, const std::stri
                          const client::search::TemplateSearch* ts,
                          const client::fusion::InsErrorSpec& ins, const std::string& ins_from) {
   nlohmann::json j{{"mode", ModeOf(t)},
+                   {"relief_sigma_m", t.relief_sigma},
                    {"camera", t.camera_file.empty() ? "nominal" : t.camera_file},
                    {"scale_filter", !t.no_scale_filter},
                    {"k", t.k},

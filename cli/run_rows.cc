@@ -70,6 +70,9 @@ flight::FixRow FixRowOf(int64_t frame, double time_s, const client::FrameOutcome
     row.roll_deg = common::RadToDeg(t.attitude.roll);
     row.pitch_deg = common::RadToDeg(t.attitude.pitch);
     row.yaw_deg = common::RadToDeg(t.attitude.yaw);
+    row.sigma_roll_deg = common::RadToDeg(t.attitude_sigma.x());
+    row.sigma_pitch_deg = common::RadToDeg(t.attitude_sigma.y());
+    row.sigma_yaw_deg = common::RadToDeg(t.attitude_sigma.z());
     row.var_n_m2 = t.cov_ned(0, 0);
     row.var_e_m2 = t.cov_ned(1, 1);
     row.var_d_m2 = t.cov_ned(2, 2);

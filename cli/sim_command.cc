@@ -361,6 +361,11 @@ void RegisterSim(CLI::App& app, GlobalFlags&, Action& action) {
   i->add_option("--ins-vrw", f.o.ins.velocity_random_walk, "velocity random walk, m/s/sqrt(s)")
       ->capture_default_str();
   i->add_option("--ins-attitude-sigma", f.att_sigma_deg, "degrees per axis")->capture_default_str();
+  i->add_option("--ins-attitude-tau", f.o.ins.attitude_tau_s,
+                "correlation time of the attitude error (first-order Gauss-Markov), s; a real "
+                "INS's attitude error drifts slowly (minutes)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   i->add_option("--ins-baro-bias", f.o.ins.baro_bias_sigma_m, "barometric altitude bias, m")
       ->capture_default_str();
   i->add_option("--ins-baro-sigma", f.o.ins.baro_sigma_m, "barometric altitude noise, m")

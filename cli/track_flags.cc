@@ -20,9 +20,22 @@ void AddTrackFlags(CLI::App* cmd, TrackFlags& f) {
   cmd->add_option("--max-scale", f.max_scale, "preload's absolute-scale window, m (0: none)");
   cmd->add_option("--min-navrank", f.min_navrank, "preload's NavRank floor");
   cmd->add_option("-j", f.j, "image keypoints per frame, strongest first")->capture_default_str();
-  cmd->add_flag("--six-dof", f.six_dof, "estimate the attitude too (default: 3-DoF, INS attitude)");
-  cmd->add_flag("--attitude-prior", f.attitude_prior,
-                "estimate the attitude with the INS attitude as its prior (MAP, 3-DoF RANSAC)");
+  auto* six = cmd->add_flag("--six-dof", f.six_dof,
+                            "solve the attitude from the image alone, ignoring the INS's (P3P); "
+                            "default: estimated with the INS attitude as its prior");
+  cmd->add_flag("--hold-attitude", f.hold_attitude,
+                "hold the INS attitude as given (3-DoF), its error folded into the fix's "
+                "covariance; the default estimates it")
+      ->excludes(six);
+  // The default since the attitude is estimated with the INS's as its prior; kept so that
+  // scripts written for it still run.
+  cmd->add_flag("--attitude-prior", f.attitude_prior)->group("");
+  cmd->add_option("--relief-sigma", f.relief_sigma,
+                  "of a landmark's height error, the part that is its own (m): the relief a DEM or "
+                  "a terrain height leaves within one frame's footprint; the rest, common to the "
+                  "footprint, moves only the fix's height")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_flag("--no-scale-filter", f.no_scale_filter, "keep every landmark and keypoint scale");
 }
 
@@ -37,7 +50,7 @@ common::StatusOr<common::DescriptorKind> TrackKind(const TrackFlags& f) {
 }
 
 std::string ModeOf(const TrackFlags& f) {
-  return f.six_dof ? "6dof" : f.attitude_prior ? "map" : "3dof";
+  return f.six_dof ? "6dof" : f.hold_attitude ? "3dof" : "estimate";
 }
 
 client::NavigatorOptions NavigatorOptionsFrom(const TrackFlags& f, common::DescriptorKind kind) {
@@ -53,8 +66,10 @@ client::NavigatorOptions NavigatorOptionsFrom(const TrackFlags& f, common::Descr
   lo.max_landmarks = f.frame_landmarks > 0 ? f.frame_landmarks : f.k;
   lo.max_keypoints = f.j;
   lo.scale_filter = !f.no_scale_filter;
-  lo.tracker.six_dof = f.six_dof;
-  lo.tracker.attitude_prior = f.attitude_prior;
+  lo.tracker.attitude = f.six_dof         ? client::pose::AttitudeMode::kFree
+                        : f.hold_attitude ? client::pose::AttitudeMode::kHold
+                                          : client::pose::AttitudeMode::kEstimate;
+  lo.tracker.landmark_relief_sigma_m = f.relief_sigma;
   return o;
 }
 

@@ -18,7 +18,8 @@ struct TrackFlags {
   std::string cache_dir = "navmark-cache", kind = "brisk", camera_file;
   int zoom = 15, k = 10000, j = 5000, min_navrank = 0, frame_landmarks = 0;
   double min_scale = 0, max_scale = 0;
-  bool six_dof = false, attitude_prior = false, no_scale_filter = false;
+  double relief_sigma = 3;
+  bool six_dof = false, hold_attitude = false, attitude_prior = false, no_scale_filter = false;
 };
 
 void AddTrackFlags(CLI::App* cmd, TrackFlags& f);

@@ -201,6 +201,18 @@ common::StatusOr<FrameOutcome> Navigator::Step(int64_t frame, double time_s, con
     prior.cov_ned = fused_cov;
     prior.cov_ned.diagonal() += Eigen::Vector3d(m * m + 1, m * m + 1, 1);
   }
+  attitude_correction_.setZero();
+  if (tracking && o_.locator.tracker.attitude == pose::AttitudeMode::kEstimate &&
+      prior.attitude_sigma_rad > 0) {
+    // The attitude too: every estimated fix measures the INS attitude error (its Jacobian),
+    // and a slowly drifting error is known better after many frames than one frame knows it.
+    attitude_correction_ = filter_.attitude_error();
+    prior.attitude.roll = common::WrapPi(prior.attitude.roll - attitude_correction_.x());
+    prior.attitude.pitch -= attitude_correction_.y();
+    prior.attitude.yaw = common::WrapPi(prior.attitude.yaw - attitude_correction_.z());
+    prior.attitude_sigma_rad =
+        std::min(prior.attitude_sigma_rad, std::max(1e-6, filter_.attitude_sigma().maxCoeff()));
+  }
   // Detected once, for the search and for tracking.
   NAVMARK_ASSIGN_OR_RETURN(const features::FrameFeatures features,
                            features::DetectFrameFeatures(grey, o_.kind, o_.locator.max_keypoints));
@@ -433,7 +445,18 @@ void Navigator::RecordTrack(const LocateResult& r, bool handover, const pose::Po
   // The fix into the navigation solution, gated by its Mahalanobis distance there; one the
   // solution refuses does not hold tracking's lock either.
   fusion::FixReading fix{r.track.body, r.track.cov_ned, Eigen::Matrix3d::Zero()};
-  if (!o_.locator.tracker.six_dof) {
+  if (r.track.attitude_estimated) {
+    // The INS attitude entered as a prior: its share of the fix, which the filter carries as
+    // its attitude-error state, and the rest of the fix's covariance.
+    fix.cov_ned = r.track.cov_ned_independent;
+    fix.attitude_jacobian = r.track.attitude_jacobian;
+    // Solved with the prior's attitude corrected by the solution's estimate x: fix - truth =
+    // -J (INS error - x), so fix - J x is what the filter's model (-J INS error) describes.
+    if (!attitude_correction_.isZero()) {
+      fix.position =
+          common::LocalNed(r.track.body).FromNed(-r.track.attitude_jacobian * attitude_correction_);
+    }
+  } else {
     // Solved with the INS attitude held: what that attitude's error does to the fix, -J
     // dtheta, with J the change of the ground under the image centre per radian (the fix
     // moves so that the same ground stays there).

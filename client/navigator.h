@@ -157,6 +157,8 @@ class Navigator {
   // The navigation solution, and tracking's lock on it.
   fusion::InsErrorFilter filter_;
   int frames_since_fix_ = 1 << 20;
+  // The INS attitude error (rad, r/p/y) the solution had taken out of this frame's prior.
+  Eigen::Vector3d attitude_correction_ = Eigen::Vector3d::Zero();
   common::Geodetic last_nav_position_;  // the solution after the previous frame
   Eigen::Matrix3d last_nav_cov_ = Eigen::Matrix3d::Zero();
 };

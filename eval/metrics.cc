@@ -4,6 +4,7 @@
 #include <cmath>
 #include <unordered_map>
 
+#include "common/attitude.h"
 #include "common/camera_pose.h"
 #include "common/geodesy.h"
 
@@ -30,6 +31,8 @@ Summary Summarise(std::vector<double> v) {
 }
 
 namespace {
+
+double WrapDeg(double d) { return common::RadToDeg(common::WrapPi(common::DegToRad(d))); }
 
 // The true pose of each frame of the flight, by frame number.
 class Truth {
@@ -62,8 +65,8 @@ common::Status EvaluateTracking(const flight::Flight& flight, const flight::RunO
   for (const auto& f : flight.frames) {
     (std::abs(f.roll_deg) >= kTurnRollDeg ? t.turn_frames : t.leg_frames) += 1;
   }
-  std::vector<double> an, ae, ad, rss, hor, inl, total, ex, ma, ra, re;
-  int in_n = 0, in_e = 0, in_d = 0;
+  std::vector<double> an, ae, ad, rss, hor, inl, total, ex, ma, ra, re, att;
+  int in_n = 0, in_e = 0, in_d = 0, att_in = 0, att_axes = 0;
   for (const flight::FixRow& f : run.fixes) {
     NAVMARK_ASSIGN_OR_RETURN(const flight::FramePose* p, truth.Of(f.frame));
     total.push_back(f.extract_ms + f.match_ms + f.ransac_ms + f.refine_ms);
@@ -105,6 +108,18 @@ common::Status EvaluateTracking(const flight::Flight& flight, const flight::RunO
     in_n += std::abs(e.n) <= e.sigma_n;
     in_e += std::abs(e.e) <= e.sigma_e;
     in_d += std::abs(e.d) <= e.sigma_d;
+    const double att_err[] = {WrapDeg(f.roll_deg - p->roll_deg),
+                              WrapDeg(f.pitch_deg - p->pitch_deg), WrapDeg(f.yaw_deg - p->yaw_deg)};
+    const double att_sigma[] = {f.sigma_roll_deg, f.sigma_pitch_deg, f.sigma_yaw_deg};
+    double worst = 0;
+    for (int k = 0; k < 3; ++k) {
+      worst = std::max(worst, std::abs(att_err[k]));
+      if (att_sigma[k] > 0) {
+        ++att_axes;
+        att_in += std::abs(att_err[k]) <= att_sigma[k];
+      }
+    }
+    att.push_back(worst);
     t.beyond_5sigma += std::abs(e.n) > 5 * e.sigma_n || std::abs(e.e) > 5 * e.sigma_e ||
                        std::abs(e.d) > 5 * e.sigma_d;
     t.errors.push_back(e);
@@ -121,6 +136,8 @@ common::Status EvaluateTracking(const flight::Flight& flight, const flight::RunO
   t.match_ms = Summarise(ma);
   t.ransac_ms = Summarise(ra);
   t.refine_ms = Summarise(re);
+  t.attitude_error_deg = Summarise(att);
+  if (att_axes) t.attitude_within_1sigma = double(att_in) / att_axes;
   if (t.fixes) {
     t.within_1sigma_n = double(in_n) / t.fixes;
     t.within_1sigma_e = double(in_e) / t.fixes;

@@ -52,6 +52,11 @@ struct TrackingMetrics {
   // Fixes whose error on some axis exceeds 5 reported sigmas: wrong fixes that claim to be
   // right, worse than a refusal.
   int beyond_5sigma = 0;
+  // The fixes' attitude against the truth: the largest of the roll, pitch and yaw errors per
+  // fix (deg), and the fraction of those axis errors within the fix's stated attitude sigma
+  // (-1: the run states none, as runs before the attitude was estimated).
+  Summary attitude_error_deg;
+  double attitude_within_1sigma = -1;
   double first_fix_s = -1;  // time of the first fix since the flight's first frame; -1: never
   Summary total_ms;         // extract + match + RANSAC + refine, per tried frame
   Summary extract_ms, match_ms, ransac_ms, refine_ms;

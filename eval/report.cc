@@ -215,7 +215,7 @@ std::string MetricsCsv(const std::vector<RunMetrics>& runs) {
       "turn_fixes,beyond_5sigma,first_correct_peak_s,handovers,wrong_handovers,lost_locks,"
       "reacquire_s_max,nav_horizontal_mean_m,nav_on_fixes_m,nav_fix_mean_m,nav_ins_mean_m,"
       "nav_nees_mean,nav_within_1sigma_n,nav_within_1sigma_e,nav_fixes_used,nav_fixes_refused,"
-      "nav_coasts,nav_coast_worst_sigmas\n";
+      "nav_coasts,nav_coast_worst_sigmas,att_err_mean_deg,att_err_p95_deg,att_within_1sigma\n";
   auto x = [](double v) { return common::ExactText(v); };
   // A figure of no fix is no figure: empty, not 0.
   auto over = [&](const Summary& m, double v) { return m.n ? x(v) : std::string(); };
@@ -269,6 +269,12 @@ std::string MetricsCsv(const std::vector<RunMetrics>& runs) {
            (n.coasts ? x(n.coast_worst_sigmas) : std::string());
     } else {
       s += ",,,,,,,,,,,";
+    }
+    if (r.has_tracking && t.fixes) {
+      s += "," + x(t.attitude_error_deg.mean) + "," + x(t.attitude_error_deg.p95) + "," +
+           (t.attitude_within_1sigma >= 0 ? x(t.attitude_within_1sigma) : std::string());
+    } else {
+      s += ",,,";
     }
     s += "\n";
   }

@@ -32,9 +32,11 @@ struct FixRow {
   double time_s = 0;
   std::string status;  // "fix" or "refused"
   std::string reason;  // why refused ("" for a fix); no commas
-  std::string mode;    // "6dof" or "3dof"
+  std::string mode;    // "estimate" (the default), "3dof" (attitude held) or "6dof"
   double lat_deg = 0, lon_deg = 0, height_m = 0;
   double roll_deg = 0, pitch_deg = 0, yaw_deg = 0;
+  // The attitude's sigma (estimated, or the INS's when held); 0 in runs written before it.
+  double sigma_roll_deg = 0, sigma_pitch_deg = 0, sigma_yaw_deg = 0;
   double var_n_m2 = 0, var_e_m2 = 0, var_d_m2 = 0;
   int64_t inliers = 0, candidates = 0;
   double extract_ms = 0, match_ms = 0, ransac_ms = 0, refine_ms = 0;

@@ -68,6 +68,7 @@ navmark_test(client_histogram_filter_test unit/client/search/histogram_filter_te
              LIBS navmark_client_search)
 navmark_test(client_binary_ivf_test unit/client/search/binary_ivf_test.cc LIBS navmark_client_search)
 navmark_test(client_pose_test unit/client/pose/pose_test.cc LIBS navmark_client_pose)
+navmark_test(client_pose_prior_pose_test unit/client/pose/prior_pose_test.cc LIBS navmark_client_pose)
 navmark_test(client_flight_journal_test unit/client/recorder/flight_journal_test.cc
              LIBS navmark_client_recorder xxhash)
 navmark_test(client_ins_error_filter_test unit/client/fusion/ins_error_filter_test.cc

@@ -35,7 +35,7 @@ void Correspondences(const match::ImageKeypoints& kp, const match::Landmarks& lm
     c.ray = k.Ray(c.pixel);
     c.world = proj.local[j];
     const double sh = lm.sigma_h_m[j], sv = lm.sigma_v_m[j];
-    c.world_cov = Eigen::Vector3d(sh * sh, sh * sh, sv * sv).asDiagonal();
+    SetLandmarkUncertainty(sh, sv, o.landmark_relief_sigma_m, &c);
     c.pixel_sigma = o.pixel_sigma * std::clamp(std::sqrt(kp.size_px[m.keypoint] / 12.0), 1.0, 4.0);
     corr->push_back(c);
     corr_landmark->push_back(j);

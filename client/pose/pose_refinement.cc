@@ -102,8 +102,10 @@ common::StatusOr<RefineResult> RefinePose(const common::PinholeIntrinsics& camer
     problem.AddResidualBlock(cost, nullptr, qv, c);
   }
   if (!o.fix_rotation && o.rotation_prior_sigma_rad > 0) {
+    const Eigen::Quaterniond q_prior =
+        o.rotation_prior ? Eigen::Quaterniond(*o.rotation_prior).normalized() : q;
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RotationPriorCost, 3, 4>(
-                                 new RotationPriorCost(q, o.rotation_prior_sigma_rad)),
+                                 new RotationPriorCost(q_prior, o.rotation_prior_sigma_rad)),
                              nullptr, qv);
   }
   problem.SetManifold(qv, new ceres::EigenQuaternionManifold());
@@ -130,12 +132,16 @@ common::StatusOr<RefineResult> RefinePose(const common::PinholeIntrinsics& camer
     sq += e * e;
   }
   r.rms_px = std::sqrt(sq / inliers.size());
+  if (!o.covariance) return r;
 
   ceres::Covariance::Options copt;
   copt.algorithm_type = ceres::DENSE_SVD;
   ceres::Covariance cov(copt);
   std::vector<std::pair<const double*, const double*>> blocks = {{c, c}};
-  if (!o.fix_rotation) blocks.push_back({qv, qv});
+  if (!o.fix_rotation) {
+    blocks.push_back({qv, qv});
+    blocks.push_back({c, qv});
+  }
   if (!cov.Compute(blocks, &problem)) {
     return common::FailedPrecondition(
         "the pose is not determined by these correspondences "
@@ -147,7 +153,11 @@ common::StatusOr<RefineResult> RefinePose(const common::PinholeIntrinsics& camer
   if (!o.fix_rotation) {
     double rc[9];
     cov.GetCovarianceBlockInTangentSpace(qv, qv, rc);
-    r.rotation_cov = Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(rc);
+    // Ceres' quaternion tangent is half the rotation vector (x + d = [cos|d|, sin|d| d/|d|] x,
+    // a rotation by 2|d|): twice it is the rotation angle the covariance is stated in.
+    r.rotation_cov = 4 * Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(rc);
+    cov.GetCovarianceBlockInTangentSpace(c, qv, rc);
+    r.center_rotation_cov = 2 * Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(rc);
   }
   if (!r.center_cov.allFinite()) return common::Internal("pose covariance is not finite");
   return r;

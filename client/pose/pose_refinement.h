@@ -7,6 +7,7 @@
 // the cost. With the attitude held (3-DoF) only the centre is estimated.
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include "client/pose/correspondence.h"
@@ -20,6 +21,10 @@ struct RefineOptions {
   // rotation its maximum a posteriori estimate (the INS attitude as a measurement; between
   // 3-DoF, which trusts it fully, and 6-DoF, which ignores it). Not with fix_rotation.
   double rotation_prior_sigma_rad = 0;
+  // The prior's rotation R_world_cam when it is not the starting one (LO-RANSAC refits from
+  // a hypothesis, the prior staying the INS attitude).
+  std::optional<Eigen::Matrix3d> rotation_prior;
+  bool covariance = true;            // false: the pose only (a local optimisation step)
   bool landmark_uncertainty = true;  // eq. 89-91; off: pixel noise only
   int max_iterations = 30;
 };
@@ -27,10 +32,12 @@ struct RefineOptions {
 struct RefineResult {
   Pose pose;
   Eigen::Matrix3d center_cov = Eigen::Matrix3d::Zero();  // m^2, world frame
-  Eigen::Matrix3d rotation_cov =
-      Eigen::Matrix3d::Zero();  // rad^2, about the camera axes; 0 in 3-DoF
-  double rms_whitened = 0;      // RMS of the whitened residuals (about 1 when the noise model fits)
-  double rms_px = 0;            // RMS reprojection error in pixels
+  // rad^2 of the rotation vector about the camera axes (R = exp([w]) R_estimated); 0 in 3-DoF.
+  Eigen::Matrix3d rotation_cov = Eigen::Matrix3d::Zero();
+  // Cross covariance of the centre (rows, m) and the rotation (columns, rad, camera axes).
+  Eigen::Matrix3d center_rotation_cov = Eigen::Matrix3d::Zero();
+  double rms_whitened = 0;  // RMS of the whitened residuals (about 1 when the noise model fits)
+  double rms_px = 0;        // RMS reprojection error in pixels
   int iterations = 0;
 };
 

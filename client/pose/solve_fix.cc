@@ -1,11 +1,14 @@
 #include "client/pose/solve_fix.h"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 
 #include "client/pose/absolute_pose.h"
 #include "client/pose/pose_refinement.h"
+#include "client/pose/prior_pose.h"
 #include "client/pose/translation_pose.h"
 #include "common/camera_pose.h"
 #include "common/stopwatch.h"
@@ -13,16 +16,57 @@
 namespace navmark::client::pose {
 namespace {
 
+// The camera's rotation vector (camera axes, left perturbation) per radian of the INS's roll,
+// pitch and yaw, at the prior: central differences of the prior camera pose.
+Eigen::Matrix3d CameraRotationPerEuler(const PosePrior& prior, const common::CameraMount& mount) {
+  constexpr double kStep = 1e-5;
+  Eigen::Matrix3d D;
+  for (int k = 0; k < 3; ++k) {
+    PosePrior a = prior, b = prior;
+    double* pa[] = {&a.attitude.roll, &a.attitude.pitch, &a.attitude.yaw};
+    double* pb[] = {&b.attitude.roll, &b.attitude.pitch, &b.attitude.yaw};
+    *pa[k] += kStep;
+    *pb[k] -= kStep;
+    const Eigen::Matrix3d Ra = LocalFrameAtPrior(a, mount).prior_pose.R_world_cam;
+    const Eigen::Matrix3d Rb = LocalFrameAtPrior(b, mount).prior_pose.R_world_cam;
+    const Eigen::AngleAxisd d(Ra * Rb.transpose());
+    D.col(k) = d.angle() * d.axis() / (2 * kStep);
+  }
+  return D;
+}
+
+// The attitude's share of an estimated pose: its sigma per Euler angle, and how the INS
+// attitude (the prior) moves the centre. The MAP centre moves with the prior's mean by
+// Sigma_c,theta P^-1 (P = sigma^2 I the prior's covariance), and the rest of its covariance,
+// Sigma_cc - Sigma_c,theta P^-1 Sigma_theta,c, is what the image's own noise leaves.
+void AttitudeShare(const RefineResult& ref, const PosePrior& prior,
+                   const common::CameraMount& mount, bool with_prior, TrackResult* out) {
+  const Eigen::Matrix3d D = CameraRotationPerEuler(prior, mount);
+  const Eigen::Matrix3d Dinv = D.inverse();
+  const Eigen::Matrix3d euler_cov = Dinv * ref.rotation_cov * Dinv.transpose();
+  for (int k = 0; k < 3; ++k) out->attitude_sigma[k] = std::sqrt(std::max(0.0, euler_cov(k, k)));
+  out->cov_ned_independent = out->cov_ned;
+  out->attitude_jacobian.setZero();
+  if (!with_prior) return;
+  const double p = prior.attitude_sigma_rad * prior.attitude_sigma_rad;
+  const Eigen::Matrix3d G = ref.center_rotation_cov / p;  // centre per prior rotation
+  Eigen::Matrix3d ind = ref.center_cov - ref.center_rotation_cov * G.transpose();
+  ind = 0.5 * (ind + ind.transpose());
+  if (Eigen::LLT<Eigen::Matrix3d>(ind).info() != Eigen::Success) return;  // keep it whole
+  out->cov_ned_independent = ind;
+  out->attitude_jacobian = -G * D;  // fix - truth = -J (INS - true attitude)
+}
+
 // The refined camera pose back to the body origin in geodetic coordinates, with its
 // covariance; then the last quality gates. Sets out->fix or out->reason.
 void FixFromRefined(const RefineResult& ref, const LocalFrame& frame, double mean_depth,
-                    const common::CameraMount& mount, const PosePrior& prior,
-                    const TrackerOptions& o, TrackResult* out) {
+                    const common::CameraMount& mount, const PosePrior& prior, bool held,
+                    bool with_prior, const TrackerOptions& o, TrackResult* out) {
   const Eigen::Matrix3d R_cam_ecef = (ref.pose.R_world_cam * frame.R_ecef_ned).transpose();
   const Eigen::Vector3d cam_ecef = frame.origin + frame.R_ecef_ned.transpose() * ref.pose.center;
   const Eigen::Matrix3d R_body_ecef = R_cam_ecef * mount.R_cam_body.transpose();
   out->body = common::EcefToGeodetic(cam_ecef - R_body_ecef * mount.lever_arm_body);
-  const bool held = !o.six_dof && !o.attitude_prior;
+  out->attitude_estimated = !held;
   out->attitude = held
                       ? prior.attitude
                       : common::AttitudeFromBodyToNed(common::EcefToNedAt(out->body) * R_body_ecef);
@@ -32,8 +76,12 @@ void FixFromRefined(const RefineResult& ref, const LocalFrame& frame, double mea
     // the centre by about depth x d(theta) horizontally. Without this term the 3-DoF
     // covariance claims centimetres while the INS attitude alone costs decimetres.
     const double a = mean_depth * prior.attitude_sigma_rad;
+    out->cov_ned_independent = out->cov_ned;
     out->cov_ned(0, 0) += a * a;
     out->cov_ned(1, 1) += a * a;
+    out->attitude_sigma.setConstant(prior.attitude_sigma_rad);
+  } else {
+    AttitudeShare(ref, prior, mount, with_prior, out);
   }
   const double sigma_fix_h = std::sqrt(std::max(out->cov_ned(0, 0), out->cov_ned(1, 1)));
   if (!(sigma_fix_h <= o.max_sigma_h_m)) {
@@ -71,10 +119,19 @@ void SolveFix(const std::vector<Correspondence>& corr, const std::vector<int64_t
     out->outlier_ids = landmark_ids;
     return;
   }
+  // An INS that states no attitude error (or a simulation's exact one) is held: there is
+  // nothing for the image to correct.
+  constexpr double kExactAttitudeRad = 1e-7;
+  const bool free = o.attitude == AttitudeMode::kFree;
+  const bool with_prior =
+      o.attitude == AttitudeMode::kEstimate && prior.attitude_sigma_rad > kExactAttitudeRad;
+  const bool held = !free && !with_prior;
   const common::Stopwatch t_ransac;
+  const Eigen::Matrix3d& R_ins = frame.prior_pose.R_world_cam;
   const RansacResult<Pose> rr =
-      o.six_dof ? EstimateAbsolutePose(k, corr, o.ransac)
-                : EstimateTranslation(k, corr, frame.prior_pose.R_world_cam, o.ransac);
+      free         ? EstimateAbsolutePose(k, corr, o.ransac)
+      : with_prior ? EstimatePoseWithPrior(k, corr, R_ins, prior.attitude_sigma_rad, o.ransac)
+                   : EstimateTranslation(k, corr, R_ins, o.ransac);
   out->ransac_ms = t_ransac.Ms();
   std::vector<bool> is_in(corr.size(), false);
   for (int i : rr.inliers) is_in[i] = true;
@@ -99,8 +156,11 @@ void SolveFix(const std::vector<Correspondence>& corr, const std::vector<int64_t
   std::vector<Correspondence> in;
   for (int i : rr.inliers) in.push_back(corr[i]);
   RefineOptions ro;
-  ro.fix_rotation = !o.six_dof && !o.attitude_prior;
-  if (!o.six_dof && o.attitude_prior) ro.rotation_prior_sigma_rad = prior.attitude_sigma_rad;
+  ro.fix_rotation = held;
+  if (with_prior) {
+    ro.rotation_prior_sigma_rad = prior.attitude_sigma_rad;
+    ro.rotation_prior = R_ins;
+  }
   ro.landmark_uncertainty = o.landmark_uncertainty;
   auto ref = RefinePose(k, in, rr.model, ro);
   out->refine_ms = t_refine.Ms();
@@ -113,7 +173,12 @@ void SolveFix(const std::vector<Correspondence>& corr, const std::vector<int64_t
     out->reason = "residuals too large";
     return;
   }
-  FixFromRefined(*ref, frame, mean_depth, mount, prior, o, out);
+  // The landmarks' common height offset moves the camera's height by as much.
+  double common_down = 0;
+  for (const auto& c : in) common_down += c.common_down_var;
+  common_down /= double(in.size());
+  ref->center_cov(2, 2) += common_down;
+  FixFromRefined(*ref, frame, mean_depth, mount, prior, held, with_prior, o, out);
 }
 
 }  // namespace navmark::client::pose

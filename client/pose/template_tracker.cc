@@ -152,7 +152,7 @@ TrackResult TrackFrameByTemplates(const cv::Mat& grey, const match::Landmarks& l
     c.ray = k.Ray(c.pixel);
     c.world = proj.local[size_t(j)];
     const double sh = lm.sigma_h_m[size_t(j)], sv = lm.sigma_v_m[size_t(j)];
-    c.world_cov = Eigen::Vector3d(sh * sh, sh * sh, sv * sv).asDiagonal();
+    SetLandmarkUncertainty(sh, sv, o.landmark_relief_sigma_m, &c);
     c.pixel_sigma = pixel_sigma;
     corr.push_back(c);
     ids.push_back(lm.id[size_t(j)]);

@@ -24,12 +24,18 @@ struct PosePrior {
   double ins_sigma_h_m = 0;
 };
 
+// What a fix does with the INS attitude.
+enum class AttitudeMode {
+  // Estimated, the INS attitude its prior of the INS's sigma (prior_pose.h): the maximum a
+  // posteriori pose, between trusting the INS (a tactical-grade unit's 0.05 deg) and ignoring
+  // it (an AHRS's 2 deg). An INS that states sigma 0 is held.
+  kEstimate,
+  kHold,  // 3-DoF: the INS attitude as given, its error folded into the fix's covariance
+  kFree,  // 6-DoF: P3P, the INS attitude ignored
+};
+
 struct TrackerOptions {
-  bool six_dof = false;  // attitude free (P3P); otherwise 3-DoF RANSAC with the INS attitude
-  // Not six_dof: refine the attitude with the INS attitude as its prior (a MAP pose between
-  // 3-DoF and 6-DoF). Over flat ground it corrects the yaw, but roll and pitch trade against
-  // the position, so the fix barely improves: off by default (measured, docs/aircraft.md).
-  bool attitude_prior = false;
+  AttitudeMode attitude = AttitudeMode::kEstimate;
   double ratio = 0.8;          // Lowe's ratio test on the two nearest
   uint32_t max_hamming = 100;  // of 512 bits for BRISK
   double search_sigmas = 3;    // search radius in prior standard deviations
@@ -37,6 +43,9 @@ struct TrackerOptions {
   double pixel_sigma = 1.0;  // keypoint error at the finest scale (px)
   RansacOptions ransac{4.0, 0.999, 50, 2000, 1};
   bool landmark_uncertainty = true;
+  // Of a landmark's vertical sigma, the part that is its own, not the footprint's common
+  // offset (m; correspondence.h, SetLandmarkUncertainty). Infinite: all of it its own.
+  double landmark_relief_sigma_m = 3;
   // Quality gates.
   int min_inliers = 12;
   double min_inlier_ratio = 0.08;
@@ -55,8 +64,16 @@ struct TrackResult {
   bool fix = false;
   std::string reason;         // why not, when no fix
   common::Geodetic body;      // fixed position of the body origin
-  common::Attitude attitude;  // 6-DoF: estimated; 3-DoF: the prior's
-  Eigen::Matrix3d cov_ned = Eigen::Matrix3d::Zero();
+  common::Attitude attitude;  // estimated, or the prior's when held
+  bool attitude_estimated = false;
+  // Of the attitude (rad; roll, pitch, yaw), estimated or the prior's when held.
+  Eigen::Vector3d attitude_sigma = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d cov_ned = Eigen::Matrix3d::Zero();  // of the fix against the truth, m^2
+  // How the INS attitude error moves the fix: fix - truth = -J (INS - true attitude) + the
+  // part independent of it, whose covariance is cov_ned_independent (what a filter that
+  // carries the INS attitude error as a state is fed; cov_ned = that + J P J^T).
+  Eigen::Matrix3d attitude_jacobian = Eigen::Matrix3d::Zero();  // m per rad, NED x r,p,y
+  Eigen::Matrix3d cov_ned_independent = Eigen::Matrix3d::Zero();
   int inliers = 0, candidates = 0;
   double rms_px = 0, search_radius_px = 0;
   double match_ms = 0, ransac_ms = 0, refine_ms = 0;

@@ -10,6 +10,7 @@
 #include <random>
 
 #include "common/geodesy.h"
+#include "common/number_text.h"
 #include "eval/figures.h"
 #include "eval/metrics.h"
 #include "eval/report.h"
@@ -403,8 +404,15 @@ TEST(Eval, LegsTurnsAndConfidentWrongFixes) {
   EXPECT_EQ(m->tracking.turn_fixes, 5);
   EXPECT_EQ(m->tracking.beyond_5sigma, 1);
   const std::string csv = MetricsCsv({*m});
-  EXPECT_NE(csv.find(",10,10,10,5,1,,,,,,,,,,,,,,,,\n"), std::string::npos)
-      << csv;  // no search: no peak
+  // No search: no peak, no navigation solution; the attitude's error is scored (the rows'
+  // attitude against the truth's) but not its coverage, the rows stating no attitude sigma.
+  EXPECT_NE(csv.find(",10,10,10,5,1,,,,,,,,,,,,,,,,," +
+                     common::ExactText(m->tracking.attitude_error_deg.mean) + ","),
+            std::string::npos)
+      << csv;
+  EXPECT_GT(m->tracking.attitude_error_deg.n, 0);
+  EXPECT_EQ(m->tracking.attitude_within_1sigma, -1);
+  EXPECT_EQ(csv.substr(csv.size() - 2), ",\n") << csv;
   EXPECT_NE(MarkdownReport(flight, {*m}, {}).find("10/10 (100 %) / 5/10 (50 %)"),
             std::string::npos);
 }

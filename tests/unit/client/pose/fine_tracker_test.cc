@@ -142,7 +142,7 @@ TEST_F(FineTracker, FixesWithinTheGeometrysAccuracy) {
   const PosePrior prior = PriorOf(f, {25, -20, 5}, 30);
   for (bool six : {false, true}) {
     TrackerOptions o;
-    o.six_dof = six;
+    o.attitude = six ? AttitudeMode::kFree : AttitudeMode::kHold;
     const TrackResult r = TrackFrame(f.keypoints, world_->landmarks, f.camera, f.mount, prior, o);
     ASSERT_TRUE(r.fix) << (six ? "6-DoF: " : "3-DoF: ") << r.reason;
     const Eigen::Vector3d e = common::LocalNed(f.truth).ToNed(r.body);
@@ -165,6 +165,68 @@ TEST_F(FineTracker, FixesWithinTheGeometrysAccuracy) {
     if (six) {
       EXPECT_LT(std::abs(common::WrapPi(r.attitude.yaw - f.attitude.yaw)), DegToRad(0.5));
     }
+  }
+}
+
+// The default estimates the attitude with the INS's as its prior: an INS 1.5 degrees off (its
+// sigma saying so) costs the held 3-DoF fix about 800 m x 1.5 deg = 20 m; estimated, the fix
+// keeps its accuracy and the attitude is found to within a tenth of a degree, with a sigma
+// that covers its error and is a tenth of the INS's.
+TEST_F(FineTracker, EstimatesTheAttitudeTheInsHasWrong) {
+  const Frame f = Render(*world_, 30);
+  PosePrior prior = PriorOf(f, {25, -20, 5}, 30);
+  prior.attitude = {f.attitude.roll + DegToRad(1.2), f.attitude.pitch - DegToRad(0.9),
+                    f.attitude.yaw + DegToRad(1.0)};
+  prior.attitude_sigma_rad = DegToRad(1.5);
+  const TrackResult est = TrackFrame(f.keypoints, world_->landmarks, f.camera, f.mount, prior, {});
+  TrackerOptions hold;
+  hold.attitude = AttitudeMode::kHold;
+  const TrackResult held =
+      TrackFrame(f.keypoints, world_->landmarks, f.camera, f.mount, prior, hold);
+  ASSERT_TRUE(est.fix) << est.reason;
+  EXPECT_TRUE(est.attitude_estimated);
+  const double e_est = common::LocalNed(f.truth).ToNed(est.body).head<2>().norm();
+  EXPECT_LT(e_est, 3.0);
+  if (held.fix) {
+    EXPECT_GT(common::LocalNed(f.truth).ToNed(held.body).head<2>().norm(), 10.0);
+  }
+  const double d[] = {common::WrapPi(est.attitude.roll - f.attitude.roll),
+                      common::WrapPi(est.attitude.pitch - f.attitude.pitch),
+                      common::WrapPi(est.attitude.yaw - f.attitude.yaw)};
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_LT(std::abs(d[k]), DegToRad(0.1)) << "axis " << k;
+    EXPECT_GT(est.attitude_sigma[k], 0) << "axis " << k;
+    EXPECT_LT(std::abs(d[k]), 4 * est.attitude_sigma[k]) << "axis " << k;
+    // The image knows the attitude ten times better than this INS (the camera's 53 degrees
+    // resolve roll and pitch less well than yaw).
+    EXPECT_LT(est.attitude_sigma[k], 0.1 * prior.attitude_sigma_rad) << "axis " << k;
+  }
+}
+
+// The fix's attitude Jacobian says how the INS attitude moves it (what the navigation filter
+// is told): the INS attitude moved by 0.15 degree in roll, then in pitch, moves the estimated
+// fix by -J times that, within a tenth of the move and the noise of re-matching.
+TEST_F(FineTracker, AttitudeJacobianPredictsHowThePriorMovesTheFix) {
+  const Frame f = Render(*world_, 30);
+  PosePrior prior = PriorOf(f, {5, -4, 2}, 10);
+  prior.attitude_sigma_rad = DegToRad(0.2);
+  const TrackResult a = TrackFrame(f.keypoints, world_->landmarks, f.camera, f.mount, prior, {});
+  ASSERT_TRUE(a.fix) << a.reason;
+  // Between holding (J the full lever of the depth) and ignoring it (J = 0).
+  EXPECT_GT(a.attitude_jacobian.norm(), 10.0);
+  for (int k = 0; k < 2; ++k) {
+    PosePrior moved = prior;
+    const double step = DegToRad(0.15);
+    (k == 0 ? moved.attitude.roll : moved.attitude.pitch) += step;
+    const TrackResult b = TrackFrame(f.keypoints, world_->landmarks, f.camera, f.mount, moved, {});
+    ASSERT_TRUE(b.fix) << b.reason;
+    const Eigen::Vector3d seen = common::LocalNed(a.body).ToNed(b.body);
+    const Eigen::Vector3d predicted = -a.attitude_jacobian.col(k) * step;
+    EXPECT_LT((seen - predicted).head<2>().norm(), 0.1 * predicted.head<2>().norm() + 0.1)
+        << "axis " << k << ": moved " << seen.transpose() << ", predicted "
+        << predicted.transpose();
+    // The independent part of the covariance is what is left without the prior's share.
+    EXPECT_LT(a.cov_ned_independent.trace(), a.cov_ned.trace());
   }
 }
 

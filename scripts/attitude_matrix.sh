@@ -1,0 +1,185 @@
+#!/usr/bin/env bash
+# The pose under a real INS attitude (issue: estimate the attitude, don't trust it), leave one
+# year out, through the store, the server and the cache:
+#   databases  every single year, per band and landmark kind
+#   flights    every year, racetracks with 28 deg banked turns (640x480, fx 375, 1500 m AGL,
+#              60 m/s) and sensor change, the INS attitude error a first-order Gauss-Markov
+#              process of each sigma in --sigmas (deg) and correlation time --tau (s); sigma 0
+#              is the exact attitude, the floor every other sigma is compared with
+#   runs       each flight against its own year and every other year, `navmark locate` with
+#              no tracking flag (the default), and once per extra mode in --modes
+#              ("six-dof", "attitude-prior", "hold": the INS attitude held)
+# Prints one row per run: fixes (legs / turns), 3-D RSS mean and p95, attitude error of the
+# fixes (deg, mean), 1-sigma coverage N / E, fixes beyond 5 sigma, ms per frame; then per kind,
+# band and sigma the worst and the best cross-year pair beside the exact-attitude figure.
+# Writes matrix.csv. --caches DIR reuses the databases' caches of an earlier run.
+#
+# Usage: scripts/attitude_matrix.sh IMAGE IMAGE [IMAGE...] [--terrain-height M] [--bands "1 4"]
+#          [--kinds "brisk template"] [--sigmas "0 0.05 0.1 0.5 1 2"] [--tau S] [--modes ""]
+#          [--seeds "14"] [--caches DIR] [--out DIR]
+#   e.g. scripts/attitude_matrix.sh naip_2009.tif naip_2012.tif naip_2014.tif --terrain-height 480
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+source "$root/scripts/experiment_lib.sh"
+bands="1" kinds="brisk template" sigmas="0 0.05 0.1 0.5 1 2" tau=300 modes="" seeds="14"
+terrain=(--terrain-height 0) caches="" out=$root/.navmark/attitude-matrix
+images=()
+while [[ $# -gt 0 ]]; do
+  case $1 in
+    --terrain-height) terrain=(--terrain-height "$2"); shift 2 ;;
+    --bands) bands=$2; shift 2 ;;
+    --kinds) kinds=$2; shift 2 ;;
+    --sigmas) sigmas=$2; shift 2 ;;
+    --tau) tau=$2; shift 2 ;;
+    --modes) modes=$2; shift 2 ;;
+    --seeds) seeds=$2; shift 2 ;;
+    --caches) caches=$(realpath "$2"); shift 2 ;;
+    --out) out=$2; shift 2 ;;
+    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
+    --*) echo "unknown option $1 (see --help)" >&2; exit 2 ;;
+    *) images+=("$(realpath "$1")"); shift ;;
+  esac
+done
+[[ ${#images[@]} -ge 2 ]] || { sed -n '2,22p' "$0"; exit 2; }
+experiment_out "$out"
+cd "$out"
+declare -A image_of
+years=()
+for image in "${images[@]}"; do
+  y=$(basename "$image" | grep -oE '[12][0-9]{7}' | head -n 1 | cut -c1-4 || true)
+  [[ -n $y ]] || y=$(basename "$image" .tif)
+  image_of[$y]=$image
+  years+=("$y")
+done
+bbox=$("$navmark" sim "${images[0]}" --print-bbox)
+
+if [[ -z $caches ]]; then
+  caches=$out/cache
+  echo "building $(( ${#years[@]} * $(wc -w <<<"$bands") * $(wc -w <<<"$kinds") )) databases and caches..." >&2
+  for band in $bands; do
+    for kind in $kinds; do
+      for y in "${years[@]}"; do
+        name=b$band-$kind-$y
+        mkdir -p "$out/db/$name"
+        start_stack "$name" "$out/db/$name"
+        "$navmark" ingest "${image_of[$y]}" "${terrain[@]}" --detector "$kind" --band "$band" -q >/dev/null
+        start_server "$name" "$out/db/$name"
+        "$navmark" preload "${link[@]}" --bbox "$bbox" --cache "$caches/$name" --zoom 15 \
+          --kind "$kind" >/dev/null 2>>"$out/preload.log"
+        stop_stack
+        rm -rf "$out/db/$name"
+      done
+    done
+  done
+fi
+
+echo "rendering flights..." >&2
+for band in $bands; do
+  for y in "${years[@]}"; do
+    for s in $sigmas; do
+      for seed in $seeds; do
+        "$navmark" sim "${image_of[$y]}" "${terrain[@]}" --band "$band" --image-size 640x480 \
+          --fx 375 --agl 1500 --speed 60 --max-bank 28 --pattern racetrack --heading 90 \
+          --length 1500 --rate 0.5 --blur 0.7 --noise 2 --gain 1.1 --jpeg 90 --seed "$seed" \
+          --ins-attitude-sigma "$s" --ins-attitude-tau "$tau" -q \
+          --out "$out/flight/b$band-$y-a$s-s$seed" >/dev/null
+      done
+    done
+  done
+done
+
+mode_flags() {
+  case $1 in
+    default) ;;
+    six-dof) echo --six-dof ;;
+    attitude-prior) echo --attitude-prior ;;
+    hold) echo --hold-attitude ;;
+    *) echo "unknown mode $1" >&2; exit 2 ;;
+  esac
+}
+
+echo "band,kind,mode,db,flight,sigma_deg,seed,frames,fixes,leg_frames,leg_fixes,turn_frames,turn_fixes,rss_mean_m,rss_p95_m,att_err_mean_deg,within_1sigma_n,within_1sigma_e,beyond_5sigma,track_ms_median" >"$out/matrix.csv"
+for band in $bands; do
+  for y in "${years[@]}"; do
+    for s in $sigmas; do
+      for seed in $seeds; do
+        flight=$out/flight/b$band-$y-a$s-s$seed
+        runs=()
+        for kind in $kinds; do
+          for db in "${years[@]}"; do
+            for mode in default $modes; do
+              run=$out/run/b$band-$kind-$mode-$db-$y-a$s-s$seed
+              # shellcheck disable=SC2046
+              "$navmark" locate "$flight" --cache "$caches/b$band-$kind-$db" --kind "$kind" \
+                $(mode_flags "$mode") --out "$run" --label "$kind $mode $db" -q >/dev/null
+              runs+=(--run "$run")
+            done
+          done
+        done
+        "$navmark" eval "$flight" "${runs[@]}" --out "$out/report/b$band-$y-a$s-s$seed" --no-plots >/dev/null
+        python3 - "$out/report/b$band-$y-a$s-s$seed/metrics.csv" "$band" "$y" "$s" "$seed" <<'PY' >>"$out/matrix.csv"
+import csv, sys
+path, band, year, sigma, seed = sys.argv[1:]
+for r in csv.DictReader(open(path)):
+    kind, mode, db = r["run"].split(" ")
+    print(",".join([band, kind, mode, db, year, sigma, seed] + [r.get(k, "") for k in (
+        "frames", "fixes", "leg_frames", "leg_fixes", "turn_frames", "turn_fixes",
+        "rss_mean_m", "rss_p95_m", "att_err_mean_deg", "within_1sigma_n", "within_1sigma_e",
+        "beyond_5sigma", "track_ms_median")]))
+PY
+      done
+    done
+  done
+done
+
+python3 - "$out/matrix.csv" <<'PY'
+import csv, sys
+from collections import defaultdict
+rows = list(csv.DictReader(open(sys.argv[1])))
+def f(v, fmt="%.2f"):
+    return fmt % float(v) if v not in ("", None) else "-"
+def pct(a, b):
+    return "%d/%d" % (int(a), int(b))
+print("| band | kind | mode | db -> flight | att σ° | fixes | legs | turns | RSS mean / p95 (m) | att err ° | within 1σ N / E | > 5σ | ms |")
+print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+for r in rows:
+    print("| %s | %s | %s | %s -> %s | %s | %s | %s | %s | %s / %s | %s | %s / %s | %s | %s |" % (
+        r["band"], r["kind"], r["mode"], r["db"], r["flight"], r["sigma_deg"],
+        pct(r["fixes"], r["frames"]), pct(r["leg_fixes"], r["leg_frames"]),
+        pct(r["turn_fixes"], r["turn_frames"]), f(r["rss_mean_m"]), f(r["rss_p95_m"]),
+        f(r["att_err_mean_deg"], "%.3f"), f(r["within_1sigma_n"]), f(r["within_1sigma_e"]),
+        r["beyond_5sigma"] or "-", f(r["track_ms_median"], "%.1f")))
+print()
+print("| band | kind | mode | att σ° | same year RSS (exact att.) | same year RSS | across years worst pair (exact att.) | best pair | fixes | within 1σ N / E (min) | > 5σ |")
+print("|---|---|---|---|---|---|---|---|---|---|---|")
+groups = defaultdict(list)
+for r in rows:
+    groups[(r["band"], r["kind"], r["mode"], r["sigma_deg"])].append(r)
+def exact(r):
+    for e in rows:
+        if (e["band"], e["kind"], e["mode"], e["db"], e["flight"], e["seed"]) == (
+                r["band"], r["kind"], r["mode"], r["db"], r["flight"], r["seed"]) and float(e["sigma_deg"]) == 0:
+            return e
+    return None
+def rss(r):
+    return float(r["rss_mean_m"]) if r and r["rss_mean_m"] else float("inf")
+for key in sorted(groups, key=lambda k: (k[0], k[1], k[2], float(k[3]))):
+    sel = groups[key]
+    same = [r for r in sel if r["db"] == r["flight"]]
+    cross = [r for r in sel if r["db"] != r["flight"]]
+    if not cross:
+        continue
+    worst, best = max(cross, key=rss), min(cross, key=rss)
+    def show(r):
+        e = exact(r)
+        return "%s->%s %s (%s)" % (r["db"], r["flight"], f(r["rss_mean_m"]), f(e["rss_mean_m"]) if e else "-")
+    same_m = sum(rss(r) for r in same) / len(same) if same else float("nan")
+    same_e = [exact(r) for r in same]
+    same_em = sum(rss(e) for e in same_e if e) / max(1, len([e for e in same_e if e]))
+    cov = min(min(float(r["within_1sigma_n"] or 0), float(r["within_1sigma_e"] or 0)) for r in cross)
+    print("| %s | %s | %s | %s | %.2f | %.2f | %s | %s | %s | %.2f | %d |" % (
+        key[0], key[1], key[2], key[3], same_em, same_m, show(worst), show(best),
+        pct(sum(int(r["fixes"]) for r in sel), sum(int(r["frames"]) for r in sel)), cov,
+        sum(int(r["beyond_5sigma"] or 0) for r in sel)))
+PY
+echo "matrix: $out/matrix.csv; reports: $out/report/"
