@@ -63,6 +63,12 @@ void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action) {
 
   // --replica NAME on start, stop, status and url: a hot standby of the embedded cluster.
   static std::string replica;
+  // --ha: the highly available cluster (Patroni + etcd) in <home>/ha instead.
+  static int ha_nodes = 0;
+  static bool ha = false;
+  const auto add_ha = [](CLI::App* sub) {
+    sub->add_flag("--ha", ha, "the highly available cluster (Patroni and etcd, <home>/ha) instead");
+  };
   const auto add_replica = [](CLI::App* sub) {
     sub->add_option("--replica", replica,
                     "a read replica of the embedded cluster instead (a hot standby in "
@@ -71,13 +77,42 @@ void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action) {
   CLI::App* start =
       db->add_subcommand("start", "create the cluster on first use, start it, apply migrations");
   add_replica(start);
+  start
+      ->add_option("--ha", ha_nodes,
+                   "a highly available cluster of this many nodes instead (Patroni and etcd in "
+                   "<home>/ha: a primary and standbys, one synchronous; a dead primary is "
+                   "replaced by a standby within seconds)")
+      ->check(CLI::Range(2, 9))
+      ->excludes("--replica");
   start->footer(
       "A replica follows the primary by PostgreSQL's streaming replication; the primary must\n"
       "be running when the replica is first started (it is copied with pg_basebackup).\n\n"
       "Examples:\n  navmark db start\n  navmark db start --replica r1\n"
-      "  psql \"$(navmark db url --replica r1)\"");
+      "  psql \"$(navmark db url --replica r1)\"\n  navmark db start --ha 3\n"
+      "  navmark-server --db \"$(navmark db url --ha)\" --tokens tokens.txt");
   start->callback([&] {
     action = [&] {
+      if (ha_nodes > 0) {
+        auto c = LocateHaCluster(g.home, ha_nodes);
+        if (!c.ok()) return Fail(c.status().message());
+        if (c->Exists() && c->nodes() != ha_nodes) {
+          return Fail("the highly available cluster in " + c->root().string() + " has " +
+                      std::to_string(c->nodes()) + " nodes, not " + std::to_string(ha_nodes) +
+                      ": start it with --ha " + std::to_string(c->nodes()) +
+                      ", or stop it and remove the folder to make it anew");
+        }
+        server::store::MigrationReport rep;
+        auto s = c->Start(&rep);
+        if (!s.ok()) return Fail(s.message());
+        const auto p = c->Primary();
+        std::printf(
+            "highly available PostGIS running in %s: %d nodes, primary node%d (schema version "
+            "%d, %d migration(s) applied now)\n",
+            c->root().string().c_str(), c->nodes(), p ? *p + 1 : 0, rep.schema_version,
+            rep.applied);
+        std::printf("connect with: psql \"%s\"\n", c->ConnInfo().c_str());
+        return 0;
+      }
       auto c = LocateCluster(g.home, replica);
       if (!c.ok()) return Fail(c.status().message());
       server::store::MigrationReport rep;
@@ -98,8 +133,17 @@ void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action) {
   CLI::App* stop =
       db->add_subcommand("stop", "stop the embedded cluster (fast shutdown; data is kept)");
   add_replica(stop);
+  add_ha(stop);
   stop->callback([&] {
     action = [&] {
+      if (ha) {
+        auto c = LocateHaCluster(g.home);
+        if (!c.ok()) return Fail(c.status().message());
+        auto s = c->Stop();
+        if (!s.ok()) return Fail(s.message());
+        std::printf("highly available PostGIS stopped (%s)\n", c->root().string().c_str());
+        return 0;
+      }
       auto c = LocateCluster(g.home, replica);
       if (!c.ok()) return Fail(c.status().message());
       auto s = c->Stop();
@@ -112,8 +156,27 @@ void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action) {
   CLI::App* status = db->add_subcommand(
       "status", "say whether the embedded cluster runs; exit 0 if it does, 3 if not");
   add_replica(status);
+  add_ha(status);
   status->callback([&] {
     action = [&] {
+      if (ha) {
+        auto c = LocateHaCluster(g.home);
+        if (!c.ok()) return Fail(c.status().message());
+        if (!c->Exists()) {
+          std::printf("%s: not made (start it with `navmark db start --ha 3`)\n",
+                      c->root().string().c_str());
+          return 3;
+        }
+        std::printf("%s: %d nodes\n", c->root().string().c_str(), c->nodes());
+        std::printf("  %-6s %-8s %-9s %s\n", "node", "role", "timeline", "patroni");
+        int primaries = 0;
+        for (const auto& m : c->Members()) {
+          primaries += m.role == "primary";
+          std::printf("  %-6s %-8s %-9d %s\n", m.name.c_str(), m.role.c_str(), m.timeline,
+                      m.patroni_pid > 0 ? "running" : "stopped");
+        }
+        return primaries == 1 ? 0 : 3;
+      }
       auto c = LocateCluster(g.home, replica);
       if (!c.ok()) return Fail(c.status().message());
       auto running = c->IsRunning();
@@ -125,8 +188,27 @@ void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action) {
   CLI::App* url =
       db->add_subcommand("url", "print the libpq connection string (psql \"$(navmark db url)\")");
   add_replica(url);
+  add_ha(url);
+  static int ha_standby = 0;
+  url->add_option("--ha-standby", ha_standby,
+                  "node K of the highly available cluster as a read replica "
+                  "(target_session_attrs=standby), for navmark-server --db-replica")
+      ->check(CLI::Range(1, 9));
   url->callback([&] {
     action = [&] {
+      if (ha || ha_standby > 0) {
+        auto c = LocateHaCluster(g.home);
+        if (!c.ok()) return Fail(c.status().message());
+        if (!c->Exists())
+          return Fail("there is no highly available cluster in " + c->root().string() +
+                      ": `navmark db start --ha 3`");
+        if (ha_standby > c->nodes()) {
+          return Fail("the cluster has " + std::to_string(c->nodes()) + " nodes");
+        }
+        std::printf("%s\n", ha_standby > 0 ? c->StandbyConnInfo(ha_standby - 1).c_str()
+                                           : c->ConnInfo().c_str());
+        return 0;
+      }
       if (!replica.empty()) {
         auto c = LocateCluster(g.home, replica);
         if (!c.ok()) return Fail(c.status().message());

@@ -44,14 +44,25 @@ common::StatusOr<server::embedded::Cluster> LocateCluster(const std::string& hom
   return server::embedded::Cluster::Locate(o);
 }
 
+common::StatusOr<server::embedded::HaCluster> LocateHaCluster(const std::string& home, int nodes) {
+  server::embedded::HaClusterOptions o;
+  o.root = (home.empty() ? DefaultHome() : fs::path(home)) / "ha";
+  o.nodes = nodes;
+  return server::embedded::HaCluster::Locate(o);
+}
+
 common::StatusOr<std::string> ResolveDatabase(const std::string& db_flag, const std::string& home) {
   if (!db_flag.empty()) return db_flag;
   NAVMARK_ASSIGN_OR_RETURN(auto cluster, LocateCluster(home));
   NAVMARK_ASSIGN_OR_RETURN(bool running, cluster.IsRunning());
   if (!running) {
-    return common::FailedPrecondition("the embedded database (" + cluster.root().string() +
-                                      ") is not running: start it with `navmark db start`, or "
-                                      "pass --db with the connection string of a PostGIS");
+    if (auto ha = LocateHaCluster(home); ha.ok() && ha->Exists() && ha->Primary()) {
+      return ha->ConnInfo();
+    }
+    return common::FailedPrecondition(
+        "the embedded database (" + cluster.root().string() +
+        ") is not running: start it with `navmark db start` (or `navmark db start --ha 3`), or "
+        "pass --db with the connection string of a PostGIS");
   }
   return cluster.ConnInfo();
 }

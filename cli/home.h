@@ -6,6 +6,7 @@
 
 #include "common/status.h"
 #include "server/embedded/cluster.h"
+#include "server/embedded/ha_cluster.h"
 
 namespace navmark::cli {
 
@@ -20,7 +21,12 @@ common::StatusOr<server::embedded::Cluster> LocateCluster(const std::string& hom
 common::StatusOr<server::embedded::Cluster> LocateCluster(const std::string& home,
                                                           const std::string& replica_name);
 
-// The connection string to use: --db if given, else the running embedded cluster's.
+// The highly available cluster in <home>/ha (Patroni + etcd); `nodes` is used when it is made.
+common::StatusOr<server::embedded::HaCluster> LocateHaCluster(const std::string& home,
+                                                              int nodes = 3);
+
+// The connection string to use: --db if given, else the running embedded cluster's, else the
+// highly available cluster's (its writable node, whichever it is) when it runs.
 common::StatusOr<std::string> ResolveDatabase(const std::string& db_flag, const std::string& home);
 
 }  // namespace navmark::cli

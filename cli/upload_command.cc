@@ -37,6 +37,12 @@ void RegisterUpload(CLI::App& app, GlobalFlags&, Action& action) {
   cmd->add_option("--flight-id", flight_id,
                   "flight id on the server (default: the flight's name and a hash of the journal)");
   cmd->add_option("--batch", batch, "landmarks per batch")->capture_default_str();
+  static double retry_seconds = client::recorder::UploadOptions{}.retry_seconds;
+  cmd->add_option("--retry-seconds", retry_seconds,
+                  "how long one batch is retried while the server or its database is unreachable "
+                  "(a failover of the primary takes seconds); 0: one attempt")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 3600.0));
   cmd->add_flag("-q,--quiet", quiet, "no progress bar");
   cmd->callback([&] {
     action = [&] {
@@ -49,6 +55,7 @@ void RegisterUpload(CLI::App& app, GlobalFlags&, Action& action) {
       client::recorder::UploadOptions o;
       o.batch_landmarks = batch;
       o.flight_id = flight_id;
+      o.retry_seconds = retry_seconds;
       common::LazyProgressBar bar("upload", !quiet, "batches");
       o.progress = bar.Callback();
       auto r = client::recorder::UploadJournal(*channel, *token, journal, o);

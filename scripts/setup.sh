@@ -22,6 +22,9 @@
 #   dpkg-dev                 apt-get download / dpkg -x for the sample data (scripts/fetch-sample-data.sh)
 #   openssl                  the TLS test makes its own certificates
 #   python3                  the end-to-end tests' checks (links and flags of the docs, JSON)
+#   patroni etcd-server      the highly available store: Patroni manages a primary and its
+#                            standbys, etcd holds the leader key (`navmark db start --ha 3`,
+#                            the failover test)
 #   gpsd                     the live mode's test: gpsd reads fly's NMEA stream (its client,
 #                            gpspipe, is taken from gpsd-clients' package alone, without the 60
 #                            GUI and plotting packages that gpsd-clients depends on)
@@ -33,7 +36,7 @@ packages=(
   libopencv-dev libeigen3-dev libceres-dev libgeographiclib-dev
   libgdal-dev gdal-bin libproj-dev proj-data proj-bin libflann-dev libfaiss-dev
   libssl-dev libcli11-dev nlohmann-json3-dev libxxhash-dev libpng-dev
-  libgtest-dev libgmock-dev libbenchmark-dev dpkg-dev openssl python3 gpsd
+  libgtest-dev libgmock-dev libbenchmark-dev dpkg-dev openssl python3 gpsd patroni python3-etcd etcd-server
 )
 # gpspipe (gpsd-clients' C client, which needs only libgps) into .navmark/tools/: apt-get
 # download + dpkg -x, as the sample data is fetched.

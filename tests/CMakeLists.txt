@@ -128,7 +128,7 @@ add_test(NAME e2e_docs_run
 set_tests_properties(e2e_docs_run PROPERTIES LABELS e2e TIMEOUT ${NAVMARK_TEST_TIMEOUT})
 
 # The ground side: GeoTIFF fixtures, the embedded cluster, the service fixture.
-add_library(navmark_test_support STATIC support/raster_fixtures.cc)
+add_library(navmark_test_support STATIC support/raster_fixtures.cc support/tcp_proxy.cc)
 target_link_libraries(navmark_test_support PUBLIC navmark_test_files navmark_embedded GDAL::GDAL)
 
 navmark_test(common_tiles_proj_test unit/common/tiles_proj_test.cc LIBS navmark_common PROJ::proj)
@@ -146,6 +146,7 @@ target_link_libraries(navmark_test_calibration PUBLIC navmark_calib navmark_comm
 navmark_test(calib_calibrate_camera_test unit/calib/calibrate_camera_test.cc
              LIBS navmark_calib navmark_test_calibration)
 
+navmark_test(store_connection_test integration/server/store/connection_test.cc DB)
 navmark_test(store_migrations_test integration/server/store/migrations_test.cc DB)
 navmark_test(store_landmark_store_test integration/server/store/landmark_store_test.cc DB)
 navmark_test(store_partitions_test integration/server/store/partitions_test.cc DB)
@@ -189,6 +190,12 @@ navmark_test(e2e_postgres_kill_test e2e/postgres_kill_test.cc
 target_compile_definitions(e2e_postgres_kill_test PRIVATE NAVMARK_SERVER_BINARY="$<TARGET_FILE:navmark-server>")
 add_dependencies(e2e_postgres_kill_test navmark-server)
 set_tests_properties(e2e_postgres_kill_test PROPERTIES LABELS e2e)
+# Patroni + etcd: the primary killed, hung and cut off under load (issue 35).
+navmark_test(e2e_failover_test e2e/failover_test.cc
+             LIBS navmark_grpc navmark_ingest navmark_test_support)
+target_compile_definitions(e2e_failover_test PRIVATE NAVMARK_SERVER_BINARY="$<TARGET_FILE:navmark-server>")
+add_dependencies(e2e_failover_test navmark-server)
+set_tests_properties(e2e_failover_test PROPERTIES LABELS e2e COST 45)  # 100 s of real time
 navmark_test(client_upload_test integration/client/recorder/upload_test.cc support/service_fixture.cc
              DB LIBS navmark_service navmark_ingest navmark_client_recorder)
 

@@ -97,7 +97,9 @@ common::StatusOr<UploadReport> UploadJournal(std::shared_ptr<grpc::Channel> chan
     }
     v1::UploadBatchResponse resp;
     grpc::Status st;
-    for (int attempt = 0; attempt < o.attempts; ++attempt) {
+    const auto give_up = std::chrono::steady_clock::now() +
+                         std::chrono::milliseconds(static_cast<int64_t>(o.retry_seconds * 1000));
+    for (int attempt = 0;; ++attempt) {
       grpc::ClientContext ctx;
       ctx.AddMetadata("authorization", "Bearer " + token);
       ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
@@ -106,7 +108,9 @@ common::StatusOr<UploadReport> UploadJournal(std::shared_ptr<grpc::Channel> chan
                       st.error_code() != grpc::StatusCode::DEADLINE_EXCEEDED)) {
         break;
       }
-      std::this_thread::sleep_for(std::chrono::milliseconds(200 << attempt));
+      const auto backoff = std::chrono::milliseconds(std::min(2000, 200 << std::min(attempt, 4)));
+      if (std::chrono::steady_clock::now() + backoff >= give_up) break;
+      std::this_thread::sleep_for(backoff);
     }
     if (!st.ok()) {
       return common::Status(common::StatusCode(int(st.error_code())),

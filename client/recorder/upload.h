@@ -17,7 +17,10 @@ namespace navmark::client::recorder {
 struct UploadOptions {
   int batch_landmarks = 5000;
   std::string flight_id;  // "" = the journal's flight name plus a hash of its content
-  int attempts = 5;       // per batch, with backoff, on an unreachable server
+  // How long one batch is retried on an unreachable or failing-over server (UNAVAILABLE,
+  // DEADLINE_EXCEEDED), with backoff from 0.2 s to 2 s; 0: one attempt. A database failover
+  // takes seconds to about half a minute (docs/operator.md), and the batch lands exactly once.
+  double retry_seconds = 60;
   std::function<void(int64_t, int64_t)> progress;  // (batches done, total)
 };
 

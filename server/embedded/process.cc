@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <pwd.h>
+#include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -26,10 +27,11 @@ common::StatusOr<UserId> LookupUser(const std::string& name) {
 // libproj's handler in the child, which deadlocked on an allocator lock (ASan's, then a hung
 // e2e_postgres_kill_test) held by a thread that does not exist there. The account is switched by
 // util-linux's setpriv (Debian: essential), so the child does nothing but exec.
-common::StatusOr<ProcessResult> RunProcess(const std::vector<std::string>& argv,
-                                           const std::optional<UserId>& run_as,
-                                           const std::string& cwd) {
-  if (argv.empty()) return common::InvalidArgument("RunProcess needs a program");
+namespace {
+
+// setpriv's prefix that runs the rest of argv as `run_as`.
+common::StatusOr<std::vector<std::string>> AsAccount(const std::vector<std::string>& argv,
+                                                     const std::optional<UserId>& run_as) {
   constexpr const char* kSetpriv = "/usr/bin/setpriv";
   std::vector<std::string> full;
   if (run_as) {
@@ -42,6 +44,58 @@ common::StatusOr<ProcessResult> RunProcess(const std::vector<std::string>& argv,
             "--regid=" + std::to_string(run_as->gid), "--clear-groups", "--"};
   }
   full.insert(full.end(), argv.begin(), argv.end());
+  return full;
+}
+
+}  // namespace
+
+common::StatusOr<pid_t> SpawnDaemon(const std::vector<std::string>& argv,
+                                    const std::optional<UserId>& run_as, const std::string& cwd,
+                                    const std::string& log) {
+  if (argv.empty()) return common::InvalidArgument("SpawnDaemon needs a program");
+  NAVMARK_ASSIGN_OR_RETURN(auto full, AsAccount(argv, run_as));
+  std::vector<char*> args;
+  for (const auto& a : full) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  std::vector<std::string> env_text;
+  for (char** e = environ; *e; ++e) {
+    if (std::strncmp(*e, "HOME=", 5) != 0) env_text.emplace_back(*e);
+  }
+  env_text.push_back("HOME=" + cwd);
+  std::vector<char*> env;
+  for (auto& e : env_text) env.push_back(e.data());
+  env.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0640);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  posix_spawn_file_actions_addchdir_np(&actions, cwd.c_str());
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSID);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, args[0], &actions, &attr, args.data(), env.data());
+  posix_spawn_file_actions_destroy(&actions);
+  posix_spawnattr_destroy(&attr);
+  if (rc != 0) return common::Internal("cannot start " + argv[0] + ": " + strerror(rc));
+  return pid;
+}
+
+bool IsAlive(pid_t pid) {
+  if (pid <= 0) return false;
+  int status = 0;
+  const pid_t r = waitpid(pid, &status, WNOHANG);
+  if (r == pid) return false;  // our child, and it has exited
+  if (r == 0) return true;     // our child, running
+  return kill(pid, 0) == 0 || errno == EPERM;
+}
+
+common::StatusOr<ProcessResult> RunProcess(const std::vector<std::string>& argv,
+                                           const std::optional<UserId>& run_as,
+                                           const std::string& cwd) {
+  if (argv.empty()) return common::InvalidArgument("RunProcess needs a program");
+  NAVMARK_ASSIGN_OR_RETURN(auto full, AsAccount(argv, run_as));
   std::vector<char*> args;
   for (const auto& a : full) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);

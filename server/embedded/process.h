@@ -31,4 +31,14 @@ common::StatusOr<ProcessResult> RunProcess(const std::vector<std::string>& argv,
                                            const std::optional<UserId>& run_as,
                                            const std::string& cwd);
 
+// Starts argv[0] (an absolute path) in the background, in a session of its own (so that the
+// terminal's signals do not reach it), as `run_as` if given, with stdin from /dev/null and
+// stdout and stderr appended to `log`, and HOME set to `cwd`. Returns its pid.
+common::StatusOr<pid_t> SpawnDaemon(const std::vector<std::string>& argv,
+                                    const std::optional<UserId>& run_as, const std::string& cwd,
+                                    const std::string& log);
+
+// Whether the process runs (a child of ours that exited is reaped here).
+bool IsAlive(pid_t pid);
+
 }  // namespace navmark::server::embedded

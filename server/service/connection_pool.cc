@@ -7,6 +7,10 @@ common::StatusOr<std::unique_ptr<PooledConnection>> ConnectionPool::Connect() {
   if (statement_timeout_ms_ > 0) {
     NAVMARK_RETURN_IF_ERROR(
         conn.Execute("SET statement_timeout = " + std::to_string(statement_timeout_ms_)));
+    // The server ends a statement at the timeout; a server that does not answer 2 s past it is
+    // hung (or stopped), and the connection is dropped so that the next lease finds the node
+    // that is writable now (libpq's multi-host target_session_attrs) instead of waiting on it.
+    conn.set_reply_timeout(std::chrono::milliseconds(statement_timeout_ms_ + 2000));
   }
   auto pc = std::make_unique<PooledConnection>();
   pc->conn = std::move(conn);

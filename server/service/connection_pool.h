@@ -21,7 +21,8 @@ struct PooledConnection {
 
 class ConnectionPool {
  public:
-  // `statement_timeout_ms` > 0 bounds every statement: longer ones end in DEADLINE_EXCEEDED.
+  // `statement_timeout_ms` > 0 bounds every statement: longer ones end in DEADLINE_EXCEEDED,
+  // and a server that has not answered 2 s past it is taken as hung (UNAVAILABLE, reopened).
   // Without `connect_now`, connections open on their first lease (a replica may be down at
   // start).
   static common::StatusOr<std::unique_ptr<ConnectionPool>> Open(const std::string& conninfo,

@@ -1,5 +1,7 @@
 #include "server/service/read_replicas.h"
 
+#include <algorithm>
+
 #include "common/log.h"
 #include "server/store/replication.h"
 
@@ -47,15 +49,29 @@ void ReadReplicas::SampleLoop() {
     lock.unlock();
     if (PQstatus(conn.raw()) != CONNECTION_OK) {
       auto fresh = store::Connection::Open(options_.primary);
-      if (fresh.ok()) conn = std::move(*fresh);
+      if (fresh.ok()) {
+        conn = std::move(*fresh);
+        // A hung primary must not stall the sampler: its samples age, reads go to the primary
+        // path, and the next sample is taken on a fresh connection (after a failover, the new
+        // primary's).
+        conn.set_reply_timeout(
+            std::max(std::chrono::milliseconds(1000), 4 * options_.sample_period));
+      }
     }
+    bool sampled = false;
     if (PQstatus(conn.raw()) == CONNECTION_OK) {
       const int64_t at = NowNs();
       auto pos = store::WalPosition(conn);
       if (pos.ok()) {
         sampled_.store(*pos);
         sampled_at_ns_.store(at);
+        sampled = true;
       }
+    }
+    if (sampled) {
+      primary_lost_at_ns_.store(0);
+    } else if (primary_lost_at_ns_.load() == 0) {
+      primary_lost_at_ns_.store(NowNs());
     }
     lock.lock();
     cv_.wait_for(lock, options_.sample_period, [&] { return stop_; });
@@ -69,9 +85,23 @@ std::optional<ReadReplicas::Read> ReadReplicas::AcquireFresh() {
   const int64_t now = NowNs();
   const int64_t max_age =
       4 * std::chrono::duration_cast<std::chrono::nanoseconds>(options_.sample_period).count();
-  if (sampled_.load() < 0 || now - sampled_at_ns_.load() > max_age) {
+  if (sampled_.load() < 0) {
     position_stale_++;
     return std::nullopt;
+  }
+  if (now - sampled_at_ns_.load() > max_age) {
+    // No recent position. While the primary cannot be reached at all (it died, or is being
+    // replaced by a failover), nothing new commits anywhere, so the last position still bounds
+    // what a read must see: replicas keep serving through the failover instead of failing over
+    // with it. Otherwise (the sampler is merely slow) nothing bounds a read: the primary.
+    const int64_t lost = primary_lost_at_ns_.load();
+    const int64_t grace =
+        std::chrono::duration_cast<std::chrono::nanoseconds>(options_.primary_lost_grace).count();
+    if (lost == 0 || now - lost > grace) {
+      position_stale_++;
+      return std::nullopt;
+    }
+    primary_lost_reads_++;
   }
   const int64_t required = Required();
   const size_t n = replicas_.size();
@@ -139,6 +169,7 @@ ReadReplicas::Stats ReadReplicas::stats() const {
   s.down = down_.load();
   s.position_stale = position_stale_.load();
   s.busy = busy_.load();
+  s.primary_lost = primary_lost_reads_.load();
   return s;
 }
 

@@ -2,7 +2,8 @@
 // server has seen the primary hold. A replica serves a read only when it has replayed the
 // primary's WAL up to both the primary's position sampled at most one period ago (writes made
 // through any server) and this server's last write (store/replication.h); otherwise, or while
-// it is down, the read goes to the primary.
+// it is down, the read goes to the primary. While the primary cannot be reached (a failover),
+// the last position sampled stands, so that reads go on from the standbys.
 #pragma once
 
 #include <atomic>
@@ -28,6 +29,9 @@ class ReadReplicas {
     int statement_timeout_ms = 0;
     std::chrono::milliseconds sample_period{50};  // a sample older than 4 periods bounds nothing
     std::chrono::milliseconds down_for{1000};  // a replica that failed is not tried for this long
+    // While the sampler cannot reach the primary at all, replicas serve reads against the last
+    // position sampled, for at most this long (a failover takes seconds).
+    std::chrono::milliseconds primary_lost_grace{60000};
   };
   // Connects lazily: a replica that is down at start is used once it is up.
   static common::StatusOr<std::unique_ptr<ReadReplicas>> Open(Options options);
@@ -51,6 +55,7 @@ class ReadReplicas {
     uint64_t down = 0;            // replica failures (connect or query)
     uint64_t position_stale = 0;  // reads sent to the primary: no recent primary position
     uint64_t busy = 0;            // reads sent to the primary: every replica connection in use
+    uint64_t primary_lost = 0;    // replica reads while the primary could not be reached
   };
   Stats stats() const;
 
@@ -69,7 +74,9 @@ class ReadReplicas {
   std::atomic<int64_t> sampled_{-1};       // the primary's WAL end, last sampled
   std::atomic<int64_t> sampled_at_ns_{0};  // when (steady clock)
   std::atomic<int64_t> own_write_{-1};     // the primary's WAL end after this server's last write
-  mutable std::atomic<uint64_t> reads_{0}, behind_{0}, down_{0}, position_stale_{0}, busy_{0};
+  std::atomic<int64_t> primary_lost_at_ns_{0};  // since when no sample succeeded; 0: reachable
+  mutable std::atomic<uint64_t> reads_{0}, behind_{0}, down_{0}, position_stale_{0}, busy_{0},
+      primary_lost_reads_{0};
   std::mutex mu_;
   std::condition_variable cv_;
   bool stop_ = false;

@@ -1,7 +1,10 @@
 #include "server/store/connection.h"
 
 #include <arpa/inet.h>
+#include <poll.h>
+#include <sys/socket.h>
 
+#include <cerrno>
 #include <cstdlib>
 #include <cstring>
 
@@ -99,6 +102,15 @@ Status StatusFromPg(PGconn* conn, const PGresult* r, std::string_view what) {
                                "server is running and retry")
         .WithPublicMessage(said + ": the landmark store is unreachable; retry later");
   }
+  if (sqlstate && (std::strcmp(sqlstate, "25006") == 0 || std::strncmp(sqlstate, "57P", 3) == 0)) {
+    // read_only_sql_transaction (the node was demoted to a standby under this connection),
+    // admin/crash shutdown, cannot_connect_now: nothing was written, and another node (after a
+    // failover) or the same one a moment later takes the retry.
+    return common::Unavailable(text +
+                               " - the database node cannot take this now (failover or "
+                               "restart); retry")
+        .WithPublicMessage(said + ": the landmark store is changing over; retry");
+  }
   if (sqlstate && std::strcmp(sqlstate, "23505") == 0) {
     return Status(common::StatusCode::kAlreadyExists, text)
         .WithPublicMessage(said + ": it exists already");
@@ -148,9 +160,58 @@ Connection& Connection::operator=(Connection&& o) noexcept {
   if (this != &o) {
     if (c_) PQfinish(c_);
     c_ = o.c_;
+    reply_timeout_ = o.reply_timeout_;
     o.c_ = nullptr;
   }
   return *this;
+}
+
+PGresult* Connection::AwaitResult(bool sent, bool* timed_out) {
+  *timed_out = false;
+  if (!sent) return nullptr;  // PQerrorMessage says why
+  if (reply_timeout_.count() > 0) {
+    const auto deadline = std::chrono::steady_clock::now() + reply_timeout_;
+    while (PQisBusy(c_)) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+          deadline - std::chrono::steady_clock::now());
+      pollfd p{PQsocket(c_), POLLIN, 0};
+      const int n = left.count() > 0 ? poll(&p, 1, static_cast<int>(left.count())) : 0;
+      if (n == 0) {
+        // Closing our end makes libpq see the connection as lost (CONNECTION_BAD), so the
+        // pool opens a fresh one, to whichever node is writable then.
+        *timed_out = true;
+        shutdown(PQsocket(c_), SHUT_RDWR);
+        (void)PQconsumeInput(c_);
+        break;
+      }
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0 || !PQconsumeInput(c_)) break;  // PQgetResult reports the error
+    }
+  }
+  // As PQexec: the last result, except that a COPY's start is returned at once.
+  PGresult* last = nullptr;
+  while (PGresult* r = PQgetResult(c_)) {
+    PQclear(last);
+    last = r;
+    const ExecStatusType st = PQresultStatus(r);
+    if (st == PGRES_COPY_IN || st == PGRES_COPY_OUT || st == PGRES_COPY_BOTH) break;
+    if (PQstatus(c_) == CONNECTION_BAD) break;
+  }
+  return last;
+}
+
+StatusOr<PgResult> Connection::Finish(bool sent, std::string_view what) {
+  bool timed_out = false;
+  PGresult* r = AwaitResult(sent, &timed_out);
+  if (timed_out) {
+    PQclear(r);
+    const std::string said(what);
+    return common::Unavailable(said + ": the database did not answer within " +
+                               std::to_string(reply_timeout_.count()) +
+                               " ms; the connection is dropped (a hung or failed-over server?)")
+        .WithPublicMessage(said + ": the landmark store did not answer; retry");
+  }
+  return Check(r, what);
 }
 
 StatusOr<PgResult> Connection::Check(PGresult* r, std::string_view what) {
@@ -162,7 +223,7 @@ StatusOr<PgResult> Connection::Check(PGresult* r, std::string_view what) {
 
 Status Connection::Execute(std::string_view sql) {
   std::string s(sql);
-  auto r = Check(PQexec(c_, s.c_str()), "query failed");
+  auto r = Finish(PQsendQuery(c_, s.c_str()) == 1, "query failed");
   return r.ok() ? common::OkStatus() : r.status();
 }
 
@@ -179,27 +240,28 @@ struct ParamArrays {
 StatusOr<PgResult> Connection::Query(const std::string& sql, const Params& params,
                                      bool binary_result) {
   ParamArrays a(params);
-  return Check(PQexecParams(c_, sql.c_str(), static_cast<int>(params.size()), nullptr,
-                            a.values.data(), nullptr, nullptr, binary_result ? 1 : 0),
-               "query failed");
+  return Finish(PQsendQueryParams(c_, sql.c_str(), static_cast<int>(params.size()), nullptr,
+                                  a.values.data(), nullptr, nullptr, binary_result ? 1 : 0) == 1,
+                "query failed");
 }
 
 Status Connection::Prepare(const std::string& name, const std::string& sql) {
-  auto r = Check(PQprepare(c_, name.c_str(), sql.c_str(), 0, nullptr),
-                 "preparing statement '" + name + "' failed");
+  auto r = Finish(PQsendPrepare(c_, name.c_str(), sql.c_str(), 0, nullptr) == 1,
+                  "preparing statement '" + name + "' failed");
   return r.ok() ? common::OkStatus() : r.status();
 }
 
 StatusOr<PgResult> Connection::QueryPrepared(const std::string& name, const Params& params,
                                              bool binary_result) {
   ParamArrays a(params);
-  return Check(PQexecPrepared(c_, name.c_str(), static_cast<int>(params.size()), a.values.data(),
-                              nullptr, nullptr, binary_result ? 1 : 0),
-               "statement '" + name + "' failed");
+  return Finish(PQsendQueryPrepared(c_, name.c_str(), static_cast<int>(params.size()),
+                                    a.values.data(), nullptr, nullptr, binary_result ? 1 : 0) == 1,
+                "statement '" + name + "' failed");
 }
 
 Status Connection::BeginCopyIn(const std::string& copy_sql) {
-  PGresult* r = PQexec(c_, copy_sql.c_str());
+  bool timed_out = false;
+  PGresult* r = AwaitResult(PQsendQuery(c_, copy_sql.c_str()) == 1, &timed_out);
   if (r == nullptr || PQresultStatus(r) != PGRES_COPY_IN) {
     Status s = StatusFromPg(c_, r, "COPY could not start");
     PQclear(r);
@@ -218,14 +280,8 @@ Status Connection::PutCopyData(const char* data, size_t size) {
 
 Status Connection::EndCopyIn() {
   if (PQputCopyEnd(c_, nullptr) != 1) return StatusFromPg(c_, nullptr, "COPY could not end");
-  Status status;
-  while (PGresult* r = PQgetResult(c_)) {
-    if (PQresultStatus(r) != PGRES_COMMAND_OK && status.ok()) {
-      status = StatusFromPg(c_, r, "COPY failed");
-    }
-    PQclear(r);
-  }
-  return status;
+  auto r = Finish(true, "COPY failed");
+  return r.ok() ? common::OkStatus() : r.status();
 }
 
 Transaction::~Transaction() {

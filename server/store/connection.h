@@ -3,6 +3,7 @@
 
 #include <libpq-fe.h>
 
+#include <chrono>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -61,7 +62,9 @@ class Connection {
   static StatusOr<Connection> Open(const std::string& conninfo);
   Connection() = default;
   ~Connection();
-  Connection(Connection&& o) noexcept : c_(o.c_) { o.c_ = nullptr; }
+  Connection(Connection&& o) noexcept : c_(o.c_), reply_timeout_(o.reply_timeout_) {
+    o.c_ = nullptr;
+  }
   Connection& operator=(Connection&& o) noexcept;
   Connection(const Connection&) = delete;
   Connection& operator=(const Connection&) = delete;
@@ -82,10 +85,22 @@ class Connection {
 
   PGconn* raw() { return c_; }
 
+  // Longest wait for the server's answer to one statement; 0 (the default) waits for ever.
+  // Past it the connection is dropped and the call returns UNAVAILABLE. A hung server (its
+  // processes stopped, its kernel still acknowledging, so no TCP timeout fires) would otherwise
+  // hold the caller, and the pool's connection, for as long as it hangs: with a failover the
+  // writable node has moved on by then.
+  void set_reply_timeout(std::chrono::milliseconds t) { reply_timeout_ = t; }
+
  private:
   explicit Connection(PGconn* c) : c_(c) {}
   StatusOr<PgResult> Check(PGresult* r, std::string_view what);
+  // PQexec's wait for the last result of what was sent, bounded by reply_timeout_. `sent` is
+  // what PQsend* returned; on a timeout, `*timed_out` is set and the connection is closed.
+  PGresult* AwaitResult(bool sent, bool* timed_out);
+  StatusOr<PgResult> Finish(bool sent, std::string_view what);
   PGconn* c_ = nullptr;
+  std::chrono::milliseconds reply_timeout_{0};
 };
 
 // BEGIN on construction via Begin(); ROLLBACK on destruction unless Commit() succeeded.

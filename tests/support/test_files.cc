@@ -62,11 +62,10 @@ void LetTheClusterAccountEnter(const std::string& dir) {
   fs::permissions(dir, fs::perms::owner_all | fs::perms::group_exec | fs::perms::others_exec);
 }
 
-namespace {
 namespace fs = std::filesystem;
 
-// The postmaster's pid (postmaster.pid's first line) and every process whose parent it is.
-std::vector<pid_t> ClusterProcesses(const fs::path& data_dir) {
+std::vector<pid_t> ClusterProcesses(const std::string& data_dir_text) {
+  const fs::path data_dir(data_dir_text);
   std::ifstream pidfile(data_dir / "postmaster.pid");
   pid_t postmaster = 0;
   if (!(pidfile >> postmaster) || postmaster <= 0) return {};
@@ -85,8 +84,6 @@ std::vector<pid_t> ClusterProcesses(const fs::path& data_dir) {
   }
   return out;
 }
-
-}  // namespace
 
 void KillCluster(const std::string& data_dir) {
   const auto procs = ClusterProcesses(data_dir);

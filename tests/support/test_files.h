@@ -40,6 +40,10 @@ int FreePort();
 // ASan, libproj's handler on the allocator's lock).
 pid_t SpawnProcess(const std::vector<std::string>& argv, const std::string& stderr_path = "");
 
+// A PostgreSQL cluster's postmaster (from `data_dir`/postmaster.pid) and every process whose
+// parent it is; empty when it does not run.
+std::vector<pid_t> ClusterProcesses(const std::string& data_dir);
+
 // SIGKILLs a PostgreSQL cluster whole (its postmaster, from `data_dir`/postmaster.pid, and every
 // process whose parent it is) at once, and waits until none of it is left.
 void KillCluster(const std::string& data_dir);

@@ -99,7 +99,7 @@ TEST_F(UploadTest, AnInterruptedUploadResumes) {
   }
   UploadOptions o;
   o.batch_landmarks = 4;  // three batches
-  o.attempts = 1;
+  o.retry_seconds = 0;    // one attempt
   // The link goes down after the first batch.
   int calls = 0;
   o.progress = [&](int64_t, int64_t) {
