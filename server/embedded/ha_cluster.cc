@@ -315,7 +315,7 @@ Status HaCluster::StartEtcd() {
                    "--listen-client-urls", client, "--advertise-client-urls", client,
                    "--listen-peer-urls", peer, "--initial-advertise-peer-urls", peer,
                    "--initial-cluster", "etcd1=" + peer, "--log-level", "warn", "--enable-v2=true"},
-                  run_as_, dir.string(), (dir / "etcd.log").string()));
+                  run_as_, dir.string(), (dir / "etcd.log").string(), options_.end_with_caller));
   NAVMARK_RETURN_IF_ERROR(
       WriteFileAtomically(dir / "etcd.pid", std::to_string(pid) + "\n", fs::perms::owner_all));
   for (int i = 0; i < 200 && !PortAnswers(etcd_client_port_); ++i) {
@@ -342,7 +342,7 @@ Status HaCluster::StartNode(int node) {
   NAVMARK_RETURN_IF_ERROR(WriteNodeConfig(node));
   NAVMARK_ASSIGN_OR_RETURN(
       pid_t pid, SpawnDaemon({patroni_bin_, (dir / "patroni.yml").string()}, run_as_, dir.string(),
-                             (dir / "patroni.out").string()));
+                             (dir / "patroni.out").string(), options_.end_with_caller));
   return WriteFileAtomically(dir / "patroni.pid", std::to_string(pid) + "\n", fs::perms::owner_all);
 }
 

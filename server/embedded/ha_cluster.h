@@ -32,6 +32,9 @@ struct HaClusterOptions {
   int ttl_s = 15;
   int loop_wait_s = 1;
   int retry_timeout_s = 5;
+  // etcd and Patroni end when the process that started them does (a test's cluster); otherwise
+  // they run on after `navmark db start --ha` returns.
+  bool end_with_caller = false;
 };
 
 // What one node is doing now.

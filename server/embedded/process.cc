@@ -29,19 +29,28 @@ common::StatusOr<UserId> LookupUser(const std::string& name) {
 // util-linux's setpriv (Debian: essential), so the child does nothing but exec.
 namespace {
 
-// setpriv's prefix that runs the rest of argv as `run_as`.
+// setpriv's prefix that runs the rest of argv as `run_as`, and (`pdeathsig`) has it sent
+// SIGTERM when the calling thread's process ends.
 common::StatusOr<std::vector<std::string>> AsAccount(const std::vector<std::string>& argv,
-                                                     const std::optional<UserId>& run_as) {
+                                                     const std::optional<UserId>& run_as,
+                                                     bool pdeathsig = false) {
   constexpr const char* kSetpriv = "/usr/bin/setpriv";
   std::vector<std::string> full;
-  if (run_as) {
+  if (run_as || pdeathsig) {
     if (access(kSetpriv, X_OK) != 0) {
       return common::FailedPrecondition(
-          std::string("running the database as '") + run_as->name + "' needs " + kSetpriv +
-          " (Debian's util-linux): install it, or start NavMark as that account");
+          std::string("starting the database's processes needs ") + kSetpriv +
+          " (Debian's util-linux): install it" +
+          (run_as ? ", or start NavMark as the '" + run_as->name + "' account" : ""));
     }
-    full = {kSetpriv, "--reuid=" + std::to_string(run_as->uid),
-            "--regid=" + std::to_string(run_as->gid), "--clear-groups", "--"};
+    full = {kSetpriv};
+    if (run_as) {
+      full.insert(full.end(), {"--reuid=" + std::to_string(run_as->uid),
+                               "--regid=" + std::to_string(run_as->gid), "--clear-groups"});
+    }
+    // setpriv sets it after the account switch (which clears it), so it holds for the program.
+    if (pdeathsig) full.insert(full.end(), {"--pdeathsig", "TERM"});
+    full.push_back("--");
   }
   full.insert(full.end(), argv.begin(), argv.end());
   return full;
@@ -51,9 +60,9 @@ common::StatusOr<std::vector<std::string>> AsAccount(const std::vector<std::stri
 
 common::StatusOr<pid_t> SpawnDaemon(const std::vector<std::string>& argv,
                                     const std::optional<UserId>& run_as, const std::string& cwd,
-                                    const std::string& log) {
+                                    const std::string& log, bool end_with_caller) {
   if (argv.empty()) return common::InvalidArgument("SpawnDaemon needs a program");
-  NAVMARK_ASSIGN_OR_RETURN(auto full, AsAccount(argv, run_as));
+  NAVMARK_ASSIGN_OR_RETURN(auto full, AsAccount(argv, run_as, end_with_caller));
   std::vector<char*> args;
   for (const auto& a : full) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);

@@ -166,6 +166,21 @@ Connection& Connection::operator=(Connection&& o) noexcept {
   return *this;
 }
 
+void Connection::DiscardPending() {
+  if (c_ == nullptr || PQstatus(c_) != CONNECTION_OK) return;
+  while (PGresult* r = PQgetResult(c_)) {
+    const ExecStatusType st = PQresultStatus(r);
+    PQclear(r);
+    if (st == PGRES_COPY_IN) {
+      // A COPY left open (its writer gave up halfway): end it, and swallow its error below.
+      if (PQputCopyEnd(c_, "COPY abandoned by the next statement") < 0) return;
+    } else if (st == PGRES_COPY_OUT || st == PGRES_COPY_BOTH) {
+      return;  // never started by this class
+    }
+    if (PQstatus(c_) == CONNECTION_BAD) return;
+  }
+}
+
 PGresult* Connection::AwaitResult(bool sent, bool* timed_out) {
   *timed_out = false;
   if (!sent) return nullptr;  // PQerrorMessage says why
@@ -223,6 +238,7 @@ StatusOr<PgResult> Connection::Check(PGresult* r, std::string_view what) {
 
 Status Connection::Execute(std::string_view sql) {
   std::string s(sql);
+  DiscardPending();
   auto r = Finish(PQsendQuery(c_, s.c_str()) == 1, "query failed");
   return r.ok() ? common::OkStatus() : r.status();
 }
@@ -240,12 +256,14 @@ struct ParamArrays {
 StatusOr<PgResult> Connection::Query(const std::string& sql, const Params& params,
                                      bool binary_result) {
   ParamArrays a(params);
+  DiscardPending();
   return Finish(PQsendQueryParams(c_, sql.c_str(), static_cast<int>(params.size()), nullptr,
                                   a.values.data(), nullptr, nullptr, binary_result ? 1 : 0) == 1,
                 "query failed");
 }
 
 Status Connection::Prepare(const std::string& name, const std::string& sql) {
+  DiscardPending();
   auto r = Finish(PQsendPrepare(c_, name.c_str(), sql.c_str(), 0, nullptr) == 1,
                   "preparing statement '" + name + "' failed");
   return r.ok() ? common::OkStatus() : r.status();
@@ -254,6 +272,7 @@ Status Connection::Prepare(const std::string& name, const std::string& sql) {
 StatusOr<PgResult> Connection::QueryPrepared(const std::string& name, const Params& params,
                                              bool binary_result) {
   ParamArrays a(params);
+  DiscardPending();
   return Finish(PQsendQueryPrepared(c_, name.c_str(), static_cast<int>(params.size()),
                                     a.values.data(), nullptr, nullptr, binary_result ? 1 : 0) == 1,
                 "statement '" + name + "' failed");
@@ -261,6 +280,7 @@ StatusOr<PgResult> Connection::QueryPrepared(const std::string& name, const Para
 
 Status Connection::BeginCopyIn(const std::string& copy_sql) {
   bool timed_out = false;
+  DiscardPending();
   PGresult* r = AwaitResult(PQsendQuery(c_, copy_sql.c_str()) == 1, &timed_out);
   if (r == nullptr || PQresultStatus(r) != PGRES_COPY_IN) {
     Status s = StatusFromPg(c_, r, "COPY could not start");

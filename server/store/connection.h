@@ -98,6 +98,9 @@ class Connection {
   // PQexec's wait for the last result of what was sent, bounded by reply_timeout_. `sent` is
   // what PQsend* returned; on a timeout, `*timed_out` is set and the connection is closed.
   PGresult* AwaitResult(bool sent, bool* timed_out);
+  // What PQexec did before sending, and PQsend* does not: results nobody read are dropped and a
+  // COPY left open is ended, so that the next statement can be sent at all.
+  void DiscardPending();
   StatusOr<PgResult> Finish(bool sent, std::string_view what);
   PGconn* c_ = nullptr;
   std::chrono::milliseconds reply_timeout_{0};

@@ -99,6 +99,7 @@ TEST_F(Failover, ThePrimaryDiesHangsAndIsCutOffAndNoAcknowledgedUploadIsLost) {
   // A proxy between each node's Patroni and etcd, to cut the primary off.
   server::embedded::HaClusterOptions o;
   o.root = dir_.Path("ha");
+  o.end_with_caller = true;  // an aborted test leaves no cluster behind
   auto located = server::embedded::HaCluster::Locate(o);
   ASSERT_TRUE(located.ok()) << located.status().ToString();
   cluster_.emplace(std::move(*located));

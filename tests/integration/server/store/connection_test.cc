@@ -67,6 +67,24 @@ TEST(Connection, BoundedWaitKeepsSlowAnswersAndErrors) {
   EXPECT_EQ(n->Int(0, 0), 2);
 }
 
+TEST(Connection, AStatementAfterAnAbandonedCopyRuns) {
+  // An ingest cancelled halfway leaves its COPY open; its transaction's ROLLBACK must still go
+  // through (as it did under PQexec), and the rows sent are not kept.
+  ScratchDatabase db;
+  auto c = Connection::Open(db.conninfo());
+  ASSERT_TRUE(c.ok());
+  c->set_reply_timeout(std::chrono::milliseconds(3000));
+  ASSERT_TRUE(c->Execute("CREATE TABLE kept (x int)").ok());
+  ASSERT_TRUE(c->Execute("BEGIN").ok());
+  ASSERT_TRUE(c->BeginCopyIn("COPY kept FROM STDIN").ok());
+  ASSERT_TRUE(c->PutCopyData("1\n2\n", 4).ok());
+  const auto rolled_back = c->Execute("ROLLBACK");
+  EXPECT_TRUE(rolled_back.ok()) << rolled_back.ToString();
+  auto n = c->Query("SELECT count(*) FROM kept");
+  ASSERT_TRUE(n.ok()) << n.status().ToString();
+  EXPECT_EQ(n->Int(0, 0), 0);
+}
+
 TEST(Connection, AWriteOnANodeThatBecameReadOnlyIsUnavailableNotInternal) {
   // After a failover, a connection still open to the old primary (now a standby) is refused
   // writes with read_only_sql_transaction: nothing was written, so the caller retries.
