@@ -87,6 +87,15 @@ class Failover : public ::testing::Test {
         .ok();
   }
 
+  // The primary now, asked again for up to 10 s while a node is between roles; -1 if none.
+  int PrimaryNow() const {
+    for (int i = 0; i < 50; ++i) {
+      if (const auto p = cluster_->Primary()) return *p;
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+    return -1;
+  }
+
   testing::TempDir dir_;
   std::vector<std::unique_ptr<testing::TcpProxy>> proxies_;
   std::optional<server::embedded::HaCluster> cluster_;
@@ -263,19 +272,19 @@ TEST_F(Failover, ThePrimaryDiesHangsAndIsCutOffAndNoAcknowledgedUploadIsLost) {
     const auto members = cluster_->Members();
     EXPECT_EQ(members[old_primary].role, "standby") << what << ": the old primary did not rejoin";
     std::printf("%s: writes again after %.2f s; new primary node%d, node%d rejoined as standby\n",
-                what.c_str(), r, *cluster_->Primary() + 1, old_primary + 1);
+                what.c_str(), r, PrimaryNow() + 1, old_primary + 1);
   };
 
   wait_for_writes("before the first kill");
   // 1. SIGKILL of the primary's postmaster (its backends exit with it).
   for (int k = 0; k < kKills; ++k) {
-    const auto p = cluster_->Primary();
-    ASSERT_TRUE(p.has_value());
-    const pid_t pm = cluster_->Members()[*p].postmaster_pid;
+    const int p = PrimaryNow();
+    ASSERT_GE(p, 0) << "no primary";
+    const pid_t pm = cluster_->Members()[p].postmaster_pid;
     ASSERT_GT(pm, 0);
     const auto t0 = Clock::now();
     ASSERT_EQ(kill(pm, SIGKILL), 0);
-    recover(t0, *p, "kill " + std::to_string(k + 1));
+    recover(t0, p, "kill " + std::to_string(k + 1));
     wait_for_writes("after a kill");
   }
 
@@ -284,7 +293,8 @@ TEST_F(Failover, ThePrimaryDiesHangsAndIsCutOffAndNoAcknowledgedUploadIsLost) {
   // failover, then, and none is needed: writes go on through the connections already open, and
   // no second primary appears. (New connections wait for connect_timeout: docs/operator.md.)
   {
-    const int p = *cluster_->Primary();
+    const int p = PrimaryNow();
+    ASSERT_GE(p, 0) << "no primary";
     const pid_t pm = cluster_->Members()[p].postmaster_pid;
     const auto t0 = Clock::now();
     ASSERT_EQ(kill(pm, SIGSTOP), 0);
@@ -297,7 +307,7 @@ TEST_F(Failover, ThePrimaryDiesHangsAndIsCutOffAndNoAcknowledgedUploadIsLost) {
     for (const auto& m : members) primaries += m.role == "primary";
     EXPECT_LE(primaries, 1) << "two primaries while the postmaster was stopped";
     ASSERT_TRUE(cluster_->WaitForPrimary(2, 60).ok());
-    EXPECT_EQ(*cluster_->Primary(), p) << "a stopped postmaster alone should not fail over";
+    EXPECT_EQ(PrimaryNow(), p) << "a stopped postmaster alone should not fail over";
     std::printf("postmaster alone stopped 8 s: writes went on (first after %.2f s), no failover\n",
                 r);
     wait_for_writes("after the stopped postmaster");
@@ -306,7 +316,8 @@ TEST_F(Failover, ThePrimaryDiesHangsAndIsCutOffAndNoAcknowledgedUploadIsLost) {
   // 2. A hung primary: every process of its node stopped (Patroni, the postmaster and its
   // backends), as a machine that freezes. Its leader key runs out and a standby takes over.
   {
-    const int p = *cluster_->Primary();
+    const int p = PrimaryNow();
+    ASSERT_GE(p, 0) << "no primary";
     auto procs = testing::ClusterProcesses((cluster_->node_dir(p) / "data").string());
     procs.push_back(cluster_->Members()[p].patroni_pid);
     const auto t0 = Clock::now();
@@ -332,7 +343,8 @@ TEST_F(Failover, ThePrimaryDiesHangsAndIsCutOffAndNoAcknowledgedUploadIsLost) {
   // 3. The primary cut off from etcd (its Patroni's link only): it demotes itself, the key runs
   // out, a standby takes over; the link comes back and it rejoins.
   {
-    const int p = *cluster_->Primary();
+    const int p = PrimaryNow();
+    ASSERT_GE(p, 0) << "no primary";
     const auto t0 = Clock::now();
     proxies_[p]->Cut();
     // The cut-off primary goes on taking writes (its synchronous standby has each of them)
