@@ -496,7 +496,11 @@ Status HaCluster::Stop() {
           auto r, RunProcess({options_.pg_bin_dir + "/pg_ctl", "stop", "-w", "-m", "fast", "-D",
                               (node_dir(i) / "data").string()},
                              run_as_, root_.string()));
-      (void)r;
+      if (r.exit_code != 0) {
+        return common::Internal(
+            "node" + std::to_string(i + 1) +
+            "'s PostgreSQL outlived its Patroni and pg_ctl could not stop it: " + r.output);
+      }
     }
   }
   StopProcess(ReadPid(root_ / "etcd" / "etcd.pid"), 30);

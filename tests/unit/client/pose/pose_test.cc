@@ -11,16 +11,12 @@
 #include "client/pose/absolute_pose.h"
 #include "client/pose/pose_refinement.h"
 #include "client/pose/translation_pose.h"
+#include "support/pose_scene.h"
 
 namespace navmark::client::pose {
 namespace {
 
-struct Scene {
-  common::PinholeIntrinsics camera;
-  Pose truth;
-  std::vector<Correspondence> data;
-  std::vector<bool> inlier;
-};
+using Scene = testing::PoseScene;
 
 // A camera 1000 m above rolling ground (NED-like world: z down), looking down with a small
 // attitude offset; `n` landmarks of which `outliers` are mismatched.

@@ -12,16 +12,12 @@
 
 #include "client/pose/pose_refinement.h"
 #include "client/pose/translation_pose.h"
+#include "support/pose_scene.h"
 
 namespace navmark::client::pose {
 namespace {
 
-struct Scene {
-  common::PinholeIntrinsics camera;
-  Pose truth;
-  std::vector<Correspondence> data;
-  std::vector<bool> inlier;
-};
+using Scene = testing::PoseScene;
 
 // A wide camera (80 degrees across) 1500 m above flat ground, as a survey aircraft flies it,
 // `n` landmarks of which `outliers` are mismatched; pixel noise `px`.
