@@ -195,7 +195,9 @@ navmark_test(e2e_failover_test e2e/failover_test.cc
              LIBS navmark_grpc navmark_ingest navmark_test_support)
 target_compile_definitions(e2e_failover_test PRIVATE NAVMARK_SERVER_BINARY="$<TARGET_FILE:navmark-server>")
 add_dependencies(e2e_failover_test navmark-server)
-set_tests_properties(e2e_failover_test PROPERTIES LABELS e2e COST 45)  # 100 s of real time
+# Alone: its three PostgreSQL, Patroni and etcd under load would starve the real-time tests
+# (e2e_cli_live missed its INS samples under ASan beside it once).
+set_tests_properties(e2e_failover_test PROPERTIES LABELS e2e COST 45 RUN_SERIAL TRUE)
 navmark_test(client_upload_test integration/client/recorder/upload_test.cc support/service_fixture.cc
              DB LIBS navmark_service navmark_ingest navmark_client_recorder)
 
