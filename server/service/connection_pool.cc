@@ -3,14 +3,15 @@
 namespace navmark::server::service {
 
 common::StatusOr<std::unique_ptr<PooledConnection>> ConnectionPool::Connect() {
-  NAVMARK_ASSIGN_OR_RETURN(auto conn, store::Connection::Open(conninfo_));
-  if (statement_timeout_ms_ > 0) {
+  NAVMARK_ASSIGN_OR_RETURN(auto conn,
+                           store::Connection::Open(conninfo_, options_.connect_timeout_s));
+  if (options_.statement_timeout_ms > 0) {
     NAVMARK_RETURN_IF_ERROR(
-        conn.Execute("SET statement_timeout = " + std::to_string(statement_timeout_ms_)));
+        conn.Execute("SET statement_timeout = " + std::to_string(options_.statement_timeout_ms)));
     // The server ends a statement at the timeout; a server that does not answer 2 s past it is
     // hung (or stopped), and the connection is dropped so that the next lease finds the node
     // that is writable now (libpq's multi-host target_session_attrs) instead of waiting on it.
-    conn.set_reply_timeout(std::chrono::milliseconds(statement_timeout_ms_ + 2000));
+    conn.set_reply_timeout(std::chrono::milliseconds(options_.statement_timeout_ms + 2000));
   }
   auto pc = std::make_unique<PooledConnection>();
   pc->conn = std::move(conn);
@@ -20,14 +21,12 @@ common::StatusOr<std::unique_ptr<PooledConnection>> ConnectionPool::Connect() {
 }
 
 common::StatusOr<std::unique_ptr<ConnectionPool>> ConnectionPool::Open(const std::string& conninfo,
-                                                                       int size,
-                                                                       int statement_timeout_ms,
-                                                                       bool connect_now) {
+                                                                       const Options& options) {
   auto pool = std::unique_ptr<ConnectionPool>(new ConnectionPool());
   pool->conninfo_ = conninfo;
-  pool->statement_timeout_ms_ = statement_timeout_ms;
-  for (int i = 0; i < size; ++i) {
-    if (!connect_now) {
+  pool->options_ = options;
+  for (int i = 0; i < options.size; ++i) {
+    if (!options.connect_now) {
       pool->free_.push_back(std::make_unique<PooledConnection>());  // opened on first lease
       continue;
     }

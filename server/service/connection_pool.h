@@ -21,14 +21,19 @@ struct PooledConnection {
 
 class ConnectionPool {
  public:
-  // `statement_timeout_ms` > 0 bounds every statement: longer ones end in DEADLINE_EXCEEDED,
-  // and a server that has not answered 2 s past it is taken as hung (UNAVAILABLE, reopened).
-  // Without `connect_now`, connections open on their first lease (a replica may be down at
-  // start).
+  struct Options {
+    int size = 8;
+    // > 0 bounds every statement: longer ones end in DEADLINE_EXCEEDED, and a server that has
+    // not answered 2 s past it is taken as hung (UNAVAILABLE, reopened).
+    int statement_timeout_ms = 0;
+    // Without it, connections open on their first lease (a replica may be down at start).
+    bool connect_now = true;
+    // For a connection string that sets none: how long a connection attempt may take (a hung
+    // server would hold it for ever otherwise).
+    int connect_timeout_s = 10;
+  };
   static common::StatusOr<std::unique_ptr<ConnectionPool>> Open(const std::string& conninfo,
-                                                                int size,
-                                                                int statement_timeout_ms = 0,
-                                                                bool connect_now = true);
+                                                                const Options& options);
 
   // A connection for the duration of a call; returned to the pool on destruction.
   class Lease {
@@ -57,7 +62,7 @@ class ConnectionPool {
   common::StatusOr<Lease> Reopened(std::unique_ptr<PooledConnection> c);
   void Return(std::unique_ptr<PooledConnection> c);
   std::string conninfo_;
-  int statement_timeout_ms_ = 0;
+  Options options_;
   std::mutex mu_;
   std::condition_variable cv_;
   std::vector<std::unique_ptr<PooledConnection>> free_;

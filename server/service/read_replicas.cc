@@ -22,9 +22,12 @@ common::StatusOr<std::unique_ptr<ReadReplicas>> ReadReplicas::Open(Options optio
   r->options_ = std::move(options);
   for (const auto& conninfo : r->options_.replicas) {
     auto rep = std::make_unique<Replica>();
-    NAVMARK_ASSIGN_OR_RETURN(rep->pool, ConnectionPool::Open(conninfo, r->options_.pool_size,
-                                                             r->options_.statement_timeout_ms,
-                                                             /*connect_now=*/false));
+    ConnectionPool::Options po;
+    po.size = r->options_.pool_size;
+    po.statement_timeout_ms = r->options_.statement_timeout_ms;
+    po.connect_now = false;  // a replica may be down at start
+    po.connect_timeout_s = r->options_.connect_timeout_s;
+    NAVMARK_ASSIGN_OR_RETURN(rep->pool, ConnectionPool::Open(conninfo, po));
     r->replicas_.push_back(std::move(rep));
   }
   r->sampler_ = std::thread([p = r.get()] { p->SampleLoop(); });
@@ -48,7 +51,7 @@ void ReadReplicas::SampleLoop() {
   while (!stop_) {
     lock.unlock();
     if (PQstatus(conn.raw()) != CONNECTION_OK) {
-      auto fresh = store::Connection::Open(options_.primary);
+      auto fresh = store::Connection::Open(options_.primary, options_.connect_timeout_s);
       if (fresh.ok()) {
         conn = std::move(*fresh);
         // A hung primary must not stall the sampler: its samples age, reads go to the primary
@@ -61,7 +64,9 @@ void ReadReplicas::SampleLoop() {
     bool sampled = false;
     if (PQstatus(conn.raw()) == CONNECTION_OK) {
       const int64_t at = NowNs();
+      sample_started_at_ns_.store(at);
       auto pos = store::WalPosition(conn);
+      sample_started_at_ns_.store(0);
       if (pos.ok()) {
         sampled_.store(*pos);
         sampled_at_ns_.store(at);
@@ -80,33 +85,64 @@ void ReadReplicas::SampleLoop() {
 
 int64_t ReadReplicas::Required() const { return std::max(sampled_.load(), own_write_.load()); }
 
+int64_t ReadReplicas::MaxSampleAgeNs() const {
+  return 4 * std::chrono::duration_cast<std::chrono::nanoseconds>(options_.sample_period).count();
+}
+
+int64_t ReadReplicas::PrimaryLostSince(int64_t now) const {
+  const int64_t lost = primary_lost_at_ns_.load();
+  if (lost != 0) return lost;
+  // A sample that has waited for the primary's answer for a few periods is as good as a failed
+  // one: the primary hangs (or is too loaded to answer, when it is no place for reads either).
+  const int64_t asked = sample_started_at_ns_.load();
+  if (asked != 0 && now - asked > MaxSampleAgeNs()) return asked;
+  return 0;
+}
+
+bool ReadReplicas::PrimaryAnswers() const { return PrimaryLostSince(NowNs()) == 0; }
+
+common::StatusOr<store::StandbyPosition> ReadReplicas::Probe(store::Connection& conn) const {
+  const auto read_timeout = conn.reply_timeout();
+  conn.set_reply_timeout(options_.probe_timeout);
+  auto pos = store::ReplayPosition(conn);
+  conn.set_reply_timeout(read_timeout);
+  return pos;
+}
+
 std::optional<ReadReplicas::Read> ReadReplicas::AcquireFresh() {
   // A sample older than a few periods bounds nothing (the primary or the sampler is stuck).
   const int64_t now = NowNs();
-  const int64_t max_age =
-      4 * std::chrono::duration_cast<std::chrono::nanoseconds>(options_.sample_period).count();
   if (sampled_.load() < 0) {
     position_stale_++;
     return std::nullopt;
   }
-  if (now - sampled_at_ns_.load() > max_age) {
-    // No recent position. While the primary cannot be reached at all (it died, or is being
-    // replaced by a failover), nothing new commits anywhere, so the last position still bounds
-    // what a read must see: replicas keep serving through the failover instead of failing over
-    // with it. Otherwise (the sampler is merely slow) nothing bounds a read: the primary.
-    const int64_t lost = primary_lost_at_ns_.load();
-    const int64_t grace =
-        std::chrono::duration_cast<std::chrono::nanoseconds>(options_.primary_lost_grace).count();
-    if (lost == 0 || now - lost > grace) {
-      position_stale_++;
-      return std::nullopt;
-    }
+  // While the primary cannot be reached or does not answer (it died, hangs, or is being
+  // replaced by a failover), nothing new commits anywhere, so the last position still bounds
+  // what a read must see: replicas keep serving through the failover instead of failing over
+  // with it (for at most the grace). Otherwise a position older than a few periods bounds
+  // nothing (the sampler is behind): the primary.
+  const int64_t lost_since = PrimaryLostSince(now);
+  const int64_t grace =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(options_.primary_lost_grace).count();
+  const bool lost = lost_since != 0 && now - lost_since <= grace;
+  if (lost) {
     primary_lost_reads_++;
+  } else if (now - sampled_at_ns_.load() > MaxSampleAgeNs()) {
+    position_stale_++;
+    return std::nullopt;
   }
   const int64_t required = Required();
   const size_t n = replicas_.size();
   const size_t first = next_++;
   bool any_up = false, any_busy = false;
+  // Without the primary, what must a read see? Not all the primary held: WAL it wrote and never
+  // sent (it froze between the two) reaches no standby, and waiting for it would fail every
+  // read until a new primary writes past it. Every acknowledged commit reached the synchronous
+  // standby, so what the standbys have received, the most of any, is what survives: so each
+  // up replica is asked once, and the one that has replayed the most serves if it has replayed
+  // that (or the whole requirement).
+  std::optional<Read> best;
+  int64_t best_replayed = -1, most_received = -1;
   for (size_t k = 0; k < n; ++k) {
     const size_t i = (first + k) % n;
     Replica& rep = *replicas_[i];
@@ -122,16 +158,40 @@ std::optional<ReadReplicas::Read> ReadReplicas::AcquireFresh() {
       continue;
     }
     any_up = true;
-    auto replayed = store::ReplayPosition((*lease)->conn());
-    if (!replayed.ok()) {
+    auto pos = Probe((*lease)->conn());
+    if (!pos.ok()) {
       common::log::Warn("replica_failed",
-                        {{"replica", std::to_string(i)}, {"error", replayed.status().message()}});
+                        {{"replica", std::to_string(i)}, {"error", pos.status().message()}});
       Failed(i);
       continue;
     }
-    if (*replayed < required) continue;
-    reads_++;
-    return Read{std::move(**lease), i};
+    rep.failures.store(0);
+    if (!lost) {
+      if (pos->replayed < required) continue;
+      reads_++;
+      return Read{std::move(**lease), i};
+    }
+    most_received = std::max(most_received, pos->received);
+    if (pos->replayed > best_replayed) {
+      best_replayed = pos->replayed;
+      best.reset();  // its lease back first (a lease cannot be assigned)
+      best.emplace(Read{std::move(**lease), i});
+    }
+  }
+  if (best) {
+    // A standby whose primary just died replays the last of what it received within
+    // milliseconds: wait for that rather than fail the read.
+    const int64_t need = std::min(required, most_received);
+    for (int t = 0; best_replayed < need && t < 25; ++t) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      auto pos = Probe(best->lease.conn());
+      if (!pos.ok()) break;
+      best_replayed = pos->replayed;
+    }
+    if (best_replayed >= need) {
+      reads_++;
+      return best;
+    }
   }
   if (any_up) {
     behind_++;
@@ -143,9 +203,15 @@ std::optional<ReadReplicas::Read> ReadReplicas::AcquireFresh() {
 
 void ReadReplicas::Failed(size_t replica) {
   down_++;
-  const int64_t until =
-      NowNs() + std::chrono::duration_cast<std::chrono::nanoseconds>(options_.down_for).count();
-  replicas_[replica]->down_until_ns.store(until);
+  Replica& rep = *replicas_[replica];
+  const int64_t now = NowNs();
+  // Reads that were already under way when it failed fail too: one failure, not several.
+  int64_t seen = rep.down_until_ns.load();
+  if (seen > now) return;
+  const int in_a_row = std::min(rep.failures.load(), 16);
+  const auto wait = std::min(options_.down_for * (int64_t{1} << in_a_row), options_.down_for_max);
+  const int64_t until = now + std::chrono::duration_cast<std::chrono::nanoseconds>(wait).count();
+  if (rep.down_until_ns.compare_exchange_strong(seen, until)) rep.failures++;
 }
 
 common::Status ReadReplicas::NoteWrite(store::Connection& primary) {

@@ -45,8 +45,10 @@ common::StatusOr<std::unique_ptr<NavmarkServer>> NavmarkServer::Start(ServerOpti
   std::unique_ptr<NavmarkServer> s(new NavmarkServer());
   s->options_ = std::move(options);
   s->options_.config.max_reply_bytes = s->options_.max_message_bytes;
-  NAVMARK_ASSIGN_OR_RETURN(s->pool_, ConnectionPool::Open(s->options_.db, s->options_.pool_size,
-                                                          s->options_.statement_timeout_ms));
+  ConnectionPool::Options po;
+  po.size = s->options_.pool_size;
+  po.statement_timeout_ms = s->options_.statement_timeout_ms;
+  NAVMARK_ASSIGN_OR_RETURN(s->pool_, ConnectionPool::Open(s->options_.db, po));
   const ServerOptions& o = s->options_;
   std::string resume_key;
   {

@@ -25,7 +25,7 @@ grpc::Status TileServiceImpl::GetTileBytes(grpc::ServerContext* ctx, TileReplySt
     return log.Done(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
                                  "the request is not a navmark.v1.GetTileRequest"));
   }
-  auto reply = Reply(req);
+  auto reply = Reply(req, ctx->deadline());
   if (!reply.ok()) return log.Done(ToGrpc(reply.status()));
   if (auto fits = FitsReplyLimit(reply->size()); !fits.ok()) return log.Done(ToGrpc(fits));
   if (!stream->Write(grpc::ByteBuffer(&*reply, 1))) {
@@ -68,21 +68,65 @@ grpc::Slice Serialised(const v1::GetTileResponse& r) {
 
 }  // namespace
 
-common::StatusOr<grpc::Slice> TileServiceImpl::Reply(const v1::GetTileRequest& req) {
+common::StatusOr<grpc::Slice> TileServiceImpl::Reply(
+    const v1::GetTileRequest& req, std::chrono::system_clock::time_point deadline) {
   NAVMARK_ASSIGN_OR_RETURN(const TileRequest one, CheckTileRequest(req, config_));
-  if (replicas_) {
-    if (auto read = replicas_->AcquireFresh()) {
-      auto r = ReplyOn(read->lease, one, req, /*on_replica=*/true);
-      if (r.ok() && r->has_value()) return std::move(**r);
-      if (!r.ok()) {
-        // Whatever the replica's trouble (gone, a query cancelled by recovery), the primary
-        // answers; the caller's own mistakes were refused before any database was asked.
-        common::log::Warn("replica_read_failed", {{"error", r.status().message()}});
-        replicas_->Failed(read->replica);
-      }
-    }
+  // A replica first; another one if it failed (it is skipped for a while); then the primary.
+  // If the primary cannot be reached either (it died or hangs, and a failover is under way),
+  // the replicas once more: by then the position sampler has noticed, and they serve through
+  // the failover against the last position it took.
+  if (auto reply = ReplyOnReplica(one, req, /*tries=*/2)) return std::move(*reply);
+  auto on_primary = ReplyOnPrimary(one, req, deadline);
+  if (on_primary.ok() || on_primary.status().code() != common::StatusCode::kUnavailable)
+    return on_primary;
+  if (auto reply = ReplyOnReplica(one, req, /*tries=*/2)) return std::move(*reply);
+  return on_primary;
+}
+
+common::StatusOr<ConnectionPool::Lease> TileServiceImpl::AcquireForRead(
+    std::chrono::system_clock::time_point deadline) {
+  // No longer than the caller's deadline less a second, and at most 10 s; and, with replicas,
+  // only while the primary answers: when every connection hangs on a stopped primary, the
+  // replicas answer instead, and they need that second.
+  const auto until = std::min(std::chrono::system_clock::now() + std::chrono::seconds(10),
+                              deadline - std::chrono::seconds(1));
+  const auto unanswered = common::Unavailable("the primary landmark store does not answer")
+                              .WithPublicMessage("the landmark store is failing over; retry");
+  while (true) {
+    if (replicas_ && !replicas_->PrimaryAnswers()) return unanswered;
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+        until - std::chrono::system_clock::now());
+    const auto slice = std::clamp(left, std::chrono::milliseconds(0),
+                                  std::chrono::milliseconds(replicas_ ? 200 : 10000));
+    auto lease = pool_.Acquire(slice);
+    if (lease.ok() || left <= slice) return lease;
   }
-  NAVMARK_ASSIGN_OR_RETURN(auto lease, pool_.Acquire());
+}
+
+std::optional<grpc::Slice> TileServiceImpl::ReplyOnReplica(const TileRequest& one,
+                                                           const v1::GetTileRequest& req,
+                                                           int tries) {
+  if (!replicas_) return std::nullopt;
+  for (int t = 0; t < tries; ++t) {
+    auto read = replicas_->AcquireFresh();
+    if (!read) return std::nullopt;
+    auto r = ReplyOn(read->lease, one, req, /*on_replica=*/true);
+    if (r.ok()) {
+      if (r->has_value()) return std::move(**r);
+      return std::nullopt;  // only the primary may answer this one (ReplyOn says why)
+    }
+    // Whatever the replica's trouble (gone, hung, a query cancelled by recovery), another
+    // database answers; the caller's own mistakes were refused before any was asked.
+    common::log::Warn("replica_read_failed", {{"error", r.status().message()}});
+    replicas_->Failed(read->replica);
+  }
+  return std::nullopt;
+}
+
+common::StatusOr<grpc::Slice> TileServiceImpl::ReplyOnPrimary(
+    const TileRequest& one, const v1::GetTileRequest& req,
+    std::chrono::system_clock::time_point deadline) {
+  NAVMARK_ASSIGN_OR_RETURN(auto lease, AcquireForRead(deadline));
   NAVMARK_ASSIGN_OR_RETURN(auto reply, ReplyOn(lease, one, req, /*on_replica=*/false));
   return std::move(*reply);
 }
@@ -252,7 +296,7 @@ grpc::Status TileServiceImpl::StreamRegionBytes(grpc::ServerContext* ctx,
       ctx, req, "StreamRegion",
       [&](const v1::GetTileRequest& one, uint32_t index, uint32_t total,
           const std::string& token) -> common::Status {
-        NAVMARK_ASSIGN_OR_RETURN(const grpc::Slice tile, Reply(one));
+        NAVMARK_ASSIGN_OR_RETURN(const grpc::Slice tile, Reply(one, ctx->deadline()));
         // RegionTile field 1 (tile) as length-delimited bytes, then its other fields.
         uint8_t head[1 + 5];
         head[0] = (1 << 3) | 2;

@@ -78,13 +78,25 @@ class TileServiceImpl final : public v1::TileService::Service {
                                                            const std::function<bool()>& cancelled);
   // The reply to one GetTile, serialised: a 304, the reply kept under the current etag, or one
   // read from the store (and kept).
-  common::StatusOr<grpc::Slice> Reply(const v1::GetTileRequest& req);
+  // `deadline` is the caller's: the wait for a primary connection ends before it.
+  common::StatusOr<grpc::Slice> Reply(const v1::GetTileRequest& req,
+                                      std::chrono::system_clock::time_point deadline);
   // Reply on one connection. On a replica, none (ask the primary) when the client holds a state
   // of the tile other than the replica's.
   common::StatusOr<std::optional<grpc::Slice>> ReplyOn(ConnectionPool::Lease& lease,
                                                        const TileRequest& one,
                                                        const v1::GetTileRequest& req,
                                                        bool on_replica);
+  // Reply on a fresh replica, trying up to `tries` of them; none: ask the primary.
+  std::optional<grpc::Slice> ReplyOnReplica(const TileRequest& one, const v1::GetTileRequest& req,
+                                            int tries);
+  // A primary connection for a read, or UNAVAILABLE: none free before the caller's deadline
+  // less a second, or (with replicas) the primary stopped answering meanwhile.
+  common::StatusOr<ConnectionPool::Lease> AcquireForRead(
+      std::chrono::system_clock::time_point deadline);
+  common::StatusOr<grpc::Slice> ReplyOnPrimary(const TileRequest& one,
+                                               const v1::GetTileRequest& req,
+                                               std::chrono::system_clock::time_point deadline);
   common::Status Survey(const v1::GetTileRequest& req, v1::TileSurvey* out);
   ConnectionPool& pool_;
   ReadReplicas* replicas_;

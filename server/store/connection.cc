@@ -135,8 +135,14 @@ Status StatusFromPg(PGconn* conn, const PGresult* r, std::string_view what) {
   return common::Internal(text).WithPublicMessage(said + ": the landmark store failed");
 }
 
-StatusOr<Connection> Connection::Open(const std::string& conninfo) {
-  PGconn* c = PQconnectdb(conninfo.c_str());
+StatusOr<Connection> Connection::Open(const std::string& conninfo, int default_connect_timeout_s) {
+  // The connection string is expanded in place of `dbname`, after connect_timeout: a
+  // connect_timeout it sets itself comes later and wins (libpq: the last value of a key word).
+  const std::string timeout = std::to_string(default_connect_timeout_s);
+  const char* keys[] = {"connect_timeout", "dbname", nullptr};
+  const char* values[] = {default_connect_timeout_s > 0 ? timeout.c_str() : nullptr,
+                          conninfo.c_str(), nullptr};
+  PGconn* c = PQconnectdbParams(keys, values, /*expand_dbname=*/1);
   if (c == nullptr) return common::Internal("libpq could not allocate a connection");
   if (PQstatus(c) != CONNECTION_OK) {
     std::string err = Trim(PQerrorMessage(c));

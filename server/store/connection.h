@@ -58,8 +58,10 @@ using Params = std::vector<std::optional<std::string>>;
 
 class Connection {
  public:
-  // Opens a libpq connection ("host=... dbname=..." or "postgresql://...").
-  static StatusOr<Connection> Open(const std::string& conninfo);
+  // Opens a libpq connection ("host=... dbname=..." or "postgresql://..."). With
+  // `default_connect_timeout_s` > 0, a connection string that sets no connect_timeout of its own
+  // gets that one: libpq's default waits for ever on a server whose processes are stopped.
+  static StatusOr<Connection> Open(const std::string& conninfo, int default_connect_timeout_s = 0);
   Connection() = default;
   ~Connection();
   Connection(Connection&& o) noexcept : c_(o.c_), reply_timeout_(o.reply_timeout_) {
@@ -91,6 +93,7 @@ class Connection {
   // hold the caller, and the pool's connection, for as long as it hangs: with a failover the
   // writable node has moved on by then.
   void set_reply_timeout(std::chrono::milliseconds t) { reply_timeout_ = t; }
+  std::chrono::milliseconds reply_timeout() const { return reply_timeout_; }
 
  private:
   explicit Connection(PGconn* c) : c_(c) {}

@@ -13,7 +13,12 @@ namespace navmark::server::store {
 // before it. FAILED_PRECONDITION on a standby.
 common::StatusOr<int64_t> WalPosition(Connection& conn);
 
-// How far a standby has replayed its primary's WAL. FAILED_PRECONDITION on a primary.
-common::StatusOr<int64_t> ReplayPosition(Connection& conn);
+// How far a standby has replayed its primary's WAL, and how far it has received it (at least as
+// far as replayed: WAL replayed from its own disk counts). FAILED_PRECONDITION on a primary.
+struct StandbyPosition {
+  int64_t replayed = -1;
+  int64_t received = -1;
+};
+common::StatusOr<StandbyPosition> ReplayPosition(Connection& conn);
 
 }  // namespace navmark::server::store

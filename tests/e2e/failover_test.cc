@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cstdlib>
@@ -189,6 +190,20 @@ TEST_F(Failover, ThePrimaryDiesHangsAndIsCutOffAndNoAcknowledgedUploadIsLost) {
   std::vector<int> sent(kAircraft, 0);
   std::atomic<int64_t> failed_uploads{0};
   std::atomic<int64_t> reads{0}, read_failures{0}, failed_retries{0};
+  // The reads' failures by phase of the test (steady, each kill, the stop, the freeze, the
+  // cut-off), with the first error of each, so that a failure says which failover caused it.
+  constexpr int kMaxPhases = 32;
+  std::vector<std::string> phase_names = {"steady"};
+  std::atomic<int> phase{0};
+  std::array<std::atomic<int64_t>, kMaxPhases> phase_failures{}, phase_double{};
+  std::array<std::string, kMaxPhases> phase_error;
+  std::mutex phase_mu;
+  auto begin_phase = [&](const std::string& name) {
+    std::lock_guard<std::mutex> lock(phase_mu);
+    if (static_cast<int>(phase_names.size()) >= kMaxPhases) return;
+    phase_names.push_back(name);
+    phase = static_cast<int>(phase_names.size()) - 1;
+  };
   // Joins the load's threads however the test ends (an ASSERT returns early).
   struct Joiner {
     std::atomic<bool>& stop;
@@ -239,11 +254,17 @@ TEST_F(Failover, ThePrimaryDiesHangsAndIsCutOffAndNoAcknowledgedUploadIsLost) {
         ctx.AddMetadata("authorization", std::string("Bearer ") + kToken);
         ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
         v1::GetTileResponse resp;
-        const bool ok = stub->GetTile(&ctx, req, &resp).ok() && resp.landmarks().id_size() > 0;
+        const int ph = phase.load();
+        const auto st = stub->GetTile(&ctx, req, &resp);
+        const bool ok = st.ok() && resp.landmarks().id_size() > 0;
         ++reads;
         if (!ok) {
           ++read_failures;
-          if (last_failed) ++failed_retries;
+          ++phase_failures[ph];
+          if (last_failed) ++failed_retries, ++phase_double[ph];
+          std::lock_guard<std::mutex> lock(phase_mu);
+          if (phase_error[ph].empty())
+            phase_error[ph] = st.ok() ? "an empty tile" : st.error_message();
         }
         last_failed = !ok;
         std::this_thread::sleep_for(std::chrono::milliseconds(ok ? 50 : 0));
@@ -283,6 +304,7 @@ TEST_F(Failover, ThePrimaryDiesHangsAndIsCutOffAndNoAcknowledgedUploadIsLost) {
     const pid_t pm = cluster_->Members()[p].postmaster_pid;
     ASSERT_GT(pm, 0);
     const auto t0 = Clock::now();
+    begin_phase("kill " + std::to_string(k + 1));
     ASSERT_EQ(kill(pm, SIGKILL), 0);
     recover(t0, p, "kill " + std::to_string(k + 1));
     wait_for_writes("after a kill");
@@ -297,6 +319,7 @@ TEST_F(Failover, ThePrimaryDiesHangsAndIsCutOffAndNoAcknowledgedUploadIsLost) {
     ASSERT_GE(p, 0) << "no primary";
     const pid_t pm = cluster_->Members()[p].postmaster_pid;
     const auto t0 = Clock::now();
+    begin_phase("postmaster stopped");
     ASSERT_EQ(kill(pm, SIGSTOP), 0);
     std::this_thread::sleep_for(std::chrono::seconds(8));
     const double r = acks.FirstAfter(t0);
@@ -321,6 +344,7 @@ TEST_F(Failover, ThePrimaryDiesHangsAndIsCutOffAndNoAcknowledgedUploadIsLost) {
     auto procs = testing::ClusterProcesses((cluster_->node_dir(p) / "data").string());
     procs.push_back(cluster_->Members()[p].patroni_pid);
     const auto t0 = Clock::now();
+    begin_phase("node frozen");
     for (pid_t q : procs) kill(q, SIGSTOP);
     double r = -1;
     while (r < 0 && Since(t0) < 60) {
@@ -346,6 +370,7 @@ TEST_F(Failover, ThePrimaryDiesHangsAndIsCutOffAndNoAcknowledgedUploadIsLost) {
     const int p = PrimaryNow();
     ASSERT_GE(p, 0) << "no primary";
     const auto t0 = Clock::now();
+    begin_phase("cut off from etcd");
     proxies_[p]->Cut();
     // The cut-off primary goes on taking writes (its synchronous standby has each of them)
     // until it demotes itself; what counts is the first write after another node took over.
@@ -390,10 +415,14 @@ TEST_F(Failover, ThePrimaryDiesHangsAndIsCutOffAndNoAcknowledgedUploadIsLost) {
       sorted.size(), sorted[sorted.size() / 2], sorted.back(),
       static_cast<long long>(failed_uploads.load()), static_cast<long long>(read_failures.load()),
       static_cast<long long>(reads.load()), static_cast<long long>(failed_retries.load()));
-  // Issue 35 asks that no tile read fail twice in a row. It held in 5 runs and failed in one
-  // (20 double failures, clean-clone CI) for a reason not yet found. Until it is, the figure is
-  // printed above and not asserted, so the rest of this test guards the suite (the issue stays
-  // open on it).
+  for (size_t i = 0; i < phase_names.size(); ++i) {
+    std::printf("  %-20s %lld reads failed, %lld retries failed%s%s\n", phase_names[i].c_str(),
+                static_cast<long long>(phase_failures[i].load()),
+                static_cast<long long>(phase_double[i].load()),
+                phase_error[i].empty() ? "" : "; first: ", phase_error[i].c_str());
+  }
+  // Tile reads never fail for longer than one retry.
+  EXPECT_EQ(failed_retries.load(), 0) << "tile reads failed twice in a row";
   EXPECT_GT(reads.load(), 1000);
 
   // Every acknowledged batch is in the store exactly once; the stats are their sums; NavRank

@@ -2,11 +2,13 @@
 // harness's as the primary and a streaming replica of it started here with the embedded
 // tooling. Reads go to the replica; never to one older than a write the server made or the
 // primary held a moment ago, nor older than the etag the client holds; a killed replica is
-// survived on the primary and used again once it is back.
+// survived on the primary and used again once it is back; a hung one holds no read for long.
 #include <grpcpp/client_context.h>
 #include <grpcpp/create_channel.h>
 #include <gtest/gtest.h>
+#include <signal.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <optional>
@@ -241,6 +243,54 @@ TEST_F(ReadReplicaTest, AKilledReplicaIsSurvivedAndUsedAgainOnceBack) {
   ASSERT_TRUE(st.ok()) << st.ToString();
   v1::GetTileResponse back;
   ASSERT_TRUE(EventuallyFromReplica(before.etag(), &back));
+  EXPECT_TRUE(back.not_modified());
+}
+
+TEST_F(ReadReplicaTest, AHungReplicaHoldsNoReadLongAndIsProbedLessAndLessOften) {
+  // Every process of the replica stopped, as a machine that froze: its sockets still accept,
+  // nothing answers. The server has no statement timeout here, so only the probe's own bound
+  // and the connect timeout end a wait on it.
+  v1::GetTileResponse before;
+  ASSERT_TRUE(EventuallyFromReplica("", &before));
+  const auto procs = testing::ClusterProcesses(replica_->data_dir().string());
+  ASSERT_FALSE(procs.empty());
+  struct Resume {
+    const std::vector<pid_t>& procs;
+    ~Resume() {
+      for (pid_t p : procs) kill(p, SIGCONT);
+    }
+  } resume{procs};
+  for (pid_t p : procs) ASSERT_EQ(kill(p, SIGSTOP), 0);
+  const auto down_before = server_->read_replica_stats().down;
+  // 9 s of reads, one every 50 ms. Each wait on the hung replica is one probe (1 s, on the
+  // open connection) or one connection attempt (2 s, after); failures in a row double its time
+  // out (1, 2, 4 s), so it is asked at about 0, 2 and 6 s: 3 slow reads, where a time out of a
+  // second each time would give 4 (0, 2, 5, 8 s).
+  const auto t0 = std::chrono::steady_clock::now();
+  int slow = 0, n = 0;
+  double worst = 0;
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(9)) {
+    const auto t = std::chrono::steady_clock::now();
+    v1::GetTileResponse r;
+    const auto st = Get("", &r);
+    const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+    ASSERT_TRUE(st.ok()) << "read " << n << ": " << st.error_message();
+    EXPECT_EQ(r.etag(), before.etag());
+    worst = std::max(worst, took);
+    slow += took > 0.5;
+    ++n;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_LT(worst, 3.5) << "a read waited on the hung replica";
+  EXPECT_GE(slow, 1) << "the hung replica was never asked";
+  EXPECT_LE(slow, 3) << "the hung replica was asked as often as a healthy one that failed once";
+  EXPECT_GE(server_->read_replica_stats().down, down_before + 1);
+  // Woken, it serves again once its time out has run (at most 16 s).
+  for (pid_t p : procs) kill(p, SIGCONT);
+  v1::GetTileResponse back;
+  bool served = false;
+  for (int i = 0; i < 2 && !served; ++i) served = EventuallyFromReplica(before.etag(), &back);
+  ASSERT_TRUE(served);
   EXPECT_TRUE(back.not_modified());
 }
 

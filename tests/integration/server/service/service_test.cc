@@ -494,7 +494,10 @@ TEST_F(ServiceTest, SourceCorrectionMovesOnlyThatSourceAndUndoRestoresItBitForBi
 
 TEST(ConnectionPool, StatementTimeoutEndsInDeadlineExceeded) {
   testing::ScratchDatabase db;
-  auto pool = ConnectionPool::Open(db.conninfo(), 1, 50);
+  ConnectionPool::Options po;
+  po.size = 1;
+  po.statement_timeout_ms = 50;
+  auto pool = ConnectionPool::Open(db.conninfo(), po);
   ASSERT_TRUE(pool.ok()) << pool.status().ToString();
   auto lease = (*pool)->Acquire();
   ASSERT_TRUE(lease.ok());

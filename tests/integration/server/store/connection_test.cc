@@ -1,9 +1,13 @@
-// The libpq connection's bounded wait: a hung server (its backend stopped, the kernel still
-// acknowledging) ends in UNAVAILABLE after the reply timeout instead of holding the caller.
+// The libpq connection's bounded waits: a hung server (its backend stopped, the kernel still
+// acknowledging) ends in UNAVAILABLE after the reply timeout instead of holding the caller, and
+// a connection attempt to one ends after the connect timeout.
 #include "server/store/connection.h"
 
 #include <gtest/gtest.h>
+#include <netinet/in.h>
 #include <signal.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <chrono>
 
@@ -96,6 +100,59 @@ TEST(Connection, AWriteOnANodeThatBecameReadOnlyIsUnavailableNotInternal) {
   EXPECT_EQ(st.code(), common::StatusCode::kUnavailable) << st.ToString();
   EXPECT_NE(st.message().find("25006"), std::string::npos) << st.ToString();
   ASSERT_TRUE(c->Execute("ROLLBACK").ok());
+}
+
+// A loopback port whose connections the kernel accepts and nobody answers: a server whose
+// processes are stopped, as libpq sees it.
+struct SilentServer {
+  int fd = -1, port = 0;
+  SilentServer() {
+    fd = socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t len = sizeof a;
+    if (bind(fd, reinterpret_cast<sockaddr*>(&a), len) != 0 || listen(fd, 16) != 0 ||
+        getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0)
+      return;
+    port = ntohs(a.sin_port);
+  }
+  ~SilentServer() { close(fd); }
+  std::string ConnInfo() const {
+    return "host=127.0.0.1 port=" + std::to_string(port) + " dbname=x user=x";
+  }
+};
+
+double SecondsToOpen(const std::string& conninfo, int default_timeout_s, common::Status* st) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto c = Connection::Open(conninfo, default_timeout_s);
+  *st = c.status();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+TEST(Connection, AConnectionAttemptToAHungServerEndsAfterTheDefaultTimeout) {
+  SilentServer silent;
+  ASSERT_GT(silent.port, 0);
+  common::Status st;
+  const double waited = SecondsToOpen(silent.ConnInfo(), 2, &st);
+  EXPECT_EQ(st.code(), common::StatusCode::kUnavailable) << st.ToString();
+  EXPECT_GE(waited, 1.8);
+  EXPECT_LT(waited, 3.9);
+}
+
+TEST(Connection, AConnectTimeoutInTheConnectionStringWinsOverTheDefault) {
+  SilentServer silent;
+  ASSERT_GT(silent.port, 0);
+  common::Status st;
+  const double waited = SecondsToOpen(silent.ConnInfo() + " connect_timeout=4", 2, &st);
+  EXPECT_EQ(st.code(), common::StatusCode::kUnavailable) << st.ToString();
+  EXPECT_GE(waited, 3.8);
+  EXPECT_LT(waited, 6.0);
+  // A real database opens as before, its connection string expanded around the default.
+  ScratchDatabase db;
+  auto c = Connection::Open(db.conninfo(), 2);
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_TRUE(c->Query("SELECT 1").ok());
 }
 
 }  // namespace
