@@ -3,8 +3,10 @@
 // feature extraction). The database is cut from one orthoimage (say naip_2012.tif) as ingest
 // cuts it, BRISK keypoints and 32 x 32 templates; the frames are rendered from another (say
 // naip_2014.tif: another year) with sensor change, level and in a bank, from poses around the
-// image centre, with the INS prior 30 m and 0.1 degree off. Reports the median time per stage,
-// fixes, the error, and the database's bytes per km^2 and per 20 km corridor.
+// image centre, with the INS prior 30 m and 0.1 degree off. Templates are correlated on both
+// channel descriptors (features/channel_kind.h: CFOG and the double-angle orientation), so that
+// their cost and accuracy stand side by side on the same frames. Reports the median time per
+// stage, fixes, the error, and the database's bytes per km^2 and per 20 km corridor.
 //
 //   build/bin/bench_template_tracking naip_2012.tif naip_2014.tif --band 4
 #include <gdal_priv.h>
@@ -149,9 +151,13 @@ int main(int argc, char** argv) {
   const sim::Renderer renderer(**ortho, terrain, cam);
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(-1, 1);
-  // [attitude][kind]: 0 level, 1 banked; 0 BRISK, 1 templates.
-  Stage st[2][2];
-  client::match::TemplateChannelCache channels;
+  // [attitude][kind]: 0 level, 1 banked; 0 BRISK, 1 templates on CFOG, 2 on the orientation.
+  constexpr int kKinds = 3;
+  const features::ChannelKind channel_of[kKinds] = {features::ChannelKind::kCfog,
+                                                    features::ChannelKind::kCfog,
+                                                    features::ChannelKind::kOrientation};
+  Stage st[2][kKinds];
+  client::match::TemplateChannelCache channels[kKinds];
   for (int a = 0; a < 2; ++a) {
     for (int f = 0; f < o.frames; ++f) {
       // Along a line east through the centre, 60 m apart.
@@ -174,7 +180,7 @@ int main(int argc, char** argv) {
                         att.yaw + common::DegToRad(0.1 * u(rng))};
       prior.cov_ned = Eigen::Vector3d(900, 900, 100).asDiagonal();
       prior.attitude_sigma_rad = common::DegToRad(0.1);
-      for (int kind = 0; kind < 2; ++kind) {
+      for (int kind = 0; kind < kKinds; ++kind) {
         Stage& s = st[a][kind];
         ++s.frames;
         common::Stopwatch t_ex;
@@ -189,9 +195,11 @@ int main(int argc, char** argv) {
           s.track.push_back(t.Ms());
         } else {
           s.extract.push_back(0);
+          client::pose::TemplateTrackerOptions to;
+          to.channels = channel_of[kind];
           common::Stopwatch t;
-          r = client::pose::TrackFrameByTemplates(grey, db.templates, cam, mount, prior, {}, {},
-                                                  &channels);
+          r = client::pose::TrackFrameByTemplates(grey, db.templates, cam, mount, prior, {}, to,
+                                                  &channels[kind]);
           s.track.push_back(t.Ms());
         }
         if (r.fix) {
@@ -202,20 +210,30 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "frame %d/%d\r", a * o.frames + f + 1, 2 * o.frames);
     }
   }
-  std::printf("%-34s %12s %12s %12s %10s\n", "median over frames, one core", "extract ms",
-              "track ms", "fixes", "RSS p50 m");
-  const char* kinds[2] = {"BRISK keypoints", "templates"};
+  std::printf("%-38s %10s %10s %9s %9s %9s\n", "median over frames, one core", "extract ms",
+              "track ms", "fixes", "RSS p50 m", "p95 m");
+  const char* kinds[kKinds] = {"BRISK keypoints", "templates, cfog", "templates, orientation"};
+  auto metres = [](std::vector<double> e, double q) {
+    if (e.empty()) return std::string("-");
+    std::sort(e.begin(), e.end());
+    char b[32];
+    std::snprintf(b, sizeof b, "%.2f", e[std::min(e.size() - 1, size_t(q * double(e.size())))]);
+    return std::string(b);
+  };
   for (int a = 0; a < 2; ++a) {
-    for (int kind = 0; kind < 2; ++kind) {
+    for (int kind = 0; kind < kKinds; ++kind) {
       const Stage& s = st[a][kind];
       const std::string label = std::string(kinds[kind]) + (a ? ", banked" : ", level");
-      std::printf("%-34s %12.1f %12.1f %7d / %-3d %10s\n", label.c_str(), bench::Median(s.extract),
-                  bench::Median(s.track), s.fixes, s.frames,
-                  s.err.empty() ? "-" : std::to_string(bench::Median(s.err)).substr(0, 5).c_str());
+      std::printf("%-38s %10.1f %10.1f %5d / %-2d %9s %9s\n", label.c_str(),
+                  bench::Median(s.extract), bench::Median(s.track), s.fixes, s.frames,
+                  metres(s.err, 0.5).c_str(), metres(s.err, 0.95).c_str());
     }
   }
-  std::printf("\ntemplate time over BRISK time (tracking, level): %.2f\n",
-              bench::Median(st[0][1].track) / bench::Median(st[0][0].track));
+  std::printf("\ntemplate time over BRISK time (tracking, level): cfog %.2f, orientation %.2f\n",
+              bench::Median(st[0][1].track) / bench::Median(st[0][0].track),
+              bench::Median(st[0][2].track) / bench::Median(st[0][0].track));
+  std::printf("orientation time over cfog time (tracking, level): %.2f\n",
+              bench::Median(st[0][2].track) / bench::Median(st[0][1].track));
   // A 20 km corridor as wide as the footprint (plus 3 sigma of 30 m each side).
   const double swath_km = (o.width * o.agl / o.fx + 180) / 1000;
   std::printf(

@@ -122,6 +122,7 @@ std::string SettingsJson(const TrackFlags& t, const NavFlags& f, const std::stri
                    {"kind", t.kind},
                    {"flight", flight_name}};
   if (f.search) j["search"] = ts ? "template" : "keypoint";
+  if (t.kind == "template") j["template_channels"] = t.template_channels;
   // The navigation solution's INS error model, and where it came from.
   j["ins_spec"] = {{"velocity_sigma_mps", ins.velocity_sigma_mps},
                    {"accel_bias_sigma_mps2", ins.accel_bias_sigma_mps2},

@@ -1,5 +1,6 @@
 #include "cli/track_flags.h"
 
+#include "features/channel_kind.h"
 #include "flight/camera_file.h"
 
 namespace navmark::cli {
@@ -37,6 +38,12 @@ void AddTrackFlags(CLI::App* cmd, TrackFlags& f) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_flag("--no-scale-filter", f.no_scale_filter, "keep every landmark and keypoint scale");
+  cmd->add_option("--template-channels", f.template_channels,
+                  "with --kind template, the channels correlated: cfog (oriented gradients, Ye et "
+                  "al. 2019; its authors state terms of use, see docs/operator.md) or orientation "
+                  "(the double-angle gradient orientation)")
+      ->check(CLI::IsMember({"cfog", "orientation"}))
+      ->capture_default_str();
 }
 
 common::StatusOr<common::DescriptorKind> TrackKind(const TrackFlags& f) {
@@ -70,6 +77,10 @@ client::NavigatorOptions NavigatorOptionsFrom(const TrackFlags& f, common::Descr
                         : f.hold_attitude ? client::pose::AttitudeMode::kHold
                                           : client::pose::AttitudeMode::kEstimate;
   lo.tracker.landmark_relief_sigma_m = f.relief_sigma;
+  // The flag's check admits only names that parse.
+  const auto channels = features::ParseChannelKind(f.template_channels);
+  lo.templates.channels = channels.ok() ? *channels : features::ChannelKind::kCfog;
+  o.template_search.channels = lo.templates.channels;
   return o;
 }
 

@@ -52,6 +52,8 @@ navmark_test(features_feature_detector_test unit/features/feature_detector_test.
              LIBS navmark_features)
 navmark_test(features_template_patch_test unit/features/template_patch_test.cc
              LIBS navmark_features navmark_test_files)
+navmark_test(features_orientation_tensor_test unit/features/orientation_tensor_test.cc
+             LIBS navmark_features)
 navmark_test(flight_flight_folder_test unit/flight/flight_folder_test.cc LIBS navmark_flight)
 navmark_test(flight_run_folder_test unit/flight/run_folder_test.cc LIBS navmark_flight)
 navmark_test(client_tile_cache_test unit/client/cache/tile_cache_test.cc LIBS navmark_client_cache)

@@ -2,10 +2,13 @@
 
 namespace navmark::client::match {
 
-const TemplateChannels& TemplateChannelCache::Get(int64_t id, const uint8_t* patch) {
+const TemplateChannels& TemplateChannelCache::Get(int64_t id, const uint8_t* patch,
+                                                  features::ChannelKind kind) {
   auto it = entries_.find(id);
   if (it == entries_.end()) {
-    it = entries_.emplace(id, Entry{TemplateChannelsFromPatch(patch), frame_}).first;
+    it = entries_.emplace(id, Entry{TemplateChannelsFromPatch(patch, kind), frame_, kind}).first;
+  } else if (it->second.kind != kind) {
+    it->second = Entry{TemplateChannelsFromPatch(patch, kind), frame_, kind};
   }
   it->second.used = frame_;
   return it->second.channels;

@@ -14,8 +14,9 @@ class TemplateChannelCache {
  public:
   // About 31 kB per template: the default holds three frames' worth (1,200 templates, 38 MB).
   explicit TemplateChannelCache(size_t capacity = 1200) : capacity_(capacity) {}
-  // Template `id`'s channels, from `patch` (32 x 32 bytes) the first time.
-  const TemplateChannels& Get(int64_t id, const uint8_t* patch);
+  // Template `id`'s channels of `kind`, from `patch` (32 x 32 bytes) the first time.
+  const TemplateChannels& Get(int64_t id, const uint8_t* patch,
+                              features::ChannelKind kind = features::ChannelKind::kCfog);
   // Marks the start of a frame; templates unused for two frames go when the cache is full.
   void NextFrame();
   size_t size() const { return entries_.size(); }
@@ -24,6 +25,7 @@ class TemplateChannelCache {
   struct Entry {
     TemplateChannels channels;
     int64_t used = 0;
+    features::ChannelKind kind = features::ChannelKind::kCfog;
   };
   size_t capacity_;
   int64_t frame_ = 0;

@@ -169,9 +169,9 @@ CoarseResult CoarseShift(const cv::Mat& full, const std::vector<CoarsePlacement>
 
 }  // namespace
 
-TemplateChannels TemplateChannelsFromPatch(const uint8_t* patch) {
+TemplateChannels TemplateChannelsFromPatch(const uint8_t* patch, features::ChannelKind kind) {
   const cv::Mat p(32, 32, CV_8U, const_cast<uint8_t*>(patch));
-  const cv::Mat full = features::OrientedGradients(p);
+  const cv::Mat full = features::ChannelImage(kind, p);
   TemplateChannels t;
   constexpr int b = TemplateChannels::kBorder;
   t.fine.resize(size_t(kInner) * kInner * kC);

@@ -11,6 +11,7 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
+#include "features/channel_kind.h"
 #include "features/oriented_gradients.h"
 
 namespace navmark::client::match {
@@ -28,8 +29,10 @@ struct TemplateChannels {
   std::vector<float> half, quarter;
   bool flat = true;  // no structure: not matchable
 };
-// From a template's 32 x 32 bytes (features::ExtractTemplates' descriptor).
-TemplateChannels TemplateChannelsFromPatch(const uint8_t* patch);
+// From a template's 32 x 32 bytes (features::ExtractTemplates' descriptor), in the channels of
+// `kind` (the frame's must be the same).
+TemplateChannels TemplateChannelsFromPatch(
+    const uint8_t* patch, features::ChannelKind kind = features::ChannelKind::kCfog);
 
 struct TemplateMatchOptions {
   int radius_px = 20;       // shifts within +- radius of the prediction
@@ -51,7 +54,8 @@ struct TemplateMatchResult {
   int used = 0;           // templates in the coarse correlation
 };
 
-// `grid` are the rectified frame's channels (features::OrientedGradients), `valid` its mask;
+// `grid` are the rectified frame's channels (features::ChannelImage, of the templates' kind),
+// `valid` its mask;
 // `predicted[i]` is where the prior puts template i's centre in the grid. A window of a few
 // pixels is searched by each template alone; a wider one first by the coarse stage, at half
 // or a quarter of the resolution.

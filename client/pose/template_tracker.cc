@@ -103,8 +103,8 @@ TrackResult TrackFrameByTemplates(const cv::Mat& grey, const match::Landmarks& l
   cache->NextFrame();
   std::vector<const match::TemplateChannels*> templates;
   for (int32_t j : landmark_of) {
-    templates.push_back(
-        &cache->Get(lm.id[size_t(j)], lm.descriptors.data() + size_t(j) * kPatchBytes));
+    templates.push_back(&cache->Get(lm.id[size_t(j)],
+                                    lm.descriptors.data() + size_t(j) * kPatchBytes, to.channels));
   }
   // The window the prior allows: its position and attitude uncertainty on the ground.
   const double sigma_h = std::sqrt(std::max(prior.cov_ned(0, 0), prior.cov_ned(1, 1)));
@@ -132,7 +132,7 @@ TrackResult TrackFrameByTemplates(const cv::Mat& grey, const match::Landmarks& l
   const size_t need = size_t(roi.area()) * features::kGradientChannels;
   if (channel_memory.size() < need) channel_memory.resize(need);
   cv::Mat channels(roi.size(), CV_32FC(features::kGradientChannels), channel_memory.data());
-  features::OrientedGradients(rect->image(), rect->valid(), 2.0, &channels);
+  features::ChannelImage(to.channels, rect->image(), rect->valid(), 2.0, &channels);
   const Eigen::Vector2d origin(roi.x, roi.y);
   for (auto& p : predicted) p -= origin;
   match::TemplateMatchResult matched =

@@ -12,6 +12,7 @@
 #include "client/match/template_channel_cache.h"
 #include "client/pose/track_types.h"
 #include "common/camera.h"
+#include "features/channel_kind.h"
 
 namespace navmark::client::pose {
 
@@ -22,6 +23,8 @@ struct TemplateTrackerOptions {
   double min_score = 0.25;   // normalised correlation of a kept match
   double match_sigma = 0.5;  // a match's 1-sigma error, grid pixels
   double max_off_nadir_deg = 60;
+  // The channels correlated: CFOG, or the double-angle orientation (features/channel_kind.h).
+  features::ChannelKind channels = features::ChannelKind::kCfog;
 };
 
 // `grey` is the 8-bit frame; `landmarks` hold 32 x 32 templates. `channels` (optional) keeps

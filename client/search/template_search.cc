@@ -23,8 +23,9 @@ double Median(std::vector<double> v) {
 
 // An image's oriented-gradient channels with adjacent directions summed (kC planes), zero
 // where the image is not (`valid` eroded by the channels' support), and `ok` that mask.
-std::vector<cv::Mat> CoarseChannels(const cv::Mat& grey, const cv::Mat& valid, cv::Mat* ok) {
-  const cv::Mat ch = features::OrientedGradients(grey, valid, 2.0);
+std::vector<cv::Mat> CoarseChannels(const cv::Mat& grey, const cv::Mat& valid,
+                                    features::ChannelKind kind, cv::Mat* ok) {
+  const cv::Mat ch = features::ChannelImage(kind, grey, valid, 2.0);
   cv::erode(valid != 0, *ok, cv::Mat(), cv::Point(-1, -1), 2);
   std::vector<cv::Mat> out(kC);
   for (auto& m : out) m.create(grey.size(), CV_32F);
@@ -155,7 +156,7 @@ common::StatusOr<std::unique_ptr<TemplateSearch>> TemplateSearch::Create(
   sum.release();
   weight.release();
   cv::Mat ok;
-  std::vector<cv::Mat> ch = CoarseChannels(mosaic, known, &ok);
+  std::vector<cv::Mat> ch = CoarseChannels(mosaic, known, o.channels, &ok);
   RemoveMean(&ch, ok);
   s->s1_ = cv::Mat::zeros(s->size_, CV_32F);
   s->s2_ = cv::Mat::zeros(s->size_, CV_32F);
@@ -294,7 +295,7 @@ common::StatusOr<TemplateSearchStep> TemplateSearch::Step(
   const Eigen::Vector3d g00 = rect->GridToLocal({0, 0});
   const Eigen::Vector2d uvb(-g00.y() / gsd_, g00.x() / gsd_);  // the body's nadir
   cv::Mat ok;
-  std::vector<cv::Mat> ch = CoarseChannels(rect->image(), rect->valid(), &ok);
+  std::vector<cv::Mat> ch = CoarseChannels(rect->image(), rect->valid(), o_.channels, &ok);
   // The frame: the channels' bounding box, at most the apron, around the image centre.
   cv::Rect crop = cv::boundingRect(ok);
   const cv::Rect cap(int(uvc->x()) - apron_ / 2, int(uvc->y()) - apron_ / 2, apron_, apron_);

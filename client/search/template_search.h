@@ -29,6 +29,7 @@
 #include "common/camera_pose.h"
 #include "common/geodesy.h"
 #include "common/status.h"
+#include "features/channel_kind.h"
 #include "navmark/v1/tiles.pb.h"
 
 namespace navmark::client::search {
@@ -49,6 +50,8 @@ struct TemplateSearchOptions {
   double min_structure = 0.3;
   // Shifts where less than this share of the frame's box lies on known map are not scored.
   double min_known = 0.1;
+  // The channels correlated, for the map and the frames (features/channel_kind.h).
+  features::ChannelKind channels = features::ChannelKind::kCfog;
 };
 
 struct TemplateSearchStep {

@@ -188,15 +188,20 @@ check "locate with templates fixes most frames ($tfixes of 34)" test "${tfixes:-
 out=$("$navmark" upload "$home/runt/flight.journal" --server "127.0.0.1:$port" \
   --token-file "$home/aircraft.token" -q 2>&1)
 check "the templates' statistics upload and change NavRank" grep -qE "NavRank changed for [1-9]" <<<"$out"
-# The wide-area search over the template preload alone.
+# The wide-area search over the template preload alone, on the channel descriptor offered
+# instead of CFOG (search and tracking both correlate it).
 out=$("$navmark" locate "$home/flight" --cache "$home/cachet" --zoom 13 --kind template \
-  --out "$home/runts" --search 2>&1)
+  --out "$home/runts" --search --template-channels orientation 2>&1)
 echo "$out"
 check "the search over templates builds its map" grep -q "template search: .* map at" <<<"$out"
 tsfixes=$(sed -n 's/.*: \([0-9]*\) fixes.*/\1/p' <<<"$out")
 check "and, handed over, fixes most frames ($tsfixes of 34)" test "${tsfixes:-0}" -ge 30
 check "search.csv says when it handed over" test "$(grep -c ',handover,' "$home/runts/search.csv")" -ge 1
 check "run.json names the search's map" grep -q '"template_search"' "$home/runts/run.json"
+check "run.json names the channels" grep -q '"template_channels": *"orientation"' "$home/runts/run.json"
+out=$("$navmark" locate "$home/flight" --cache "$home/cachet" --kind template --out "$home/runx" \
+  --template-channels hog 2>&1 || true)
+check "an unknown channel descriptor is refused, naming the choices" grep -q "cfog" <<<"$out"
 out=$("$navmark" eval "$home/flight" --run "$home/runts" --out "$home/report_ts" 2>&1)
 check "eval counts the handovers" grep -qE "runts: [1-9] handover\(s\), 0 of them at a wrong cell" <<<"$out"
 

@@ -144,8 +144,15 @@ class TemplateTracker : public ::testing::Test {
 };
 World* TemplateTracker::world_ = nullptr;
 
-TEST_F(TemplateTracker, FixesLevelAndBankedFramesOfBothYears) {
+// Either channel descriptor (features/channel_kind.h): CFOG, and the double-angle orientation
+// offered to those who cannot use CFOG.
+class TemplateTrackerChannels : public TemplateTracker,
+                                public ::testing::WithParamInterface<features::ChannelKind> {};
+
+TEST_P(TemplateTrackerChannels, FixesLevelAndBankedFramesOfBothYears) {
   ASSERT_GT(world_->templates.size(), 2000u);
+  TemplateTrackerOptions to;
+  to.channels = GetParam();
   for (const bool other_year : {false, true}) {
     for (const double roll : {2.0, 25.0}) {
       const sim::Orthoimage& ortho = other_year ? *world_->other_year : *world_->ortho;
@@ -153,7 +160,7 @@ TEST_F(TemplateTracker, FixesLevelAndBankedFramesOfBothYears) {
       const std::string what = std::string(other_year ? "another year" : "same year") + ", roll " +
                                std::to_string(int(roll));
       const TrackResult r = TrackFrameByTemplates(f.grey, world_->templates, f.camera, f.mount,
-                                                  PriorOf(f, {45, -35, 5}, 40));
+                                                  PriorOf(f, {45, -35, 5}, 40), {}, to);
       ASSERT_TRUE(r.fix) << what << ": " << r.reason << " (" << r.candidates << " matches, "
                          << r.inliers << " inliers)";
       const Eigen::Vector3d e = common::LocalNed(f.truth).ToNed(r.body);
@@ -170,6 +177,13 @@ TEST_F(TemplateTracker, FixesLevelAndBankedFramesOfBothYears) {
     }
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Kinds, TemplateTrackerChannels,
+                         ::testing::Values(features::ChannelKind::kCfog,
+                                           features::ChannelKind::kOrientation),
+                         [](const auto& info) {
+                           return std::string(features::ChannelKindName(info.param));
+                         });
 
 TEST_F(TemplateTracker, WrongGroundOrNoTemplatesIsRefusedWithAReason) {
   const Frame f = Render(*world_->ortho, *world_->terrain, 2, -60);
