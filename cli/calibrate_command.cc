@@ -1,7 +1,8 @@
 // navmark calibrate FLIGHT --cache DIR --out CAMERA.json [tracking flags as locate]
-// A calibration flight (dissertation §5.3.2): locate with the current camera, keep the inliers
-// of frames fixed near the reference pose, estimate camera and per-source bias
-// (calib::CalibrateCamera), and again with the new camera until the estimate settles.
+// A calibration flight (dissertation §5.3.2) through calib::CalibrateFlight (locate with the
+// current camera, keep the inliers of frames fixed near the reference pose, estimate camera and
+// per-source bias, again until the estimate settles): here the flags, the flight folder and
+// the cache, the table as the passes go, the camera file and the report.
 #include <unistd.h>
 
 #include <cmath>
@@ -11,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "calib/calibrate_camera.h"
+#include "calib/calibration_flight.h"
 #include "cli/commands.h"
 #include "cli/track_flags.h"
 #include "common/atomic_file.h"
@@ -42,14 +44,20 @@ struct CalibrateFlags {
   bool no_bias = false, no_distortion = false, no_lever_arm = false, quiet = false;
 };
 
-// The reference pose of every frame: on a calibration flight GPS; here the truth columns.
-std::vector<calib::ReferenceFrame> ReferenceOf(const flight::Flight& f, int64_t n) {
-  std::vector<calib::ReferenceFrame> r;
+// The flight's frames as the procedure takes them; the reference pose of every frame: on a
+// calibration flight GPS, here the truth columns.
+std::vector<calib::CalibrationFrame> FramesOf(const flight::Flight& f, int64_t n) {
+  std::vector<calib::CalibrationFrame> r;
   for (int64_t i = 0; i < n; ++i) {
     const flight::FramePose& p = f.frames[i];
-    r.push_back({p.frame,
-                 {DegToRad(p.lat_deg), DegToRad(p.lon_deg), p.height_m},
-                 {DegToRad(p.roll_deg), DegToRad(p.pitch_deg), DegToRad(p.yaw_deg)}});
+    calib::CalibrationFrame c;
+    c.reference = {p.frame,
+                   {DegToRad(p.lat_deg), DegToRad(p.lon_deg), p.height_m},
+                   {DegToRad(p.roll_deg), DegToRad(p.pitch_deg), DegToRad(p.yaw_deg)}};
+    c.time_s = p.time_s;
+    c.ins = p.ins;
+    c.agl_m = p.agl_m;
+    r.push_back(c);
   }
   return r;
 }
@@ -89,96 +97,9 @@ common::StatusOr<SourceIndex> IndexSources(client::cache::TileCache& cache,
   return idx;
 }
 
-struct Pass {
-  std::vector<calib::Observation> obs;
-  int fixes = 0, near = 0;
-  double mean_error_m = 0;  // of the fixes near the reference
-};
-
-// One pass of the onboard pipeline with `camera`: the inliers of frames fixed within
-// max_error_m (3-D) of the reference.
-common::StatusOr<Pass> LocateOnce(const CalibrateFlags& f, const flight::Flight& flight, int64_t n,
-                                  client::cache::TileCache* cache, common::DescriptorKind kind,
-                                  const common::PinholeIntrinsics& camera,
-                                  const common::CameraMount& mount, const SourceIndex& sources,
-                                  const fs::path& journal, int iteration, double pointing_sigma_rad,
-                                  double bias_m) {
-  std::error_code ec;
-  fs::remove(journal, ec);
-  NAVMARK_ASSIGN_OR_RETURN(
-      auto nav, client::Navigator::Start(cache, camera, mount, NavigatorOptionsFrom(f.track, kind),
-                                         flight.frames[0].ins, journal.string(), flight.info.name));
-  std::unique_ptr<common::ProgressBar> bar;
-  if (!f.quiet) bar = std::make_unique<common::ProgressBar>("pass " + std::to_string(iteration), n);
-  Pass pass;
-  double sum_err = 0;
-  for (int64_t i = 0; i < n; ++i) {
-    const flight::FramePose& p = flight.frames[i];
-    NAVMARK_ASSIGN_OR_RETURN(auto grey,
-                             flight::ReadFrameGrey((fs::path(f.flight_dir) / p.image).string()));
-    // An uncalibrated camera points up to a few degrees off: where the landmarks will appear
-    // is that much less certain than the INS alone says (h tan(sigma) on the ground).
-    client::InsSample ins = p.ins;
-    const double spread = std::max(p.agl_m, 0.0) * std::tan(pointing_sigma_rad);
-    ins.var_n_m2 += spread * spread;
-    ins.var_e_m2 += spread * spread;
-    NAVMARK_ASSIGN_OR_RETURN(auto o, nav->Step(p.frame, p.time_s, grey, ins));
-    if (bar) bar->Update(i + 1, std::to_string(pass.near) + " frames near the reference");
-    if (!o.fix()) continue;
-    ++pass.fixes;
-    const client::pose::TrackResult& t = o.locate.track;
-    const common::Geodetic truth{DegToRad(p.lat_deg), DegToRad(p.lon_deg), p.height_m};
-    const double err = common::LocalNed(truth).ToNed(t.body).norm();
-    // Near the reference: within what the camera's pointing and the database's bias explain.
-    const double limit = f.max_error_m > 0 ? f.max_error_m : 30 + bias_m + 3 * spread;
-    if (!(err <= limit)) continue;
-    ++pass.near;
-    sum_err += err;
-    // At most max_per_frame inliers, spread over the frame's list: a frame's inliers share
-    // their errors, so more of them add time, not evidence (the estimator counts a frame once).
-    const size_t m = std::min(t.inlier_ids.size(), t.inlier_pixels.size());
-    const size_t step = f.max_per_frame > 0 ? (m + f.max_per_frame - 1) / f.max_per_frame : 1;
-    for (size_t k = 0; k < m; k += std::max<size_t>(step, 1)) {
-      calib::Observation ob;
-      ob.frame = int(i);
-      ob.pixel = t.inlier_pixels[k];
-      ob.landmark_ecef = t.inlier_ecef[k];
-      ob.landmark_id = t.inlier_ids[k];
-      auto s = sources.source_of.find(ob.landmark_id);
-      ob.source_id = s == sources.source_of.end() ? 0 : s->second;
-      pass.obs.push_back(ob);
-    }
-  }
-  if (bar) bar->Finish();
-  pass.mean_error_m = pass.near ? sum_err / pass.near : 0;
-  return pass;
-}
-
-// Whether the calibration stopped moving between passes: no image point moves by more than
-// 0.1 px (the rays of a 9 x 9 grid of pixels under one estimate, projected under the other:
-// intrinsics and mount together, since k1 and k2, or the principal point and the mount, trade
-// against each other), the lever arm by 10 cm, and each bias by 10 cm.
-bool Settled(const calib::CalibrationResult& a, const calib::CalibrationResult& b) {
-  const common::PinholeIntrinsics& ka = a.camera;
-  const Eigen::Matrix3d R = b.mount.R_cam_body.transpose() * a.mount.R_cam_body;  // cam a -> b
-  for (int i = 0; i <= 8; ++i) {
-    for (int j = 0; j <= 8; ++j) {
-      const Eigen::Vector2d p((ka.width - 1) * i / 8.0, (ka.height - 1) * j / 8.0);
-      const auto q = b.camera.Project(R * ka.Ray(p));
-      if (!q || (*q - p).norm() > 0.1) return false;
-    }
-  }
-  if ((a.mount.lever_arm_body - b.mount.lever_arm_body).norm() > 0.1) return false;
-  for (const auto& [src, v] : a.bias_ned) {
-    auto it = b.bias_ned.find(src);
-    if (it == b.bias_ned.end() || (v - it->second).norm() > 0.1) return false;
-  }
-  return true;
-}
-
 nlohmann::json EstimateJson(const calib::CalibrationResult& r, const CalibrateFlags& f,
                             const flight::Flight& flight, int iterations, bool converged,
-                            const Pass& pass) {
+                            double mean_error_m) {
   nlohmann::json p = nlohmann::json::object();
   for (int k = 0; k < calib::kNumCameraParameters; ++k) {
     const bool angle = k >= calib::kMountRoll && k <= calib::kMountYaw;
@@ -213,7 +134,7 @@ nlohmann::json EstimateJson(const calib::CalibrationResult& r, const CalibrateFl
           {"pixel_sigma", r.pixel_sigma},
           {"rms_before_px", r.rms_before_px},
           {"rms_after_px", r.rms_after_px},
-          {"fixes_near_reference_mean_error_m", pass.mean_error_m},
+          {"fixes_near_reference_mean_error_m", mean_error_m},
           {"parameters", p},
           {"held", held},
           {"bias_ned", bias}};
@@ -335,68 +256,68 @@ int Calibrate(CalibrateFlags& f) {
   const fs::path journal =
       fs::temp_directory_path() / ("navmark-calibrate-" + std::to_string(::getpid()) + ".journal");
 
-  f.options.bias = !f.no_bias;
-  f.options.distortion = !f.no_distortion;
-  f.options.lever_arm = !f.no_lever_arm;
-  const std::vector<calib::ReferenceFrame> refs = ReferenceOf(*flight, n);
-  common::PinholeIntrinsics camera = nominal;
-  common::CameraMount mount = nominal_mount;
-  calib::CalibrationResult result, previous;
-  Pass pass;
-  bool have = false, converged = false;
-  int iteration = 0;
-  double solve_s = 0, bias_m = 0;  // the largest bias estimated so far
+  calib::CalibrationFlightOptions co;
+  co.navigator = nav_opts;
+  co.estimator = f.options;
+  co.estimator.bias = !f.no_bias;
+  co.estimator.distortion = !f.no_distortion;
+  co.estimator.lever_arm = !f.no_lever_arm;
+  co.iterations = f.iterations;
+  co.max_error_m = f.max_error_m;
+  co.pointing_sigma_deg = f.pointing_sigma_deg;
+  co.max_per_frame = f.max_per_frame;
+  co.journal = journal.string();
+  co.flight_name = flight->info.name;
   std::printf("calibrating %s over %lld frames (%s landmarks; reference: the truth columns)\n",
               flight->info.name.c_str(), static_cast<long long>(n), f.track.kind.c_str());
   std::printf("%4s %7s %8s %9s %8s %8s %9s %9s %8s %8s\n", "pass", "near", "inliers", "err (m)",
               "rms0 px", "rms px", "fx", "fy", "cx", "cy");
-  for (iteration = 1; iteration <= f.iterations; ++iteration) {
-    // The first pass searches as widely as the nominal camera's pointing is uncertain; each
-    // calibration narrows it.
-    const double pointing = DegToRad(f.pointing_sigma_deg) * std::pow(0.25, iteration - 1);
-    auto p = LocateOnce(f, *flight, n, cache->get(), *kind, camera, mount, *sources, journal,
-                        iteration, pointing, bias_m);
-    if (!p.ok()) return Fail(p.status().message());
-    const common::Stopwatch t_solve;
-    auto r = calib::CalibrateCamera(nominal, nominal_mount, refs, p->obs, f.options);
-    solve_s += t_solve.Seconds();
-    if (!r.ok()) {
-      if (have) {
-        std::fprintf(stderr, "pass %d: %s; keeping pass %d's estimate\n", iteration,
-                     r.status().message().c_str(), iteration - 1);
-        --iteration;
-        break;
+  // The report as the passes go: a progress bar per pass, a table row per estimate.
+  std::unique_ptr<common::ProgressBar> bar;
+  bool estimated = false;
+  calib::CalibrationObserver observer;
+  observer.frame = [&](int iteration, int64_t done, int64_t total, int near) {
+    if (f.quiet) return;
+    if (!bar)
+      bar = std::make_unique<common::ProgressBar>("pass " + std::to_string(iteration), total);
+    bar->Update(done, std::to_string(near) + " frames near the reference");
+  };
+  observer.pass_done = [&](int) {
+    if (bar) bar->Finish();
+    bar.reset();
+  };
+  observer.pass = [&](const calib::CalibrationPass& p) {
+    if (!p.estimate_status.ok()) {
+      if (estimated) {
+        std::fprintf(stderr, "pass %d: %s; keeping pass %d's estimate\n", p.iteration,
+                     p.estimate_status.message().c_str(), p.iteration - 1);
       }
-      fs::remove(journal, ec);
-      return Fail(r.status().message() + " (" + std::to_string(p->fixes) + " fixes, " +
-                  std::to_string(p->near) + " near the reference; see --max-error)");
+      return;
     }
-    pass = *p;
-    previous = result;
-    result = *r;
-    std::printf("%4d %7d %8d %9.2f %8.2f %8.3f %9.2f %9.2f %8.2f %8.2f\n", iteration, p->near,
-                int(p->obs.size()), p->mean_error_m, r->rms_before_px, r->rms_after_px,
-                r->camera.fx, r->camera.fy, r->camera.cx, r->camera.cy);
-    camera = r->camera;
-    mount = r->mount;
-    bias_m = 0;
-    for (const auto& [src, b] : r->bias_ned) bias_m = std::max(bias_m, b.norm());
-    if (have && Settled(result, previous)) {
-      converged = true;
-      break;
-    }
-    have = true;
-  }
-  fs::remove(journal, ec);
-  if (iteration > f.iterations) iteration = f.iterations;
+    estimated = true;
+    const calib::CalibrationResult& r = p.estimate;
+    std::printf("%4d %7d %8d %9.2f %8.2f %8.3f %9.2f %9.2f %8.2f %8.2f\n", p.iteration, p.near,
+                p.inliers, p.mean_error_m, r.rms_before_px, r.rms_after_px, r.camera.fx,
+                r.camera.fy, r.camera.cx, r.camera.cy);
+  };
+  const auto frames = FramesOf(*flight, n);
+  auto image = [&](size_t i) {
+    return flight::ReadFrameGrey((fs::path(f.flight_dir) / flight->frames[i].image).string());
+  };
+  auto calibrated = calib::CalibrateFlight(cache->get(), nominal, nominal_mount, frames, image,
+                                           sources->source_of, co, observer);
+  if (!calibrated.ok()) return Fail(calibrated.status().message());
+  const calib::CalibrationResult& result = calibrated->estimate;
+  const int iteration = calibrated->passes;
+  const bool converged = calibrated->converged;
+  const double solve_s = calibrated->solve_s;
 
-  // Without bias terms there is no bias to report or apply.
-  if (!f.options.bias) result.bias_ned.clear();
   // The calibration file and the report.
   flight::CameraFile file;
   file.camera = result.camera;
   file.mount = result.mount;
-  file.estimate_json = EstimateJson(result, f, *flight, iteration, converged, pass).dump();
+  file.estimate_json =
+      EstimateJson(result, f, *flight, iteration, converged, calibrated->mean_error_m).dump();
   if (auto s = flight::WriteCameraFile(f.out, file); !s.ok()) return Fail(s.message());
   std::string csv =
       "source_id,bias_north_m,bias_east_m,bias_down_m,sigma_north_m,sigma_east_m,"
@@ -411,8 +332,8 @@ int Calibrate(CalibrateFlags& f) {
   }
   if (auto s = common::WriteFileAtomically(fs::path(report) / "bias.csv", csv); !s.ok())
     return Fail(s.message());
-  if (auto s =
-          PlotResiduals(result, pass.obs, nominal, (fs::path(report) / "residuals.png").string());
+  if (auto s = PlotResiduals(result, calibrated->observations, nominal,
+                             (fs::path(report) / "residuals.png").string());
       !s.ok())
     return Fail(s.message());
   if (auto s =

@@ -147,6 +147,7 @@ target_include_directories(navmark_test_calibration PUBLIC ${CMAKE_CURRENT_SOURC
 target_link_libraries(navmark_test_calibration PUBLIC navmark_calib navmark_common)
 navmark_test(calib_calibrate_camera_test unit/calib/calibrate_camera_test.cc
              LIBS navmark_calib navmark_test_calibration)
+navmark_test(calib_calibration_flight_test unit/calib/calibration_flight_test.cc LIBS navmark_calib)
 
 navmark_test(store_connection_test integration/server/store/connection_test.cc DB)
 navmark_test(store_migrations_test integration/server/store/migrations_test.cc DB)
