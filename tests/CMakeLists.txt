@@ -132,6 +132,9 @@ set_tests_properties(e2e_docs_run PROPERTIES LABELS e2e TIMEOUT ${NAVMARK_TEST_T
 # The ground side: GeoTIFF fixtures, the embedded cluster, the service fixture.
 add_library(navmark_test_support STATIC support/raster_fixtures.cc support/tcp_proxy.cc)
 target_link_libraries(navmark_test_support PUBLIC navmark_test_files navmark_embedded GDAL::GDAL)
+# A synthetic orthoimage ingested, for the tests that break a store holding landmarks.
+add_library(navmark_test_ingest STATIC support/synthetic_ingest.cc)
+target_link_libraries(navmark_test_ingest PUBLIC navmark_test_support navmark_ingest)
 
 navmark_test(common_tiles_proj_test unit/common/tiles_proj_test.cc LIBS navmark_common PROJ::proj)
 navmark_test(geodata_raster_georef_test unit/geodata/raster_georef_test.cc
@@ -189,13 +192,13 @@ navmark_test(e2e_server_kill_test e2e/server_kill_test.cc DB LIBS navmark_grpc n
 target_compile_definitions(e2e_server_kill_test PRIVATE NAVMARK_SERVER_BINARY="$<TARGET_FILE:navmark-server>")
 add_dependencies(e2e_server_kill_test navmark-server)
 navmark_test(e2e_postgres_kill_test e2e/postgres_kill_test.cc
-             LIBS navmark_grpc navmark_ingest navmark_test_support)
+             LIBS navmark_grpc navmark_test_ingest)
 target_compile_definitions(e2e_postgres_kill_test PRIVATE NAVMARK_SERVER_BINARY="$<TARGET_FILE:navmark-server>")
 add_dependencies(e2e_postgres_kill_test navmark-server)
 set_tests_properties(e2e_postgres_kill_test PROPERTIES LABELS e2e)
 # Patroni + etcd: the primary killed, hung and cut off under load (issue 35).
 navmark_test(e2e_failover_test e2e/failover_test.cc
-             LIBS navmark_grpc navmark_ingest navmark_test_support)
+             LIBS navmark_grpc navmark_test_ingest)
 target_compile_definitions(e2e_failover_test PRIVATE NAVMARK_SERVER_BINARY="$<TARGET_FILE:navmark-server>")
 add_dependencies(e2e_failover_test navmark-server)
 # Alone: its three PostgreSQL, Patroni and etcd under load would starve the real-time tests

@@ -162,6 +162,9 @@ std::optional<ReadReplicas::Read> ReadReplicas::AcquireFresh() {
     if (!pos.ok()) {
       common::log::Warn("replica_failed",
                         {{"replica", std::to_string(i)}, {"error", pos.status().message()}});
+      // It answered as a primary (promoted in a failover): healthy, only not a standby now,
+      // and maybe one again soon: asked again after the base time, never longer.
+      if (pos.status().code() == common::StatusCode::kFailedPrecondition) rep.failures.store(0);
       Failed(i);
       continue;
     }

@@ -31,9 +31,10 @@ class ReadReplicas {
     int statement_timeout_ms = 0;
     std::chrono::milliseconds sample_period{50};  // a sample older than 4 periods bounds nothing
     // A replica that failed is not tried for this long, doubled at each failure in a row up to
-    // `down_for_max`: a hung node costs one probe per period instead of one per second.
+    // `down_for_max`: a hung node costs one probe per period instead of one per second. A
+    // replica that answers as a primary (promoted) is asked again after `down_for`, always.
     std::chrono::milliseconds down_for{1000};
-    std::chrono::milliseconds down_for_max{16000};
+    std::chrono::milliseconds down_for_max{8000};
     // Longest wait for a replica's answer to the freshness probe (a tiny query): a node whose
     // processes are stopped holds the read no longer than this before the next one is asked.
     std::chrono::milliseconds probe_timeout{1000};

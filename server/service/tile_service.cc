@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <map>
+#include <thread>
 
 #include "common/log.h"
 #include "common/tiles.h"
@@ -75,12 +76,24 @@ common::StatusOr<grpc::Slice> TileServiceImpl::Reply(
   // If the primary cannot be reached either (it died or hangs, and a failover is under way),
   // the replicas once more: by then the position sampler has noticed, and they serve through
   // the failover against the last position it took.
-  if (auto reply = ReplyOnReplica(one, req, /*tries=*/2)) return std::move(*reply);
-  auto on_primary = ReplyOnPrimary(one, req, deadline);
-  if (on_primary.ok() || on_primary.status().code() != common::StatusCode::kUnavailable)
-    return on_primary;
-  if (auto reply = ReplyOnReplica(one, req, /*tries=*/2)) return std::move(*reply);
-  return on_primary;
+  //
+  // With replicas (a highly available store), a read that nothing can answer yet waits and asks
+  // again, until a second before the caller's deadline and for at most 10 s: in the seconds of
+  // a failover there can be no node at all to answer (the primary dead, the standby being
+  // promoted not yet writable, the other one restarting to follow it), and a slower read is
+  // better than a failed one.
+  const auto until = std::min(std::chrono::system_clock::now() + std::chrono::seconds(10),
+                              deadline - std::chrono::seconds(1));
+  while (true) {
+    if (auto reply = ReplyOnReplica(one, req, /*tries=*/2)) return std::move(*reply);
+    auto on_primary = ReplyOnPrimary(one, req, deadline);
+    if (on_primary.ok() || on_primary.status().code() != common::StatusCode::kUnavailable)
+      return on_primary;
+    if (auto reply = ReplyOnReplica(one, req, /*tries=*/2)) return std::move(*reply);
+    constexpr auto kPause = std::chrono::milliseconds(100);
+    if (!replicas_ || std::chrono::system_clock::now() + kPause >= until) return on_primary;
+    std::this_thread::sleep_for(kPause);
+  }
 }
 
 common::StatusOr<ConnectionPool::Lease> TileServiceImpl::AcquireForRead(

@@ -26,10 +26,10 @@
 #include "navmark/v1/observations.grpc.pb.h"
 #include "navmark/v1/tiles.grpc.pb.h"
 #include "server/embedded/ha_cluster.h"
-#include "server/ingest/ingest.h"
 #include "server/store/connection.h"
-#include "support/raster_fixtures.h"
+#include "support/synthetic_ingest.h"
 #include "support/tcp_proxy.h"
+#include "support/test_files.h"
 
 namespace navmark {
 namespace {
@@ -130,15 +130,8 @@ TEST_F(Failover, ThePrimaryDiesHangsAndIsCutOffAndNoAcknowledgedUploadIsLost) {
   {
     auto conn = server::store::Connection::Open(cluster_->ConnInfo());
     ASSERT_TRUE(conn.ok()) << conn.status().ToString();
-    testing::GeoTiffSpec s;
-    s.geotransform = {600000, 2, 0, 5250000, 0, -2};
-    ASSERT_TRUE(testing::WriteGeoTiff(dir_.Path("o.tif"), testing::MakeTexture(600, 600, 3), s));
-    server::ingest::IngestOptions io;
-    io.raster = dir_.Path("o.tif");
-    ASSERT_TRUE(server::ingest::Ingest(*conn, io).ok());
-    auto rows = conn->Query("SELECT id FROM landmarks ORDER BY id LIMIT 400");
-    ASSERT_TRUE(rows.ok());
-    for (int r = 0; r < rows->rows(); ++r) ids.push_back(rows->Int(r, 0));
+    const auto st = testing::IngestSyntheticOrthoimage(*conn, dir_.path(), 400, &ids);
+    ASSERT_TRUE(st.ok()) << st.ToString();
     auto busiest =
         conn->Query("SELECT base_tile FROM landmarks GROUP BY 1 ORDER BY count(*) DESC, 1 LIMIT 1");
     ASSERT_TRUE(busiest.ok());
@@ -190,6 +183,8 @@ TEST_F(Failover, ThePrimaryDiesHangsAndIsCutOffAndNoAcknowledgedUploadIsLost) {
   std::vector<int> sent(kAircraft, 0);
   std::atomic<int64_t> failed_uploads{0};
   std::atomic<int64_t> reads{0}, read_failures{0}, failed_retries{0};
+  // Reads that rode through a failover are slower rather than failed: how much slower.
+  std::atomic<int64_t> slowest_read_ms{0}, reads_over_1s{0};
   // The reads' failures by phase of the test (steady, each kill, the stop, the freeze, the
   // cut-off), with the first error of each, so that a failure says which failover caused it.
   constexpr int kMaxPhases = 32;
@@ -255,7 +250,13 @@ TEST_F(Failover, ThePrimaryDiesHangsAndIsCutOffAndNoAcknowledgedUploadIsLost) {
         ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
         v1::GetTileResponse resp;
         const int ph = phase.load();
+        const auto t0 = Clock::now();
         const auto st = stub->GetTile(&ctx, req, &resp);
+        const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - t0);
+        int64_t seen = slowest_read_ms.load();
+        while (ms.count() > seen && !slowest_read_ms.compare_exchange_weak(seen, ms.count())) {
+        }
+        if (ms.count() > 1000) ++reads_over_1s;
         const bool ok = st.ok() && resp.landmarks().id_size() > 0;
         ++reads;
         if (!ok) {
@@ -415,6 +416,8 @@ TEST_F(Failover, ThePrimaryDiesHangsAndIsCutOffAndNoAcknowledgedUploadIsLost) {
       sorted.size(), sorted[sorted.size() / 2], sorted.back(),
       static_cast<long long>(failed_uploads.load()), static_cast<long long>(read_failures.load()),
       static_cast<long long>(reads.load()), static_cast<long long>(failed_retries.load()));
+  std::printf("  the slowest tile read took %.2f s; %lld reads took over 1 s\n",
+              slowest_read_ms.load() / 1000.0, static_cast<long long>(reads_over_1s.load()));
   for (size_t i = 0; i < phase_names.size(); ++i) {
     std::printf("  %-20s %lld reads failed, %lld retries failed%s%s\n", phase_names[i].c_str(),
                 static_cast<long long>(phase_failures[i].load()),

@@ -23,8 +23,8 @@
 
 #include "navmark/v1/observations.grpc.pb.h"
 #include "server/embedded/cluster.h"
-#include "server/ingest/ingest.h"
-#include "support/raster_fixtures.h"
+#include "support/synthetic_ingest.h"
+#include "support/test_files.h"
 
 namespace navmark {
 namespace {
@@ -47,15 +47,8 @@ TEST(PostgresKill, RandomKillsOfTheStoreLoseNothingAndDoubleNothing) {
   {
     auto conn = server::store::Connection::Open(cluster->ConnInfo());
     ASSERT_TRUE(conn.ok()) << conn.status().ToString();
-    testing::GeoTiffSpec s;
-    s.geotransform = {600000, 2, 0, 5250000, 0, -2};
-    ASSERT_TRUE(testing::WriteGeoTiff(dir.Path("o.tif"), testing::MakeTexture(600, 600, 3), s));
-    server::ingest::IngestOptions o;
-    o.raster = dir.Path("o.tif");
-    ASSERT_TRUE(server::ingest::Ingest(*conn, o).ok());
-    auto rows = conn->Query("SELECT id FROM landmarks ORDER BY id LIMIT 300");
-    ASSERT_TRUE(rows.ok());
-    for (int r = 0; r < rows->rows(); ++r) ids.push_back(rows->Int(r, 0));
+    const auto st = testing::IngestSyntheticOrthoimage(*conn, dir.path(), 300, &ids);
+    ASSERT_TRUE(st.ok()) << st.ToString();
   }
   ASSERT_EQ(ids.size(), 300u);
   const std::string tokens = dir.Path("tokens.txt");

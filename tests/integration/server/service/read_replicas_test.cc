@@ -285,7 +285,7 @@ TEST_F(ReadReplicaTest, AHungReplicaHoldsNoReadLongAndIsProbedLessAndLessOften) 
   EXPECT_GE(slow, 1) << "the hung replica was never asked";
   EXPECT_LE(slow, 3) << "the hung replica was asked as often as a healthy one that failed once";
   EXPECT_GE(server_->read_replica_stats().down, down_before + 1);
-  // Woken, it serves again once its time out has run (at most 16 s).
+  // Woken, it serves again once its time out has run (at most 8 s).
   for (pid_t p : procs) kill(p, SIGCONT);
   v1::GetTileResponse back;
   bool served = false;
