@@ -20,6 +20,107 @@ double Median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// The templates a frame matches: where the prior puts each one on the grid, and which landmark
+// it is.
+struct Placed {
+  std::vector<Eigen::Vector2d> grid;
+  std::vector<int32_t> landmark;  // index into the landmarks
+};
+
+// The visible templates of the grid's pixel size whose predicted place lies on the grid.
+Placed PlaceTemplates(const Projection& proj, const std::vector<double>& gsds, double gsd,
+                      const match::GroundRectification& rect) {
+  const cv::Rect whole(cv::Point(0, 0), rect.size());
+  Placed out;
+  for (size_t i = 0; i < proj.visible.size(); ++i) {
+    if (std::abs(gsds[i] / gsd - 1) > 0.01) continue;
+    const auto uv = rect.PixelToGrid(proj.pixel[i]);
+    if (!uv || !whole.contains(cv::Point(int(uv->x()), int(uv->y())))) continue;
+    out.grid.push_back(*uv);
+    out.landmark.push_back(proj.visible[i]);
+  }
+  return out;
+}
+
+// At most `max` of them, evenly over the ground they cover: the first template of each cell of
+// a grid with about `max` cells.
+void SpreadEvenly(int max, Placed* placed) {
+  std::vector<Eigen::Vector2d>& predicted = placed->grid;
+  if (int(predicted.size()) <= max) return;
+  cv::Rect2d box(predicted[0].x(), predicted[0].y(), 1, 1);
+  for (const auto& p : predicted) box |= cv::Rect2d(p.x(), p.y(), 1, 1);
+  const double cell = std::max(1.0, std::sqrt(box.area() / max));
+  const int cols = int(box.width / cell) + 1, rows = int(box.height / cell) + 1;
+  std::vector<bool> taken(size_t(cols) * size_t(rows), false);
+  size_t kept = 0;
+  for (size_t i = 0; i < predicted.size(); ++i) {
+    const int cx = std::clamp(int((predicted[i].x() - box.x) / cell), 0, cols - 1);
+    const int cy = std::clamp(int((predicted[i].y() - box.y) / cell), 0, rows - 1);
+    if (taken[size_t(cy * cols + cx)]) continue;
+    taken[size_t(cy * cols + cx)] = true;
+    predicted[kept] = predicted[i];
+    placed->landmark[kept] = placed->landmark[i];
+    ++kept;
+  }
+  predicted.resize(kept);
+  placed->landmark.resize(kept);
+}
+
+// Resamples only the ground the templates can be found on, describes it in the templates'
+// channels and matches them there; the matches' places are on the whole grid. The reason when
+// the frame cannot be resampled.
+common::StatusOr<match::TemplateMatchResult> ResampleAndMatch(
+    const cv::Mat& grey, const Placed& placed,
+    const std::vector<const match::TemplateChannels*>& templates,
+    const match::TemplateMatchOptions& mo, features::ChannelKind channel_kind,
+    match::GroundRectification* rect) {
+  const cv::Rect whole(cv::Point(0, 0), rect->size());
+  const std::vector<Eigen::Vector2d>& predicted = placed.grid;
+  const int margin = features::kTemplateSide / 2 + mo.radius_px + mo.fine_radius_px + 8;
+  cv::Rect roi(cv::Point(int(predicted[0].x()), int(predicted[0].y())), cv::Size(1, 1));
+  for (const auto& p : predicted) roi |= cv::Rect(int(p.x()), int(p.y()), 1, 1);
+  roi = cv::Rect(roi.x - margin, roi.y - margin, roi.width + 2 * margin, roi.height + 2 * margin) &
+        whole;
+  NAVMARK_RETURN_IF_ERROR(rect->Resample(grey, roi));
+  roi = rect->roi();
+  // The channels' memory is kept from frame to frame (megabytes; see OrientedGradients).
+  thread_local std::vector<float> channel_memory;
+  const size_t need = size_t(roi.area()) * features::kGradientChannels;
+  if (channel_memory.size() < need) channel_memory.resize(need);
+  cv::Mat channels(roi.size(), CV_32FC(features::kGradientChannels), channel_memory.data());
+  features::ChannelImage(channel_kind, rect->image(), rect->valid(), 2.0, &channels);
+  const Eigen::Vector2d origin(roi.x, roi.y);
+  std::vector<Eigen::Vector2d> in_roi = predicted;
+  for (auto& p : in_roi) p -= origin;
+  match::TemplateMatchResult matched =
+      match::MatchTemplates(channels, rect->valid(), templates, in_roi, mo);
+  for (auto& m : matched.matches) m.grid += origin;
+  return matched;
+}
+
+// Each match back into the frame: the pixel that sees the ground where it was found, with the
+// landmark it is and their uncertainties.
+void ToCorrespondences(const match::TemplateMatchResult& matched, const Placed& placed,
+                       const Projection& proj, const match::Landmarks& lm,
+                       const match::GroundRectification& rect, const common::PinholeIntrinsics& k,
+                       double pixel_sigma, double relief_sigma_m, std::vector<Correspondence>* corr,
+                       std::vector<int64_t>* ids) {
+  for (const match::TemplateMatch& m : matched.matches) {
+    const auto px = rect.GridToPixel(m.grid);
+    if (!px) continue;
+    const int32_t j = placed.landmark[size_t(m.index)];
+    Correspondence c;
+    c.pixel = *px;
+    c.ray = k.Ray(c.pixel);
+    c.world = proj.local[size_t(j)];
+    const double sh = lm.sigma_h_m[size_t(j)], sv = lm.sigma_v_m[size_t(j)];
+    SetLandmarkUncertainty(sh, sv, relief_sigma_m, &c);
+    c.pixel_sigma = pixel_sigma;
+    corr->push_back(c);
+    ids->push_back(lm.id[size_t(j)]);
+  }
+}
+
 }  // namespace
 
 TrackResult TrackFrameByTemplates(const cv::Mat& grey, const match::Landmarks& lm,
@@ -61,48 +162,18 @@ TrackResult TrackFrameByTemplates(const cv::Mat& grey, const match::Landmarks& l
     out.reason = rect.status().message();
     return out;
   }
-  const cv::Rect whole(cv::Point(0, 0), rect->size());
-
-  // Where the prior puts each template on the grid.
-  std::vector<Eigen::Vector2d> predicted;
-  std::vector<int32_t> landmark_of;  // index into lm of each template
-  for (size_t i = 0; i < proj.visible.size(); ++i) {
-    if (std::abs(gsds[i] / gsd - 1) > 0.01) continue;
-    const auto uv = rect->PixelToGrid(proj.pixel[i]);
-    if (!uv || !whole.contains(cv::Point(int(uv->x()), int(uv->y())))) continue;
-    predicted.push_back(*uv);
-    landmark_of.push_back(proj.visible[i]);
-  }
-  if (predicted.empty()) {
+  // Where the prior puts each template on the grid; at most max_templates of them.
+  Placed placed = PlaceTemplates(proj, gsds, gsd, *rect);
+  if (placed.grid.empty()) {
     out.reason = "no template of the cache lies on the ground the frame sees";
     return out;
   }
-  if (int(predicted.size()) > to.max_templates) {
-    // Evenly over the ground they cover: the first template of each cell of a grid with about
-    // max_templates cells.
-    cv::Rect2d box(predicted[0].x(), predicted[0].y(), 1, 1);
-    for (const auto& p : predicted) box |= cv::Rect2d(p.x(), p.y(), 1, 1);
-    const double cell = std::max(1.0, std::sqrt(box.area() / to.max_templates));
-    const int cols = int(box.width / cell) + 1, rows = int(box.height / cell) + 1;
-    std::vector<bool> taken(size_t(cols) * size_t(rows), false);
-    size_t kept = 0;
-    for (size_t i = 0; i < predicted.size(); ++i) {
-      const int cx = std::clamp(int((predicted[i].x() - box.x) / cell), 0, cols - 1);
-      const int cy = std::clamp(int((predicted[i].y() - box.y) / cell), 0, rows - 1);
-      if (taken[size_t(cy * cols + cx)]) continue;
-      taken[size_t(cy * cols + cx)] = true;
-      predicted[kept] = predicted[i];
-      landmark_of[kept] = landmark_of[i];
-      ++kept;
-    }
-    predicted.resize(kept);
-    landmark_of.resize(kept);
-  }
+  SpreadEvenly(to.max_templates, &placed);
   match::TemplateChannelCache frame_only;
   if (!cache) cache = &frame_only;
   cache->NextFrame();
   std::vector<const match::TemplateChannels*> templates;
-  for (int32_t j : landmark_of) {
+  for (int32_t j : placed.landmark) {
     templates.push_back(&cache->Get(lm.id[size_t(j)],
                                     lm.descriptors.data() + size_t(j) * kPatchBytes, to.channels));
   }
@@ -116,47 +187,17 @@ TrackResult TrackFrameByTemplates(const cv::Mat& grey, const match::Landmarks& l
   mo.min_score = to.min_score;
   out.search_radius_px = mo.radius_px * gsd / rect->frame_gsd_m();
 
-  // Only the ground the templates can be found on is resampled and described.
-  const int margin = features::kTemplateSide / 2 + mo.radius_px + mo.fine_radius_px + 8;
-  cv::Rect roi(cv::Point(int(predicted[0].x()), int(predicted[0].y())), cv::Size(1, 1));
-  for (const auto& p : predicted) roi |= cv::Rect(int(p.x()), int(p.y()), 1, 1);
-  roi = cv::Rect(roi.x - margin, roi.y - margin, roi.width + 2 * margin, roi.height + 2 * margin) &
-        whole;
-  if (auto s = rect->Resample(grey, roi); !s.ok()) {
-    out.reason = s.message();
+  auto matched = ResampleAndMatch(grey, placed, templates, mo, to.channels, &*rect);
+  if (!matched.ok()) {
+    out.reason = matched.status().message();
     return out;
   }
-  roi = rect->roi();
-  // The channels' memory is kept from frame to frame (megabytes; see OrientedGradients).
-  thread_local std::vector<float> channel_memory;
-  const size_t need = size_t(roi.area()) * features::kGradientChannels;
-  if (channel_memory.size() < need) channel_memory.resize(need);
-  cv::Mat channels(roi.size(), CV_32FC(features::kGradientChannels), channel_memory.data());
-  features::ChannelImage(to.channels, rect->image(), rect->valid(), 2.0, &channels);
-  const Eigen::Vector2d origin(roi.x, roi.y);
-  for (auto& p : predicted) p -= origin;
-  match::TemplateMatchResult matched =
-      match::MatchTemplates(channels, rect->valid(), templates, predicted, mo);
-  for (auto& m : matched.matches) m.grid += origin;
 
-  // Each match back into the frame: the pixel that sees the ground where it was found.
-  const double pixel_sigma = std::max(0.3, to.match_sigma * gsd / rect->frame_gsd_m());
   std::vector<Correspondence> corr;
   std::vector<int64_t> ids;
-  for (const match::TemplateMatch& m : matched.matches) {
-    const auto px = rect->GridToPixel(m.grid);
-    if (!px) continue;
-    const int32_t j = landmark_of[size_t(m.index)];
-    Correspondence c;
-    c.pixel = *px;
-    c.ray = k.Ray(c.pixel);
-    c.world = proj.local[size_t(j)];
-    const double sh = lm.sigma_h_m[size_t(j)], sv = lm.sigma_v_m[size_t(j)];
-    SetLandmarkUncertainty(sh, sv, o.landmark_relief_sigma_m, &c);
-    c.pixel_sigma = pixel_sigma;
-    corr.push_back(c);
-    ids.push_back(lm.id[size_t(j)]);
-  }
+  ToCorrespondences(*matched, placed, proj, lm, *rect, k,
+                    std::max(0.3, to.match_sigma * gsd / rect->frame_gsd_m()),
+                    o.landmark_relief_sigma_m, &corr, &ids);
   out.match_ms = t_match.Ms();
   SolveFix(corr, ids, frame, proj.mean_depth, k, mount, prior, o, &out);
   return out;
