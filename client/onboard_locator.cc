@@ -18,16 +18,9 @@ OnboardLocator::OnboardLocator(cache::TileCache* cache, common::PinholeIntrinsic
                                common::CameraMount mount, LocatorOptions options)
     : tiles_(cache, options.query), camera_(camera), mount_(mount), o_(std::move(options)) {}
 
-common::StatusOr<LocateResult> OnboardLocator::Locate(const features::FrameFeatures& features,
-                                                      const pose::PosePrior& prior) {
-  LocateResult out;
-  const common::Stopwatch load_clock;
-  tiles_.BoundMemory();
-  const double lat = common::RadToDeg(prior.body.lat), lon = common::RadToDeg(prior.body.lon);
-  // Terrain height from the landmarks nearest the aircraft (no DEM on board): the tile under
-  // it, or, where that one holds none (water, a texture-poor field), the nearest ring of tiles
-  // around it that holds some.
-  NAVMARK_ASSIGN_OR_RETURN(const common::TileId nadir, common::TileForLonLat(lon, lat, o_.zoom));
+common::StatusOr<std::optional<double>> OnboardLocator::TerrainUnder(const common::TileId& nadir) {
+  // No DEM on board: the landmarks' own heights. Where the tile under the aircraft holds none
+  // (water, a texture-poor field), the nearest ring of tiles around it that holds some.
   double terrain = 0;
   int64_t heights = 0;
   for (int ring = 0; ring <= 3 && heights == 0; ++ring) {
@@ -44,29 +37,79 @@ common::StatusOr<LocateResult> OnboardLocator::Locate(const features::FrameFeatu
       }
     }
   }
-  if (heights == 0) {
+  if (heights == 0) return std::optional<double>();
+  return std::optional<double>(terrain / double(heights));
+}
+
+double OnboardLocator::FootprintReach(double agl, const pose::PosePrior& prior) const {
+  const double half_diag =
+      std::hypot(camera_.width, camera_.height) / 2 / std::sqrt(camera_.fx * camera_.fy);
+  const Eigen::Vector3d axis_body = mount_.R_cam_body * Eigen::Vector3d::UnitZ();
+  const double off_nadir = std::acos(std::clamp(axis_body.z(), -1.0, 1.0));
+  return agl * std::tan(std::min(1.3, off_nadir + std::atan(half_diag))) +
+         3 * std::sqrt(std::max(prior.cov_ned(0, 0), prior.cov_ned(1, 1)));
+}
+
+common::StatusOr<match::Landmarks> OnboardLocator::GatherLandmarks(
+    const common::TileId& nw, const common::TileId& se, bool scale_filter,
+    const match::ScaleWindow& window, LocateResult* out, double* db_min_scale) {
+  struct Ref {
+    const v1::LandmarkColumns* cols;
+    int i;
+    uint8_t rank;
+  };
+  std::vector<Ref> refs;
+  for (uint32_t x = nw.x; x <= se.x; ++x) {
+    for (uint32_t y = nw.y; y <= se.y; ++y) {
+      NAVMARK_ASSIGN_OR_RETURN(const v1::LandmarkColumns* c, tiles_.Tile({o_.zoom, x, y}));
+      if (!c) {
+        ++out->tiles_missing;
+        continue;
+      }
+      ++out->tiles;
+      for (int i = 0; i < c->id_size(); ++i) {
+        const double s = c->abs_scale_m(i);
+        if (scale_filter && (s < window.min_m || s > window.max_m)) continue;
+        refs.push_back({c, i, uint8_t(c->navrank()[i])});
+        *db_min_scale = std::min(*db_min_scale, s);
+      }
+    }
+  }
+  if (int(refs.size()) > o_.max_landmarks) {
+    std::partial_sort(refs.begin(), refs.begin() + o_.max_landmarks, refs.end(),
+                      [](const Ref& a, const Ref& b) { return a.rank > b.rank; });
+    refs.resize(o_.max_landmarks);
+  }
+  match::Landmarks lm;
+  v1::LandmarkColumns merged;
+  for (const Ref& r : refs) cache::AppendLandmarkRow(*r.cols, r.i, &merged);
+  NAVMARK_RETURN_IF_ERROR(lm.Append(merged));
+  return lm;
+}
+
+common::StatusOr<LocateResult> OnboardLocator::Locate(const features::FrameFeatures& features,
+                                                      const pose::PosePrior& prior) {
+  LocateResult out;
+  const common::Stopwatch load_clock;
+  tiles_.BoundMemory();
+  const double lat = common::RadToDeg(prior.body.lat), lon = common::RadToDeg(prior.body.lon);
+  NAVMARK_ASSIGN_OR_RETURN(const common::TileId nadir, common::TileForLonLat(lon, lat, o_.zoom));
+  NAVMARK_ASSIGN_OR_RETURN(const std::optional<double> terrain, TerrainUnder(nadir));
+  if (!terrain) {
     LocateResult r;
     r.track.reason = "no cached landmarks under the aircraft (tile " + common::ToString(nadir) +
                      " and the 3 rings of tiles around it): preload this area";
     r.tiles_missing = 1;
     return r;
   }
-  terrain /= double(heights);
-  out.terrain_m = terrain;
-  const double agl = prior.body.height - terrain;
+  out.terrain_m = *terrain;
+  const double agl = prior.body.height - *terrain;
   if (!(agl > 1)) {
     LocateResult r;
     r.track.reason = "the INS height is below the landmarks' terrain";
     return r;
   }
-  // Footprint radius: the image diagonal's ground half-extent at this height, tilted by the
-  // mount, plus 3 sigma of the prior position.
-  const double half_diag =
-      std::hypot(camera_.width, camera_.height) / 2 / std::sqrt(camera_.fx * camera_.fy);
-  const Eigen::Vector3d axis_body = mount_.R_cam_body * Eigen::Vector3d::UnitZ();
-  const double off_nadir = std::acos(std::clamp(axis_body.z(), -1.0, 1.0));
-  const double reach = agl * std::tan(std::min(1.3, off_nadir + std::atan(half_diag))) +
-                       3 * std::sqrt(std::max(prior.cov_ned(0, 0), prior.cov_ned(1, 1)));
+  const double reach = FootprintReach(agl, prior);
   const double dlat = reach / common::kMetresPerDegree,
                dlon = reach / (common::kMetresPerDegree * std::cos(prior.body.lat));
   NAVMARK_ASSIGN_OR_RETURN(auto nw, common::TileForLonLat(lon - dlon, lat + dlat, o_.zoom));
@@ -80,40 +123,9 @@ common::StatusOr<LocateResult> OnboardLocator::Locate(const features::FrameFeatu
     NAVMARK_ASSIGN_OR_RETURN(window,
                              match::ResolvableLandmarkScales(camera_, agl, o_.min_keypoint_px));
   }
-  struct Ref {
-    const v1::LandmarkColumns* cols;
-    int i;
-    uint8_t rank;
-  };
-  std::vector<Ref> refs;
   double db_min_scale = 1e300;
-  for (uint32_t x = nw.x; x <= se.x; ++x) {
-    for (uint32_t y = nw.y; y <= se.y; ++y) {
-      NAVMARK_ASSIGN_OR_RETURN(const v1::LandmarkColumns* c, tiles_.Tile({o_.zoom, x, y}));
-      if (!c) {
-        ++out.tiles_missing;
-        continue;
-      }
-      ++out.tiles;
-      for (int i = 0; i < c->id_size(); ++i) {
-        const double s = c->abs_scale_m(i);
-        if (scale_filter && (s < window.min_m || s > window.max_m)) continue;
-        refs.push_back({c, i, uint8_t(c->navrank()[i])});
-        db_min_scale = std::min(db_min_scale, s);
-      }
-    }
-  }
-  if (int(refs.size()) > o_.max_landmarks) {
-    std::partial_sort(refs.begin(), refs.begin() + o_.max_landmarks, refs.end(),
-                      [](const Ref& a, const Ref& b) { return a.rank > b.rank; });
-    refs.resize(o_.max_landmarks);
-  }
-  match::Landmarks lm;
-  {
-    v1::LandmarkColumns merged;
-    for (const Ref& r : refs) cache::AppendLandmarkRow(*r.cols, r.i, &merged);
-    NAVMARK_RETURN_IF_ERROR(lm.Append(merged));
-  }
+  NAVMARK_ASSIGN_OR_RETURN(const match::Landmarks lm,
+                           GatherLandmarks(nw, se, scale_filter, window, &out, &db_min_scale));
   out.landmarks = int(lm.size());
   out.load_ms = load_clock.Ms();
   if (templates) {
@@ -127,7 +139,7 @@ common::StatusOr<LocateResult> OnboardLocator::Locate(const features::FrameFeatu
   const std::vector<cv::KeyPoint>& kps = features.keypoints;
   const cv::Mat& desc = features.descriptors;
   std::vector<bool> keep;
-  if (o_.scale_filter && !refs.empty()) {
+  if (o_.scale_filter && lm.size() > 0) {
     std::vector<float> sizes;
     for (const auto& k : kps) sizes.push_back(k.size);
     NAVMARK_ASSIGN_OR_RETURN(const double gsd, common::NadirGsd(camera_, agl));

@@ -4,10 +4,12 @@
 // pose::TrackFrame. Template landmarks go to pose::TrackFrameByTemplates with the frame.
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include "client/cache/cached_landmarks.h"
 #include "client/cache/tile_cache.h"
+#include "client/match/scale_filter.h"
 #include "client/pose/fine_tracker.h"
 #include "client/pose/template_tracker.h"
 #include "common/camera.h"
@@ -48,6 +50,18 @@ class OnboardLocator {
   const LocatorOptions& options() const { return o_; }
 
  private:
+  // The mean height of the cached landmarks nearest the aircraft: the tile under it, or the
+  // nearest ring of tiles around it (up to 3) that holds some; none when no ring does.
+  common::StatusOr<std::optional<double>> TerrainUnder(const common::TileId& nadir);
+  // How far from the aircraft the frame can see the ground (m): the image diagonal's ground
+  // half-extent at `agl`, tilted by the mount, plus 3 sigma of the prior position.
+  double FootprintReach(double agl, const pose::PosePrior& prior) const;
+  // The landmarks of the tiles from `nw` to `se` within the scale window (with the filter on),
+  // the best `max_landmarks` by NavRank; counts tiles into `out`, and the finest scale kept.
+  common::StatusOr<match::Landmarks> GatherLandmarks(const common::TileId& nw,
+                                                     const common::TileId& se, bool scale_filter,
+                                                     const match::ScaleWindow& window,
+                                                     LocateResult* out, double* db_min_scale);
   cache::CachedLandmarks tiles_;
   match::TemplateChannelCache template_channels_;
   common::PinholeIntrinsics camera_;
