@@ -110,7 +110,6 @@ common::StatusOr<store::StandbyPosition> ReadReplicas::Probe(store::Connection& 
 }
 
 std::optional<ReadReplicas::Read> ReadReplicas::AcquireFresh() {
-  // A sample older than a few periods bounds nothing (the primary or the sampler is stuck).
   const int64_t now = NowNs();
   if (sampled_.load() < 0) {
     position_stale_++;
