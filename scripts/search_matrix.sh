@@ -18,8 +18,10 @@
 #
 # Usage: scripts/search_matrix.sh IMAGE IMAGE [IMAGE...] [--terrain-height M] [--size 20x20]
 #          [--ins-sigma 3000] [--frames 80] [--kinds "template brisk"] [--profiles "s50 s60"]
-#          [--seeds "14"] [--band N] [--length 3000] [--cloud FIRST-LAST] [--sim "FLAGS"] [--out DIR]
+#          [--seeds "14"] [--band N] [--length 3000] [--cloud FIRST-LAST] [--sim "FLAGS"]
+#          [--locate "FLAGS"] [--out DIR]
 #   --sim "FLAGS": more navmark sim flags for every flight, e.g. "--ins-attitude-sigma 1"
+#   --locate "FLAGS": more navmark locate flags for every run, e.g. "--template-channels orientation"
 #   --cloud 30-59: frames 30 to 59 of every flight see only cloud (uniform grey), which breaks
 #   tracking's lock: the search must find the aircraft again by itself
 #   e.g. scripts/search_matrix.sh naip_2009.tif naip_2012.tif naip_2014.tif --terrain-height 480
@@ -28,7 +30,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 source "$root/scripts/experiment_lib.sh"
 kinds="template brisk" profiles="s50 s60" size=20x20 ins_sigma=3000 frames=80 seeds=14
-terrain=(--terrain-height 0) band=() length=3000 cloud= sim_flags=()
+terrain=(--terrain-height 0) band=() length=3000 cloud= sim_flags=() locate_flags=()
 out=$root/.navmark/search-matrix
 images=()
 while [[ $# -gt 0 ]]; do
@@ -44,13 +46,14 @@ while [[ $# -gt 0 ]]; do
     --length) length=$2; shift 2 ;;
     --cloud) cloud=$2; shift 2 ;;
     --sim) read -r -a sim_flags <<<"$2"; shift 2 ;;
+    --locate) read -r -a locate_flags <<<"$2"; shift 2 ;;
     --out) out=$2; shift 2 ;;
-    -h|--help) sed -n '2,26p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,28p' "$0"; exit 0 ;;
     --*) echo "unknown option $1 (see --help)" >&2; exit 2 ;;
     *) images+=("$(realpath "$1")"); shift ;;
   esac
 done
-[[ ${#images[@]} -ge 2 ]] || { sed -n '2,26p' "$0"; exit 2; }
+[[ ${#images[@]} -ge 2 ]] || { sed -n '2,28p' "$0"; exit 2; }
 experiment_out "$out"
 cd "$out"
 declare -A world_of
@@ -129,10 +132,10 @@ for y in "${years[@]}"; do
         for db in "${years[@]}"; do
           run=$out/run/$kind-$db-$y-$p-$seed
           "$navmark" locate "$flight" --cache "$out/cache/$kind-$db" --kind "$kind" --search \
-            --out "$run" --label "$kind $db->$y" -q >/dev/null
+            --out "$run" --label "$kind $db->$y" "${locate_flags[@]}" -q >/dev/null
           runs+=(--run "$run")
           "$navmark" locate "$flight-good" --cache "$out/cache/$kind-$db" --kind "$kind" \
-            --out "$run-good" --label "$kind $db->$y" -q >/dev/null
+            --out "$run-good" --label "$kind $db->$y" "${locate_flags[@]}" -q >/dev/null
           "$navmark" eval "$flight-good" --run "$run-good" --out "$run-good/eval" --no-plots >/dev/null
         done
       done
