@@ -441,6 +441,8 @@ int Fly(const FlyFlags& f) {
   nlohmann::json j =
       nlohmann::json::parse(SettingsJson(f.track, f.nav, f.name, (*nav)->damaged_tiles(),
                                          (*nav)->template_search(), ins_spec, ins_spec_from));
+  const std::string camera_finding = (*nav)->camera_finding();
+  j["camera_check"] = camera_finding.empty() ? "consistent" : camera_finding;
   j["live"] = {{"frames_seen", seen},
                {"frames_dropped", dropped_total},
                {"frames_unreadable", bad_frames},
@@ -468,6 +470,7 @@ int Fly(const FlyFlags& f) {
               static_cast<long long>(sh.sentences), static_cast<long long>(sh.invalid));
   std::printf("  latency frame -> NMEA: p50 %.1f ms, p99 %.1f ms\n", Percentile(lat, 0.5),
               Percentile(lat, 0.99));
+  if (!camera_finding.empty()) std::printf("  %s\n", camera_finding.c_str());
   std::printf(
       "  run folder %s (fixes.csv, nav.csv, live.csv, run.json), journal %s/flight.journal\n",
       f.out.c_str(), f.out.c_str());

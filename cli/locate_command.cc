@@ -120,8 +120,12 @@ int Locate(const LocateFlags& f) {
     }
   }
   const auto damaged = (*nav)->damaged_tiles();
-  run.settings_json = SettingsJson(f.track, f.nav, flight->info.name, damaged,
-                                   (*nav)->template_search(), ins_spec, ins_spec_from);
+  const std::string camera_finding = (*nav)->camera_finding();
+  nlohmann::json settings =
+      nlohmann::json::parse(SettingsJson(f.track, f.nav, flight->info.name, damaged,
+                                         (*nav)->template_search(), ins_spec, ins_spec_from));
+  settings["camera_check"] = camera_finding.empty() ? "consistent" : camera_finding;
+  run.settings_json = settings.dump();
   if (auto s = flight::WriteRun(f.out, run); !s.ok()) return Fail(s.message());
   std::printf("located %lld frames of %s: %d fixes (%.1f %%)\n", static_cast<long long>(n),
               flight->info.name.c_str(), fixes, n ? 100.0 * fixes / n : 0.0);
@@ -141,6 +145,7 @@ int Locate(const LocateFlags& f) {
         "ground): the search could not find the aircraft there; preload the whole extent\n",
         100 * ts->unmapped_fraction());
   }
+  if (!camera_finding.empty()) std::printf("  %s\n", camera_finding.c_str());
   if (!damaged.empty()) {
     std::printf(
         "  %zu cache entries failed their checksum and were not used (run.json "

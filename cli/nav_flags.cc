@@ -42,8 +42,9 @@ void AddNavFlags(CLI::App* cmd, NavFlags& f) {
   cmd->add_option("--ins-attitude-tau", f.ins_attitude_tau,
                   "its correlation time, s (default: flight.json, else 60)");
   cmd->add_option("--map-sigma", f.map_sigma,
-                  "the map's error under the footprint, m per axis (navigation solution: how far "
-                  "consecutive fixes share an error)")
+                  "the map's error under the footprint, m per horizontal axis: an offset its "
+                  "landmarks share, in each fix's covariance, and a state of the navigation "
+                  "solution (how far consecutive fixes share an error)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1000.0));
   cmd->add_option("--map-tau", f.map_tau,

@@ -8,7 +8,7 @@ add_subdirectory(cache)
 add_subdirectory(recorder)
 add_subdirectory(fusion)
 
-add_library(navmark_client STATIC onboard_locator.cc navigator.cc)
+add_library(navmark_client STATIC onboard_locator.cc navigator.cc camera_check.cc)
 target_link_libraries(navmark_client PUBLIC navmark_client_cache navmark_client_search
   navmark_client_pose navmark_client_match navmark_client_recorder navmark_client_fusion
   navmark_features navmark_common)

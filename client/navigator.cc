@@ -17,6 +17,14 @@
 namespace navmark::client {
 namespace {
 
+// One statement of the map's error for both: the fixes' reported covariance and the
+// navigation solution's map state.
+LocatorOptions WithMapError(const NavigatorOptions& o) {
+  LocatorOptions l = o.locator;
+  l.tracker.map_sigma_m = o.fusion.map_sigma_m;
+  return l;
+}
+
 struct BuiltSearch {
   std::unique_ptr<search::WideAreaSearch> search;
   std::unique_ptr<search::TemplateSearch> templates;
@@ -143,7 +151,7 @@ Navigator::Navigator(cache::TileCache* cache, const common::PinholeIntrinsics& c
       camera_(camera),
       mount_(mount),
       o_(std::move(options)),
-      locator_(cache, camera, mount, o_.locator),
+      locator_(cache, camera, mount, WithMapError(o_)),
       journal_(std::move(journal)),
       filter_(o_.fusion) {}
 
@@ -242,6 +250,7 @@ common::StatusOr<FrameOutcome> Navigator::Step(int64_t frame, double time_s, con
     NAVMARK_ASSIGN_OR_RETURN(out.locate, locator_.Locate(features, prior));
   }
   RecordTrack(out.locate, out.handover, prior, TerrainUnder(out.locate), &out.nav);
+  if (out.locate.track.fix) camera_check_.Add(Evidence(out.locate, ins));
   if (template_search_ && tracking) FollowTrack(prior, &out);
   FillNav(&out.nav);
   const pose::TrackResult& t = out.locate.track;
@@ -444,8 +453,21 @@ void Navigator::RecordTrack(const LocateResult& r, bool handover, const pose::Po
   }
   // The fix into the navigation solution, gated by its Mahalanobis distance there; one the
   // solution refuses does not hold tracking's lock either.
-  fusion::FixReading fix{r.track.body, r.track.cov_ned, Eigen::Matrix3d::Zero()};
-  if (r.track.attitude_estimated) {
+  // The filter carries the map's error as a state of its own: not in the fix's covariance.
+  Eigen::Matrix3d cov = r.track.cov_ned;
+  cov(0, 0) -= r.track.map_var_m2;
+  cov(1, 1) -= r.track.map_var_m2;
+  fusion::FixReading fix{r.track.body, cov, Eigen::Matrix3d::Zero()};
+  if (r.track.attitude_estimated && r.track.image_measurement) {
+    // What the image alone says of the pose: its attitude measures the INS attitude error
+    // directly (the prior was the INS's minus the solution's estimate of it, so the image's
+    // attitude minus the INS's is its offset from the prior minus that estimate).
+    fix.position = r.track.image_body;
+    fix.cov_ned = r.track.image_cov.topLeftCorner<3, 3>();
+    fix.measures_attitude = true;
+    fix.attitude_minus_ins = r.track.image_attitude_offset - attitude_correction_;
+    fix.cov_pose = r.track.image_cov;
+  } else if (r.track.attitude_estimated) {
     // The INS attitude entered as a prior: its share of the fix, which the filter carries as
     // its attitude-error state, and the rest of the fix's covariance.
     fix.cov_ned = r.track.cov_ned_independent;
@@ -503,6 +525,31 @@ void Navigator::RecordTrack(const LocateResult& r, bool handover, const pose::Po
 }
 
 double Navigator::TerrainUnder(const LocateResult& r) const { return r.terrain_m; }
+
+CameraEvidence Navigator::Evidence(const LocateResult& r, const InsSample& ins) const {
+  const pose::TrackResult& t = r.track;
+  CameraEvidence e;
+  const double terrain = TerrainUnder(r);
+  e.fix_agl_m = t.body.height - terrain;
+  e.ins_agl_m = ins.height_m - terrain;
+  e.ins_height_sigma_m = std::sqrt(std::max(0.0, ins.var_d_m2));
+  e.ins_attitude_sigma = {common::DegToRad(ins.sigma_roll_deg),
+                          common::DegToRad(ins.sigma_pitch_deg),
+                          common::DegToRad(ins.sigma_yaw_deg)};
+  if (!t.attitude_estimated) return e;
+  e.has_attitude = true;
+  if (t.image_measurement) {
+    // The image's own attitude was stated against the prior, the INS's minus the correction.
+    e.attitude_minus_ins = t.image_attitude_offset - attitude_correction_;
+    e.image_attitude_sigma = t.image_cov.diagonal().tail<3>().cwiseMax(0).cwiseSqrt();
+  } else {
+    e.attitude_minus_ins = {common::WrapPi(t.attitude.roll - common::DegToRad(ins.roll_deg)),
+                            t.attitude.pitch - common::DegToRad(ins.pitch_deg),
+                            common::WrapPi(t.attitude.yaw - common::DegToRad(ins.yaw_deg))};
+    e.image_attitude_sigma = t.attitude_sigma;
+  }
+  return e;
+}
 
 void Navigator::FillNav(NavOutcome* nav) const {
   nav->valid = filter_.started();

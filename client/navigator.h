@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "client/cache/tile_cache.h"
+#include "client/camera_check.h"
 #include "client/fusion/ins_error_filter.h"
 #include "client/onboard_locator.h"
 #include "client/recorder/flight_journal.h"
@@ -116,6 +117,8 @@ class Navigator {
   }
   // Cache entries that failed their checksum this flight (cache/cached_landmarks.h).
   std::vector<common::TileId> damaged_tiles() const;
+  // Whether the fixes so far say the camera looks miscalibrated (camera_check.h): "" if not.
+  std::string camera_finding() const { return camera_check_.Finding(); }
 
  private:
   Navigator(cache::TileCache* cache, const common::PinholeIntrinsics& camera,
@@ -132,6 +135,8 @@ class Navigator {
   // The terrain height under a located frame (the landmarks'), for the fix's geometry.
   double TerrainUnder(const LocateResult& r) const;
   void FillNav(NavOutcome* nav) const;
+  // What a fix says of the camera's calibration.
+  CameraEvidence Evidence(const LocateResult& r, const InsSample& ins) const;
   // While tracking over the template search: the fix into its posterior, and whether the peak
   // is the fix's cell.
   void FollowTrack(const pose::PosePrior& prior, FrameOutcome* out);
@@ -161,6 +166,7 @@ class Navigator {
   Eigen::Vector3d attitude_correction_ = Eigen::Vector3d::Zero();
   common::Geodetic last_nav_position_;  // the solution after the previous frame
   Eigen::Matrix3d last_nav_cov_ = Eigen::Matrix3d::Zero();
+  CameraCheck camera_check_;  // over every fix of the flight
 };
 
 }  // namespace navmark::client

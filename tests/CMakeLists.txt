@@ -96,6 +96,7 @@ set_tests_properties(e2e_camera_grabber_test PROPERTIES LABELS e2e)
 add_library(navmark_test_crop_world STATIC support/crop_world.cc)
 target_link_libraries(navmark_test_crop_world PUBLIC navmark_test_files navmark_client)
 navmark_test(client_navigator_test unit/client/navigator_test.cc LIBS navmark_test_crop_world)
+navmark_test(client_camera_check_test unit/client/camera_check_test.cc LIBS navmark_client)
 navmark_test(client_template_search_test unit/client/search/template_search_test.cc
              LIBS navmark_test_crop_world)
 navmark_test(client_navigator_template_search_test unit/client/navigator_template_search_test.cc

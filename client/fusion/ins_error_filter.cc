@@ -137,6 +137,44 @@ common::Status InsErrorFilter::Predict(const InsReading& ins) {
   return common::OkStatus();
 }
 
+template <int M>
+FixDecision InsErrorFilter::Apply(const Eigen::Matrix<double, M, 1>& z,
+                                  const Eigen::Matrix<double, M, kN>& H,
+                                  const Eigen::Matrix<double, M, M>& R, double chi2) {
+  FixDecision d;
+  const Eigen::Matrix<double, M, 1> y = z - H * x_;
+  const Eigen::Matrix<double, M, M> S = H * P_ * H.transpose() + R;
+  const Eigen::LLT<Eigen::Matrix<double, M, M>> llt(S);
+  if (llt.info() != Eigen::Success) {
+    d.reason = "the innovation covariance is not positive definite";
+    ++refused_;
+    return d;
+  }
+  d.mahalanobis2 = y.dot(llt.solve(y));
+  if (!(d.mahalanobis2 <= chi2)) {
+    d.reason = "inconsistent with the navigation solution: Mahalanobis d^2 " + Num(d.mahalanobis2) +
+               " > " + Num(chi2) + " (" + Num(y.template head<2>().norm()) + " m off horizontally";
+    if (M == 6) {
+      d.reason += ", the attitude " +
+                  Num(y.template tail<3>().cwiseAbs().maxCoeff() * 180 / 3.14159265358979323846) +
+                  " deg at most";
+    }
+    d.reason += ")";
+    ++refused_;
+    return d;
+  }
+  const Eigen::Matrix<double, kN, M> K =
+      P_ * H.transpose() * llt.solve(Eigen::Matrix<double, M, M>::Identity());
+  x_ += K * y;
+  // Joseph form: stays symmetric positive definite under rounding.
+  const Eigen::Matrix<double, kN, kN> A = Eigen::Matrix<double, kN, kN>::Identity() - K * H;
+  P_ = A * P_ * A.transpose() + K * R * K.transpose();
+  P_ = 0.5 * (P_ + P_.transpose());
+  d.used = true;
+  ++used_;
+  return d;
+}
+
 FixDecision InsErrorFilter::Update(const FixReading& fix) {
   FixDecision d;
   auto refuse = [&](std::string why) {
@@ -151,37 +189,36 @@ FixDecision InsErrorFilter::Update(const FixReading& fix) {
   }
   if (!fix.attitude_jacobian.allFinite())
     return refuse("the fix's attitude Jacobian is not finite");
-  Eigen::Matrix3d R = fix.cov_ned;
   const double floor = o_.min_fix_sigma_m * o_.min_fix_sigma_m;
-  for (int i = 0; i < 3; ++i) R(i, i) = std::max(R(i, i), floor);
   // z = reported - fix (NED at the INS position) measures the INS position error plus what
   // its attitude error did to the fix: e + J dtheta.
-  const Eigen::Vector3d z = -common::LocalNed(ins_.position).ToNed(fix.position);
-  Eigen::Matrix<double, 3, kN> H = Eigen::Matrix<double, 3, kN>::Zero();
-  H(0, kPn) = H(1, kPe) = H(2, kDb) = H(2, kDg) = 1;
-  H.block<3, 3>(0, kAtt) = fix.attitude_jacobian;
-  H(0, kMap) = H(1, kMap + 1) = -1;  // fix = truth + map error + ...
-  const Eigen::Vector3d y = z - H * x_;
-  const Eigen::Matrix3d S = H * P_ * H.transpose() + R;
-  const Eigen::LLT<Eigen::Matrix3d> llt(S);
-  if (llt.info() != Eigen::Success)
-    return refuse("the innovation covariance is not positive definite");
-  d.mahalanobis2 = y.dot(llt.solve(y));
-  if (!(d.mahalanobis2 <= o_.gate_chi2)) {
-    return refuse("inconsistent with the navigation solution: Mahalanobis d^2 " +
-                  Num(d.mahalanobis2) + " > " + Num(o_.gate_chi2) + " (" + Num(y.head<2>().norm()) +
-                  " m off horizontally)");
+  const Eigen::Vector3d zp = -common::LocalNed(ins_.position).ToNed(fix.position);
+  Eigen::Matrix<double, 3, kN> Hp = Eigen::Matrix<double, 3, kN>::Zero();
+  Hp(0, kPn) = Hp(1, kPe) = Hp(2, kDb) = Hp(2, kDg) = 1;
+  Hp(0, kMap) = Hp(1, kMap + 1) = -1;  // fix = truth + map error + ...
+  if (!fix.measures_attitude) {
+    Eigen::Matrix3d R = fix.cov_ned;
+    for (int i = 0; i < 3; ++i) R(i, i) = std::max(R(i, i), floor);
+    Hp.block<3, 3>(0, kAtt) = fix.attitude_jacobian;
+    return Apply<3>(zp, Hp, R, o_.gate_chi2);
   }
-  const Eigen::Matrix<double, kN, 3> K =
-      P_ * H.transpose() * llt.solve(Eigen::Matrix3d::Identity());
-  x_ += K * y;
-  // Joseph form: stays symmetric positive definite under rounding.
-  const Eigen::Matrix<double, kN, kN> A = Eigen::Matrix<double, kN, kN>::Identity() - K * H;
-  P_ = A * P_ * A.transpose() + K * R * K.transpose();
-  P_ = 0.5 * (P_ + P_.transpose());
-  d.used = true;
-  ++used_;
-  return d;
+  // The image's own pose: its attitude minus the INS's is minus the INS attitude error, so
+  // INS - fix measures it directly, beside the position.
+  if (!fix.attitude_minus_ins.allFinite()) return refuse("the fix's attitude is not finite");
+  Eigen::Matrix<double, 6, 6> R = fix.cov_pose;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(0.5 * (R + R.transpose()));
+  if (!R.allFinite() ||
+      (R - R.transpose()).cwiseAbs().maxCoeff() > 1e-9 * (1 + R.cwiseAbs().maxCoeff()) ||
+      !(es.eigenvalues().minCoeff() > 0)) {
+    return refuse("the fix's pose covariance is not symmetric positive definite");
+  }
+  for (int i = 0; i < 3; ++i) R(i, i) = std::max(R(i, i), floor);
+  Eigen::Matrix<double, 6, 1> z;
+  z << zp, -fix.attitude_minus_ins;
+  Eigen::Matrix<double, 6, kN> H = Eigen::Matrix<double, 6, kN>::Zero();
+  H.topRows<3>() = Hp;
+  H.block<3, 3>(3, kAtt).setIdentity();
+  return Apply<6>(z, H, R, o_.gate_chi2_attitude);
 }
 
 FixDecision InsErrorFilter::Reset(const FixReading& fix) {

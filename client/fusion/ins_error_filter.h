@@ -11,6 +11,9 @@
 //     INS attitude held (3-DoF) is off by what that attitude error does to it (J dtheta, J from
 //     the camera's geometry at the fix), so each fix also measures the attitude error, and the
 //     fix's slowly varying error (tens of seconds, metres at 1.5 km) is the INS's, not noise;
+//     a fix that estimated its attitude gives the image's own pose, which measures the
+//     attitude error directly (the INS's minus the image's), so a slowly drifting error is
+//     known from many frames better than from one;
 //   the map's error under the footprint, north and east, first-order Gauss-Markov: the
 //     landmarks a frame sees are mostly the ones the frames before it saw, so their errors
 //     (a template's localisation across years, its orthoimage's registration) stay in the
@@ -46,6 +49,8 @@ struct FusionOptions {
   // A fix's 3-D Mahalanobis distance squared beyond this is refused: chi-square with 3 degrees
   // of freedom at 99.9 %.
   double gate_chi2 = 16.27;
+  // The same for a fix that measures the attitude too (6 degrees of freedom, 99.9 %).
+  double gate_chi2_attitude = 22.46;
   // A fix's sigma is at least this per axis (m), so that a fix claiming millimetres cannot
   // lock the filter.
   double min_fix_sigma_m = 0.5;
@@ -68,10 +73,17 @@ struct InsReading {
 // A fine fix: the body's position and its covariance (m^2, NED), and how the INS attitude
 // error it was solved with moves it: fix - truth = -J (INS attitude - true attitude), J in
 // metres per radian (roll, pitch, yaw columns; zero for a fix that solved its own attitude).
+// With `measures_attitude`, the fix is the image's own pose instead (independent of the INS
+// attitude, so J is zero): its attitude minus the INS's (rad, roll, pitch, yaw) and the joint
+// covariance of (north, east, down; roll, pitch, yaw) in cov_pose, so it measures the INS
+// attitude error directly (a 6-D update); cov_ned is then cov_pose's position block.
 struct FixReading {
   common::Geodetic position;
   Eigen::Matrix3d cov_ned = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d attitude_jacobian = Eigen::Matrix3d::Zero();
+  bool measures_attitude = false;
+  Eigen::Vector3d attitude_minus_ins = Eigen::Vector3d::Zero();
+  Eigen::Matrix<double, 6, 6> cov_pose = Eigen::Matrix<double, 6, 6>::Zero();
 };
 
 // What became of a fix.
@@ -121,6 +133,12 @@ class InsErrorFilter {
   static constexpr int kN = 13;  // pn vn bn pe ve be d_bias d_gm roll pitch yaw map_n map_e
 
  private:
+  // The Kalman update of an M-dimensional measurement z = H x + v, v ~ N(0, R), gated at
+  // chi2 (refused beyond it, with the distance).
+  template <int M>
+  FixDecision Apply(const Eigen::Matrix<double, M, 1>& z, const Eigen::Matrix<double, M, kN>& H,
+                    const Eigen::Matrix<double, M, M>& R, double chi2);
+
   FusionOptions o_;
   bool started_ = false;
   bool rejoin_ = false;        // after a refused sample: one that follows it on rejoins

@@ -35,11 +35,50 @@ Eigen::Matrix3d CameraRotationPerEuler(const PosePrior& prior, const common::Cam
   return D;
 }
 
+// What the image alone says: the prior's information (I / sigma^2 on the rotation vector, the
+// residual RotationPriorCost adds) taken out of the posterior's, and the image's own estimate
+// where the posterior's information equation puts it, linearised at the fix. Stated in metres
+// and milliradians inside, so that the 6x6 is well conditioned; a difference that is not
+// positive definite (rounding, at a prior far tighter than the image) leaves none.
+void ImageMeasurement(const RefineResult& ref, const Eigen::Matrix3d& R_prior,
+                      const Eigen::Matrix3d& Dinv, double sigma_rad, TrackResult* out) {
+  using Matrix6 = Eigen::Matrix<double, 6, 6>;
+  using Vector6 = Eigen::Matrix<double, 6, 1>;
+  constexpr double kMrad = 1e3;
+  Matrix6 post;
+  post << ref.center_cov, ref.center_rotation_cov * kMrad,
+      ref.center_rotation_cov.transpose() * kMrad, ref.rotation_cov * (kMrad * kMrad);
+  const Eigen::LLT<Matrix6> post_llt(0.5 * (post + post.transpose()));
+  if (post_llt.info() != Eigen::Success) return;
+  Matrix6 info = post_llt.solve(Matrix6::Identity());
+  const double prior_info = 1 / (sigma_rad * kMrad * sigma_rad * kMrad);
+  info.bottomRightCorner<3, 3>().diagonal().array() -= prior_info;
+  const Eigen::LLT<Matrix6> image(0.5 * (info + info.transpose()));
+  if (image.info() != Eigen::Success) return;
+  // The posterior's rotation from the prior's (camera axes, left, as the prior's residual):
+  // Lambda_image (image - posterior) = prior information (posterior - prior).
+  const Eigen::AngleAxisd d(ref.pose.R_world_cam * R_prior.transpose());
+  const Eigen::Vector3d w = d.angle() * d.axis() * kMrad;
+  Vector6 b = Vector6::Zero();
+  b.tail<3>() = prior_info * w;
+  const Vector6 u = image.solve(b);
+  Matrix6 T = Matrix6::Identity();
+  T.bottomRightCorner<3, 3>() = Dinv / kMrad;
+  Matrix6 cov = T * image.solve(Matrix6::Identity()) * T.transpose();
+  cov = 0.5 * (cov + cov.transpose());
+  const Eigen::Vector3d offset = Dinv * (w + u.tail<3>()) / kMrad;
+  if (!cov.allFinite() || !offset.allFinite() || !u.allFinite()) return;
+  out->image_cov = cov;
+  out->image_attitude_offset = offset;
+  out->image_body = common::LocalNed(out->body).FromNed(u.head<3>());
+  out->image_measurement = true;
+}
+
 // The attitude's share of an estimated pose: its sigma per Euler angle, and how the INS
 // attitude (the prior) moves the centre. The MAP centre moves with the prior's mean by
 // Sigma_c,theta P^-1 (P = sigma^2 I the prior's covariance), and the rest of its covariance,
 // Sigma_cc - Sigma_c,theta P^-1 Sigma_theta,c, is what the image's own noise leaves.
-void AttitudeShare(const RefineResult& ref, const PosePrior& prior,
+void AttitudeShare(const RefineResult& ref, const PosePrior& prior, const Eigen::Matrix3d& R_prior,
                    const common::CameraMount& mount, bool with_prior, TrackResult* out) {
   const Eigen::Matrix3d D = CameraRotationPerEuler(prior, mount);
   const Eigen::Matrix3d Dinv = D.inverse();
@@ -55,6 +94,7 @@ void AttitudeShare(const RefineResult& ref, const PosePrior& prior,
   if (Eigen::LLT<Eigen::Matrix3d>(ind).info() != Eigen::Success) return;  // keep it whole
   out->cov_ned_independent = ind;
   out->attitude_jacobian = -G * D;  // fix - truth = -J (INS - true attitude)
+  ImageMeasurement(ref, R_prior, Dinv, prior.attitude_sigma_rad, out);
 }
 
 // The refined camera pose back to the body origin in geodetic coordinates, with its
@@ -81,8 +121,12 @@ void FixFromRefined(const RefineResult& ref, const LocalFrame& frame, double mea
     out->cov_ned(1, 1) += a * a;
     out->attitude_sigma.setConstant(prior.attitude_sigma_rad);
   } else {
-    AttitudeShare(ref, prior, mount, with_prior, out);
+    AttitudeShare(ref, prior, frame.prior_pose.R_world_cam, mount, with_prior, out);
   }
+  // The map's shared offset moves the fix by as much, whatever the geometry.
+  out->map_var_m2 = o.map_sigma_m * o.map_sigma_m;
+  out->cov_ned(0, 0) += out->map_var_m2;
+  out->cov_ned(1, 1) += out->map_var_m2;
   const double sigma_fix_h = std::sqrt(std::max(out->cov_ned(0, 0), out->cov_ned(1, 1)));
   if (!(sigma_fix_h <= o.max_sigma_h_m)) {
     out->reason = "fix too uncertain";

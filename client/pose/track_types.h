@@ -58,6 +58,11 @@ struct TrackerOptions {
   // frames (docs/operator.md, "Template landmarks"); fusing the fix with the INS is the better
   // answer.
   double max_sigma_over_prior = 0;
+  // The map's error under the footprint (m per horizontal axis): an offset its landmarks share
+  // (an orthoimage's registration, the disagreement between years), which no number of them
+  // averages away. Added to the fix's reported covariance, not to the parts a filter that
+  // carries it as a state of its own is fed (cov_ned_independent, image_cov).
+  double map_sigma_m = 0;
 };
 
 struct TrackResult {
@@ -69,11 +74,23 @@ struct TrackResult {
   // Of the attitude (rad; roll, pitch, yaw), estimated or the prior's when held.
   Eigen::Vector3d attitude_sigma = Eigen::Vector3d::Zero();
   Eigen::Matrix3d cov_ned = Eigen::Matrix3d::Zero();  // of the fix against the truth, m^2
+  double map_var_m2 = 0;  // the map's share of cov_ned's north and east variances
   // How the INS attitude error moves the fix: fix - truth = -J (INS - true attitude) + the
   // part independent of it, whose covariance is cov_ned_independent (what a filter that
   // carries the INS attitude error as a state is fed; cov_ned = that + J P J^T).
   Eigen::Matrix3d attitude_jacobian = Eigen::Matrix3d::Zero();  // m per rad, NED x r,p,y
   Eigen::Matrix3d cov_ned_independent = Eigen::Matrix3d::Zero();
+  // With the attitude estimated: what the image alone says, the INS attitude prior's
+  // information taken out of the maximum a posteriori pose (Sigma_image^-1 = Sigma_post^-1 -
+  // prior information, linearised at the fix). A filter that carries the INS attitude error
+  // as a state takes this, not the fix, so the prior is not counted twice; it measures the
+  // attitude directly, which the position alone (through J) hardly does.
+  bool image_measurement = false;
+  common::Geodetic image_body;  // the image's own body position
+  // The image's own attitude minus the prior's (rad; roll, pitch, yaw).
+  Eigen::Vector3d image_attitude_offset = Eigen::Vector3d::Zero();
+  // Of (north, east, down in m; roll, pitch, yaw in rad), the image's own.
+  Eigen::Matrix<double, 6, 6> image_cov = Eigen::Matrix<double, 6, 6>::Zero();
   int inliers = 0, candidates = 0;
   double rms_px = 0, search_radius_px = 0;
   double match_ms = 0, ransac_ms = 0, refine_ms = 0;

@@ -18,7 +18,7 @@ sample_data "$data"
 home=$(mktemp -d /tmp/navmark-e2e-XXXXXX)
 chmod 755 "$home"
 export NAVMARK_HOME=$home
-cleanup() { "$navmark" db stop >/dev/null 2>&1; rm -rf "$home"; }
+cleanup() { "$navmark" db stop >/dev/null 2>&1; [[ -n ${NAVMARK_E2E_KEEP:-} ]] || rm -rf "$home"; }
 trap cleanup EXIT
 
 out=$("$navmark" db start 2>&1)
@@ -216,6 +216,19 @@ sys.exit(0 if j['nominal_camera']['fx'] == 240 and abs(j['camera']['fx'] - 244.8
 out=$("$navmark" locate "$home/calflight" --cache "$home/cachet" --zoom 13 --kind template \
   --out "$home/runcal-nominal" -q 2>&1)
 nominal_fixes=$(sed -n 's/.*: \([0-9]*\) fixes.*/\1/p' <<<"$out")
+# A camera mounted 0.3-0.4 degrees off what its file says: every frame fixes, 40 m off, each fix
+# refused by the navigation solution, and the summary names the camera.
+"$navmark" sim "$tif" --dem "$dem" --pattern racetrack --laps 1 --length 3000 --agl 6000 \
+  --image-size 480x360 --fx 240 --rate 0.2 --true-mount-error 0.4,0.4,0.3 --seed 5 \
+  --out "$home/mountflight" -q >/dev/null 2>&1
+out=$("$navmark" locate "$home/mountflight" --cache "$home/cachet" --zoom 13 --kind template \
+  --out "$home/runmount" -q 2>&1)
+check "locate names the miscalibrated camera in its summary" \
+  grep -qE "camera looks miscalibrated: run navmark calibrate. the image's roll is \+0\.[345][0-9] deg off" <<<"$out"
+check "run.json records the camera check" grep -q '"camera_check": *"camera looks miscalibrated' \
+  "$home/runmount/run.json"
+check "the navigation solution refuses the miscalibrated camera's fixes" \
+  grep -qE "used [0-4] fixes, refused (3[0-9]|2[0-9]) by its gate" <<<"$out"
 out=$("$navmark" calibrate "$home/calflight" --cache "$home/cachet" --zoom 13 --kind template \
   --out "$home/cal/camera.json" -q 2>&1)
 echo "$out" | tail -n 9
@@ -229,6 +242,10 @@ check "calibrate writes the bias report and figures" test -s "$home/cal/camera-r
 out=$("$navmark" locate "$home/calflight" --cache "$home/cachet" --zoom 13 --kind template \
   --camera "$home/cal/camera.json" --out "$home/runcal" -q 2>&1)
 cal_fixes=$(sed -n 's/.*: \([0-9]*\) fixes.*/\1/p' <<<"$out")
+echo "$out" | grep "camera looks" || true
+check "after calibration the camera check is quiet" test "$(grep -c 'camera looks miscalibrated' <<<"$out")" = 0
+check "run.json says the calibrated camera is consistent" grep -q '"camera_check": *"consistent"' \
+  "$home/runcal/run.json"
 check "locate --camera fixes at least as many frames ($cal_fixes, nominal $nominal_fixes)" \
   test "${cal_fixes:-0}" -ge "${nominal_fixes:-99}"
 out=$("$navmark" locate "$home/calflight" --cache "$home/cachet" --camera /no/such.json \

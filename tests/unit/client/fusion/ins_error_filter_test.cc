@@ -202,6 +202,84 @@ TEST(InsErrorFilter, RefusesWrongFixesAndIsNotPulledByTenInARow) {
   EXPECT_LT(Error(f, flight.back().truth).head<2>().norm(), 10);
 }
 
+// Fixes that carry the image's own attitude (its error white and honest, sigma_a per axis),
+// the INS attitude error slowly drifting (tau 300 s, as navmark sim draws it): the filter
+// knows the attitude error better than any one fix does, and its sigma says how well.
+TEST(InsErrorFilter, LearnsTheAttitudeErrorFromFixesThatMeasureIt) {
+  constexpr int kSeeds = 40, kSteps = 90;
+  constexpr double kSigmaA = 0.05 * 3.14159265358979323846 / 180;
+  FusionOptions o = NoMapError();
+  o.ins.attitude_tau_s = 300;
+  double sq = 0;
+  int inside = 0, counted = 0, refused = 0;
+  for (int seed = 1; seed <= kSeeds; ++seed) {
+    InsErrors e(seed);
+    e.s.attitude_tau_s = 300;
+    std::mt19937_64 rng(seed * 11 + 3);
+    std::normal_distribution<double> n(0, 1);
+    InsErrorFilter f(o);
+    for (int k = 0; k < kSteps; ++k) {
+      if (k > 0) e.Step(kDt);
+      const common::Geodetic truth = common::LocalNed(kStart).FromNed({0, 50 * kDt * k, 0});
+      InsReading ins;
+      ins.time_s = kDt * k;
+      ins.position = common::LocalNed(truth).FromNed(e.ned());
+      ins.cov_ned = Eigen::Vector3d(1e6, 1e6, 109).asDiagonal();
+      ASSERT_TRUE(f.Predict(ins).ok());
+      FixReading fix;
+      fix.position = common::LocalNed(truth).FromNed(
+          {kFixSigma * n(rng), kFixSigma * n(rng), kFixSigma * n(rng)});
+      fix.measures_attitude = true;
+      for (int i = 0; i < 3; ++i) fix.attitude_minus_ins[i] = -e.att[i] + kSigmaA * n(rng);
+      fix.cov_pose.diagonal() << Eigen::Vector3d::Constant(kFixSigma * kFixSigma),
+          Eigen::Vector3d::Constant(kSigmaA * kSigmaA);
+      fix.cov_ned = fix.cov_pose.topLeftCorner<3, 3>();
+      refused += !f.Update(fix).used;
+      if (k >= 30) {
+        for (int i = 0; i < 3; ++i) {
+          const double err = f.attitude_error()[i] - e.att[i];
+          sq += err * err;
+          inside += std::abs(err) < f.attitude_sigma()[i];
+          ++counted;
+        }
+      }
+    }
+  }
+  const double rms = std::sqrt(sq / counted);
+  EXPECT_LT(rms, 0.6 * kSigmaA) << "the solution's attitude error " << rms << " rad against one "
+                                << "fix's " << kSigmaA;
+  EXPECT_GE(double(inside) / counted, 0.55);
+  EXPECT_LE(double(inside) / counted, 0.80);
+  EXPECT_LE(refused, kSeeds * kSteps / 200) << "honest fixes refused";
+}
+
+TEST(InsErrorFilter, RefusesAFixWhoseAttitudeContradictsTheSolution) {
+  InsErrorFilter f(NoMapError());
+  const std::vector<Step> flight = Fly(4, 30);
+  auto with_attitude = [](FixReading fix, double offset_rad) {
+    fix.measures_attitude = true;
+    fix.attitude_minus_ins = Eigen::Vector3d(offset_rad, 0, 0);
+    fix.cov_pose.topLeftCorner<3, 3>() = fix.cov_ned;
+    fix.cov_pose.bottomRightCorner<3, 3>() = Eigen::Matrix3d::Identity() * 1e-6;  // 0.06 deg
+    return fix;
+  };
+  for (int k = 0; k < 29; ++k) {
+    ASSERT_TRUE(f.Predict(flight[size_t(k)].ins).ok());
+    ASSERT_TRUE(f.Update(with_attitude(flight[size_t(k)].fix, 0)).used) << "step " << k;
+  }
+  ASSERT_TRUE(f.Predict(flight[29].ins).ok());
+  // Where the position agrees and the attitude is 2 degrees off.
+  const FixDecision d = f.Update(with_attitude(flight[29].fix, 0.035));
+  EXPECT_FALSE(d.used);
+  EXPECT_NE(d.reason.find("the attitude 2.0"), std::string::npos) << d.reason;
+  // A pose covariance that is not one.
+  FixReading bad = with_attitude(flight[29].fix, 0);
+  bad.cov_pose(4, 4) = -1e-6;
+  const FixDecision b = f.Update(bad);
+  EXPECT_FALSE(b.used);
+  EXPECT_NE(b.reason.find("pose covariance"), std::string::npos) << b.reason;
+}
+
 TEST(InsErrorFilter, RefusesBadSamplesAndKeepsRunning) {
   const std::vector<Step> flight = Fly(3, 12);
   InsErrorFilter f(NoMapError());

@@ -128,6 +128,13 @@ PosePrior PriorOf(const Frame& f, Eigen::Vector3d offset_ned, double sigma_h) {
   return testing::PriorNear(f.truth, f.attitude, offset_ned, sigma_h);
 }
 
+// A prior 7 m off (10 m sigma) with the true attitude and an attitude sigma of `sigma_deg`.
+PosePrior NearPrior(const Frame& f, double sigma_deg) {
+  PosePrior prior = PriorOf(f, {5, -4, 2}, 10);
+  prior.attitude_sigma_rad = DegToRad(sigma_deg);
+  return prior;
+}
+
 class FineTracker : public ::testing::Test {
  protected:
   static void SetUpTestSuite() { world_ = MakeWorld().release(); }
@@ -208,8 +215,7 @@ TEST_F(FineTracker, EstimatesTheAttitudeTheInsHasWrong) {
 // fix by -J times that, within a tenth of the move and the noise of re-matching.
 TEST_F(FineTracker, AttitudeJacobianPredictsHowThePriorMovesTheFix) {
   const Frame f = Render(*world_, 30);
-  PosePrior prior = PriorOf(f, {5, -4, 2}, 10);
-  prior.attitude_sigma_rad = DegToRad(0.2);
+  const PosePrior prior = NearPrior(f, 0.2);
   const TrackResult a = TrackFrame(f.keypoints, world_->landmarks, f.camera, f.mount, prior, {});
   ASSERT_TRUE(a.fix) << a.reason;
   // Between holding (J the full lever of the depth) and ignoring it (J = 0).
@@ -228,6 +234,69 @@ TEST_F(FineTracker, AttitudeJacobianPredictsHowThePriorMovesTheFix) {
     // The independent part of the covariance is what is left without the prior's share.
     EXPECT_LT(a.cov_ned_independent.trace(), a.cov_ned.trace());
   }
+}
+
+// The image's own measurement (the prior's information taken out) is what the image alone
+// says: moving a tight INS attitude prior moves the fix by metres, and the image's own pose
+// hardly at all; it agrees with a 6-DoF solve that ignores the INS within that solve's sigma.
+TEST_F(FineTracker, ImageMeasurementDoesNotDependOnTheAttitudePrior) {
+  const Frame f = Render(*world_, 30);
+  const PosePrior prior = NearPrior(f, 0.05);
+  const TrackResult a = TrackFrame(f.keypoints, world_->landmarks, f.camera, f.mount, prior, {});
+  ASSERT_TRUE(a.fix) << a.reason;
+  ASSERT_TRUE(a.image_measurement);
+  // The image alone knows less than image and prior together.
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_GE(a.image_cov(k, k), a.cov_ned(k, k) * 0.999) << "position axis " << k;
+    EXPECT_GE(std::sqrt(a.image_cov(3 + k, 3 + k)), a.attitude_sigma[k] * 0.999) << "axis " << k;
+  }
+  auto image_attitude = [](const PosePrior& p, const TrackResult& r) -> Eigen::Vector3d {
+    return Eigen::Vector3d(p.attitude.roll, p.attitude.pitch, p.attitude.yaw) +
+           r.image_attitude_offset;
+  };
+  PosePrior moved = prior;
+  const double step = DegToRad(0.1);
+  moved.attitude.roll += step;
+  moved.attitude.pitch -= step;
+  const TrackResult b = TrackFrame(f.keypoints, world_->landmarks, f.camera, f.mount, moved, {});
+  ASSERT_TRUE(b.fix && b.image_measurement) << b.reason;
+  const double fix_moved = common::LocalNed(a.body).ToNed(b.body).head<2>().norm();
+  const double image_moved = common::LocalNed(a.image_body).ToNed(b.image_body).head<2>().norm();
+  EXPECT_GT(fix_moved, 1.0) << "the prior moves the fix";
+  // What is left is the linearisation at the fix and re-weighting (a tenth of the move here,
+  // a tenth of the image's own sigma).
+  EXPECT_LT(image_moved, 0.25 * fix_moved) << "the image's own position moved";
+  const Eigen::Vector3d da = image_attitude(moved, b) - image_attitude(prior, a);
+  EXPECT_LT(da.cwiseAbs().maxCoeff(), 0.25 * step)
+      << "the image's own attitude moved by " << da.transpose();
+  TrackerOptions free;
+  free.attitude = AttitudeMode::kFree;
+  const TrackResult c = TrackFrame(f.keypoints, world_->landmarks, f.camera, f.mount, prior, free);
+  ASSERT_TRUE(c.fix) << c.reason;
+  const Eigen::Vector3d dp = common::LocalNed(c.body).ToNed(a.image_body);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_LT(std::abs(dp[k]), std::sqrt(c.cov_ned(k, k))) << "axis " << k;
+  }
+}
+
+// The map's shared offset widens the reported covariance by its variance, north and east, and
+// nothing that a filter carrying it as a state is fed; the fix itself does not move.
+TEST_F(FineTracker, MapErrorWidensTheReportedCovarianceOnly) {
+  const Frame f = Render(*world_, 30);
+  const PosePrior prior = NearPrior(f, 0.2);
+  const TrackResult a = TrackFrame(f.keypoints, world_->landmarks, f.camera, f.mount, prior, {});
+  TrackerOptions with_map;
+  with_map.map_sigma_m = 2;
+  const TrackResult b =
+      TrackFrame(f.keypoints, world_->landmarks, f.camera, f.mount, prior, with_map);
+  ASSERT_TRUE(a.fix && b.fix) << a.reason << " / " << b.reason;
+  EXPECT_LT(common::LocalNed(a.body).ToNed(b.body).norm(), 1e-9);
+  EXPECT_NEAR(b.cov_ned(0, 0) - a.cov_ned(0, 0), 4, 1e-9);
+  EXPECT_NEAR(b.cov_ned(1, 1) - a.cov_ned(1, 1), 4, 1e-9);
+  EXPECT_NEAR(b.cov_ned(2, 2), a.cov_ned(2, 2), 1e-12);
+  EXPECT_DOUBLE_EQ(b.map_var_m2, 4);
+  EXPECT_TRUE((b.cov_ned_independent - a.cov_ned_independent).isZero(1e-12));
+  EXPECT_TRUE((b.image_cov - a.image_cov).isZero(1e-12));
 }
 
 // An AKAZE database (61-byte MLDB descriptors, as the store holds them) tracks as well: the
