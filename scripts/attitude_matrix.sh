@@ -11,7 +11,8 @@
 #              ("six-dof", "attitude-prior", "hold": the INS attitude held)
 # Prints one row per run: fixes (legs / turns), 3-D RSS mean and p95, attitude error of the
 # fixes (deg, mean), 1-sigma coverage N / E, fixes beyond 5 sigma, ms per frame; then per kind,
-# band and sigma the worst and the best cross-year pair beside the exact-attitude figure.
+# band and sigma the worst and the best cross-year pair beside the exact-attitude figure, and
+# the navigation solution's mean horizontal error beside the fixes' on the same frames.
 # Writes matrix.csv. --caches DIR reuses the databases' caches of an earlier run.
 #
 # Usage: scripts/attitude_matrix.sh IMAGE IMAGE [IMAGE...] [--terrain-height M] [--bands "1 4"]
@@ -35,12 +36,12 @@ while [[ $# -gt 0 ]]; do
     --seeds) seeds=$2; shift 2 ;;
     --caches) caches=$(realpath "$2"); shift 2 ;;
     --out) out=$2; shift 2 ;;
-    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
     --*) echo "unknown option $1 (see --help)" >&2; exit 2 ;;
     *) images+=("$(realpath "$1")"); shift ;;
   esac
 done
-[[ ${#images[@]} -ge 2 ]] || { sed -n '2,22p' "$0"; exit 2; }
+[[ ${#images[@]} -ge 2 ]] || { sed -n '2,21p' "$0"; exit 2; }
 experiment_out "$out"
 cd "$out"
 declare -A image_of
@@ -98,7 +99,7 @@ mode_flags() {
   esac
 }
 
-echo "band,kind,mode,db,flight,sigma_deg,seed,frames,fixes,leg_frames,leg_fixes,turn_frames,turn_fixes,rss_mean_m,rss_p95_m,att_err_mean_deg,within_1sigma_n,within_1sigma_e,beyond_5sigma,track_ms_median" >"$out/matrix.csv"
+echo "band,kind,mode,db,flight,sigma_deg,seed,frames,fixes,leg_frames,leg_fixes,turn_frames,turn_fixes,rss_mean_m,rss_p95_m,att_err_mean_deg,within_1sigma_n,within_1sigma_e,beyond_5sigma,track_ms_median,nav_on_fixes_m,nav_fix_mean_m,nav_nees_mean" >"$out/matrix.csv"
 for band in $bands; do
   for y in "${years[@]}"; do
     for s in $sigmas; do
@@ -125,7 +126,7 @@ for r in csv.DictReader(open(path)):
     print(",".join([band, kind, mode, db, year, sigma, seed] + [r.get(k, "") for k in (
         "frames", "fixes", "leg_frames", "leg_fixes", "turn_frames", "turn_fixes",
         "rss_mean_m", "rss_p95_m", "att_err_mean_deg", "within_1sigma_n", "within_1sigma_e",
-        "beyond_5sigma", "track_ms_median")]))
+        "beyond_5sigma", "track_ms_median", "nav_on_fixes_m", "nav_fix_mean_m", "nav_nees_mean")]))
 PY
       done
     done
@@ -150,8 +151,8 @@ for r in rows:
         f(r["att_err_mean_deg"], "%.3f"), f(r["within_1sigma_n"]), f(r["within_1sigma_e"]),
         r["beyond_5sigma"] or "-", f(r["track_ms_median"], "%.1f")))
 print()
-print("| band | kind | mode | att σ° | same year RSS (exact att.) | same year RSS | across years worst pair (exact att.) | best pair | fixes | within 1σ N / E (min) | > 5σ |")
-print("|---|---|---|---|---|---|---|---|---|---|---|")
+print("| band | kind | mode | att σ° | same year RSS (exact att.) | same year RSS | across years worst pair (exact att.) | best pair | fixes | within 1σ N / E (min) | > 5σ | solution / fixes, horizontal (m): same year; across years |")
+print("|---|---|---|---|---|---|---|---|---|---|---|---|")
 groups = defaultdict(list)
 for r in rows:
     groups[(r["band"], r["kind"], r["mode"], r["sigma_deg"])].append(r)
@@ -177,9 +178,16 @@ for key in sorted(groups, key=lambda k: (k[0], k[1], k[2], float(k[3]))):
     same_e = [exact(r) for r in same]
     same_em = sum(rss(e) for e in same_e if e) / max(1, len([e for e in same_e if e]))
     cov = min(min(float(r["within_1sigma_n"] or 0), float(r["within_1sigma_e"] or 0)) for r in cross)
-    print("| %s | %s | %s | %s | %.2f | %.2f | %s | %s | %s | %.2f | %d |" % (
+    # The navigation solution (nav.csv) against the fixes, on the frames with a fix.
+    def nav(rs):
+        rs = [r for r in rs if r.get("nav_on_fixes_m") and r.get("nav_fix_mean_m")]
+        if not rs:
+            return "-"
+        return "%.2f / %.2f" % (sum(float(r["nav_on_fixes_m"]) for r in rs) / len(rs),
+                                sum(float(r["nav_fix_mean_m"]) for r in rs) / len(rs))
+    print("| %s | %s | %s | %s | %.2f | %.2f | %s | %s | %s | %.2f | %d | %s; %s |" % (
         key[0], key[1], key[2], key[3], same_em, same_m, show(worst), show(best),
         pct(sum(int(r["fixes"]) for r in sel), sum(int(r["frames"]) for r in sel)), cov,
-        sum(int(r["beyond_5sigma"] or 0) for r in sel)))
+        sum(int(r["beyond_5sigma"] or 0) for r in sel), nav(same), nav(cross)))
 PY
 echo "matrix: $out/matrix.csv; reports: $out/report/"
