@@ -17,13 +17,14 @@
 #
 # Usage: scripts/attitude_matrix.sh IMAGE IMAGE [IMAGE...] [--terrain-height M] [--bands "1 4"]
 #          [--kinds "brisk template"] [--sigmas "0 0.05 0.1 0.5 1 2"] [--tau S] [--modes ""]
-#          [--seeds "14"] [--caches DIR] [--out DIR]
+#          [--seeds "14"] [--caches DIR] [--locate "FLAGS"] [--out DIR]
+#   --locate "FLAGS": more navmark locate flags for every run, e.g. "--template-channels orientation"
 #   e.g. scripts/attitude_matrix.sh naip_2009.tif naip_2012.tif naip_2014.tif --terrain-height 480
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 source "$root/scripts/experiment_lib.sh"
 bands="1" kinds="brisk template" sigmas="0 0.05 0.1 0.5 1 2" tau=300 modes="" seeds="14"
-terrain=(--terrain-height 0) caches="" out=$root/.navmark/attitude-matrix
+terrain=(--terrain-height 0) caches="" out=$root/.navmark/attitude-matrix locate_flags=()
 images=()
 while [[ $# -gt 0 ]]; do
   case $1 in
@@ -35,13 +36,14 @@ while [[ $# -gt 0 ]]; do
     --modes) modes=$2; shift 2 ;;
     --seeds) seeds=$2; shift 2 ;;
     --caches) caches=$(realpath "$2"); shift 2 ;;
+    --locate) read -r -a locate_flags <<<"$2"; shift 2 ;;
     --out) out=$2; shift 2 ;;
-    -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
     --*) echo "unknown option $1 (see --help)" >&2; exit 2 ;;
     *) images+=("$(realpath "$1")"); shift ;;
   esac
 done
-[[ ${#images[@]} -ge 2 ]] || { sed -n '2,21p' "$0"; exit 2; }
+[[ ${#images[@]} -ge 2 ]] || { sed -n '2,22p' "$0"; exit 2; }
 experiment_out "$out"
 cd "$out"
 declare -A image_of
@@ -112,7 +114,8 @@ for band in $bands; do
               run=$out/run/b$band-$kind-$mode-$db-$y-a$s-s$seed
               # shellcheck disable=SC2046
               "$navmark" locate "$flight" --cache "$caches/b$band-$kind-$db" --kind "$kind" \
-                $(mode_flags "$mode") --out "$run" --label "$kind $mode $db" -q >/dev/null
+                $(mode_flags "$mode") "${locate_flags[@]}" --out "$run" --label "$kind $mode $db" \
+                -q >/dev/null
               runs+=(--run "$run")
             done
           done
