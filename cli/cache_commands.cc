@@ -49,22 +49,23 @@ common::StatusOr<v1::StreamRegionRequest> RegionRequest(const PreloadFlags& f) {
 
 // preload --dry-run: what the preload would fetch, from TileService.SurveyRegion, and what the
 // cache already holds current. Writes nothing (a cache folder that does not exist is not made).
-int PreloadPlan(const PreloadFlags& f, const v1::StreamRegionRequest& req, const std::string& token,
-                const std::shared_ptr<grpc::ChannelCredentials>& creds) {
+common::Status PreloadPlan(const PreloadFlags& f, const v1::StreamRegionRequest& req,
+                           const std::string& token,
+                           const std::shared_ptr<grpc::ChannelCredentials>& creds) {
   std::unique_ptr<client::cache::TileCache> cache;
   if (std::filesystem::is_directory(f.cache.dir)) {
     auto c = OpenCache(f.cache);
-    if (!c.ok()) return Fail(c.status().message());
+    if (!c.ok()) return c.status();
     cache = std::move(*c);
   }
   auto channel = ServerChannel(f.server, creds);
-  if (!channel.ok()) return Fail(channel.status().message());
+  if (!channel.ok()) return channel.status();
   common::LazyProgressBar bar("survey");
   client::cache::StreamPreloadOptions opt;
   opt.progress = bar.Callback();
   auto rep = client::cache::SurveyRegion(*channel, token, cache.get(), req, opt);
   bar.Finish();
-  if (!rep.error.empty()) return Fail(rep.error);
+  if (!rep.error.empty()) return Failure(rep.error);
   int64_t fetch = 0, current = 0, stale = 0, empty = 0, landmarks = 0, bytes = 0;
   for (const auto& t : rep.tiles) {
     if (t.held_current()) {
@@ -91,27 +92,27 @@ int PreloadPlan(const PreloadFlags& f, const v1::StreamRegionRequest& req, const
       "  cache       : %.1f MB now, about %.1f MB after, of a %.0f MB budget%s\n", now_mb,
       now_mb + bytes / 1e6, f.cache.budget_mb,
       now_mb + bytes / 1e6 > f.cache.budget_mb ? ": over budget, older tiles would go" : "");
-  return 0;
+  return common::OkStatus();
 }
 
-int Preload(const PreloadFlags& f) {
+common::Status Preload(const PreloadFlags& f) {
   auto req = RegionRequest(f);
-  if (!req.ok()) return Fail(req.status().message());
+  if (!req.ok()) return req.status();
   auto token = ReadToken(f.token_file);
-  if (!token.ok()) return Fail(token.status().message());
+  if (!token.ok()) return token.status();
   if (f.dry_run) {
     auto creds = ChannelCredentials(f.tls_ca);
-    if (!creds.ok()) return Fail(creds.status().message());
+    if (!creds.ok()) return creds.status();
     return PreloadPlan(f, *req, *token, *creds);
   }
   auto cache = OpenCache(f.cache);
-  if (!cache.ok()) return Fail(cache.status().message());
+  if (!cache.ok()) return cache.status();
   auto creds = ChannelCredentials(f.tls_ca);
-  if (!creds.ok()) return Fail(creds.status().message());
+  if (!creds.ok()) return creds.status();
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(256 << 20);
   auto channel = ServerChannel(f.server, *creds, args);
-  if (!channel.ok()) return Fail(channel.status().message());
+  if (!channel.ok()) return channel.status();
   common::LazyProgressBar bar("preload");
   client::cache::StreamPreloadOptions opt;
   opt.progress = bar.Callback();
@@ -126,7 +127,11 @@ int Preload(const PreloadFlags& f) {
               static_cast<long long>(rep.landmarks), rep.wire_bytes / 1e6, (*cache)->bytes() / 1e6,
               f.cache.budget_mb);
   for (const auto& e : rep.errors) std::printf("  error: %s\n", e.c_str());
-  return rep.failed ? 1 : 0;
+  if (rep.failed) {
+    return Failure(std::to_string(rep.failed) +
+                   " tile(s) failed (listed above): run preload again to fetch them");
+  }
+  return common::OkStatus();
 }
 
 void RegisterPreload(CLI::App& app, Action& action) {
@@ -158,7 +163,7 @@ void RegisterPreload(CLI::App& app, Action& action) {
       ->capture_default_str();
   pre->add_flag("--dry-run", f.dry_run,
                 "say what would be fetched (tiles, landmarks, MB, what is current) and stop");
-  pre->callback([&] { action = [&] { return Preload(f); }; });
+  pre->callback([&] { action = [&] { return Report(Preload(f)); }; });
 }
 
 // cache list | verify | clear
@@ -172,9 +177,9 @@ void RegisterCacheMaintenance(CLI::App& app, Action& action) {
   cache->add_option("--budget-mb", cf.budget_mb, "cache size budget (MB)")->capture_default_str();
   cache->add_subcommand("list", "one line per cached tile: tile, landmarks, size, etag, age")
       ->callback([&] {
-        action = [&] {
+        action = Command([&]() -> common::Status {
           auto c = OpenCache(cf);
-          if (!c.ok()) return Fail(c.status().message());
+          if (!c.ok()) return c.status();
           const int64_t now = std::chrono::duration_cast<std::chrono::seconds>(
                                   std::chrono::system_clock::now().time_since_epoch())
                                   .count();
@@ -187,31 +192,35 @@ void RegisterCacheMaintenance(CLI::App& app, Action& action) {
           }
           std::printf("%zu tiles, %.1f MB of %.0f MB\n", entries.size(), (*c)->bytes() / 1e6,
                       cf.budget_mb);
-          return 0;
-        };
+          return common::OkStatus();
+        });
       });
   cache->add_subcommand("verify", "read every entry, check its checksum, drop corrupt ones")
       ->callback([&] {
-        action = [&] {
+        action = Command([&]() -> common::Status {
           auto c = OpenCache(cf);
-          if (!c.ok()) return Fail(c.status().message());
+          if (!c.ok()) return c.status();
           auto r = (*c)->Verify();
           std::printf("%lld entries sound (%.1f MB), %lld corrupt dropped\n",
                       static_cast<long long>(r.entries), r.bytes / 1e6,
                       static_cast<long long>(r.corrupt_dropped));
-          return r.corrupt_dropped ? 1 : 0;
-        };
+          if (r.corrupt_dropped) {
+            return Failure(std::to_string(r.corrupt_dropped) +
+                           " corrupt entries were dropped: run preload again to fetch them");
+          }
+          return common::OkStatus();
+        });
       });
   cache->add_subcommand("clear", "remove every cached tile")->callback([&] {
-    action = [&] {
+    action = Command([&]() -> common::Status {
       auto c = OpenCache(cf);
-      if (!c.ok()) return Fail(c.status().message());
+      if (!c.ok()) return c.status();
       const auto n = (*c)->List().size();
       auto s = (*c)->Clear();
-      if (!s.ok()) return Fail(s.message());
+      if (!s.ok()) return s;
       std::printf("removed %zu tiles from %s\n", n, cf.dir.c_str());
-      return 0;
-    };
+      return common::OkStatus();
+    });
   });
 }
 

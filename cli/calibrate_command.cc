@@ -223,36 +223,36 @@ common::Status PlotBiasMap(const calib::CalibrationResult& r, const SourceIndex&
   return canvas.Save(path);
 }
 
-int Calibrate(CalibrateFlags& f) {
+common::Status Calibrate(CalibrateFlags& f) {
   const common::Stopwatch total;
   auto flight = flight::ReadFlight(f.flight_dir);
-  if (!flight.ok()) return Fail(flight.status().message());
+  if (!flight.ok()) return flight.status();
   auto kind = TrackKind(f.track);
-  if (!kind.ok()) return Fail(kind.status().message());
-  if (f.iterations < 1 || f.iterations > 100) return Fail("--iterations must be 1-100");
-  if (!(f.max_error_m >= 0)) return Fail("--max-error must be a distance in metres, or 0");
+  if (!kind.ok()) return kind.status();
+  if (f.iterations < 1 || f.iterations > 100) return Failure("--iterations must be 1-100");
+  if (!(f.max_error_m >= 0)) return Failure("--max-error must be a distance in metres, or 0");
   common::PinholeIntrinsics nominal;
   common::CameraMount nominal_mount;
   if (auto s = ChooseCamera(flight->info, f.track.camera_file, &nominal, &nominal_mount); !s.ok())
-    return Fail(s.message());
+    return s;
   auto cache = client::cache::TileCache::Open(f.track.cache_dir, int64_t(1) << 40);
-  if (!cache.ok()) return Fail(cache.status().message());
+  if (!cache.ok()) return cache.status();
   if ((*cache)->List().empty()) {
-    return Fail("the tile cache '" + f.track.cache_dir +
-                "' is empty: run `navmark preload` over the calibration flight first");
+    return Failure("the tile cache '" + f.track.cache_dir +
+                   "' is empty: run `navmark preload` over the calibration flight first");
   }
   const int64_t n = f.max_frames > 0 ? std::min<int64_t>(f.max_frames, flight->frames.size())
                                      : int64_t(flight->frames.size());
-  if (n == 0) return Fail("the flight has no frames");
+  if (n == 0) return Failure("the flight has no frames");
   const client::NavigatorOptions nav_opts = NavigatorOptionsFrom(f.track, *kind);
   auto sources = IndexSources(**cache, nav_opts.locator.query);
-  if (!sources.ok()) return Fail(sources.status().message());
+  if (!sources.ok()) return sources.status();
   const std::string report = f.report_dir.empty()
                                  ? (fs::path(f.out).replace_extension("").string() + "-report")
                                  : f.report_dir;
   std::error_code ec;
   fs::create_directories(report, ec);
-  if (ec) return Fail("cannot create the report folder '" + report + "': " + ec.message());
+  if (ec) return Failure("cannot create the report folder '" + report + "': " + ec.message());
   const fs::path journal =
       fs::temp_directory_path() / ("navmark-calibrate-" + std::to_string(::getpid()) + ".journal");
 
@@ -306,7 +306,7 @@ int Calibrate(CalibrateFlags& f) {
   };
   auto calibrated = calib::CalibrateFlight(cache->get(), nominal, nominal_mount, frames, image,
                                            sources->source_of, co, observer);
-  if (!calibrated.ok()) return Fail(calibrated.status().message());
+  if (!calibrated.ok()) return calibrated.status();
   const calib::CalibrationResult& result = calibrated->estimate;
   const int iteration = calibrated->passes;
   const bool converged = calibrated->converged;
@@ -318,7 +318,7 @@ int Calibrate(CalibrateFlags& f) {
   file.mount = result.mount;
   file.estimate_json =
       EstimateJson(result, f, *flight, iteration, converged, calibrated->mean_error_m).dump();
-  if (auto s = flight::WriteCameraFile(f.out, file); !s.ok()) return Fail(s.message());
+  if (auto s = flight::WriteCameraFile(f.out, file); !s.ok()) return s;
   std::string csv =
       "source_id,bias_north_m,bias_east_m,bias_down_m,sigma_north_m,sigma_east_m,"
       "sigma_down_m,observations\n";
@@ -330,16 +330,15 @@ int Calibrate(CalibrateFlags& f) {
                   result.observations_per_source.at(src));
     csv += row;
   }
-  if (auto s = common::WriteFileAtomically(fs::path(report) / "bias.csv", csv); !s.ok())
-    return Fail(s.message());
+  if (auto s = common::WriteFileAtomically(fs::path(report) / "bias.csv", csv); !s.ok()) return s;
   if (auto s = PlotResiduals(result, calibrated->observations, nominal,
                              (fs::path(report) / "residuals.png").string());
       !s.ok())
-    return Fail(s.message());
+    return s;
   if (auto s =
           PlotBiasMap(result, *sources, *flight, n, (fs::path(report) / "bias_map.png").string());
       !s.ok())
-    return Fail(s.message());
+    return s;
 
   std::printf("%s after %d pass(es)%s; %d inliers of %d frames, pixel sigma %.2f px, %d outliers\n",
               converged ? "converged" : "stopped", iteration,
@@ -378,7 +377,7 @@ int Calibrate(CalibrateFlags& f) {
         "--origin 'calibration flight %s' --server HOST:PORT --token-file OPERATOR\n",
         src, b.x(), b.y(), b.z(), flight->info.name.c_str());
   }
-  return 0;
+  return common::OkStatus();
 }
 
 }  // namespace
@@ -430,7 +429,7 @@ void RegisterCalibrate(CLI::App& app, GlobalFlags&, Action& action) {
   cmd->add_flag("--no-distortion", f.no_distortion, "hold k1 and k2 at nominal");
   cmd->add_flag("--no-lever-arm", f.no_lever_arm, "hold the lever arm at nominal");
   cmd->add_flag("-q,--quiet", f.quiet, "no progress bar");
-  cmd->callback([&] { action = [&] { return Calibrate(f); }; });
+  cmd->callback([&] { action = [&] { return Report(Calibrate(f)); }; });
 }
 
 }  // namespace navmark::cli

@@ -17,6 +17,14 @@ int Fail(const std::string& message) {
   return 1;
 }
 
+common::Status Failure(std::string message) { return common::InvalidArgument(std::move(message)); }
+
+int Report(const common::Status& status) { return status.ok() ? 0 : Fail(status.message()); }
+
+Action Command(std::function<common::Status()> run) {
+  return [run = std::move(run)] { return Report(run()); };
+}
+
 std::string Thousands(int64_t v) {
   std::string s = std::to_string(v);
   for (int i = static_cast<int>(s.size()) - 3; i > (v < 0 ? 1 : 0); i -= 3) s.insert(i, ",");

@@ -7,6 +7,8 @@
 #include <functional>
 #include <string>
 
+#include "common/status.h"
+
 namespace navmark::cli {
 
 using Action = std::function<int()>;
@@ -31,7 +33,15 @@ void RegisterCalibrate(CLI::App& app, GlobalFlags& g, Action& action);
 void RegisterMaintenance(CLI::App& app, GlobalFlags& g, Action& action);  // corrections, navrank
 void RegisterCoverage(CLI::App& app, GlobalFlags& g, Action& action);
 
-// Prints "error: <message>" to stderr and returns 1.
+// A command's failure: what was wrong and what to do (the message the user reads).
+common::Status Failure(std::string message);
+// The one place a command's result is reported: OK is exit code 0; otherwise "error:
+// <message>" on stderr and exit code 1.
+int Report(const common::Status& status);
+// The action of a command that returns a Status, reported by Report.
+Action Command(std::function<common::Status()> run);
+// Prints "error: <message>" to stderr and returns 1 (for what is not a command's result: an
+// unknown command word).
 int Fail(const std::string& message);
 // 1234567 -> "1,234,567", for counts a person reads.
 std::string Thousands(int64_t v);

@@ -50,19 +50,19 @@ common::StatusOr<common::PinholeIntrinsics> CameraOf(const CoverageFlags& f) {
   return k;
 }
 
-int Coverage(const CoverageFlags& f) {
+common::Status Coverage(const CoverageFlags& f) {
   auto camera = CameraOf(f);
-  if (!camera.ok()) return Fail(camera.status().message());
-  if (!(f.agl_m > 0)) return Fail("--agl (height above ground, m) must be positive");
+  if (!camera.ok()) return camera.status();
+  if (!(f.agl_m > 0)) return Failure("--agl (height above ground, m) must be positive");
   auto fp = common::NadirFootprint(*camera, f.agl_m);
-  if (!fp.ok()) return Fail(fp.status().message());
+  if (!fp.ok()) return fp.status();
   // The scale window the aircraft would track with (eq. 56), unless given.
   auto window = client::match::ResolvableLandmarkScales(*camera, f.agl_m, f.min_keypoint_px);
-  if (!window.ok()) return Fail(window.status().message());
+  if (!window.ok()) return window.status();
   const double lo = f.min_scale >= 0 ? f.min_scale : window->min_m;
   const double hi = f.max_scale >= 0 ? f.max_scale : window->max_m;
   auto kind = common::ParseDescriptorKind(f.kind);
-  if (!kind.ok()) return Fail(kind.status().message());
+  if (!kind.ok()) return kind.status();
   v1::TileQuery q;
   q.set_kind(static_cast<v1::DescriptorKind>(*kind));
   q.set_k(static_cast<uint32_t>(f.k));
@@ -70,7 +70,7 @@ int Coverage(const CoverageFlags& f) {
   q.set_max_scale_m(static_cast<float>(hi));
   q.set_min_navrank(static_cast<uint32_t>(f.min_navrank));
   auto req = RegionRequestFrom(f.region, q);
-  if (!req.ok()) return Fail(req.status().message());
+  if (!req.ok()) return req.status();
   plan::CoverageLayers layers;
   layers.usable_count = f.usable;
   if (req->has_corridor()) {
@@ -78,15 +78,15 @@ int Coverage(const CoverageFlags& f) {
     // The image's top points along the track: its height is the along-track extent.
     auto fps = plan::FootprintsAlong(layers.corridor, fp->width_m, fp->height_m,
                                      f.spacing_m > 0 ? f.spacing_m : fp->height_m);
-    if (!fps.ok()) return Fail(fps.status().message());
+    if (!fps.ok()) return fps.status();
     layers.footprints = std::move(*fps);
   }
   auto token = ReadToken(f.token_file);
-  if (!token.ok()) return Fail(token.status().message());
+  if (!token.ok()) return token.status();
   auto creds = ChannelCredentials(f.tls_ca);
-  if (!creds.ok()) return Fail(creds.status().message());
+  if (!creds.ok()) return creds.status();
   auto channel = ServerChannel(f.server, *creds);
-  if (!channel.ok()) return Fail(channel.status().message());
+  if (!channel.ok()) return channel.status();
   common::LazyProgressBar bar("survey");
   client::cache::StreamPreloadOptions opt;
   opt.progress = bar.Callback();
@@ -96,10 +96,10 @@ int Coverage(const CoverageFlags& f) {
     std::string hint;
     if (rep.error.find("ermission") != std::string::npos)
       hint = " (coverage needs a planner, aircraft or operator token)";
-    return Fail(rep.error + hint);
+    return Failure(rep.error + hint);
   }
   if (rep.tiles.empty())
-    return Fail("the region holds no tiles at zoom " + std::to_string(f.region.zoom));
+    return Failure("the region holds no tiles at zoom " + std::to_string(f.region.zoom));
   int64_t empty = 0, below = 0, landmarks = 0;
   for (const auto& t : rep.tiles) {
     plan::TileCoverage c;
@@ -115,7 +115,7 @@ int Coverage(const CoverageFlags& f) {
   }
   if (auto s = plan::EstimateFootprintLandmarks(layers.tiles, f.usable, &layers.footprints);
       !s.ok()) {
-    return Fail(s.message());
+    return s;
   }
   std::printf(
       "coverage of %zu tiles at zoom %d for a %dx%d camera (f %.0f px) at %.0f m above "
@@ -145,15 +145,15 @@ int Coverage(const CoverageFlags& f) {
         static_cast<long long>(blind), static_cast<long long>(f.usable),
         blind ? longest / 1000 : 0.0);
   }
-  if (auto s = plan::WriteCoverageVector(f.out, layers); !s.ok()) return Fail(s.message());
+  if (auto s = plan::WriteCoverageVector(f.out, layers); !s.ok()) return s;
   std::printf("  wrote %s", f.out.c_str());
   if (!f.png.empty()) {
     if (auto s = plan::RenderCoveragePng(f.png, layers, f.background, f.png_size); !s.ok())
-      return Fail(s.message());
+      return s;
     std::printf(" and %s", f.png.c_str());
   }
   std::printf("\n");
-  return 0;
+  return common::OkStatus();
 }
 
 }  // namespace
@@ -202,7 +202,7 @@ void RegisterCoverage(CLI::App& app, GlobalFlags&, Action& action) {
   cmd->add_option("--png-size", f.png_size, "the PNG's longer side, pixels")
       ->check(CLI::Range(64, 8192))
       ->capture_default_str();
-  cmd->callback([&] { action = [&] { return Coverage(f); }; });
+  cmd->callback([&] { action = [&] { return Report(Coverage(f)); }; });
 }
 
 }  // namespace navmark::cli

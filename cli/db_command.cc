@@ -11,13 +11,13 @@ namespace navmark::cli {
 
 namespace {
 
-int PrintSummary(const std::string& conninfo) {
+common::Status PrintSummary(const std::string& conninfo) {
   auto conn = server::store::Connection::Open(conninfo);
-  if (!conn.ok()) return Fail(conn.status().message());
+  if (!conn.ok()) return conn.status();
   auto store = server::store::LandmarkStore::Open(*conn);
-  if (!store.ok()) return Fail(store.status().message());
+  if (!store.ok()) return store.status();
   auto s = store->Summary();
-  if (!s.ok()) return Fail(s.status().message());
+  if (!s.ok()) return s.status();
   std::printf("NavMark landmark store (schema version %d, base tile zoom %d)\n", s->schema_version,
               s->base_zoom);
   std::printf("  landmarks : %s in %s tiles, %.1f MB on disk\n", Thousands(s->landmarks).c_str(),
@@ -46,7 +46,7 @@ int PrintSummary(const std::string& conninfo) {
     for (int64_t n : src.navrank_histogram) std::printf(" %s", Thousands(n).c_str());
     std::printf("\n");
   }
-  return 0;
+  return common::OkStatus();
 }
 
 }  // namespace
@@ -91,19 +91,19 @@ void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action) {
       "  psql \"$(navmark db url --replica r1)\"\n  navmark db start --ha 3\n"
       "  navmark-server --db \"$(navmark db url --ha)\" --tokens tokens.txt");
   start->callback([&] {
-    action = [&] {
+    action = Command([&]() -> common::Status {
       if (ha_nodes > 0) {
         auto c = LocateHaCluster(g.home, ha_nodes);
-        if (!c.ok()) return Fail(c.status().message());
+        if (!c.ok()) return c.status();
         if (c->Exists() && c->nodes() != ha_nodes) {
-          return Fail("the highly available cluster in " + c->root().string() + " has " +
-                      std::to_string(c->nodes()) + " nodes, not " + std::to_string(ha_nodes) +
-                      ": start it with --ha " + std::to_string(c->nodes()) +
-                      ", or stop it and remove the folder to make it anew");
+          return Failure("the highly available cluster in " + c->root().string() + " has " +
+                         std::to_string(c->nodes()) + " nodes, not " + std::to_string(ha_nodes) +
+                         ": start it with --ha " + std::to_string(c->nodes()) +
+                         ", or stop it and remove the folder to make it anew");
         }
         server::store::MigrationReport rep;
         auto s = c->Start(&rep);
-        if (!s.ok()) return Fail(s.message());
+        if (!s.ok()) return s;
         const auto p = c->Primary();
         std::printf(
             "highly available PostGIS running in %s: %d nodes, primary node%d (schema version "
@@ -111,13 +111,13 @@ void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action) {
             c->root().string().c_str(), c->nodes(), p ? *p + 1 : 0, rep.schema_version,
             rep.applied);
         std::printf("connect with: psql \"%s\"\n", c->ConnInfo().c_str());
-        return 0;
+        return common::OkStatus();
       }
       auto c = LocateCluster(g.home, replica);
-      if (!c.ok()) return Fail(c.status().message());
+      if (!c.ok()) return c.status();
       server::store::MigrationReport rep;
       auto s = c->Start(&rep);
-      if (!s.ok()) return Fail(s.message());
+      if (!s.ok()) return s;
       if (c->is_replica()) {
         std::printf("read replica running in %s, following the embedded primary\n",
                     c->root().string().c_str());
@@ -127,31 +127,31 @@ void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action) {
             c->root().string().c_str(), rep.schema_version, rep.applied);
       }
       std::printf("connect with: psql \"%s\"\n", c->ConnInfo().c_str());
-      return 0;
-    };
+      return common::OkStatus();
+    });
   });
   CLI::App* stop =
       db->add_subcommand("stop", "stop the embedded cluster (fast shutdown; data is kept)");
   add_replica(stop);
   add_ha(stop);
   stop->callback([&] {
-    action = [&] {
+    action = Command([&]() -> common::Status {
       if (ha) {
         auto c = LocateHaCluster(g.home);
-        if (!c.ok()) return Fail(c.status().message());
+        if (!c.ok()) return c.status();
         auto s = c->Stop();
-        if (!s.ok()) return Fail(s.message());
+        if (!s.ok()) return s;
         std::printf("highly available PostGIS stopped (%s)\n", c->root().string().c_str());
-        return 0;
+        return common::OkStatus();
       }
       auto c = LocateCluster(g.home, replica);
-      if (!c.ok()) return Fail(c.status().message());
+      if (!c.ok()) return c.status();
       auto s = c->Stop();
-      if (!s.ok()) return Fail(s.message());
+      if (!s.ok()) return s;
       std::printf("%s stopped (%s)\n", c->is_replica() ? "read replica" : "embedded PostGIS",
                   c->root().string().c_str());
-      return 0;
-    };
+      return common::OkStatus();
+    });
   });
   CLI::App* status = db->add_subcommand(
       "status", "say whether the embedded cluster runs; exit 0 if it does, 3 if not");
@@ -195,54 +195,54 @@ void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action) {
                   "(target_session_attrs=standby), for navmark-server --db-replica")
       ->check(CLI::Range(1, 9));
   url->callback([&] {
-    action = [&] {
+    action = Command([&]() -> common::Status {
       if (ha || ha_standby > 0) {
         auto c = LocateHaCluster(g.home);
-        if (!c.ok()) return Fail(c.status().message());
+        if (!c.ok()) return c.status();
         if (!c->Exists())
-          return Fail("there is no highly available cluster in " + c->root().string() +
-                      ": `navmark db start --ha 3`");
+          return Failure("there is no highly available cluster in " + c->root().string() +
+                         ": `navmark db start --ha 3`");
         if (ha_standby > c->nodes()) {
-          return Fail("the cluster has " + std::to_string(c->nodes()) + " nodes");
+          return Failure("the cluster has " + std::to_string(c->nodes()) + " nodes");
         }
         std::printf("%s\n", ha_standby > 0 ? c->StandbyConnInfo(ha_standby - 1).c_str()
                                            : c->ConnInfo().c_str());
-        return 0;
+        return common::OkStatus();
       }
       if (!replica.empty()) {
         auto c = LocateCluster(g.home, replica);
-        if (!c.ok()) return Fail(c.status().message());
+        if (!c.ok()) return c.status();
         auto running = c->IsRunning();
-        if (!running.ok()) return Fail(running.status().message());
+        if (!running.ok()) return running.status();
         if (!*running) {
-          return Fail("the read replica " + replica + " (" + c->root().string() +
-                      ") is not running: start it with `navmark db start --replica " + replica +
-                      "`");
+          return Failure("the read replica " + replica + " (" + c->root().string() +
+                         ") is not running: start it with `navmark db start --replica " + replica +
+                         "`");
         }
         std::printf("%s\n", c->ConnInfo().c_str());
-        return 0;
+        return common::OkStatus();
       }
       auto u = ResolveDatabase("", g.home);
-      if (!u.ok()) return Fail(u.status().message());
+      if (!u.ok()) return u.status();
       std::printf("%s\n", u->c_str());
-      return 0;
-    };
+      return common::OkStatus();
+    });
   });
   static std::string db_url;
   CLI::App* migrate = db->add_subcommand("migrate", "apply pending migrations to a database");
   migrate->add_option("--db", db_url, "libpq connection string (default: the embedded cluster)");
   migrate->callback([&] {
-    action = [&] {
+    action = Command([&]() -> common::Status {
       auto url = ResolveDatabase(db_url, g.home);
-      if (!url.ok()) return Fail(url.status().message());
+      if (!url.ok()) return url.status();
       auto conn = server::store::Connection::Open(*url);
-      if (!conn.ok()) return Fail(conn.status().message());
+      if (!conn.ok()) return conn.status();
       auto rep = server::store::ApplyMigrations(*conn, server::store::BuiltinMigrations());
-      if (!rep.ok()) return Fail(rep.status().message());
+      if (!rep.ok()) return rep.status();
       std::printf("schema version %d (%d migration(s) applied now, %d already)\n",
                   rep->schema_version, rep->applied, rep->already_applied);
-      return 0;
-    };
+      return common::OkStatus();
+    });
   });
   CLI::App* summary = db->add_subcommand(
       "summary",
@@ -252,11 +252,11 @@ void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action) {
       "Example:\n  navmark db summary\n  navmark db summary --db 'host=db.example dbname=navmark'");
   summary->add_option("--db", db_url, "libpq connection string (default: the embedded cluster)");
   summary->callback([&] {
-    action = [&] {
+    action = Command([&]() -> common::Status {
       auto url = ResolveDatabase(db_url, g.home);
-      if (!url.ok()) return Fail(url.status().message());
+      if (!url.ok()) return url.status();
       return PrintSummary(*url);
-    };
+    });
   });
 }
 

@@ -29,16 +29,16 @@ void RegisterEval(CLI::App& app, GlobalFlags&, Action& action) {
   cmd->add_option("--out", out, "folder for the report and figures");
   cmd->add_flag("--no-plots", no_plots, "tables only");
   cmd->callback([&] {
-    action = [&] {
+    action = Command([&]() -> common::Status {
       auto flight = flight::ReadFlight(flight_dir, /*check_frames=*/false);
-      if (!flight.ok()) return Fail(flight.status().message());
+      if (!flight.ok()) return flight.status();
       std::vector<flight::RunOutput> runs;
       std::vector<eval::RunMetrics> metrics;
       for (const auto& d : run_dirs) {
         auto r = flight::ReadRun(d);
-        if (!r.ok()) return Fail(r.status().message());
+        if (!r.ok()) return r.status();
         auto m = eval::Evaluate(*flight, *r);
-        if (!m.ok()) return Fail(m.status().message());
+        if (!m.ok()) return m.status();
         runs.push_back(std::move(*r));
         metrics.push_back(std::move(*m));
       }
@@ -46,20 +46,20 @@ void RegisterEval(CLI::App& app, GlobalFlags&, Action& action) {
           out.empty() ? (std::filesystem::path(run_dirs[0]) / "eval").string() : out;
       std::error_code ec;
       std::filesystem::create_directories(dir, ec);
-      if (ec) return Fail("cannot create '" + dir + "': " + ec.message());
+      if (ec) return Failure("cannot create '" + dir + "': " + ec.message());
       std::vector<std::string> figures;
       if (!no_plots) {
         auto f = eval::DrawFigures(*flight, runs, metrics, dir);
-        if (!f.ok()) return Fail(f.status().message());
+        if (!f.ok()) return f.status();
         figures = *f;
       }
       auto s = eval::WriteReport(dir, *flight, metrics, figures);
-      if (!s.ok()) return Fail(s.message());
+      if (!s.ok()) return s;
       std::fputs(eval::MarkdownReport(*flight, metrics, figures).c_str(), stdout);
       std::printf("\nreport: %s/report.md, %s/metrics.csv, %zu figure(s)\n", dir.c_str(),
                   dir.c_str(), figures.size());
-      return 0;
-    };
+      return common::OkStatus();
+    });
   });
 }
 

@@ -197,31 +197,32 @@ common::Status CameraFor(const FlyFlags& f, std::string* settings, common::Pinho
   return common::OkStatus();
 }
 
-int Fly(const FlyFlags& f) {
+common::Status Fly(const FlyFlags& f) {
   if (fs::exists(f.out) && !f.overwrite) {
-    return Fail("'" + f.out + "' exists; choose another --out or pass --overwrite");
+    return Failure("'" + f.out + "' exists; choose another --out or pass --overwrite");
   }
   if (!(f.nmea_rate_hz > 0 && f.nmea_rate_hz <= 50))
-    return Fail("--nmea-rate must be in (0, 50] Hz");
+    return Failure("--nmea-rate must be in (0, 50] Hz");
   auto kind = TrackKind(f.track);
-  if (!kind.ok()) return Fail(kind.status().message());
+  if (!kind.ok()) return kind.status();
   std::string settings = "{}";
   common::PinholeIntrinsics camera;
   common::CameraMount mount;
-  if (auto s = CameraFor(f, &settings, &camera, &mount); !s.ok()) return Fail(s.message());
+  if (auto s = CameraFor(f, &settings, &camera, &mount); !s.ok()) return s;
   const auto [ins_spec, ins_spec_from] = InsSpecFor(f.nav, settings);
-  if (auto s = ins_spec.Validate(); !s.ok()) return Fail(s.message() + " (--ins-* flags)");
+  if (auto s = ins_spec.Validate(); !s.ok()) return Failure(s.message() + " (--ins-* flags)");
   auto cache = client::cache::TileCache::Open(f.track.cache_dir, int64_t(1) << 40);
-  if (!cache.ok()) return Fail(cache.status().message());
+  if (!cache.ok()) return cache.status();
   if ((*cache)->List().empty()) {
-    return Fail("the tile cache '" + f.track.cache_dir + "' is empty: run `navmark preload` first");
+    return Failure("the tile cache '" + f.track.cache_dir +
+                   "' is empty: run `navmark preload` first");
   }
   auto frames = live::FrameFolder::Watch(f.frames_dir);
-  if (!frames.ok()) return Fail(frames.status().message());
+  if (!frames.ok()) return frames.status();
   auto rx = live::InsLink::Open(f.ins, f.ins_baud);
-  if (!rx.ok()) return Fail(rx.status().message() + " (--ins)");
+  if (!rx.ok()) return Failure(rx.status().message() + " (--ins)");
   auto sink = live::NmeaSink::Open(f.nmea, f.nmea_baud);
-  if (!sink.ok()) return Fail(sink.status().message() + " (--nmea)");
+  if (!sink.ok()) return Failure(sink.status().message() + " (--nmea)");
 
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
@@ -273,7 +274,7 @@ int Fly(const FlyFlags& f) {
   }
   if (!first) {
     stop_threads(nullptr);
-    return Fail("no INS sample arrived on " + f.ins + ": check the INS's output and --ins");
+    return Failure("no INS sample arrived on " + f.ins + ": check the INS's output and --ins");
   }
   const double utc_epoch = f.utc_epoch >= 0 ? f.utc_epoch : UtcNow() - first->first.time_s;
   std::error_code ec;
@@ -281,7 +282,7 @@ int Fly(const FlyFlags& f) {
   fs::create_directories(f.out, ec);
   if (ec) {
     stop_threads(nullptr);
-    return Fail("cannot create '" + f.out + "': " + ec.message());
+    return Failure("cannot create '" + f.out + "': " + ec.message());
   }
   auto nav = client::Navigator::Start(
       cache->get(), camera, mount,
@@ -290,7 +291,7 @@ int Fly(const FlyFlags& f) {
   if (!nav.ok()) {
     stop_threads(nullptr);
     fs::remove_all(f.out, ec);
-    return Fail(nav.status().message());
+    return nav.status();
   }
   Shared sh;
   std::thread nmea_thread([&] { NmeaLoop(f, ins, **sink, sh, done, utc_epoch); });
@@ -306,7 +307,7 @@ int Fly(const FlyFlags& f) {
       stream.ok() ? live_log.Open((fs::path(f.out) / "live.csv").string()) : stream.status();
   if (!opened.ok()) {
     stop_threads(&nmea_thread);
-    return Fail(opened.message());
+    return opened;
   }
   int64_t write_errors = 0;
   auto record = [&](const common::Status& st) {
@@ -319,13 +320,14 @@ int Fly(const FlyFlags& f) {
   int64_t seen = 0, dropped = 0, dropped_total = 0, fixes = 0, bad_frames = 0, failures = 0;
   double last_frame_s = SteadyNow(), prev_time = NAN;
   bool stalled = false;
-  int rc = 0;
+  // A failure stops the loop; the run folder is still written, and the failure reported last.
+  common::Status result = common::OkStatus();
   while (!g_stop) {
     live_log.Flush(sh, /*all=*/false);
     int64_t skipped = 0;
     auto got = frames->Newest(100, &skipped);
     if (!got.ok()) {
-      rc = Fail(got.status().message());
+      result = got.status();
       break;
     }
     dropped += skipped;
@@ -393,8 +395,8 @@ int Fly(const FlyFlags& f) {
       common::log::Error("frame_failed", {{"frame", ff.path}, {"error", o.status().message()}});
       live_log.Push(row);
       if (++failures >= 10) {
-        rc =
-            Fail("10 frames in a row failed (last: " + o.status().message() + "): cannot navigate");
+        result = Failure("10 frames in a row failed (last: " + o.status().message() +
+                         "): cannot navigate");
         break;
       }
       continue;
@@ -457,7 +459,7 @@ int Fly(const FlyFlags& f) {
   if (auto s = (*stream)->Finish(fs::path(f.out).filename().string(), j.dump(),
                                  has_search ? &no_posterior : nullptr);
       !s.ok()) {
-    return Fail(s.message());
+    return s;
   }
   std::printf(
       "flew %lld frames: %lld navigated, %lld fixes, %lld dropped (the navigator was "
@@ -474,7 +476,7 @@ int Fly(const FlyFlags& f) {
   std::printf(
       "  run folder %s (fixes.csv, nav.csv, live.csv, run.json), journal %s/flight.journal\n",
       f.out.c_str(), f.out.c_str());
-  return rc;
+  return result;
 }
 
 }  // namespace
@@ -538,7 +540,7 @@ void RegisterFly(CLI::App& app, GlobalFlags&, Action& action) {
       ->capture_default_str();
   cmd->add_flag("--overwrite", f.overwrite, "replace an existing run folder");
   cmd->add_flag("-q,--quiet", f.quiet, "no running count");
-  cmd->callback([&] { action = [&] { return Fly(f); }; });
+  cmd->callback([&] { action = [&] { return Report(Fly(f)); }; });
 }
 
 }  // namespace navmark::cli

@@ -91,9 +91,9 @@ void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action) {
   cmd->add_option("--db", db_url, "libpq connection string (default: the embedded cluster)");
   cmd->add_flag("-q,--quiet", quiet, "no progress bar");
   cmd->callback([&] {
-    action = [&] {
+    action = Command([&]() -> common::Status {
       auto kind = common::ParseDescriptorKind(detector);
-      if (!kind.ok()) return Fail(kind.status().message());
+      if (!kind.ok()) return kind.status();
       o.kind = *kind;
       o.progress = !quiet;
       if (!offset_ned.empty()) {
@@ -102,7 +102,7 @@ void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action) {
         if (std::sscanf(offset_ned.c_str(), "%lf %c %lf %c %lf %c", &n, &c1, &e, &c2, &d, &rest) !=
                 5 ||
             c1 != ',' || c2 != ',' || !std::isfinite(n + e + d) || std::hypot(n, e, d) > 10000) {
-          return Fail(
+          return Failure(
               "--offset-ned must be north,east,down in metres, each finite and the "
               "whole under 10 km (got '" +
               offset_ned + "')");
@@ -110,18 +110,19 @@ void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action) {
         o.offset_ned = {n, e, d};
       }
       auto url = ResolveDatabase(db_url, g.home);
-      if (!url.ok()) return Fail(url.status().message());
+      if (!url.ok()) return url.status();
       auto conn = server::store::Connection::Open(*url);
-      if (!conn.ok()) return Fail(conn.status().message());
+      if (!conn.ok()) return conn.status();
       auto mig = server::store::ApplyMigrations(*conn, server::store::BuiltinMigrations());
-      if (!mig.ok()) return Fail(mig.status().message());
+      if (!mig.ok()) return mig.status();
       auto rep = server::ingest::Ingest(*conn, o);
-      if (!rep.ok()) return Fail(rep.status().message() + "\nnothing was written to the database");
+      if (!rep.ok())
+        return Failure(rep.status().message() + "\nnothing was written to the database");
       if (rep->already_present) {
         std::printf(
             "already ingested with these settings as source #%d (%lld landmarks): nothing to do\n",
             rep->source_id, static_cast<long long>(rep->landmarks));
-        return 0;
+        return common::OkStatus();
       }
       const double n = static_cast<double>(rep->landmarks);
       std::printf("ingested %s as source #%d\n", o.raster.c_str(), rep->source_id);
@@ -154,8 +155,8 @@ void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action) {
           "total %.2f s\n",
           rep->extract_seconds, n / std::max(rep->extract_seconds, 1e-9), rep->write_seconds,
           n / std::max(rep->write_seconds, 1e-9), rep->total_seconds);
-      return 0;
-    };
+      return common::OkStatus();
+    });
   });
 }
 

@@ -33,31 +33,31 @@ struct LocateFlags {
 };
 
 // Checks the flags and the folders, and runs the navigator over the flight.
-int Locate(const LocateFlags& f) {
+common::Status Locate(const LocateFlags& f) {
   auto flight = flight::ReadFlight(f.flight_dir);
-  if (!flight.ok()) return Fail(flight.status().message());
+  if (!flight.ok()) return flight.status();
   if (fs::exists(f.out) && !f.overwrite) {
-    return Fail("'" + f.out + "' exists; choose another --out or pass --overwrite");
+    return Failure("'" + f.out + "' exists; choose another --out or pass --overwrite");
   }
   auto kind = TrackKind(f.track);
-  if (!kind.ok()) return Fail(kind.status().message());
+  if (!kind.ok()) return kind.status();
   common::PinholeIntrinsics camera;
   common::CameraMount mount;
-  if (auto s = ChooseCamera(flight->info, f.track.camera_file, &camera, &mount); !s.ok())
-    return Fail(s.message());
+  if (auto s = ChooseCamera(flight->info, f.track.camera_file, &camera, &mount); !s.ok()) return s;
   auto cache = client::cache::TileCache::Open(f.track.cache_dir, int64_t(1) << 40);
-  if (!cache.ok()) return Fail(cache.status().message());
+  if (!cache.ok()) return cache.status();
   if ((*cache)->List().empty()) {
-    return Fail("the tile cache '" + f.track.cache_dir + "' is empty: run `navmark preload` first");
+    return Failure("the tile cache '" + f.track.cache_dir +
+                   "' is empty: run `navmark preload` first");
   }
   const auto [ins_spec, ins_spec_from] = InsSpecFor(f.nav, flight->info.settings_json);
-  if (auto s = ins_spec.Validate(); !s.ok()) return Fail(s.message() + " (--ins-* flags)");
+  if (auto s = ins_spec.Validate(); !s.ok()) return Failure(s.message() + " (--ins-* flags)");
   const int64_t n = f.max_frames > 0 ? std::min<int64_t>(f.max_frames, flight->frames.size())
                                      : int64_t(flight->frames.size());
   std::error_code ec;
   fs::remove_all(f.out, ec);
   fs::create_directories(f.out, ec);
-  if (ec) return Fail("cannot create '" + f.out + "': " + ec.message());
+  if (ec) return Failure("cannot create '" + f.out + "': " + ec.message());
   auto nav = client::Navigator::Start(
       cache->get(), camera, mount,
       NavigatorOptionsFor(f.track, f.nav, *kind, f.nav.search && n > 0, ins_spec),
@@ -65,7 +65,7 @@ int Locate(const LocateFlags& f) {
       (fs::path(f.out) / "flight.journal").string(), flight->info.name);
   if (!nav.ok()) {
     fs::remove_all(f.out, ec);  // nothing was located: leave no empty run folder behind
-    return Fail(nav.status().message());
+    return nav.status();
   }
   const client::search::HistogramFilter* search = (*nav)->search_filter();
   if (const auto* ts = (*nav)->template_search()) {
@@ -88,9 +88,9 @@ int Locate(const LocateFlags& f) {
   for (int64_t i = 0; i < n; ++i) {
     const flight::FramePose& p = flight->frames[i];
     auto grey = flight::ReadFrameGrey((fs::path(f.flight_dir) / p.image).string());
-    if (!grey.ok()) return Fail(grey.status().message());
+    if (!grey.ok()) return grey.status();
     auto o = (*nav)->Step(p.frame, p.time_s, *grey, p.ins);
-    if (!o.ok()) return Fail("frame " + std::to_string(p.frame) + ": " + o.status().message());
+    if (!o.ok()) return Failure("frame " + std::to_string(p.frame) + ": " + o.status().message());
     if (o->search_rebuilt) {
       // Built again around the aircraft, on another grid: the summed posterior is the new
       // grid's from here (posterior_sum.csv holds the last grid's).
@@ -126,7 +126,7 @@ int Locate(const LocateFlags& f) {
                                          (*nav)->template_search(), ins_spec, ins_spec_from));
   settings["camera_check"] = camera_finding.empty() ? "consistent" : camera_finding;
   run.settings_json = settings.dump();
-  if (auto s = flight::WriteRun(f.out, run); !s.ok()) return Fail(s.message());
+  if (auto s = flight::WriteRun(f.out, run); !s.ok()) return s;
   std::printf("located %lld frames of %s: %d fixes (%.1f %%)\n", static_cast<long long>(n),
               flight->info.name.c_str(), fixes, n ? 100.0 * fixes / n : 0.0);
   std::printf("  navigation solution (nav.csv): used %d fixes, refused %d by its gate", used,
@@ -155,7 +155,7 @@ int Locate(const LocateFlags& f) {
   std::printf("  run folder %s (fixes.csv, run.json), journal %s/flight.journal\n", f.out.c_str(),
               f.out.c_str());
   std::printf("  evaluate: navmark eval %s --run %s\n", f.flight_dir.c_str(), f.out.c_str());
-  return 0;
+  return common::OkStatus();
 }
 
 }  // namespace
@@ -188,7 +188,7 @@ void RegisterLocate(CLI::App& app, GlobalFlags&, Action& action) {
   cmd->add_option("--label", f.label, "label of the run in reports (default: the folder's name)");
   cmd->add_flag("--overwrite", f.overwrite, "replace an existing run folder");
   cmd->add_flag("-q,--quiet", f.quiet, "no progress bar");
-  cmd->callback([&] { action = [&] { return Locate(f); }; });
+  cmd->callback([&] { action = [&] { return Report(Locate(f)); }; });
 }
 
 }  // namespace navmark::cli

@@ -44,14 +44,14 @@ common::Status Connect(const ServerFlags& f, Call* call) {
   return common::OkStatus();
 }
 
-int FailRpc(const grpc::Status& s, const ServerFlags& f) {
+common::Status FailRpc(const grpc::Status& s, const ServerFlags& f) {
   std::string hint;
   if (s.error_code() == grpc::StatusCode::UNAVAILABLE)
     hint = " (is navmark-server running at " + f.server + "?)";
   if (s.error_code() == grpc::StatusCode::PERMISSION_DENIED ||
       s.error_code() == grpc::StatusCode::UNAUTHENTICATED)
     hint = " (corrections and NavRank need an operator token)";
-  return Fail(s.error_message() + hint);
+  return Failure(s.error_message() + hint);
 }
 
 void PrintCorrection(const v1::Correction& c) {
@@ -103,48 +103,48 @@ void RegisterCorrections(CLI::App& app, Action& action) {
   apply->add_option("--origin", origin, "where the estimate comes from, e.g. a flight")->required();
   AddServerFlags(apply, af);
   apply->callback([&] {
-    action = [&] {
+    action = Command([&]() -> common::Status {
       v1::ApplyCorrectionRequest req;
       double n, e, d;
       if (!ParseTriple(bias, &n, &e, &d))
-        return Fail("--bias must be north,east,down in metres (got '" + bias + "')");
+        return Failure("--bias must be north,east,down in metres (got '" + bias + "')");
       req.set_bias_north_m(n), req.set_bias_east_m(e), req.set_bias_down_m(d);
       if (!region.empty()) {
         double w, s, ea, no;
         char c1, c2, c3;
         if (std::sscanf(region.c_str(), "%lf %c %lf %c %lf %c %lf", &w, &c1, &s, &c2, &ea, &c3,
                         &no) != 7) {
-          return Fail("--region must be west,south,east,north in degrees");
+          return Failure("--region must be west,south,east,north in degrees");
         }
         auto* r = req.mutable_region();
         r->set_west(w), r->set_south(s), r->set_east(ea), r->set_north(no);
       }
       if (region.empty() && source == 0)
-        return Fail("say which landmarks to move: --source ID, --region W,S,E,N, or both");
+        return Failure("say which landmarks to move: --source ID, --region W,S,E,N, or both");
       req.set_source_id(source);
       req.set_origin(origin);
       Call call;
-      if (auto s = Connect(af, &call); !s.ok()) return Fail(s.message());
+      if (auto s = Connect(af, &call); !s.ok()) return s;
       v1::Correction c;
       const grpc::Status st = call.stub->ApplyCorrection(&call.ctx, req, &c);
       if (!st.ok()) return FailRpc(st, af);
       std::printf("applied correction %u: moved %llu landmarks by -(%+.3f, %+.3f, %+.3f) m NED\n",
                   c.id(), static_cast<unsigned long long>(c.landmarks_moved()), n, e, d);
       std::printf("  undo with: navmark corrections undo %u --token-file ...\n", c.id());
-      return 0;
-    };
+      return common::OkStatus();
+    });
   });
 
   CLI::App* list = cmd->add_subcommand("list", "every correction, in force or undone");
   AddServerFlags(list, lf);
   list->callback([&] {
-    action = [&] {
+    action = Command([&]() -> common::Status {
       // A page at a time, each its own call, until the server says there is no more.
       v1::ListCorrectionsRequest req;
       bool any = false;
       do {
         Call call;
-        if (auto s = Connect(lf, &call); !s.ok()) return Fail(s.message());
+        if (auto s = Connect(lf, &call); !s.ok()) return s;
         v1::ListCorrectionsResponse resp;
         const grpc::Status st = call.stub->ListCorrections(&call.ctx, req, &resp);
         if (!st.ok()) return FailRpc(st, lf);
@@ -156,17 +156,17 @@ void RegisterCorrections(CLI::App& app, Action& action) {
         req.set_page_token(resp.next_page_token());
       } while (!req.page_token().empty());
       if (!any) std::printf("no corrections\n");
-      return 0;
-    };
+      return common::OkStatus();
+    });
   });
 
   CLI::App* undo = cmd->add_subcommand("undo", "put a correction's landmarks back where they were");
   undo->add_option("id", undo_id, "correction id (`corrections list`)")->required();
   AddServerFlags(undo, uf);
   undo->callback([&] {
-    action = [&] {
+    action = Command([&]() -> common::Status {
       Call call;
-      if (auto s = Connect(uf, &call); !s.ok()) return Fail(s.message());
+      if (auto s = Connect(uf, &call); !s.ok()) return s;
       v1::UndoCorrectionRequest req;
       req.set_id(undo_id);
       v1::Correction c;
@@ -174,8 +174,8 @@ void RegisterCorrections(CLI::App& app, Action& action) {
       if (!st.ok()) return FailRpc(st, uf);
       std::printf("undid correction %u: %llu landmarks back where they were\n", c.id(),
                   static_cast<unsigned long long>(c.landmarks_moved()));
-      return 0;
-    };
+      return common::OkStatus();
+    });
   });
 }
 
@@ -195,9 +195,9 @@ void RegisterNavRank(CLI::App& app, Action& action) {
   re->add_flag("--all", all, "every landmark, not only those whose counts changed");
   AddServerFlags(re, f);
   re->callback([&] {
-    action = [&] {
+    action = Command([&]() -> common::Status {
       Call call;
-      if (auto s = Connect(f, &call); !s.ok()) return Fail(s.message());
+      if (auto s = Connect(f, &call); !s.ok()) return s;
       v1::RecomputeNavRankRequest req;
       req.set_scope(all ? v1::RecomputeNavRankRequest::SCOPE_ALL
                         : v1::RecomputeNavRankRequest::SCOPE_TOUCHED);
@@ -206,8 +206,8 @@ void RegisterNavRank(CLI::App& app, Action& action) {
       if (!st.ok()) return FailRpc(st, f);
       std::printf("NavRank recomputed: %llu landmarks changed rank\n",
                   static_cast<unsigned long long>(resp.landmarks_updated()));
-      return 0;
-    };
+      return common::OkStatus();
+    });
   });
 }
 

@@ -46,22 +46,22 @@ live::TimedIns Between(const flight::FramePose& a, const flight::FramePose& b, d
   return s;
 }
 
-int Replay(const ReplayFlags& f) {
+common::Status Replay(const ReplayFlags& f) {
   auto flight = flight::ReadFlight(f.flight_dir);
-  if (!flight.ok()) return Fail(flight.status().message());
-  if (!(f.speed > 0)) return Fail("--speed must be positive");
+  if (!flight.ok()) return flight.status();
+  if (!(f.speed > 0)) return Failure("--speed must be positive");
   std::error_code ec;
   if (!fs::is_directory(f.frames_to, ec)) {
-    return Fail("the frame folder '" + f.frames_to +
-                "' does not exist: create it (the one `fly "
-                "--frames` watches)");
+    return Failure("the frame folder '" + f.frames_to +
+                   "' does not exist: create it (the one `fly "
+                   "--frames` watches)");
   }
   auto tx = live::UdpSender::Open(f.ins_to);
-  if (!tx.ok()) return Fail(tx.status().message() + " (--ins-to)");
+  if (!tx.ok()) return Failure(tx.status().message() + " (--ins-to)");
   const auto& frames = flight->frames;
   const int64_t n =
       f.max_frames > 0 ? std::min<int64_t>(f.max_frames, frames.size()) : int64_t(frames.size());
-  if (n == 0) return Fail("the flight has no frames");
+  if (n == 0) return Failure("the flight has no frames");
   using clock = std::chrono::steady_clock;
   // The first INS sample, then --lead seconds for `fly` to start its navigator.
   auto send = [&](const live::TimedIns& s) {
@@ -109,14 +109,14 @@ int Replay(const ReplayFlags& f) {
       out << bytes.str();
     }
     fs::rename(tmp, fs::path(f.frames_to) / name, ec);
-    if (ec) return Fail("cannot write a frame into '" + f.frames_to + "': " + ec.message());
+    if (ec) return Failure("cannot write a frame into '" + f.frames_to + "': " + ec.message());
     if (bar) bar->Update(i + 1, "t=" + std::to_string(int(p.time_s)) + " s");
   }
   if (bar) bar->Finish();
   std::printf("replayed %lld frames of %s at %gx into %s, INS to %s%s\n", static_cast<long long>(n),
               flight->info.name.c_str(), f.speed, f.frames_to.c_str(), f.ins_to.c_str(),
               late ? (", " + std::to_string(late) + " frames late by > 50 ms").c_str() : "");
-  return 0;
+  return common::OkStatus();
 }
 
 }  // namespace
@@ -146,7 +146,7 @@ void RegisterReplay(CLI::App& app, GlobalFlags&, Action& action) {
       ->capture_default_str();
   cmd->add_option("--frames", f.max_frames, "stop after this many frames");
   cmd->add_flag("-q,--quiet", f.quiet, "no progress bar");
-  cmd->callback([&] { action = [&] { return Replay(f); }; });
+  cmd->callback([&] { action = [&] { return Report(Replay(f)); }; });
 }
 
 }  // namespace navmark::cli

@@ -122,9 +122,9 @@ common::StatusOr<std::unique_ptr<sim::Trajectory>> MakeTrajectory(SimFlags& f,
 }
 
 // west,south,east,north of the raster's outline, for `navmark preload --bbox`.
-int PrintBbox(const std::string& path, int band) {
+common::Status PrintBbox(const std::string& path, int band) {
   auto ortho = sim::Orthoimage::Open(path, band);
-  if (!ortho.ok()) return Fail(ortho.status().message());
+  if (!ortho.ok()) return ortho.status();
   const auto& o = **ortho;
   double w = 1e300, s = 1e300, e = -1e300, n = -1e300;
   for (int i = 0; i <= 16; ++i) {
@@ -135,7 +135,7 @@ int PrintBbox(const std::string& path, int band) {
                               {o.width() - 0.5, t * o.height() - 0.5}};
     for (const auto& p : pts) {
       auto ll = o.LatLonOf(p[0], p[1]);
-      if (!ll.ok()) return Fail(ll.status().message());
+      if (!ll.ok()) return ll.status();
       s = std::min(s, ll->x());
       n = std::max(n, ll->x());
       w = std::min(w, ll->y());
@@ -143,7 +143,7 @@ int PrintBbox(const std::string& path, int band) {
     }
   }
   std::printf("%.8f,%.8f,%.8f,%.8f\n", w, s, e, n);
-  return 0;
+  return common::OkStatus();
 }
 
 // "a,b,c" -> three numbers.
@@ -193,13 +193,13 @@ common::Status ApplyCameraErrors(SimFlags& f) {
   return o.camera.Validate().WithContext("the true camera");
 }
 
-int RunSim(SimFlags& f) {
+common::Status RunSim(SimFlags& f) {
   sim::SimulationOptions& o = f.o;
   if (f.print_bbox) return PrintBbox(o.ortho, o.band);
-  if (o.out.empty()) return Fail("--out is required: the flight folder to write");
+  if (o.out.empty()) return Failure("--out is required: the flight folder to write");
   // Camera.
   auto size = ParsePair(f.image_size, "--image-size");
-  if (!size.ok()) return Fail(size.status().message());
+  if (!size.ok()) return size.status();
   const int w = int(size->first), h = int(size->second);
   common::PinholeIntrinsics& k = o.camera;
   if (f.fx > 0) {
@@ -208,24 +208,26 @@ int RunSim(SimFlags& f) {
     k.width = w;
     k.height = h;
   } else if (f.focal_mm > 0 || f.pixel_um > 0) {
-    if (!(f.focal_mm > 0 && f.pixel_um > 0)) return Fail("--focal-mm and --pixel-um go together");
+    if (!(f.focal_mm > 0 && f.pixel_um > 0))
+      return Failure("--focal-mm and --pixel-um go together");
     k = common::PinholeIntrinsics::FromFocalLength(f.focal_mm, f.pixel_um, w, h);
   } else {
-    if (!(f.fov_deg > 0 && f.fov_deg < 170)) return Fail("--fov must be within (0, 170) degrees");
+    if (!(f.fov_deg > 0 && f.fov_deg < 170))
+      return Failure("--fov must be within (0, 170) degrees");
     k.width = w;
     k.height = h;
     k.fx = k.fy = (w / 2.0) / std::tan(DegToRad(f.fov_deg) / 2);
   }
   k.cx = std::isnan(f.cx) ? (w - 1) / 2.0 : f.cx;
   k.cy = std::isnan(f.cy) ? (h - 1) / 2.0 : f.cy;
-  if (auto s = k.Validate(); !s.ok()) return Fail("camera: " + s.message());
+  if (auto s = k.Validate(); !s.ok()) return Failure("camera: " + s.message());
   o.mount = common::CameraMount::Downward(DegToRad(f.tilt_deg));
   if (!f.mount_rpy.empty()) {
     double r, p, y;
     char c1, c2;
     std::stringstream ss(f.mount_rpy);
     if (!(ss >> r >> c1 >> p >> c2 >> y))
-      return Fail("--mount-rpy must be roll,pitch,yaw in degrees");
+      return Failure("--mount-rpy must be roll,pitch,yaw in degrees");
     // A further rotation of the camera about the body axes, after the downward mount and tilt.
     o.mount.R_cam_body =
         common::BodyToNed({DegToRad(r), DegToRad(p), DegToRad(y)}) * o.mount.R_cam_body;
@@ -234,26 +236,26 @@ int RunSim(SimFlags& f) {
     double x, y, z;
     char c1, c2;
     std::stringstream ss(f.lever_arm);
-    if (!(ss >> x >> c1 >> y >> c2 >> z)) return Fail("--lever-arm must be x,y,z in metres");
+    if (!(ss >> x >> c1 >> y >> c2 >> z)) return Failure("--lever-arm must be x,y,z in metres");
     o.mount.lever_arm_body = {x, y, z};
   }
-  if (auto s = ApplyCameraErrors(f); !s.ok()) return Fail(s.message());
+  if (auto s = ApplyCameraErrors(f); !s.ok()) return s;
   o.ins.attitude_sigma_rad = DegToRad(f.att_sigma_deg);
   o.include_sources = !f.no_sources;
 
   auto ortho = sim::Orthoimage::Open(o.ortho, o.band);
-  if (!ortho.ok()) return Fail(ortho.status().message());
+  if (!ortho.ok()) return ortho.status();
   auto terrain = sim::MakeTerrain(o.dem, o.terrain_msl_m);
-  if (!terrain.ok()) return Fail(terrain.status().message());
+  if (!terrain.ok()) return terrain.status();
   nlohmann::json record;
   auto traj = MakeTrajectory(f, **ortho, **terrain, &record);
-  if (!traj.ok()) return Fail(traj.status().message());
+  if (!traj.ok()) return traj.status();
   o.trajectory_json = record.dump();
 
   common::LazyProgressBar bar("rendering", !f.quiet, "frames");
   auto rep = sim::Simulate(o, **traj, bar.Callback());
   bar.Finish();
-  if (!rep.ok()) return Fail(rep.status().message() + "\nno flight folder was written");
+  if (!rep.ok()) return Failure(rep.status().message() + "\nno flight folder was written");
   std::printf("flight written to %s\n", o.out.c_str());
   std::printf("  trajectory: %s, %.0f s\n", (*traj)->Describe().c_str(), (*traj)->Duration());
   std::printf("  frames    : %lld at %.3g Hz, %dx%d px, fx %.1f px (HFOV %.1f deg)\n",
@@ -263,7 +265,7 @@ int RunSim(SimFlags& f) {
               100 * rep->mean_coverage);
   std::printf("  render    : p50 %.1f ms per frame, total %.1f s\n", rep->render_ms_p50,
               rep->seconds);
-  return 0;
+  return common::OkStatus();
 }
 
 }  // namespace
@@ -383,7 +385,7 @@ void RegisterSim(CLI::App& app, GlobalFlags&, Action& action) {
       ->capture_default_str();
   a->add_option("--jpeg", f.o.appearance.jpeg_quality, "JPEG quality 1-100 (0 = none)")
       ->capture_default_str();
-  cmd->callback([&] { action = [&] { return RunSim(f); }; });
+  cmd->callback([&] { action = [&] { return Report(RunSim(f)); }; });
 }
 
 }  // namespace navmark::cli

@@ -45,13 +45,13 @@ void RegisterUpload(CLI::App& app, GlobalFlags&, Action& action) {
       ->check(CLI::Range(0.0, 3600.0));
   cmd->add_flag("-q,--quiet", quiet, "no progress bar");
   cmd->callback([&] {
-    action = [&] {
+    action = Command([&]() -> common::Status {
       auto token = ReadToken(token_file);
-      if (!token.ok()) return Fail(token.status().message());
+      if (!token.ok()) return token.status();
       auto creds = ChannelCredentials(tls_ca);
-      if (!creds.ok()) return Fail(creds.status().message());
+      if (!creds.ok()) return creds.status();
       auto channel = ServerChannel(server, *creds);
-      if (!channel.ok()) return Fail(channel.status().message());
+      if (!channel.ok()) return channel.status();
       client::recorder::UploadOptions o;
       o.batch_landmarks = batch;
       o.flight_id = flight_id;
@@ -60,7 +60,7 @@ void RegisterUpload(CLI::App& app, GlobalFlags&, Action& action) {
       o.progress = bar.Callback();
       auto r = client::recorder::UploadJournal(*channel, *token, journal, o);
       bar.Finish();
-      if (!r.ok()) return Fail(r.status().message());
+      if (!r.ok()) return r.status();
       std::printf("uploaded flight %s: %lld frames, %lld landmarks in %lld batch(es)\n",
                   r->flight_id.c_str(), static_cast<long long>(r->frames),
                   static_cast<long long>(r->landmarks), static_cast<long long>(r->batches));
@@ -75,8 +75,8 @@ void RegisterUpload(CLI::App& app, GlobalFlags&, Action& action) {
             "writing?): that frame was not sent\n",
             static_cast<long long>(r->torn_bytes));
       }
-      return 0;
-    };
+      return common::OkStatus();
+    });
   });
 }
 

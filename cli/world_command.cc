@@ -49,31 +49,31 @@ void RegisterWorld(CLI::App& app, GlobalFlags&, Action& action) {
   cmd->add_flag("--overwrite", o.overwrite, "replace an existing output");
   cmd->add_flag("-q,--quiet", quiet, "no progress bar");
   cmd->callback([&] {
-    action = [&] {
+    action = Command([&]() -> common::Status {
       if (std::sscanf(size.c_str(), "%lfx%lf", &o.width_km, &o.height_km) != 2) {
-        return Fail("--size must be WIDTHxHEIGHT in km, like 40x40");
+        return Failure("--size must be WIDTHxHEIGHT in km, like 40x40");
       }
       if (center.empty()) {
         auto ll = sim::RasterCentreLatLon(o.sources.front());
-        if (!ll.ok()) return Fail(ll.status().message());
+        if (!ll.ok()) return ll.status();
         o.center_lat_deg = ll->first;
         o.center_lon_deg = ll->second;
       } else if (std::sscanf(center.c_str(), "%lf,%lf", &o.center_lat_deg, &o.center_lon_deg) !=
                  2) {
-        return Fail("--center must be lat,lon in degrees");
+        return Failure("--center must be lat,lon in degrees");
       }
       common::LazyProgressBar bar("world", !quiet, "rows");
       auto rep = sim::MakeWorld(o, bar.Callback());
       bar.Finish();
-      if (!rep.ok()) return Fail(rep.status().message() + "\nnothing was written");
+      if (!rep.ok()) return Failure(rep.status().message() + "\nnothing was written");
       std::printf("world written to %s\n", o.out.c_str());
       std::printf("  %d x %d px at %.2f m (%.1f x %.1f km), %s, centre %.6f,%.6f\n", rep->width,
                   rep->height, o.gsd_m, rep->width * o.gsd_m / 1000, rep->height * o.gsd_m / 1000,
                   rep->crs.c_str(), o.center_lat_deg, o.center_lon_deg);
       std::printf("  %d patches from %zu source(s), seed %llu, %.1f s\n", rep->patches,
                   o.sources.size(), static_cast<unsigned long long>(o.seed), rep->seconds);
-      return 0;
-    };
+      return common::OkStatus();
+    });
   });
 }
 
