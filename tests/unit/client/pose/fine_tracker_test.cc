@@ -1,7 +1,8 @@
 // Fine tracking end to end on a rendered frame: landmarks detected in an orthoimage and placed
-// on WGS-84 as ingest does, a frame rendered from a known pose with sensor noise, an INS prior
-// tens of metres off. 3-DoF and 6-DoF fixes land within the accuracy the geometry allows; the
-// recorder's sets are consistent; a prior pointing at the wrong ground is refused, with a reason.
+// on WGS-84 as ingest does (a textured plane: no GDAL, so the onboard-only build runs it), a frame
+// rendered from a known pose with sensor noise, an INS prior tens of metres off. 3-DoF and 6-DoF
+// fixes land within the accuracy the geometry allows; the recorder's sets are consistent; a prior
+// pointing at the wrong ground is refused, with a reason.
 #include "client/pose/fine_tracker.h"
 
 #include <gtest/gtest.h>
@@ -12,21 +13,20 @@
 #include "client/onboard_locator.h"
 #include "common/camera_pose.h"
 #include "features/feature_detector.h"
-#include "geodata/raster_georef.h"
-#include "sim/appearance.h"
-#include "sim/renderer.h"
+#include "support/plane_world.h"
 #include "support/pose_prior.h"
-#include "support/raster_fixtures.h"
+#include "support/test_files.h"
 
 namespace navmark::client::pose {
 namespace {
 
 using common::DegToRad;
 
+// A textured plane 480 m above the ellipsoid, 1 m per pixel (support/plane_world.h: no GDAL, so
+// these tests run in the onboard-only build too), and the database made of it.
 struct World {
-  testing::TempDir dir;
-  std::unique_ptr<sim::Orthoimage> ortho;
-  std::unique_ptr<sim::Terrain> terrain;
+  testing::PlaneWorld plane{
+      testing::MakeTexture(2600, 2600, 21), {DegToRad(46.95), DegToRad(-93.0), 480}, 1.0};
   match::Landmarks landmarks;
 };
 
@@ -44,36 +44,17 @@ match::ImageKeypoints Detect(const cv::Mat& grey, size_t keep, common::Descripto
 
 std::unique_ptr<World> MakeWorld(common::DescriptorKind kind = common::DescriptorKind::kBrisk) {
   auto w = std::make_unique<World>();
-  const cv::Mat tex = testing::MakeTexture(2600, 2600, 21);
-  testing::GeoTiffSpec spec;
-  spec.geotransform = {500000, 1, 0, 5200000, 0, -1};
-  const std::string path = w->dir.Path("ortho.tif");
-  EXPECT_TRUE(testing::WriteGeoTiff(path, tex, spec));
-  auto o = sim::Orthoimage::Open(path);
-  EXPECT_TRUE(o.ok());
-  w->ortho = std::move(*o);
-  auto geoid = sim::LoadGeoid();
-  EXPECT_TRUE(geoid.ok());
-  w->terrain = std::make_unique<sim::PlaneTerrain>(480, *geoid);
-  // The database: BRISK on the orthoimage, placed through its georeference as ingest does.
+  // The database: the detector on the orthoimage, each keypoint placed on the ground it shows,
+  // as ingest places it through the image's georeference.
   int raw_bytes = 0;
-  const match::ImageKeypoints ref = Detect(tex, 20000, kind, &raw_bytes);
-  GDALDataset* ds = static_cast<GDALDataset*>(GDALOpen(path.c_str(), GA_ReadOnly));
-  auto georef = geodata::RasterGeoreference::FromDataset(*ds, "ortho");
-  EXPECT_TRUE(georef.ok());
-  std::vector<double> x, y;
-  for (const auto& p : ref.pixel) {
-    x.push_back(p.x() + 0.5);  // OpenCV pixel centres -> GDAL corner convention
-    y.push_back(p.y() + 0.5);
-  }
-  EXPECT_TRUE(georef->PixelToLonLat(x, y).ok());
-  GDALClose(ds);
+  const match::ImageKeypoints ref = Detect(w->plane.texture(), 20000, kind, &raw_bytes);
   navmark::v1::LandmarkColumns cols;
   for (size_t i = 0; i < ref.size(); ++i) {
+    const common::Geodetic g = w->plane.Ground(ref.pixel[i].x(), ref.pixel[i].y());
     cols.add_id(int64_t(i) + 1);
-    cols.add_lon_deg(x[i]);
-    cols.add_lat_deg(y[i]);
-    cols.add_height_m(w->terrain->HeightAt(y[i], x[i]));
+    cols.add_lon_deg(common::RadToDeg(g.lon));
+    cols.add_lat_deg(common::RadToDeg(g.lat));
+    cols.add_height_m(g.height);
     cols.add_abs_scale_m(ref.size_px[i]);
     cols.add_orientation_deg(0);
     cols.add_response(ref.response[i]);
@@ -108,17 +89,12 @@ Frame Render(const World& w, double yaw_deg,
   f.camera.fx = f.camera.fy = 800;
   f.camera.cx = 399.5;
   f.camera.cy = 299.5;
-  auto c = w.ortho->LatLonOf(1300, 1300);
-  f.truth = {DegToRad(c->x()), DegToRad(c->y()), w.terrain->HeightAt(c->x(), c->y()) + 800};
+  f.truth = common::LocalNed(w.plane.Ground(1300, 1300)).FromNed({0, 0, -800});
   f.attitude = {DegToRad(2), DegToRad(-1.5), DegToRad(yaw_deg)};
-  sim::Renderer r(*w.ortho, *w.terrain, f.camera);
-  const cv::Mat img = r.Render(common::CameraPoseFromBody(f.truth, f.attitude, f.mount));
-  sim::Appearance a;
-  a.blur_sigma_px = 0.6;
-  a.noise_sigma = 2;
-  a.gain = 1.1;
-  // The frame's keypoints as the aircraft detects them.
-  auto ff = features::DetectFrameFeatures(sim::ApplyAppearance(img, a, 5), kind);
+  const cv::Mat img =
+      w.plane.Render(f.camera, common::CameraPoseFromBody(f.truth, f.attitude, f.mount));
+  // The frame's keypoints as the aircraft detects them, through a sensor's blur, gain, noise.
+  auto ff = features::DetectFrameFeatures(testing::PlaneWorld::Sensor(img, 0.6, 1.1, 2, 5), kind);
   EXPECT_TRUE(ff.ok());
   f.keypoints = match::StrongestKeypoints(ff->keypoints, ff->descriptors, 5000);
   return f;

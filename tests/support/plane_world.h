@@ -1,0 +1,39 @@
+// A textured plane seen by a pinhole camera at any pose: the renderer's core without GDAL, a
+// DEM or the simulator, so that the onboard-only build tests fine tracking too. The texture
+// lies on the local tangent plane at `corner` (north up, east right, `gsd` m per pixel), where
+// the geometry is exact; each camera pixel's ray meets the plane and samples the texture
+// bilinearly (the camera's pixel should be about the texture's, as the tests' are).
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include "common/camera.h"
+#include "common/camera_pose.h"
+#include "common/geodesy.h"
+
+namespace navmark::testing {
+
+class PlaneWorld {
+ public:
+  PlaneWorld(cv::Mat texture, const common::Geodetic& corner, double gsd_m);
+
+  // The ground at texture pixel (u, v) (OpenCV's convention: (0, 0) the first pixel's centre).
+  common::Geodetic Ground(double u, double v) const;
+  // The 8-bit grey frame a camera at `pose` sees; off the texture, grey 0.
+  cv::Mat Render(const common::PinholeIntrinsics& camera, const common::CameraPose& pose) const;
+  // As a sensor gives it: Gaussian blur of `blur_px`, gain, read-out noise of `noise` grey
+  // levels (seeded), rounded to 8 bits.
+  static cv::Mat Sensor(const cv::Mat& grey, double blur_px, double gain, double noise,
+                        uint64_t seed);
+
+  const cv::Mat& texture() const { return texture_; }
+  double gsd_m() const { return gsd_m_; }
+
+ private:
+  cv::Mat texture_;
+  common::Geodetic corner_;
+  common::LocalNed ned_;
+  double gsd_m_;
+};
+
+}  // namespace navmark::testing
