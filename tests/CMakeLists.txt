@@ -104,8 +104,12 @@ navmark_test(client_navigator_template_search_test unit/client/navigator_templat
 # A textured plane seen at any pose, for fine tracking's tests without the simulator.
 add_library(navmark_test_plane_world STATIC support/plane_world.cc)
 target_link_libraries(navmark_test_plane_world PUBLIC navmark_test_files navmark_common
-  opencv_imgproc)
+  opencv_imgproc opencv_imgcodecs)
 navmark_test(client_fine_tracker_test unit/client/pose/fine_tracker_test.cc
+             LIBS navmark_client navmark_test_plane_world)
+navmark_test(client_template_tracker_test unit/client/pose/template_tracker_test.cc
+             LIBS navmark_client navmark_test_plane_world)
+navmark_test(client_wide_area_search_test unit/client/search/wide_area_search_test.cc
              LIBS navmark_client navmark_test_plane_world)
 # The layout's include rules on the sources (docs/architecture.md).
 add_test(NAME e2e_include_rules
@@ -227,10 +231,6 @@ add_test(NAME e2e_cli_sim
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_sim_test.sh
                  $<TARGET_FILE:navmark> ${NAVMARK_SAMPLE_DATA_DIR})
 set_tests_properties(e2e_cli_sim PROPERTIES LABELS e2e TIMEOUT ${NAVMARK_TEST_TIMEOUT})
-navmark_test(client_template_tracker_test unit/client/pose/template_tracker_test.cc
-             LIBS navmark_client navmark_sim navmark_test_support)
-navmark_test(client_wide_area_search_test unit/client/search/wide_area_search_test.cc
-             LIBS navmark_client navmark_sim navmark_test_support)
 
 # Live on board: replay into fly at real time (fixes equal offline locate's) and 4x (frames
 # dropped and counted), gpsd reading the NMEA, bad input (scripts/setup.sh fetches gpspipe).

@@ -1,7 +1,9 @@
 #include "support/plane_world.h"
 
 #include <Eigen/Core>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
 namespace navmark::testing {
 
@@ -12,8 +14,31 @@ common::Geodetic PlaneWorld::Ground(double u, double v) const {
   return ned_.FromNed({-v * gsd_m_, u * gsd_m_, 0});
 }
 
-cv::Mat PlaneWorld::Render(const common::PinholeIntrinsics& camera,
-                           const common::CameraPose& pose) const {
+common::Geodetic PlaneWorld::Above(double u, double v, double height_m) const {
+  return ned_.FromNed({-v * gsd_m_, u * gsd_m_, -height_m});
+}
+
+std::optional<common::Geodetic> PlaneWorld::Intersect(const Eigen::Vector3d& origin_ecef,
+                                                      const Eigen::Vector3d& direction_ecef) const {
+  const Eigen::Vector3d c = ned_.ToNed(common::EcefToGeodetic(origin_ecef));
+  const Eigen::Vector3d d = common::EcefToNedAt(corner_) * direction_ecef;
+  if (!(d.z() * -c.z() > 0)) return std::nullopt;  // parallel, or pointing away
+  return ned_.FromNed(c - c.z() / d.z() * d);
+}
+
+cv::Mat PlaneWorld::Render(const common::PinholeIntrinsics& camera_in,
+                           const common::CameraPose& pose, int supersample) const {
+  common::PinholeIntrinsics camera = camera_in;
+  if (supersample > 1) {
+    // Pixel (x, y) of the fine camera covers ((x + 0.5) / k - 0.5, ...) of the coarse one.
+    const double k = supersample;
+    camera.width *= supersample;
+    camera.height *= supersample;
+    camera.fx *= k;
+    camera.fy *= k;
+    camera.cx = (camera_in.cx + 0.5) * k - 0.5;
+    camera.cy = (camera_in.cy + 0.5) * k - 0.5;
+  }
   // In the plane's NED frame: the camera centre and each pixel's ray, to down = 0.
   const Eigen::Matrix3d R_ned_ecef = common::EcefToNedAt(corner_);
   const Eigen::Vector3d c = ned_.ToNed(common::EcefToGeodetic(pose.center_ecef));
@@ -35,11 +60,14 @@ cv::Mat PlaneWorld::Render(const common::PinholeIntrinsics& camera,
   }
   cv::Mat out;
   cv::remap(texture_, out, map_u, map_v, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+  if (supersample > 1) {
+    cv::resize(out, out, cv::Size(camera_in.width, camera_in.height), 0, 0, cv::INTER_AREA);
+  }
   return out;
 }
 
 cv::Mat PlaneWorld::Sensor(const cv::Mat& grey, double blur_px, double gain, double noise,
-                           uint64_t seed) {
+                           uint64_t seed, int jpeg_quality) {
   cv::Mat f;
   grey.convertTo(f, CV_32F, gain);
   if (blur_px > 0) cv::GaussianBlur(f, f, cv::Size(), blur_px);
@@ -48,6 +76,11 @@ cv::Mat PlaneWorld::Sensor(const cv::Mat& grey, double blur_px, double gain, dou
   rng.fill(n, cv::RNG::NORMAL, 0, noise);
   cv::Mat out;
   cv::Mat(f + n).convertTo(out, CV_8U);  // saturating
+  if (jpeg_quality > 0) {
+    std::vector<uchar> bytes;
+    cv::imencode(".jpg", out, bytes, {cv::IMWRITE_JPEG_QUALITY, jpeg_quality});
+    out = cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
+  }
   return out;
 }
 

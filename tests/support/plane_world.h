@@ -5,7 +5,9 @@
 // bilinearly (the camera's pixel should be about the texture's, as the tests' are).
 #pragma once
 
+#include <Eigen/Core>
 #include <opencv2/core.hpp>
+#include <optional>
 
 #include "common/camera.h"
 #include "common/camera_pose.h"
@@ -19,12 +21,20 @@ class PlaneWorld {
 
   // The ground at texture pixel (u, v) (OpenCV's convention: (0, 0) the first pixel's centre).
   common::Geodetic Ground(double u, double v) const;
-  // The 8-bit grey frame a camera at `pose` sees; off the texture, grey 0.
-  cv::Mat Render(const common::PinholeIntrinsics& camera, const common::CameraPose& pose) const;
+  // The point `height_m` above the plane at texture pixel (u, v), along its normal.
+  common::Geodetic Above(double u, double v, double height_m) const;
+  // Where a ray (ECEF origin and direction) meets the plane; nullopt when it does not.
+  std::optional<common::Geodetic> Intersect(const Eigen::Vector3d& origin_ecef,
+                                            const Eigen::Vector3d& direction_ecef) const;
+  // The 8-bit grey frame a camera at `pose` sees; off the texture, grey 0. With `supersample`
+  // k > 1, rendered at k times the resolution and averaged down (a camera pixel coarser than
+  // the texture's sees the mean of its footprint, not an aliased sample of it).
+  cv::Mat Render(const common::PinholeIntrinsics& camera, const common::CameraPose& pose,
+                 int supersample = 1) const;
   // As a sensor gives it: Gaussian blur of `blur_px`, gain, read-out noise of `noise` grey
-  // levels (seeded), rounded to 8 bits.
+  // levels (seeded), rounded to 8 bits; JPEG-compressed at `jpeg_quality` (0: not).
   static cv::Mat Sensor(const cv::Mat& grey, double blur_px, double gain, double noise,
-                        uint64_t seed);
+                        uint64_t seed, int jpeg_quality = 0);
 
   const cv::Mat& texture() const { return texture_; }
   double gsd_m() const { return gsd_m_; }

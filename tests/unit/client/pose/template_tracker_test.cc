@@ -1,5 +1,6 @@
 // Fine tracking against template landmarks on rendered frames: templates cut from an
-// orthoimage as ingest cuts them and placed through its georeference; frames rendered from
+// orthoimage as ingest cuts them and placed on the ground they show (a textured plane: no
+// GDAL, so the onboard-only build runs it); frames rendered from
 // known poses, level and in a 25-degree bank, from the same image and from "another year" of
 // it (fields whose brightness inverted, a gamma, blur and noise). The fix lands within the
 // geometry's accuracy in every case, the recorder's sets are consistent, and a prior pointing
@@ -13,11 +14,9 @@
 
 #include "common/camera_pose.h"
 #include "features/template_patch.h"
-#include "geodata/raster_georef.h"
-#include "sim/appearance.h"
-#include "sim/renderer.h"
+#include "support/plane_world.h"
 #include "support/pose_prior.h"
-#include "support/raster_fixtures.h"
+#include "support/test_files.h"
 
 namespace navmark::client::pose {
 namespace {
@@ -29,23 +28,14 @@ constexpr double kGsd = 2;     // of the orthoimage
 constexpr double kAgl = 1200;  // the camera's 4 m pixels at nadir
 constexpr double kTerrain = 480;
 
+// The orthoimage, kTerrain above the ellipsoid, and the same ground another year.
 struct World {
-  testing::TempDir dir;
-  std::unique_ptr<sim::Orthoimage> ortho, other_year;
-  std::unique_ptr<sim::Terrain> terrain;
+  World(const cv::Mat& tex, const cv::Mat& other)
+      : ortho(tex, kCorner, kGsd), other_year(other, kCorner, kGsd) {}
+  static constexpr common::Geodetic kCorner{0.81943208, -1.62315620, kTerrain};  // 46.95 N, 93 W
+  testing::PlaneWorld ortho, other_year;
   match::Landmarks templates;
 };
-
-std::unique_ptr<sim::Orthoimage> WriteAndOpen(const World& w, const cv::Mat& img,
-                                              const std::string& name) {
-  testing::GeoTiffSpec spec;
-  spec.geotransform = {500000, kGsd, 0, 5200000, 0, -kGsd};
-  const std::string path = w.dir.Path(name);
-  EXPECT_TRUE(testing::WriteGeoTiff(path, img, spec));
-  auto o = sim::Orthoimage::Open(path);
-  EXPECT_TRUE(o.ok());
-  return std::move(*o);
-}
 
 // Another year of the same ground: a checkerboard of 300 m fields whose brightness inverted,
 // and a gamma over all of it.
@@ -64,31 +54,19 @@ cv::Mat AnotherYear(const cv::Mat& img) {
 }
 
 std::unique_ptr<World> MakeWorld() {
-  auto w = std::make_unique<World>();
   const cv::Mat tex = testing::MakeTexture(kSide, kSide, 33);
-  w->ortho = WriteAndOpen(*w, tex, "ortho.tif");
-  w->other_year = WriteAndOpen(*w, AnotherYear(tex), "other.tif");
-  auto geoid = sim::LoadGeoid();
-  EXPECT_TRUE(geoid.ok());
-  w->terrain = std::make_unique<sim::PlaneTerrain>(kTerrain, *geoid);
-  // The database: 4 m templates of the first image, placed as ingest places them.
+  auto w = std::make_unique<World>(tex, AnotherYear(tex));
+  // The database: 4 m templates of the first image, placed on the ground they show.
   std::vector<cv::KeyPoint> kps;
   cv::Mat desc;
   EXPECT_TRUE(features::ExtractTemplates(tex, cv::Mat(), kGsd, {}, &kps, &desc).ok());
-  GDALDataset* ds =
-      static_cast<GDALDataset*>(GDALOpen(w->dir.Path("ortho.tif").c_str(), GA_ReadOnly));
-  auto georef = geodata::RasterGeoreference::FromDataset(*ds, "ortho");
-  EXPECT_TRUE(georef.ok());
-  std::vector<double> x, y;
-  for (const auto& k : kps) x.push_back(k.pt.x + 0.5), y.push_back(k.pt.y + 0.5);
-  EXPECT_TRUE(georef->PixelToLonLat(x, y).ok());
-  GDALClose(ds);
   navmark::v1::LandmarkColumns cols;
   for (size_t i = 0; i < kps.size(); ++i) {
+    const common::Geodetic g = w->ortho.Ground(kps[i].pt.x, kps[i].pt.y);
     cols.add_id(int64_t(i) + 1);
-    cols.add_lon_deg(x[i]);
-    cols.add_lat_deg(y[i]);
-    cols.add_height_m(w->terrain->HeightAt(y[i], x[i]));
+    cols.add_lon_deg(common::RadToDeg(g.lon));
+    cols.add_lat_deg(common::RadToDeg(g.lat));
+    cols.add_height_m(g.height);
     cols.add_abs_scale_m(float(kps[i].size * kGsd));
     cols.add_orientation_deg(0);
     cols.add_response(kps[i].response);
@@ -110,25 +88,19 @@ struct Frame {
   cv::Mat grey;
 };
 
-Frame Render(const sim::Orthoimage& ortho, const sim::Terrain& terrain, double roll_deg,
-             double yaw_deg) {
+Frame Render(const testing::PlaneWorld& ortho, double roll_deg, double yaw_deg) {
   Frame f;
   f.camera.width = 640;
   f.camera.height = 480;
   f.camera.fx = f.camera.fy = 300;
   f.camera.cx = 319.5;
   f.camera.cy = 239.5;
-  auto c = ortho.LatLonOf(kSide / 2.0, kSide / 2.0);
-  f.truth = {DegToRad(c->x()), DegToRad(c->y()), terrain.HeightAt(c->x(), c->y()) + kAgl};
+  f.truth = common::LocalNed(ortho.Ground(kSide / 2.0, kSide / 2.0)).FromNed({0, 0, -kAgl});
   f.attitude = {DegToRad(roll_deg), DegToRad(-1.5), DegToRad(yaw_deg)};
-  sim::Renderer r(ortho, terrain, f.camera);
-  sim::Appearance a;
-  a.blur_sigma_px = 0.7;
-  a.noise_sigma = 2;
-  a.gain = 1.1;
-  a.jpeg_quality = 90;
-  f.grey = sim::ApplyAppearance(r.Render(common::CameraPoseFromBody(f.truth, f.attitude, f.mount)),
-                                a, 7);
+  // The camera's 4 m pixels see the mean of the 2 m texture under them (supersampled).
+  const cv::Mat img =
+      ortho.Render(f.camera, common::CameraPoseFromBody(f.truth, f.attitude, f.mount), 3);
+  f.grey = testing::PlaneWorld::Sensor(img, 0.7, 1.1, 2, 7, 90);
   return f;
 }
 
@@ -155,8 +127,8 @@ TEST_P(TemplateTrackerChannels, FixesLevelAndBankedFramesOfBothYears) {
   to.channels = GetParam();
   for (const bool other_year : {false, true}) {
     for (const double roll : {2.0, 25.0}) {
-      const sim::Orthoimage& ortho = other_year ? *world_->other_year : *world_->ortho;
-      const Frame f = Render(ortho, *world_->terrain, roll, 30);
+      const testing::PlaneWorld& ortho = other_year ? world_->other_year : world_->ortho;
+      const Frame f = Render(ortho, roll, 30);
       const std::string what = std::string(other_year ? "another year" : "same year") + ", roll " +
                                std::to_string(int(roll));
       const TrackResult r = TrackFrameByTemplates(f.grey, world_->templates, f.camera, f.mount,
@@ -186,7 +158,7 @@ INSTANTIATE_TEST_SUITE_P(Kinds, TemplateTrackerChannels,
                          });
 
 TEST_F(TemplateTracker, WrongGroundOrNoTemplatesIsRefusedWithAReason) {
-  const Frame f = Render(*world_->ortho, *world_->terrain, 2, -60);
+  const Frame f = Render(world_->ortho, 2, -60);
   // The INS believes it is 700 m away and is sure of it to 20 m.
   const TrackResult wrong = TrackFrameByTemplates(f.grey, world_->templates, f.camera, f.mount,
                                                   PriorOf(f, {700, 0, 0}, 20));

@@ -1,4 +1,5 @@
-// Wide-area search end to end on a short simulated flight over a synthetic world: the INS
+// Wide-area search end to end on a short simulated flight over a synthetic world (a textured
+// plane: no GDAL, so the onboard-only build runs it): the INS
 // prior is kilometres off; the true cell becomes the confident peak within a stated number of
 // frames; the handover to fine tracking with that cell as the prior produces a fix.
 #include "client/search/wide_area_search.h"
@@ -12,10 +13,8 @@
 
 #include "client/pose/fine_tracker.h"
 #include "common/camera_pose.h"
-#include "geodata/raster_georef.h"
-#include "sim/appearance.h"
-#include "sim/renderer.h"
-#include "support/raster_fixtures.h"
+#include "support/plane_world.h"
+#include "support/test_files.h"
 
 namespace navmark::client::search {
 namespace {
@@ -25,9 +24,7 @@ using common::RadToDeg;
 
 // One world, grid and reference set for every test (rendering it is the slow part).
 struct World {
-  testing::TempDir dir;
-  std::unique_ptr<sim::Orthoimage> ortho;
-  std::unique_ptr<sim::PlaneTerrain> terrain;
+  std::unique_ptr<testing::PlaneWorld> plane;
   common::PinholeIntrinsics cam;
   double agl = 1200, gsd = 2.4;
   common::Geodetic start;
@@ -39,21 +36,13 @@ struct World {
 
 World* MakeWorld() {
   auto* w = new World;
-  testing::TempDir& dir = w->dir;
-  // A 9.6 x 9.6 km world at 2.4 m.
+  // A 9.6 x 9.6 km world at 2.4 m, 480 m above the ellipsoid (its corner where the GeoTIFF this
+  // test once wrote had it, so that the flight crosses the same search cells).
   const int side = 4000;
   const double gsd = w->gsd;
   const cv::Mat tex = testing::MakeTexture(side, side, 77);
-  testing::GeoTiffSpec spec;
-  spec.geotransform = {500000, gsd, 0, 5200000, 0, -gsd};
-  const std::string path = dir.Path("world.tif");
-  EXPECT_TRUE(testing::WriteGeoTiff(path, tex, spec));
-  auto ortho = sim::Orthoimage::Open(path);
-  auto geoid = sim::LoadGeoid();
-  EXPECT_TRUE(ortho.ok() && geoid.ok());
-  w->ortho = std::move(*ortho);
-  w->terrain = std::make_unique<sim::PlaneTerrain>(480, *geoid);
-  const sim::PlaneTerrain& terrain = *w->terrain;
+  w->plane = std::make_unique<testing::PlaneWorld>(
+      tex, common::Geodetic{DegToRad(46.9535292), DegToRad(-99.0), 480}, gsd);
 
   // Camera: 640 x 480, 2.4 m pixels from 1200 m.
   common::PinholeIntrinsics& cam = w->cam;
@@ -63,16 +52,14 @@ World* MakeWorld() {
   cam.cx = 319.5;
   cam.cy = 239.5;
   const double agl = w->agl;
-  auto centre = w->ortho->LatLonOf(side / 2.0, side / 2.0);
-  EXPECT_TRUE(centre.ok());
-  auto zoom = SearchZoom(cam, agl, centre->x());
+  const common::Geodetic centre = w->plane->Ground(side / 2.0, side / 2.0);
+  auto zoom = SearchZoom(cam, agl, RadToDeg(centre.lat));
   EXPECT_TRUE(zoom.ok());
   EXPECT_EQ(*zoom, 14);  // footprint 1.5 x 1.2 km; zoom 14 tiles are 1.67 km here
 
   // The INS believes the aircraft is 2.5 km from where it is, sigma 1.5 km.
-  const common::LocalNed world(
-      {DegToRad(centre->x()), DegToRad(centre->y()), terrain.HeightAt(centre->x(), centre->y())});
-  w->start = world.FromNed({-1500, 800, 0});
+  // The start: 1500 m south and 800 m east of the centre (texture pixels, 2.4 m each).
+  w->start = w->plane->Ground(side / 2.0 + 800 / gsd, side / 2.0 + 1500 / gsd);
   const common::Geodetic ins0 = common::LocalNed(w->start).FromNed({2000, -1500, 0});
   auto grid = SearchGrid::Around(RadToDeg(ins0.lat), RadToDeg(ins0.lon), 1500, 1500, *zoom);
   EXPECT_TRUE(grid.ok());
@@ -83,25 +70,17 @@ World* MakeWorld() {
   std::vector<cv::KeyPoint> kps;
   cv::Mat desc;
   brisk->detectAndCompute(tex, cv::noArray(), kps, desc);
-  GDALDataset* ds = static_cast<GDALDataset*>(GDALOpen(path.c_str(), GA_ReadOnly));
-  auto georef = geodata::RasterGeoreference::FromDataset(*ds, "world");
-  GDALClose(ds);
-  std::vector<double> x, y;
-  for (const auto& k : kps) {
-    x.push_back(k.pt.x + 0.5);
-    y.push_back(k.pt.y + 0.5);
-  }
-  EXPECT_TRUE(georef->PixelToLonLat(x, y).ok());
   auto& cells = w->cells;
   cells.resize(size_t(grid->size()));
   for (size_t i = 0; i < kps.size(); ++i) {
-    const int c = grid->CellOf(y[i], x[i]);
+    const common::Geodetic g = w->plane->Ground(kps[i].pt.x, kps[i].pt.y);
+    const int c = grid->CellOf(RadToDeg(g.lat), RadToDeg(g.lon));
     if (c < 0) continue;
     auto& t = cells[c];
     t.add_id(int64_t(i) + 1);
-    t.add_lat_deg(y[i]);
-    t.add_lon_deg(x[i]);
-    t.add_height_m(terrain.HeightAt(y[i], x[i]));
+    t.add_lat_deg(RadToDeg(g.lat));
+    t.add_lon_deg(RadToDeg(g.lon));
+    t.add_height_m(g.height);
     t.add_abs_scale_m(float(kps[i].size * gsd));
     t.add_orientation_deg(0);
     t.add_response(kps[i].response);
@@ -137,20 +116,18 @@ struct FlightResult {
 // Fly east at 60 m/s, a frame a second, searching with each frame's 1,000 strongest keypoints.
 FlightResult Fly(WideAreaSearch& search, int frames, bool random_queries = false) {
   World& w = TheWorld();
-  sim::Renderer renderer(*w.ortho, *w.terrain, w.cam);
   const auto mount = common::CameraMount::Downward(0);
   FlightResult out;
   common::Geodetic truth, prev;
   cv::RNG rng(5);
   for (int f = 0; f < frames; ++f) {
-    truth = common::LocalNed(w.start).FromNed({0, 60.0 * f, 0});
-    truth.height = w.terrain->HeightAt(RadToDeg(truth.lat), RadToDeg(truth.lon)) + w.agl;
+    // East at 60 m/s, agl above the plane.
+    const Eigen::Vector3d s0 = common::LocalNed(w.plane->Ground(0, 0)).ToNed(w.start);
+    truth = w.plane->Above(s0.y() / w.gsd + 60.0 * f / w.gsd, -s0.x() / w.gsd, w.agl);
     const common::Attitude att{0.01, -0.02, DegToRad(90)};
-    sim::Appearance a;
-    a.noise_sigma = 2;
-    a.blur_sigma_px = 0.5;
     const common::CameraPose pose = common::CameraPoseFromBody(truth, att, mount);
-    const cv::Mat img = sim::ApplyAppearance(renderer.Render(pose), a, uint64_t(f));
+    const cv::Mat img =
+        testing::PlaneWorld::Sensor(w.plane->Render(w.cam, pose), 0.5, 1.0, 2, uint64_t(f));
     std::vector<cv::KeyPoint> q;
     cv::Mat qd;
     w.brisk->detectAndCompute(img, cv::noArray(), q, qd);
@@ -180,7 +157,7 @@ FlightResult Fly(WideAreaSearch& search, int frames, bool random_queries = false
       out.handover = s;
       const Eigen::Vector3d ray =
           pose.R_cam_ecef * w.cam.Ray({(w.cam.width - 1) / 2.0, (w.cam.height - 1) / 2.0});
-      const auto hit = w.terrain->Intersect(pose.center_ecef, ray.normalized());
+      const auto hit = w.plane->Intersect(pose.center_ecef, ray.normalized());
       if (hit) out.centre_truth = *hit;
     }
     prev = truth;
@@ -213,7 +190,6 @@ TEST(WideAreaSearch, FindsTheTrueCellAndHandsOverToFineTracking) {
   const auto& cam = w.cam;
   const double gsd = w.gsd, agl = w.agl;
   const common::Geodetic truth = r.truth;
-  sim::Renderer renderer(*w.ortho, *w.terrain, w.cam);
   const auto mount = common::CameraMount::Downward(0);
   auto& brisk = w.brisk;
 
@@ -229,10 +205,10 @@ TEST(WideAreaSearch, FindsTheTrueCellAndHandsOverToFineTracking) {
   match::Landmarks lm;
   for (const auto& t : cells) ASSERT_TRUE(lm.Append(t).ok());
   const cv::Mat img =
-      renderer.Render(common::CameraPoseFromBody(truth, {0.01, -0.02, DegToRad(90)}, mount));
+      w.plane->Render(w.cam, common::CameraPoseFromBody(truth, {0.01, -0.02, DegToRad(90)}, mount));
   std::vector<cv::KeyPoint> q;
   cv::Mat qd;
-  brisk->detectAndCompute(sim::ToGrey8(img), cv::noArray(), q, qd);
+  brisk->detectAndCompute(img, cv::noArray(), q, qd);
   match::ImageKeypoints ik;
   ik.descriptor_bytes = qd.cols;
   for (int i = 0; i < int(q.size()); ++i) {
