@@ -272,24 +272,23 @@ std::optional<Eigen::Vector2d> ProjectWithCalibration(const common::PinholeIntri
   return common::ProjectEcef(pose, camera, true_ecef);
 }
 
-common::StatusOr<CalibrationResult> CalibrateCamera(const common::PinholeIntrinsics& nominal,
-                                                    const common::CameraMount& nominal_mount,
-                                                    const std::vector<ReferenceFrame>& frames,
-                                                    const std::vector<Observation>& obs,
-                                                    const CalibrationOptions& o) {
-  NAVMARK_RETURN_IF_ERROR(nominal.Validate().WithContext("the nominal camera"));
-  std::set<int> seen_frames;
+namespace {
+
+// Every observation names a frame and is finite; the flight is long enough.
+common::Status CheckObservations(const std::vector<ReferenceFrame>& frames,
+                                 const std::vector<Observation>& obs, const CalibrationOptions& o,
+                                 std::set<int>* seen_frames) {
   for (const Observation& ob : obs) {
     if (ob.frame < 0 || ob.frame >= int(frames.size()))
       return common::InvalidArgument("an observation names frame " + std::to_string(ob.frame) +
                                      " of " + std::to_string(frames.size()));
     if (!ob.pixel.allFinite() || !ob.landmark_ecef.allFinite())
       return common::InvalidArgument("an observation is not finite");
-    seen_frames.insert(ob.frame);
+    seen_frames->insert(ob.frame);
   }
-  if (int(seen_frames.size()) < o.min_frames || int(obs.size()) < o.min_observations) {
+  if (int(seen_frames->size()) < o.min_frames || int(obs.size()) < o.min_observations) {
     return common::FailedPrecondition(
-        "the calibration flight is too short: " + std::to_string(seen_frames.size()) +
+        "the calibration flight is too short: " + std::to_string(seen_frames->size()) +
         " frames with " + std::to_string(obs.size()) +
         " inliers near the reference; a "
         "calibration needs at least " +
@@ -297,7 +296,14 @@ common::StatusOr<CalibrationResult> CalibrateCamera(const common::PinholeIntrins
         " inliers: fly longer (with turns and a change of height), or check that the flight "
         "was preloaded");
   }
+  return common::OkStatus();
+}
 
+// The problem: the priors at nominal, one reprojection cost per observation (its landmark in
+// the frame's body axes, held at the reference pose), a zero bias per source in `state`.
+Setup MakeSetup(const common::PinholeIntrinsics& nominal, const common::CameraMount& nominal_mount,
+                const std::vector<ReferenceFrame>& frames, const std::vector<Observation>& obs,
+                const CalibrationOptions& o, State* state) {
   Setup s;
   s.obs = &obs;
   s.bias_sigma = o.bias_sigma_m;
@@ -325,8 +331,7 @@ common::StatusOr<CalibrationResult> CalibrateCamera(const common::PinholeIntrins
         (common::EcefToNedAt(frames[i].body).transpose() * common::BodyToNed(frames[i].attitude))
             .transpose();
   }
-  State state;
-  state.cam = s.nominal;
+  state->cam = s.nominal;
   for (const Observation& ob : obs) {
     ReprojectionCost c;
     const Eigen::Matrix3d& A = R_body_ecef_T[ob.frame];
@@ -336,8 +341,216 @@ common::StatusOr<CalibrationResult> CalibrateCamera(const common::PinholeIntrins
     c.lever_nom = nominal_mount.lever_arm_body;
     c.pixel = ob.pixel;
     s.costs.push_back(c);
-    if (ob.source_id > 0) state.bias.try_emplace(ob.source_id, std::array<double, 3>{0, 0, 0});
+    if (ob.source_id > 0) state->bias.try_emplace(ob.source_id, std::array<double, 3>{0, 0, 0});
   }
+  return s;
+}
+
+// What the options say not to estimate, held and named.
+void HoldAsked(const CalibrationOptions& o, const State& state, Held* held,
+               CalibrationResult* out) {
+  auto hold_group = [&](std::initializer_list<int> ps, const std::string& why) {
+    for (int p : ps) {
+      held->cam[p] = true;
+      out->held_parameters.push_back({CameraParameterName(p), why});
+    }
+  };
+  if (!o.distortion) hold_group({kK1, kK2}, "not estimated (asked)");
+  if (!o.lever_arm) hold_group({kLeverX, kLeverY, kLeverZ}, "not estimated (asked)");
+  if (!o.bias) {
+    for (const auto& [src, b] : state.bias) {
+      for (int a = 0; a < 3; ++a) held->bias.insert({src, a});
+      out->held_parameters.push_back(
+          {"bias[" + std::to_string(src) + "]", "not estimated (asked)"});
+    }
+  }
+}
+
+const char* const kAxis[3] = {"north", "east", "down"};
+
+std::string BiasName(int src, int axis) {
+  return std::string("bias_") + kAxis[axis] + "[" + std::to_string(src) + "]";
+}
+
+// The next parameter to hold at nominal, and why; none (name empty) when every free one is
+// observed, and apart from the others.
+struct ToHold {
+  std::string name, why;
+  int cam = -1;                     // a camera parameter, or
+  std::pair<int, int> bias{0, -1};  // a source's bias axis
+};
+
+// The free parameter whose sigma from the flight is least below its prior's, beyond
+// max_sigma_ratio of it.
+ToHold LeastObserved(const Setup& s, const Held& held, const Fit& fit,
+                     const CalibrationOptions& o) {
+  ToHold h;
+  double worst = o.max_sigma_ratio, post = 0, prior = 0;
+  for (int k = 0; k < kN; ++k) {
+    if (held.cam[k]) continue;
+    const double r = fit.sigma[k] / s.prior_sigma[k];
+    if (r > worst) {
+      worst = r;
+      h.cam = k;
+      h.name = CameraParameterName(k);
+      post = fit.sigma[k];
+      prior = s.prior_sigma[k];
+    }
+  }
+  for (const auto& [src, cv] : fit.bias_cov) {
+    for (int a = 0; a < 3; ++a) {
+      if (held.bias.count({src, a})) continue;
+      const double r = std::sqrt(std::max(0.0, cv(a, a))) / s.bias_sigma;
+      if (r > worst) {
+        worst = r;
+        h.cam = -1;
+        h.bias = {src, a};
+        h.name = BiasName(src, a);
+        post = std::sqrt(cv(a, a));
+        prior = s.bias_sigma;
+      }
+    }
+  }
+  if (!h.name.empty()) {
+    h.why = "not observed by this flight (its sigma from the flight, " + Fmt(post) +
+            ", is not below half the prior's " + Fmt(prior) +
+            "): " + Hint(h.name.substr(0, h.name.find('['))) + "; held at nominal";
+  }
+  return h;
+}
+
+// Observed, but not apart from another parameter: of the pair correlated beyond
+// max_correlation the most, the one that matters less for navigating, else the one the data
+// sees least (largest posterior over prior sigma).
+ToHold MostCorrelated(const Setup& s, const State& state, const Held& held, const Fit& fit,
+                      const CalibrationOptions& o) {
+  const Eigen::MatrixXd& J = fit.joint;
+  std::vector<int> rows;
+  std::vector<std::string> names;
+  std::vector<double> ratio;
+  for (int k = 0; k < kN; ++k) {
+    if (held.cam[k]) continue;
+    rows.push_back(k), names.push_back(CameraParameterName(k));
+    ratio.push_back(fit.sigma[k] / s.prior_sigma[k]);
+  }
+  int at = kN;
+  for (const auto& [src, b] : state.bias) {
+    for (int a = 0; a < 3; ++a) {
+      if (held.bias.count({src, a})) continue;
+      rows.push_back(at + a);
+      names.push_back(BiasName(src, a));
+      ratio.push_back(std::sqrt(std::max(0.0, J(at + a, at + a))) / s.bias_sigma);
+    }
+    at += 3;
+  }
+  double rho_max = o.max_correlation;
+  int pick = -1, other = -1;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    for (size_t j = i + 1; j < rows.size(); ++j) {
+      // fx and fy share the image's scale: whatever that trades with (a vertical bias)
+      // correlates them with each other too; the pair with the third party says more.
+      if (rows[i] == kFx && rows[j] == kFy) continue;
+      const double d = std::sqrt(J(rows[i], rows[i]) * J(rows[j], rows[j]));
+      if (!(d > 0)) continue;
+      const double rho = std::abs(J(rows[i], rows[j])) / d;
+      if (rho > rho_max) {
+        rho_max = rho;
+        // Hold the one that matters less for navigating (the principal point before the
+        // rotation that takes it, the lever arm before the bias); else the less observed.
+        const int ri = Rank(names[i]), rj = Rank(names[j]);
+        pick = ri != rj ? (ri > rj ? int(i) : int(j)) : ratio[i] >= ratio[j] ? int(i) : int(j);
+        other = pick == int(i) ? int(j) : int(i);
+      }
+    }
+  }
+  ToHold h;
+  if (pick < 0) return h;
+  h.name = names[pick];
+  h.why = "not observed apart from " + names[other] + " by this flight (correlation " +
+          Fmt(rho_max) + "): " + Hint(h.name.substr(0, h.name.find('['))) + "; held at nominal";
+  if (rows[pick] < kN) {
+    h.cam = rows[pick];
+    return h;
+  }
+  int off = kN;
+  for (const auto& [src, b] : state.bias) {
+    if (rows[pick] < off + 3) {
+      h.bias = {src, rows[pick] - off};
+      break;
+    }
+    off += 3;
+  }
+  return h;
+}
+
+// The residuals after, the robust pixel sigma, the outliers beyond 3 of it, and the RMS over
+// the final fit's inliers before and after (the same observations).
+void Summarise(const Setup& s, const State& state, size_t n_obs, CalibrationResult* out) {
+  out->residual_after = Residuals(s, state);
+  out->pixel_sigma = RobustSigma(out->residual_after);
+  const double clip = 3 * out->pixel_sigma;
+  for (const auto& r : out->residual_after)
+    if (!r.allFinite() || r.norm() > clip) ++out->outliers;
+  double sb = 0, sa = 0;
+  int n = 0;
+  for (size_t i = 0; i < n_obs; ++i) {
+    const auto& a = out->residual_after[i];
+    const auto& b = out->residual_before[i];
+    if (!a.allFinite() || !b.allFinite() || a.norm() > clip) continue;
+    sb += b.squaredNorm(), sa += a.squaredNorm(), ++n;
+  }
+  out->rms_before_px = n ? std::sqrt(sb / n) : Rms(out->residual_before, 1e9);
+  out->rms_after_px = n ? std::sqrt(sa / n) : 0;
+}
+
+// The estimate as a camera, a mount and a bias per source, with the changes and sigmas.
+common::Status Estimate(const common::PinholeIntrinsics& nominal,
+                        const common::CameraMount& nominal_mount, const Setup& s,
+                        const State& state, const Held& held, const Fit& fit,
+                        CalibrationResult* out) {
+  const auto& c = state.cam;
+  out->camera = nominal;
+  out->camera.fx = c[kFx], out->camera.fy = c[kFy], out->camera.cx = c[kCx],
+  out->camera.cy = c[kCy];
+  out->camera.k1 = c[kK1], out->camera.k2 = c[kK2];
+  NAVMARK_RETURN_IF_ERROR(out->camera.Validate().WithContext("the estimated camera"));
+  const Eigen::Vector3d rv(c[kMountRoll], c[kMountPitch], c[kMountYaw]);
+  const Eigen::Matrix3d R_err =
+      rv.norm() > 0 ? Eigen::AngleAxisd(rv.norm(), rv.normalized()).toRotationMatrix()
+                    : Eigen::Matrix3d::Identity();
+  out->mount = nominal_mount;
+  out->mount.R_cam_body = R_err * nominal_mount.R_cam_body;
+  out->mount.lever_arm_body =
+      nominal_mount.lever_arm_body + Eigen::Vector3d(c[kLeverX], c[kLeverY], c[kLeverZ]);
+  for (int k = 0; k < kN; ++k) {
+    out->delta[k] = c[k] - s.nominal[k];
+    out->held[k] = held.cam[k];
+    out->sigma[k] = held.cam[k] ? 0 : fit.sigma[k];
+  }
+  // Roll, pitch, yaw of the mount's rotation (the rotation vector's components are these to
+  // first order; report the exact angles).
+  const common::Attitude a = common::AttitudeFromBodyToNed(R_err);
+  out->delta[kMountRoll] = a.roll, out->delta[kMountPitch] = a.pitch, out->delta[kMountYaw] = a.yaw;
+  for (const auto& [src, b] : state.bias) {
+    out->bias_ned[src] = Eigen::Vector3d(b[0], b[1], b[2]);
+    const auto cov = fit.bias_cov.find(src);
+    out->bias_cov[src] = cov != fit.bias_cov.end() ? cov->second : Eigen::Matrix3d::Zero();
+  }
+  return common::OkStatus();
+}
+
+}  // namespace
+
+common::StatusOr<CalibrationResult> CalibrateCamera(const common::PinholeIntrinsics& nominal,
+                                                    const common::CameraMount& nominal_mount,
+                                                    const std::vector<ReferenceFrame>& frames,
+                                                    const std::vector<Observation>& obs,
+                                                    const CalibrationOptions& o) {
+  NAVMARK_RETURN_IF_ERROR(nominal.Validate().WithContext("the nominal camera"));
+  std::set<int> seen_frames;
+  NAVMARK_RETURN_IF_ERROR(CheckObservations(frames, obs, o, &seen_frames));
+  State state;
+  const Setup s = MakeSetup(nominal, nominal_mount, frames, obs, o, &state);
 
   CalibrationResult out;
   out.frames = int(seen_frames.size());
@@ -345,22 +558,8 @@ common::StatusOr<CalibrationResult> CalibrateCamera(const common::PinholeIntrins
   for (const Observation& ob : obs)
     if (ob.source_id > 0) ++out.observations_per_source[ob.source_id];
   out.residual_before = Residuals(s, state);
-
   Held held;
-  auto hold_group = [&](std::initializer_list<int> ps, const std::string& why) {
-    for (int p : ps) {
-      held.cam[p] = true;
-      out.held_parameters.push_back({CameraParameterName(p), why});
-    }
-  };
-  if (!o.distortion) hold_group({kK1, kK2}, "not estimated (asked)");
-  if (!o.lever_arm) hold_group({kLeverX, kLeverY, kLeverZ}, "not estimated (asked)");
-  if (!o.bias) {
-    for (auto& [src, b] : state.bias) {
-      for (int a = 0; a < 3; ++a) held.bias.insert({src, a});
-      out.held_parameters.push_back({"bias[" + std::to_string(src) + "]", "not estimated (asked)"});
-    }
-  }
+  HoldAsked(o, state, &held, &out);
 
   // A first fit at a nominal 1 px sets the robust pixel sigma; then fit at that sigma, and hold
   // the least observed parameter while any is not seen by the data.
@@ -371,113 +570,19 @@ common::StatusOr<CalibrationResult> CalibrateCamera(const common::PinholeIntrins
   // as one frame's worth of evidence (the covariance scaled by inliers per frame).
   const double cov_scale = o.frame_correlated ? double(obs.size()) / seen_frames.size() : 1.0;
   Fit fit = Solve(s, held, sigma_px, o.huber_sigmas, &state, true, cov_scale);
-  static const char* kAxis[3] = {"north", "east", "down"};
   for (int round = 0; round < kN + 3 * int(state.bias.size()); ++round) {
     if (!fit.covariance_ok) return common::Internal("the calibration's covariance failed");
-    double worst = o.max_sigma_ratio;
-    std::string name;
-    int cam_p = -1;
-    std::pair<int, int> bias_p{0, -1};
-    double post = 0, prior = 0;
-    for (int k = 0; k < kN; ++k) {
-      if (held.cam[k]) continue;
-      const double r = fit.sigma[k] / s.prior_sigma[k];
-      if (r > worst) {
-        worst = r;
-        cam_p = k;
-        name = CameraParameterName(k);
-        post = fit.sigma[k];
-        prior = s.prior_sigma[k];
-      }
-    }
-    for (auto& [src, cv] : fit.bias_cov) {
-      for (int a = 0; a < 3; ++a) {
-        if (held.bias.count({src, a})) continue;
-        const double r = std::sqrt(std::max(0.0, cv(a, a))) / s.bias_sigma;
-        if (r > worst) {
-          worst = r;
-          cam_p = -1;
-          bias_p = {src, a};
-          name = std::string("bias_") + kAxis[a] + "[" + std::to_string(src) + "]";
-          post = std::sqrt(cv(a, a));
-          prior = s.bias_sigma;
-        }
-      }
-    }
-    std::string why;
-    if (name.empty()) {
-      // Observed, but not apart from another parameter: of the most correlated pair, hold the
-      // one the data sees least (largest posterior over prior sigma).
-      const Eigen::MatrixXd& J = fit.joint;
-      std::vector<int> rows;
-      std::vector<std::string> names;
-      std::vector<double> ratio;
-      for (int k = 0; k < kN; ++k) {
-        if (held.cam[k]) continue;
-        rows.push_back(k), names.push_back(CameraParameterName(k));
-        ratio.push_back(fit.sigma[k] / s.prior_sigma[k]);
-      }
-      int at = kN;
-      for (auto& [src, b] : state.bias) {
-        for (int a = 0; a < 3; ++a) {
-          if (held.bias.count({src, a})) continue;
-          rows.push_back(at + a);
-          names.push_back(std::string("bias_") + kAxis[a] + "[" + std::to_string(src) + "]");
-          ratio.push_back(std::sqrt(std::max(0.0, J(at + a, at + a))) / s.bias_sigma);
-        }
-        at += 3;
-      }
-      double rho_max = o.max_correlation;
-      int pick = -1, other = -1;
-      for (size_t i = 0; i < rows.size(); ++i) {
-        for (size_t j = i + 1; j < rows.size(); ++j) {
-          // fx and fy share the image's scale: whatever that trades with (a vertical bias)
-          // correlates them with each other too; the pair with the third party says more.
-          if (rows[i] == kFx && rows[j] == kFy) continue;
-          const double d = std::sqrt(J(rows[i], rows[i]) * J(rows[j], rows[j]));
-          if (!(d > 0)) continue;
-          const double rho = std::abs(J(rows[i], rows[j])) / d;
-          if (rho > rho_max) {
-            rho_max = rho;
-            // Hold the one that matters less for navigating (the principal point before the
-            // rotation that takes it, the lever arm before the bias); else the less observed.
-            const int ri = Rank(names[i]), rj = Rank(names[j]);
-            pick = ri != rj ? (ri > rj ? int(i) : int(j)) : ratio[i] >= ratio[j] ? int(i) : int(j);
-            other = pick == int(i) ? int(j) : int(i);
-          }
-        }
-      }
-      if (pick < 0) break;
-      name = names[pick];
-      why = "not observed apart from " + names[other] + " by this flight (correlation " +
-            Fmt(rho_max) + "): " + Hint(name.substr(0, name.find('['))) + "; held at nominal";
-      if (rows[pick] < kN) {
-        cam_p = rows[pick];
-      } else {
-        int off = kN;
-        for (auto& [src, b] : state.bias) {
-          if (rows[pick] < off + 3) {
-            bias_p = {src, rows[pick] - off};
-            break;
-          }
-          off += 3;
-        }
-        cam_p = -1;
-      }
-    }
-    if (cam_p >= 0) {
-      held.cam[cam_p] = true;
-      state.cam[cam_p] = s.nominal[cam_p];
+    ToHold h = LeastObserved(s, held, fit, o);
+    if (h.name.empty()) h = MostCorrelated(s, state, held, fit, o);
+    if (h.name.empty()) break;
+    if (h.cam >= 0) {
+      held.cam[h.cam] = true;
+      state.cam[h.cam] = s.nominal[h.cam];
     } else {
-      held.bias.insert(bias_p);
-      state.bias[bias_p.first][bias_p.second] = 0;
+      held.bias.insert(h.bias);
+      state.bias[h.bias.first][h.bias.second] = 0;
     }
-    if (why.empty()) {
-      why = "not observed by this flight (its sigma from the flight, " + Fmt(post) +
-            ", is not below half the prior's " + Fmt(prior) +
-            "): " + Hint(name.substr(0, name.find('['))) + "; held at nominal";
-    }
-    out.held_parameters.push_back({name, why});
+    out.held_parameters.push_back({h.name, h.why});
     fit = Solve(s, held, sigma_px, o.huber_sigmas, &state, true, cov_scale);
   }
   for (int p : {kFx, kFy, kMountRoll, kMountPitch, kMountYaw}) {
@@ -491,52 +596,8 @@ common::StatusOr<CalibrationResult> CalibrateCamera(const common::PinholeIntrins
                                       "of height");
   }
   out.solver_iterations = int(fit.summary.iterations.size());
-  out.residual_after = Residuals(s, state);
-  out.pixel_sigma = RobustSigma(out.residual_after);
-  const double clip = 3 * out.pixel_sigma;
-  for (const auto& r : out.residual_after)
-    if (!r.allFinite() || r.norm() > clip) ++out.outliers;
-  // RMS over the inliers of the final fit, before and after: the same observations.
-  {
-    double sb = 0, sa = 0;
-    int n = 0;
-    for (size_t i = 0; i < obs.size(); ++i) {
-      const auto& a = out.residual_after[i];
-      const auto& b = out.residual_before[i];
-      if (!a.allFinite() || !b.allFinite() || a.norm() > clip) continue;
-      sb += b.squaredNorm(), sa += a.squaredNorm(), ++n;
-    }
-    out.rms_before_px = n ? std::sqrt(sb / n) : Rms(out.residual_before, 1e9);
-    out.rms_after_px = n ? std::sqrt(sa / n) : 0;
-  }
-
-  // The estimate as a camera, a mount and a bias per source.
-  const auto& c = state.cam;
-  out.camera = nominal;
-  out.camera.fx = c[kFx], out.camera.fy = c[kFy], out.camera.cx = c[kCx], out.camera.cy = c[kCy];
-  out.camera.k1 = c[kK1], out.camera.k2 = c[kK2];
-  NAVMARK_RETURN_IF_ERROR(out.camera.Validate().WithContext("the estimated camera"));
-  const Eigen::Vector3d rv(c[kMountRoll], c[kMountPitch], c[kMountYaw]);
-  const Eigen::Matrix3d R_err =
-      rv.norm() > 0 ? Eigen::AngleAxisd(rv.norm(), rv.normalized()).toRotationMatrix()
-                    : Eigen::Matrix3d::Identity();
-  out.mount = nominal_mount;
-  out.mount.R_cam_body = R_err * nominal_mount.R_cam_body;
-  out.mount.lever_arm_body =
-      nominal_mount.lever_arm_body + Eigen::Vector3d(c[kLeverX], c[kLeverY], c[kLeverZ]);
-  for (int k = 0; k < kN; ++k) {
-    out.delta[k] = c[k] - s.nominal[k];
-    out.held[k] = held.cam[k];
-    out.sigma[k] = held.cam[k] ? 0 : fit.sigma[k];
-  }
-  // Roll, pitch, yaw of the mount's rotation (the rotation vector's components are these to
-  // first order; report the exact angles).
-  const common::Attitude a = common::AttitudeFromBodyToNed(R_err);
-  out.delta[kMountRoll] = a.roll, out.delta[kMountPitch] = a.pitch, out.delta[kMountYaw] = a.yaw;
-  for (auto& [src, b] : state.bias) {
-    out.bias_ned[src] = Eigen::Vector3d(b[0], b[1], b[2]);
-    out.bias_cov[src] = fit.bias_cov[src];
-  }
+  Summarise(s, state, obs.size(), &out);
+  NAVMARK_RETURN_IF_ERROR(Estimate(nominal, nominal_mount, s, state, held, fit, &out));
   return out;
 }
 
