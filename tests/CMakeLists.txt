@@ -104,7 +104,7 @@ navmark_test(client_navigator_template_search_test unit/client/navigator_templat
 # A textured plane seen at any pose, for fine tracking's tests without the simulator.
 add_library(navmark_test_plane_world STATIC support/plane_world.cc)
 target_link_libraries(navmark_test_plane_world PUBLIC navmark_test_files navmark_common
-  opencv_imgproc opencv_imgcodecs)
+  opencv_imgproc)
 navmark_test(client_fine_tracker_test unit/client/pose/fine_tracker_test.cc
              LIBS navmark_client navmark_test_plane_world)
 navmark_test(client_template_tracker_test unit/client/pose/template_tracker_test.cc
@@ -121,6 +121,13 @@ add_test(NAME e2e_onboard_deps
 set_tests_properties(e2e_onboard_deps PROPERTIES LABELS e2e TIMEOUT 60)
 
 if(NAVMARK_ONBOARD_ONLY)
+  # The tests that exercise tracking and the search on board load no GDAL either (OpenCV's
+  # imgcodecs would bring it): what they test is what the aircraft runs.
+  add_test(NAME e2e_onboard_tests_deps
+           COMMAND bash -c "for b in \"$@\"; do ! ldd \"$b\" | grep -E 'libgdal|libproj|libpq' || { echo \"$b links GDAL, PROJ or libpq\"; exit 1; }; done"
+                   _ $<TARGET_FILE:client_fine_tracker_test> $<TARGET_FILE:client_template_tracker_test>
+                   $<TARGET_FILE:client_wide_area_search_test> $<TARGET_FILE:client_navigator_test>)
+  set_tests_properties(e2e_onboard_tests_deps PROPERTIES LABELS e2e TIMEOUT 60)
   return()
 endif()
 

@@ -1,9 +1,9 @@
 #include "support/plane_world.h"
 
 #include <Eigen/Core>
-#include <opencv2/imgcodecs.hpp>
+#include <algorithm>
+#include <cmath>
 #include <opencv2/imgproc.hpp>
-#include <vector>
 
 namespace navmark::testing {
 
@@ -66,6 +66,40 @@ cv::Mat PlaneWorld::Render(const common::PinholeIntrinsics& camera_in,
   return out;
 }
 
+namespace {
+
+// JPEG's loss without its codec (OpenCV's imgcodecs links GDAL, which the aircraft's build does
+// not have): each 8 x 8 block's DCT quantised with the standard luminance table (ITU-T T.81
+// Annex K) scaled to `quality` as libjpeg scales it, and transformed back.
+cv::Mat JpegLike(const cv::Mat& grey, int quality) {
+  static const int kTable[64] = {16,  11,  10,  16,  24, 40, 51,  61,  12,  12,  14,  19,  26,
+                                 58,  60,  55,  14,  13, 16, 24,  40,  57,  69,  56,  14,  17,
+                                 22,  29,  51,  87,  80, 62, 18,  22,  37,  56,  68,  109, 103,
+                                 77,  24,  35,  55,  64, 81, 104, 113, 92,  49,  64,  78,  87,
+                                 103, 121, 120, 101, 72, 92, 95,  98,  112, 100, 103, 99};
+  const int scale = quality < 50 ? 5000 / quality : 200 - 2 * quality;
+  cv::Mat q(8, 8, CV_32F);
+  for (int i = 0; i < 64; ++i)
+    q.at<float>(i / 8, i % 8) = float(std::max(1, (kTable[i] * scale + 50) / 100));
+  cv::Mat f;
+  grey.convertTo(f, CV_32F, 1, -128);
+  for (int y = 0; y + 8 <= f.rows; y += 8) {
+    for (int x = 0; x + 8 <= f.cols; x += 8) {
+      cv::Mat block = f(cv::Rect(x, y, 8, 8)), d;
+      cv::dct(block, d);
+      for (int r = 0; r < 8; ++r)
+        for (int c = 0; c < 8; ++c)
+          d.at<float>(r, c) = std::round(d.at<float>(r, c) / q.at<float>(r, c)) * q.at<float>(r, c);
+      cv::idct(d, block);
+    }
+  }
+  cv::Mat out;
+  f.convertTo(out, CV_8U, 1, 128);
+  return out;
+}
+
+}  // namespace
+
 cv::Mat PlaneWorld::Sensor(const cv::Mat& grey, double blur_px, double gain, double noise,
                            uint64_t seed, int jpeg_quality) {
   cv::Mat f;
@@ -76,11 +110,7 @@ cv::Mat PlaneWorld::Sensor(const cv::Mat& grey, double blur_px, double gain, dou
   rng.fill(n, cv::RNG::NORMAL, 0, noise);
   cv::Mat out;
   cv::Mat(f + n).convertTo(out, CV_8U);  // saturating
-  if (jpeg_quality > 0) {
-    std::vector<uchar> bytes;
-    cv::imencode(".jpg", out, bytes, {cv::IMWRITE_JPEG_QUALITY, jpeg_quality});
-    out = cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
-  }
+  if (jpeg_quality > 0) out = JpegLike(out, jpeg_quality);
   return out;
 }
 

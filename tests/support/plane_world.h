@@ -32,7 +32,7 @@ class PlaneWorld {
   cv::Mat Render(const common::PinholeIntrinsics& camera, const common::CameraPose& pose,
                  int supersample = 1) const;
   // As a sensor gives it: Gaussian blur of `blur_px`, gain, read-out noise of `noise` grey
-  // levels (seeded), rounded to 8 bits; JPEG-compressed at `jpeg_quality` (0: not).
+  // levels (seeded), rounded to 8 bits; with JPEG's loss at `jpeg_quality` (0: none).
   static cv::Mat Sensor(const cv::Mat& grey, double blur_px, double gain, double noise,
                         uint64_t seed, int jpeg_quality = 0);
 
