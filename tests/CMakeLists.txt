@@ -105,6 +105,8 @@ navmark_test(client_navigator_template_search_test unit/client/navigator_templat
 add_library(navmark_test_plane_world STATIC support/plane_world.cc)
 target_link_libraries(navmark_test_plane_world PUBLIC navmark_test_files navmark_common
   opencv_imgproc)
+# Its per-pixel rays at -O0 under the sanitizers took the template tracker's test 136 s.
+navmark_optimize_when_sanitized(navmark_test_plane_world)
 navmark_test(client_fine_tracker_test unit/client/pose/fine_tracker_test.cc
              LIBS navmark_client navmark_test_plane_world)
 navmark_test(client_template_tracker_test unit/client/pose/template_tracker_test.cc

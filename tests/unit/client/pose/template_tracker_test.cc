@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <map>
 #include <opencv2/imgproc.hpp>
 
 #include "common/camera_pose.h"
@@ -112,6 +113,19 @@ class TemplateTracker : public ::testing::Test {
  protected:
   static void SetUpTestSuite() { world_ = MakeWorld().release(); }
   static void TearDownTestSuite() { delete world_; }
+  // The frame at heading 30 degrees and `roll`, over either year's image, rendered once for
+  // every channel descriptor's test.
+  static const Frame& FrameOf(bool other_year, double roll) {
+    static std::map<std::pair<bool, double>, Frame> frames;
+    auto it = frames.find({other_year, roll});
+    if (it == frames.end()) {
+      it = frames
+               .emplace(std::make_pair(other_year, roll),
+                        Render(other_year ? world_->other_year : world_->ortho, roll, 30))
+               .first;
+    }
+    return it->second;
+  }
   static World* world_;
 };
 World* TemplateTracker::world_ = nullptr;
@@ -127,8 +141,7 @@ TEST_P(TemplateTrackerChannels, FixesLevelAndBankedFramesOfBothYears) {
   to.channels = GetParam();
   for (const bool other_year : {false, true}) {
     for (const double roll : {2.0, 25.0}) {
-      const testing::PlaneWorld& ortho = other_year ? world_->other_year : world_->ortho;
-      const Frame f = Render(ortho, roll, 30);
+      const Frame& f = FrameOf(other_year, roll);
       const std::string what = std::string(other_year ? "another year" : "same year") + ", roll " +
                                std::to_string(int(roll));
       const TrackResult r = TrackFrameByTemplates(f.grey, world_->templates, f.camera, f.mount,
