@@ -465,7 +465,7 @@ void Navigator::RecordTrack(const LocateResult& r, bool handover, const pose::Po
     fix.position = r.track.image_body;
     fix.cov_ned = r.track.image_cov.topLeftCorner<3, 3>();
     fix.measures_attitude = true;
-    fix.attitude_minus_ins = r.track.image_attitude_offset - attitude_correction_;
+    fix.attitude_minus_ins = ImageAttitudeMinusIns(r.track);
     fix.cov_pose = r.track.image_cov;
   } else if (r.track.attitude_estimated) {
     // The INS attitude entered as a prior: its share of the fix, which the filter carries as
@@ -526,6 +526,11 @@ void Navigator::RecordTrack(const LocateResult& r, bool handover, const pose::Po
 
 double Navigator::TerrainUnder(const LocateResult& r) const { return r.terrain_m; }
 
+Eigen::Vector3d Navigator::ImageAttitudeMinusIns(const pose::TrackResult& t) const {
+  // Stated against the prior, which was the INS's attitude minus the solution's correction.
+  return t.image_attitude_offset - attitude_correction_;
+}
+
 CameraEvidence Navigator::Evidence(const LocateResult& r, const InsSample& ins) const {
   const pose::TrackResult& t = r.track;
   CameraEvidence e;
@@ -539,8 +544,7 @@ CameraEvidence Navigator::Evidence(const LocateResult& r, const InsSample& ins) 
   if (!t.attitude_estimated) return e;
   e.has_attitude = true;
   if (t.image_measurement) {
-    // The image's own attitude was stated against the prior, the INS's minus the correction.
-    e.attitude_minus_ins = t.image_attitude_offset - attitude_correction_;
+    e.attitude_minus_ins = ImageAttitudeMinusIns(t);
     e.image_attitude_sigma = t.image_cov.diagonal().tail<3>().cwiseMax(0).cwiseSqrt();
   } else {
     e.attitude_minus_ins = {common::WrapPi(t.attitude.roll - common::DegToRad(ins.roll_deg)),

@@ -135,6 +135,9 @@ class Navigator {
   // The terrain height under a located frame (the landmarks'), for the fix's geometry.
   double TerrainUnder(const LocateResult& r) const;
   void FillNav(NavOutcome* nav) const;
+  // The image's own attitude minus this frame's INS attitude (rad; a fix with an image
+  // measurement).
+  Eigen::Vector3d ImageAttitudeMinusIns(const pose::TrackResult& t) const;
   // What a fix says of the camera's calibration.
   CameraEvidence Evidence(const LocateResult& r, const InsSample& ins) const;
   // While tracking over the template search: the fix into its posterior, and whether the peak

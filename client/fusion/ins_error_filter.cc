@@ -21,12 +21,13 @@ bool Finite(const common::Geodetic& g) {
 }
 
 // Symmetric (to rounding) and positive semi-definite, every entry finite.
-bool IsCovariance(const Eigen::Matrix3d& c, bool definite) {
+template <int M>
+bool IsCovariance(const Eigen::Matrix<double, M, M>& c, bool definite) {
   if (!c.allFinite()) return false;
   if ((c - c.transpose()).cwiseAbs().maxCoeff() > 1e-9 * (1 + c.cwiseAbs().maxCoeff())) {
     return false;
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(c);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, M, M>> es(c);
   return definite ? es.eigenvalues().minCoeff() > 0 : es.eigenvalues().minCoeff() >= -1e-9;
 }
 
@@ -51,7 +52,7 @@ common::Status InsErrorFilter::Predict(const InsReading& ins) {
     return common::InvalidArgument("INS sample at t = " + Num(ins.time_s) +
                                    " s: time or position is not a finite number; skipped");
   }
-  if (!IsCovariance(ins.cov_ned, false)) {
+  if (!IsCovariance<3>(ins.cov_ned, false)) {
     return common::InvalidArgument("INS sample at t = " + Num(ins.time_s) +
                                    " s: its covariance is not a symmetric positive "
                                    "semi-definite matrix of finite numbers; skipped");
@@ -184,7 +185,7 @@ FixDecision InsErrorFilter::Update(const FixReading& fix) {
   };
   if (!started_) return refuse("no INS sample yet");
   if (!Finite(fix.position)) return refuse("the fix's position is not a finite number");
-  if (!IsCovariance(fix.cov_ned, true)) {
+  if (!IsCovariance<3>(fix.cov_ned, true)) {
     return refuse("the fix's covariance is not symmetric positive definite");
   }
   if (!fix.attitude_jacobian.allFinite())
@@ -205,13 +206,10 @@ FixDecision InsErrorFilter::Update(const FixReading& fix) {
   // The image's own pose: its attitude minus the INS's is minus the INS attitude error, so
   // INS - fix measures it directly, beside the position.
   if (!fix.attitude_minus_ins.allFinite()) return refuse("the fix's attitude is not finite");
-  Eigen::Matrix<double, 6, 6> R = fix.cov_pose;
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(0.5 * (R + R.transpose()));
-  if (!R.allFinite() ||
-      (R - R.transpose()).cwiseAbs().maxCoeff() > 1e-9 * (1 + R.cwiseAbs().maxCoeff()) ||
-      !(es.eigenvalues().minCoeff() > 0)) {
+  if (!IsCovariance<6>(fix.cov_pose, true)) {
     return refuse("the fix's pose covariance is not symmetric positive definite");
   }
+  Eigen::Matrix<double, 6, 6> R = fix.cov_pose;
   for (int i = 0; i < 3; ++i) R(i, i) = std::max(R(i, i), floor);
   Eigen::Matrix<double, 6, 1> z;
   z << zp, -fix.attitude_minus_ins;
@@ -225,7 +223,7 @@ FixDecision InsErrorFilter::Reset(const FixReading& fix) {
   FixDecision d;
   if (!started_) d.reason = "no INS sample yet";
   if (!Finite(fix.position)) d.reason = "the fix's position is not a finite number";
-  if (!IsCovariance(fix.cov_ned, true)) {
+  if (!IsCovariance<3>(fix.cov_ned, true)) {
     d.reason = "the fix's covariance is not symmetric positive definite";
   }
   if (!d.reason.empty()) {
