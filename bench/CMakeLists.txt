@@ -14,10 +14,10 @@ target_link_libraries(bench_service PRIVATE navmark_bench_support navmark_servic
 add_executable(bench_render bench_render.cc)
 target_link_libraries(bench_render PRIVATE navmark_bench_support navmark_sim CLI11::CLI11)
 add_executable(bench_fine_tracking bench_fine_tracking.cc)
-target_link_libraries(bench_fine_tracking PRIVATE navmark_bench_support navmark_client_pose navmark_sim
+target_link_libraries(bench_fine_tracking PRIVATE navmark_bench_support navmark_client_track navmark_sim
   CLI11::CLI11)
 add_executable(bench_template_tracking bench_template_tracking.cc)
-target_link_libraries(bench_template_tracking PRIVATE navmark_bench_support navmark_client_pose
+target_link_libraries(bench_template_tracking PRIVATE navmark_bench_support navmark_client_track
   navmark_sim CLI11::CLI11)
 # The synthetic calibration flights are the tests' (built with the tests).
 if(TARGET navmark_test_calibration)

@@ -20,7 +20,7 @@
 #include "bench_support.h"
 #include "bench_texture.h"
 #include "client/match/keypoints.h"
-#include "client/pose/fine_tracker.h"
+#include "client/track/fine_tracker.h"
 #include "common/camera_footprint.h"
 #include "common/camera_pose.h"
 #include "common/stopwatch.h"
@@ -151,17 +151,17 @@ void MeasureFrame(int f, const Options& o, const common::PinholeIntrinsics& cam,
   bench::Check(ff.status(), "detect");
   m->extract.push_back(ff->extract_ms);
   const auto ik = client::match::StrongestKeypoints(ff->keypoints, ff->descriptors, size_t(o.j));
-  client::pose::PosePrior prior;
+  client::track::PosePrior prior;
   prior.body = common::LocalNed(truth).FromNed({25 * N(rng), 25 * N(rng), 5 * N(rng)});
   const double s = common::DegToRad(o.att_sigma_deg);
   prior.attitude = {att.roll + s * N(rng), att.pitch + s * N(rng), att.yaw + s * N(rng)};
   prior.cov_ned = Eigen::Vector3d(900, 900, 100).asDiagonal();
   prior.attitude_sigma_rad = s;
   for (bool six : {false, true}) {
-    client::pose::TrackerOptions to;
-    to.attitude = six ? client::pose::AttitudeMode::kFree : client::pose::AttitudeMode::kHold;
+    client::track::TrackerOptions to;
+    to.attitude = six ? client::track::AttitudeMode::kFree : client::track::AttitudeMode::kHold;
     const common::Stopwatch t1;
-    const auto res = client::pose::TrackFrame(ik, lm, cam, mount, prior, to);
+    const auto res = client::track::TrackFrame(ik, lm, cam, mount, prior, to);
     const double total = t1.Ms();
     const double e = common::LocalNed(truth).ToNed(res.body).norm();
     if (!six) {

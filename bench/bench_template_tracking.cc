@@ -21,8 +21,8 @@
 #include "bench_support.h"
 #include "client/match/keypoints.h"
 #include "client/match/template_channel_cache.h"
-#include "client/pose/fine_tracker.h"
-#include "client/pose/template_tracker.h"
+#include "client/track/fine_tracker.h"
+#include "client/track/template_tracker.h"
 #include "common/camera_pose.h"
 #include "common/stopwatch.h"
 #include "features/feature_detector.h"
@@ -173,7 +173,7 @@ int main(int argc, char** argv) {
       look.jpeg_quality = 90;
       const cv::Mat grey = sim::ApplyAppearance(
           renderer.Render(common::CameraPoseFromBody(truth, att, mount)), look, uint64_t(f));
-      client::pose::PosePrior prior;
+      client::track::PosePrior prior;
       prior.body = common::LocalNed(truth).FromNed({30 * u(rng), 30 * u(rng), 3 * u(rng)});
       prior.attitude = {att.roll + common::DegToRad(0.1 * u(rng)),
                         att.pitch + common::DegToRad(0.1 * u(rng)),
@@ -184,22 +184,22 @@ int main(int argc, char** argv) {
         Stage& s = st[a][kind];
         ++s.frames;
         common::Stopwatch t_ex;
-        client::pose::TrackResult r;
+        client::track::TrackResult r;
         if (kind == 0) {
           auto ff = features::DetectFrameFeatures(grey, common::DescriptorKind::kBrisk);
           bench::Check(ff.status(), "frame features");
           const auto ik = client::match::StrongestKeypoints(ff->keypoints, ff->descriptors, 5000);
           s.extract.push_back(t_ex.Ms());
           common::Stopwatch t;
-          r = client::pose::TrackFrame(ik, db.brisk, cam, mount, prior);
+          r = client::track::TrackFrame(ik, db.brisk, cam, mount, prior);
           s.track.push_back(t.Ms());
         } else {
           s.extract.push_back(0);
-          client::pose::TemplateTrackerOptions to;
+          client::track::TemplateTrackerOptions to;
           to.channels = channel_of[kind];
           common::Stopwatch t;
-          r = client::pose::TrackFrameByTemplates(grey, db.templates, cam, mount, prior, {}, to,
-                                                  &channels[kind]);
+          r = client::track::TrackFrameByTemplates(grey, db.templates, cam, mount, prior, {}, to,
+                                                   &channels[kind]);
           s.track.push_back(t.Ms());
         }
         if (r.fix) {

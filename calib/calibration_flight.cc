@@ -46,7 +46,7 @@ common::StatusOr<PassData> LocateOnce(
     if (observer.frame) observer.frame(iteration, i + 1, n, pass.near);
     if (!out.fix()) continue;
     ++pass.fixes;
-    const client::pose::TrackResult& t = out.locate.track;
+    const client::track::TrackResult& t = out.locate.track;
     const double err = common::LocalNed(f.reference.body).ToNed(t.body).norm();
     // Near the reference: within what the camera's pointing and the database's bias explain.
     const double limit = o.max_error_m > 0 ? o.max_error_m : 30 + bias_m + 3 * spread;

@@ -61,8 +61,8 @@ flight::FixRow FixRowOf(int64_t frame, double time_s, const client::FrameOutcome
   row.reason = o.fix() ? "" : o.reason();
   row.mode = mode;
   if (!o.tracked) return row;
-  const client::LocateResult& r = o.locate;
-  const client::pose::TrackResult& t = r.track;
+  const client::track::LocateResult& r = o.locate;
+  const client::track::TrackResult& t = r.track;
   if (t.fix) {
     row.lat_deg = common::RadToDeg(t.body.lat);
     row.lon_deg = common::RadToDeg(t.body.lon);

@@ -63,7 +63,7 @@ std::string ModeOf(const TrackFlags& f) {
 client::NavigatorOptions NavigatorOptionsFrom(const TrackFlags& f, common::DescriptorKind kind) {
   client::NavigatorOptions o;
   o.kind = kind;
-  client::LocatorOptions& lo = o.locator;
+  client::track::LocatorOptions& lo = o.locator;
   lo.zoom = f.zoom;
   lo.query.set_kind(static_cast<v1::DescriptorKind>(kind));
   lo.query.set_k(uint32_t(f.k));
@@ -73,9 +73,9 @@ client::NavigatorOptions NavigatorOptionsFrom(const TrackFlags& f, common::Descr
   lo.max_landmarks = f.frame_landmarks > 0 ? f.frame_landmarks : f.k;
   lo.max_keypoints = f.j;
   lo.scale_filter = !f.no_scale_filter;
-  lo.tracker.attitude = f.six_dof         ? client::pose::AttitudeMode::kFree
-                        : f.hold_attitude ? client::pose::AttitudeMode::kHold
-                                          : client::pose::AttitudeMode::kEstimate;
+  lo.tracker.attitude = f.six_dof         ? client::track::AttitudeMode::kFree
+                        : f.hold_attitude ? client::track::AttitudeMode::kHold
+                                          : client::track::AttitudeMode::kEstimate;
   lo.tracker.landmark_relief_sigma_m = f.relief_sigma;
   // The flag's check admits only names that parse.
   const auto channels = features::ParseChannelKind(f.template_channels);

@@ -3,12 +3,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "client/cache/cached_landmarks.h"
 #include "client/cache/landmark_columns.h"
 #include "client/match/keypoints.h"
 #include "client/match/scale_filter.h"
 #include "client/search/search_grid.h"
+#include "client/track/terrain.h"
 #include "common/camera_footprint.h"
 #include "common/camera_pose.h"
 #include "common/geodesy.h"
@@ -19,8 +21,8 @@ namespace {
 
 // One statement of the map's error for both: the fixes' reported covariance and the
 // navigation solution's map state.
-LocatorOptions WithMapError(const NavigatorOptions& o) {
-  LocatorOptions l = o.locator;
+track::LocatorOptions WithMapError(const NavigatorOptions& o) {
+  track::LocatorOptions l = o.locator;
   l.tracker.map_sigma_m = o.fusion.map_sigma_m;
   return l;
 }
@@ -50,7 +52,7 @@ std::vector<v1::LandmarkColumns> BinIntoCells(
 common::StatusOr<BuiltSearch> BuildSearch(cache::TileCache* cache, const NavigatorOptions& o,
                                           const common::PinholeIntrinsics& camera,
                                           const InsSample& first) {
-  const LocatorOptions& lo = o.locator;
+  const track::LocatorOptions& lo = o.locator;
   const double sn = std::sqrt(std::max(1.0, first.var_n_m2));
   const double se = std::sqrt(std::max(1.0, first.var_e_m2));
   BuiltSearch built;
@@ -59,29 +61,26 @@ common::StatusOr<BuiltSearch> BuildSearch(cache::TileCache* cache, const Navigat
       auto coarse, search::SearchGrid::Around(first.lat_deg, first.lon_deg, sn, se, lo.zoom));
   cache::CachedLandmarks cached(cache, lo.query, size_t(coarse.size()) + 1);
   std::vector<const v1::LandmarkColumns*> tiles;
-  double hsum = 0;
-  int64_t hn = 0;
   for (int c = 0; c < coarse.size(); ++c) {
     NAVMARK_ASSIGN_OR_RETURN(const v1::LandmarkColumns* t, cached.Tile(coarse.Tile(c)));
-    if (!t) continue;
-    for (double h : t->height_m()) hsum += h, ++hn;
-    tiles.push_back(t);
+    if (t) tiles.push_back(t);
   }
   built.damaged = cached.damaged();
-  if (hn == 0) {
+  const std::optional<double> terrain = track::MeanLandmarkHeight(tiles);
+  if (!terrain) {
     return common::FailedPrecondition(
         "no cached landmarks in the search extent (3 sigma of the INS position): preload it "
         "first");
   }
-  built.agl_m = first.height_m - hsum / hn;
+  built.agl_m = first.height_m - *terrain;
   NAVMARK_ASSIGN_OR_RETURN(const int zoom, search::SearchZoom(camera, built.agl_m, first.lat_deg));
   NAVMARK_ASSIGN_OR_RETURN(auto grid,
                            search::SearchGrid::Around(first.lat_deg, first.lon_deg, sn, se, zoom));
   if (o.kind == common::DescriptorKind::kTemplate) {
     // Templates: one map of the extent, correlated with the rectified frame.
     NAVMARK_ASSIGN_OR_RETURN(
-        built.templates,
-        search::TemplateSearch::Create(grid, tiles, camera, built.agl_m, o.template_search));
+        built.templates, search::TemplateSearch::Create(grid, tiles, camera, *terrain, built.agl_m,
+                                                        o.template_search));
     return built;
   }
   const std::vector<v1::LandmarkColumns> cells = BinIntoCells(grid, tiles);
@@ -105,7 +104,7 @@ common::StatusOr<BuiltSearch> BuildSearch(cache::TileCache* cache, const Navigat
 // North and east (m) from the aircraft to the ground under the image centre, `agl` below, for
 // the prior's attitude.
 Eigen::Vector2d CentreOffsetNe(const common::PinholeIntrinsics& camera,
-                               const common::CameraMount& mount, const pose::PosePrior& prior,
+                               const common::CameraMount& mount, const track::PosePrior& prior,
                                double agl) {
   const common::CameraPose pose = common::CameraPoseFromBody(prior.body, prior.attitude, mount);
   const Eigen::Vector3d d = common::EcefToNedAt(prior.body) * pose.R_cam_ecef *
@@ -166,8 +165,8 @@ std::vector<common::TileId> Navigator::damaged_tiles() const {
   return all;
 }
 
-pose::PosePrior Navigator::PriorFromIns(const InsSample& s) const {
-  pose::PosePrior prior;
+track::PosePrior Navigator::PriorFromIns(const InsSample& s) const {
+  track::PosePrior prior;
   prior.body = InsPosition(s);
   prior.attitude = {common::DegToRad(s.roll_deg), common::DegToRad(s.pitch_deg),
                     common::DegToRad(s.yaw_deg)};
@@ -181,7 +180,7 @@ pose::PosePrior Navigator::PriorFromIns(const InsSample& s) const {
 common::StatusOr<FrameOutcome> Navigator::Step(int64_t frame, double time_s, const cv::Mat& grey,
                                                const InsSample& ins) {
   FrameOutcome out;
-  pose::PosePrior prior = PriorFromIns(ins);
+  track::PosePrior prior = PriorFromIns(ins);
   // The navigation solution moves with the INS sample; a sample it cannot take (out of order,
   // not finite, a clock jump) is noted and the solution coasts on the last one.
   if (filter_.started()) {
@@ -210,7 +209,7 @@ common::StatusOr<FrameOutcome> Navigator::Step(int64_t frame, double time_s, con
     prior.cov_ned.diagonal() += Eigen::Vector3d(m * m + 1, m * m + 1, 1);
   }
   attitude_correction_.setZero();
-  if (tracking && o_.locator.tracker.attitude == pose::AttitudeMode::kEstimate &&
+  if (tracking && o_.locator.tracker.attitude == track::AttitudeMode::kEstimate &&
       prior.attitude_sigma_rad > 0) {
     // The attitude too: every estimated fix measures the INS attitude error (its Jacobian),
     // and a slowly drifting error is known better after many frames than one frame knows it.
@@ -253,7 +252,7 @@ common::StatusOr<FrameOutcome> Navigator::Step(int64_t frame, double time_s, con
   if (out.locate.track.fix) camera_check_.Add(Evidence(out.locate, ins));
   if (template_search_ && tracking) FollowTrack(prior, &out);
   FillNav(&out.nav);
-  const pose::TrackResult& t = out.locate.track;
+  const track::TrackResult& t = out.locate.track;
   obs.queried = t.queried;
   if (t.fix) {
     obs.inliers = t.inlier_ids;
@@ -263,7 +262,7 @@ common::StatusOr<FrameOutcome> Navigator::Step(int64_t frame, double time_s, con
   return out;
 }
 
-Eigen::Vector3d Navigator::SearchDelta(const InsSample& ins, const pose::PosePrior& prior,
+Eigen::Vector3d Navigator::SearchDelta(const InsSample& ins, const track::PosePrior& prior,
                                        double agl_m) const {
   if (!has_previous_) return Eigen::Vector3d::Zero();
   // The search's cells hold the ground under the image centre (what it estimates), so the
@@ -293,7 +292,7 @@ void Navigator::SearchStep(const features::FrameFeatures& features, const InsSam
                               ins.dvar_e_m2 + 1, xy.data(), camera_.width, camera_.height);
 }
 
-void Navigator::FollowTrack(const pose::PosePrior& prior, FrameOutcome* out) {
+void Navigator::FollowTrack(const track::PosePrior& prior, FrameOutcome* out) {
   out->event = "tracking";
   // Only a fix the navigation solution took steers the search.
   if (!out->locate.track.fix || (out->nav.fix != "used" && out->nav.fix != "reset")) return;
@@ -301,9 +300,9 @@ void Navigator::FollowTrack(const pose::PosePrior& prior, FrameOutcome* out) {
   // there, and the peak the run reports follows the track. The search's cells hold the ground
   // under the image centre (in a bank, hundreds of metres from the nadir); near a cell's edge
   // the fix's own sigma (at least 5 m), not one frame's correlation, decides the side.
-  const pose::TrackResult& t = out->locate.track;
+  const track::TrackResult& t = out->locate.track;
   const double sigma = std::max(5.0, std::sqrt(std::max(t.cov_ned(0, 0), t.cov_ned(1, 1))));
-  pose::PosePrior at = prior;
+  track::PosePrior at = prior;
   at.body = t.body;
   at.attitude = t.attitude;
   const Eigen::Vector2d off =
@@ -320,7 +319,7 @@ void Navigator::FollowTrack(const pose::PosePrior& prior, FrameOutcome* out) {
 
 common::Status Navigator::TemplateSearchStep(const features::FrameFeatures& features,
                                              const InsSample& ins, bool tracking,
-                                             const pose::PosePrior& prior, FrameOutcome* out) {
+                                             const track::PosePrior& prior, FrameOutcome* out) {
   if (!tracking) {
     // Tracking just lost its lock: search again, from the last fix carried by the INS delta,
     // as wide as the INS error grown since, twice over (and a floor everywhere else, should
@@ -382,11 +381,11 @@ common::Status Navigator::TemplateSearchStep(const features::FrameFeatures& feat
   // The geometric check: fine template tracking at the peak cell's best shift, with the
   // coarse map's own uncertainty (two of its pixels).
   const common::Stopwatch clock;
-  pose::PosePrior at = prior;
+  track::PosePrior at = prior;
   at.body = {common::DegToRad(st.body_lat_deg), common::DegToRad(st.body_lon_deg), ins.height_m};
   const double sc = std::max(30.0, 2 * ts.gsd_m());
   at.cov_ned = Eigen::Vector3d(sc * sc, sc * sc, std::max(1.0, ins.var_d_m2)).asDiagonal();
-  NAVMARK_ASSIGN_OR_RETURN(LocateResult r, locator_.Locate(features, at));
+  NAVMARK_ASSIGN_OR_RETURN(track::LocateResult r, locator_.Locate(features, at));
   out->search.check_ms = clock.Ms();
   out->search.centre_lat_deg = st.centre_lat_deg;
   out->search.centre_lon_deg = st.centre_lon_deg;
@@ -422,7 +421,7 @@ common::Status Navigator::TemplateSearchStep(const features::FrameFeatures& feat
 }
 
 void Navigator::HandOver(const search::SearchStep& st, const InsSample& ins,
-                         pose::PosePrior* prior) const {
+                         track::PosePrior* prior) const {
   const search::SearchGrid& grid = search_->filter().grid();
   if (st.checked_cell >= 0) {
     // After the geometric check: the ground its similarity puts under the image centre,
@@ -445,8 +444,8 @@ void Navigator::HandOver(const search::SearchStep& st, const InsSample& ins,
   }
 }
 
-void Navigator::RecordTrack(const LocateResult& r, bool handover, const pose::PosePrior& prior,
-                            double terrain_m, NavOutcome* nav) {
+void Navigator::RecordTrack(const track::LocateResult& r, bool handover,
+                            const track::PosePrior& prior, double terrain_m, NavOutcome* nav) {
   if (!r.track.fix) {
     ++frames_since_fix_;
     return;
@@ -482,12 +481,12 @@ void Navigator::RecordTrack(const LocateResult& r, bool handover, const pose::Po
     // Solved with the INS attitude held: what that attitude's error does to the fix, -J
     // dtheta, with J the change of the ground under the image centre per radian (the fix
     // moves so that the same ground stays there).
-    pose::PosePrior at = prior;
+    track::PosePrior at = prior;
     at.body = r.track.body;
     const double agl = r.track.body.height - terrain_m;
     constexpr double kStep = 1e-4;
     for (int k = 0; k < 3; ++k) {
-      pose::PosePrior a = at, b = at;
+      track::PosePrior a = at, b = at;
       double* pa[] = {&a.attitude.roll, &a.attitude.pitch, &a.attitude.yaw};
       double* pb[] = {&b.attitude.roll, &b.attitude.pitch, &b.attitude.yaw};
       *pa[k] += kStep;
@@ -524,15 +523,15 @@ void Navigator::RecordTrack(const LocateResult& r, bool handover, const pose::Po
   frames_since_fix_ = 0;
 }
 
-double Navigator::TerrainUnder(const LocateResult& r) const { return r.terrain_m; }
+double Navigator::TerrainUnder(const track::LocateResult& r) const { return r.terrain_m; }
 
-Eigen::Vector3d Navigator::ImageAttitudeMinusIns(const pose::TrackResult& t) const {
+Eigen::Vector3d Navigator::ImageAttitudeMinusIns(const track::TrackResult& t) const {
   // Stated against the prior, which was the INS's attitude minus the solution's correction.
   return t.image_attitude_offset - attitude_correction_;
 }
 
-CameraEvidence Navigator::Evidence(const LocateResult& r, const InsSample& ins) const {
-  const pose::TrackResult& t = r.track;
+CameraEvidence Navigator::Evidence(const track::LocateResult& r, const InsSample& ins) const {
+  const track::TrackResult& t = r.track;
   CameraEvidence e;
   const double terrain = TerrainUnder(r);
   e.fix_agl_m = t.body.height - terrain;

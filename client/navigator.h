@@ -16,10 +16,10 @@
 #include "client/cache/tile_cache.h"
 #include "client/camera_check.h"
 #include "client/fusion/ins_error_filter.h"
-#include "client/onboard_locator.h"
 #include "client/recorder/flight_journal.h"
 #include "client/search/template_search.h"
 #include "client/search/wide_area_search.h"
+#include "client/track/onboard_locator.h"
 #include "common/camera.h"
 #include "common/descriptor_kind.h"
 #include "common/ins_sample.h"
@@ -31,7 +31,7 @@ namespace navmark::client {
 using InsSample = common::InsSample;
 
 struct NavigatorOptions {
-  LocatorOptions locator;  // tiles as preloaded, k, j, the tracker
+  track::LocatorOptions locator;  // tiles as preloaded, k, j, the tracker
   common::DescriptorKind kind = common::DescriptorKind::kBrisk;  // the database's detector
   // Wide-area search first (ch. IV); without it tracking starts from the INS prior.
   bool search = false;
@@ -72,10 +72,10 @@ struct NavOutcome {
 struct FrameOutcome {
   bool searched = false;  // the wide-area search ran
   search::SearchStep search;
-  bool handover = false;  // the search's confident peak started fine tracking here
-  bool tracked = false;   // fine tracking ran (else still searching)
-  LocateResult locate;    // when tracked
-  NavOutcome nav;         // the fused solution after this frame
+  bool handover = false;       // the search's confident peak started fine tracking here
+  bool tracked = false;        // fine tracking ran (else still searching)
+  track::LocateResult locate;  // when tracked
+  NavOutcome nav;              // the fused solution after this frame
   // What the search did this frame: searching, candidate (a check passed, awaiting its
   // confirmation), handover, tracking, lost (tracking lost its lock: the search restarts from
   // the last fix carried by the INS).
@@ -124,33 +124,35 @@ class Navigator {
   Navigator(cache::TileCache* cache, const common::PinholeIntrinsics& camera,
             const common::CameraMount& mount, NavigatorOptions options,
             recorder::FlightJournal journal);
-  pose::PosePrior PriorFromIns(const InsSample& ins) const;
+  track::PosePrior PriorFromIns(const InsSample& ins) const;
   void SearchStep(const features::FrameFeatures& features, const InsSample& ins, FrameOutcome* out);
   // The search posterior's motion since the previous frame (north, east, down metres).
-  Eigen::Vector3d SearchDelta(const InsSample& ins, const pose::PosePrior& prior,
+  Eigen::Vector3d SearchDelta(const InsSample& ins, const track::PosePrior& prior,
                               double agl_m) const;
-  void HandOver(const search::SearchStep& step, const InsSample& ins, pose::PosePrior* prior) const;
-  void RecordTrack(const LocateResult& r, bool handover, const pose::PosePrior& prior,
+  void HandOver(const search::SearchStep& step, const InsSample& ins,
+                track::PosePrior* prior) const;
+  void RecordTrack(const track::LocateResult& r, bool handover, const track::PosePrior& prior,
                    double terrain_m, NavOutcome* nav);
   // The terrain height under a located frame (the landmarks'), for the fix's geometry.
-  double TerrainUnder(const LocateResult& r) const;
+  double TerrainUnder(const track::LocateResult& r) const;
   void FillNav(NavOutcome* nav) const;
   // The image's own attitude minus this frame's INS attitude (rad; a fix with an image
   // measurement).
-  Eigen::Vector3d ImageAttitudeMinusIns(const pose::TrackResult& t) const;
+  Eigen::Vector3d ImageAttitudeMinusIns(const track::TrackResult& t) const;
   // What a fix says of the camera's calibration.
-  CameraEvidence Evidence(const LocateResult& r, const InsSample& ins) const;
+  CameraEvidence Evidence(const track::LocateResult& r, const InsSample& ins) const;
   // While tracking over the template search: the fix into its posterior, and whether the peak
   // is the fix's cell.
-  void FollowTrack(const pose::PosePrior& prior, FrameOutcome* out);
+  void FollowTrack(const track::PosePrior& prior, FrameOutcome* out);
   common::Status TemplateSearchStep(const features::FrameFeatures& features, const InsSample& ins,
-                                    bool tracking, const pose::PosePrior& prior, FrameOutcome* out);
+                                    bool tracking, const track::PosePrior& prior,
+                                    FrameOutcome* out);
 
   cache::TileCache* cache_;  // the search is built from it (again, when flown out of it)
   common::PinholeIntrinsics camera_;
   common::CameraMount mount_;
   NavigatorOptions o_;
-  OnboardLocator locator_;
+  track::OnboardLocator locator_;
   recorder::FlightJournal journal_;
   std::unique_ptr<search::WideAreaSearch> search_;
   std::unique_ptr<search::TemplateSearch> template_search_;

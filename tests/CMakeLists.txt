@@ -107,12 +107,12 @@ target_link_libraries(navmark_test_plane_world PUBLIC navmark_test_files navmark
   opencv_imgproc)
 # Its per-pixel rays at -O0 under the sanitizers took the template tracker's test 136 s.
 navmark_optimize_when_sanitized(navmark_test_plane_world)
-navmark_test(client_fine_tracker_test unit/client/pose/fine_tracker_test.cc
-             LIBS navmark_client navmark_test_plane_world)
-navmark_test(client_template_tracker_test unit/client/pose/template_tracker_test.cc
-             LIBS navmark_client navmark_test_plane_world)
+navmark_test(client_fine_tracker_test unit/client/track/fine_tracker_test.cc
+             LIBS navmark_client_track navmark_test_plane_world)
+navmark_test(client_template_tracker_test unit/client/track/template_tracker_test.cc
+             LIBS navmark_client_track navmark_test_plane_world)
 navmark_test(client_wide_area_search_test unit/client/search/wide_area_search_test.cc
-             LIBS navmark_client navmark_test_plane_world)
+             LIBS navmark_client_search navmark_client_track navmark_test_plane_world)
 # The layout's include rules on the sources (docs/architecture.md).
 add_test(NAME e2e_include_rules
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/include_rules_test.sh ${PROJECT_SOURCE_DIR})

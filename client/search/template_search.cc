@@ -64,7 +64,8 @@ Eigen::Vector2d TemplateSearch::NeToPixel(const Eigen::Vector2d& ne) const {
 
 common::StatusOr<std::unique_ptr<TemplateSearch>> TemplateSearch::Create(
     const SearchGrid& grid, const std::vector<const v1::LandmarkColumns*>& tiles,
-    const common::PinholeIntrinsics& camera, double agl_m, TemplateSearchOptions o) {
+    const common::PinholeIntrinsics& camera, double terrain_m, double agl_m,
+    TemplateSearchOptions o) {
   const common::Stopwatch clock;
   if (!(agl_m > 1)) return common::InvalidArgument("the search needs a height above the ground");
   std::unique_ptr<TemplateSearch> s(new TemplateSearch(grid, o));
@@ -90,7 +91,6 @@ common::StatusOr<std::unique_ptr<TemplateSearch>> TemplateSearch::Create(
   };
   std::vector<Placed> placed;
   std::vector<double> gsds;
-  double hsum = 0;
   for (const v1::LandmarkColumns* t : tiles) {
     if (!t || t->descriptor_bytes() != kPatchBytes) continue;
     for (int i = 0; i < t->id_size(); ++i) {
@@ -101,7 +101,6 @@ common::StatusOr<std::unique_ptr<TemplateSearch>> TemplateSearch::Create(
           {ned.head<2>(), t->abs_scale_m(i) / kSide,
            reinterpret_cast<const uint8_t*>(t->descriptors().data()) + size_t(i) * kPatchBytes});
       gsds.push_back(placed.back().gsd);
-      hsum += t->height_m(i);
     }
   }
   if (placed.empty()) {
@@ -109,7 +108,7 @@ common::StatusOr<std::unique_ptr<TemplateSearch>> TemplateSearch::Create(
         "no cached template landmarks in the search extent (3 sigma of the INS position): "
         "preload it with --kind template");
   }
-  s->terrain_h_ = hsum / double(placed.size());
+  s->terrain_h_ = terrain_m;
   const double tgsd = Median(gsds);
   const double short_side = agl_m * std::min(camera.width / camera.fx, camera.height / camera.fy);
   s->gsd_ = o.gsd_m > 0 ? o.gsd_m : std::max(2 * tgsd, short_side / o.footprint_px);

@@ -71,11 +71,13 @@ struct TemplateSearchStep {
 class TemplateSearch {
  public:
   // The map over `grid` from the template landmarks of `tiles` (any tiles; the landmarks
-  // outside the grid are ignored), for `camera` at `agl_m` above them. FAILED_PRECONDITION
-  // when no template lies in the extent.
+  // outside the grid are ignored), for `camera` at `agl_m` above the terrain, whose height
+  // `terrain_m` the caller gives (on board: track/terrain.h). FAILED_PRECONDITION when no
+  // template lies in the extent.
   static common::StatusOr<std::unique_ptr<TemplateSearch>> Create(
       const SearchGrid& grid, const std::vector<const v1::LandmarkColumns*>& tiles,
-      const common::PinholeIntrinsics& camera, double agl_m, TemplateSearchOptions options = {});
+      const common::PinholeIntrinsics& camera, double terrain_m, double agl_m,
+      TemplateSearchOptions options = {});
 
   // One frame (8-bit grey) seen from `body` with `attitude` (the INS's); first the posterior
   // moves by the INS delta since the previous frame (north, east metres and their variances).

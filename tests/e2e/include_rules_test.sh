@@ -3,8 +3,9 @@
 # sources so that a violation fails the suite rather than waiting for a reviewer's grep:
 #   - the aircraft side (common, features, flight, client) includes nothing of server/,
 #     geodata/, sim/, eval/ or plan/, and no GDAL, OGR, PROJ or libpq header;
-#   - client/pose includes nothing of client/search, client/cache, client/recorder or
-#     client/fusion; client/match nothing above it; cache, recorder and fusion nothing else of
+#   - client/pose (the minimal solvers and refinement) includes no other part of client/;
+#     client/match nothing above it; client/track (one frame's fix) nothing of the search,
+#     the recorder, fusion or the navigator; cache, recorder and fusion nothing else of
 #     client/;
 #   - no library outside server/ includes server/ headers, except the ground tool's database
 #     commands (cli/db_command.cc, cli/ingest_command.cc, cli/home.*);
@@ -34,12 +35,14 @@ rule "the aircraft side includes no ground-side code" common features flight cli
   -- 'server/|geodata/|sim/|eval/|plan/'
 rule "the aircraft side includes no GDAL, OGR, PROJ or libpq" common features flight client \
   -- 'gdal|ogr_|ogrsf|cpl_|proj\.h|proj/|libpq|postgres'
-rule "client/pose includes nothing of search, cache, recorder, fusion" client/pose \
-  -- 'client/(search|cache|recorder|fusion)/'
+rule "client/pose (the solvers) includes no other part of client/" client/pose \
+  -- 'client/(match|search|cache|track|recorder|fusion|live)/|client/navigator|client/camera_check'
 rule "client/match includes nothing above it" client/match \
-  -- 'client/(pose|search|cache|recorder|fusion)/|client/navigator|client/onboard_locator'
+  -- 'client/(pose|search|cache|track|recorder|fusion|live)/|client/navigator'
+rule "client/track includes nothing of the search, the recorder, fusion or the navigator" client/track \
+  -- 'client/(search|recorder|fusion|live)/|client/navigator|client/camera_check'
 rule "client/cache, recorder and fusion stand alone in client/" client/cache client/recorder client/fusion \
-  -- 'client/(match|pose|search)/|client/navigator|client/onboard_locator'
+  -- 'client/(match|pose|search|track)/|client/navigator'
 rule "client/fusion includes no other part of client/" client/fusion \
   -- 'client/(match|pose|search|cache|recorder)/'
 rule "sim, eval and plan include nothing of server" sim eval plan -- 'server/'

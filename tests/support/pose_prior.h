@@ -5,15 +5,15 @@
 
 #include <Eigen/Core>
 
-#include "client/pose/track_types.h"
+#include "client/track/track_types.h"
 #include "common/geodesy.h"
 
 namespace navmark::testing {
 
-inline client::pose::PosePrior PriorNear(const common::Geodetic& truth,
-                                         const common::Attitude& attitude,
-                                         const Eigen::Vector3d& offset_ned, double sigma_h) {
-  client::pose::PosePrior p;
+inline client::track::PosePrior PriorNear(const common::Geodetic& truth,
+                                          const common::Attitude& attitude,
+                                          const Eigen::Vector3d& offset_ned, double sigma_h) {
+  client::track::PosePrior p;
   p.body = common::LocalNed(truth).FromNed(offset_ned);
   p.attitude = {attitude.roll + common::DegToRad(0.05), attitude.pitch - common::DegToRad(0.04),
                 attitude.yaw + common::DegToRad(0.05)};

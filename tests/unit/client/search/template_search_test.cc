@@ -52,13 +52,23 @@ Fixture& TheFixture() {
   return *f;
 }
 
+// The terrain the caller gives the search: the landmarks' mean height (as on board).
+double MeanHeight(const std::vector<const v1::LandmarkColumns*>& columns) {
+  double sum = 0;
+  int64_t n = 0;
+  for (const auto* t : columns)
+    for (double h : t->height_m()) sum += h, ++n;
+  return sum / double(n);
+}
+
 // The search over the world's middle, 2.4 km each way, at zoom 14 cells.
 std::unique_ptr<TemplateSearch> MakeSearch() {
   Fixture& f = TheFixture();
   const common::Geodetic mid = f.world.Ground(1000, 1000);
   auto grid = SearchGrid::Around(RadToDeg(mid.lat), RadToDeg(mid.lon), 800, 800, 14);
   EXPECT_TRUE(grid.ok());
-  auto s = TemplateSearch::Create(*grid, f.columns, f.world.camera(), CropWorld::kAgl);
+  auto s = TemplateSearch::Create(*grid, f.columns, f.world.camera(), MeanHeight(f.columns),
+                                  CropWorld::kAgl);
   EXPECT_TRUE(s.ok()) << s.status().ToString();
   return std::move(*s);
 }

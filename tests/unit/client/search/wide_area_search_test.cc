@@ -11,7 +11,7 @@
 #include <opencv2/features2d.hpp>
 #include <optional>
 
-#include "client/pose/fine_tracker.h"
+#include "client/track/fine_tracker.h"
 #include "common/camera_pose.h"
 #include "support/plane_world.h"
 #include "support/test_files.h"
@@ -195,7 +195,7 @@ TEST(WideAreaSearch, FindsTheTrueCellAndHandsOverToFineTracking) {
 
   // Handover: fine tracking with the peak cell's centre as the prior.
   const auto b = grid->Bounds(r.final_peak);
-  pose::PosePrior prior;
+  track::PosePrior prior;
   prior.body = {DegToRad((b.min_lat + b.max_lat) / 2), DegToRad((b.min_lon + b.max_lon) / 2),
                 truth.height + 5};
   prior.attitude = {0.01 + 0.001, -0.02 - 0.001, DegToRad(90.05)};
@@ -217,9 +217,9 @@ TEST(WideAreaSearch, FindsTheTrueCellAndHandsOverToFineTracking) {
     ik.response.push_back(q[i].response);
     ik.descriptors.insert(ik.descriptors.end(), qd.ptr<uint8_t>(i), qd.ptr<uint8_t>(i) + qd.cols);
   }
-  pose::TrackerOptions to;
+  track::TrackerOptions to;
   to.max_prior_sigmas = 4;
-  const auto fix = pose::TrackFrame(ik, lm, cam, mount, prior, to);
+  const auto fix = track::TrackFrame(ik, lm, cam, mount, prior, to);
   ASSERT_TRUE(fix.fix) << fix.reason;
   EXPECT_LT(common::LocalNed(truth).ToNed(fix.body).head<2>().norm(),
             2 * gsd + agl * DegToRad(0.1));

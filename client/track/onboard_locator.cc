@@ -1,4 +1,4 @@
-#include "client/onboard_locator.h"
+#include "client/track/onboard_locator.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,42 +6,20 @@
 #include "client/cache/landmark_columns.h"
 #include "client/match/keypoints.h"
 #include "client/match/scale_filter.h"
-#include "client/pose/template_tracker.h"
+#include "client/track/template_tracker.h"
+#include "client/track/terrain.h"
 #include "common/camera_footprint.h"
 #include "common/camera_pose.h"
 #include "common/geodesy.h"
 #include "common/stopwatch.h"
 
-namespace navmark::client {
+namespace navmark::client::track {
 
 OnboardLocator::OnboardLocator(cache::TileCache* cache, common::PinholeIntrinsics camera,
                                common::CameraMount mount, LocatorOptions options)
     : tiles_(cache, options.query), camera_(camera), mount_(mount), o_(std::move(options)) {}
 
-common::StatusOr<std::optional<double>> OnboardLocator::TerrainUnder(const common::TileId& nadir) {
-  // No DEM on board: the landmarks' own heights. Where the tile under the aircraft holds none
-  // (water, a texture-poor field), the nearest ring of tiles around it that holds some.
-  double terrain = 0;
-  int64_t heights = 0;
-  for (int ring = 0; ring <= 3 && heights == 0; ++ring) {
-    for (int dx = -ring; dx <= ring; ++dx) {
-      for (int dy = -ring; dy <= ring; ++dy) {
-        if (std::max(std::abs(dx), std::abs(dy)) != ring) continue;
-        const int64_t x = int64_t(nadir.x) + dx, y = int64_t(nadir.y) + dy;
-        if (x < 0 || y < 0 || x >= (int64_t(1) << o_.zoom) || y >= (int64_t(1) << o_.zoom))
-          continue;
-        NAVMARK_ASSIGN_OR_RETURN(const v1::LandmarkColumns* t,
-                                 tiles_.Tile({o_.zoom, uint32_t(x), uint32_t(y)}));
-        if (!t) continue;
-        for (double h : t->height_m()) terrain += h, ++heights;
-      }
-    }
-  }
-  if (heights == 0) return std::optional<double>();
-  return std::optional<double>(terrain / double(heights));
-}
-
-double OnboardLocator::FootprintReach(double agl, const pose::PosePrior& prior) const {
+double OnboardLocator::FootprintReach(double agl, const PosePrior& prior) const {
   const double half_diag =
       std::hypot(camera_.width, camera_.height) / 2 / std::sqrt(camera_.fx * camera_.fy);
   const Eigen::Vector3d axis_body = mount_.R_cam_body * Eigen::Vector3d::UnitZ();
@@ -88,13 +66,13 @@ common::StatusOr<match::Landmarks> OnboardLocator::GatherLandmarks(
 }
 
 common::StatusOr<LocateResult> OnboardLocator::Locate(const features::FrameFeatures& features,
-                                                      const pose::PosePrior& prior) {
+                                                      const PosePrior& prior) {
   LocateResult out;
   const common::Stopwatch load_clock;
   tiles_.BoundMemory();
   const double lat = common::RadToDeg(prior.body.lat), lon = common::RadToDeg(prior.body.lon);
   NAVMARK_ASSIGN_OR_RETURN(const common::TileId nadir, common::TileForLonLat(lon, lat, o_.zoom));
-  NAVMARK_ASSIGN_OR_RETURN(const std::optional<double> terrain, TerrainUnder(nadir));
+  NAVMARK_ASSIGN_OR_RETURN(const std::optional<double> terrain, TerrainUnder(tiles_, nadir));
   if (!terrain) {
     LocateResult r;
     r.track.reason = "no cached landmarks under the aircraft (tile " + common::ToString(nadir) +
@@ -130,8 +108,8 @@ common::StatusOr<LocateResult> OnboardLocator::Locate(const features::FrameFeatu
   out.load_ms = load_clock.Ms();
   if (templates) {
     out.extract_ms = features.extract_ms;
-    out.track = pose::TrackFrameByTemplates(features.grey, lm, camera_, mount_, prior, o_.tracker,
-                                            o_.templates, &template_channels_);
+    out.track = track::TrackFrameByTemplates(features.grey, lm, camera_, mount_, prior, o_.tracker,
+                                             o_.templates, &template_channels_);
     return out;
   }
 
@@ -149,8 +127,8 @@ common::StatusOr<LocateResult> OnboardLocator::Locate(const features::FrameFeatu
                                                              keep.empty() ? nullptr : &keep);
   out.keypoints = int(ik.size());
   out.extract_ms = features.extract_ms;
-  out.track = pose::TrackFrame(ik, lm, camera_, mount_, prior, o_.tracker);
+  out.track = track::TrackFrame(ik, lm, camera_, mount_, prior, o_.tracker);
   return out;
 }
 
-}  // namespace navmark::client
+}  // namespace navmark::client::track

@@ -1,14 +1,14 @@
-#include "client/pose/fine_tracker.h"
+#include "client/track/fine_tracker.h"
 
 #include <algorithm>
 #include <cmath>
 
 #include "client/match/guided_matcher.h"
-#include "client/pose/local_frame.h"
-#include "client/pose/solve_fix.h"
+#include "client/track/local_frame.h"
+#include "client/track/solve_fix.h"
 #include "common/stopwatch.h"
 
-namespace navmark::client::pose {
+namespace navmark::client::track {
 namespace {
 
 // The guided matching radius: the prior's position and attitude uncertainty, seen from the
@@ -27,15 +27,15 @@ double SearchRadiusPx(const PosePrior& prior, const common::PinholeIntrinsics& k
 void Correspondences(const match::ImageKeypoints& kp, const match::Landmarks& lm,
                      const std::vector<match::GuidedMatch>& matches, const Projection& proj,
                      const common::PinholeIntrinsics& k, const TrackerOptions& o,
-                     std::vector<Correspondence>* corr, std::vector<int32_t>* corr_landmark) {
+                     std::vector<pose::Correspondence>* corr, std::vector<int32_t>* corr_landmark) {
   for (const match::GuidedMatch& m : matches) {
     const int32_t j = m.landmark;
-    Correspondence c;
+    pose::Correspondence c;
     c.pixel = kp.pixel[m.keypoint];
     c.ray = k.Ray(c.pixel);
     c.world = proj.local[j];
     const double sh = lm.sigma_h_m[j], sv = lm.sigma_v_m[j];
-    SetLandmarkUncertainty(sh, sv, o.landmark_relief_sigma_m, &c);
+    pose::SetLandmarkUncertainty(sh, sv, o.landmark_relief_sigma_m, &c);
     c.pixel_sigma = o.pixel_sigma * std::clamp(std::sqrt(kp.size_px[m.keypoint] / 12.0), 1.0, 4.0);
     corr->push_back(c);
     corr_landmark->push_back(j);
@@ -68,7 +68,7 @@ TrackResult TrackFrame(const match::ImageKeypoints& kp, const match::Landmarks& 
   mo.max_hamming = o.max_hamming;
   mo.width = k.width;
   mo.height = k.height;
-  std::vector<Correspondence> corr;
+  std::vector<pose::Correspondence> corr;
   std::vector<int32_t> corr_landmark;
   Correspondences(kp, lm, match::MatchAroundProjections(kp, lm, proj.visible, proj.pixel, mo), proj,
                   k, o, &corr, &corr_landmark);
@@ -79,4 +79,4 @@ TrackResult TrackFrame(const match::ImageKeypoints& kp, const match::Landmarks& 
   return out;
 }
 
-}  // namespace navmark::client::pose
+}  // namespace navmark::client::track

@@ -1,9 +1,9 @@
-#include "client/pose/local_frame.h"
+#include "client/track/local_frame.h"
 
 #include "common/camera_pose.h"
 #include "common/geodesy.h"
 
-namespace navmark::client::pose {
+namespace navmark::client::track {
 
 LocalFrame LocalFrameAtPrior(const PosePrior& prior, const common::CameraMount& mount) {
   const common::CameraPose cam = common::CameraPoseFromBody(prior.body, prior.attitude, mount);
@@ -47,4 +47,4 @@ bool ProjectQueried(const match::Landmarks& lm, const common::PinholeIntrinsics&
   return true;
 }
 
-}  // namespace navmark::client::pose
+}  // namespace navmark::client::track

@@ -8,15 +8,15 @@
 
 #include "client/match/landmarks.h"
 #include "client/pose/correspondence.h"
-#include "client/pose/track_types.h"
+#include "client/track/track_types.h"
 #include "common/camera.h"
 
-namespace navmark::client::pose {
+namespace navmark::client::track {
 
 struct LocalFrame {
   Eigen::Vector3d origin;  // ECEF
   Eigen::Matrix3d R_ecef_ned;
-  Pose prior_pose;  // the prior camera pose in the frame
+  pose::Pose prior_pose;  // the prior camera pose in the frame
   Eigen::Vector3d ToLocal(const Eigen::Vector3d& ecef) const {
     return R_ecef_ned * (ecef - origin);
   }
@@ -41,4 +41,4 @@ Projection ProjectLandmarks(const match::Landmarks& landmarks,
 bool ProjectQueried(const match::Landmarks& landmarks, const common::PinholeIntrinsics& camera,
                     const LocalFrame& frame, Projection* projection, TrackResult* out);
 
-}  // namespace navmark::client::pose
+}  // namespace navmark::client::track

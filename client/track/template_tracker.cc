@@ -1,16 +1,16 @@
-#include "client/pose/template_tracker.h"
+#include "client/track/template_tracker.h"
 
 #include <algorithm>
 #include <cmath>
 
 #include "client/match/ground_rectification.h"
 #include "client/match/template_matcher.h"
-#include "client/pose/local_frame.h"
-#include "client/pose/solve_fix.h"
+#include "client/track/local_frame.h"
+#include "client/track/solve_fix.h"
 #include "common/stopwatch.h"
 #include "features/template_patch.h"
 
-namespace navmark::client::pose {
+namespace navmark::client::track {
 namespace {
 
 constexpr int kPatchBytes = features::kTemplateSide * features::kTemplateSide;
@@ -103,18 +103,18 @@ common::StatusOr<match::TemplateMatchResult> ResampleAndMatch(
 void ToCorrespondences(const match::TemplateMatchResult& matched, const Placed& placed,
                        const Projection& proj, const match::Landmarks& lm,
                        const match::GroundRectification& rect, const common::PinholeIntrinsics& k,
-                       double pixel_sigma, double relief_sigma_m, std::vector<Correspondence>* corr,
-                       std::vector<int64_t>* ids) {
+                       double pixel_sigma, double relief_sigma_m,
+                       std::vector<pose::Correspondence>* corr, std::vector<int64_t>* ids) {
   for (const match::TemplateMatch& m : matched.matches) {
     const auto px = rect.GridToPixel(m.grid);
     if (!px) continue;
     const int32_t j = placed.landmark[size_t(m.index)];
-    Correspondence c;
+    pose::Correspondence c;
     c.pixel = *px;
     c.ray = k.Ray(c.pixel);
     c.world = proj.local[size_t(j)];
     const double sh = lm.sigma_h_m[size_t(j)], sv = lm.sigma_v_m[size_t(j)];
-    SetLandmarkUncertainty(sh, sv, relief_sigma_m, &c);
+    pose::SetLandmarkUncertainty(sh, sv, relief_sigma_m, &c);
     c.pixel_sigma = pixel_sigma;
     corr->push_back(c);
     ids->push_back(lm.id[size_t(j)]);
@@ -193,7 +193,7 @@ TrackResult TrackFrameByTemplates(const cv::Mat& grey, const match::Landmarks& l
     return out;
   }
 
-  std::vector<Correspondence> corr;
+  std::vector<pose::Correspondence> corr;
   std::vector<int64_t> ids;
   ToCorrespondences(*matched, placed, proj, lm, *rect, k,
                     std::max(0.3, to.match_sigma * gsd / rect->frame_gsd_m()),
@@ -203,4 +203,4 @@ TrackResult TrackFrameByTemplates(const cv::Mat& grey, const match::Landmarks& l
   return out;
 }
 
-}  // namespace navmark::client::pose
+}  // namespace navmark::client::track

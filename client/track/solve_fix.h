@@ -8,17 +8,17 @@
 #include <vector>
 
 #include "client/pose/correspondence.h"
-#include "client/pose/local_frame.h"
-#include "client/pose/track_types.h"
+#include "client/track/local_frame.h"
+#include "client/track/track_types.h"
 
-namespace navmark::client::pose {
+namespace navmark::client::track {
 
 // `landmark_ids[i]` is correspondence i's landmark. Fills out->fix (or out->reason), the
 // inlier and outlier ids, counts, residuals and timings; out->queried is the caller's.
 // `mean_depth` (m) is the landmarks' mean depth in the prior camera.
-void SolveFix(const std::vector<Correspondence>& corr, const std::vector<int64_t>& landmark_ids,
-              const LocalFrame& frame, double mean_depth, const common::PinholeIntrinsics& camera,
-              const common::CameraMount& mount, const PosePrior& prior,
-              const TrackerOptions& options, TrackResult* out);
+void SolveFix(const std::vector<pose::Correspondence>& corr,
+              const std::vector<int64_t>& landmark_ids, const LocalFrame& frame, double mean_depth,
+              const common::PinholeIntrinsics& camera, const common::CameraMount& mount,
+              const PosePrior& prior, const TrackerOptions& options, TrackResult* out);
 
-}  // namespace navmark::client::pose
+}  // namespace navmark::client::track

@@ -1,4 +1,4 @@
-#include "client/pose/solve_fix.h"
+#include "client/track/solve_fix.h"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
@@ -13,7 +13,7 @@
 #include "common/camera_pose.h"
 #include "common/stopwatch.h"
 
-namespace navmark::client::pose {
+namespace navmark::client::track {
 namespace {
 
 // The camera's rotation vector (camera axes, left perturbation) per radian of the INS's roll,
@@ -40,7 +40,7 @@ Eigen::Matrix3d CameraRotationPerEuler(const PosePrior& prior, const common::Cam
 // where the posterior's information equation puts it, linearised at the fix. Stated in metres
 // and milliradians inside, so that the 6x6 is well conditioned; a difference that is not
 // positive definite (rounding, at a prior far tighter than the image) leaves none.
-void ImageMeasurement(const RefineResult& ref, const Eigen::Matrix3d& R_prior,
+void ImageMeasurement(const pose::RefineResult& ref, const Eigen::Matrix3d& R_prior,
                       const Eigen::Matrix3d& Dinv, double sigma_rad, TrackResult* out) {
   using Matrix6 = Eigen::Matrix<double, 6, 6>;
   using Vector6 = Eigen::Matrix<double, 6, 1>;
@@ -78,8 +78,9 @@ void ImageMeasurement(const RefineResult& ref, const Eigen::Matrix3d& R_prior,
 // attitude (the prior) moves the centre. The MAP centre moves with the prior's mean by
 // Sigma_c,theta P^-1 (P = sigma^2 I the prior's covariance), and the rest of its covariance,
 // Sigma_cc - Sigma_c,theta P^-1 Sigma_theta,c, is what the image's own noise leaves.
-void AttitudeShare(const RefineResult& ref, const PosePrior& prior, const Eigen::Matrix3d& R_prior,
-                   const common::CameraMount& mount, bool with_prior, TrackResult* out) {
+void AttitudeShare(const pose::RefineResult& ref, const PosePrior& prior,
+                   const Eigen::Matrix3d& R_prior, const common::CameraMount& mount,
+                   bool with_prior, TrackResult* out) {
   const Eigen::Matrix3d D = CameraRotationPerEuler(prior, mount);
   const Eigen::Matrix3d Dinv = D.inverse();
   const Eigen::Matrix3d euler_cov = Dinv * ref.rotation_cov * Dinv.transpose();
@@ -99,7 +100,7 @@ void AttitudeShare(const RefineResult& ref, const PosePrior& prior, const Eigen:
 
 // The refined camera pose back to the body origin in geodetic coordinates, with its
 // covariance; then the last quality gates. Sets out->fix or out->reason.
-void FixFromRefined(const RefineResult& ref, const LocalFrame& frame, double mean_depth,
+void FixFromRefined(const pose::RefineResult& ref, const LocalFrame& frame, double mean_depth,
                     const common::CameraMount& mount, const PosePrior& prior, bool held,
                     bool with_prior, const TrackerOptions& o, TrackResult* out) {
   const Eigen::Matrix3d R_cam_ecef = (ref.pose.R_world_cam * frame.R_ecef_ned).transpose();
@@ -153,10 +154,10 @@ void FixFromRefined(const RefineResult& ref, const LocalFrame& frame, double mea
 
 }  // namespace
 
-void SolveFix(const std::vector<Correspondence>& corr, const std::vector<int64_t>& landmark_ids,
-              const LocalFrame& frame, double mean_depth, const common::PinholeIntrinsics& k,
-              const common::CameraMount& mount, const PosePrior& prior, const TrackerOptions& o,
-              TrackResult* out) {
+void SolveFix(const std::vector<pose::Correspondence>& corr,
+              const std::vector<int64_t>& landmark_ids, const LocalFrame& frame, double mean_depth,
+              const common::PinholeIntrinsics& k, const common::CameraMount& mount,
+              const PosePrior& prior, const TrackerOptions& o, TrackResult* out) {
   out->candidates = int(corr.size());
   if (int(corr.size()) < o.min_inliers) {
     out->reason = "too few matches";
@@ -172,10 +173,10 @@ void SolveFix(const std::vector<Correspondence>& corr, const std::vector<int64_t
   const bool held = !free && !with_prior;
   const common::Stopwatch t_ransac;
   const Eigen::Matrix3d& R_ins = frame.prior_pose.R_world_cam;
-  const RansacResult<Pose> rr =
-      free         ? EstimateAbsolutePose(k, corr, o.ransac)
-      : with_prior ? EstimatePoseWithPrior(k, corr, R_ins, prior.attitude_sigma_rad, o.ransac)
-                   : EstimateTranslation(k, corr, R_ins, o.ransac);
+  const pose::RansacResult<pose::Pose> rr =
+      free         ? pose::EstimateAbsolutePose(k, corr, o.ransac)
+      : with_prior ? pose::EstimatePoseWithPrior(k, corr, R_ins, prior.attitude_sigma_rad, o.ransac)
+                   : pose::EstimateTranslation(k, corr, R_ins, o.ransac);
   out->ransac_ms = t_ransac.Ms();
   std::vector<bool> is_in(corr.size(), false);
   for (int i : rr.inliers) is_in[i] = true;
@@ -197,16 +198,16 @@ void SolveFix(const std::vector<Correspondence>& corr, const std::vector<int64_t
   }
 
   const common::Stopwatch t_refine;
-  std::vector<Correspondence> in;
+  std::vector<pose::Correspondence> in;
   for (int i : rr.inliers) in.push_back(corr[i]);
-  RefineOptions ro;
+  pose::RefineOptions ro;
   ro.fix_rotation = held;
   if (with_prior) {
     ro.rotation_prior_sigma_rad = prior.attitude_sigma_rad;
     ro.rotation_prior = R_ins;
   }
   ro.landmark_uncertainty = o.landmark_uncertainty;
-  auto ref = RefinePose(k, in, rr.model, ro);
+  auto ref = pose::RefinePose(k, in, rr.model, ro);
   out->refine_ms = t_refine.Ms();
   if (!ref.ok()) {
     out->reason = ref.status().message();
@@ -225,4 +226,4 @@ void SolveFix(const std::vector<Correspondence>& corr, const std::vector<int64_t
   FixFromRefined(*ref, frame, mean_depth, mount, prior, held, with_prior, o, out);
 }
 
-}  // namespace navmark::client::pose
+}  // namespace navmark::client::track

@@ -1,7 +1,7 @@
 // Fine tracking of one frame from the tile cache (dissertation ch. V): the tiles the INS
 // prior's footprint (plus its uncertainty) covers, read from the cache alone; the landmarks'
 // scale window (§5.5.5); the frame's j strongest keypoints not finer than the database; then
-// pose::TrackFrame. Template landmarks go to pose::TrackFrameByTemplates with the frame.
+// track::TrackFrame. Template landmarks go to track::TrackFrameByTemplates with the frame.
 #pragma once
 
 #include <optional>
@@ -10,27 +10,27 @@
 #include "client/cache/cached_landmarks.h"
 #include "client/cache/tile_cache.h"
 #include "client/match/scale_filter.h"
-#include "client/pose/fine_tracker.h"
-#include "client/pose/template_tracker.h"
+#include "client/track/fine_tracker.h"
+#include "client/track/template_tracker.h"
 #include "common/camera.h"
 #include "common/tiles.h"
 #include "features/feature_detector.h"
 
-namespace navmark::client {
+namespace navmark::client::track {
 
 struct LocatorOptions {
-  pose::TrackerOptions tracker;
-  pose::TemplateTrackerOptions templates;  // when the query's kind is template
-  int zoom = 15;                           // of the preloaded tiles
-  v1::TileQuery query;                     // as preloaded (kind, k, scale window, NavRank floor)
-  int max_keypoints = 5000;                // j
-  int max_landmarks = 10000;               // k, best NavRank first over the tiles read
-  bool scale_filter = true;                // §5.5.5
-  double min_keypoint_px = 12;             // BRISK's smallest keypoint
+  TrackerOptions tracker;
+  track::TemplateTrackerOptions templates;  // when the query's kind is template
+  int zoom = 15;                            // of the preloaded tiles
+  v1::TileQuery query;                      // as preloaded (kind, k, scale window, NavRank floor)
+  int max_keypoints = 5000;                 // j
+  int max_landmarks = 10000;                // k, best NavRank first over the tiles read
+  bool scale_filter = true;                 // §5.5.5
+  double min_keypoint_px = 12;              // BRISK's smallest keypoint
 };
 
 struct LocateResult {
-  pose::TrackResult track;
+  TrackResult track;
   int tiles = 0, tiles_missing = 0;
   int landmarks = 0, keypoints = 0;
   double extract_ms = 0, load_ms = 0;
@@ -44,18 +44,15 @@ class OnboardLocator {
   // One frame's features (detected with the database's kind) from the prior. Errors only when
   // the cache cannot be read; a frame that cannot be fixed says why in track.reason.
   common::StatusOr<LocateResult> Locate(const features::FrameFeatures& features,
-                                        const pose::PosePrior& prior);
+                                        const PosePrior& prior);
   // Cache entries that failed their checksum (cache/cached_landmarks.h: the rule).
   const std::vector<common::TileId>& damaged_tiles() const { return tiles_.damaged(); }
   const LocatorOptions& options() const { return o_; }
 
  private:
-  // The mean height of the cached landmarks nearest the aircraft: the tile under it, or the
-  // nearest ring of tiles around it (up to 3) that holds some; none when no ring does.
-  common::StatusOr<std::optional<double>> TerrainUnder(const common::TileId& nadir);
   // How far from the aircraft the frame can see the ground (m): the image diagonal's ground
   // half-extent at `agl`, tilted by the mount, plus 3 sigma of the prior position.
-  double FootprintReach(double agl, const pose::PosePrior& prior) const;
+  double FootprintReach(double agl, const PosePrior& prior) const;
   // The landmarks of the tiles from `nw` to `se` within the scale window (with the filter on),
   // the best `max_landmarks` by NavRank; counts tiles into `out`, and the finest scale kept.
   common::StatusOr<match::Landmarks> GatherLandmarks(const common::TileId& nw,
@@ -69,4 +66,4 @@ class OnboardLocator {
   LocatorOptions o_;
 };
 
-}  // namespace navmark::client
+}  // namespace navmark::client::track

@@ -3,21 +3,21 @@
 // rendered from a known pose with sensor noise, an INS prior tens of metres off. 3-DoF and 6-DoF
 // fixes land within the accuracy the geometry allows; the recorder's sets are consistent; a prior
 // pointing at the wrong ground is refused, with a reason.
-#include "client/pose/fine_tracker.h"
+#include "client/track/fine_tracker.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 
 #include "client/match/keypoints.h"
-#include "client/onboard_locator.h"
+#include "client/track/onboard_locator.h"
 #include "common/camera_pose.h"
 #include "features/feature_detector.h"
 #include "support/plane_world.h"
 #include "support/pose_prior.h"
 #include "support/test_files.h"
 
-namespace navmark::client::pose {
+namespace navmark::client::track {
 namespace {
 
 using common::DegToRad;
@@ -305,4 +305,4 @@ TEST_F(FineTracker, WrongGroundIsRefusedWithAReason) {
 }
 
 }  // namespace
-}  // namespace navmark::client::pose
+}  // namespace navmark::client::track

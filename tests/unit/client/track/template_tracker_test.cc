@@ -5,7 +5,7 @@
 // it (fields whose brightness inverted, a gamma, blur and noise). The fix lands within the
 // geometry's accuracy in every case, the recorder's sets are consistent, and a prior pointing
 // at the wrong ground is refused.
-#include "client/pose/template_tracker.h"
+#include "client/track/template_tracker.h"
 
 #include <gtest/gtest.h>
 
@@ -19,7 +19,7 @@
 #include "support/pose_prior.h"
 #include "support/test_files.h"
 
-namespace navmark::client::pose {
+namespace navmark::client::track {
 namespace {
 
 using common::DegToRad;
@@ -187,4 +187,4 @@ TEST_F(TemplateTracker, WrongGroundOrNoTemplatesIsRefusedWithAReason) {
 }
 
 }  // namespace
-}  // namespace navmark::client::pose
+}  // namespace navmark::client::track

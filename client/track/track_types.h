@@ -12,7 +12,7 @@
 #include "common/attitude.h"
 #include "common/geodesy.h"
 
-namespace navmark::client::pose {
+namespace navmark::client::track {
 
 struct PosePrior {
   common::Geodetic body;      // INS position (radians, ellipsoidal height)
@@ -41,7 +41,7 @@ struct TrackerOptions {
   double search_sigmas = 3;    // search radius in prior standard deviations
   double min_radius_px = 8;
   double pixel_sigma = 1.0;  // keypoint error at the finest scale (px)
-  RansacOptions ransac{4.0, 0.999, 50, 2000, 1};
+  pose::RansacOptions ransac{4.0, 0.999, 50, 2000, 1};
   bool landmark_uncertainty = true;
   // Of a landmark's vertical sigma, the part that is its own, not the footprint's common
   // offset (m; correspondence.h, SetLandmarkUncertainty). Infinite: all of it its own.
@@ -101,4 +101,4 @@ struct TrackResult {
   std::vector<Eigen::Vector3d> inlier_ecef;
 };
 
-}  // namespace navmark::client::pose
+}  // namespace navmark::client::track

@@ -10,11 +10,11 @@
 
 #include "client/match/landmarks.h"
 #include "client/match/template_channel_cache.h"
-#include "client/pose/track_types.h"
+#include "client/track/track_types.h"
 #include "common/camera.h"
 #include "features/channel_kind.h"
 
-namespace navmark::client::pose {
+namespace navmark::client::track {
 
 struct TemplateTrackerOptions {
   int max_radius_px = 120;   // the coarse window's bound, grid pixels
@@ -36,4 +36,4 @@ TrackResult TrackFrameByTemplates(const cv::Mat& grey, const match::Landmarks& l
                                   const TemplateTrackerOptions& template_options = {},
                                   match::TemplateChannelCache* channels = nullptr);
 
-}  // namespace navmark::client::pose
+}  // namespace navmark::client::track

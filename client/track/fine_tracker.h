@@ -7,13 +7,13 @@
 #pragma once
 
 #include "client/match/landmarks.h"
-#include "client/pose/track_types.h"
+#include "client/track/track_types.h"
 #include "common/camera.h"
 
-namespace navmark::client::pose {
+namespace navmark::client::track {
 
 TrackResult TrackFrame(const match::ImageKeypoints& keypoints, const match::Landmarks& landmarks,
                        const common::PinholeIntrinsics& camera, const common::CameraMount& mount,
                        const PosePrior& prior, const TrackerOptions& options = {});
 
-}  // namespace navmark::client::pose
+}  // namespace navmark::client::track
