@@ -50,13 +50,8 @@ struct World {
 };
 
 common::PinholeIntrinsics Camera(const Options& o) {
-  common::PinholeIntrinsics cam;
-  cam.width = o.width;
-  cam.height = o.height;
-  cam.fx = cam.fy = o.width / 2.0 / std::tan(o.fov * M_PI / 360);
-  cam.cx = (o.width - 1) / 2.0;
-  cam.cy = (o.height - 1) / 2.0;
-  return cam;
+  return common::PinholeIntrinsics::Centred(o.width, o.height,
+                                            o.width / 2.0 / std::tan(o.fov * M_PI / 360));
 }
 
 void MakeWorld(const Options& o, double gsd, World* w) {

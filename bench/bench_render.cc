@@ -110,10 +110,7 @@ int main(int argc, char** argv) {
   const auto& o = *sc.ortho;
   // Camera: footprint about 60 % of the image's shorter side at nadir.
   const double ground = 0.6 * std::min(o.width(), o.height()) * o.gsd_m();
-  common::PinholeIntrinsics k;
-  k.width = k.height = size;
-  k.fx = k.fy = size * agl / ground;
-  k.cx = k.cy = (size - 1) / 2.0;
+  const auto k = common::PinholeIntrinsics::Centred(size, size, size * agl / ground);
   auto centre = o.LatLonOf(o.width() / 2.0, o.height() / 2.0);
   const double h0 = sc.terrain->HeightAt(centre->x(), centre->y()) + agl;
   const common::LocalNed ned({common::DegToRad(centre->x()), common::DegToRad(centre->y()), h0});

@@ -312,21 +312,16 @@ int main(int argc, char** argv) {
   std::printf(
       "  with the reply cache, cold (first fetch)  : %6.1f tiles/s   p50 %7.1f ms  p99 %7.1f ms\n",
       fetches / cold.seconds, bench::Percentile(cold.ms, 50), bench::Percentile(cold.ms, 99));
-  std::printf(
-      "  warm (same tiles), glibc's default heap   : %6.1f tiles/s   p50 %7.1f ms  p99 %7.1f ms"
-      "  (%.1fx the tiles/s without)\n",
-      fetches / warm_default.seconds, bench::Percentile(warm_default.ms, 50),
-      bench::Percentile(warm_default.ms, 99), g.seconds / warm_default.seconds);
-  std::printf(
-      "  warm, freed heap kept (as navmark-server) : %6.1f tiles/s   p50 %7.1f ms  p99 %7.1f ms"
-      "  (%.1fx the tiles/s without)\n",
-      fetches / warm.seconds, bench::Percentile(warm.ms, 50), bench::Percentile(warm.ms, 99),
-      g.seconds / warm.seconds);
-  std::printf(
-      "  same, clients not decoding (raw bytes)    : %6.1f tiles/s   p50 %7.1f ms  p99 %7.1f ms"
-      "  (%.1fx the tiles/s without)\n",
-      fetches / warm_raw.seconds, bench::Percentile(warm_raw.ms, 50),
-      bench::Percentile(warm_raw.ms, 99), g.seconds / warm_raw.seconds);
+  // A warm pass beside the server without the cache (g).
+  const auto warm_row = [&](const char* label, const Fetches& w) {
+    std::printf(
+        "  %-41s : %6.1f tiles/s   p50 %7.1f ms  p99 %7.1f ms  (%.1fx the tiles/s without)\n",
+        label, fetches / w.seconds, bench::Percentile(w.ms, 50), bench::Percentile(w.ms, 99),
+        g.seconds / w.seconds);
+  };
+  warm_row("warm (same tiles), glibc's default heap", warm_default);
+  warm_row("warm, freed heap kept (as navmark-server)", warm);
+  warm_row("same, clients not decoding (raw bytes)", warm_raw);
   std::printf(
       "  reply cache: %lld replies, %.1f MB of a %lld MB budget, %lld hits, %lld misses; process "
       "RSS %.0f MB before, %.0f MB after the default heap's passes, %.0f MB after the kept "

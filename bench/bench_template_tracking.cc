@@ -141,12 +141,7 @@ int main(int argc, char** argv) {
               o.agl);
   std::printf("%s\n\n", bench::MachineLine().c_str());
 
-  common::PinholeIntrinsics cam;
-  cam.width = o.width;
-  cam.height = o.height;
-  cam.fx = cam.fy = o.fx;
-  cam.cx = (o.width - 1) / 2.0;
-  cam.cy = (o.height - 1) / 2.0;
+  const auto cam = common::PinholeIntrinsics::Centred(o.width, o.height, o.fx);
   const common::CameraMount mount = common::CameraMount::Downward(0);
   const sim::Renderer renderer(**ortho, terrain, cam);
   std::mt19937_64 rng(5);

@@ -19,6 +19,7 @@ struct GlobalFlags {
   bool verbose = false;
 };
 
+using Register = void (*)(CLI::App& app, GlobalFlags& g, Action& action);
 void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action);
 void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action);
 void RegisterCache(CLI::App& app, GlobalFlags& g, Action& action);  // preload, cache
@@ -32,6 +33,9 @@ void RegisterReplay(CLI::App& app, GlobalFlags& g, Action& action);  // a flight
 void RegisterCalibrate(CLI::App& app, GlobalFlags& g, Action& action);
 void RegisterMaintenance(CLI::App& app, GlobalFlags& g, Action& action);  // corrections, navrank
 void RegisterCoverage(CLI::App& app, GlobalFlags& g, Action& action);
+// The aircraft's commands, as navmark-onboard has them (and navmark too).
+inline constexpr Register kAircraftCommands[] = {RegisterCache, RegisterLocate, RegisterUpload,
+                                                 RegisterFly, RegisterReplay};
 
 // A command's failure: what was wrong and what to do (the message the user reads).
 common::Status Failure(std::string message);

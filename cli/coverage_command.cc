@@ -42,10 +42,8 @@ common::StatusOr<common::PinholeIntrinsics> CameraOf(const CoverageFlags& f) {
         "PX");
   }
   NAVMARK_ASSIGN_OR_RETURN(const auto wh, ParseNumbers(f.image_size, 2, "--image-size"));
-  common::PinholeIntrinsics k;
-  k.width = static_cast<int>(wh[0]), k.height = static_cast<int>(wh[1]);
-  k.fx = k.fy = f.focal_px;
-  k.cx = (k.width - 1) / 2.0, k.cy = (k.height - 1) / 2.0;
+  const auto k = common::PinholeIntrinsics::Centred(static_cast<int>(wh[0]),
+                                                    static_cast<int>(wh[1]), f.focal_px);
   NAVMARK_RETURN_IF_ERROR(k.Validate());
   return k;
 }

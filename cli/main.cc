@@ -29,18 +29,10 @@ int main(int argc, char** argv) {
   app.add_option("--home", g.home,
                  "folder of the embedded database (default: $NAVMARK_HOME, else .navmark in the "
                  "checkout the program was built in)");
-  RegisterDb(app, g, action);
-  RegisterIngest(app, g, action);
-  RegisterCache(app, g, action);
-  RegisterSim(app, g, action);
-  RegisterWorld(app, g, action);
-  RegisterEval(app, g, action);
-  RegisterLocate(app, g, action);
-  RegisterUpload(app, g, action);
-  RegisterFly(app, g, action);
-  RegisterReplay(app, g, action);
-  RegisterCalibrate(app, g, action);
-  RegisterMaintenance(app, g, action);
-  RegisterCoverage(app, g, action);
+  for (Register r : {RegisterDb, RegisterIngest, RegisterCache, RegisterSim, RegisterWorld,
+                     RegisterEval, RegisterLocate, RegisterUpload, RegisterFly, RegisterReplay,
+                     RegisterCalibrate, RegisterMaintenance, RegisterCoverage}) {
+    r(app, g, action);
+  }
   return Run(app, g, action, argc, argv);
 }

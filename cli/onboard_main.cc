@@ -18,10 +18,6 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   GlobalFlags g;
   Action action;
-  RegisterCache(app, g, action);
-  RegisterLocate(app, g, action);
-  RegisterUpload(app, g, action);
-  RegisterFly(app, g, action);
-  RegisterReplay(app, g, action);
+  for (Register r : kAircraftCommands) r(app, g, action);
   return Run(app, g, action, argc, argv);
 }

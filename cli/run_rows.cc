@@ -1,5 +1,6 @@
 #include "cli/run_rows.h"
 
+#include "common/degree_fields.h"
 #include "common/geodesy.h"
 
 namespace navmark::cli {
@@ -29,13 +30,8 @@ flight::NavRow NavRowOf(int64_t frame, double time_s, const client::NavOutcome& 
   flight::NavRow r;
   r.frame = frame;
   r.time_s = time_s;
-  r.lat_deg = common::RadToDeg(n.position.lat);
-  r.lon_deg = common::RadToDeg(n.position.lon);
-  r.height_m = n.position.height;
-  r.var_n_m2 = n.cov_ned(0, 0);
-  r.var_e_m2 = n.cov_ned(1, 1);
-  r.var_d_m2 = n.cov_ned(2, 2);
-  r.cov_ne_m2 = n.cov_ned(0, 1);
+  common::SetPositionDeg(n.position, &r);
+  common::SetNedCovariance(n.cov_ned, &r);
   r.vel_err_n_mps = n.velocity_error.x();
   r.vel_err_e_mps = n.velocity_error.y();
   r.sigma_vel_n_mps = n.velocity_sigma.x();
@@ -64,12 +60,8 @@ flight::FixRow FixRowOf(int64_t frame, double time_s, const client::FrameOutcome
   const client::track::LocateResult& r = o.locate;
   const client::track::TrackResult& t = r.track;
   if (t.fix) {
-    row.lat_deg = common::RadToDeg(t.body.lat);
-    row.lon_deg = common::RadToDeg(t.body.lon);
-    row.height_m = t.body.height;
-    row.roll_deg = common::RadToDeg(t.attitude.roll);
-    row.pitch_deg = common::RadToDeg(t.attitude.pitch);
-    row.yaw_deg = common::RadToDeg(t.attitude.yaw);
+    common::SetPositionDeg(t.body, &row);
+    common::SetAttitudeDeg(t.attitude, &row);
     row.sigma_roll_deg = common::RadToDeg(t.attitude_sigma.x());
     row.sigma_pitch_deg = common::RadToDeg(t.attitude_sigma.y());
     row.sigma_yaw_deg = common::RadToDeg(t.attitude_sigma.z());

@@ -504,7 +504,7 @@ void Navigator::RecordTrack(const track::LocateResult& r, bool handover,
     // The search found the aircraft (two agreeing checks over a posterior of many frames) where
     // the solution says it cannot be: the INS drifted beyond its error model. The search is
     // the independent one; the solution starts again there.
-    const double off = common::LocalNed(filter_.position()).ToNed(r.track.body).head<2>().norm();
+    const double off = common::HorizontalDistance(filter_.position(), r.track.body);
     d = filter_.Reset(fix);
     if (d.used) {
       char b[160];

@@ -6,15 +6,19 @@
 
 namespace navmark::common {
 
-PinholeIntrinsics PinholeIntrinsics::FromFocalLength(double focal_mm, double pixel_pitch_um,
-                                                     int width, int height) {
+PinholeIntrinsics PinholeIntrinsics::Centred(int width, int height, double focal_px) {
   PinholeIntrinsics k;
-  k.fx = k.fy = focal_mm * 1000.0 / pixel_pitch_um;
+  k.fx = k.fy = focal_px;
   k.width = width;
   k.height = height;
   k.cx = (width - 1) / 2.0;
   k.cy = (height - 1) / 2.0;
   return k;
+}
+
+PinholeIntrinsics PinholeIntrinsics::FromFocalLength(double focal_mm, double pixel_pitch_um,
+                                                     int width, int height) {
+  return Centred(width, height, focal_mm * 1000.0 / pixel_pitch_um);
 }
 
 common::Status PinholeIntrinsics::Validate() const {

@@ -18,6 +18,9 @@ struct PinholeIntrinsics {
   // Radial distortion, x_d = x (1 + k1 r^2 + k2 r^4) on normalised coordinates (Brown 1966).
   double k1 = 0, k2 = 0;
 
+  // Square pixels of focal length `focal_px`, the principal point at the image centre (the
+  // middle of pixels (width - 1) / 2, (height - 1) / 2), no distortion.
+  static PinholeIntrinsics Centred(int width, int height, double focal_px);
   // From the lens focal length (mm) and pixel pitch (um), principal point at the image centre.
   static PinholeIntrinsics FromFocalLength(double focal_mm, double pixel_pitch_um, int width,
                                            int height);

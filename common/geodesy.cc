@@ -51,4 +51,8 @@ GeodesicLine GeodesicInverse(double lat1, double lon1, double lat2, double lon2)
   return g;
 }
 
+double HorizontalDistance(const Geodetic& a, const Geodetic& b) {
+  return LocalNed(a).ToNed(b).head<2>().norm();
+}
+
 }  // namespace navmark::common

@@ -40,6 +40,9 @@ class LocalNed {
   Eigen::Matrix3d R_ecef_ned_;
 };
 
+// The horizontal distance (m) from `a` to `b`, north and east in a's local NED frame.
+double HorizontalDistance(const Geodetic& a, const Geodetic& b);
+
 // Geodesic (shortest path on the ellipsoid) between two points.
 struct GeodesicLine {
   double distance_m = 0;

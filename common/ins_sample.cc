@@ -1,6 +1,7 @@
 #include "common/ins_sample.h"
 
 #include <cmath>
+#include <initializer_list>
 
 namespace navmark::common {
 namespace {
@@ -20,19 +21,14 @@ double LerpDeg(double a, double b, double w) {
 InsSample Interpolate(const InsSample& a, const InsSample& b, double w) {
   if (w == 1.0) return b;
   InsSample out = b;
-  out.lat_deg = Lerp(a.lat_deg, b.lat_deg, w);
-  out.lon_deg = LerpDeg(a.lon_deg, b.lon_deg, w);
-  out.height_m = Lerp(a.height_m, b.height_m, w);
-  out.roll_deg = LerpDeg(a.roll_deg, b.roll_deg, w);
-  out.pitch_deg = Lerp(a.pitch_deg, b.pitch_deg, w);
-  out.yaw_deg = LerpDeg(a.yaw_deg, b.yaw_deg, w);
-  out.var_n_m2 = Lerp(a.var_n_m2, b.var_n_m2, w);
-  out.var_e_m2 = Lerp(a.var_e_m2, b.var_e_m2, w);
-  out.var_d_m2 = Lerp(a.var_d_m2, b.var_d_m2, w);
-  out.cov_ne_m2 = Lerp(a.cov_ne_m2, b.cov_ne_m2, w);
-  out.sigma_roll_deg = Lerp(a.sigma_roll_deg, b.sigma_roll_deg, w);
-  out.sigma_pitch_deg = Lerp(a.sigma_pitch_deg, b.sigma_pitch_deg, w);
-  out.sigma_yaw_deg = Lerp(a.sigma_yaw_deg, b.sigma_yaw_deg, w);
+  // Angles that wrap (longitude, roll, heading) go the short way round the circle.
+  for (double InsSample::*m : {&InsSample::lon_deg, &InsSample::roll_deg, &InsSample::yaw_deg})
+    out.*m = LerpDeg(a.*m, b.*m, w);
+  for (double InsSample::*m :
+       {&InsSample::lat_deg, &InsSample::height_m, &InsSample::pitch_deg, &InsSample::var_n_m2,
+        &InsSample::var_e_m2, &InsSample::var_d_m2, &InsSample::cov_ne_m2,
+        &InsSample::sigma_roll_deg, &InsSample::sigma_pitch_deg, &InsSample::sigma_yaw_deg})
+    out.*m = Lerp(a.*m, b.*m, w);
   return out;
 }
 

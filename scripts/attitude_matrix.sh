@@ -26,55 +26,17 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 source "$root/scripts/experiment_lib.sh"
 bands="1" kinds="brisk template" sigmas="0 0.05 0.1 0.5 1 2" tau=300 modes="" seeds="14"
 terrain=(--terrain-height 0) caches="" out=$root/.navmark/attitude-matrix locate_flags=()
-images=()
-while [[ $# -gt 0 ]]; do
-  case $1 in
-    --terrain-height) terrain=(--terrain-height "$2"); shift 2 ;;
-    --bands) bands=$2; shift 2 ;;
-    --kinds) kinds=$2; shift 2 ;;
-    --sigmas) sigmas=$2; shift 2 ;;
-    --tau) tau=$2; shift 2 ;;
-    --modes) modes=$2; shift 2 ;;
-    --seeds) seeds=$2; shift 2 ;;
-    --caches) caches=$(realpath "$2"); shift 2 ;;
-    --locate) read -r -a locate_flags <<<"$2"; shift 2 ;;
-    --out) out=$2; shift 2 ;;
-    -h|--help) sed -n '2,23p' "$0"; exit 0 ;;
-    --*) echo "unknown option $1 (see --help)" >&2; exit 2 ;;
-    *) images+=("$(realpath "$1")"); shift ;;
-  esac
-done
-[[ ${#images[@]} -ge 2 ]] || { sed -n '2,23p' "$0"; exit 2; }
+matrix_options 2 0 "--terrain-height:+terrain --bands:bands --kinds:kinds --sigmas:sigmas
+  --tau:tau --modes:modes --seeds:seeds --caches:/caches
+  --locate:@locate_flags --out:out" "$@"
 experiment_out "$out"
 cd "$out"
-declare -A image_of
-years=()
-for image in "${images[@]}"; do
-  y=$(basename "$image" | grep -oE '[12][0-9]{7}' | head -n 1 | cut -c1-4 || true)
-  [[ -n $y ]] || y=$(basename "$image" .tif)
-  image_of[$y]=$image
-  years+=("$y")
-done
+image_years
 bbox=$("$navmark" sim "${images[0]}" --print-bbox)
 
 if [[ -z $caches ]]; then
   caches=$out/cache
-  echo "building $(( ${#years[@]} * $(wc -w <<<"$bands") * $(wc -w <<<"$kinds") )) databases and caches..." >&2
-  for band in $bands; do
-    for kind in $kinds; do
-      for y in "${years[@]}"; do
-        name=b$band-$kind-$y
-        mkdir -p "$out/db/$name"
-        start_stack "$name" "$out/db/$name"
-        "$navmark" ingest "${image_of[$y]}" "${terrain[@]}" --detector "$kind" --band "$band" -q >/dev/null
-        start_server "$name" "$out/db/$name"
-        "$navmark" preload "${link[@]}" --bbox "$bbox" --cache "$caches/$name" --zoom 15 \
-          --kind "$kind" >/dev/null 2>>"$out/preload.log"
-        stop_stack
-        rm -rf "$out/db/$name"
-      done
-    done
-  done
+  build_caches "$caches" "$bands" "$kinds" "${years[@]}"
 fi
 
 echo "rendering flights..." >&2

@@ -21,12 +21,9 @@
 # The last line, "row: ...", is the table in one line (scripts/calibration_matrix.sh).
 set -euo pipefail
 source "$(dirname "$0")/experiment_lib.sh"
-experiment_options "$@"
-set -- "${rest[@]}"
-[[ $# -ge 1 ]] || { sed -n '2,22p' "$0"; exit 2; }
-image=$(realpath "$1")
-flight_image=$(realpath "${FLIGHT_IMAGE:-$1}")
-experiment_out "${2:-$root/.navmark/calibration-experiment}"
+experiment_options "image" "$@"
+flight_image=$(realpath "${FLIGHT_IMAGE:-$image}")
+experiment_out "${rest[0]:-$root/.navmark/calibration-experiment}"
 cd "$out"
 mkdir -p cal
 kind=${KIND:-template}

@@ -10,25 +10,11 @@
 # A year is the first 8-digit date (YYYYMMDD) in an image's file name, else the name itself.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
+source "$root/scripts/experiment_lib.sh"
 bench=$root/build/bin/bench_template_tracking
 bands="1 4" frames=24
-images=()
-while [[ $# -gt 0 ]]; do
-  case $1 in
-    --bands) bands=$2; shift 2 ;;
-    --frames) frames=$2; shift 2 ;;
-    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
-    --*) echo "unknown option $1 (see --help)" >&2; exit 2 ;;
-    *) images+=("$(realpath "$1")"); shift ;;
-  esac
-done
-[[ ${#images[@]} -ge 2 ]] || { sed -n '2,11p' "$0"; exit 2; }
+matrix_options 2 0 "--bands:bands --frames:frames" "$@"
 [[ -x $bench ]] || { echo "no $bench: run scripts/build.sh release first" >&2; exit 2; }
-year() {
-  local y
-  y=$(basename "$1" | grep -oE '[12][0-9]{7}' | head -n 1 | cut -c1-4 || true)
-  echo "${y:-$(basename "$1" .tif)}"
-}
 rows=$(mktemp)
 trap 'rm -f "$rows"' EXIT
 printf '%-12s %-4s %-7s | %-22s | %-22s | %s\n' "db -> flight" band frames "cfog fixes p50 p95 m" \
@@ -41,7 +27,7 @@ for band in $bands; do
       for att in level banked; do
         c=$(awk -v a="templates, cfog, $att" 'index($0, a) == 1 {print $(NF-4), $(NF-1), $NF}' <<<"$out")
         o=$(awk -v a="templates, orientation, $att" 'index($0, a) == 1 {print $(NF-4), $(NF-1), $NF}' <<<"$out")
-        pair="$(year "$db")->$(year "$fl")"
+        pair="$(year_of "$db")->$(year_of "$fl")"
         printf '%-12s %-4s %-7s | %-22s | %-22s | %s\n' "$pair" "$band" "$att" "$c" "$o" "$ratio"
         cross=0
         [[ $db != "$fl" ]] && cross=1

@@ -9,16 +9,10 @@
 # Needs a build (scripts/build.sh); starts its own throw-away embedded PostGIS and server.
 set -euo pipefail
 source "$(dirname "$0")/experiment_lib.sh"
-experiment_options "$@"
-set -- "${rest[@]}"
-[[ $# -ge 1 ]] || { sed -n '2,8p' "$0"; exit 2; }
-image=$(realpath "$1")
-experiment_out "${2:-$root/.navmark/coverage-example}"
-start_stack coverage "$out"
-"$navmark" ingest "$image" "${terrain[@]}" "${band[@]}" -q | head -n 1
-start_server coverage "$out"
+experiment_options "image" "$@"
+experiment_out "${rest[0]:-$root/.navmark/coverage-example}"
+serve coverage "$image"
 # A corridor from the image's south-west, 10 % inside its box, to 15 % past its east edge.
-bbox=$("$navmark" sim "$image" --print-bbox)
 IFS=, read -r w s e n <<<"$bbox"
 line=$(awk -v w="$w" -v s="$s" -v e="$e" -v n="$n" 'BEGIN {
   printf "%.6f %.6f, %.6f %.6f, %.6f %.6f", w + 0.1 * (e - w), s + 0.1 * (n - s),

@@ -14,13 +14,8 @@
 #   e.g. scripts/cross_year_experiment.sh naip_2012.tif naip_2009.tif naip_2014.tif --terrain-height 480
 set -euo pipefail
 source "$(dirname "$0")/experiment_lib.sh"
-experiment_options "$@"
-set -- "${rest[@]}"
-[[ $# -ge 3 ]] || { sed -n '2,14p' "$0"; exit 2; }
-db_image=$(realpath "$1")
-extra_image=$(realpath "$2")
-flight_image=$(realpath "$3")
-experiment_out "${4:-$root/.navmark/cross-year-experiment}"
+experiment_options "db_image extra_image flight_image" "$@"
+experiment_out "${rest[0]:-$root/.navmark/cross-year-experiment}"
 cd "$out"
 sim=("${terrain[@]}" --agl 1500 --image-size 640x480 --fx 375 --rate 0.5 --blur 0.7 --noise 2
   --gain 1.1 --jpeg 90 --pattern lawnmower --heading 90 --length 3000 --width 1400

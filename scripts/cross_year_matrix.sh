@@ -23,32 +23,11 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 source "$root/scripts/experiment_lib.sh"
 bands="1 4" kinds="brisk template" profiles="s50 s60 cam2" rate=0.5 terrain=(--terrain-height 0)
 out=$root/.navmark/cross-year-matrix
-images=()
-while [[ $# -gt 0 ]]; do
-  case $1 in
-    --terrain-height) terrain=(--terrain-height "$2"); shift 2 ;;
-    --bands) bands=$2; shift 2 ;;
-    --kinds) kinds=$2; shift 2 ;;
-    --profiles) profiles=$2; shift 2 ;;
-    --rate) rate=$2; shift 2 ;;
-    --out) out=$2; shift 2 ;;
-    -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
-    --*) echo "unknown option $1 (see --help)" >&2; exit 2 ;;
-    *) images+=("$(realpath "$1")"); shift ;;
-  esac
-done
-[[ ${#images[@]} -ge 2 ]] || { sed -n '2,21p' "$0"; exit 2; }
+matrix_options 2 0 "--terrain-height:+terrain --bands:bands --kinds:kinds --profiles:profiles
+  --rate:rate --out:out" "$@"
 experiment_out "$out"
 cd "$out"
-declare -A year_of image_of
-years=()
-for image in "${images[@]}"; do
-  y=$(basename "$image" | grep -oE '[12][0-9]{7}' | head -n 1 | cut -c1-4 || true)
-  [[ -n $y ]] || y=$(basename "$image" .tif)
-  [[ -z ${image_of[$y]:-} ]] || { echo "two images of $y" >&2; exit 2; }
-  image_of[$y]=$image
-  years+=("$y")
-done
+image_years
 # Databases: each year alone and each pair.
 dbs=()
 for ((i = 0; i < ${#years[@]}; ++i)); do
@@ -57,34 +36,8 @@ for ((i = 0; i < ${#years[@]}; ++i)); do
 done
 bbox=$("$navmark" sim "${images[0]}" --print-bbox)
 
-profile_flags() {
-  case $1 in
-    s50) echo --image-size 640x480 --fx 375 --agl 1500 --speed 50 --max-bank 20 ;;
-    s60) echo --image-size 640x480 --fx 375 --agl 1500 --speed 60 --max-bank 28 ;;
-    cam2) echo --image-size 800x600 --fx 600 --agl 2000 --speed 50 --max-bank 20 ;;
-    *) echo "unknown profile $1" >&2; exit 2 ;;
-  esac
-}
 
-echo "building $(( ${#dbs[@]} * $(wc -w <<<"$bands") * $(wc -w <<<"$kinds") )) databases and caches..." >&2
-for band in $bands; do
-  for kind in $kinds; do
-    for db in "${dbs[@]}"; do
-      name=b$band-$kind-$db
-      mkdir -p "$out/db/$name"
-      start_stack "$name" "$out/db/$name"
-      for y in ${db//+/ }; do
-        "$navmark" ingest "${image_of[$y]}" "${terrain[@]}" --detector "$kind" --band "$band" \
-          --date "$(basename "${image_of[$y]}" | grep -oE '[12][0-9]{7}' | head -n 1 |
-            sed -E 's/(....)(..)(..)/\1-\2-\3/')" -q >/dev/null
-      done
-      start_server "$name" "$out/db/$name"
-      "$navmark" preload "${link[@]}" --bbox "$bbox" --cache "$out/cache/$name" --zoom 15 \
-        --kind "$kind" >/dev/null 2>>"$out/preload.log"
-      stop_stack
-    done
-  done
-done
+build_caches "$out/cache" "$bands" "$kinds" "${dbs[@]}"
 du -sk "$out"/cache/* | sed "s|$out/cache/||" >"$out/cache_kb.txt"
 
 echo "rendering $(( ${#years[@]} * $(wc -w <<<"$bands") * $(wc -w <<<"$profiles") )) flights..." >&2

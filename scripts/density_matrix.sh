@@ -14,28 +14,11 @@
 # date (YYYYMMDD) in an image's file name, else the name itself.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
+source "$root/scripts/experiment_lib.sh"
 terrain=(--terrain-height 0) band=() out=$root/.navmark/density-matrix
 settings="t30=;t20=--detector-threshold 20;t10=--detector-threshold 10"
-images=()
-while [[ $# -gt 0 ]]; do
-  case $1 in
-    --terrain-height) terrain=(--terrain-height "$2"); shift 2 ;;
-    --band) band=(--band "$2"); shift 2 ;;
-    --settings) settings=$2; shift 2 ;;
-    --out) out=$2; shift 2 ;;
-    -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
-    --*) echo "unknown option $1 (see --help)" >&2; exit 2 ;;
-    *) images+=("$(realpath "$1")"); shift ;;
-  esac
-done
-[[ ${#images[@]} -ge 2 ]] || { sed -n '2,15p' "$0"; exit 2; }
-rm -rf "$out" && mkdir -p "$out"
-out=$(realpath "$out")
-year() {
-  local y
-  y=$(basename "$1" | grep -oE '[12][0-9]{7}' | head -n 1 | cut -c1-4 || true)
-  echo "${y:-$(basename "$1" .tif)}"
-}
+matrix_options 2 0 "--terrain-height:+terrain --band:+band --settings:settings --out:out" "$@"
+experiment_out "$out"
 # "| L0 | 80 / 82 | ..." -> 80
 fixes() { sed -n "s/^| $1 | *\([0-9]*\) *\/.*/\1/p" "$2" | head -n 1; }
 echo "setting,db,flight,landmarks,L0,L1,L2,L3,frames,L2_of_L0" >"$out/matrix.csv"
@@ -46,7 +29,7 @@ for entry in "${entries[@]}"; do
   for db in "${images[@]}"; do
     for flight in "${images[@]}"; do
       [[ $db == "$flight" ]] && continue
-      run=$out/$name-$(year "$db")-$(year "$flight")
+      run=$out/$name-$(year_of "$db")-$(year_of "$flight")
       "$root/scripts/navrank_experiment.sh" "$db" "$flight" "${terrain[@]}" "${band[@]}" \
         --ingest "$flags" "$run" >"$run.log" 2>&1 || { echo "failed: see $run.log" >&2; exit 1; }
       stored=$(sed -n 's/.*landmarks : \([0-9]*\) .*/\1/p' "$run.log" | head -n 1)
@@ -54,9 +37,9 @@ for entry in "${entries[@]}"; do
       frames=$(sed -n 's/^| L0 | *[0-9]* *\/ *\([0-9]*\).*/\1/p' "$r" | head -n 1)
       l0=$(fixes L0 "$r") l1=$(fixes L1 "$r") l2=$(fixes L2 "$r") l3=$(fixes L3 "$r")
       share=$(awk -v a="$l2" -v b="$l0" 'BEGIN { if (b > 0) printf "%.0f %%", 100 * a / b; else print "-" }')
-      printf '%-8s %-6s %-6s %10s %7s %7s %7s %7s %9s\n' "$name" "$(year "$db")" "$(year "$flight")" \
+      printf '%-8s %-6s %-6s %10s %7s %7s %7s %7s %9s\n' "$name" "$(year_of "$db")" "$(year_of "$flight")" \
         "$stored" "$l0/$frames" "$l1" "$l2" "$l3" "$share"
-      echo "$name,$(year "$db"),$(year "$flight"),$stored,$l0,$l1,$l2,$l3,$frames,${share% %}" >>"$out/matrix.csv"
+      echo "$name,$(year_of "$db"),$(year_of "$flight"),$stored,$l0,$l1,$l2,$l3,$frames,${share% %}" >>"$out/matrix.csv"
     done
   done
 done

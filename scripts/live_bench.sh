@@ -21,18 +21,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 source "$root/scripts/experiment_lib.sh"
 onboard=${NAVMARK_BIN:-$root/build/bin}/navmark-onboard
 minutes=60 speed=4 terrain=(--terrain-height 0) out=$root/.navmark/live-bench images=()
-while [[ $# -gt 0 ]]; do
-  case $1 in
-    --terrain-height) terrain=(--terrain-height "$2"); shift 2 ;;
-    --minutes) minutes=$2; shift 2 ;;
-    --speed) speed=$2; shift 2 ;;
-    --out) out=$2; shift 2 ;;
-    -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
-    --*) echo "unknown option $1 (see --help)" >&2; exit 2 ;;
-    *) images+=("$(realpath "$1")"); shift ;;
-  esac
-done
-[[ ${#images[@]} -eq 2 ]] || { sed -n '2,20p' "$0"; exit 2; }
+matrix_options 2 2 "--terrain-height:+terrain --minutes:minutes --speed:speed --out:out" "$@"
 [[ $(nproc) -ge 2 ]] || { echo "needs two cores: fly on one, replay on the other" >&2; exit 1; }
 experiment_out "$out"
 cd "$out"

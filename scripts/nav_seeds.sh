@@ -16,27 +16,12 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 source "$root/scripts/experiment_lib.sh"
 seeds=20 ins_sigma=3000 frames=120 cloud= terrain=(--terrain-height 0) locate_flags=()
 out=$root/.navmark/nav-seeds images=()
-while [[ $# -gt 0 ]]; do
-  case $1 in
-    --terrain-height) terrain=(--terrain-height "$2"); shift 2 ;;
-    --seeds) seeds=$2; shift 2 ;;
-    --ins-sigma) ins_sigma=$2; shift 2 ;;
-    --frames) frames=$2; shift 2 ;;
-    --cloud) cloud=$2; shift 2 ;;
-    --locate) read -r -a locate_flags <<<"$2"; shift 2 ;;
-    --out) out=$2; shift 2 ;;
-    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
-    --*) echo "unknown option $1 (see --help)" >&2; exit 2 ;;
-    *) images+=("$(realpath "$1")"); shift ;;
-  esac
-done
-[[ ${#images[@]} -eq 2 ]] || { sed -n '2,13p' "$0"; exit 2; }
+matrix_options 2 2 "--terrain-height:+terrain --seeds:seeds --ins-sigma:ins_sigma
+  --frames:frames --cloud:cloud --locate:@locate_flags --out:out" "$@"
 experiment_out "$out"
 cd "$out"
-centre=$("$navmark" sim "${images[0]}" --print-bbox |
-  awk -F, '{ printf "%.6f,%.6f", ($2 + $4) / 2, ($1 + $3) / 2 }')
-"$navmark" world --source "${images[0]}" --seed 7 --center "$centre" --size 20x20 --gsd 5 --out db.tif -q >/dev/null
-"$navmark" world --source "${images[1]}" --seed 7 --center "$centre" --size 20x20 --gsd 5 --out flight.tif -q >/dev/null
+centre=$(bbox_centre "${images[0]}")
+world_pair 20x20
 mkdir -p db
 start_stack nav "$out/db"
 "$navmark" ingest db.tif "${terrain[@]}" --detector template -q >/dev/null

@@ -20,16 +20,9 @@
 # its own throw-away embedded PostGIS and server.
 set -euo pipefail
 source "$(dirname "$0")/experiment_lib.sh"
-experiment_options "$@"
-set -- "${rest[@]}"
-[[ $# -ge 2 ]] || { sed -n '2,20p' "$0"; exit 2; }
-db_image=$(realpath "$1")
-flight_image=$(realpath "$2")
-experiment_out "${3:-$root/.navmark/navrank-experiment}"
-start_stack experiment "$out"
-"$navmark" ingest "$db_image" "${terrain[@]}" "${band[@]}" "${ingest_flags[@]}" -q | sed -n '1p;/landmarks :/p'
-start_server experiment "$out"
-bbox=$("$navmark" sim "$db_image" --print-bbox)
+experiment_options "db_image flight_image" "$@"
+experiment_out "${rest[0]:-$root/.navmark/navrank-experiment}"
+serve experiment "$db_image"
 sim=("${terrain[@]}" "${band[@]}" --agl 1500 --image-size 640x480 --fx 375 --rate 0.5 --blur 0.7 --noise 2
   --gain 1.1 --jpeg 90 -q)
 cd "$out"

@@ -17,16 +17,9 @@
 # Needs a build (scripts/build.sh); starts its own throw-away embedded PostGIS and server.
 set -euo pipefail
 source "$(dirname "$0")/experiment_lib.sh"
-experiment_options "$@"
-set -- "${rest[@]}"
-[[ $# -ge 2 ]] || { sed -n '2,17p' "$0"; exit 2; }
-db_image=$(realpath "$1")
-flight_image=$(realpath "$2")
-experiment_out "${3:-$root/.navmark/search-experiment}"
-start_stack search "$out"
-"$navmark" ingest "$db_image" "${terrain[@]}" "${band[@]}" -q | head -n 1
-start_server search "$out"
-bbox=$("$navmark" sim "$db_image" --print-bbox)
+experiment_options "db_image flight_image" "$@"
+experiment_out "${rest[0]:-$root/.navmark/search-experiment}"
+serve search "$db_image"
 cd "$out"
 "$navmark" sim "$flight_image" "${terrain[@]}" "${band[@]}" --agl 1200 --image-size 400x300 --fx 300 \
   --rate 0.5 --blur 0.7 --noise 2 --gain 1.1 --jpeg 90 --pattern lawnmower --heading 90 \

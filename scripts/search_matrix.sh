@@ -32,57 +32,26 @@ source "$root/scripts/experiment_lib.sh"
 kinds="template brisk" profiles="s50 s60" size=20x20 ins_sigma=3000 frames=80 seeds=14
 terrain=(--terrain-height 0) band=() length=3000 cloud= sim_flags=() locate_flags=()
 out=$root/.navmark/search-matrix
-images=()
-while [[ $# -gt 0 ]]; do
-  case $1 in
-    --terrain-height) terrain=(--terrain-height "$2"); shift 2 ;;
-    --size) size=$2; shift 2 ;;
-    --ins-sigma) ins_sigma=$2; shift 2 ;;
-    --frames) frames=$2; shift 2 ;;
-    --kinds) kinds=$2; shift 2 ;;
-    --profiles) profiles=$2; shift 2 ;;
-    --seeds) seeds=$2; shift 2 ;;
-    --band) band=(--band "$2"); shift 2 ;;
-    --length) length=$2; shift 2 ;;
-    --cloud) cloud=$2; shift 2 ;;
-    --sim) read -r -a sim_flags <<<"$2"; shift 2 ;;
-    --locate) read -r -a locate_flags <<<"$2"; shift 2 ;;
-    --out) out=$2; shift 2 ;;
-    -h|--help) sed -n '2,28p' "$0"; exit 0 ;;
-    --*) echo "unknown option $1 (see --help)" >&2; exit 2 ;;
-    *) images+=("$(realpath "$1")"); shift ;;
-  esac
-done
-[[ ${#images[@]} -ge 2 ]] || { sed -n '2,28p' "$0"; exit 2; }
+matrix_options 2 0 "--terrain-height:+terrain --size:size --ins-sigma:ins_sigma --frames:frames
+  --kinds:kinds --profiles:profiles --seeds:seeds --band:+band --length:length
+  --cloud:cloud --sim:@sim_flags --locate:@locate_flags --out:out" "$@"
 experiment_out "$out"
 cd "$out"
 declare -A world_of
-years=()
-centre=$("$navmark" sim "${images[0]}" --print-bbox |
-  awk -F, '{ printf "%.6f,%.6f", ($2 + $4) / 2, ($1 + $3) / 2 }')
-for image in "${images[@]}"; do
-  y=$(basename "$image" | grep -oE '[12][0-9]{7}' | head -n 1 | cut -c1-4 || true)
-  [[ -n $y ]] || y=$(basename "$image" .tif)
-  [[ -z ${world_of[$y]:-} ]] || { echo "two images of $y" >&2; exit 2; }
+image_years
+centre=$(bbox_centre "${images[0]}")
+mkdir -p "$out/world"
+for y in "${years[@]}"; do
   world_of[$y]=$out/world/$y.tif
-  years+=("$y")
-  mkdir -p "$out/world"
   if [[ ${#band[@]} -gt 0 ]]; then
-    ln -s "$image" "${world_of[$y]}"
+    ln -s "${image_of[$y]}" "${world_of[$y]}"
   else
-    "$navmark" world --source "$image" --seed 7 --center "$centre" --size "$size" --gsd 5 \
-      --out "${world_of[$y]}" -q >/dev/null
+    "$navmark" world --source "${image_of[$y]}" --seed 7 --center "$centre" --size "$size" \
+      --gsd 5 --out "${world_of[$y]}" -q >/dev/null
   fi
 done
 bbox=$("$navmark" sim "${world_of[${years[0]}]}" --print-bbox)
 
-profile_flags() {
-  case $1 in
-    s50) echo --image-size 640x480 --fx 375 --agl 1500 --speed 50 --max-bank 20 ;;
-    s60) echo --image-size 640x480 --fx 375 --agl 1500 --speed 60 --max-bank 28 ;;
-    *) echo "unknown profile $1" >&2; exit 2 ;;
-  esac
-}
 
 echo "building $(( ${#years[@]} * $(wc -w <<<"$kinds") )) databases and caches..." >&2
 for kind in $kinds; do

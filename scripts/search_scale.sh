@@ -20,23 +20,11 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 source "$root/scripts/experiment_lib.sh"
 frames=40 terrain=(--terrain-height 0) out=$root/.navmark/search-scale images=()
-while [[ $# -gt 0 ]]; do
-  case $1 in
-    --terrain-height) terrain=(--terrain-height "$2"); shift 2 ;;
-    --frames) frames=$2; shift 2 ;;
-    --out) out=$2; shift 2 ;;
-    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
-    --*) echo "unknown option $1 (see --help)" >&2; exit 2 ;;
-    *) images+=("$(realpath "$1")"); shift ;;
-  esac
-done
-[[ ${#images[@]} -eq 2 ]] || { sed -n '2,18p' "$0"; exit 2; }
+matrix_options 2 2 "--terrain-height:+terrain --frames:frames --out:out" "$@"
 experiment_out "$out"
 cd "$out"
-centre=$("$navmark" sim "${images[0]}" --print-bbox |
-  awk -F, '{ printf "%.6f,%.6f", ($2 + $4) / 2, ($1 + $3) / 2 }')
-"$navmark" world --source "${images[0]}" --seed 7 --center "$centre" --size 40x40 --gsd 5 --out db.tif -q >/dev/null
-"$navmark" world --source "${images[1]}" --seed 7 --center "$centre" --size 40x40 --gsd 5 --out flight.tif -q >/dev/null
+centre=$(bbox_centre "${images[0]}")
+world_pair 40x40
 bbox=$("$navmark" sim db.tif --print-bbox)
 for kind in template brisk; do
   mkdir -p "db-$kind"

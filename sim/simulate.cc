@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "common/camera_pose.h"
+#include "common/degree_fields.h"
 #include "common/stopwatch.h"
 #include "digest/sha256.h"
 #include "flight/flight_folder.h"
@@ -135,23 +136,12 @@ flight::FramePose PoseRow(int64_t k, double t, const std::string& image,
   p.time_s = t;
   p.image = image;
   p.coverage = coverage;
-  p.lat_deg = common::RadToDeg(truth.position.lat);
-  p.lon_deg = common::RadToDeg(truth.position.lon);
-  p.height_m = truth.position.height;
-  p.roll_deg = common::RadToDeg(truth.attitude.roll);
-  p.pitch_deg = common::RadToDeg(truth.attitude.pitch);
-  p.yaw_deg = common::RadToDeg(truth.attitude.yaw);
+  common::SetPositionDeg(truth.position, &p);
+  common::SetAttitudeDeg(truth.attitude, &p);
   p.agl_m = truth.position.height - terrain.HeightAt(p.lat_deg, p.lon_deg);
-  p.ins.lat_deg = common::RadToDeg(nav.position.lat);
-  p.ins.lon_deg = common::RadToDeg(nav.position.lon);
-  p.ins.height_m = nav.position.height;
-  p.ins.roll_deg = common::RadToDeg(nav.attitude.roll);
-  p.ins.pitch_deg = common::RadToDeg(nav.attitude.pitch);
-  p.ins.yaw_deg = common::RadToDeg(nav.attitude.yaw);
-  p.ins.var_n_m2 = nav.position_cov_ned(0, 0);
-  p.ins.var_e_m2 = nav.position_cov_ned(1, 1);
-  p.ins.var_d_m2 = nav.position_cov_ned(2, 2);
-  p.ins.cov_ne_m2 = nav.position_cov_ned(0, 1);
+  common::SetPositionDeg(nav.position, &p.ins);
+  common::SetAttitudeDeg(nav.attitude, &p.ins);
+  common::SetNedCovariance(nav.position_cov_ned, &p.ins);
   p.ins.sigma_roll_deg = common::RadToDeg(nav.attitude_sigma[0]);
   p.ins.sigma_pitch_deg = common::RadToDeg(nav.attitude_sigma[1]);
   p.ins.sigma_yaw_deg = common::RadToDeg(nav.attitude_sigma[2]);

@@ -181,6 +181,12 @@ navmark_test(ingest_ingest_test integration/server/ingest/ingest_test.cc DB LIBS
 navmark_test(embedded_cluster_test integration/server/embedded/cluster_test.cc
              LIBS navmark_test_support)
 
+# The experiment scripts' shared option parsing (scripts/experiment_lib.sh).
+add_test(NAME e2e_experiment_options
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/experiment_options_test.sh
+                 ${PROJECT_SOURCE_DIR} $<TARGET_FILE_DIR:navmark>)
+set_tests_properties(e2e_experiment_options PROPERTIES LABELS e2e TIMEOUT 60)
+
 add_test(NAME e2e_cli_ingest
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_ingest_test.sh
                  $<TARGET_FILE:navmark> ${NAVMARK_SAMPLE_DATA_DIR} $<TARGET_FILE:navmark-server>)

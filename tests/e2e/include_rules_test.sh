@@ -15,21 +15,24 @@
 set -uo pipefail
 cd "$1" || exit 2
 failed=0
+# report NAME HITS: the check passed when HITS is empty, else it failed and they are named.
+report() {
+  if [[ -n $2 ]]; then
+    echo "FAILED: $1:"
+    sed 's/^/  /' <<<"$2"
+    failed=1
+  else
+    echo "ok - $1"
+  fi
+}
 # rule NAME DIRS... -- PATTERN: no file under DIRS has an #include matching PATTERN.
 rule() {
   local name=$1 dirs=() pattern
   shift
   while [[ $1 != -- ]]; do dirs+=("$1"); shift; done
   pattern=$2
-  local hits
-  hits=$(grep -rnE --include='*.h' --include='*.cc' "^#include [<\"]($pattern)" "${dirs[@]}" 2>/dev/null || true)
-  if [[ -n $hits ]]; then
-    echo "FAILED: $name:"
-    sed 's/^/  /' <<<"$hits"
-    failed=1
-  else
-    echo "ok - $name"
-  fi
+  report "$name" "$(grep -rnE --include='*.h' --include='*.cc' "^#include [<\"]($pattern)" \
+    "${dirs[@]}" 2>/dev/null || true)"
 }
 rule "the aircraft side includes no ground-side code" common features flight client \
   -- 'server/|geodata/|sim/|eval/|plan/'
@@ -49,14 +52,8 @@ rule "sim, eval and plan include nothing of server" sim eval plan -- 'server/'
 rule "the store, the service and the embedded cluster include no raster code (no GDAL)" \
   server/store server/service server/embedded -- 'geodata/|gdal|ogr_|cpl_|proj\.h'
 # Outside server/: only the ground tool's database commands.
-hits=$(grep -rlE --include='*.h' --include='*.cc' '^#include "server/' common features flight client \
-  sim eval plan geodata calib cli 2>/dev/null |
-  grep -vE '^cli/(db_command|ingest_command|home)\.(cc|h)$' || true)
-if [[ -n $hits ]]; then
-  echo "FAILED: outside server/, only the ground tool's database commands include server/:"
-  sed 's/^/  /' <<<"$hits"
-  failed=1
-else
-  echo "ok - outside server/, only the ground tool's database commands include server/"
-fi
+report "outside server/, only the ground tool's database commands include server/" "$(
+  grep -rlE --include='*.h' --include='*.cc' '^#include "server/' common features flight client \
+    sim eval plan geodata calib cli 2>/dev/null |
+    grep -vE '^cli/(db_command|ingest_command|home)\.(cc|h)$' || true)"
 exit $failed

@@ -2,20 +2,56 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
+#include <memory>
+#include <opencv2/features2d.hpp>
 
 #include "client/cache/tile_cache.h"
 #include "common/tiles.h"
+#include "features/template_patch.h"
 
 namespace navmark::testing {
 
 CropWorld::CropWorld(uint64_t seed) : image_(MakeTexture(kSide, kSide, seed)) {
-  cam_.width = 640;
-  cam_.height = 480;
-  cam_.fx = cam_.fy = kAgl / kGsd;
-  cam_.cx = 319.5;
-  cam_.cy = 239.5;
+  cam_ = common::PinholeIntrinsics::Centred(640, 480, kAgl / kGsd);
   cache_dir_ = dir_.Path("cache");
+}
+
+const CropWorld& CropWorld::WithLandmarks(common::DescriptorKind kind) {
+  const auto make = [](common::DescriptorKind kind) {
+    auto w = std::make_unique<CropWorld>(91);
+    std::vector<cv::KeyPoint> kps;
+    cv::Mat desc;
+    if (kind == common::DescriptorKind::kTemplate) {
+      EXPECT_TRUE(features::ExtractTemplates(w->image(), cv::Mat(), kGsd, {}, &kps, &desc).ok());
+      EXPECT_GT(kps.size(), 500u);
+      w->FillCache(kps, desc, v1::DESCRIPTOR_KIND_TEMPLATE, std::vector<uint8_t>(kps.size(), 64));
+    } else {
+      cv::BRISK::create()->detectAndCompute(w->image(), cv::noArray(), kps, desc);
+      std::vector<uint8_t> rank;
+      for (const auto& k : kps) rank.push_back(uint8_t(std::min(127.0f, k.response)));
+      w->FillCache(kps, desc, v1::DESCRIPTOR_KIND_BRISK, rank);
+    }
+    return w;
+  };
+  // Each made on first use, destroyed at exit so that its temporary folder is removed.
+  if (kind == common::DescriptorKind::kTemplate) {
+    static const std::unique_ptr<CropWorld> templates = make(kind);
+    return *templates;
+  }
+  static const std::unique_ptr<CropWorld> brisk = make(common::DescriptorKind::kBrisk);
+  return *brisk;
+}
+
+client::NavigatorOptions CropWorld::Navigation(common::DescriptorKind kind, bool search) const {
+  client::NavigatorOptions o;
+  o.kind = kind;
+  o.locator.zoom = kZoom;
+  o.locator.query = query_;
+  o.locator.max_landmarks = 100000;
+  o.search = search;
+  return o;
 }
 
 common::Geodetic CropWorld::Ground(double u, double v, double down) const {

@@ -11,6 +11,7 @@
 
 #include "client/navigator.h"
 #include "common/camera.h"
+#include "common/descriptor_kind.h"
 #include "common/geodesy.h"
 #include "navmark/v1/tiles.pb.h"
 #include "support/test_files.h"
@@ -26,7 +27,14 @@ class CropWorld {
 
   // The world image (MakeTexture(kSide, kSide, seed)) and a 640 x 480 camera.
   explicit CropWorld(uint64_t seed);
+  // The test program's world of seed 91 with its landmarks of `kind` in the cache (BRISK at
+  // the image's keypoints, NavRank from their response; templates as ingest makes them,
+  // NavRank 64): made on first use, removed at exit.
+  static const CropWorld& WithLandmarks(common::DescriptorKind kind);
 
+  // The navigator's options for this world's cache (its zoom and query, every landmark of the
+  // footprint), landmarks of `kind`, starting with the wide-area search or not.
+  client::NavigatorOptions Navigation(common::DescriptorKind kind, bool search) const;
   // Ground at world pixel (u, v): north up, east right; `down` below the plane.
   common::Geodetic Ground(double u, double v, double down = 0) const;
   // Landmarks at keypoints of the world image (their descriptors' rows) into a tile cache at

@@ -26,6 +26,18 @@ std::optional<common::Geodetic> PlaneWorld::Intersect(const Eigen::Vector3d& ori
   return ned_.FromNed(c - c.z() / d.z() * d);
 }
 
+PlaneView PlaneWorld::Look(const common::PinholeIntrinsics& camera, double u, double v,
+                           double height_m, const common::Attitude& attitude,
+                           int supersample) const {
+  PlaneView view;
+  view.camera = camera;
+  view.truth = common::LocalNed(Ground(u, v)).FromNed({0, 0, -height_m});
+  view.attitude = attitude;
+  view.image =
+      Render(camera, common::CameraPoseFromBody(view.truth, attitude, view.mount), supersample);
+  return view;
+}
+
 cv::Mat PlaneWorld::Render(const common::PinholeIntrinsics& camera_in,
                            const common::CameraPose& pose, int supersample) const {
   common::PinholeIntrinsics camera = camera_in;

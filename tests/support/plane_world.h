@@ -15,6 +15,15 @@
 
 namespace navmark::testing {
 
+// A camera at a pose above the plane and what it saw (the truth the tests compare with).
+struct PlaneView {
+  common::PinholeIntrinsics camera;
+  common::CameraMount mount = common::CameraMount::Downward(0);
+  common::Geodetic truth;  // the body (camera) position
+  common::Attitude attitude;
+  cv::Mat image;  // Render's frame, before any sensor
+};
+
 class PlaneWorld {
  public:
   PlaneWorld(cv::Mat texture, const common::Geodetic& corner, double gsd_m);
@@ -31,6 +40,9 @@ class PlaneWorld {
   // the texture's sees the mean of its footprint, not an aliased sample of it).
   cv::Mat Render(const common::PinholeIntrinsics& camera, const common::CameraPose& pose,
                  int supersample = 1) const;
+  // A downward camera `height_m` above texture pixel (u, v) with `attitude`, and its frame.
+  PlaneView Look(const common::PinholeIntrinsics& camera, double u, double v, double height_m,
+                 const common::Attitude& attitude, int supersample = 1) const;
   // As a sensor gives it: Gaussian blur of `blur_px`, gain, read-out noise of `noise` grey
   // levels (seeded), rounded to 8 bits; with JPEG's loss at `jpeg_quality` (0: none).
   static cv::Mat Sensor(const cv::Mat& grey, double blur_px, double gain, double noise,

@@ -11,11 +11,7 @@ namespace {
 
 CalibrationResult Estimate() {
   CalibrationResult r;
-  r.camera.width = 640;
-  r.camera.height = 480;
-  r.camera.fx = r.camera.fy = 400;
-  r.camera.cx = 319.5;
-  r.camera.cy = 239.5;
+  r.camera = common::PinholeIntrinsics::Centred(640, 480, 400);
   r.mount = common::CameraMount::Downward(0);
   r.bias_ned[3] = Eigen::Vector3d(5, -8, 2);
   return r;

@@ -30,21 +30,7 @@ constexpr int kPxPerFrame = 25;  // flying east 60 m between frames
 using World = testing::CropWorld;
 using Frame = World::Frame;
 
-// The world's templates, as ingest makes them, in a cache at zoom 14.
-World* MakeWorld() {
-  auto* w = new World(91);
-  std::vector<cv::KeyPoint> kps;
-  cv::Mat desc;
-  EXPECT_TRUE(features::ExtractTemplates(w->image(), cv::Mat(), kGsd, {}, &kps, &desc).ok());
-  EXPECT_GT(kps.size(), 500u);
-  w->FillCache(kps, desc, v1::DESCRIPTOR_KIND_TEMPLATE, std::vector<uint8_t>(kps.size(), 64));
-  return w;
-}
-
-World& TheWorld() {
-  static const std::unique_ptr<World> w(MakeWorld());
-  return *w;
-}
+const World& TheWorld() { return World::WithLandmarks(common::DescriptorKind::kTemplate); }
 
 // Flying east at 60 m/s, a frame a second, level and north up, the view in another year's
 // appearance (inverted, gamma 0.7); `cloud(f)`: frame f sees only cloud (uniform grey). The INS
@@ -74,17 +60,7 @@ std::vector<Frame> Flight(int frames, Eigen::Vector2d ins_off, double sigma, Clo
 }
 
 NavigatorOptions Options() {
-  NavigatorOptions o;
-  o.kind = common::DescriptorKind::kTemplate;
-  o.locator.zoom = kZoom;
-  o.locator.query = TheWorld().query();
-  o.locator.max_landmarks = 100000;
-  o.search = true;
-  return o;
-}
-
-double HorizontalError(const common::Geodetic& truth, const common::Geodetic& fix) {
-  return common::LocalNed(truth).ToNed(fix).head<2>().norm();
+  return TheWorld().Navigation(common::DescriptorKind::kTemplate, true);
 }
 
 TEST(NavigatorTemplateSearch, FindsTheAircraftOverAMapOfAnotherAppearance) {
@@ -128,12 +104,13 @@ TEST(NavigatorTemplateSearch, FindsTheAircraftOverAMapOfAnotherAppearance) {
     ASSERT_TRUE(o->tracked);
     if (o->fix()) {
       ++fixes;
-      EXPECT_LT(HorizontalError(flight[f].truth, o->locate.track.body), 15) << "frame " << f;
+      EXPECT_LT(common::HorizontalDistance(flight[f].truth, o->locate.track.body), 15)
+          << "frame " << f;
     }
   }
   ASSERT_GE(handover, 0) << "never found in " << flight.size() << " frames";
   EXPECT_EQ(last_nav.fix, "used") << last_nav.fix_reason;
-  EXPECT_LT(HorizontalError(flight.back().truth, last_nav.position), 15)
+  EXPECT_LT(common::HorizontalDistance(flight.back().truth, last_nav.position), 15)
       << "the navigation solution follows the fixes";
   EXPECT_LT(std::sqrt(last_nav.cov_ned(0, 0)), 20) << "and knows it";
   EXPECT_LE(handover, 3) << "a candidate and its confirmation take two frames";
@@ -182,7 +159,8 @@ TEST(NavigatorTemplateSearch, FindsItselfAgainAfterCloudBrokeTheLock) {
       EXPECT_FALSE(o->fix()) << "a fix in cloud at frame " << f;
     }
     if (o->fix()) {
-      EXPECT_LT(HorizontalError(flight[f].truth, o->locate.track.body), 15) << "frame " << f;
+      EXPECT_LT(common::HorizontalDistance(flight[f].truth, o->locate.track.body), 15)
+          << "frame " << f;
       if (f >= 19) ++fixes_after;
     }
   }
@@ -223,7 +201,8 @@ TEST(NavigatorTemplateSearch, IsBuiltAgainWhenTheAircraftFliesOutOfIt) {
     if (o->search_rebuilt) rebuilt.push_back(int(f));
     if (o->event == "lost") lost = int(f);
     if (o->fix()) {
-      EXPECT_LT(HorizontalError(flight[f].truth, o->locate.track.body), 15) << "frame " << f;
+      EXPECT_LT(common::HorizontalDistance(flight[f].truth, o->locate.track.body), 15)
+          << "frame " << f;
       if (f >= 19) ++fixes_after;
     }
   }
@@ -283,7 +262,8 @@ TEST(NavigatorTemplateSearch, SearchesWhatIsCachedAndSaysWhatIsNot) {
     ASSERT_TRUE(o.ok()) << o.status().ToString();
     if (o->fix()) {
       ++fixes;
-      EXPECT_LT(HorizontalError(flight[f].truth, o->locate.track.body), 15) << "frame " << f;
+      EXPECT_LT(common::HorizontalDistance(flight[f].truth, o->locate.track.body), 15)
+          << "frame " << f;
     }
   }
   EXPECT_GE(fixes, int(flight.size()) - 4) << "found over the part that is cached";

@@ -30,23 +30,7 @@ constexpr int kPxPerFrame = 25;  // flying east 60 m between frames
 using World = testing::CropWorld;
 using Frame = World::Frame;
 
-// A 4.8 x 4.8 km world, its BRISK landmarks preloaded into a cache at zoom 14.
-World* MakeWorld() {
-  auto* w = new World(91);
-  std::vector<cv::KeyPoint> kps;
-  cv::Mat desc;
-  cv::BRISK::create()->detectAndCompute(w->image(), cv::noArray(), kps, desc);
-  std::vector<uint8_t> rank;
-  for (const auto& k : kps) rank.push_back(uint8_t(std::min(127.0f, k.response)));
-  w->FillCache(kps, desc, v1::DESCRIPTOR_KIND_BRISK, rank);
-  return w;
-}
-
-World& TheWorld() {
-  // Destroyed at exit, so that its temporary folder is removed.
-  static const std::unique_ptr<World> w(MakeWorld());
-  return *w;
-}
+const World& TheWorld() { return World::WithLandmarks(common::DescriptorKind::kBrisk); }
 
 // Flying east at 60 m/s, a frame a second, level and north up; the INS is `ins_off` (north,
 // east m) off the truth with a sigma of `sigma` m, and its delta between frames exact.
@@ -66,16 +50,7 @@ std::vector<Frame> Flight(int frames, Eigen::Vector2d ins_off, double sigma) {
 }
 
 NavigatorOptions Options(bool search) {
-  NavigatorOptions o;
-  o.locator.zoom = kZoom;
-  o.locator.query = TheWorld().query();
-  o.locator.max_landmarks = 100000;
-  o.search = search;
-  return o;
-}
-
-double HorizontalError(const common::Geodetic& truth, const common::Geodetic& fix) {
-  return common::LocalNed(truth).ToNed(fix).head<2>().norm();
+  return TheWorld().Navigation(common::DescriptorKind::kBrisk, search);
 }
 
 TEST(Navigator, SearchesHandsOverAndTracksFromAKilometreOff) {
@@ -107,7 +82,8 @@ TEST(Navigator, SearchesHandsOverAndTracksFromAKilometreOff) {
     if (o->fix()) {
       ++fixes;
       // The INS is 1.1 km off; the fix is within metres of the truth.
-      EXPECT_LT(HorizontalError(flight[f].truth, o->locate.track.body), 15) << "frame " << f;
+      EXPECT_LT(common::HorizontalDistance(flight[f].truth, o->locate.track.body), 15)
+          << "frame " << f;
     }
   }
   ASSERT_GE(handover, 0) << "no handover in " << flight.size() << " frames";
@@ -142,7 +118,7 @@ TEST(Navigator, TracksFromTheInsPriorWithoutSearch) {
                           << ", missing " << o->locate.tiles_missing << ", landmarks "
                           << o->locate.landmarks << ", keypoints " << o->locate.keypoints
                           << ", candidates " << o->locate.track.candidates << ")";
-    EXPECT_LT(HorizontalError(flight[f].truth, o->locate.track.body), 10);
+    EXPECT_LT(common::HorizontalDistance(flight[f].truth, o->locate.track.body), 10);
   }
 }
 
@@ -175,7 +151,7 @@ TEST(Navigator, TracksOverATileWithoutLandmarks) {
     auto o = (*nav)->Step(int64_t(f), double(f), flight[f].grey, flight[f].ins);
     ASSERT_TRUE(o.ok()) << o.status().ToString();
     ASSERT_TRUE(o->fix()) << "frame " << f << ": " << o->reason();
-    EXPECT_LT(HorizontalError(flight[f].truth, o->locate.track.body), 10);
+    EXPECT_LT(common::HorizontalDistance(flight[f].truth, o->locate.track.body), 10);
   }
 }
 

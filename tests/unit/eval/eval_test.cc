@@ -61,6 +61,19 @@ flight::FixRow FixAt(const flight::FramePose& p, double n, double e, double d, d
   return f;
 }
 
+// The search's row of frame p: its peak cell `half` degrees each way around (lat + north_off,
+// lon).
+flight::SearchRow PeakAround(const flight::FramePose& p, double half, double north_off = 0) {
+  flight::SearchRow r;
+  r.frame = p.frame;
+  r.time_s = p.time_s;
+  r.peak_min_lat_deg = p.lat_deg - half + north_off;
+  r.peak_max_lat_deg = p.lat_deg + half + north_off;
+  r.peak_min_lon_deg = p.lon_deg - half;
+  r.peak_max_lon_deg = p.lon_deg + half;
+  return r;
+}
+
 flight::FixRow Refused(int64_t frame) {
   flight::FixRow r;
   r.frame = frame;
@@ -132,15 +145,8 @@ TEST(Eval, SearchDetectionAndTimeToFirstFix) {
   flight::RunOutput run;
   run.has_search = true;
   for (const auto& p : flight.frames) {
-    flight::SearchRow r;
-    r.frame = p.frame;
-    r.time_s = p.time_s;
     // Correct from frame 20 on; wrong before. Confident from frame 15 (5 false handovers).
-    const double off = p.frame < 20 ? 0.01 : 0;
-    r.peak_min_lat_deg = p.lat_deg - 0.001 + off;
-    r.peak_max_lat_deg = p.lat_deg + 0.001 + off;
-    r.peak_min_lon_deg = p.lon_deg - 0.001;
-    r.peak_max_lon_deg = p.lon_deg + 0.001;
+    flight::SearchRow r = PeakAround(p, 0.001, p.frame < 20 ? 0.01 : 0);
     r.confident = p.frame >= 15;
     r.likelihood_ms = p.frame;
     run.search.push_back(r);
@@ -162,14 +168,7 @@ TEST(Eval, HandoversLostLocksAndReacquisition) {
   flight::RunOutput run;
   run.has_search = true;
   for (const auto& p : flight.frames) {
-    flight::SearchRow r;
-    r.frame = p.frame;
-    r.time_s = p.time_s;
-    const double off = p.frame == 8 ? 0.01 : 0;
-    r.peak_min_lat_deg = p.lat_deg - 0.001 + off;
-    r.peak_max_lat_deg = p.lat_deg + 0.001 + off;
-    r.peak_min_lon_deg = p.lon_deg - 0.001;
-    r.peak_max_lon_deg = p.lon_deg + 0.001;
+    flight::SearchRow r = PeakAround(p, 0.001, p.frame == 8 ? 0.01 : 0);
     r.event = p.frame == 3 || p.frame == 8 || p.frame == 18 ? "handover"
               : p.frame == 12 || p.frame == 30              ? "lost"
                                                             : "tracking";
@@ -198,13 +197,7 @@ TEST(Eval, RunFoldersRoundTripAndFiguresShowTheData) {
   run.has_fixes = run.has_search = true;
   for (const auto& p : flight.frames) {
     run.fixes.push_back(FixAt(p, 1 + 0.1 * p.frame, 0.5, -2, 3));
-    flight::SearchRow s;
-    s.frame = p.frame;
-    s.time_s = p.time_s;
-    s.peak_min_lat_deg = p.lat_deg - 0.002;
-    s.peak_max_lat_deg = p.lat_deg + 0.002;
-    s.peak_min_lon_deg = p.lon_deg - 0.002;
-    s.peak_max_lon_deg = p.lon_deg + 0.002;
+    flight::SearchRow s = PeakAround(p, 0.002);
     s.peak_mass = 0.3;
     s.confident = true;
     s.likelihood_ms = 31.25;

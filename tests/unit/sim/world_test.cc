@@ -39,16 +39,14 @@ cv::Mat ReadAll(const std::string& path) {
 }
 
 WorldOptions Small(const testing::TempDir& dir) {
-  WorldOptions o;
-  o.sources = {Source(dir, "a.tif", 1), Source(dir, "b.tif", 2)};
-  o.center_lat_deg = 46.9;
-  o.center_lon_deg = -97.7;
-  o.width_km = 3;
-  o.height_km = 2.5;
-  o.gsd_m = 2.5;
-  o.patch_m = 300;
-  o.out = dir.Path("world.tif");
-  return o;
+  return {.sources = {Source(dir, "a.tif", 1), Source(dir, "b.tif", 2)},
+          .center_lat_deg = 46.9,
+          .center_lon_deg = -97.7,
+          .width_km = 3,
+          .height_km = 2.5,
+          .gsd_m = 2.5,
+          .patch_m = 300,
+          .out = dir.Path("world.tif")};
 }
 
 TEST(World, GeoreferencedCoveredAndReproducible) {

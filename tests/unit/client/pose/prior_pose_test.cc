@@ -23,11 +23,7 @@ using Scene = testing::PoseScene;
 // `n` landmarks of which `outliers` are mismatched; pixel noise `px`.
 Scene MakeScene(std::mt19937_64& rng, int n, int outliers, double px) {
   Scene s;
-  s.camera.width = 640;
-  s.camera.height = 480;
-  s.camera.fx = s.camera.fy = 375;
-  s.camera.cx = 319.5;
-  s.camera.cy = 239.5;
+  s.camera = common::PinholeIntrinsics::Centred(640, 480, 375);
   std::uniform_real_distribution<double> U(-1, 1);
   std::normal_distribution<double> N(0, 1);
   const Eigen::Matrix3d R_cam_world = (Eigen::AngleAxisd(0.1 * U(rng), Eigen::Vector3d::UnitX()) *

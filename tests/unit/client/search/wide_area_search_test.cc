@@ -46,11 +46,7 @@ World* MakeWorld() {
 
   // Camera: 640 x 480, 2.4 m pixels from 1200 m.
   common::PinholeIntrinsics& cam = w->cam;
-  cam.width = 640;
-  cam.height = 480;
-  cam.fx = cam.fy = 500;
-  cam.cx = 319.5;
-  cam.cy = 239.5;
+  cam = common::PinholeIntrinsics::Centred(640, 480, 500);
   const double agl = w->agl;
   const common::Geodetic centre = w->plane->Ground(side / 2.0, side / 2.0);
   auto zoom = SearchZoom(cam, agl, RadToDeg(centre.lat));

@@ -72,29 +72,19 @@ std::unique_ptr<World> MakeWorld(common::DescriptorKind kind = common::Descripto
   return w;
 }
 
-struct Frame {
-  common::PinholeIntrinsics camera;
-  common::CameraMount mount = common::CameraMount::Downward(0);
-  common::Geodetic truth;
-  common::Attitude attitude;
+struct Frame : testing::PlaneView {
   match::ImageKeypoints keypoints;
 };
 
 Frame Render(const World& w, double yaw_deg,
              common::DescriptorKind kind = common::DescriptorKind::kBrisk) {
-  Frame f;
   // 1 m camera pixels from 800 m above the ground: the orthoimage's own resolution.
-  f.camera.width = 800;
-  f.camera.height = 600;
-  f.camera.fx = f.camera.fy = 800;
-  f.camera.cx = 399.5;
-  f.camera.cy = 299.5;
-  f.truth = common::LocalNed(w.plane.Ground(1300, 1300)).FromNed({0, 0, -800});
-  f.attitude = {DegToRad(2), DegToRad(-1.5), DegToRad(yaw_deg)};
-  const cv::Mat img =
-      w.plane.Render(f.camera, common::CameraPoseFromBody(f.truth, f.attitude, f.mount));
+  Frame f{w.plane.Look(common::PinholeIntrinsics::Centred(800, 600, 800), 1300, 1300, 800,
+                       {DegToRad(2), DegToRad(-1.5), DegToRad(yaw_deg)}),
+          {}};
   // The frame's keypoints as the aircraft detects them, through a sensor's blur, gain, noise.
-  auto ff = features::DetectFrameFeatures(testing::PlaneWorld::Sensor(img, 0.6, 1.1, 2, 5), kind);
+  auto ff =
+      features::DetectFrameFeatures(testing::PlaneWorld::Sensor(f.image, 0.6, 1.1, 2, 5), kind);
   EXPECT_TRUE(ff.ok());
   f.keypoints = match::StrongestKeypoints(ff->keypoints, ff->descriptors, 5000);
   return f;

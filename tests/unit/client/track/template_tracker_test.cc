@@ -81,27 +81,16 @@ std::unique_ptr<World> MakeWorld() {
   return w;
 }
 
-struct Frame {
-  common::PinholeIntrinsics camera;
-  common::CameraMount mount = common::CameraMount::Downward(0);
-  common::Geodetic truth;
-  common::Attitude attitude;
+struct Frame : testing::PlaneView {
   cv::Mat grey;
 };
 
 Frame Render(const testing::PlaneWorld& ortho, double roll_deg, double yaw_deg) {
-  Frame f;
-  f.camera.width = 640;
-  f.camera.height = 480;
-  f.camera.fx = f.camera.fy = 300;
-  f.camera.cx = 319.5;
-  f.camera.cy = 239.5;
-  f.truth = common::LocalNed(ortho.Ground(kSide / 2.0, kSide / 2.0)).FromNed({0, 0, -kAgl});
-  f.attitude = {DegToRad(roll_deg), DegToRad(-1.5), DegToRad(yaw_deg)};
   // The camera's 4 m pixels see the mean of the 2 m texture under them (supersampled).
-  const cv::Mat img =
-      ortho.Render(f.camera, common::CameraPoseFromBody(f.truth, f.attitude, f.mount), 3);
-  f.grey = testing::PlaneWorld::Sensor(img, 0.7, 1.1, 2, 7, 90);
+  Frame f{ortho.Look(common::PinholeIntrinsics::Centred(640, 480, 300), kSide / 2.0, kSide / 2.0,
+                     kAgl, {DegToRad(roll_deg), DegToRad(-1.5), DegToRad(yaw_deg)}, 3),
+          {}};
+  f.grey = testing::PlaneWorld::Sensor(f.image, 0.7, 1.1, 2, 7, 90);
   return f;
 }
 
