@@ -62,6 +62,14 @@ Eigen::Vector2d TemplateSearch::NeToPixel(const Eigen::Vector2d& ne) const {
   return {(ne.y() - east0_) / gsd_, (north0_ - ne.x()) / gsd_};
 }
 
+// A template landmark where the map holds it: its place in the local frame, its pixel size, its
+// patch.
+struct TemplateSearch::Placed {
+  Eigen::Vector2d ne;
+  double gsd;
+  const uint8_t* patch;
+};
+
 common::StatusOr<std::unique_ptr<TemplateSearch>> TemplateSearch::Create(
     const SearchGrid& grid, const std::vector<const v1::LandmarkColumns*>& tiles,
     const common::PinholeIntrinsics& camera, double terrain_m, double agl_m,
@@ -69,33 +77,43 @@ common::StatusOr<std::unique_ptr<TemplateSearch>> TemplateSearch::Create(
   const common::Stopwatch clock;
   if (!(agl_m > 1)) return common::InvalidArgument("the search needs a height above the ground");
   std::unique_ptr<TemplateSearch> s(new TemplateSearch(grid, o));
+  s->terrain_h_ = terrain_m;
+  NAVMARK_ASSIGN_OR_RETURN(const std::vector<Placed> placed,
+                           s->PlaceTemplates(grid, tiles, camera, agl_m));
+  cv::Mat ok;
+  const std::vector<cv::Mat> ch = s->BuildMap(placed, &ok);
+  s->MapCells(grid, ok);
+  s->BuildBlocks(grid, ch, ok, camera, agl_m);
+  s->BoundCells(grid);
+  s->build_ms_ = clock.Ms();
+  return s;
+}
+
+common::StatusOr<std::vector<TemplateSearch::Placed>> TemplateSearch::PlaceTemplates(
+    const SearchGrid& grid, const std::vector<const v1::LandmarkColumns*>& tiles,
+    const common::PinholeIntrinsics& camera, double agl_m) {
   // The local frame at the grid's centre; the map's box in it.
   const auto nw = grid.Bounds(0), se = grid.Bounds(grid.size() - 1);
   const double lat0 = (nw.max_lat + se.min_lat) / 2, lon0 = (nw.min_lon + se.max_lon) / 2;
-  s->local_ = std::make_unique<common::LocalNed>(
+  local_ = std::make_unique<common::LocalNed>(
       common::Geodetic{common::DegToRad(lat0), common::DegToRad(lon0), 0});
   double n_lo = 1e300, n_hi = -1e300, e_lo = 1e300, e_hi = -1e300;
   for (double la : {se.min_lat, nw.max_lat}) {
     for (double lo : {nw.min_lon, se.max_lon}) {
       const Eigen::Vector2d ne =
-          s->local_->ToNed({common::DegToRad(la), common::DegToRad(lo), 0}).head<2>();
+          local_->ToNed({common::DegToRad(la), common::DegToRad(lo), 0}).head<2>();
       n_lo = std::min(n_lo, ne.x()), n_hi = std::max(n_hi, ne.x());
       e_lo = std::min(e_lo, ne.y()), e_hi = std::max(e_hi, ne.y());
     }
   }
   // The templates in the grid.
-  struct Placed {
-    Eigen::Vector2d ne;
-    double gsd;
-    const uint8_t* patch;
-  };
   std::vector<Placed> placed;
   std::vector<double> gsds;
   for (const v1::LandmarkColumns* t : tiles) {
     if (!t || t->descriptor_bytes() != kPatchBytes) continue;
     for (int i = 0; i < t->id_size(); ++i) {
       if (grid.CellOf(t->lat_deg(i), t->lon_deg(i)) < 0) continue;
-      const auto ned = s->local_->ToNed(
+      const auto ned = local_->ToNed(
           {common::DegToRad(t->lat_deg(i)), common::DegToRad(t->lon_deg(i)), t->height_m(i)});
       placed.push_back(
           {ned.head<2>(), t->abs_scale_m(i) / kSide,
@@ -108,25 +126,30 @@ common::StatusOr<std::unique_ptr<TemplateSearch>> TemplateSearch::Create(
         "no cached template landmarks in the search extent (3 sigma of the INS position): "
         "preload it with --kind template");
   }
-  s->terrain_h_ = terrain_m;
+  // The map's pixel: twice the templates' pixel or the footprint's short side over
+  // footprint_px, the coarser.
   const double tgsd = Median(gsds);
   const double short_side = agl_m * std::min(camera.width / camera.fx, camera.height / camera.fy);
-  s->gsd_ = o.gsd_m > 0 ? o.gsd_m : std::max(2 * tgsd, short_side / o.footprint_px);
-  const double g = s->gsd_;
-  s->north0_ = n_hi;
-  s->east0_ = e_lo;
-  s->size_ = cv::Size(int(std::ceil((e_hi - e_lo) / g)) + 1, int(std::ceil((n_hi - n_lo) / g)) + 1);
-  if (double(s->size_.area()) > 64e6) {
-    return common::OutOfRange("the search extent needs a map of " + std::to_string(s->size_.width) +
-                              " x " + std::to_string(s->size_.height) + " pixels at " +
+  gsd_ = o_.gsd_m > 0 ? o_.gsd_m : std::max(2 * tgsd, short_side / o_.footprint_px);
+  const double g = gsd_;
+  north0_ = n_hi;
+  east0_ = e_lo;
+  size_ = cv::Size(int(std::ceil((e_hi - e_lo) / g)) + 1, int(std::ceil((n_hi - n_lo) / g)) + 1);
+  if (double(size_.area()) > 64e6) {
+    return common::OutOfRange("the search extent needs a map of " + std::to_string(size_.width) +
+                              " x " + std::to_string(size_.height) + " pixels at " +
                               std::to_string(g) +
                               " m: narrow the INS prior or pass a coarser map pixel size");
   }
+  return placed;
+}
 
+std::vector<cv::Mat> TemplateSearch::BuildMap(const std::vector<Placed>& placed, cv::Mat* ok) {
   // The mosaic: each template shrunk to the map's pixel size (area average, no aliasing),
   // then pasted at its sub-pixel place; overlaps averaged.
-  cv::Mat sum = cv::Mat::zeros(s->size_, CV_32F), weight = cv::Mat::zeros(s->size_, CV_32F);
-  const cv::Rect whole(cv::Point(0, 0), s->size_);
+  const double g = gsd_;
+  cv::Mat sum = cv::Mat::zeros(size_, CV_32F), weight = cv::Mat::zeros(size_, CV_32F);
+  const cv::Rect whole(cv::Point(0, 0), size_);
   cv::Mat small, ones, warped, wwarped;
   for (const Placed& p : placed) {
     const int m = std::max(2, int(std::lround(kSide * p.gsd / g)));
@@ -135,7 +158,7 @@ common::StatusOr<std::unique_ptr<TemplateSearch>> TemplateSearch::Create(
     small.convertTo(small, CV_32F);
     ones = cv::Mat::ones(m, m, CV_32F);
     const double sc = kSide * p.gsd / g / m;  // map pixels per small-patch pixel
-    const Eigen::Vector2d c = s->NeToPixel(p.ne);
+    const Eigen::Vector2d c = NeToPixel(p.ne);
     // Small pixel (a, b)'s centre lies (a + 0.5) sc - half from the patch's centre.
     const double half = kSide * p.gsd / g / 2;
     const cv::Point tl(int(std::floor(c.x() - half)) - 1, int(std::floor(c.y() - half)) - 1);
@@ -154,37 +177,40 @@ common::StatusOr<std::unique_ptr<TemplateSearch>> TemplateSearch::Create(
   mosaic.convertTo(mosaic, CV_8U);
   sum.release();
   weight.release();
-  cv::Mat ok;
-  std::vector<cv::Mat> ch = CoarseChannels(mosaic, known, o.channels, &ok);
-  RemoveMean(&ch, ok);
-  s->s1_ = cv::Mat::zeros(s->size_, CV_32F);
-  s->s2_ = cv::Mat::zeros(s->size_, CV_32F);
+  // Its channels, and per pixel what the correlation's normalisation sums over.
+  std::vector<cv::Mat> ch = CoarseChannels(mosaic, known, o_.channels, ok);
+  RemoveMean(&ch, *ok);
+  s1_ = cv::Mat::zeros(size_, CV_32F);
+  s2_ = cv::Mat::zeros(size_, CV_32F);
   for (const auto& p : ch) {
-    s->s1_ += p;
-    s->s2_ += p.mul(p);
+    s1_ += p;
+    s2_ += p.mul(p);
   }
-  s->s0_ = ok / 255;
-  s->s0_.convertTo(s->s0_, CV_32F);
+  s0_ = *ok / 255;
+  s0_.convertTo(s0_, CV_32F);
+  return ch;
+}
 
+void TemplateSearch::MapCells(const SearchGrid& grid, const cv::Mat& ok) {
   // Each map pixel's cell: exact on a lattice of 8 px, interpolated between (over 8 px the
   // local frame's meridians bend by far less than a cell).
   constexpr int kStep = 8;
-  const int lw = s->size_.width / kStep + 2, lh = s->size_.height / kStep + 2;
+  const int lw = size_.width / kStep + 2, lh = size_.height / kStep + 2;
   cv::Mat lat(lh, lw, CV_64F), lon(lh, lw, CV_64F);
   for (int j = 0; j < lh; ++j) {
     for (int i = 0; i < lw; ++i) {
-      const Eigen::Vector2d ne = s->PixelToNe({double(i * kStep), double(j * kStep)});
-      const common::Geodetic q = s->local_->FromNed({ne.x(), ne.y(), 0});
+      const Eigen::Vector2d ne = PixelToNe({double(i * kStep), double(j * kStep)});
+      const common::Geodetic q = local_->FromNed({ne.x(), ne.y(), 0});
       lat.at<double>(j, i) = common::RadToDeg(q.lat);
       lon.at<double>(j, i) = common::RadToDeg(q.lon);
     }
   }
-  s->cell_of_.create(s->size_, CV_32S);
+  cell_of_.create(size_, CV_32S);
   std::vector<bool> mapped(size_t(grid.size()), false);
-  for (int v = 0; v < s->size_.height; ++v) {
+  for (int v = 0; v < size_.height; ++v) {
     const int j = v / kStep;
     const double fy = double(v % kStep) / kStep;
-    for (int u = 0; u < s->size_.width; ++u) {
+    for (int u = 0; u < size_.width; ++u) {
       const int i = u / kStep;
       const double fx = double(u % kStep) / kStep;
       auto bil = [&](const cv::Mat& m) {
@@ -192,22 +218,27 @@ common::StatusOr<std::unique_ptr<TemplateSearch>> TemplateSearch::Create(
                fy * ((1 - fx) * m.at<double>(j + 1, i) + fx * m.at<double>(j + 1, i + 1));
       };
       const int cell = grid.CellOf(bil(lat), bil(lon));
-      s->cell_of_.at<int>(v, u) = cell;
+      cell_of_.at<int>(v, u) = cell;
       if (cell >= 0 && ok.at<uint8_t>(v, u)) mapped[size_t(cell)] = true;
     }
   }
-  s->unmapped_ = double(std::count(mapped.begin(), mapped.end(), false)) / grid.size();
+  unmapped_ = double(std::count(mapped.begin(), mapped.end(), false)) / grid.size();
+}
 
+void TemplateSearch::BuildBlocks(const SearchGrid& grid, const std::vector<cv::Mat>& ch,
+                                 const cv::Mat& ok, const common::PinholeIntrinsics& camera,
+                                 double agl_m) {
   // Blocks: each covers B x B shifts; its spectra hold the map over the shifts and the largest
   // frame beyond them. The largest frame: the footprint's diagonal, banked, at the map's
   // pixel size.
   const double diag = agl_m * std::hypot(camera.width / camera.fx, camera.height / camera.fy);
-  s->apron_ = std::clamp(int(std::ceil(1.5 * diag / g)) + 4, 16, 512);
-  const int B = std::max(64, o.block_px);
-  s->n_ = cv::getOptimalDFTSize(B + s->apron_);
-  const int N = s->n_;
-  for (int oy = -s->apron_; oy < s->size_.height; oy += B) {
-    for (int ox = -s->apron_; ox < s->size_.width; ox += B) {
+  apron_ = std::clamp(int(std::ceil(1.5 * diag / gsd_)) + 4, 16, 512);
+  const int B = std::max(64, o_.block_px);
+  n_ = cv::getOptimalDFTSize(B + apron_);
+  const int N = n_;
+  const cv::Rect whole(cv::Point(0, 0), size_);
+  for (int oy = -apron_; oy < size_.height; oy += B) {
+    for (int ox = -apron_; ox < size_.width; ox += B) {
       Block b;
       b.origin = {ox, oy};
       const cv::Rect region = cv::Rect(ox, oy, N, N) & whole;
@@ -220,26 +251,27 @@ common::StatusOr<std::unique_ptr<TemplateSearch>> TemplateSearch::Create(
       }
       std::vector<bool> in(size_t(grid.size()), false);
       for (int v = region.y; v < region.y + region.height; ++v) {
-        const int* c = s->cell_of_.ptr<int>(v);
+        const int* c = cell_of_.ptr<int>(v);
         for (int u = region.x; u < region.x + region.width; ++u) {
           if (c[u] >= 0 && !in[size_t(c[u])]) in[size_t(c[u])] = true, b.cells.push_back(c[u]);
         }
       }
-      s->blocks_.push_back(std::move(b));
+      blocks_.push_back(std::move(b));
     }
   }
+}
+
+void TemplateSearch::BoundCells(const SearchGrid& grid) {
   // Cells' bounds in the local frame (Observe, Restart).
   for (int c = 0; c < grid.size(); ++c) {
     const auto bb = grid.Bounds(c);
     const Eigen::Vector2d lo =
-        s->local_->ToNed({common::DegToRad(bb.min_lat), common::DegToRad(bb.min_lon), 0}).head<2>();
+        local_->ToNed({common::DegToRad(bb.min_lat), common::DegToRad(bb.min_lon), 0}).head<2>();
     const Eigen::Vector2d hi =
-        s->local_->ToNed({common::DegToRad(bb.max_lat), common::DegToRad(bb.max_lon), 0}).head<2>();
-    s->cell_lo_.push_back(lo);
-    s->cell_hi_.push_back(hi);
+        local_->ToNed({common::DegToRad(bb.max_lat), common::DegToRad(bb.max_lon), 0}).head<2>();
+    cell_lo_.push_back(lo);
+    cell_hi_.push_back(hi);
   }
-  s->build_ms_ = clock.Ms();
-  return s;
 }
 
 size_t TemplateSearch::memory_bytes() const {
@@ -247,6 +279,24 @@ size_t TemplateSearch::memory_bytes() const {
   for (const auto& b : blocks_) n += b.spectrum.size() * size_t(n_) * size_t(n_) * 4;
   return n;
 }
+
+// The frame as the map sees it: rectified onto the map's grid around the image centre, its
+// channels' spectra (normalised), and where the image centre and the body's nadir fall in its
+// window of w x h map pixels.
+struct TemplateSearch::FrameWindow {
+  std::vector<cv::Mat> spectra;
+  int w = 0, h = 0;
+  Eigen::Vector2d cofs, bofs;
+};
+
+// Per cell, the best normalised correlation over its shifts and where; a sample of all of them
+// (for their robust spread); the blocks correlated.
+struct TemplateSearch::CellScores {
+  std::vector<double> best;
+  std::vector<cv::Point> best_at;
+  std::vector<double> sample;
+  int blocks = 0;
+};
 
 common::StatusOr<TemplateSearchStep> TemplateSearch::Step(
     const cv::Mat& grey, const common::PinholeIntrinsics& camera, const common::CameraMount& mount,
@@ -262,6 +312,40 @@ common::StatusOr<TemplateSearchStep> TemplateSearch::Step(
     return common::InvalidArgument("the search needs an 8-bit grey frame");
   }
   if (!(agl > 1)) return out;  // below the map's ground: nothing to correlate
+  const std::optional<FrameWindow> win =
+      Window(grey, camera, mount, body, attitude, agl, clock, &out);
+  if (!win) return out;  // no evidence: the posterior only moved
+  const CellScores scores = Correlate(*win);
+  out.blocks = scores.blocks;
+  if (scores.sample.size() < 16) {
+    out.likelihood_ms = clock.Ms();
+    return out;
+  }
+  std::vector<double> z, lik;
+  out.cells = Likelihoods(scores, &z, &lik);
+  NAVMARK_RETURN_IF_ERROR(filter_.Update(lik, o_.floor));
+  out.peak = filter_.Peak();
+  out.peak_mass = filter_.PeakMass();
+  out.likelihood_ms = clock.Ms();
+  if (scores.best[size_t(out.peak)] <= -1e29) return out;
+  out.peak_z = z[size_t(out.peak)];
+  const cv::Point s = scores.best_at[size_t(out.peak)];
+  out.has_candidate = true;
+  auto geodetic = [&](const Eigen::Vector2d& px) {
+    const Eigen::Vector2d ne = PixelToNe(px);
+    return local_->FromNed({ne.x(), ne.y(), 0});
+  };
+  const common::Geodetic bq = geodetic(Eigen::Vector2d(s.x, s.y) + win->bofs);
+  const common::Geodetic cq = geodetic(Eigen::Vector2d(s.x, s.y) + win->cofs);
+  out.body_lat_deg = common::RadToDeg(bq.lat), out.body_lon_deg = common::RadToDeg(bq.lon);
+  out.centre_lat_deg = common::RadToDeg(cq.lat), out.centre_lon_deg = common::RadToDeg(cq.lon);
+  return out;
+}
+
+std::optional<TemplateSearch::FrameWindow> TemplateSearch::Window(
+    const cv::Mat& grey, const common::PinholeIntrinsics& camera, const common::CameraMount& mount,
+    const common::Geodetic& body, const common::Attitude& attitude, double agl,
+    const common::Stopwatch& clock, TemplateSearchStep* out) const {
   // The frame shrunk towards twice the map's resolution first, so that resampling it onto the
   // coarse grid does not alias.
   common::PinholeIntrinsics k = camera;
@@ -288,9 +372,9 @@ common::StatusOr<TemplateSearchStep> TemplateSearch::Step(
   ro.max_off_nadir_deg = o_.max_off_nadir_deg;
   ro.max_side_px = 4 * apron_;
   auto rect = match::GroundRectification::Create(frame, geo, -terrain_h_, ro);
-  if (!rect.ok()) return out;  // the frame sees no ground: the posterior only moves
+  if (!rect.ok()) return std::nullopt;  // the frame sees no ground
   const auto uvc = rect->PixelToGrid({(k.width - 1) / 2.0, (k.height - 1) / 2.0});
-  if (!uvc) return out;
+  if (!uvc) return std::nullopt;
   const Eigen::Vector3d g00 = rect->GridToLocal({0, 0});
   const Eigen::Vector2d uvb(-g00.y() / gsd_, g00.x() / gsd_);  // the body's nadir
   cv::Mat ok;
@@ -299,7 +383,7 @@ common::StatusOr<TemplateSearchStep> TemplateSearch::Step(
   cv::Rect crop = cv::boundingRect(ok);
   const cv::Rect cap(int(uvc->x()) - apron_ / 2, int(uvc->y()) - apron_ / 2, apron_, apron_);
   crop &= cap;
-  if (crop.width < 8 || crop.height < 8) return out;
+  if (crop.width < 8 || crop.height < 8) return std::nullopt;
   for (auto& p : ch) p = p(crop).clone();
   ok = ok(crop).clone();
   // Cloud, haze, water: the channels' mean length per pixel (near 1 where the ground has edges,
@@ -310,36 +394,42 @@ common::StatusOr<TemplateSearchStep> TemplateSearch::Step(
     for (int c = 1; c < kC; ++c) len += ch[size_t(c)].mul(ch[size_t(c)]);
     cv::sqrt(len, len);
     const int n = cv::countNonZero(ok);
-    out.structure = n > 0 ? cv::sum(len)[0] / n : 0;
-    if (out.structure < o_.min_structure) {
-      out.likelihood_ms = clock.Ms();
-      return out;
+    out->structure = n > 0 ? cv::sum(len)[0] / n : 0;
+    if (out->structure < o_.min_structure) {
+      out->likelihood_ms = clock.Ms();
+      return std::nullopt;
     }
   }
   RemoveMean(&ch, ok);
   double n2 = 0;
   for (const auto& p : ch) n2 += p.dot(p);
-  if (!(n2 > 1e-9)) return out;  // featureless (cloud, water): no evidence
-  const int w = crop.width, h = crop.height, N = n_, B = std::max(64, o_.block_px);
-  std::vector<cv::Mat> fspec;
+  if (!(n2 > 1e-9)) return std::nullopt;  // featureless (cloud, water): no evidence
+  FrameWindow win;
+  win.w = crop.width, win.h = crop.height;
+  const int N = n_;
   for (auto& p : ch) {
     p /= std::sqrt(n2);
     cv::Mat padded = cv::Mat::zeros(N, N, CV_32F), spec;
-    p.copyTo(padded(cv::Rect(0, 0, w, h)));
-    cv::dft(padded, spec, 0, h);
-    fspec.push_back(std::move(spec));
+    p.copyTo(padded(cv::Rect(0, 0, win.w, win.h)));
+    cv::dft(padded, spec, 0, win.h);
+    win.spectra.push_back(std::move(spec));
   }
-  const Eigen::Vector2d cofs = *uvc - Eigen::Vector2d(crop.x, crop.y);
-  const Eigen::Vector2d bofs = uvb - Eigen::Vector2d(crop.x, crop.y);
-  const cv::Point cpx(int(std::lround(cofs.x())), int(std::lround(cofs.y())));
-  const double nwin = double(w) * h;
+  win.cofs = *uvc - Eigen::Vector2d(crop.x, crop.y);
+  win.bofs = uvb - Eigen::Vector2d(crop.x, crop.y);
+  return win;
+}
 
+TemplateSearch::CellScores TemplateSearch::Correlate(const FrameWindow& win) const {
+  const int w = win.w, h = win.h, N = n_, B = std::max(64, o_.block_px);
+  const cv::Point cpx(int(std::lround(win.cofs.x())), int(std::lround(win.cofs.y())));
+  const double nwin = double(w) * h;
+  // Only the blocks that can put the image centre in a cell of some posterior support.
   const std::vector<double>& post = filter_.posterior();
   const double thr = o_.support * *std::max_element(post.begin(), post.end());
   const int cells = int(post.size());
-  std::vector<double> best(size_t(cells), -1e30);
-  std::vector<cv::Point> best_at(static_cast<size_t>(cells));
-  std::vector<double> sample;
+  CellScores sc;
+  sc.best.assign(size_t(cells), -1e30);
+  sc.best_at.resize(size_t(cells));
   const cv::Rect whole(cv::Point(0, 0), size_);
   // Per block, reused from block to block (the integrals' inputs are the same size for all).
   cv::Mat acc(N, N, CV_32F), prod, corr, i0, i1, i2;
@@ -349,10 +439,10 @@ common::StatusOr<TemplateSearchStep> TemplateSearch::Step(
                      [&](int c) { return post[size_t(c)] >= thr; })) {
       continue;
     }
-    ++out.blocks;
+    ++sc.blocks;
     acc.setTo(0);
     for (int c = 0; c < kC; ++c) {
-      cv::mulSpectrums(b.spectrum[size_t(c)], fspec[size_t(c)], prod, 0, /*conjB=*/true);
+      cv::mulSpectrums(b.spectrum[size_t(c)], win.spectra[size_t(c)], prod, 0, /*conjB=*/true);
       acc += prod;
     }
     cv::dft(acc, corr, cv::DFT_INVERSE | cv::DFT_REAL_OUTPUT | cv::DFT_SCALE, B);
@@ -394,57 +484,48 @@ common::StatusOr<TemplateSearchStep> TemplateSearch::Step(
         const double var = s2 - s1 * s1 / (nwin * kC);
         if (!(var > 1e-9)) continue;
         const double ncc = cr[tx] / std::sqrt(var) * std::sqrt(known / nwin);
-        if (((tx ^ ty) & 7) == 0) sample.push_back(ncc);
-        if (ncc > best[size_t(cell)]) {
-          best[size_t(cell)] = ncc;
-          best_at[size_t(cell)] = {b.origin.x + tx, b.origin.y + ty};
+        if (((tx ^ ty) & 7) == 0) sc.sample.push_back(ncc);
+        if (ncc > sc.best[size_t(cell)]) {
+          sc.best[size_t(cell)] = ncc;
+          sc.best_at[size_t(cell)] = {b.origin.x + tx, b.origin.y + ty};
         }
       }
     }
   }
-  if (sample.size() < 16) {
-    out.likelihood_ms = clock.Ms();
-    return out;
-  }
+  return sc;
+}
+
+int TemplateSearch::Likelihoods(const CellScores& sc, std::vector<double>* z,
+                                std::vector<double>* lik) const {
+  // Each scored cell's best NCC as a z-score against the robust spread (median, MAD) of all
+  // the sampled shifts; its likelihood exp(kappa (z - zmax)), floored.
+  std::vector<double> sample = sc.sample;
   const double med = Median(sample);
   for (double& v : sample) v = std::abs(v - med);
   const double sigma = std::max(1e-6, 1.4826 * Median(sample));
+  const int cells = int(sc.best.size());
   double zmax = -1e30;
-  std::vector<double> z(size_t(cells), 0);
+  int scored_cells = 0;
+  z->assign(size_t(cells), 0);
   for (int c = 0; c < cells; ++c) {
-    if (best[size_t(c)] <= -1e29) continue;
-    z[size_t(c)] = (best[size_t(c)] - med) / sigma;
-    zmax = std::max(zmax, z[size_t(c)]);
-    ++out.cells;
+    if (sc.best[size_t(c)] <= -1e29) continue;
+    (*z)[size_t(c)] = (sc.best[size_t(c)] - med) / sigma;
+    zmax = std::max(zmax, (*z)[size_t(c)]);
+    ++scored_cells;
   }
-  std::vector<double> lik(size_t(cells), 0), scored;
+  lik->assign(size_t(cells), 0);
+  std::vector<double> scored;
   for (int c = 0; c < cells; ++c) {
-    if (best[size_t(c)] <= -1e29) continue;
-    lik[size_t(c)] = std::max(o_.floor, std::exp(o_.kappa * (z[size_t(c)] - zmax)));
-    scored.push_back(lik[size_t(c)]);
+    if (sc.best[size_t(c)] <= -1e29) continue;
+    (*lik)[size_t(c)] = std::max(o_.floor, std::exp(o_.kappa * ((*z)[size_t(c)] - zmax)));
+    scored.push_back((*lik)[size_t(c)]);
   }
   // Cells without a score (no map, or negligible) are left as they are.
   const double neutral = Median(scored);
   for (int c = 0; c < cells; ++c) {
-    if (best[size_t(c)] <= -1e29) lik[size_t(c)] = neutral;
+    if (sc.best[size_t(c)] <= -1e29) (*lik)[size_t(c)] = neutral;
   }
-  NAVMARK_RETURN_IF_ERROR(filter_.Update(lik, o_.floor));
-  out.peak = filter_.Peak();
-  out.peak_mass = filter_.PeakMass();
-  out.likelihood_ms = clock.Ms();
-  if (best[size_t(out.peak)] <= -1e29) return out;
-  out.peak_z = z[size_t(out.peak)];
-  const cv::Point s = best_at[size_t(out.peak)];
-  out.has_candidate = true;
-  auto geodetic = [&](const Eigen::Vector2d& px) {
-    const Eigen::Vector2d ne = PixelToNe(px);
-    return local_->FromNed({ne.x(), ne.y(), 0});
-  };
-  const common::Geodetic bq = geodetic(Eigen::Vector2d(s.x, s.y) + bofs);
-  const common::Geodetic cq = geodetic(Eigen::Vector2d(s.x, s.y) + cofs);
-  out.body_lat_deg = common::RadToDeg(bq.lat), out.body_lon_deg = common::RadToDeg(bq.lon);
-  out.centre_lat_deg = common::RadToDeg(cq.lat), out.centre_lon_deg = common::RadToDeg(cq.lon);
-  return out;
+  return scored_cells;
 }
 
 void TemplateSearch::Gaussian(double lat_deg, double lon_deg, double sn, double se, double floor,

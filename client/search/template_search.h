@@ -21,6 +21,7 @@
 #include <Eigen/Core>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <vector>
 
 #include "client/search/histogram_filter.h"
@@ -29,6 +30,7 @@
 #include "common/camera_pose.h"
 #include "common/geodesy.h"
 #include "common/status.h"
+#include "common/stopwatch.h"
 #include "features/channel_kind.h"
 #include "navmark/v1/tiles.pb.h"
 
@@ -112,7 +114,30 @@ class TemplateSearch {
     std::vector<cv::Mat> spectrum;  // per channel, N x N, CCS
     std::vector<int> cells;         // cells any of its shifts can put the image centre in
   };
+  struct Placed;
   TemplateSearch(const SearchGrid& grid, TemplateSearchOptions o) : filter_(grid), o_(o) {}
+  // Create's stages, in order: the local frame, the templates in the grid and the map's pixel
+  // size and extent; the mosaic, its channels and their sums (returned, with the known mask
+  // `ok`); each map pixel's cell; the blocks' spectra; the cells' bounds.
+  common::StatusOr<std::vector<Placed>> PlaceTemplates(
+      const SearchGrid& grid, const std::vector<const v1::LandmarkColumns*>& tiles,
+      const common::PinholeIntrinsics& camera, double agl_m);
+  std::vector<cv::Mat> BuildMap(const std::vector<Placed>& placed, cv::Mat* ok);
+  void MapCells(const SearchGrid& grid, const cv::Mat& ok);
+  void BuildBlocks(const SearchGrid& grid, const std::vector<cv::Mat>& ch, const cv::Mat& ok,
+                   const common::PinholeIntrinsics& camera, double agl_m);
+  void BoundCells(const SearchGrid& grid);
+  // Step's stages: the frame's window (none when it holds no evidence: no ground, cloud; the
+  // structure measured into `out`), its correlation with the blocks, the cells' likelihoods
+  // (returns how many cells were scored).
+  struct FrameWindow;
+  struct CellScores;
+  std::optional<FrameWindow> Window(const cv::Mat& grey, const common::PinholeIntrinsics& camera,
+                                    const common::CameraMount& mount, const common::Geodetic& body,
+                                    const common::Attitude& attitude, double agl,
+                                    const common::Stopwatch& clock, TemplateSearchStep* out) const;
+  CellScores Correlate(const FrameWindow& win) const;
+  int Likelihoods(const CellScores& scores, std::vector<double>* z, std::vector<double>* lik) const;
   Eigen::Vector2d PixelToNe(const Eigen::Vector2d& uv) const;
   Eigen::Vector2d NeToPixel(const Eigen::Vector2d& ne) const;
   void Gaussian(double lat_deg, double lon_deg, double sn, double se, double floor, bool multiply);
