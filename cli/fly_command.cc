@@ -197,71 +197,76 @@ common::Status CameraFor(const FlyFlags& f, std::string* settings, common::Pinho
   return common::OkStatus();
 }
 
-common::Status Fly(const FlyFlags& f) {
+// What fly opens before it navigates, every input checked.
+struct FlyInputs {
+  common::DescriptorKind kind;
+  std::string settings = "{}";  // the --like flight's settings (its INS model)
+  common::PinholeIntrinsics camera;
+  common::CameraMount mount;
+  client::fusion::InsErrorSpec ins_spec;
+  std::string ins_spec_from;
+  std::unique_ptr<client::cache::TileCache> cache;
+  std::optional<live::FrameFolder> frames;
+  std::unique_ptr<live::InsLink> rx;
+  std::unique_ptr<live::NmeaSink> sink;
+};
+
+common::StatusOr<FlyInputs> OpenInputs(const FlyFlags& f) {
   if (fs::exists(f.out) && !f.overwrite) {
     return Failure("'" + f.out + "' exists; choose another --out or pass --overwrite");
   }
   if (!(f.nmea_rate_hz > 0 && f.nmea_rate_hz <= 50))
     return Failure("--nmea-rate must be in (0, 50] Hz");
-  auto kind = TrackKind(f.track);
-  if (!kind.ok()) return kind.status();
-  std::string settings = "{}";
-  common::PinholeIntrinsics camera;
-  common::CameraMount mount;
-  if (auto s = CameraFor(f, &settings, &camera, &mount); !s.ok()) return s;
-  const auto [ins_spec, ins_spec_from] = InsSpecFor(f.nav, settings);
-  if (auto s = ins_spec.Validate(); !s.ok()) return Failure(s.message() + " (--ins-* flags)");
-  auto cache = client::cache::TileCache::Open(f.track.cache_dir, int64_t(1) << 40);
-  if (!cache.ok()) return cache.status();
-  if ((*cache)->List().empty()) {
+  FlyInputs in;
+  NAVMARK_ASSIGN_OR_RETURN(in.kind, TrackKind(f.track));
+  NAVMARK_RETURN_IF_ERROR(CameraFor(f, &in.settings, &in.camera, &in.mount));
+  std::tie(in.ins_spec, in.ins_spec_from) = InsSpecFor(f.nav, in.settings);
+  if (auto s = in.ins_spec.Validate(); !s.ok()) return Failure(s.message() + " (--ins-* flags)");
+  NAVMARK_ASSIGN_OR_RETURN(in.cache,
+                           client::cache::TileCache::Open(f.track.cache_dir, int64_t(1) << 40));
+  if (in.cache->List().empty()) {
     return Failure("the tile cache '" + f.track.cache_dir +
                    "' is empty: run `navmark preload` first");
   }
   auto frames = live::FrameFolder::Watch(f.frames_dir);
   if (!frames.ok()) return frames.status();
+  in.frames.emplace(std::move(*frames));
   auto rx = live::InsLink::Open(f.ins, f.ins_baud);
   if (!rx.ok()) return Failure(rx.status().message() + " (--ins)");
+  in.rx = std::move(*rx);
   auto sink = live::NmeaSink::Open(f.nmea, f.nmea_baud);
   if (!sink.ok()) return Failure(sink.status().message() + " (--nmea)");
+  in.sink = std::move(*sink);
+  return in;
+}
 
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
-  std::signal(SIGPIPE, SIG_IGN);
-  std::printf("fly: INS lines on %s, frames from %s, NMEA to %s at %.1f Hz\n",
-              (*rx)->describe().c_str(), f.frames_dir.c_str(), (*sink)->describe().c_str(),
-              f.nmea_rate_hz);
-  std::fflush(stdout);
-
-  // The INS, received on its own thread so that a long frame never backs up its samples.
-  live::InsBuffer ins;
-  std::atomic<bool> done{false};
-  std::thread rx_thread([&] {
-    int64_t bad = 0;
-    while (!done) {
-      auto d = (*rx)->Receive(100);
-      if (!d.ok()) {
-        common::log::Error("ins_receive_failed", {{"error", d.status().message()}});
-        std::this_thread::sleep_for(std::chrono::milliseconds(100));
-        continue;
-      }
-      if (!*d) continue;
-      std::istringstream lines(**d);
-      for (std::string line; std::getline(lines, line);) {
-        if (line.empty() || line == "\r") continue;
-        if (auto s = ins.PushLine(line, SteadyNow()); !s.ok() && bad++ % 100 == 0) {
-          common::log::Warn("ins_line_refused",
-                            {{"error", s.message()}, {"refused_so_far", std::to_string(bad)}});
-        }
+// The INS's lines into `ins` until `done`: on its own thread, so that a long frame never backs
+// up its samples.
+void ReceiveIns(live::InsLink& rx, live::InsBuffer& ins, const std::atomic<bool>& done) {
+  int64_t bad = 0;
+  while (!done) {
+    auto d = rx.Receive(100);
+    if (!d.ok()) {
+      common::log::Error("ins_receive_failed", {{"error", d.status().message()}});
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      continue;
+    }
+    if (!*d) continue;
+    std::istringstream lines(**d);
+    for (std::string line; std::getline(lines, line);) {
+      if (line.empty() || line == "\r") continue;
+      if (auto s = ins.PushLine(line, SteadyNow()); !s.ok() && bad++ % 100 == 0) {
+        common::log::Warn("ins_line_refused",
+                          {{"error", s.message()}, {"refused_so_far", std::to_string(bad)}});
       }
     }
-  });
-  auto stop_threads = [&](std::thread* nmea) {
-    done = true;
-    rx_thread.join();
-    if (nmea && nmea->joinable()) nmea->join();
-  };
+  }
+}
 
-  // The first INS sample starts the navigator (the search is built around it).
+// The first INS sample (it starts the navigator: the search is built around it); none when a
+// signal or --idle-exit came first.
+std::optional<std::pair<live::TimedIns, double>> WaitForFirstIns(const FlyFlags& f,
+                                                                 live::InsBuffer& ins) {
   std::optional<std::pair<live::TimedIns, double>> first;
   double waited = 0;
   while (!g_stop && !(first = ins.Newest())) {
@@ -272,6 +277,230 @@ common::Status Fly(const FlyFlags& f) {
       common::log::Warn("waiting_for_ins", {{"port", f.ins}, {"seconds", std::to_string(waited)}});
     }
   }
+  return first;
+}
+
+// The flight's counts, for run.json and the summary.
+struct FlyCounts {
+  int64_t seen = 0, navigated = 0, fixes = 0, dropped_total = 0, bad_frames = 0;
+};
+
+// The live loop and what it writes: the newest frame as it comes, navigated on the INS at its
+// time; the solution handed to the NMEA thread; the run folder's rows as they come.
+class FrameLoop {
+ public:
+  FrameLoop(const FlyFlags& f, FlyInputs& in, client::Navigator& nav, live::InsBuffer& ins,
+            Shared& sh, flight::RunStream& stream, LiveLog& log)
+      : f_(f), in_(in), nav_(nav), ins_(ins), sh_(sh), stream_(stream), log_(log) {}
+
+  // Until a signal, --idle-exit, or a failure (returned; the run folder is still written).
+  common::Status Run() {
+    double last_frame_s = SteadyNow();
+    bool stalled = false;
+    int64_t dropped = 0;
+    while (!g_stop) {
+      log_.Flush(sh_, /*all=*/false);
+      int64_t skipped = 0;
+      auto got = in_.frames->Newest(100, &skipped);
+      if (!got.ok()) return got.status();
+      dropped += skipped;
+      counts_.dropped_total += skipped;
+      counts_.seen += skipped;
+      const double now = SteadyNow();
+      if (!*got) {
+        const auto newest = ins_.Newest();
+        const double ins_idle = newest ? now - newest->second : now - last_frame_s;
+        if (!stalled && now - last_frame_s > f_.camera_stall_s) {
+          stalled = true;
+          common::log::Warn("camera_stalled",
+                            {{"folder", f_.frames_dir},
+                             {"seconds", std::to_string(now - last_frame_s)},
+                             {"what_to_do", "check the camera's writer; navigating on the INS"}});
+        }
+        if (f_.idle_exit_s > 0 && now - last_frame_s > f_.idle_exit_s &&
+            ins_idle > f_.idle_exit_s) {
+          break;
+        }
+        continue;
+      }
+      stalled = false;
+      last_frame_s = now;
+      LiveRow row;
+      row.frame = counts_.seen++;
+      row.dropped_before = dropped;
+      dropped = 0;
+      NAVMARK_RETURN_IF_ERROR(Frame(**got, &row));
+      log_.Push(row);
+    }
+    return common::OkStatus();
+  }
+  const FlyCounts& counts() const { return counts_; }
+
+ private:
+  // One frame; `row` says what became of it. Errors after 10 failures in a row.
+  common::Status Frame(const live::FrameFile& ff, LiveRow* row) {
+    row->arrival_s = ff.arrival_s;
+    // The frame's time on the INS clock: its name's, else its arrival's.
+    double t = ff.time_s;
+    if (!ff.timed) {
+      const auto newest = ins_.Newest();
+      t = newest ? newest->first.time_s + (ff.arrival_s - newest->second) : 0;
+    }
+    row->time_s = t;
+    const double w0 = SteadyNow();
+    auto sample = ins_.At(t, prev_time_, 0.5, 1.0);
+    row->ins_wait_ms = (SteadyNow() - w0) * 1e3;
+    if (!sample.ok()) {
+      row->note = "no INS sample at its time";
+      common::log::Warn("frame_without_ins",
+                        {{"frame", ff.path}, {"error", sample.status().message()}});
+      return common::OkStatus();
+    }
+    auto grey = flight::ReadFrameGrey(ff.path);
+    const common::PinholeIntrinsics& camera = in_.camera;
+    if (grey.ok() && (grey->cols != camera.width || grey->rows != camera.height)) {
+      grey = common::InvalidArgument(std::to_string(grey->cols) + "x" + std::to_string(grey->rows) +
+                                     " px, the camera is " + std::to_string(camera.width) + "x" +
+                                     std::to_string(camera.height) + " (--camera)");
+    }
+    if (!grey.ok()) {
+      ++counts_.bad_frames;
+      row->note = "unreadable frame";
+      common::log::Warn("frame_refused", {{"frame", ff.path}, {"error", grey.status().message()}});
+      return common::OkStatus();
+    }
+    const double p0 = SteadyNow();
+    auto o = nav_.Step(row->frame, t, *grey, *sample);
+    row->process_ms = (SteadyNow() - p0) * 1e3;
+    if (!o.ok()) {
+      row->note = "navigator failed";
+      common::log::Error("frame_failed", {{"frame", ff.path}, {"error", o.status().message()}});
+      if (++failures_ >= 10) {
+        log_.Push(*row);
+        return Failure("10 frames in a row failed (last: " + o.status().message() +
+                       "): cannot navigate");
+      }
+      return common::OkStatus();
+    }
+    failures_ = 0;
+    prev_time_ = t;
+    if (o->nav.valid) {
+      Publish(*o, *sample, t, row->frame, ff.arrival_s);
+      Record(stream_.Add(NavRowOf(row->frame, t, o->nav)));
+    }
+    if (o->searched && nav_.search_filter()) {
+      Record(stream_.Add(SearchRowOf(row->frame, t, *o, nav_.search_filter()->grid())));
+    }
+    Record(stream_.Add(FixRowOf(row->frame, t, *o, ModeOf(f_.track))));
+    ++counts_.navigated;
+    counts_.fixes += o->fix();
+    if (!f_.quiet) {
+      std::printf("\rfly: %lld frames, %lld fixes, %lld dropped",
+                  static_cast<long long>(counts_.seen), static_cast<long long>(counts_.fixes),
+                  static_cast<long long>(counts_.dropped_total));
+      std::fflush(stdout);
+    }
+    return common::OkStatus();
+  }
+
+  // The frame's solution to the NMEA thread, which sends it now.
+  void Publish(const client::FrameOutcome& o, const client::InsSample& sample, double t,
+               int64_t frame, double arrival_s) {
+    live::SolutionSnapshot snap;
+    snap.time_s = t;
+    snap.fused = o.nav.position;
+    snap.cov_ned = o.nav.cov_ned;
+    snap.ins = {common::DegToRad(sample.lat_deg), common::DegToRad(sample.lon_deg),
+                sample.height_m};
+    snap.velocity_error = o.nav.velocity_error;
+    snap.velocity_sigma = o.nav.velocity_sigma;
+    std::lock_guard<std::mutex> l(sh_.mu);
+    sh_.snapshot = snap;
+    sh_.fresh = true;
+    sh_.fresh_frame = frame;
+    sh_.fresh_arrival_s = arrival_s;
+    sh_.cv.notify_all();
+  }
+
+  void Record(const common::Status& st) {
+    if (!st.ok() && write_errors_++ % 100 == 0) {
+      common::log::Warn("run_not_written",
+                        {{"error", st.message()}, {"what_to_do", "check the disk; navigating on"}});
+    }
+  }
+
+  const FlyFlags& f_;
+  FlyInputs& in_;  // its frame folder is read
+  client::Navigator& nav_;
+  live::InsBuffer& ins_;
+  Shared& sh_;
+  flight::RunStream& stream_;
+  LiveLog& log_;
+  FlyCounts counts_;
+  double prev_time_ = NAN;
+  int64_t failures_ = 0, write_errors_ = 0;
+};
+
+// run.json (the settings, the camera check, the live figures) and the summary.
+common::Status FinishRun(const FlyFlags& f, const FlyInputs& in, const client::Navigator& nav,
+                         const live::InsBuffer& ins, const Shared& sh, const LiveLog& log,
+                         const FlyCounts& c, flight::RunStream& stream) {
+  const std::vector<double>& lat = log.latencies();
+  nlohmann::json j =
+      nlohmann::json::parse(SettingsJson(f.track, f.nav, f.name, nav.damaged_tiles(),
+                                         nav.template_search(), in.ins_spec, in.ins_spec_from));
+  const std::string camera_finding = nav.camera_finding();
+  j["camera_check"] = camera_finding.empty() ? "consistent" : camera_finding;
+  j["live"] = {{"frames_seen", c.seen},
+               {"frames_dropped", c.dropped_total},
+               {"frames_unreadable", c.bad_frames},
+               {"ins_received", ins.received()},
+               {"ins_refused", ins.refused()},
+               {"nmea_sentences", sh.sentences},
+               {"nmea_no_fix", sh.invalid},
+               {"nmea_dropped", in.sink->dropped()},
+               {"latency_p50_ms", Percentile(lat, 0.5)},
+               {"latency_p99_ms", Percentile(lat, 0.99)}};
+  const std::vector<flight::PosteriorCell> no_posterior;
+  NAVMARK_RETURN_IF_ERROR(stream.Finish(fs::path(f.out).filename().string(), j.dump(),
+                                        nav.search_filter() ? &no_posterior : nullptr));
+  std::printf(
+      "flew %lld frames: %lld navigated, %lld fixes, %lld dropped (the navigator was "
+      "behind the camera), %lld unreadable\n",
+      static_cast<long long>(c.seen), static_cast<long long>(c.navigated),
+      static_cast<long long>(c.fixes), static_cast<long long>(c.dropped_total),
+      static_cast<long long>(c.bad_frames));
+  std::printf("  INS: %lld samples, %lld refused; NMEA: %lld sentence sets, %lld of them no-fix\n",
+              static_cast<long long>(ins.received()), static_cast<long long>(ins.refused()),
+              static_cast<long long>(sh.sentences), static_cast<long long>(sh.invalid));
+  std::printf("  latency frame -> NMEA: p50 %.1f ms, p99 %.1f ms\n", Percentile(lat, 0.5),
+              Percentile(lat, 0.99));
+  if (!camera_finding.empty()) std::printf("  %s\n", camera_finding.c_str());
+  std::printf(
+      "  run folder %s (fixes.csv, nav.csv, live.csv, run.json), journal %s/flight.journal\n",
+      f.out.c_str(), f.out.c_str());
+  return common::OkStatus();
+}
+
+common::Status Fly(const FlyFlags& f) {
+  NAVMARK_ASSIGN_OR_RETURN(FlyInputs in, OpenInputs(f));
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  std::signal(SIGPIPE, SIG_IGN);
+  std::printf("fly: INS lines on %s, frames from %s, NMEA to %s at %.1f Hz\n",
+              in.rx->describe().c_str(), f.frames_dir.c_str(), in.sink->describe().c_str(),
+              f.nmea_rate_hz);
+  std::fflush(stdout);
+
+  live::InsBuffer ins;
+  std::atomic<bool> done{false};
+  std::thread rx_thread([&] { ReceiveIns(*in.rx, ins, done); });
+  auto stop_threads = [&](std::thread* nmea) {
+    done = true;
+    rx_thread.join();
+    if (nmea && nmea->joinable()) nmea->join();
+  };
+  const auto first = WaitForFirstIns(f, ins);
   if (!first) {
     stop_threads(nullptr);
     return Failure("no INS sample arrived on " + f.ins + ": check the INS's output and --ins");
@@ -285,8 +514,8 @@ common::Status Fly(const FlyFlags& f) {
     return Failure("cannot create '" + f.out + "': " + ec.message());
   }
   auto nav = client::Navigator::Start(
-      cache->get(), camera, mount,
-      NavigatorOptionsFor(f.track, f.nav, *kind, f.nav.search, ins_spec), first->first.ins,
+      in.cache.get(), in.camera, in.mount,
+      NavigatorOptionsFor(f.track, f.nav, in.kind, f.nav.search, in.ins_spec), first->first.ins,
       (fs::path(f.out) / "flight.journal").string(), f.name);
   if (!nav.ok()) {
     stop_threads(nullptr);
@@ -294,14 +523,13 @@ common::Status Fly(const FlyFlags& f) {
     return nav.status();
   }
   Shared sh;
-  std::thread nmea_thread([&] { NmeaLoop(f, ins, **sink, sh, done, utc_epoch); });
+  std::thread nmea_thread([&] { NmeaLoop(f, ins, *in.sink, sh, done, utc_epoch); });
   std::printf("fly: navigating (Ctrl-C to stop and write %s)\n", f.out.c_str());
   std::fflush(stdout);
 
   // The run folder is written as the flight goes (memory does not grow with it, and a run cut
   // short keeps its rows); run.json when it ends.
-  const bool has_search = (*nav)->search_filter() != nullptr;
-  auto stream = flight::RunStream::Open(f.out, has_search);
+  auto stream = flight::RunStream::Open(f.out, (*nav)->search_filter() != nullptr);
   LiveLog live_log;
   common::Status opened =
       stream.ok() ? live_log.Open((fs::path(f.out) / "live.csv").string()) : stream.status();
@@ -309,173 +537,15 @@ common::Status Fly(const FlyFlags& f) {
     stop_threads(&nmea_thread);
     return opened;
   }
-  int64_t write_errors = 0;
-  auto record = [&](const common::Status& st) {
-    if (!st.ok() && write_errors++ % 100 == 0) {
-      common::log::Warn("run_not_written",
-                        {{"error", st.message()}, {"what_to_do", "check the disk; navigating on"}});
-    }
-  };
-  int64_t navigated = 0;
-  int64_t seen = 0, dropped = 0, dropped_total = 0, fixes = 0, bad_frames = 0, failures = 0;
-  double last_frame_s = SteadyNow(), prev_time = NAN;
-  bool stalled = false;
+  FrameLoop loop(f, in, **nav, ins, sh, **stream, live_log);
   // A failure stops the loop; the run folder is still written, and the failure reported last.
-  common::Status result = common::OkStatus();
-  while (!g_stop) {
-    live_log.Flush(sh, /*all=*/false);
-    int64_t skipped = 0;
-    auto got = frames->Newest(100, &skipped);
-    if (!got.ok()) {
-      result = got.status();
-      break;
-    }
-    dropped += skipped;
-    dropped_total += skipped;
-    seen += skipped;
-    const double now = SteadyNow();
-    if (!*got) {
-      const auto newest = ins.Newest();
-      const double ins_idle = newest ? now - newest->second : now - last_frame_s;
-      if (!stalled && now - last_frame_s > f.camera_stall_s) {
-        stalled = true;
-        common::log::Warn("camera_stalled",
-                          {{"folder", f.frames_dir},
-                           {"seconds", std::to_string(now - last_frame_s)},
-                           {"what_to_do", "check the camera's writer; navigating on the INS"}});
-      }
-      if (f.idle_exit_s > 0 && now - last_frame_s > f.idle_exit_s && ins_idle > f.idle_exit_s) {
-        break;
-      }
-      continue;
-    }
-    stalled = false;
-    last_frame_s = now;
-    const live::FrameFile& ff = **got;
-    LiveRow row;
-    row.frame = seen++;
-    row.dropped_before = dropped;
-    row.arrival_s = ff.arrival_s;
-    dropped = 0;
-    // The frame's time on the INS clock: its name's, else its arrival's.
-    double t = ff.time_s;
-    if (!ff.timed) {
-      const auto newest = ins.Newest();
-      t = newest ? newest->first.time_s + (ff.arrival_s - newest->second) : 0;
-    }
-    row.time_s = t;
-    const double w0 = SteadyNow();
-    auto sample = ins.At(t, prev_time, 0.5, 1.0);
-    row.ins_wait_ms = (SteadyNow() - w0) * 1e3;
-    if (!sample.ok()) {
-      row.note = "no INS sample at its time";
-      common::log::Warn("frame_without_ins",
-                        {{"frame", ff.path}, {"error", sample.status().message()}});
-      live_log.Push(row);
-      continue;
-    }
-    auto grey = flight::ReadFrameGrey(ff.path);
-    if (grey.ok() && (grey->cols != camera.width || grey->rows != camera.height)) {
-      grey = common::InvalidArgument(std::to_string(grey->cols) + "x" + std::to_string(grey->rows) +
-                                     " px, the camera is " + std::to_string(camera.width) + "x" +
-                                     std::to_string(camera.height) + " (--camera)");
-    }
-    if (!grey.ok()) {
-      ++bad_frames;
-      row.note = "unreadable frame";
-      common::log::Warn("frame_refused", {{"frame", ff.path}, {"error", grey.status().message()}});
-      live_log.Push(row);
-      continue;
-    }
-    const double p0 = SteadyNow();
-    auto o = (*nav)->Step(row.frame, t, *grey, *sample);
-    row.process_ms = (SteadyNow() - p0) * 1e3;
-    if (!o.ok()) {
-      row.note = "navigator failed";
-      common::log::Error("frame_failed", {{"frame", ff.path}, {"error", o.status().message()}});
-      live_log.Push(row);
-      if (++failures >= 10) {
-        result = Failure("10 frames in a row failed (last: " + o.status().message() +
-                         "): cannot navigate");
-        break;
-      }
-      continue;
-    }
-    failures = 0;
-    prev_time = t;
-    if (o->nav.valid) {
-      live::SolutionSnapshot snap;
-      snap.time_s = t;
-      snap.fused = o->nav.position;
-      snap.cov_ned = o->nav.cov_ned;
-      snap.ins = {common::DegToRad(sample->lat_deg), common::DegToRad(sample->lon_deg),
-                  sample->height_m};
-      snap.velocity_error = o->nav.velocity_error;
-      snap.velocity_sigma = o->nav.velocity_sigma;
-      std::lock_guard<std::mutex> l(sh.mu);
-      sh.snapshot = snap;
-      sh.fresh = true;
-      sh.fresh_frame = row.frame;
-      sh.fresh_arrival_s = ff.arrival_s;
-      sh.cv.notify_all();
-      record((*stream)->Add(NavRowOf(row.frame, t, o->nav)));
-    }
-    if (o->searched && (*nav)->search_filter()) {
-      record((*stream)->Add(SearchRowOf(row.frame, t, *o, (*nav)->search_filter()->grid())));
-    }
-    record((*stream)->Add(FixRowOf(row.frame, t, *o, ModeOf(f.track))));
-    ++navigated;
-    fixes += o->fix();
-    live_log.Push(row);
-    if (!f.quiet) {
-      std::printf("\rfly: %lld frames, %lld fixes, %lld dropped", static_cast<long long>(seen),
-                  static_cast<long long>(fixes), static_cast<long long>(dropped_total));
-      std::fflush(stdout);
-    }
-  }
+  const common::Status result = loop.Run();
   // The last frame's sentence goes out before the NMEA thread stops.
   std::this_thread::sleep_for(std::chrono::duration<double>(1.5 / f.nmea_rate_hz));
   stop_threads(&nmea_thread);
   if (!f.quiet) std::printf("\n");
-
   live_log.Flush(sh, /*all=*/true);
-  const std::vector<double>& lat = live_log.latencies();
-  nlohmann::json j =
-      nlohmann::json::parse(SettingsJson(f.track, f.nav, f.name, (*nav)->damaged_tiles(),
-                                         (*nav)->template_search(), ins_spec, ins_spec_from));
-  const std::string camera_finding = (*nav)->camera_finding();
-  j["camera_check"] = camera_finding.empty() ? "consistent" : camera_finding;
-  j["live"] = {{"frames_seen", seen},
-               {"frames_dropped", dropped_total},
-               {"frames_unreadable", bad_frames},
-               {"ins_received", ins.received()},
-               {"ins_refused", ins.refused()},
-               {"nmea_sentences", sh.sentences},
-               {"nmea_no_fix", sh.invalid},
-               {"nmea_dropped", (*sink)->dropped()},
-               {"latency_p50_ms", Percentile(lat, 0.5)},
-               {"latency_p99_ms", Percentile(lat, 0.99)}};
-  const std::vector<flight::PosteriorCell> no_posterior;
-  if (auto s = (*stream)->Finish(fs::path(f.out).filename().string(), j.dump(),
-                                 has_search ? &no_posterior : nullptr);
-      !s.ok()) {
-    return s;
-  }
-  std::printf(
-      "flew %lld frames: %lld navigated, %lld fixes, %lld dropped (the navigator was "
-      "behind the camera), %lld unreadable\n",
-      static_cast<long long>(seen), static_cast<long long>(navigated),
-      static_cast<long long>(fixes), static_cast<long long>(dropped_total),
-      static_cast<long long>(bad_frames));
-  std::printf("  INS: %lld samples, %lld refused; NMEA: %lld sentence sets, %lld of them no-fix\n",
-              static_cast<long long>(ins.received()), static_cast<long long>(ins.refused()),
-              static_cast<long long>(sh.sentences), static_cast<long long>(sh.invalid));
-  std::printf("  latency frame -> NMEA: p50 %.1f ms, p99 %.1f ms\n", Percentile(lat, 0.5),
-              Percentile(lat, 0.99));
-  if (!camera_finding.empty()) std::printf("  %s\n", camera_finding.c_str());
-  std::printf(
-      "  run folder %s (fixes.csv, nav.csv, live.csv, run.json), journal %s/flight.journal\n",
-      f.out.c_str(), f.out.c_str());
+  NAVMARK_RETURN_IF_ERROR(FinishRun(f, in, **nav, ins, sh, live_log, loop.counts(), **stream));
   return result;
 }
 
