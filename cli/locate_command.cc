@@ -32,6 +32,95 @@ struct LocateFlags {
   bool quiet = false, overwrite = false;
 };
 
+// What the run's summary counts.
+struct LocateCounts {
+  int fixes = 0, used = 0, refused = 0, skipped = 0, rebuilt = 0;
+};
+
+// The flight's first n frames through the navigator into `run`: the fixes, the search's rows and
+// its summed posterior, the navigation solution.
+common::Status NavigateFlight(const LocateFlags& f, const flight::Flight& flight, int64_t n,
+                              client::Navigator& nav, flight::RunOutput* out, LocateCounts* c) {
+  flight::RunOutput& run = *out;
+  const client::search::HistogramFilter* search = nav.search_filter();
+  run.has_fixes = true;
+  run.has_search = search != nullptr;
+  std::vector<double> posterior_sum(search ? size_t(search->grid().size()) : 0, 0.0);
+  std::unique_ptr<common::ProgressBar> bar;
+  if (!f.quiet) bar = std::make_unique<common::ProgressBar>("locating", n);
+  run.has_nav = true;
+  for (int64_t i = 0; i < n; ++i) {
+    const flight::FramePose& p = flight.frames[i];
+    auto grey = flight::ReadFrameGrey((fs::path(f.flight_dir) / p.image).string());
+    if (!grey.ok()) return grey.status();
+    auto o = nav.Step(p.frame, p.time_s, *grey, p.ins);
+    if (!o.ok()) return Failure("frame " + std::to_string(p.frame) + ": " + o.status().message());
+    if (o->search_rebuilt) {
+      // Built again around the aircraft, on another grid: the summed posterior is the new
+      // grid's from here (posterior_sum.csv holds the last grid's).
+      search = nav.search_filter();
+      posterior_sum.assign(size_t(search->grid().size()), 0.0);
+      ++c->rebuilt;
+    }
+    if (o->searched) {
+      for (size_t k = 0; k < posterior_sum.size(); ++k) posterior_sum[k] += search->posterior()[k];
+      run.search.push_back(SearchRowOf(p.frame, p.time_s, *o, search->grid()));
+    }
+    run.fixes.push_back(FixRowOf(p.frame, p.time_s, *o, ModeOf(f.track)));
+    if (o->fix()) ++c->fixes;
+    if (o->nav.valid) {
+      run.nav.push_back(NavRowOf(p.frame, p.time_s, o->nav));
+      c->used += o->nav.fix == "used" || o->nav.fix == "reset";
+      c->refused += o->nav.fix == "refused";
+      c->skipped += !o->nav.ins_note.empty();
+    }
+    if (bar) bar->Update(i + 1, std::to_string(c->fixes) + " fixes");
+  }
+  if (bar) bar->Finish();
+  if (search) {
+    for (int k = 0; k < search->grid().size(); ++k) {
+      const auto b = search->grid().Bounds(k);
+      run.posterior.push_back({b.min_lat, b.min_lon, b.max_lat, b.max_lon, posterior_sum[k]});
+    }
+  }
+  return common::OkStatus();
+}
+
+// What the run found, and what to do about what went wrong.
+void PrintSummary(const LocateFlags& f, const flight::Flight& flight, int64_t n,
+                  const client::Navigator& nav, const LocateCounts& c) {
+  const auto damaged = nav.damaged_tiles();
+  const std::string camera_finding = nav.camera_finding();
+  std::printf("located %lld frames of %s: %d fixes (%.1f %%)\n", static_cast<long long>(n),
+              flight.info.name.c_str(), c.fixes, n ? 100.0 * c.fixes / n : 0.0);
+  std::printf("  navigation solution (nav.csv): used %d fixes, refused %d by its gate", c.used,
+              c.refused);
+  if (c.skipped) std::printf(", %d INS samples skipped (nav.csv says why)", c.skipped);
+  std::printf("\n");
+  if (c.rebuilt) {
+    std::printf(
+        "  the search was built again %d time(s) around the aircraft, which had flown out "
+        "of its extent (search.csv: the frames after a \"lost\" row)\n",
+        c.rebuilt);
+  }
+  if (const auto* ts = nav.template_search(); ts && ts->unmapped_fraction() > 0.01) {
+    std::printf(
+        "  %.0f %% of the search extent's cells hold no template (not cached, or featureless "
+        "ground): the search could not find the aircraft there; preload the whole extent\n",
+        100 * ts->unmapped_fraction());
+  }
+  if (!camera_finding.empty()) std::printf("  %s\n", camera_finding.c_str());
+  if (!damaged.empty()) {
+    std::printf(
+        "  %zu cache entries failed their checksum and were not used (run.json "
+        "\"damaged_tiles\"): run `cache verify` and preload again\n",
+        damaged.size());
+  }
+  std::printf("  run folder %s (fixes.csv, run.json), journal %s/flight.journal\n", f.out.c_str(),
+              f.out.c_str());
+  std::printf("  evaluate: navmark eval %s --run %s\n", f.flight_dir.c_str(), f.out.c_str());
+}
+
 // Checks the flags and the folders, and runs the navigator over the flight.
 common::Status Locate(const LocateFlags& f) {
   auto flight = flight::ReadFlight(f.flight_dir);
@@ -67,7 +156,6 @@ common::Status Locate(const LocateFlags& f) {
     fs::remove_all(f.out, ec);  // nothing was located: leave no empty run folder behind
     return nav.status();
   }
-  const client::search::HistogramFilter* search = (*nav)->search_filter();
   if (const auto* ts = (*nav)->template_search()) {
     if (!f.quiet) {
       std::printf("template search: %.0f km^2, a %d x %d map at %.1f m, %.0f MB, built in %.1f s\n",
@@ -78,47 +166,8 @@ common::Status Locate(const LocateFlags& f) {
 
   flight::RunOutput run;
   run.label = f.label.empty() ? fs::path(f.out).filename().string() : f.label;
-  run.has_fixes = true;
-  run.has_search = search != nullptr;
-  std::vector<double> posterior_sum(search ? size_t(search->grid().size()) : 0, 0.0);
-  std::unique_ptr<common::ProgressBar> bar;
-  if (!f.quiet) bar = std::make_unique<common::ProgressBar>("locating", n);
-  run.has_nav = true;
-  int fixes = 0, used = 0, refused = 0, skipped = 0, rebuilt = 0;
-  for (int64_t i = 0; i < n; ++i) {
-    const flight::FramePose& p = flight->frames[i];
-    auto grey = flight::ReadFrameGrey((fs::path(f.flight_dir) / p.image).string());
-    if (!grey.ok()) return grey.status();
-    auto o = (*nav)->Step(p.frame, p.time_s, *grey, p.ins);
-    if (!o.ok()) return Failure("frame " + std::to_string(p.frame) + ": " + o.status().message());
-    if (o->search_rebuilt) {
-      // Built again around the aircraft, on another grid: the summed posterior is the new
-      // grid's from here (posterior_sum.csv holds the last grid's).
-      search = (*nav)->search_filter();
-      posterior_sum.assign(size_t(search->grid().size()), 0.0);
-      ++rebuilt;
-    }
-    if (o->searched) {
-      for (size_t c = 0; c < posterior_sum.size(); ++c) posterior_sum[c] += search->posterior()[c];
-      run.search.push_back(SearchRowOf(p.frame, p.time_s, *o, search->grid()));
-    }
-    run.fixes.push_back(FixRowOf(p.frame, p.time_s, *o, ModeOf(f.track)));
-    if (o->fix()) ++fixes;
-    if (o->nav.valid) {
-      run.nav.push_back(NavRowOf(p.frame, p.time_s, o->nav));
-      used += o->nav.fix == "used" || o->nav.fix == "reset";
-      refused += o->nav.fix == "refused";
-      skipped += !o->nav.ins_note.empty();
-    }
-    if (bar) bar->Update(i + 1, std::to_string(fixes) + " fixes");
-  }
-  if (bar) bar->Finish();
-  if (search) {
-    for (int c = 0; c < search->grid().size(); ++c) {
-      const auto b = search->grid().Bounds(c);
-      run.posterior.push_back({b.min_lat, b.min_lon, b.max_lat, b.max_lon, posterior_sum[c]});
-    }
-  }
+  LocateCounts counts;
+  NAVMARK_RETURN_IF_ERROR(NavigateFlight(f, *flight, n, **nav, &run, &counts));
   const auto damaged = (*nav)->damaged_tiles();
   const std::string camera_finding = (*nav)->camera_finding();
   nlohmann::json settings =
@@ -127,34 +176,7 @@ common::Status Locate(const LocateFlags& f) {
   settings["camera_check"] = camera_finding.empty() ? "consistent" : camera_finding;
   run.settings_json = settings.dump();
   if (auto s = flight::WriteRun(f.out, run); !s.ok()) return s;
-  std::printf("located %lld frames of %s: %d fixes (%.1f %%)\n", static_cast<long long>(n),
-              flight->info.name.c_str(), fixes, n ? 100.0 * fixes / n : 0.0);
-  std::printf("  navigation solution (nav.csv): used %d fixes, refused %d by its gate", used,
-              refused);
-  if (skipped) std::printf(", %d INS samples skipped (nav.csv says why)", skipped);
-  std::printf("\n");
-  if (rebuilt) {
-    std::printf(
-        "  the search was built again %d time(s) around the aircraft, which had flown out "
-        "of its extent (search.csv: the frames after a \"lost\" row)\n",
-        rebuilt);
-  }
-  if (const auto* ts = (*nav)->template_search(); ts && ts->unmapped_fraction() > 0.01) {
-    std::printf(
-        "  %.0f %% of the search extent's cells hold no template (not cached, or featureless "
-        "ground): the search could not find the aircraft there; preload the whole extent\n",
-        100 * ts->unmapped_fraction());
-  }
-  if (!camera_finding.empty()) std::printf("  %s\n", camera_finding.c_str());
-  if (!damaged.empty()) {
-    std::printf(
-        "  %zu cache entries failed their checksum and were not used (run.json "
-        "\"damaged_tiles\"): run `cache verify` and preload again\n",
-        damaged.size());
-  }
-  std::printf("  run folder %s (fixes.csv, run.json), journal %s/flight.journal\n", f.out.c_str(),
-              f.out.c_str());
-  std::printf("  evaluate: navmark eval %s --run %s\n", f.flight_dir.c_str(), f.out.c_str());
+  PrintSummary(f, *flight, n, **nav, counts);
   return common::OkStatus();
 }
 
