@@ -223,6 +223,137 @@ common::Status PlotBiasMap(const calib::CalibrationResult& r, const SourceIndex&
   return canvas.Save(path);
 }
 
+// The procedure's options from the flags.
+calib::CalibrationFlightOptions FlightOptions(const CalibrateFlags& f, const std::string& name,
+                                              const client::NavigatorOptions& nav_opts,
+                                              const std::string& journal) {
+  calib::CalibrationFlightOptions co;
+  co.navigator = nav_opts;
+  co.estimator = f.options;
+  co.estimator.bias = !f.no_bias;
+  co.estimator.distortion = !f.no_distortion;
+  co.estimator.lever_arm = !f.no_lever_arm;
+  co.iterations = f.iterations;
+  co.max_error_m = f.max_error_m;
+  co.pointing_sigma_deg = f.pointing_sigma_deg;
+  co.max_per_frame = f.max_per_frame;
+  co.journal = journal;
+  co.flight_name = name;
+  return co;
+}
+
+// The report as the passes go: a progress bar per pass, a table row per estimate.
+class PassTable {
+ public:
+  explicit PassTable(bool quiet) : quiet_(quiet) {}
+  calib::CalibrationObserver Observer() {
+    calib::CalibrationObserver observer;
+    observer.frame = [this](int iteration, int64_t done, int64_t total, int near) {
+      if (quiet_) return;
+      if (!bar_)
+        bar_ = std::make_unique<common::ProgressBar>("pass " + std::to_string(iteration), total);
+      bar_->Update(done, std::to_string(near) + " frames near the reference");
+    };
+    observer.pass_done = [this](int) {
+      if (bar_) bar_->Finish();
+      bar_.reset();
+    };
+    observer.pass = [this](const calib::CalibrationPass& p) {
+      if (!p.estimate_status.ok()) {
+        if (estimated_) {
+          std::fprintf(stderr, "pass %d: %s; keeping pass %d's estimate\n", p.iteration,
+                       p.estimate_status.message().c_str(), p.iteration - 1);
+        }
+        return;
+      }
+      estimated_ = true;
+      const calib::CalibrationResult& r = p.estimate;
+      std::printf("%4d %7d %8d %9.2f %8.2f %8.3f %9.2f %9.2f %8.2f %8.2f\n", p.iteration, p.near,
+                  p.inliers, p.mean_error_m, r.rms_before_px, r.rms_after_px, r.camera.fx,
+                  r.camera.fy, r.camera.cx, r.camera.cy);
+    };
+    return observer;
+  }
+
+ private:
+  bool quiet_;
+  std::unique_ptr<common::ProgressBar> bar_;
+  bool estimated_ = false;
+};
+
+// The report folder: bias.csv, the residuals' and the biases' plots.
+common::Status WriteReport(const calib::CalibrationResult& result,
+                           const calib::CalibrationFlightResult& calibrated,
+                           const SourceIndex& sources, const flight::Flight& flight, int64_t n,
+                           const common::PinholeIntrinsics& nominal, const std::string& report) {
+  std::string csv =
+      "source_id,bias_north_m,bias_east_m,bias_down_m,sigma_north_m,sigma_east_m,"
+      "sigma_down_m,observations\n";
+  for (const auto& [src, b] : result.bias_ned) {
+    const Eigen::Matrix3d& c = result.bias_cov.at(src);
+    char row[256];
+    std::snprintf(row, sizeof row, "%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d\n", src, b.x(), b.y(),
+                  b.z(), std::sqrt(c(0, 0)), std::sqrt(c(1, 1)), std::sqrt(c(2, 2)),
+                  result.observations_per_source.at(src));
+    csv += row;
+  }
+  if (auto s = common::WriteFileAtomically(fs::path(report) / "bias.csv", csv); !s.ok()) return s;
+  if (auto s = PlotResiduals(result, calibrated.observations, nominal,
+                             (fs::path(report) / "residuals.png").string());
+      !s.ok())
+    return s;
+  if (auto s =
+          PlotBiasMap(result, sources, flight, n, (fs::path(report) / "bias_map.png").string());
+      !s.ok())
+    return s;
+
+  return common::OkStatus();
+}
+
+// What the calibration found and how to use it.
+void PrintResult(const calib::CalibrationResult& result, const CalibrateFlags& f,
+                 const flight::Flight& flight, const common::PinholeIntrinsics& nominal,
+                 int iteration, bool converged, double total_s, double solve_s,
+                 const std::string& report) {
+  std::printf("%s after %d pass(es)%s; %d inliers of %d frames, pixel sigma %.2f px, %d outliers\n",
+              converged ? "converged" : "stopped", iteration,
+              converged ? "" : " (--iterations reached; the estimate may still move)",
+              result.observations, result.frames, result.pixel_sigma, result.outliers);
+  std::printf(
+      "  camera : fx %.2f (%+.2f %%), fy %.2f, cx %.2f (%+.2f), cy %.2f (%+.2f), k1 %.4f, "
+      "k2 %.4f\n",
+      result.camera.fx, 100 * (result.camera.fx / nominal.fx - 1), result.camera.fy,
+      result.camera.cx, result.camera.cx - nominal.cx, result.camera.cy,
+      result.camera.cy - nominal.cy, result.camera.k1, result.camera.k2);
+  std::printf(
+      "  mount  : rotated from nominal by roll %+.3f, pitch %+.3f, yaw %+.3f deg; lever "
+      "arm %+.2f %+.2f %+.2f m\n",
+      RadToDeg(result.delta[calib::kMountRoll]), RadToDeg(result.delta[calib::kMountPitch]),
+      RadToDeg(result.delta[calib::kMountYaw]), result.mount.lever_arm_body.x(),
+      result.mount.lever_arm_body.y(), result.mount.lever_arm_body.z());
+  for (const auto& h : result.held_parameters)
+    std::printf("  held   : %s: %s\n", h.name.c_str(), h.reason.c_str());
+  for (const auto& [src, b] : result.bias_ned) {
+    const Eigen::Matrix3d& c = result.bias_cov.at(src);
+    std::printf(
+        "  bias   : source %d: N %+.2f E %+.2f D %+.2f m (sigma %.2f %.2f %.2f m, %d "
+        "inliers)\n",
+        src, b.x(), b.y(), b.z(), std::sqrt(c(0, 0)), std::sqrt(c(1, 1)), std::sqrt(c(2, 2)),
+        result.observations_per_source.at(src));
+  }
+  std::printf("  time   : %.1f s in all, %.2f s in the estimator\n", total_s, solve_s);
+  std::printf(
+      "  wrote %s (navmark locate --camera %s) and %s/{bias.csv,residuals.png,"
+      "bias_map.png}\n",
+      f.out.c_str(), f.out.c_str(), report.c_str());
+  for (const auto& [src, b] : result.bias_ned) {
+    std::printf(
+        "  apply : navmark corrections apply --source %d --bias %.3f,%.3f,%.3f "
+        "--origin 'calibration flight %s' --server HOST:PORT --token-file OPERATOR\n",
+        src, b.x(), b.y(), b.z(), flight.info.name.c_str());
+  }
+}
+
 common::Status Calibrate(CalibrateFlags& f) {
   const common::Stopwatch total;
   auto flight = flight::ReadFlight(f.flight_dir);
@@ -256,56 +387,19 @@ common::Status Calibrate(CalibrateFlags& f) {
   const fs::path journal =
       fs::temp_directory_path() / ("navmark-calibrate-" + std::to_string(::getpid()) + ".journal");
 
-  calib::CalibrationFlightOptions co;
-  co.navigator = nav_opts;
-  co.estimator = f.options;
-  co.estimator.bias = !f.no_bias;
-  co.estimator.distortion = !f.no_distortion;
-  co.estimator.lever_arm = !f.no_lever_arm;
-  co.iterations = f.iterations;
-  co.max_error_m = f.max_error_m;
-  co.pointing_sigma_deg = f.pointing_sigma_deg;
-  co.max_per_frame = f.max_per_frame;
-  co.journal = journal.string();
-  co.flight_name = flight->info.name;
+  const calib::CalibrationFlightOptions co =
+      FlightOptions(f, flight->info.name, nav_opts, journal.string());
   std::printf("calibrating %s over %lld frames (%s landmarks; reference: the truth columns)\n",
               flight->info.name.c_str(), static_cast<long long>(n), f.track.kind.c_str());
   std::printf("%4s %7s %8s %9s %8s %8s %9s %9s %8s %8s\n", "pass", "near", "inliers", "err (m)",
               "rms0 px", "rms px", "fx", "fy", "cx", "cy");
-  // The report as the passes go: a progress bar per pass, a table row per estimate.
-  std::unique_ptr<common::ProgressBar> bar;
-  bool estimated = false;
-  calib::CalibrationObserver observer;
-  observer.frame = [&](int iteration, int64_t done, int64_t total, int near) {
-    if (f.quiet) return;
-    if (!bar)
-      bar = std::make_unique<common::ProgressBar>("pass " + std::to_string(iteration), total);
-    bar->Update(done, std::to_string(near) + " frames near the reference");
-  };
-  observer.pass_done = [&](int) {
-    if (bar) bar->Finish();
-    bar.reset();
-  };
-  observer.pass = [&](const calib::CalibrationPass& p) {
-    if (!p.estimate_status.ok()) {
-      if (estimated) {
-        std::fprintf(stderr, "pass %d: %s; keeping pass %d's estimate\n", p.iteration,
-                     p.estimate_status.message().c_str(), p.iteration - 1);
-      }
-      return;
-    }
-    estimated = true;
-    const calib::CalibrationResult& r = p.estimate;
-    std::printf("%4d %7d %8d %9.2f %8.2f %8.3f %9.2f %9.2f %8.2f %8.2f\n", p.iteration, p.near,
-                p.inliers, p.mean_error_m, r.rms_before_px, r.rms_after_px, r.camera.fx,
-                r.camera.fy, r.camera.cx, r.camera.cy);
-  };
+  PassTable table(f.quiet);
   const auto frames = FramesOf(*flight, n);
   auto image = [&](size_t i) {
     return flight::ReadFrameGrey((fs::path(f.flight_dir) / flight->frames[i].image).string());
   };
   auto calibrated = calib::CalibrateFlight(cache->get(), nominal, nominal_mount, frames, image,
-                                           sources->source_of, co, observer);
+                                           sources->source_of, co, table.Observer());
   if (!calibrated.ok()) return calibrated.status();
   const calib::CalibrationResult& result = calibrated->estimate;
   const int iteration = calibrated->passes;
@@ -319,64 +413,8 @@ common::Status Calibrate(CalibrateFlags& f) {
   file.estimate_json =
       EstimateJson(result, f, *flight, iteration, converged, calibrated->mean_error_m).dump();
   if (auto s = flight::WriteCameraFile(f.out, file); !s.ok()) return s;
-  std::string csv =
-      "source_id,bias_north_m,bias_east_m,bias_down_m,sigma_north_m,sigma_east_m,"
-      "sigma_down_m,observations\n";
-  for (const auto& [src, b] : result.bias_ned) {
-    const Eigen::Matrix3d& c = result.bias_cov.at(src);
-    char row[256];
-    std::snprintf(row, sizeof row, "%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d\n", src, b.x(), b.y(),
-                  b.z(), std::sqrt(c(0, 0)), std::sqrt(c(1, 1)), std::sqrt(c(2, 2)),
-                  result.observations_per_source.at(src));
-    csv += row;
-  }
-  if (auto s = common::WriteFileAtomically(fs::path(report) / "bias.csv", csv); !s.ok()) return s;
-  if (auto s = PlotResiduals(result, calibrated->observations, nominal,
-                             (fs::path(report) / "residuals.png").string());
-      !s.ok())
-    return s;
-  if (auto s =
-          PlotBiasMap(result, *sources, *flight, n, (fs::path(report) / "bias_map.png").string());
-      !s.ok())
-    return s;
-
-  std::printf("%s after %d pass(es)%s; %d inliers of %d frames, pixel sigma %.2f px, %d outliers\n",
-              converged ? "converged" : "stopped", iteration,
-              converged ? "" : " (--iterations reached; the estimate may still move)",
-              result.observations, result.frames, result.pixel_sigma, result.outliers);
-  std::printf(
-      "  camera : fx %.2f (%+.2f %%), fy %.2f, cx %.2f (%+.2f), cy %.2f (%+.2f), k1 %.4f, "
-      "k2 %.4f\n",
-      result.camera.fx, 100 * (result.camera.fx / nominal.fx - 1), result.camera.fy,
-      result.camera.cx, result.camera.cx - nominal.cx, result.camera.cy,
-      result.camera.cy - nominal.cy, result.camera.k1, result.camera.k2);
-  std::printf(
-      "  mount  : rotated from nominal by roll %+.3f, pitch %+.3f, yaw %+.3f deg; lever "
-      "arm %+.2f %+.2f %+.2f m\n",
-      RadToDeg(result.delta[calib::kMountRoll]), RadToDeg(result.delta[calib::kMountPitch]),
-      RadToDeg(result.delta[calib::kMountYaw]), result.mount.lever_arm_body.x(),
-      result.mount.lever_arm_body.y(), result.mount.lever_arm_body.z());
-  for (const auto& h : result.held_parameters)
-    std::printf("  held   : %s: %s\n", h.name.c_str(), h.reason.c_str());
-  for (const auto& [src, b] : result.bias_ned) {
-    const Eigen::Matrix3d& c = result.bias_cov.at(src);
-    std::printf(
-        "  bias   : source %d: N %+.2f E %+.2f D %+.2f m (sigma %.2f %.2f %.2f m, %d "
-        "inliers)\n",
-        src, b.x(), b.y(), b.z(), std::sqrt(c(0, 0)), std::sqrt(c(1, 1)), std::sqrt(c(2, 2)),
-        result.observations_per_source.at(src));
-  }
-  std::printf("  time   : %.1f s in all, %.2f s in the estimator\n", total.Seconds(), solve_s);
-  std::printf(
-      "  wrote %s (navmark locate --camera %s) and %s/{bias.csv,residuals.png,"
-      "bias_map.png}\n",
-      f.out.c_str(), f.out.c_str(), report.c_str());
-  for (const auto& [src, b] : result.bias_ned) {
-    std::printf(
-        "  apply : navmark corrections apply --source %d --bias %.3f,%.3f,%.3f "
-        "--origin 'calibration flight %s' --server HOST:PORT --token-file OPERATOR\n",
-        src, b.x(), b.y(), b.z(), flight->info.name.c_str());
-  }
+  NAVMARK_RETURN_IF_ERROR(WriteReport(result, *calibrated, *sources, *flight, n, nominal, report));
+  PrintResult(result, f, *flight, nominal, iteration, converged, total.Seconds(), solve_s, report);
   return common::OkStatus();
 }
 

@@ -49,6 +49,131 @@ common::Status PrintSummary(const std::string& conninfo) {
   return common::OkStatus();
 }
 
+// Which cluster a db subcommand means: the embedded one, a read replica of it (--replica NAME:
+// a hot standby in <home>/replicas/NAME), or the highly available one (--ha: Patroni and etcd
+// in <home>/ha; on start, --ha N nodes; on url, --ha-standby K its node K as a replica).
+struct DbTarget {
+  std::string replica;
+  int ha_nodes = 0;
+  bool ha = false;
+  int ha_standby = 0;
+};
+
+common::Status StartCluster(const std::string& home, const DbTarget& t) {
+  if (t.ha_nodes > 0) {
+    auto c = LocateHaCluster(home, t.ha_nodes);
+    if (!c.ok()) return c.status();
+    if (c->Exists() && c->nodes() != t.ha_nodes) {
+      return Failure("the highly available cluster in " + c->root().string() + " has " +
+                     std::to_string(c->nodes()) + " nodes, not " + std::to_string(t.ha_nodes) +
+                     ": start it with --ha " + std::to_string(c->nodes()) +
+                     ", or stop it and remove the folder to make it anew");
+    }
+    server::store::MigrationReport rep;
+    auto s = c->Start(&rep);
+    if (!s.ok()) return s;
+    const auto p = c->Primary();
+    std::printf(
+        "highly available PostGIS running in %s: %d nodes, primary node%d (schema version "
+        "%d, %d migration(s) applied now)\n",
+        c->root().string().c_str(), c->nodes(), p ? *p + 1 : 0, rep.schema_version, rep.applied);
+    std::printf("connect with: psql \"%s\"\n", c->ConnInfo().c_str());
+    return common::OkStatus();
+  }
+  auto c = LocateCluster(home, t.replica);
+  if (!c.ok()) return c.status();
+  server::store::MigrationReport rep;
+  auto s = c->Start(&rep);
+  if (!s.ok()) return s;
+  if (c->is_replica()) {
+    std::printf("read replica running in %s, following the embedded primary\n",
+                c->root().string().c_str());
+  } else {
+    std::printf("embedded PostGIS running in %s (schema version %d, %d migration(s) applied now)\n",
+                c->root().string().c_str(), rep.schema_version, rep.applied);
+  }
+  std::printf("connect with: psql \"%s\"\n", c->ConnInfo().c_str());
+  return common::OkStatus();
+}
+
+common::Status StopCluster(const std::string& home, const DbTarget& t) {
+  if (t.ha) {
+    auto c = LocateHaCluster(home);
+    if (!c.ok()) return c.status();
+    auto s = c->Stop();
+    if (!s.ok()) return s;
+    std::printf("highly available PostGIS stopped (%s)\n", c->root().string().c_str());
+    return common::OkStatus();
+  }
+  auto c = LocateCluster(home, t.replica);
+  if (!c.ok()) return c.status();
+  auto s = c->Stop();
+  if (!s.ok()) return s;
+  std::printf("%s stopped (%s)\n", c->is_replica() ? "read replica" : "embedded PostGIS",
+              c->root().string().c_str());
+  return common::OkStatus();
+}
+
+int ClusterStatus(const std::string& home, const DbTarget& t) {
+  if (t.ha) {
+    auto c = LocateHaCluster(home);
+    if (!c.ok()) return Fail(c.status().message());
+    if (!c->Exists()) {
+      std::printf("%s: not made (start it with `navmark db start --ha 3`)\n",
+                  c->root().string().c_str());
+      return 3;
+    }
+    std::printf("%s: %d nodes\n", c->root().string().c_str(), c->nodes());
+    std::printf("  %-6s %-8s %-9s %s\n", "node", "role", "timeline", "patroni");
+    int primaries = 0;
+    for (const auto& m : c->Members()) {
+      primaries += m.role == "primary";
+      std::printf("  %-6s %-8s %-9d %s\n", m.name.c_str(), m.role.c_str(), m.timeline,
+                  m.patroni_pid > 0 ? "running" : "stopped");
+    }
+    return primaries == 1 ? 0 : 3;
+  }
+  auto c = LocateCluster(home, t.replica);
+  if (!c.ok()) return Fail(c.status().message());
+  auto running = c->IsRunning();
+  if (!running.ok()) return Fail(running.status().message());
+  std::printf("%s: %s\n", c->root().string().c_str(), *running ? "running" : "stopped");
+  return *running ? 0 : 3;
+}
+
+common::Status PrintUrl(const std::string& home, const DbTarget& t) {
+  if (t.ha || t.ha_standby > 0) {
+    auto c = LocateHaCluster(home);
+    if (!c.ok()) return c.status();
+    if (!c->Exists())
+      return Failure("there is no highly available cluster in " + c->root().string() +
+                     ": `navmark db start --ha 3`");
+    if (t.ha_standby > c->nodes()) {
+      return Failure("the cluster has " + std::to_string(c->nodes()) + " nodes");
+    }
+    std::printf("%s\n", t.ha_standby > 0 ? c->StandbyConnInfo(t.ha_standby - 1).c_str()
+                                         : c->ConnInfo().c_str());
+    return common::OkStatus();
+  }
+  if (!t.replica.empty()) {
+    auto c = LocateCluster(home, t.replica);
+    if (!c.ok()) return c.status();
+    auto running = c->IsRunning();
+    if (!running.ok()) return running.status();
+    if (!*running) {
+      return Failure("the read replica " + t.replica + " (" + c->root().string() +
+                     ") is not running: start it with `navmark db start --replica " + t.replica +
+                     "`");
+    }
+    std::printf("%s\n", c->ConnInfo().c_str());
+    return common::OkStatus();
+  }
+  auto u = ResolveDatabase("", home);
+  if (!u.ok()) return u.status();
+  std::printf("%s\n", u->c_str());
+  return common::OkStatus();
+}
+
 }  // namespace
 
 void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action) {
@@ -61,16 +186,13 @@ void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action) {
       "  navmark db start --replica r1   (a read replica of it)\n  navmark db stop");
   db->require_subcommand(1);
 
-  // --replica NAME on start, stop, status and url: a hot standby of the embedded cluster.
-  static std::string replica;
-  // --ha: the highly available cluster (Patroni + etcd) in <home>/ha instead.
-  static int ha_nodes = 0;
-  static bool ha = false;
+  static DbTarget target;
   const auto add_ha = [](CLI::App* sub) {
-    sub->add_flag("--ha", ha, "the highly available cluster (Patroni and etcd, <home>/ha) instead");
+    sub->add_flag("--ha", target.ha,
+                  "the highly available cluster (Patroni and etcd, <home>/ha) instead");
   };
   const auto add_replica = [](CLI::App* sub) {
-    sub->add_option("--replica", replica,
+    sub->add_option("--replica", target.replica,
                     "a read replica of the embedded cluster instead (a hot standby in "
                     "<home>/replicas/NAME with its own socket, copied on first start)");
   };
@@ -78,7 +200,7 @@ void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action) {
       db->add_subcommand("start", "create the cluster on first use, start it, apply migrations");
   add_replica(start);
   start
-      ->add_option("--ha", ha_nodes,
+      ->add_option("--ha", target.ha_nodes,
                    "a highly available cluster of this many nodes instead (Patroni and etcd in "
                    "<home>/ha: a primary and standbys, one synchronous; a dead primary is "
                    "replaced by a standby within seconds)")
@@ -90,144 +212,26 @@ void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action) {
       "Examples:\n  navmark db start\n  navmark db start --replica r1\n"
       "  psql \"$(navmark db url --replica r1)\"\n  navmark db start --ha 3\n"
       "  navmark-server --db \"$(navmark db url --ha)\" --tokens tokens.txt");
-  start->callback([&] {
-    action = Command([&]() -> common::Status {
-      if (ha_nodes > 0) {
-        auto c = LocateHaCluster(g.home, ha_nodes);
-        if (!c.ok()) return c.status();
-        if (c->Exists() && c->nodes() != ha_nodes) {
-          return Failure("the highly available cluster in " + c->root().string() + " has " +
-                         std::to_string(c->nodes()) + " nodes, not " + std::to_string(ha_nodes) +
-                         ": start it with --ha " + std::to_string(c->nodes()) +
-                         ", or stop it and remove the folder to make it anew");
-        }
-        server::store::MigrationReport rep;
-        auto s = c->Start(&rep);
-        if (!s.ok()) return s;
-        const auto p = c->Primary();
-        std::printf(
-            "highly available PostGIS running in %s: %d nodes, primary node%d (schema version "
-            "%d, %d migration(s) applied now)\n",
-            c->root().string().c_str(), c->nodes(), p ? *p + 1 : 0, rep.schema_version,
-            rep.applied);
-        std::printf("connect with: psql \"%s\"\n", c->ConnInfo().c_str());
-        return common::OkStatus();
-      }
-      auto c = LocateCluster(g.home, replica);
-      if (!c.ok()) return c.status();
-      server::store::MigrationReport rep;
-      auto s = c->Start(&rep);
-      if (!s.ok()) return s;
-      if (c->is_replica()) {
-        std::printf("read replica running in %s, following the embedded primary\n",
-                    c->root().string().c_str());
-      } else {
-        std::printf(
-            "embedded PostGIS running in %s (schema version %d, %d migration(s) applied now)\n",
-            c->root().string().c_str(), rep.schema_version, rep.applied);
-      }
-      std::printf("connect with: psql \"%s\"\n", c->ConnInfo().c_str());
-      return common::OkStatus();
-    });
-  });
+  start->callback([&] { action = Command([&] { return StartCluster(g.home, target); }); });
   CLI::App* stop =
       db->add_subcommand("stop", "stop the embedded cluster (fast shutdown; data is kept)");
   add_replica(stop);
   add_ha(stop);
-  stop->callback([&] {
-    action = Command([&]() -> common::Status {
-      if (ha) {
-        auto c = LocateHaCluster(g.home);
-        if (!c.ok()) return c.status();
-        auto s = c->Stop();
-        if (!s.ok()) return s;
-        std::printf("highly available PostGIS stopped (%s)\n", c->root().string().c_str());
-        return common::OkStatus();
-      }
-      auto c = LocateCluster(g.home, replica);
-      if (!c.ok()) return c.status();
-      auto s = c->Stop();
-      if (!s.ok()) return s;
-      std::printf("%s stopped (%s)\n", c->is_replica() ? "read replica" : "embedded PostGIS",
-                  c->root().string().c_str());
-      return common::OkStatus();
-    });
-  });
+  stop->callback([&] { action = Command([&] { return StopCluster(g.home, target); }); });
   CLI::App* status = db->add_subcommand(
       "status", "say whether the embedded cluster runs; exit 0 if it does, 3 if not");
   add_replica(status);
   add_ha(status);
-  status->callback([&] {
-    action = [&] {
-      if (ha) {
-        auto c = LocateHaCluster(g.home);
-        if (!c.ok()) return Fail(c.status().message());
-        if (!c->Exists()) {
-          std::printf("%s: not made (start it with `navmark db start --ha 3`)\n",
-                      c->root().string().c_str());
-          return 3;
-        }
-        std::printf("%s: %d nodes\n", c->root().string().c_str(), c->nodes());
-        std::printf("  %-6s %-8s %-9s %s\n", "node", "role", "timeline", "patroni");
-        int primaries = 0;
-        for (const auto& m : c->Members()) {
-          primaries += m.role == "primary";
-          std::printf("  %-6s %-8s %-9d %s\n", m.name.c_str(), m.role.c_str(), m.timeline,
-                      m.patroni_pid > 0 ? "running" : "stopped");
-        }
-        return primaries == 1 ? 0 : 3;
-      }
-      auto c = LocateCluster(g.home, replica);
-      if (!c.ok()) return Fail(c.status().message());
-      auto running = c->IsRunning();
-      if (!running.ok()) return Fail(running.status().message());
-      std::printf("%s: %s\n", c->root().string().c_str(), *running ? "running" : "stopped");
-      return *running ? 0 : 3;
-    };
-  });
+  status->callback([&] { action = [&] { return ClusterStatus(g.home, target); }; });
   CLI::App* url =
       db->add_subcommand("url", "print the libpq connection string (psql \"$(navmark db url)\")");
   add_replica(url);
   add_ha(url);
-  static int ha_standby = 0;
-  url->add_option("--ha-standby", ha_standby,
+  url->add_option("--ha-standby", target.ha_standby,
                   "node K of the highly available cluster as a read replica "
                   "(target_session_attrs=standby), for navmark-server --db-replica")
       ->check(CLI::Range(1, 9));
-  url->callback([&] {
-    action = Command([&]() -> common::Status {
-      if (ha || ha_standby > 0) {
-        auto c = LocateHaCluster(g.home);
-        if (!c.ok()) return c.status();
-        if (!c->Exists())
-          return Failure("there is no highly available cluster in " + c->root().string() +
-                         ": `navmark db start --ha 3`");
-        if (ha_standby > c->nodes()) {
-          return Failure("the cluster has " + std::to_string(c->nodes()) + " nodes");
-        }
-        std::printf("%s\n", ha_standby > 0 ? c->StandbyConnInfo(ha_standby - 1).c_str()
-                                           : c->ConnInfo().c_str());
-        return common::OkStatus();
-      }
-      if (!replica.empty()) {
-        auto c = LocateCluster(g.home, replica);
-        if (!c.ok()) return c.status();
-        auto running = c->IsRunning();
-        if (!running.ok()) return running.status();
-        if (!*running) {
-          return Failure("the read replica " + replica + " (" + c->root().string() +
-                         ") is not running: start it with `navmark db start --replica " + replica +
-                         "`");
-        }
-        std::printf("%s\n", c->ConnInfo().c_str());
-        return common::OkStatus();
-      }
-      auto u = ResolveDatabase("", g.home);
-      if (!u.ok()) return u.status();
-      std::printf("%s\n", u->c_str());
-      return common::OkStatus();
-    });
-  });
+  url->callback([&] { action = Command([&] { return PrintUrl(g.home, target); }); });
   static std::string db_url;
   CLI::App* migrate = db->add_subcommand("migrate", "apply pending migrations to a database");
   migrate->add_option("--db", db_url, "libpq connection string (default: the embedded cluster)");

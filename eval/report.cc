@@ -29,6 +29,161 @@ std::string M(const Summary& s) {
   return s.n ? F("%.2f", s.mean) + " / " + F("%.2f", s.median) + " / " + F("%.2f", s.p95) : "-";
 }
 
+// Fine tracking's tables (ch. V): errors, stage times, refusals, the runs' ratios.
+std::string TrackingSection(const std::vector<RunMetrics>& runs) {
+  std::string s;
+  s += "## Fine tracking (ch. V)\n\n"
+       "Errors are estimate minus truth in the local NED frame at the truth, in metres, as "
+       "mean / median / p95 of the absolute value. \"Within 1σ\" is the fraction of fixes whose "
+       "error lies inside the reported standard deviation on that axis (68 % if the covariance "
+       "is honest; the seed's held 33 %, §5.5.4).\n\n"
+       "Legs and turns: frames with the true roll under and over " +
+       F("%.0f", kTurnRollDeg) +
+       " degrees. Beyond 5σ: fixes whose error on some axis exceeds five reported standard "
+       "deviations (confident and wrong).\n\n"
+       "| run | fixes / frames | fix rate | legs / turns | north | east | down | horizontal | "
+       "3-D RSS | inliers per fix (mean / median) | within 1σ N / E / D | beyond 5σ | "
+       "time per frame p50 (ms) |\n"
+       "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& r : runs) {
+    if (!r.has_tracking) continue;
+    const auto& t = r.tracking;
+    s += "| " + r.label + " | " + std::to_string(t.fixes) + " / " + std::to_string(t.frames) +
+         " | " + Pct(t.fix_rate) + " | " + Share(t.leg_fixes, t.leg_frames) + " / " +
+         Share(t.turn_fixes, t.turn_frames) + " | " + M(t.abs_n) + " | " + M(t.abs_e) + " | " +
+         M(t.abs_d) + " | " + M(t.horizontal) + " | " + M(t.rss) + " | " +
+         (t.inliers.n ? F("%.0f", t.inliers.mean) + " / " + F("%.0f", t.inliers.median) : "-") +
+         " | " + Pct(t.within_1sigma_n) + " / " + Pct(t.within_1sigma_e) + " / " +
+         Pct(t.within_1sigma_d) + " | " + (t.fixes ? std::to_string(t.beyond_5sigma) : "-") +
+         " | " + F("%.1f", t.total_ms.median) + " |\n";
+  }
+  s += "\nStage times, median ms per tried frame (extract / match / RANSAC / refine):\n\n";
+  for (const auto& r : runs) {
+    if (!r.has_tracking) continue;
+    const auto& t = r.tracking;
+    s += "- " + r.label + ": " + F("%.1f", t.extract_ms.median) + " / " +
+         F("%.1f", t.match_ms.median) + " / " + F("%.1f", t.ransac_ms.median) + " / " +
+         F("%.1f", t.refine_ms.median) + "\n";
+  }
+  s += "\nWhy frames were refused:\n\n";
+  for (const auto& r : runs) {
+    if (!r.has_tracking) continue;
+    s += "- " + r.label + ":";
+    if (r.tracking.refusals.empty()) s += " none";
+    for (const auto& [why, n] : r.tracking.refusals)
+      s += " " + why + " (" + std::to_string(n) + ");";
+    s += "\n";
+  }
+  // Pairwise ratios of mean RSS, e.g. 3-DoF against 6-DoF, scale filter on against off.
+  int tracked = 0;
+  for (const auto& r : runs) tracked += r.has_tracking && r.tracking.rss.n;
+  if (tracked >= 2) {
+    s += "\nRatio of mean 3-D RSS error, row run over column run:\n\n|  |";
+    for (const auto& c : runs) {
+      if (c.has_tracking && c.tracking.rss.n) s += " " + c.label + " |";
+    }
+    s += "\n|---|";
+    for (int i = 0; i < tracked; ++i) s += "---|";
+    s += "\n";
+    for (const auto& r : runs) {
+      if (!(r.has_tracking && r.tracking.rss.n)) continue;
+      s += "| " + r.label + " |";
+      for (const auto& c : runs) {
+        if (!(c.has_tracking && c.tracking.rss.n)) continue;
+        s += " " + F("%.2f", r.tracking.rss.mean / std::max(c.tracking.rss.mean, 1e-12)) + " |";
+      }
+      s += "\n";
+    }
+  }
+  s += "\n";
+  return s;
+}
+
+// The wide-area search's table (ch. IV, Tables 2-4) and the navigator's events.
+std::string SearchSection(const std::vector<RunMetrics>& runs) {
+  std::string s;
+  s += "## Wide-area search (ch. IV, Tables 2-4)\n\n"
+       "A detection is correct when the posterior's peak cell holds the ground truly under "
+       "the image centre (what the search estimates; in a bank it lies far from the "
+       "aircraft's nadir). First correct peak: from the first frame to the first confident, "
+       "correct peak. Time to first fix: to the first fine-tracking fix.\n\n"
+       "| run | frames | correct detection | after the first correct peak | first correct peak "
+       "(s) | time to first fix (s) | confident but wrong | likelihood ms (mean / median / p95) "
+       "|\n"
+       "|---|---|---|---|---|---|---|---|\n";
+  for (const auto& r : runs) {
+    if (!r.has_search) continue;
+    const auto& q = r.search;
+    s += "| " + r.label + " | " + std::to_string(q.frames) + " | " + Pct(q.detection_rate) + " | " +
+         Pct(q.detection_rate_after_fix) + " | " +
+         (q.first_correct_peak_s < 0 ? std::string("never") : F("%.1f", q.first_correct_peak_s)) +
+         " | " +
+         (!r.has_tracking              ? std::string("-")
+          : r.tracking.first_fix_s < 0 ? std::string("never")
+                                       : F("%.1f", r.tracking.first_fix_s)) +
+         " | " + std::to_string(q.confident_wrong) + " | " + M(q.likelihood_ms) + " |\n";
+  }
+  s += "\n";
+  // The navigator's events (runs written with them): handovers, lost locks, re-acquisition.
+  std::string events;
+  for (const auto& r : runs) {
+    const auto& q = r.search;
+    if (!r.has_search || q.handovers + q.lost_locks == 0) continue;
+    events += "- " + r.label + ": " + std::to_string(q.handovers) + " handover(s), " +
+              std::to_string(q.wrong_handovers) + " of them at a wrong cell; " +
+              std::to_string(q.lost_locks) + " lost lock(s)";
+    if (q.lost_locks > 0) {
+      events += q.reacquire_s_max >= 0
+                    ? ", found again within " + F("%.1f", q.reacquire_s_max) + " s" +
+                          (q.reacquired_all ? "" : " (the last one never)")
+                    : ", never found again";
+    }
+    events += "\n";
+  }
+  if (!events.empty()) {
+    s += "Handovers and lost locks (search.csv's event column; a lost lock restarts the search "
+         "from the last fix carried by the INS):\n\n" +
+         events + "\n";
+  }
+  return s;
+}
+
+// The navigation solution's table (nav.csv).
+std::string NavSection(const std::vector<RunMetrics>& runs) {
+  std::string s;
+  s += "## Navigation solution (nav.csv: the INS fused with the fixes)\n\n"
+       "From the first fix used on. Horizontal error of the solution, then on the frames "
+       "with a raw fix: the solution, the fixes themselves and the INS alone (m). NEES: the "
+       "position's normalised estimation error squared (3 degrees of freedom: mean 3, 95 % "
+       "of frames under 7.81 when the covariance is honest). Coasts: stretches of 5 or more "
+       "frames without a fix used; at the worst one's end, the error in its sigmas and as a "
+       "share of the INS alone's.\n\n"
+       "| run | fixes used / refused / reset | horizontal mean / p95 | on fix frames: solution / "
+       "fixes / INS | solution over fixes | NEES mean / under 7.81 | within 1σ N / E / D | "
+       "coasts (longest s): worst σ, over INS |\n"
+       "|---|---|---|---|---|---|---|---|\n";
+  for (const auto& r : runs) {
+    if (!r.has_nav || !r.nav.scored) continue;
+    const NavMetrics& n = r.nav;
+    s += "| " + r.label + " | " + std::to_string(n.used) + " / " + std::to_string(n.refused) +
+         " / " + std::to_string(n.reset) + " | " + F("%.2f", n.horizontal_mean) + " / " +
+         F("%.2f", n.horizontal_p95) + " | " +
+         (n.with_fix ? F("%.2f", n.nav_on_fixes) + " / " + F("%.2f", n.fix_mean) + " / " +
+                           F("%.0f", n.ins_mean)
+                     : std::string("-")) +
+         " | " + (n.with_fix && n.fix_mean > 0 ? F("%.2f", n.nav_on_fixes / n.fix_mean) : "-") +
+         " | " + F("%.2f", n.nees_mean) + " / " + Pct(n.nees_within_95) + " | " +
+         Pct(n.within_1sigma_n) + " / " + Pct(n.within_1sigma_e) + " / " + Pct(n.within_1sigma_d) +
+         " | " +
+         (n.coasts ? std::to_string(n.coasts) + " (" + F("%.0f", n.coast_longest_s) + "): " +
+                         F("%.1f", n.coast_worst_sigmas) + ", " + Pct(n.coast_worst_over_ins)
+                   : std::string("none")) +
+         " |\n";
+  }
+  s += "\n";
+  return s;
+}
+
 }  // namespace
 
 std::string MarkdownReport(const flight::Flight& flight, const std::vector<RunMetrics>& runs,
@@ -49,151 +204,11 @@ std::string MarkdownReport(const flight::Flight& flight, const std::vector<RunMe
     any_tracking |= r.has_tracking;
     any_search |= r.has_search;
   }
-  if (any_tracking) {
-    s += "## Fine tracking (ch. V)\n\n"
-         "Errors are estimate minus truth in the local NED frame at the truth, in metres, as "
-         "mean / median / p95 of the absolute value. \"Within 1σ\" is the fraction of fixes whose "
-         "error lies inside the reported standard deviation on that axis (68 % if the covariance "
-         "is honest; the seed's held 33 %, §5.5.4).\n\n"
-         "Legs and turns: frames with the true roll under and over " +
-         F("%.0f", kTurnRollDeg) +
-         " degrees. Beyond 5σ: fixes whose error on some axis exceeds five reported standard "
-         "deviations (confident and wrong).\n\n"
-         "| run | fixes / frames | fix rate | legs / turns | north | east | down | horizontal | "
-         "3-D RSS | inliers per fix (mean / median) | within 1σ N / E / D | beyond 5σ | "
-         "time per frame p50 (ms) |\n"
-         "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-    for (const auto& r : runs) {
-      if (!r.has_tracking) continue;
-      const auto& t = r.tracking;
-      s += "| " + r.label + " | " + std::to_string(t.fixes) + " / " + std::to_string(t.frames) +
-           " | " + Pct(t.fix_rate) + " | " + Share(t.leg_fixes, t.leg_frames) + " / " +
-           Share(t.turn_fixes, t.turn_frames) + " | " + M(t.abs_n) + " | " + M(t.abs_e) + " | " +
-           M(t.abs_d) + " | " + M(t.horizontal) + " | " + M(t.rss) + " | " +
-           (t.inliers.n ? F("%.0f", t.inliers.mean) + " / " + F("%.0f", t.inliers.median) : "-") +
-           " | " + Pct(t.within_1sigma_n) + " / " + Pct(t.within_1sigma_e) + " / " +
-           Pct(t.within_1sigma_d) + " | " + (t.fixes ? std::to_string(t.beyond_5sigma) : "-") +
-           " | " + F("%.1f", t.total_ms.median) + " |\n";
-    }
-    s += "\nStage times, median ms per tried frame (extract / match / RANSAC / refine):\n\n";
-    for (const auto& r : runs) {
-      if (!r.has_tracking) continue;
-      const auto& t = r.tracking;
-      s += "- " + r.label + ": " + F("%.1f", t.extract_ms.median) + " / " +
-           F("%.1f", t.match_ms.median) + " / " + F("%.1f", t.ransac_ms.median) + " / " +
-           F("%.1f", t.refine_ms.median) + "\n";
-    }
-    s += "\nWhy frames were refused:\n\n";
-    for (const auto& r : runs) {
-      if (!r.has_tracking) continue;
-      s += "- " + r.label + ":";
-      if (r.tracking.refusals.empty()) s += " none";
-      for (const auto& [why, n] : r.tracking.refusals)
-        s += " " + why + " (" + std::to_string(n) + ");";
-      s += "\n";
-    }
-    // Pairwise ratios of mean RSS, e.g. 3-DoF against 6-DoF, scale filter on against off.
-    int tracked = 0;
-    for (const auto& r : runs) tracked += r.has_tracking && r.tracking.rss.n;
-    if (tracked >= 2) {
-      s += "\nRatio of mean 3-D RSS error, row run over column run:\n\n|  |";
-      for (const auto& c : runs) {
-        if (c.has_tracking && c.tracking.rss.n) s += " " + c.label + " |";
-      }
-      s += "\n|---|";
-      for (int i = 0; i < tracked; ++i) s += "---|";
-      s += "\n";
-      for (const auto& r : runs) {
-        if (!(r.has_tracking && r.tracking.rss.n)) continue;
-        s += "| " + r.label + " |";
-        for (const auto& c : runs) {
-          if (!(c.has_tracking && c.tracking.rss.n)) continue;
-          s += " " + F("%.2f", r.tracking.rss.mean / std::max(c.tracking.rss.mean, 1e-12)) + " |";
-        }
-        s += "\n";
-      }
-    }
-    s += "\n";
-  }
-  if (any_search) {
-    s += "## Wide-area search (ch. IV, Tables 2-4)\n\n"
-         "A detection is correct when the posterior's peak cell holds the ground truly under "
-         "the image centre (what the search estimates; in a bank it lies far from the "
-         "aircraft's nadir). First correct peak: from the first frame to the first confident, "
-         "correct peak. Time to first fix: to the first fine-tracking fix.\n\n"
-         "| run | frames | correct detection | after the first correct peak | first correct peak "
-         "(s) | time to first fix (s) | confident but wrong | likelihood ms (mean / median / p95) "
-         "|\n"
-         "|---|---|---|---|---|---|---|---|\n";
-    for (const auto& r : runs) {
-      if (!r.has_search) continue;
-      const auto& q = r.search;
-      s += "| " + r.label + " | " + std::to_string(q.frames) + " | " + Pct(q.detection_rate) +
-           " | " + Pct(q.detection_rate_after_fix) + " | " +
-           (q.first_correct_peak_s < 0 ? std::string("never") : F("%.1f", q.first_correct_peak_s)) +
-           " | " +
-           (!r.has_tracking              ? std::string("-")
-            : r.tracking.first_fix_s < 0 ? std::string("never")
-                                         : F("%.1f", r.tracking.first_fix_s)) +
-           " | " + std::to_string(q.confident_wrong) + " | " + M(q.likelihood_ms) + " |\n";
-    }
-    s += "\n";
-    // The navigator's events (runs written with them): handovers, lost locks, re-acquisition.
-    std::string events;
-    for (const auto& r : runs) {
-      const auto& q = r.search;
-      if (!r.has_search || q.handovers + q.lost_locks == 0) continue;
-      events += "- " + r.label + ": " + std::to_string(q.handovers) + " handover(s), " +
-                std::to_string(q.wrong_handovers) + " of them at a wrong cell; " +
-                std::to_string(q.lost_locks) + " lost lock(s)";
-      if (q.lost_locks > 0) {
-        events += q.reacquire_s_max >= 0
-                      ? ", found again within " + F("%.1f", q.reacquire_s_max) + " s" +
-                            (q.reacquired_all ? "" : " (the last one never)")
-                      : ", never found again";
-      }
-      events += "\n";
-    }
-    if (!events.empty()) {
-      s += "Handovers and lost locks (search.csv's event column; a lost lock restarts the search "
-           "from the last fix carried by the INS):\n\n" +
-           events + "\n";
-    }
-  }
+  if (any_tracking) s += TrackingSection(runs);
+  if (any_search) s += SearchSection(runs);
   const bool any_nav = std::any_of(runs.begin(), runs.end(),
                                    [](const RunMetrics& r) { return r.has_nav && r.nav.scored; });
-  if (any_nav) {
-    s += "## Navigation solution (nav.csv: the INS fused with the fixes)\n\n"
-         "From the first fix used on. Horizontal error of the solution, then on the frames "
-         "with a raw fix: the solution, the fixes themselves and the INS alone (m). NEES: the "
-         "position's normalised estimation error squared (3 degrees of freedom: mean 3, 95 % "
-         "of frames under 7.81 when the covariance is honest). Coasts: stretches of 5 or more "
-         "frames without a fix used; at the worst one's end, the error in its sigmas and as a "
-         "share of the INS alone's.\n\n"
-         "| run | fixes used / refused / reset | horizontal mean / p95 | on fix frames: solution / "
-         "fixes / INS | solution over fixes | NEES mean / under 7.81 | within 1σ N / E / D | "
-         "coasts (longest s): worst σ, over INS |\n"
-         "|---|---|---|---|---|---|---|---|\n";
-    for (const auto& r : runs) {
-      if (!r.has_nav || !r.nav.scored) continue;
-      const NavMetrics& n = r.nav;
-      s += "| " + r.label + " | " + std::to_string(n.used) + " / " + std::to_string(n.refused) +
-           " / " + std::to_string(n.reset) + " | " + F("%.2f", n.horizontal_mean) + " / " +
-           F("%.2f", n.horizontal_p95) + " | " +
-           (n.with_fix ? F("%.2f", n.nav_on_fixes) + " / " + F("%.2f", n.fix_mean) + " / " +
-                             F("%.0f", n.ins_mean)
-                       : std::string("-")) +
-           " | " + (n.with_fix && n.fix_mean > 0 ? F("%.2f", n.nav_on_fixes / n.fix_mean) : "-") +
-           " | " + F("%.2f", n.nees_mean) + " / " + Pct(n.nees_within_95) + " | " +
-           Pct(n.within_1sigma_n) + " / " + Pct(n.within_1sigma_e) + " / " +
-           Pct(n.within_1sigma_d) + " | " +
-           (n.coasts ? std::to_string(n.coasts) + " (" + F("%.0f", n.coast_longest_s) + "): " +
-                           F("%.1f", n.coast_worst_sigmas) + ", " + Pct(n.coast_worst_over_ins)
-                     : std::string("none")) +
-           " |\n";
-    }
-    s += "\n";
-  }
+  if (any_nav) s += NavSection(runs);
   if (!figures.empty()) {
     s += "## Figures\n\n";
     for (const auto& f : figures) {
