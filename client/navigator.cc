@@ -320,48 +320,7 @@ void Navigator::FollowTrack(const track::PosePrior& prior, FrameOutcome* out) {
 common::Status Navigator::TemplateSearchStep(const features::FrameFeatures& features,
                                              const InsSample& ins, bool tracking,
                                              const track::PosePrior& prior, FrameOutcome* out) {
-  if (!tracking) {
-    // Tracking just lost its lock: search again, from the last fix carried by the INS delta,
-    // as wide as the INS error grown since, twice over (and a floor everywhere else, should
-    // the track have been wrong): at the previous frame's solution, which this frame's INS
-    // delta then moves. While searching otherwise: the solution as it coasts.
-    const bool lost = frames_since_fix_ == o_.track_frames_after_fix + 1;
-    const common::Geodetic body = lost ? last_nav_position_ : filter_.position();
-    const Eigen::Matrix3d c = lost ? last_nav_cov_ : filter_.position_cov_ned();
-    const double k = lost ? 2 : 1;
-    const double sn = k * std::sqrt(std::max(c(0, 0), 1.0)),
-                 se = k * std::sqrt(std::max(c(1, 1), 1.0));
-    // Flown out of the extent the search was built over (3 sigma of the solution no longer
-    // inside its grid, on a long flight or as the INS error grows): built again around the
-    // solution from the cache, half as wide again, so that it does not follow every frame.
-    const search::SearchGrid& g = template_search_->filter().grid();
-    bool inside = true;
-    for (double dn : {-3 * sn, 3 * sn}) {
-      for (double de : {-3 * se, 3 * se}) {
-        const common::Geodetic q = common::LocalNed(body).FromNed({dn, de, 0});
-        inside = inside && g.CellOf(common::RadToDeg(q.lat), common::RadToDeg(q.lon)) >= 0;
-      }
-    }
-    if (!inside) {
-      InsSample around = ins;
-      around.lat_deg = common::RadToDeg(body.lat);
-      around.lon_deg = common::RadToDeg(body.lon);
-      around.var_n_m2 = 2.25 * sn * sn;
-      around.var_e_m2 = 2.25 * se * se;
-      NAVMARK_ASSIGN_OR_RETURN(BuiltSearch built, BuildSearch(cache_, o_, camera_, around));
-      template_search_ = std::move(built.templates);
-      for (const auto& t : built.damaged) search_damaged_.push_back(t);
-      out->search_rebuilt = true;
-    }
-    if (lost || !inside) {
-      // The ground under the image centre, which is what the search's cells hold.
-      const Eigen::Vector2d off = CentreOffsetNe(
-          camera_, mount_, prior, body.height - template_search_->terrain_height_m());
-      const common::Geodetic at = common::LocalNed(body).FromNed({off.x(), off.y(), 0});
-      template_search_->Restart(common::RadToDeg(at.lat), common::RadToDeg(at.lon), sn, se);
-    }
-    if (lost) out->event = "lost";
-  }
+  if (!tracking) NAVMARK_RETURN_IF_ERROR(ReframeTemplateSearch(ins, prior, out));
   search::TemplateSearch& ts = *template_search_;
   const Eigen::Vector3d d = SearchDelta(ins, prior, prior.body.height - ts.terrain_height_m());
   NAVMARK_ASSIGN_OR_RETURN(const search::TemplateSearchStep st,
@@ -378,6 +337,58 @@ common::Status Navigator::TemplateSearchStep(const features::FrameFeatures& feat
     pending_check_ = false;
     return common::OkStatus();
   }
+  return CheckCandidate(features, ins, prior, st, out);
+}
+
+common::Status Navigator::ReframeTemplateSearch(const InsSample& ins, const track::PosePrior& prior,
+                                                FrameOutcome* out) {
+  // Tracking just lost its lock: search again, from the last fix carried by the INS delta,
+  // as wide as the INS error grown since, twice over (and a floor everywhere else, should
+  // the track have been wrong): at the previous frame's solution, which this frame's INS
+  // delta then moves. While searching otherwise: the solution as it coasts.
+  const bool lost = frames_since_fix_ == o_.track_frames_after_fix + 1;
+  const common::Geodetic body = lost ? last_nav_position_ : filter_.position();
+  const Eigen::Matrix3d c = lost ? last_nav_cov_ : filter_.position_cov_ned();
+  const double k = lost ? 2 : 1;
+  const double sn = k * std::sqrt(std::max(c(0, 0), 1.0)),
+               se = k * std::sqrt(std::max(c(1, 1), 1.0));
+  // Flown out of the extent the search was built over (3 sigma of the solution no longer
+  // inside its grid, on a long flight or as the INS error grows): built again around the
+  // solution from the cache, half as wide again, so that it does not follow every frame.
+  const search::SearchGrid& g = template_search_->filter().grid();
+  bool inside = true;
+  for (double dn : {-3 * sn, 3 * sn}) {
+    for (double de : {-3 * se, 3 * se}) {
+      const common::Geodetic q = common::LocalNed(body).FromNed({dn, de, 0});
+      inside = inside && g.CellOf(common::RadToDeg(q.lat), common::RadToDeg(q.lon)) >= 0;
+    }
+  }
+  if (!inside) {
+    InsSample around = ins;
+    around.lat_deg = common::RadToDeg(body.lat);
+    around.lon_deg = common::RadToDeg(body.lon);
+    around.var_n_m2 = 2.25 * sn * sn;
+    around.var_e_m2 = 2.25 * se * se;
+    NAVMARK_ASSIGN_OR_RETURN(BuiltSearch built, BuildSearch(cache_, o_, camera_, around));
+    template_search_ = std::move(built.templates);
+    for (const auto& t : built.damaged) search_damaged_.push_back(t);
+    out->search_rebuilt = true;
+  }
+  if (lost || !inside) {
+    // The ground under the image centre, which is what the search's cells hold.
+    const Eigen::Vector2d off =
+        CentreOffsetNe(camera_, mount_, prior, body.height - template_search_->terrain_height_m());
+    const common::Geodetic at = common::LocalNed(body).FromNed({off.x(), off.y(), 0});
+    template_search_->Restart(common::RadToDeg(at.lat), common::RadToDeg(at.lon), sn, se);
+  }
+  if (lost) out->event = "lost";
+  return common::OkStatus();
+}
+
+common::Status Navigator::CheckCandidate(const features::FrameFeatures& features,
+                                         const InsSample& ins, const track::PosePrior& prior,
+                                         const search::TemplateSearchStep& st, FrameOutcome* out) {
+  const search::TemplateSearch& ts = *template_search_;
   // The geometric check: fine template tracking at the peak cell's best shift, with the
   // coarse map's own uncertainty (two of its pixels).
   const common::Stopwatch clock;

@@ -147,6 +147,14 @@ class Navigator {
   common::Status TemplateSearchStep(const features::FrameFeatures& features, const InsSample& ins,
                                     bool tracking, const track::PosePrior& prior,
                                     FrameOutcome* out);
+  // TemplateSearchStep's parts: while not tracking, the search restarted where tracking was
+  // lost (or built again when flown out of its extent); the geometric check of its candidate
+  // (fine template tracking at the peak's shift), confirmed over two frames for a handover.
+  common::Status ReframeTemplateSearch(const InsSample& ins, const track::PosePrior& prior,
+                                       FrameOutcome* out);
+  common::Status CheckCandidate(const features::FrameFeatures& features, const InsSample& ins,
+                                const track::PosePrior& prior, const search::TemplateSearchStep& st,
+                                FrameOutcome* out);
 
   cache::TileCache* cache_;  // the search is built from it (again, when flown out of it)
   common::PinholeIntrinsics camera_;

@@ -347,6 +347,42 @@ store::NewSource SourceRecord(const IngestOptions& o, const Inputs& in, double g
   return src;
 }
 
+// The source's blocks: a template must fit in its block's overlap, as a keypoint's
+// neighbourhood does.
+std::vector<Block> SourceBlocks(const IngestOptions& o, const Inputs& in, double gsd_m) {
+  const int overlap =
+      o.kind == common::DescriptorKind::kTemplate
+          ? std::max(o.overlap, int(std::ceil(features::kTemplateSide / 2.0 *
+                                              features::TemplateGsd(o.templates, gsd_m) / gsd_m)) +
+                                    8)
+          : o.overlap;
+  return MakeBlockGrid(in.geo.width(), in.geo.height(), std::max(o.block_size, 4 * overlap),
+                       overlap);
+}
+
+// Every block's landmarks into the writer, the progress bar counting them.
+Status IngestBlocks(const std::vector<Block>& blocks, const IngestOptions& o, const Inputs& in,
+                    int base_zoom, store::LandmarkWriter& writer, common::ProgressBar* bar,
+                    IngestReport* rep, double* extract_s, double* write_s) {
+  // One template GSD for the whole source, however its blocks' GSD varies.
+  IngestOptions block_options = o;
+  block_options.templates.gsd_m = features::TemplateGsd(o.templates, rep->gsd_m);
+  std::optional<features::FeatureDetector> detector;
+  if (o.kind != common::DescriptorKind::kTemplate) {
+    NAVMARK_ASSIGN_OR_RETURN(
+        detector, features::FeatureDetector::Create(o.kind, o.block_size * o.block_size / 100,
+                                                    ThresholdOf(o)));
+  }
+  for (size_t bi = 0; bi < blocks.size(); ++bi) {
+    NAVMARK_RETURN_IF_ERROR(IngestBlock(blocks[bi], block_options, in, base_zoom,
+                                        detector ? &*detector : nullptr, writer, rep, extract_s,
+                                        write_s));
+    bar->Update(static_cast<int64_t>(bi + 1), std::to_string(writer.staged()) + " landmarks");
+    if (o.after_block) NAVMARK_RETURN_IF_ERROR(o.after_block(static_cast<int>(bi + 1)));
+  }
+  return common::OkStatus();
+}
+
 }  // namespace
 
 StatusOr<IngestReport> Ingest(store::Connection& conn, const IngestOptions& o) {
@@ -396,35 +432,12 @@ StatusOr<IngestReport> Ingest(store::Connection& conn, const IngestOptions& o) {
   write_s += t_sql.Seconds();
 
   const bool templates = o.kind == common::DescriptorKind::kTemplate;
-  // A template must fit in its block's overlap, as a keypoint's neighbourhood does.
-  const int overlap =
-      templates
-          ? std::max(o.overlap,
-                     int(std::ceil(features::kTemplateSide / 2.0 *
-                                   features::TemplateGsd(o.templates, rep.gsd_m) / rep.gsd_m)) +
-                         8)
-          : o.overlap;
-  const auto blocks =
-      MakeBlockGrid(in.geo.width(), in.geo.height(), std::max(o.block_size, 4 * overlap), overlap);
+  const auto blocks = SourceBlocks(o, in, rep.gsd_m);
   rep.blocks = static_cast<int>(blocks.size());
-  // One template GSD for the whole source, however its blocks' GSD varies.
-  IngestOptions block_options = o;
-  block_options.templates.gsd_m = features::TemplateGsd(o.templates, rep.gsd_m);
-  std::optional<features::FeatureDetector> detector;
-  if (!templates) {
-    NAVMARK_ASSIGN_OR_RETURN(
-        detector, features::FeatureDetector::Create(o.kind, o.block_size * o.block_size / 100,
-                                                    ThresholdOf(o)));
-  }
   common::ProgressBar bar("ingest " + fs::path(o.raster).filename().string(), rep.blocks,
                           o.progress ? stderr : nullptr);
-  for (size_t bi = 0; bi < blocks.size(); ++bi) {
-    NAVMARK_RETURN_IF_ERROR(IngestBlock(blocks[bi], block_options, in, base_zoom,
-                                        detector ? &*detector : nullptr, writer, &rep, &extract_s,
-                                        &write_s));
-    bar.Update(static_cast<int64_t>(bi + 1), std::to_string(writer.staged()) + " landmarks");
-    if (o.after_block) NAVMARK_RETURN_IF_ERROR(o.after_block(static_cast<int>(bi + 1)));
-  }
+  NAVMARK_RETURN_IF_ERROR(
+      IngestBlocks(blocks, o, in, base_zoom, writer, &bar, &rep, &extract_s, &write_s));
   const common::Stopwatch t_fin;
   if (writer.staged() == 0) {
     return common::FailedPrecondition(
