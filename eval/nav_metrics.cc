@@ -24,6 +24,35 @@ double Mean(const std::vector<double>& v) {
   return s / double(v.size());
 }
 
+// One row of the solution against the truth of its frame: its error (NED, m), sigmas and
+// NEES, the INS alone's horizontal error, and the raw fix's when the frame has one.
+NavPoint Score(const flight::NavRow& r, const flight::FramePose& p, const flight::FixRow* fix) {
+  const common::LocalNed at(Truth(p));
+  const Eigen::Vector3d e =
+      at.ToNed({common::DegToRad(r.lat_deg), common::DegToRad(r.lon_deg), r.height_m});
+  Eigen::Matrix3d P;
+  P << r.var_n_m2, r.cov_ne_m2, 0, r.cov_ne_m2, r.var_e_m2, 0, 0, 0, r.var_d_m2;
+  NavPoint q;
+  q.time_s = r.time_s;
+  q.n = e.x(), q.e = e.y(), q.d = e.z();
+  q.sigma_n = std::sqrt(std::max(0.0, r.var_n_m2));
+  q.sigma_e = std::sqrt(std::max(0.0, r.var_e_m2));
+  q.sigma_d = std::sqrt(std::max(0.0, r.var_d_m2));
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(P);
+  q.nees = ldlt.info() == Eigen::Success && P.determinant() > 0 ? e.dot(ldlt.solve(e)) : 1e9;
+  q.ins_h =
+      at.ToNed({common::DegToRad(p.ins.lat_deg), common::DegToRad(p.ins.lon_deg), p.ins.height_m})
+          .head<2>()
+          .norm();
+  if (fix) {
+    q.fix_h =
+        at.ToNed({common::DegToRad(fix->lat_deg), common::DegToRad(fix->lon_deg), fix->height_m})
+            .head<2>()
+            .norm();
+  }
+  return q;
+}
+
 }  // namespace
 
 common::StatusOr<NavMetrics> EvaluateNav(const flight::Flight& flight,
@@ -67,29 +96,10 @@ common::StatusOr<NavMetrics> EvaluateNav(const flight::Flight& flight,
     const bool fix_used = r.fix == "used" || r.fix == "reset";
     if (fix_used) started = true;
     if (!started) continue;
-    const flight::FramePose& p = *it->second;
-    const common::LocalNed at(Truth(p));
-    const Eigen::Vector3d e =
-        at.ToNed({common::DegToRad(r.lat_deg), common::DegToRad(r.lon_deg), r.height_m});
-    Eigen::Matrix3d P;
-    P << r.var_n_m2, r.cov_ne_m2, 0, r.cov_ne_m2, r.var_e_m2, 0, 0, 0, r.var_d_m2;
-    NavPoint q;
-    q.time_s = r.time_s;
-    q.n = e.x(), q.e = e.y(), q.d = e.z();
-    q.sigma_n = std::sqrt(std::max(0.0, r.var_n_m2));
-    q.sigma_e = std::sqrt(std::max(0.0, r.var_e_m2));
-    q.sigma_d = std::sqrt(std::max(0.0, r.var_d_m2));
-    const Eigen::LDLT<Eigen::Matrix3d> ldlt(P);
-    q.nees = ldlt.info() == Eigen::Success && P.determinant() > 0 ? e.dot(ldlt.solve(e)) : 1e9;
-    q.ins_h =
-        at.ToNed({common::DegToRad(p.ins.lat_deg), common::DegToRad(p.ins.lon_deg), p.ins.height_m})
-            .head<2>()
-            .norm();
-    if (auto f = fixes.find(r.frame); f != fixes.end()) {
-      q.fix_h = at.ToNed({common::DegToRad(f->second->lat_deg),
-                          common::DegToRad(f->second->lon_deg), f->second->height_m})
-                    .head<2>()
-                    .norm();
+    const auto f = fixes.find(r.frame);
+    const NavPoint q = Score(r, *it->second, f != fixes.end() ? f->second : nullptr);
+    const Eigen::Vector3d e(q.n, q.e, q.d);
+    if (f != fixes.end()) {
       on_fix.push_back(e.head<2>().norm());
       fix_h.push_back(q.fix_h);
       ins_h.push_back(q.ins_h);
