@@ -48,6 +48,83 @@ common::StatusOr<common::PinholeIntrinsics> CameraOf(const CoverageFlags& f) {
   return k;
 }
 
+// The server's survey of the region: per tile its landmarks and NavRank histogram, into
+// layers->tiles; counts the empty tiles, those below --usable, and the landmarks.
+struct SurveyCounts {
+  int64_t empty = 0, below = 0, landmarks = 0;
+};
+
+common::StatusOr<SurveyCounts> Survey(const CoverageFlags& f, const v1::StreamRegionRequest& req,
+                                      plan::CoverageLayers* layers) {
+  auto token = ReadToken(f.token_file);
+  if (!token.ok()) return token.status();
+  auto creds = ChannelCredentials(f.tls_ca);
+  if (!creds.ok()) return creds.status();
+  auto channel = ServerChannel(f.server, *creds);
+  if (!channel.ok()) return channel.status();
+  common::LazyProgressBar bar("survey");
+  client::cache::StreamPreloadOptions opt;
+  opt.progress = bar.Callback();
+  auto rep = client::cache::SurveyRegion(*channel, *token, nullptr, req, opt);
+  bar.Finish();
+  if (!rep.error.empty()) {
+    std::string hint;
+    if (rep.error.find("ermission") != std::string::npos)
+      hint = " (coverage needs a planner, aircraft or operator token)";
+    return Failure(rep.error + hint);
+  }
+  if (rep.tiles.empty())
+    return Failure("the region holds no tiles at zoom " + std::to_string(f.region.zoom));
+  SurveyCounts n;
+  for (const auto& t : rep.tiles) {
+    plan::TileCoverage c;
+    c.tile = {static_cast<int>(t.tile().z()), t.tile().x(), t.tile().y()};
+    c.landmarks = t.landmarks();
+    for (int i = 0; i < t.navrank_histogram_size() && i < 8; ++i)
+      c.navrank_histogram[static_cast<size_t>(i)] = t.navrank_histogram(i);
+    c.usable = c.landmarks >= f.usable;
+    n.empty += c.landmarks == 0;
+    n.below += !c.usable;
+    n.landmarks += c.landmarks;
+    layers->tiles.push_back(c);
+  }
+  return n;
+}
+
+// What the survey says, and the corridor's blind stretches.
+void PrintCoverage(const CoverageFlags& f, const common::PinholeIntrinsics& camera,
+                   const common::Footprint& fp, double lo, double hi,
+                   const plan::CoverageLayers& layers, const SurveyCounts& n) {
+  std::printf(
+      "coverage of %zu tiles at zoom %d for a %dx%d camera (f %.0f px) at %.0f m above "
+      "ground\n",
+      layers.tiles.size(), f.region.zoom, camera.width, camera.height,
+      std::sqrt(camera.fx * camera.fy), f.agl_m);
+  std::printf(
+      "  footprint %.0f x %.0f m, GSD %.2f m; %s landmarks in the scale window "
+      "%.1f-%.1f m\n",
+      fp.width_m, fp.height_m, fp.gsd_m, f.kind.c_str(), lo, hi);
+  std::printf("  tiles     : %s landmarks in all; %lld below %lld usable (%lld of them empty)\n",
+              Thousands(n.landmarks).c_str(), static_cast<long long>(n.below),
+              static_cast<long long>(f.usable), static_cast<long long>(n.empty));
+  if (!layers.footprints.empty()) {
+    int64_t blind = 0;
+    double longest = 0, run_start = -1;
+    for (const auto& x : layers.footprints) {
+      blind += x.blind;
+      if (x.blind && run_start < 0) run_start = x.along_m;
+      if (run_start >= 0) longest = std::max(longest, x.along_m - run_start + fp.height_m);
+      if (!x.blind) run_start = -1;
+    }
+    std::printf(
+        "  corridor  : %zu footprints over %.1f km, %lld blind (under %lld landmarks); "
+        "longest blind stretch %.1f km\n",
+        layers.footprints.size(), layers.footprints.back().along_m / 1000,
+        static_cast<long long>(blind), static_cast<long long>(f.usable),
+        blind ? longest / 1000 : 0.0);
+  }
+}
+
 common::Status Coverage(const CoverageFlags& f) {
   auto camera = CameraOf(f);
   if (!camera.ok()) return camera.status();
@@ -79,70 +156,12 @@ common::Status Coverage(const CoverageFlags& f) {
     if (!fps.ok()) return fps.status();
     layers.footprints = std::move(*fps);
   }
-  auto token = ReadToken(f.token_file);
-  if (!token.ok()) return token.status();
-  auto creds = ChannelCredentials(f.tls_ca);
-  if (!creds.ok()) return creds.status();
-  auto channel = ServerChannel(f.server, *creds);
-  if (!channel.ok()) return channel.status();
-  common::LazyProgressBar bar("survey");
-  client::cache::StreamPreloadOptions opt;
-  opt.progress = bar.Callback();
-  auto rep = client::cache::SurveyRegion(*channel, *token, nullptr, *req, opt);
-  bar.Finish();
-  if (!rep.error.empty()) {
-    std::string hint;
-    if (rep.error.find("ermission") != std::string::npos)
-      hint = " (coverage needs a planner, aircraft or operator token)";
-    return Failure(rep.error + hint);
-  }
-  if (rep.tiles.empty())
-    return Failure("the region holds no tiles at zoom " + std::to_string(f.region.zoom));
-  int64_t empty = 0, below = 0, landmarks = 0;
-  for (const auto& t : rep.tiles) {
-    plan::TileCoverage c;
-    c.tile = {static_cast<int>(t.tile().z()), t.tile().x(), t.tile().y()};
-    c.landmarks = t.landmarks();
-    for (int i = 0; i < t.navrank_histogram_size() && i < 8; ++i)
-      c.navrank_histogram[static_cast<size_t>(i)] = t.navrank_histogram(i);
-    c.usable = c.landmarks >= f.usable;
-    empty += c.landmarks == 0;
-    below += !c.usable;
-    landmarks += c.landmarks;
-    layers.tiles.push_back(c);
-  }
+  NAVMARK_ASSIGN_OR_RETURN(const SurveyCounts counts, Survey(f, *req, &layers));
   if (auto s = plan::EstimateFootprintLandmarks(layers.tiles, f.usable, &layers.footprints);
       !s.ok()) {
     return s;
   }
-  std::printf(
-      "coverage of %zu tiles at zoom %d for a %dx%d camera (f %.0f px) at %.0f m above "
-      "ground\n",
-      layers.tiles.size(), f.region.zoom, camera->width, camera->height,
-      std::sqrt(camera->fx * camera->fy), f.agl_m);
-  std::printf(
-      "  footprint %.0f x %.0f m, GSD %.2f m; %s landmarks in the scale window "
-      "%.1f-%.1f m\n",
-      fp->width_m, fp->height_m, fp->gsd_m, f.kind.c_str(), lo, hi);
-  std::printf("  tiles     : %s landmarks in all; %lld below %lld usable (%lld of them empty)\n",
-              Thousands(landmarks).c_str(), static_cast<long long>(below),
-              static_cast<long long>(f.usable), static_cast<long long>(empty));
-  if (!layers.footprints.empty()) {
-    int64_t blind = 0;
-    double longest = 0, run_start = -1;
-    for (const auto& x : layers.footprints) {
-      blind += x.blind;
-      if (x.blind && run_start < 0) run_start = x.along_m;
-      if (run_start >= 0) longest = std::max(longest, x.along_m - run_start + fp->height_m);
-      if (!x.blind) run_start = -1;
-    }
-    std::printf(
-        "  corridor  : %zu footprints over %.1f km, %lld blind (under %lld landmarks); "
-        "longest blind stretch %.1f km\n",
-        layers.footprints.size(), layers.footprints.back().along_m / 1000,
-        static_cast<long long>(blind), static_cast<long long>(f.usable),
-        blind ? longest / 1000 : 0.0);
-  }
+  PrintCoverage(f, *camera, *fp, lo, hi, layers, counts);
   if (auto s = plan::WriteCoverageVector(f.out, layers); !s.ok()) return s;
   std::printf("  wrote %s", f.out.c_str());
   if (!f.png.empty()) {

@@ -9,6 +9,80 @@
 
 namespace navmark::cli {
 
+namespace {
+
+// --offset-ned N,E,D: metres, each finite, the whole under 10 km.
+common::Status ParseOffset(const std::string& text, Eigen::Vector3d* out) {
+  double n, e, d;
+  char c1, c2, rest;
+  if (std::sscanf(text.c_str(), "%lf %c %lf %c %lf %c", &n, &c1, &e, &c2, &d, &rest) != 5 ||
+      c1 != ',' || c2 != ',' || !std::isfinite(n + e + d) || std::hypot(n, e, d) > 10000) {
+    return Failure(
+        "--offset-ned must be north,east,down in metres, each finite and the "
+        "whole under 10 km (got '" +
+        text + "')");
+  }
+  *out = {n, e, d};
+  return common::OkStatus();
+}
+
+// What the ingest wrote.
+void PrintReport(const server::ingest::IngestOptions& o, const server::ingest::IngestReport& rep) {
+  const double n = static_cast<double>(rep.landmarks);
+  std::printf("ingested %s as source #%d\n", o.raster.c_str(), rep.source_id);
+  std::printf("  raster    : %d x %d px, %s, GSD %.2f m, %s\n", rep.width, rep.height,
+              rep.crs_name.c_str(), rep.gsd_m, rep.band_description.c_str());
+  std::printf("  heights   : %s\n", rep.height_source.c_str());
+  std::printf("  landmarks : %lld %s in %d block(s)", static_cast<long long>(rep.landmarks),
+              std::string(common::Name(o.kind)).c_str(), rep.blocks);
+  if (rep.dropped_by_cap) {
+    std::printf(", %lld weaker ones beyond --max-per-tile %d left out",
+                static_cast<long long>(rep.dropped_by_cap),
+                o.max_per_tile >= 0 ? o.max_per_tile : server::ingest::DefaultMaxPerTile(o.kind));
+  }
+  if (rep.dropped_no_height) {
+    std::printf(", %lld dropped where the DEM has no data",
+                static_cast<long long>(rep.dropped_no_height));
+  }
+  std::printf("\n  NavRank   : from response, r_max %.4g (eq. 80, tau_r1 %d .. tau_r2 %d)\n",
+              rep.max_response, o.thresholds.tau_r1, o.thresholds.tau_r2);
+  if (rep.rebuilt_indexes) {
+    std::printf("              first load of an empty store: indexes built after the insert\n");
+  }
+  if (rep.rescaled) {
+    std::printf("              %lld landmarks of earlier sources re-ranked for the new r_max\n",
+                static_cast<long long>(rep.rescaled));
+  }
+  std::printf(
+      "  time      : extract %.2f s (%.0f landmarks/s), write %.2f s (%.0f landmarks/s), "
+      "total %.2f s\n",
+      rep.extract_seconds, n / std::max(rep.extract_seconds, 1e-9), rep.write_seconds,
+      n / std::max(rep.write_seconds, 1e-9), rep.total_seconds);
+}
+
+// The source into the database (migrated first), one transaction.
+common::Status RunIngest(const server::ingest::IngestOptions& o, const std::string& db_url,
+                         const std::string& home) {
+  auto url = ResolveDatabase(db_url, home);
+  if (!url.ok()) return url.status();
+  auto conn = server::store::Connection::Open(*url);
+  if (!conn.ok()) return conn.status();
+  auto mig = server::store::ApplyMigrations(*conn, server::store::BuiltinMigrations());
+  if (!mig.ok()) return mig.status();
+  auto rep = server::ingest::Ingest(*conn, o);
+  if (!rep.ok()) return Failure(rep.status().message() + "\nnothing was written to the database");
+  if (rep->already_present) {
+    std::printf(
+        "already ingested with these settings as source #%d (%lld landmarks): nothing to do\n",
+        rep->source_id, static_cast<long long>(rep->landmarks));
+    return common::OkStatus();
+  }
+  PrintReport(o, *rep);
+  return common::OkStatus();
+}
+
+}  // namespace
+
 void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action) {
   static server::ingest::IngestOptions o;
   static std::string detector = "brisk", db_url, offset_ned;
@@ -92,70 +166,10 @@ void RegisterIngest(CLI::App& app, GlobalFlags& g, Action& action) {
   cmd->add_flag("-q,--quiet", quiet, "no progress bar");
   cmd->callback([&] {
     action = Command([&]() -> common::Status {
-      auto kind = common::ParseDescriptorKind(detector);
-      if (!kind.ok()) return kind.status();
-      o.kind = *kind;
+      NAVMARK_ASSIGN_OR_RETURN(o.kind, common::ParseDescriptorKind(detector));
       o.progress = !quiet;
-      if (!offset_ned.empty()) {
-        double n, e, d;
-        char c1, c2, rest;
-        if (std::sscanf(offset_ned.c_str(), "%lf %c %lf %c %lf %c", &n, &c1, &e, &c2, &d, &rest) !=
-                5 ||
-            c1 != ',' || c2 != ',' || !std::isfinite(n + e + d) || std::hypot(n, e, d) > 10000) {
-          return Failure(
-              "--offset-ned must be north,east,down in metres, each finite and the "
-              "whole under 10 km (got '" +
-              offset_ned + "')");
-        }
-        o.offset_ned = {n, e, d};
-      }
-      auto url = ResolveDatabase(db_url, g.home);
-      if (!url.ok()) return url.status();
-      auto conn = server::store::Connection::Open(*url);
-      if (!conn.ok()) return conn.status();
-      auto mig = server::store::ApplyMigrations(*conn, server::store::BuiltinMigrations());
-      if (!mig.ok()) return mig.status();
-      auto rep = server::ingest::Ingest(*conn, o);
-      if (!rep.ok())
-        return Failure(rep.status().message() + "\nnothing was written to the database");
-      if (rep->already_present) {
-        std::printf(
-            "already ingested with these settings as source #%d (%lld landmarks): nothing to do\n",
-            rep->source_id, static_cast<long long>(rep->landmarks));
-        return common::OkStatus();
-      }
-      const double n = static_cast<double>(rep->landmarks);
-      std::printf("ingested %s as source #%d\n", o.raster.c_str(), rep->source_id);
-      std::printf("  raster    : %d x %d px, %s, GSD %.2f m, %s\n", rep->width, rep->height,
-                  rep->crs_name.c_str(), rep->gsd_m, rep->band_description.c_str());
-      std::printf("  heights   : %s\n", rep->height_source.c_str());
-      std::printf("  landmarks : %lld %s in %d block(s)", static_cast<long long>(rep->landmarks),
-                  std::string(common::Name(o.kind)).c_str(), rep->blocks);
-      if (rep->dropped_by_cap) {
-        std::printf(
-            ", %lld weaker ones beyond --max-per-tile %d left out",
-            static_cast<long long>(rep->dropped_by_cap),
-            o.max_per_tile >= 0 ? o.max_per_tile : server::ingest::DefaultMaxPerTile(o.kind));
-      }
-      if (rep->dropped_no_height) {
-        std::printf(", %lld dropped where the DEM has no data",
-                    static_cast<long long>(rep->dropped_no_height));
-      }
-      std::printf("\n  NavRank   : from response, r_max %.4g (eq. 80, tau_r1 %d .. tau_r2 %d)\n",
-                  rep->max_response, o.thresholds.tau_r1, o.thresholds.tau_r2);
-      if (rep->rebuilt_indexes) {
-        std::printf("              first load of an empty store: indexes built after the insert\n");
-      }
-      if (rep->rescaled) {
-        std::printf("              %lld landmarks of earlier sources re-ranked for the new r_max\n",
-                    static_cast<long long>(rep->rescaled));
-      }
-      std::printf(
-          "  time      : extract %.2f s (%.0f landmarks/s), write %.2f s (%.0f landmarks/s), "
-          "total %.2f s\n",
-          rep->extract_seconds, n / std::max(rep->extract_seconds, 1e-9), rep->write_seconds,
-          n / std::max(rep->write_seconds, 1e-9), rep->total_seconds);
-      return common::OkStatus();
+      if (!offset_ned.empty()) NAVMARK_RETURN_IF_ERROR(ParseOffset(offset_ned, &o.offset_ned));
+      return RunIngest(o, db_url, g.home);
     });
   });
 }
