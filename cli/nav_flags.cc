@@ -51,6 +51,13 @@ void AddNavFlags(CLI::App* cmd, NavFlags& f) {
                   "how long that error stays, s (about the footprint's length over the speed)")
       ->capture_default_str()
       ->check(CLI::Range(0.001, 1e6));
+  cmd->add_option("--map-error", f.map_error,
+                  "estimate: the solution estimates the map's error from how the fixes wander "
+                  "against the INS (best over imagery of another year); consider: it only "
+                  "carries it in its sigma (best when the map is the flight's own year or "
+                  "calibrated; docs/aircraft.md)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"estimate", "consider"}));
 }
 
 std::pair<client::fusion::InsErrorSpec, std::string> InsSpecFor(const NavFlags& f,
@@ -106,6 +113,7 @@ client::NavigatorOptions NavigatorOptionsFor(const TrackFlags& t, const NavFlags
   o.fusion.ins = ins_spec;
   o.fusion.map_sigma_m = f.map_sigma;
   o.fusion.map_tau_s = f.map_tau;
+  o.fusion.estimate_map = f.map_error != "consider";
   return o;
 }
 
@@ -134,6 +142,8 @@ std::string SettingsJson(const TrackFlags& t, const NavFlags& f, const std::stri
                    {"attitude_sigma_deg", common::RadToDeg(ins.attitude_sigma_rad)},
                    {"attitude_tau_s", ins.attitude_tau_s},
                    {"from", ins_from}};
+  // The map's error as the solution models it.
+  j["map_error"] = {{"sigma_m", f.map_sigma}, {"tau_s", f.map_tau}, {"mode", f.map_error}};
   if (ts) {
     // The map the search correlated with, and the share of the extent it did not hold.
     j["template_search"] = {{"map_width_px", ts->map_size().width},

@@ -164,8 +164,10 @@ FixDecision InsErrorFilter::Apply(const Eigen::Matrix<double, M, 1>& z,
     ++refused_;
     return d;
   }
-  const Eigen::Matrix<double, kN, M> K =
+  Eigen::Matrix<double, kN, M> K =
       P_ * H.transpose() * llt.solve(Eigen::Matrix<double, M, M>::Identity());
+  // A consider state gets no gain; the Joseph form below stays right for any gain.
+  if (!o_.estimate_map) K.template middleRows<2>(kMap).setZero();
   x_ += K * y;
   // Joseph form: stays symmetric positive definite under rounding.
   const Eigen::Matrix<double, kN, kN> A = Eigen::Matrix<double, kN, kN>::Identity() - K * H;

@@ -58,6 +58,13 @@ struct FusionOptions {
   // long it stays (s; about the footprint's length over the ground speed).
   double map_sigma_m = 2.5;
   double map_tau_s = 30;
+  // Whether the filter estimates that error (a state its fixes update, told from the INS's
+  // own error by how each varies) or only considers it (a Schmidt-Kalman "consider" state:
+  // carried in the covariance, so the solution's sigma keeps it, but never estimated, so the
+  // solution follows the fixes and the INS alone; Simon 2006, §7.5). Estimating helps where
+  // the map really is off and wanders along the track (another year's imagery); considering,
+  // where the map is good, since an offset no fix can see is not invented.
+  bool estimate_map = true;
   // A step in the INS's time longer than this is a clock jump (or a gap): refused, the filter
   // keeps its state and waits for the next sample.
   double max_step_s = 60;

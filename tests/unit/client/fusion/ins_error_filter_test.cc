@@ -152,6 +152,57 @@ TEST_P(Consistency, OverSeedsAndBetterThanTheFixes) {
 
 INSTANTIATE_TEST_SUITE_P(InsErrorFilter, Consistency, ::testing::Bool());
 
+// The map's error as the filter is told of it (2.5 m, 30 s), with fixes that carry it
+// (`map_in_fixes`: a Gauss-Markov offset of that sigma and time under each fix) or not (the
+// map is the flight's own year). Returns the mean horizontal error after the first 20 frames
+// and the mean NEES over them.
+std::pair<double, double> FlyWithMap(bool estimate_map, bool map_in_fixes) {
+  constexpr int kSeeds = 30, kSteps = 120;
+  double err = 0, nees = 0;
+  int counted = 0;
+  for (int seed = 1; seed <= kSeeds; ++seed) {
+    FusionOptions o;
+    o.estimate_map = estimate_map;
+    InsErrorFilter f(o);
+    std::mt19937_64 rng(seed * 13 + 5);
+    std::normal_distribution<double> n(0, 1);
+    Eigen::Vector2d map(o.map_sigma_m * n(rng), o.map_sigma_m * n(rng));
+    const double g = std::exp(-kDt / o.map_tau_s);
+    for (int k = 0; Step s : Fly(seed, kSteps)) {
+      if (k > 0)
+        map = g * map + std::sqrt(1 - g * g) * o.map_sigma_m * Eigen::Vector2d(n(rng), n(rng));
+      if (map_in_fixes) {
+        s.fix.position = common::LocalNed(s.fix.position).FromNed({map.x(), map.y(), 0});
+      }
+      EXPECT_TRUE(f.Predict(s.ins).ok());
+      f.Update(s.fix);
+      if (k++ < 20) continue;
+      const Eigen::Vector3d e = Error(f, s.truth);
+      err += e.head<2>().norm();
+      nees += e.dot(f.position_cov_ned().ldlt().solve(e));
+      ++counted;
+    }
+  }
+  return {err / counted, nees / counted};
+}
+
+// Considered, not estimated, the map's error invents no offset where the map has none: the
+// solution is better than the estimating filter's there, and where the map does wander it
+// stays honest (its sigma keeps the map's error: the average NEES near 3).
+TEST(InsErrorFilter, ConsidersTheMapsErrorWithoutInventingOne) {
+  const auto [est_clean, est_clean_nees] = FlyWithMap(true, false);
+  const auto [con_clean, con_clean_nees] = FlyWithMap(false, false);
+  const auto [est_map, est_map_nees] = FlyWithMap(true, true);
+  const auto [con_map, con_map_nees] = FlyWithMap(false, true);
+  std::printf("map clean: estimate %.2f m (NEES %.2f), consider %.2f m (NEES %.2f)\n", est_clean,
+              est_clean_nees, con_clean, con_clean_nees);
+  std::printf("map wanders: estimate %.2f m (NEES %.2f), consider %.2f m (NEES %.2f)\n", est_map,
+              est_map_nees, con_map, con_map_nees);
+  EXPECT_LT(con_clean, est_clean);
+  EXPECT_LT(con_map_nees, 4.0);
+  EXPECT_GT(con_map_nees, 2.0);
+}
+
 TEST(InsErrorFilter, CoastsWithinItsSigmaAndTakesTheFirstFixAfter) {
   const std::vector<Step> flight = Fly(5, 72);
   InsErrorFilter f(NoMapError());
