@@ -75,6 +75,74 @@ bool ParseTriple(const std::string& text, double* a, double* b, double* c) {
          c1 == ',' && c2 == ',' && std::isfinite(*a + *b + *c);
 }
 
+// corrections apply: the bias parsed, the landmarks named (a source, a region or both), one call.
+common::Status ApplyCorrection(const std::string& bias, const std::string& region, uint32_t source,
+                               const std::string& origin, const ServerFlags& af) {
+  v1::ApplyCorrectionRequest req;
+  double n, e, d;
+  if (!ParseTriple(bias, &n, &e, &d))
+    return Failure("--bias must be north,east,down in metres (got '" + bias + "')");
+  req.set_bias_north_m(n), req.set_bias_east_m(e), req.set_bias_down_m(d);
+  if (!region.empty()) {
+    double w, s, ea, no;
+    char c1, c2, c3;
+    if (std::sscanf(region.c_str(), "%lf %c %lf %c %lf %c %lf", &w, &c1, &s, &c2, &ea, &c3, &no) !=
+        7) {
+      return Failure("--region must be west,south,east,north in degrees");
+    }
+    auto* r = req.mutable_region();
+    r->set_west(w), r->set_south(s), r->set_east(ea), r->set_north(no);
+  }
+  if (region.empty() && source == 0)
+    return Failure("say which landmarks to move: --source ID, --region W,S,E,N, or both");
+  req.set_source_id(source);
+  req.set_origin(origin);
+  Call call;
+  if (auto s = Connect(af, &call); !s.ok()) return s;
+  v1::Correction c;
+  const grpc::Status st = call.stub->ApplyCorrection(&call.ctx, req, &c);
+  if (!st.ok()) return FailRpc(st, af);
+  std::printf("applied correction %u: moved %llu landmarks by -(%+.3f, %+.3f, %+.3f) m NED\n",
+              c.id(), static_cast<unsigned long long>(c.landmarks_moved()), n, e, d);
+  std::printf("  undo with: navmark corrections undo %u --token-file ...\n", c.id());
+  return common::OkStatus();
+}
+
+// corrections list: a page at a time, each its own call, until the server says there is no more.
+common::Status ListCorrections(const ServerFlags& lf) {
+  v1::ListCorrectionsRequest req;
+  bool any = false;
+  do {
+    Call call;
+    if (auto s = Connect(lf, &call); !s.ok()) return s;
+    v1::ListCorrectionsResponse resp;
+    const grpc::Status st = call.stub->ListCorrections(&call.ctx, req, &resp);
+    if (!st.ok()) return FailRpc(st, lf);
+    for (const auto& c : resp.corrections()) {
+      if (!any) PrintHeader();
+      any = true;
+      PrintCorrection(c);
+    }
+    req.set_page_token(resp.next_page_token());
+  } while (!req.page_token().empty());
+  if (!any) std::printf("no corrections\n");
+  return common::OkStatus();
+}
+
+// corrections undo ID.
+common::Status UndoCorrection(uint32_t undo_id, const ServerFlags& uf) {
+  Call call;
+  if (auto s = Connect(uf, &call); !s.ok()) return s;
+  v1::UndoCorrectionRequest req;
+  req.set_id(undo_id);
+  v1::Correction c;
+  const grpc::Status st = call.stub->UndoCorrection(&call.ctx, req, &c);
+  if (!st.ok()) return FailRpc(st, uf);
+  std::printf("undid correction %u: %llu landmarks back where they were\n", c.id(),
+              static_cast<unsigned long long>(c.landmarks_moved()));
+  return common::OkStatus();
+}
+
 void RegisterCorrections(CLI::App& app, Action& action) {
   CLI::App* cmd = app.add_subcommand(
       "corrections", "apply, list and undo position corrections of the store (operator)");
@@ -102,81 +170,17 @@ void RegisterCorrections(CLI::App& app, Action& action) {
   apply->add_option("--region", region, "west,south,east,north degrees");
   apply->add_option("--origin", origin, "where the estimate comes from, e.g. a flight")->required();
   AddServerFlags(apply, af);
-  apply->callback([&] {
-    action = Command([&]() -> common::Status {
-      v1::ApplyCorrectionRequest req;
-      double n, e, d;
-      if (!ParseTriple(bias, &n, &e, &d))
-        return Failure("--bias must be north,east,down in metres (got '" + bias + "')");
-      req.set_bias_north_m(n), req.set_bias_east_m(e), req.set_bias_down_m(d);
-      if (!region.empty()) {
-        double w, s, ea, no;
-        char c1, c2, c3;
-        if (std::sscanf(region.c_str(), "%lf %c %lf %c %lf %c %lf", &w, &c1, &s, &c2, &ea, &c3,
-                        &no) != 7) {
-          return Failure("--region must be west,south,east,north in degrees");
-        }
-        auto* r = req.mutable_region();
-        r->set_west(w), r->set_south(s), r->set_east(ea), r->set_north(no);
-      }
-      if (region.empty() && source == 0)
-        return Failure("say which landmarks to move: --source ID, --region W,S,E,N, or both");
-      req.set_source_id(source);
-      req.set_origin(origin);
-      Call call;
-      if (auto s = Connect(af, &call); !s.ok()) return s;
-      v1::Correction c;
-      const grpc::Status st = call.stub->ApplyCorrection(&call.ctx, req, &c);
-      if (!st.ok()) return FailRpc(st, af);
-      std::printf("applied correction %u: moved %llu landmarks by -(%+.3f, %+.3f, %+.3f) m NED\n",
-                  c.id(), static_cast<unsigned long long>(c.landmarks_moved()), n, e, d);
-      std::printf("  undo with: navmark corrections undo %u --token-file ...\n", c.id());
-      return common::OkStatus();
-    });
-  });
+  apply->callback(
+      [&] { action = Command([&] { return ApplyCorrection(bias, region, source, origin, af); }); });
 
   CLI::App* list = cmd->add_subcommand("list", "every correction, in force or undone");
   AddServerFlags(list, lf);
-  list->callback([&] {
-    action = Command([&]() -> common::Status {
-      // A page at a time, each its own call, until the server says there is no more.
-      v1::ListCorrectionsRequest req;
-      bool any = false;
-      do {
-        Call call;
-        if (auto s = Connect(lf, &call); !s.ok()) return s;
-        v1::ListCorrectionsResponse resp;
-        const grpc::Status st = call.stub->ListCorrections(&call.ctx, req, &resp);
-        if (!st.ok()) return FailRpc(st, lf);
-        for (const auto& c : resp.corrections()) {
-          if (!any) PrintHeader();
-          any = true;
-          PrintCorrection(c);
-        }
-        req.set_page_token(resp.next_page_token());
-      } while (!req.page_token().empty());
-      if (!any) std::printf("no corrections\n");
-      return common::OkStatus();
-    });
-  });
+  list->callback([&] { action = Command([&] { return ListCorrections(lf); }); });
 
   CLI::App* undo = cmd->add_subcommand("undo", "put a correction's landmarks back where they were");
   undo->add_option("id", undo_id, "correction id (`corrections list`)")->required();
   AddServerFlags(undo, uf);
-  undo->callback([&] {
-    action = Command([&]() -> common::Status {
-      Call call;
-      if (auto s = Connect(uf, &call); !s.ok()) return s;
-      v1::UndoCorrectionRequest req;
-      req.set_id(undo_id);
-      v1::Correction c;
-      const grpc::Status st = call.stub->UndoCorrection(&call.ctx, req, &c);
-      if (!st.ok()) return FailRpc(st, uf);
-      std::printf("undid correction %u: %llu landmarks back where they were\n", c.id(),
-                  static_cast<unsigned long long>(c.landmarks_moved()));
-      return common::OkStatus();
-    });
-  });
+  undo->callback([&] { action = Command([&] { return UndoCorrection(undo_id, uf); }); });
 }
 
 void RegisterNavRank(CLI::App& app, Action& action) {

@@ -268,6 +268,101 @@ common::Status RunSim(SimFlags& f) {
   return common::OkStatus();
 }
 
+// The trajectory's flags.
+void AddTrajectoryFlags(CLI::App* cmd, SimFlags& f) {
+  auto* t = cmd->add_option_group("trajectory");
+  t->add_option("--pattern", f.pattern, "line, waypoints, lawnmower, racetrack or csv")
+      ->capture_default_str();
+  t->add_option("--center", f.center, "lat,lon of the pattern (default: the image centre)");
+  t->add_option("--heading", f.heading_deg, "degrees from true north")->capture_default_str();
+  t->add_option("--length", f.length_m, "leg length, m (default: from the image size)");
+  t->add_option("--width", f.width_m, "lawnmower width across the lanes, m");
+  t->add_option("--spacing", f.spacing_m, "lawnmower lane spacing, m (default: tightest U-turn)");
+  t->add_option("--laps", f.laps, "racetrack laps")->capture_default_str();
+  t->add_option("--waypoints", f.waypoints, "'lat,lon;lat,lon;...' for --pattern waypoints");
+  t->add_option("--trajectory", f.trajectory_csv, "CSV for --pattern csv");
+  t->add_option("--speed", f.speed, "m/s")->capture_default_str();
+  t->add_option("--agl", f.agl_m, "height above the terrain at the centre, m")
+      ->capture_default_str();
+  t->add_option("--height", f.height_m, "height above the ellipsoid, m (instead of --agl)");
+  t->add_option("--max-bank", f.max_bank_deg, "bank in turns, degrees")->capture_default_str();
+  t->add_option("--rate", f.o.frame_rate_hz, "frames per second")->capture_default_str();
+  t->add_option("--frames", f.o.max_frames, "stop after this many frames (default: all)");
+}
+
+// The nominal camera's flags, and the true camera's errors from it.
+void AddCameraFlags(CLI::App* cmd, SimFlags& f) {
+  auto* c = cmd->add_option_group("camera");
+  c->add_option("--image-size", f.image_size, "WxH pixels")->capture_default_str();
+  c->add_option("--fov", f.fov_deg, "horizontal field of view, degrees")->capture_default_str();
+  c->add_option("--focal-mm", f.focal_mm, "lens focal length, mm (with --pixel-um)");
+  c->add_option("--pixel-um", f.pixel_um, "pixel pitch, micrometres");
+  c->add_option("--fx", f.fx, "focal length in pixels (instead of --fov)");
+  c->add_option("--fy", f.fy, "vertical focal length in pixels (default: fx)");
+  c->add_option("--cx", f.cx, "principal point x (default: centre)");
+  c->add_option("--cy", f.cy, "principal point y (default: centre)");
+  c->add_option("--k1", f.o.camera.k1, "radial distortion k1");
+  c->add_option("--k2", f.o.camera.k2, "radial distortion k2");
+  c->add_option("--tilt", f.tilt_deg, "camera tilt forward from nadir, degrees")
+      ->capture_default_str();
+  c->add_option("--lever-arm", f.lever_arm, "camera position in body axes x,y,z (m)");
+  c->add_option("--mount-rpy", f.mount_rpy,
+                "further camera rotation about the body axes, roll,pitch,yaw degrees");
+  auto* e = cmd->add_option_group(
+      "camera errors",
+      "the camera flags above are the nominal camera, which the aircraft believes it flies; "
+      "these make the true camera, which renders the frames, differ from it");
+  e->add_option("--true-mount-error", f.true_mount_error,
+                "true mount's rotation from the nominal about the body axes, r,p,y degrees");
+  e->add_option("--true-focal-error", f.true_focal_error,
+                "true focal length is nominal x (1 + this), e.g. 0.02");
+  e->add_option("--true-principal-point-error", f.true_pp_error,
+                "true principal point is nominal + dx,dy pixels");
+  e->add_option("--true-lever-arm-error", f.true_lever_arm_error,
+                "true lever arm is nominal + x,y,z metres (body axes)");
+}
+
+// The INS's error model.
+void AddInsFlags(CLI::App* cmd, SimFlags& f) {
+  auto* i = cmd->add_option_group("INS errors");
+  i->add_option("--seed", f.o.ins.seed, "random seed of INS errors and sensor noise")
+      ->capture_default_str();
+  i->add_option("--ins-position-sigma", f.o.ins.initial_position_sigma_m, "m, at the start")
+      ->capture_default_str();
+  i->add_option("--ins-velocity-sigma", f.o.ins.initial_velocity_sigma_mps, "m/s, at the start")
+      ->capture_default_str();
+  i->add_option("--ins-accel-bias", f.o.ins.accel_bias_sigma_mps2, "m/s^2, 1 sigma")
+      ->capture_default_str();
+  i->add_option("--ins-vrw", f.o.ins.velocity_random_walk, "velocity random walk, m/s/sqrt(s)")
+      ->capture_default_str();
+  i->add_option("--ins-attitude-sigma", f.att_sigma_deg, "degrees per axis")->capture_default_str();
+  i->add_option("--ins-attitude-tau", f.o.ins.attitude_tau_s,
+                "correlation time of the attitude error (first-order Gauss-Markov), s; a real "
+                "INS's attitude error drifts slowly (minutes)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  i->add_option("--ins-baro-bias", f.o.ins.baro_bias_sigma_m, "barometric altitude bias, m")
+      ->capture_default_str();
+  i->add_option("--ins-baro-sigma", f.o.ins.baro_sigma_m, "barometric altitude noise, m")
+      ->capture_default_str();
+}
+
+// How the sensor sees: blur, gain, noise, JPEG.
+void AddAppearanceFlags(CLI::App* cmd, SimFlags& f) {
+  auto* a = cmd->add_option_group("appearance");
+  a->add_option("--blur", f.o.appearance.blur_sigma_px, "Gaussian PSF sigma, px")
+      ->capture_default_str();
+  a->add_option("--gain", f.o.appearance.gain, "sensor gain")->capture_default_str();
+  a->add_option("--offset", f.o.appearance.offset, "grey-level offset")->capture_default_str();
+  a->add_option("--gamma", f.o.appearance.gamma, "response gamma")->capture_default_str();
+  a->add_option("--noise", f.o.appearance.noise_sigma, "read-out noise sigma, grey levels (eq. 38)")
+      ->capture_default_str();
+  a->add_option("--noise-mean", f.o.appearance.noise_mean, "read-out noise mean")
+      ->capture_default_str();
+  a->add_option("--jpeg", f.o.appearance.jpeg_quality, "JPEG quality 1-100 (0 = none)")
+      ->capture_default_str();
+}
+
 }  // namespace
 
 void RegisterSim(CLI::App& app, GlobalFlags&, Action& action) {
@@ -302,89 +397,10 @@ void RegisterSim(CLI::App& app, GlobalFlags&, Action& action) {
   cmd->add_flag("--overwrite", f.o.overwrite, "replace an existing flight folder");
   cmd->add_flag("--no-sources", f.no_sources, "do not link or copy the orthoimage and DEM in");
   cmd->add_flag("-q,--quiet", f.quiet, "no progress bar");
-  // Trajectory.
-  auto* t = cmd->add_option_group("trajectory");
-  t->add_option("--pattern", f.pattern, "line, waypoints, lawnmower, racetrack or csv")
-      ->capture_default_str();
-  t->add_option("--center", f.center, "lat,lon of the pattern (default: the image centre)");
-  t->add_option("--heading", f.heading_deg, "degrees from true north")->capture_default_str();
-  t->add_option("--length", f.length_m, "leg length, m (default: from the image size)");
-  t->add_option("--width", f.width_m, "lawnmower width across the lanes, m");
-  t->add_option("--spacing", f.spacing_m, "lawnmower lane spacing, m (default: tightest U-turn)");
-  t->add_option("--laps", f.laps, "racetrack laps")->capture_default_str();
-  t->add_option("--waypoints", f.waypoints, "'lat,lon;lat,lon;...' for --pattern waypoints");
-  t->add_option("--trajectory", f.trajectory_csv, "CSV for --pattern csv");
-  t->add_option("--speed", f.speed, "m/s")->capture_default_str();
-  t->add_option("--agl", f.agl_m, "height above the terrain at the centre, m")
-      ->capture_default_str();
-  t->add_option("--height", f.height_m, "height above the ellipsoid, m (instead of --agl)");
-  t->add_option("--max-bank", f.max_bank_deg, "bank in turns, degrees")->capture_default_str();
-  t->add_option("--rate", f.o.frame_rate_hz, "frames per second")->capture_default_str();
-  t->add_option("--frames", f.o.max_frames, "stop after this many frames (default: all)");
-  // Camera.
-  auto* c = cmd->add_option_group("camera");
-  c->add_option("--image-size", f.image_size, "WxH pixels")->capture_default_str();
-  c->add_option("--fov", f.fov_deg, "horizontal field of view, degrees")->capture_default_str();
-  c->add_option("--focal-mm", f.focal_mm, "lens focal length, mm (with --pixel-um)");
-  c->add_option("--pixel-um", f.pixel_um, "pixel pitch, micrometres");
-  c->add_option("--fx", f.fx, "focal length in pixels (instead of --fov)");
-  c->add_option("--fy", f.fy, "vertical focal length in pixels (default: fx)");
-  c->add_option("--cx", f.cx, "principal point x (default: centre)");
-  c->add_option("--cy", f.cy, "principal point y (default: centre)");
-  c->add_option("--k1", f.o.camera.k1, "radial distortion k1");
-  c->add_option("--k2", f.o.camera.k2, "radial distortion k2");
-  c->add_option("--tilt", f.tilt_deg, "camera tilt forward from nadir, degrees")
-      ->capture_default_str();
-  c->add_option("--lever-arm", f.lever_arm, "camera position in body axes x,y,z (m)");
-  c->add_option("--mount-rpy", f.mount_rpy,
-                "further camera rotation about the body axes, roll,pitch,yaw degrees");
-  auto* e = cmd->add_option_group(
-      "camera errors",
-      "the camera flags above are the nominal camera, which the aircraft believes it flies; "
-      "these make the true camera, which renders the frames, differ from it");
-  e->add_option("--true-mount-error", f.true_mount_error,
-                "true mount's rotation from the nominal about the body axes, r,p,y degrees");
-  e->add_option("--true-focal-error", f.true_focal_error,
-                "true focal length is nominal x (1 + this), e.g. 0.02");
-  e->add_option("--true-principal-point-error", f.true_pp_error,
-                "true principal point is nominal + dx,dy pixels");
-  e->add_option("--true-lever-arm-error", f.true_lever_arm_error,
-                "true lever arm is nominal + x,y,z metres (body axes)");
-  // INS.
-  auto* i = cmd->add_option_group("INS errors");
-  i->add_option("--seed", f.o.ins.seed, "random seed of INS errors and sensor noise")
-      ->capture_default_str();
-  i->add_option("--ins-position-sigma", f.o.ins.initial_position_sigma_m, "m, at the start")
-      ->capture_default_str();
-  i->add_option("--ins-velocity-sigma", f.o.ins.initial_velocity_sigma_mps, "m/s, at the start")
-      ->capture_default_str();
-  i->add_option("--ins-accel-bias", f.o.ins.accel_bias_sigma_mps2, "m/s^2, 1 sigma")
-      ->capture_default_str();
-  i->add_option("--ins-vrw", f.o.ins.velocity_random_walk, "velocity random walk, m/s/sqrt(s)")
-      ->capture_default_str();
-  i->add_option("--ins-attitude-sigma", f.att_sigma_deg, "degrees per axis")->capture_default_str();
-  i->add_option("--ins-attitude-tau", f.o.ins.attitude_tau_s,
-                "correlation time of the attitude error (first-order Gauss-Markov), s; a real "
-                "INS's attitude error drifts slowly (minutes)")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  i->add_option("--ins-baro-bias", f.o.ins.baro_bias_sigma_m, "barometric altitude bias, m")
-      ->capture_default_str();
-  i->add_option("--ins-baro-sigma", f.o.ins.baro_sigma_m, "barometric altitude noise, m")
-      ->capture_default_str();
-  // Appearance.
-  auto* a = cmd->add_option_group("appearance");
-  a->add_option("--blur", f.o.appearance.blur_sigma_px, "Gaussian PSF sigma, px")
-      ->capture_default_str();
-  a->add_option("--gain", f.o.appearance.gain, "sensor gain")->capture_default_str();
-  a->add_option("--offset", f.o.appearance.offset, "grey-level offset")->capture_default_str();
-  a->add_option("--gamma", f.o.appearance.gamma, "response gamma")->capture_default_str();
-  a->add_option("--noise", f.o.appearance.noise_sigma, "read-out noise sigma, grey levels (eq. 38)")
-      ->capture_default_str();
-  a->add_option("--noise-mean", f.o.appearance.noise_mean, "read-out noise mean")
-      ->capture_default_str();
-  a->add_option("--jpeg", f.o.appearance.jpeg_quality, "JPEG quality 1-100 (0 = none)")
-      ->capture_default_str();
+  AddTrajectoryFlags(cmd, f);
+  AddCameraFlags(cmd, f);
+  AddInsFlags(cmd, f);
+  AddAppearanceFlags(cmd, f);
   cmd->callback([&] { action = [&] { return Report(RunSim(f)); }; });
 }
 
