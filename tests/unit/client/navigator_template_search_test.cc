@@ -15,7 +15,6 @@
 #include "client/navigator.h"
 #include "client/recorder/flight_journal.h"
 #include "common/tiles.h"
-#include "features/template_patch.h"
 #include "support/crop_world.h"
 #include "support/test_files.h"
 
@@ -25,7 +24,6 @@ using common::DegToRad;
 using common::RadToDeg;
 
 constexpr int kZoom = testing::CropWorld::kZoom;
-constexpr double kGsd = testing::CropWorld::kGsd;
 constexpr int kPxPerFrame = 25;  // flying east 60 m between frames
 using World = testing::CropWorld;
 using Frame = World::Frame;
