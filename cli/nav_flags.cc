@@ -52,12 +52,18 @@ void AddNavFlags(CLI::App* cmd, NavFlags& f) {
       ->capture_default_str()
       ->check(CLI::Range(0.001, 1e6));
   cmd->add_option("--map-error", f.map_error,
-                  "estimate: the solution estimates the map's error from how the fixes wander "
-                  "against the INS (best over imagery of another year); consider: it only "
-                  "carries it in its sigma (best when the map is the flight's own year or "
-                  "calibrated; docs/aircraft.md)")
+                  "adapt: the solution weighs a good map (--good-map-sigma) against one off by "
+                  "--map-sigma by how well each foresees the fixes, and follows the likelier "
+                  "(nav.csv map_off_p); estimate: it assumes the map off and estimates the error "
+                  "from how the fixes wander against the INS; consider: it only carries that "
+                  "error in its sigma (docs/aircraft.md)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"estimate", "consider"}));
+      ->check(CLI::IsMember({"adapt", "estimate", "consider"}));
+  cmd->add_option("--good-map-sigma", f.good_map_sigma,
+                  "adapt's good map: its error per horizontal axis, m (about a template's "
+                  "localisation)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.001, 1000.0));
 }
 
 std::pair<client::fusion::InsErrorSpec, std::string> InsSpecFor(const NavFlags& f,
@@ -114,6 +120,8 @@ client::NavigatorOptions NavigatorOptionsFor(const TrackFlags& t, const NavFlags
   o.fusion.map_sigma_m = f.map_sigma;
   o.fusion.map_tau_s = f.map_tau;
   o.fusion.estimate_map = f.map_error != "consider";
+  o.fusion.adapt_map = f.map_error == "adapt";
+  o.fusion.good_map_sigma_m = f.good_map_sigma;
   return o;
 }
 
@@ -144,6 +152,7 @@ std::string SettingsJson(const TrackFlags& t, const NavFlags& f, const std::stri
                    {"from", ins_from}};
   // The map's error as the solution models it.
   j["map_error"] = {{"sigma_m", f.map_sigma}, {"tau_s", f.map_tau}, {"mode", f.map_error}};
+  if (f.map_error == "adapt") j["map_error"]["good_sigma_m"] = f.good_map_sigma;
   if (ts) {
     // The map the search correlated with, and the share of the extent it did not hold.
     j["template_search"] = {{"map_width_px", ts->map_size().width},

@@ -42,6 +42,11 @@ flight::NavRow NavRowOf(int64_t frame, double time_s, const client::NavOutcome& 
   r.sigma_att_roll_deg = common::RadToDeg(n.attitude_sigma.x());
   r.sigma_att_pitch_deg = common::RadToDeg(n.attitude_sigma.y());
   r.sigma_att_yaw_deg = common::RadToDeg(n.attitude_sigma.z());
+  r.map_err_n_m = n.map_error.x();
+  r.map_err_e_m = n.map_error.y();
+  r.sigma_map_n_m = n.map_sigma.x();
+  r.sigma_map_e_m = n.map_sigma.y();
+  r.map_off_p = n.map_off_probability;
   r.fix = n.fix;
   r.fix_d2 = n.fix_d2;
   r.reason = n.ins_note.empty() ? n.fix_reason : "INS sample skipped: " + n.ins_note;

@@ -574,6 +574,9 @@ void Navigator::FillNav(NavOutcome* nav) const {
   nav->velocity_sigma = filter_.velocity_sigma();
   nav->attitude_error = filter_.attitude_error();
   nav->attitude_sigma = filter_.attitude_sigma();
+  nav->map_error = filter_.map_error();
+  nav->map_sigma = filter_.map_sigma();
+  nav->map_off_probability = filter_.map_off_probability();
 }
 
 }  // namespace navmark::client

@@ -15,7 +15,7 @@
 
 #include "client/cache/tile_cache.h"
 #include "client/camera_check.h"
-#include "client/fusion/ins_error_filter.h"
+#include "client/fusion/multiple_model_filter.h"
 #include "client/recorder/flight_journal.h"
 #include "client/search/template_search.h"
 #include "client/search/wide_area_search.h"
@@ -51,7 +51,7 @@ struct NavigatorOptions {
   fusion::FusionOptions fusion;
 };
 
-// The navigation solution after a frame (client/fusion/ins_error_filter.h).
+// The navigation solution after a frame (client/fusion/multiple_model_filter.h).
 struct NavOutcome {
   bool valid = false;  // the filter has an INS sample
   common::Geodetic position;
@@ -61,6 +61,11 @@ struct NavOutcome {
   // The INS attitude error (rad, roll, pitch, yaw: the INS's minus the truth) and its sigma.
   Eigen::Vector3d attitude_error = Eigen::Vector3d::Zero();
   Eigen::Vector3d attitude_sigma = Eigen::Vector3d::Zero();
+  // The map's error under the footprint (m, north and east: the fixes' minus the truth), its
+  // sigma, and the probability that the map is off rather than good.
+  Eigen::Vector2d map_error = Eigen::Vector2d::Zero();
+  Eigen::Vector2d map_sigma = Eigen::Vector2d::Zero();
+  double map_off_probability = 0;
   // This frame's fix: "used", "refused" (with the reason and its Mahalanobis d^2), "reset" (the
   // search's handover restarted a solution that refused it), or "" (none).
   std::string fix, fix_reason;
@@ -173,7 +178,7 @@ class Navigator {
   bool has_previous_ = false;
   InsSample previous_;
   // The navigation solution, and tracking's lock on it.
-  fusion::InsErrorFilter filter_;
+  fusion::MultipleModelFilter filter_;
   int frames_since_fix_ = 1 << 20;
   // The INS attitude error (rad, r/p/y) the solution had taken out of this frame's prior.
   Eigen::Vector3d attitude_correction_ = Eigen::Vector3d::Zero();

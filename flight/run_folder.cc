@@ -113,7 +113,8 @@ std::string NavCsvHeader() {
   return "frame,time_s,lat_deg,lon_deg,height_m,var_n_m2,var_e_m2,var_d_m2,cov_ne_m2,"
          "vel_err_n_mps,vel_err_e_mps,sigma_vel_n_mps,sigma_vel_e_mps,att_err_roll_deg,"
          "att_err_pitch_deg,att_err_yaw_deg,sigma_att_roll_deg,sigma_att_pitch_deg,"
-         "sigma_att_yaw_deg,fix,fix_d2,reason\n";
+         "sigma_att_yaw_deg,map_err_n_m,map_err_e_m,sigma_map_n_m,sigma_map_e_m,map_off_p,fix,"
+         "fix_d2,reason\n";
 }
 
 std::string CsvLine(const NavRow& r) {
@@ -124,8 +125,9 @@ std::string CsvLine(const NavRow& r) {
          "," + N(r.cov_ne_m2) + "," + N(r.vel_err_n_mps) + "," + N(r.vel_err_e_mps) + "," +
          N(r.sigma_vel_n_mps) + "," + N(r.sigma_vel_e_mps) + "," + N(r.att_err_roll_deg) + "," +
          N(r.att_err_pitch_deg) + "," + N(r.att_err_yaw_deg) + "," + N(r.sigma_att_roll_deg) + "," +
-         N(r.sigma_att_pitch_deg) + "," + N(r.sigma_att_yaw_deg) + "," + r.fix + "," + N(r.fix_d2) +
-         "," + reason + "\n";
+         N(r.sigma_att_pitch_deg) + "," + N(r.sigma_att_yaw_deg) + "," + N(r.map_err_n_m) + "," +
+         N(r.map_err_e_m) + "," + N(r.sigma_map_n_m) + "," + N(r.sigma_map_e_m) + "," +
+         N(r.map_off_p) + "," + r.fix + "," + N(r.fix_d2) + "," + reason + "\n";
 }
 
 std::string SearchCsvHeader() {
@@ -352,6 +354,16 @@ common::Status ReadNav(const fs::path& nav, RunOutput* run) {
                                               {"sigma_att_yaw_deg", &n.sigma_att_yaw_deg},
                                               {"fix_d2", &n.fix_d2}};
     for (auto& [name, ptr] : nums) {
+      NAVMARK_ASSIGN_OR_RETURN(*ptr, t.Number(r, name));
+    }
+    // Added with the map's hypotheses: older runs lack them.
+    std::pair<const char*, double*> map[] = {{"map_err_n_m", &n.map_err_n_m},
+                                             {"map_err_e_m", &n.map_err_e_m},
+                                             {"sigma_map_n_m", &n.sigma_map_n_m},
+                                             {"sigma_map_e_m", &n.sigma_map_e_m},
+                                             {"map_off_p", &n.map_off_p}};
+    for (auto& [name, ptr] : map) {
+      if (!t.Has(name)) continue;
       NAVMARK_ASSIGN_OR_RETURN(*ptr, t.Number(r, name));
     }
     n.fix = t.Text(r, "fix");

@@ -73,6 +73,9 @@ struct NavRow {
   // The INS attitude error (the INS's minus the truth, degrees) and its sigma.
   double att_err_roll_deg = 0, att_err_pitch_deg = 0, att_err_yaw_deg = 0;
   double sigma_att_roll_deg = 0, sigma_att_pitch_deg = 0, sigma_att_yaw_deg = 0;
+  // The map's error under the footprint (the fixes' minus the truth, m), its sigma, and the
+  // probability that the map is off rather than good (older runs lack them: 0).
+  double map_err_n_m = 0, map_err_e_m = 0, sigma_map_n_m = 0, sigma_map_e_m = 0, map_off_p = 0;
   std::string fix;     // used, refused, reset or "" (no fix this frame)
   double fix_d2 = 0;   // the fix's Mahalanobis distance squared in the solution
   std::string reason;  // why refused or reset; why the INS sample was skipped; no commas

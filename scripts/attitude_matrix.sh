@@ -13,7 +13,7 @@
 # fixes (deg, mean), 1-sigma coverage N / E, fixes beyond 5 sigma, ms per frame; then per kind,
 # band and sigma the worst and the best cross-year pair beside the exact-attitude figure, and
 # the navigation solution's mean horizontal error beside the fixes' on the same frames, and the
-# fixes' error on straight legs and in turns apart.
+# fixes' and the solution's error on straight legs and in turns apart.
 # Writes matrix.csv. --caches DIR reuses the databases' caches of an earlier run.
 #
 # Usage: scripts/attitude_matrix.sh IMAGE IMAGE [IMAGE...] [--terrain-height M] [--bands "1 4"]
@@ -64,7 +64,7 @@ mode_flags() {
   esac
 }
 
-echo "band,kind,mode,db,flight,sigma_deg,seed,frames,fixes,leg_frames,leg_fixes,turn_frames,turn_fixes,rss_mean_m,rss_p95_m,att_err_mean_deg,within_1sigma_n,within_1sigma_e,beyond_5sigma,track_ms_median,nav_on_fixes_m,nav_fix_mean_m,nav_nees_mean,leg_rss_mean_m,turn_rss_mean_m" >"$out/matrix.csv"
+echo "band,kind,mode,db,flight,sigma_deg,seed,frames,fixes,leg_frames,leg_fixes,turn_frames,turn_fixes,rss_mean_m,rss_p95_m,att_err_mean_deg,within_1sigma_n,within_1sigma_e,beyond_5sigma,track_ms_median,nav_on_fixes_m,nav_fix_mean_m,nav_nees_mean,leg_rss_mean_m,turn_rss_mean_m,nav_leg_m,nav_turn_m" >"$out/matrix.csv"
 for band in $bands; do
   for y in "${years[@]}"; do
     for s in $sigmas; do
@@ -89,20 +89,31 @@ for band in $bands; do
 import csv, math, sys
 path, band, year, sigma, seed, flight, runs = sys.argv[1:]
 truth = {r["frame"]: r for r in csv.DictReader(open(flight + "/poses.csv"))}
+def offset(r, q):
+    lat = math.radians(float(q["lat_deg"]))
+    dn = math.radians(float(r["lat_deg"]) - float(q["lat_deg"])) * 6378137
+    de = math.radians(float(r["lon_deg"]) - float(q["lon_deg"])) * 6378137 * math.cos(lat)
+    return dn, de, float(r["height_m"]) - float(q["height_m"])
 def legs_turns(run):
-    # Mean 3-D RSS of the fixes on straight legs and in turns (true roll under / over 5 deg),
-    # the split navmark eval makes for the fix counts.
-    e = {"leg": [], "turn": []}
+    # On straight legs and in turns (true roll under / over 5 deg), the split navmark eval
+    # makes for the fix counts: the fixes' mean 3-D RSS, and the navigation solution's mean
+    # horizontal error on the frames with a fix.
+    e = {"leg": [], "turn": [], "nav_leg": [], "nav_turn": []}
+    fixed = set()
     for r in csv.DictReader(open(run + "/fixes.csv")):
         if r["status"] != "fix":
             continue
         q = truth[r["frame"]]
-        lat = math.radians(float(q["lat_deg"]))
-        dn = math.radians(float(r["lat_deg"]) - float(q["lat_deg"])) * 6378137
-        de = math.radians(float(r["lon_deg"]) - float(q["lon_deg"])) * 6378137 * math.cos(lat)
-        dd = float(r["height_m"]) - float(q["height_m"])
+        fixed.add(r["frame"])
+        dn, de, dd = offset(r, q)
         e["turn" if abs(float(q["roll_deg"])) >= 5 else "leg"].append(math.sqrt(dn * dn + de * de + dd * dd))
-    return ["%.4f" % (sum(v) / len(v)) if v else "" for v in (e["leg"], e["turn"])]
+    for r in csv.DictReader(open(run + "/nav.csv")):
+        if r["frame"] not in fixed:
+            continue
+        q = truth[r["frame"]]
+        dn, de, _ = offset(r, q)
+        e["nav_turn" if abs(float(q["roll_deg"])) >= 5 else "nav_leg"].append(math.hypot(dn, de))
+    return ["%.4f" % (sum(v) / len(v)) if v else "" for v in (e[k] for k in ("leg", "turn", "nav_leg", "nav_turn"))]
 for r in csv.DictReader(open(path)):
     kind, mode, db = r["run"].split(" ")
     run = "%s/b%s-%s-%s-%s-%s-a%s-s%s" % (runs, band, kind, mode, db, year, sigma, seed)
@@ -135,8 +146,8 @@ for r in rows:
         f(r["att_err_mean_deg"], "%.3f"), f(r["within_1sigma_n"]), f(r["within_1sigma_e"]),
         r["beyond_5sigma"] or "-", f(r["track_ms_median"], "%.1f")))
 print()
-print("| band | kind | mode | att σ° | same year RSS (exact att.) | same year RSS | across years worst pair (exact att.) | best pair | fixes | within 1σ N / E (min) | > 5σ | solution / fixes, horizontal (m): same year; across years | legs / turns RSS (m): same year; across years, worst pair |")
-print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+print("| band | kind | mode | att σ° | same year RSS (exact att.) | same year RSS | across years worst pair (exact att.) | best pair | fixes | within 1σ N / E (min) | > 5σ | solution / fixes, horizontal (m): same year; across years | legs / turns RSS (m): same year; across years, worst pair | solution legs / turns, horizontal (m): same year; across years; their worst pair |")
+print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 groups = defaultdict(list)
 for r in rows:
     groups[(r["band"], r["kind"], r["mode"], r["sigma_deg"])].append(r)
@@ -169,17 +180,19 @@ for key in sorted(groups, key=lambda k: (k[0], k[1], k[2], float(k[3]))):
             return "-"
         return "%.2f / %.2f" % (sum(float(r["nav_on_fixes_m"]) for r in rs) / len(rs),
                                 sum(float(r["nav_fix_mean_m"]) for r in rs) / len(rs))
-    def legs_turns(rs, agg):
+    def legs_turns(rs, agg, keys=("leg_rss_mean_m", "turn_rss_mean_m")):
         out = []
-        for k in ("leg_rss_mean_m", "turn_rss_mean_m"):
+        for k in keys:
             v = [float(r[k]) for r in rs if r.get(k)]
             out.append("%.2f" % agg(v) if v else "-")
         return " / ".join(out)
     mean = lambda v: sum(v) / len(v)
-    print("| %s | %s | %s | %s | %.2f | %.2f | %s | %s | %s | %.2f | %d | %s; %s | %s; %s |" % (
+    nav_lt = ("nav_leg_m", "nav_turn_m")
+    print("| %s | %s | %s | %s | %.2f | %.2f | %s | %s | %s | %.2f | %d | %s; %s | %s; %s | %s; %s; %s |" % (
         key[0], key[1], key[2], key[3], same_em, same_m, show(worst), show(best),
         pct(sum(int(r["fixes"]) for r in sel), sum(int(r["frames"]) for r in sel)), cov,
         sum(int(r["beyond_5sigma"] or 0) for r in sel), nav(same), nav(cross),
-        legs_turns(same, mean), legs_turns(cross, max)))
+        legs_turns(same, mean), legs_turns(cross, max), legs_turns(same, mean, nav_lt),
+        legs_turns(cross, mean, nav_lt), legs_turns(cross, max, nav_lt)))
 PY
 echo "matrix: $out/matrix.csv; reports: $out/report/"

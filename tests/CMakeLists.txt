@@ -75,6 +75,8 @@ navmark_test(client_flight_journal_test unit/client/recorder/flight_journal_test
              LIBS navmark_client_recorder xxhash)
 navmark_test(client_ins_error_filter_test unit/client/fusion/ins_error_filter_test.cc
              LIBS navmark_client_fusion)
+navmark_test(client_multiple_model_filter_test unit/client/fusion/multiple_model_filter_test.cc
+             LIBS navmark_client_fusion)
 # Live on board: NMEA, the INS's lines, frames as they appear.
 navmark_test(client_live_nmea_test unit/client/live/nmea_test.cc LIBS navmark_client_live)
 navmark_test(client_live_ins_line_test unit/client/live/ins_line_test.cc LIBS navmark_client_live)

@@ -152,6 +152,10 @@ FixDecision InsErrorFilter::Apply(const Eigen::Matrix<double, M, 1>& z,
     return d;
   }
   d.mahalanobis2 = y.dot(llt.solve(y));
+  d.dimension = M;
+  // log N(y; 0, S) = -(d^2 + log det S + M log 2 pi) / 2, det S from the Cholesky factor.
+  const double log_det = 2 * llt.matrixLLT().diagonal().array().log().sum();
+  d.log_likelihood = -0.5 * (d.mahalanobis2 + log_det + M * std::log(2 * 3.14159265358979323846));
   if (!(d.mahalanobis2 <= chi2)) {
     d.reason = "inconsistent with the navigation solution: Mahalanobis d^2 " + Num(d.mahalanobis2) +
                " > " + Num(chi2) + " (" + Num(y.template head<2>().norm()) + " m off horizontally";
@@ -274,6 +278,12 @@ Eigen::Matrix3d InsErrorFilter::position_cov_ned() const {
 
 Eigen::Vector3d InsErrorFilter::attitude_sigma() const {
   return P_.diagonal().segment<3>(kAtt).cwiseSqrt();
+}
+
+Eigen::Vector2d InsErrorFilter::map_error() const { return x_.segment<2>(kMap); }
+
+Eigen::Vector2d InsErrorFilter::map_sigma() const {
+  return P_.diagonal().segment<2>(kMap).cwiseSqrt();
 }
 
 Eigen::Vector2d InsErrorFilter::velocity_sigma() const {

@@ -23,6 +23,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <limits>
 #include <string>
 
 #include "common/geodesy.h"
@@ -65,6 +66,16 @@ struct FusionOptions {
   // the map really is off and wanders along the track (another year's imagery); considering,
   // where the map is good, since an offset no fix can see is not invented.
   bool estimate_map = true;
+  // The navigation filter (multiple_model_filter.h) weighs two hypotheses of the map instead
+  // of assuming one: a good map (its error estimated with good_map_sigma_m, about a
+  // template's localisation at 1 m per pixel) and a map off by map_sigma_m (the other year's
+  // imagery), the hypothesis switching at random with correlation time map_switch_tau_s, the
+  // map off with probability map_off_prior at the start (a map is off until its fixes show
+  // otherwise). Off: one filter, with map_sigma_m and estimate_map as set.
+  bool adapt_map = true;
+  double good_map_sigma_m = 0.3;
+  double map_switch_tau_s = 300;
+  double map_off_prior = 0.9;
   // A step in the INS's time longer than this is a clock jump (or a gap): refused, the filter
   // keeps its state and waits for the next sample.
   double max_step_s = 60;
@@ -98,6 +109,11 @@ struct FixDecision {
   bool used = false;
   double mahalanobis2 = 0;  // d^2 of its innovation
   std::string reason;       // why it was refused
+  // The log of the innovation's Gaussian density in the filter's prediction (how well the
+  // filter's model foresaw the fix, used or refused); NaN for a fix that was not evaluated
+  // (malformed, no INS sample, a singular innovation covariance).
+  double log_likelihood = std::numeric_limits<double>::quiet_NaN();
+  int dimension = 0;  // of the innovation: 3, or 6 with the attitude
 };
 
 class InsErrorFilter {
@@ -138,6 +154,21 @@ class InsErrorFilter {
   int fixes_refused() const { return refused_; }
 
   static constexpr int kN = 13;  // pn vn bn pe ve be d_bias d_gm roll pitch yaw map_n map_e
+  using State = Eigen::Matrix<double, kN, 1>;
+  using Covariance = Eigen::Matrix<double, kN, kN>;
+
+  // The estimated map error under the footprint (m, north and east: the fixes' minus the
+  // truth) and its standard deviation.
+  Eigen::Vector2d map_error() const;
+  Eigen::Vector2d map_sigma() const;
+  // The error state and its covariance, and setting them (a started filter only): for a
+  // bank of filters that mixes its members' states (multiple_model_filter.h).
+  const State& state() const { return x_; }
+  const Covariance& covariance() const { return P_; }
+  void SetState(const State& x, const Covariance& P) {
+    x_ = x;
+    P_ = P;
+  }
 
  private:
   // The Kalman update of an M-dimensional measurement z = H x + v, v ~ N(0, R), gated at
@@ -152,8 +183,8 @@ class InsErrorFilter {
   double pending_time_s_ = 0;  // the refused sample's time
   double time_s_ = 0;
   InsReading ins_;
-  Eigen::Matrix<double, kN, 1> x_ = Eigen::Matrix<double, kN, 1>::Zero();
-  Eigen::Matrix<double, kN, kN> P_ = Eigen::Matrix<double, kN, kN>::Zero();
+  State x_ = State::Zero();
+  Covariance P_ = Covariance::Zero();
   int used_ = 0, refused_ = 0;
 };
 

@@ -1,0 +1,150 @@
+// The bank of map hypotheses against fixes whose map is good (white errors only) and fixes
+// whose map wanders (a Gauss-Markov offset of the filter's map sigma and time under them): it
+// follows the good map where there is one, without the offset a single map-estimating filter
+// invents, and stays honest where the map is off; with one member it is that filter exactly.
+#include "client/fusion/multiple_model_filter.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "support/synthetic_ins_flight.h"
+
+namespace navmark::client::fusion {
+namespace {
+
+using testing_flight::Fly;
+using testing_flight::kDt;
+using testing_flight::Step;
+
+constexpr double kSharpFix = 0.5;  // m per axis: a template fix at 1 m per pixel
+
+// The flight's fixes, with the map's offset under each (`map_off`: a Gauss-Markov process of
+// the options' map sigma and time) or without.
+std::vector<Step> FlyOverMap(uint64_t seed, int steps, bool map_off, const FusionOptions& o) {
+  std::vector<Step> flight = Fly(seed, steps, false, kSharpFix);
+  std::mt19937_64 rng(seed * 13 + 5);
+  std::normal_distribution<double> n(0, 1);
+  Eigen::Vector2d map(o.map_sigma_m * n(rng), o.map_sigma_m * n(rng));
+  const double g = std::exp(-kDt / o.map_tau_s);
+  for (size_t k = 0; k < flight.size(); ++k) {
+    if (k > 0)
+      map = g * map + std::sqrt(1 - g * g) * o.map_sigma_m * Eigen::Vector2d(n(rng), n(rng));
+    if (map_off) {
+      Step& s = flight[k];
+      s.fix.position = common::LocalNed(s.fix.position).FromNed({map.x(), map.y(), 0});
+    }
+  }
+  return flight;
+}
+
+struct Score {
+  double error_m = 0;  // mean horizontal error after the first 20 frames
+  double nees = 0;     // mean 3-D NEES over them
+  double map_off = 0;  // mean probability that the map is off, over them
+};
+
+template <class Filter>
+Score FlyBank(bool adapt, bool map_off) {
+  constexpr int kSeeds = 30, kSteps = 120;
+  Score s;
+  int counted = 0;
+  for (int seed = 1; seed <= kSeeds; ++seed) {
+    FusionOptions o;
+    o.adapt_map = adapt;
+    Filter f(o);
+    for (int k = 0; const Step& st : FlyOverMap(seed, kSteps, map_off, o)) {
+      EXPECT_TRUE(f.Predict(st.ins).ok());
+      f.Update(st.fix);
+      if (k++ < 20) continue;
+      const Eigen::Vector3d e = common::LocalNed(st.truth).ToNed(f.position());
+      s.error_m += e.head<2>().norm();
+      s.nees += e.dot(f.position_cov_ned().ldlt().solve(e));
+      if constexpr (std::is_same_v<Filter, MultipleModelFilter>) {
+        s.map_off += f.map_off_probability();
+      }
+      ++counted;
+    }
+  }
+  s.error_m /= counted;
+  s.nees /= counted;
+  s.map_off /= counted;
+  return s;
+}
+
+TEST(MultipleModelFilter, WithOneMemberIsThatFilterExactly) {
+  FusionOptions o;
+  o.adapt_map = false;
+  InsErrorFilter single(o);
+  MultipleModelFilter bank(o);
+  for (const Step& s : Fly(3, 60, true)) {
+    ASSERT_TRUE(single.Predict(s.ins).ok());
+    ASSERT_TRUE(bank.Predict(s.ins).ok());
+    const FixDecision a = single.Update(s.fix), b = bank.Update(s.fix);
+    EXPECT_EQ(a.used, b.used);
+    EXPECT_EQ(a.mahalanobis2, b.mahalanobis2);
+    EXPECT_EQ(single.position().lat, bank.position().lat);
+    EXPECT_EQ(single.position().lon, bank.position().lon);
+    EXPECT_EQ(single.position_cov_ned(), bank.position_cov_ned());
+  }
+  EXPECT_EQ(bank.map_off_probability(), 1.0);
+}
+
+// Over a good map the bank follows it (the map-off hypothesis falls) and its error is below
+// the single map-estimating filter's, which invents an offset from the fixes' noise; over a
+// map that wanders it takes the map for off and is as good and as honest as that filter.
+TEST(MultipleModelFilter, FollowsAGoodMapAndStaysHonestWhereTheMapIsOff) {
+  const Score bank_good = FlyBank<MultipleModelFilter>(true, false);
+  const Score single_good = FlyBank<MultipleModelFilter>(false, false);
+  const Score bank_off = FlyBank<MultipleModelFilter>(true, true);
+  const Score single_off = FlyBank<MultipleModelFilter>(false, true);
+  std::printf("good map: bank %.2f m (NEES %.2f, map off %.2f), single %.2f m (NEES %.2f)\n",
+              bank_good.error_m, bank_good.nees, bank_good.map_off, single_good.error_m,
+              single_good.nees);
+  std::printf("map off: bank %.2f m (NEES %.2f, map off %.2f), single %.2f m (NEES %.2f)\n",
+              bank_off.error_m, bank_off.nees, bank_off.map_off, single_off.error_m,
+              single_off.nees);
+  EXPECT_LT(bank_good.map_off, 0.3);
+  EXPECT_LT(bank_good.error_m, 0.8 * single_good.error_m);
+  EXPECT_GT(bank_off.map_off, 0.7);
+  EXPECT_LT(bank_off.error_m, 1.1 * single_off.error_m);
+  EXPECT_GT(bank_off.nees, 1.5);
+  EXPECT_LT(bank_off.nees, 4.5);
+}
+
+// A fix every member refuses (200 m off, claiming 2 m) changes neither the solution nor the
+// hypotheses; a reset starts the hypotheses again from their prior.
+TEST(MultipleModelFilter, ARefusedFixChangesNothingAndAResetStartsAgain) {
+  FusionOptions o;
+  MultipleModelFilter f(o);
+  const std::vector<Step> flight = FlyOverMap(7, 40, false, o);
+  for (int k = 0; k < 30; ++k) {
+    ASSERT_TRUE(f.Predict(flight[size_t(k)].ins).ok());
+    ASSERT_TRUE(f.Update(flight[size_t(k)].fix).used);
+  }
+  const double p = f.map_off_probability();
+  EXPECT_LT(p, 0.5);
+  const common::Geodetic before = f.position();
+  const Eigen::Matrix3d cov = f.position_cov_ned();
+  FixReading wrong = flight[29].fix;
+  wrong.position = common::LocalNed(flight[29].truth).FromNed({0, 200, 0});
+  wrong.cov_ned = Eigen::Matrix3d::Identity() * 4;
+  const FixDecision d = f.Update(wrong);
+  EXPECT_FALSE(d.used);
+  EXPECT_NE(d.reason.find("Mahalanobis"), std::string::npos) << d.reason;
+  EXPECT_EQ(f.map_off_probability(), p);
+  EXPECT_EQ(f.position().lat, before.lat);
+  EXPECT_EQ(f.position().lon, before.lon);
+  EXPECT_EQ(f.position_cov_ned(), cov);
+  EXPECT_EQ(f.fixes_refused(), 1);
+  EXPECT_EQ(f.fixes_used(), 30);
+  EXPECT_TRUE(f.Reset(flight[30].fix).used);
+  EXPECT_DOUBLE_EQ(f.map_off_probability(), o.map_off_prior);
+  EXPECT_LT(common::LocalNed(flight[30].truth).ToNed(f.position()).head<2>().norm(), 3);
+}
+
+}  // namespace
+}  // namespace navmark::client::fusion
