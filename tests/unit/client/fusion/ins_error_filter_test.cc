@@ -1,8 +1,9 @@
 // The INS error filter against INS errors drawn from the model it assumes (a free inertial
 // navigator's position, velocity and bias error per horizontal axis, a baro bias and
 // Gauss-Markov error in height) and fixes with honest white errors: consistent (NEES inside the
-// chi-square band over many seeds), better than the fixes alone, coasting within its sigma,
-// refusing wrong fixes and bad samples without losing its state.
+// chi-square band over many seeds), better than the fixes alone, learning the attitude error.
+// Coasting, wrong fixes and bad input are tested for it and for the bank the navigator uses
+// alike (multiple_model_filter_test.cc).
 #include "client/fusion/ins_error_filter.h"
 
 #include <gtest/gtest.h>
@@ -130,56 +131,6 @@ TEST(InsErrorFilter, ConsidersTheMapsErrorWithoutInventingOne) {
   EXPECT_GT(con_map_nees, 2.0);
 }
 
-TEST(InsErrorFilter, CoastsWithinItsSigmaAndTakesTheFirstFixAfter) {
-  const std::vector<Step> flight = Fly(5, 72);
-  InsErrorFilter f(NoMapError());
-  // Fixes for 80 s, then 60 s without a usable frame (steps 40-69).
-  for (int k = 0; k < 70; ++k) {
-    ASSERT_TRUE(f.Predict(flight[size_t(k)].ins).ok());
-    if (k < 40) {
-      ASSERT_TRUE(f.Update(flight[size_t(k)].fix).used);
-    }
-  }
-  const Eigen::Vector3d e = Error(f, flight[69].truth);
-  const Eigen::Matrix3d P = f.position_cov_ned();
-  EXPECT_LT(std::abs(e.x()), 3 * std::sqrt(P(0, 0)));
-  EXPECT_LT(std::abs(e.y()), 3 * std::sqrt(P(1, 1)));
-  const Eigen::Vector3d ins = common::LocalNed(flight[69].truth).ToNed(flight[69].ins.position);
-  EXPECT_LT(e.head<2>().norm(), 0.1 * ins.head<2>().norm()) << "below the INS alone";
-  EXPECT_GT(std::sqrt(P(0, 0)), std::sqrt(f.position_cov_ned()(0, 0)) * 0.99);
-  // The first fix after the coast is taken.
-  ASSERT_TRUE(f.Predict(flight[70].ins).ok());
-  const FixDecision d = f.Update(flight[70].fix);
-  EXPECT_TRUE(d.used) << d.reason;
-  EXPECT_LT(std::sqrt(f.position_cov_ned()(0, 0)), std::sqrt(P(0, 0)));
-}
-
-TEST(InsErrorFilter, RefusesWrongFixesAndIsNotPulledByTenInARow) {
-  const std::vector<Step> flight = Fly(9, 60);
-  InsErrorFilter f(NoMapError());
-  for (int k = 0; k < 60; ++k) {
-    ASSERT_TRUE(f.Predict(flight[size_t(k)].ins).ok());
-    FixReading fix = flight[size_t(k)].fix;
-    if (k >= 40 && k < 50) {
-      // 200 m east of the truth, claiming 2 m.
-      fix.position = common::LocalNed(flight[size_t(k)].truth).FromNed({0, 200, 0});
-      fix.cov_ned = Eigen::Matrix3d::Identity() * 4;
-    }
-    const FixDecision d = f.Update(fix);
-    if (k >= 40 && k < 50) {
-      EXPECT_FALSE(d.used) << "step " << k;
-      EXPECT_NE(d.reason.find("Mahalanobis"), std::string::npos) << d.reason;
-      EXPECT_GT(d.mahalanobis2, 100);
-      const Eigen::Vector3d e = Error(f, flight[size_t(k)].truth);
-      EXPECT_LT(std::abs(e.y()), 3 * std::sqrt(f.position_cov_ned()(1, 1))) << "step " << k;
-    } else {
-      EXPECT_TRUE(d.used) << "step " << k << ": " << d.reason;
-    }
-  }
-  EXPECT_EQ(f.fixes_refused(), 10);
-  EXPECT_LT(Error(f, flight.back().truth).head<2>().norm(), 10);
-}
-
 // Fixes that carry the image's own attitude (its error white and honest, sigma_a per axis),
 // the INS attitude error slowly drifting (tau 300 s, as navmark sim draws it): the filter
 // knows the attitude error better than any one fix does, and its sigma says how well.
@@ -256,56 +207,6 @@ TEST(InsErrorFilter, RefusesAFixWhoseAttitudeContradictsTheSolution) {
   const FixDecision b = f.Update(bad);
   EXPECT_FALSE(b.used);
   EXPECT_NE(b.reason.find("pose covariance"), std::string::npos) << b.reason;
-}
-
-TEST(InsErrorFilter, RefusesBadSamplesAndKeepsRunning) {
-  const std::vector<Step> flight = Fly(3, 12);
-  InsErrorFilter f(NoMapError());
-  EXPECT_FALSE(f.Update(flight[0].fix).used) << "a fix before any INS sample";
-  ASSERT_TRUE(f.Predict(flight[0].ins).ok());
-  ASSERT_TRUE(f.Predict(flight[1].ins).ok());
-  EXPECT_TRUE(f.Update(flight[1].fix).used);
-  const common::Geodetic before = f.position();
-  // Out of order.
-  auto s = f.Predict(flight[0].ins);
-  ASSERT_FALSE(s.ok());
-  EXPECT_NE(s.message().find("out of order"), std::string::npos) << s.message();
-  // NaN.
-  InsReading nan = flight[2].ins;
-  nan.position.lat = std::nan("");
-  s = f.Predict(nan);
-  ASSERT_FALSE(s.ok());
-  EXPECT_NE(s.message().find("not a finite number"), std::string::npos) << s.message();
-  // A covariance that is not one.
-  InsReading neg = flight[2].ins;
-  neg.cov_ned(0, 0) = -5;
-  EXPECT_FALSE(f.Predict(neg).ok());
-  EXPECT_DOUBLE_EQ(f.position().lat, before.lat) << "a refused sample leaves the state";
-  // Samples resume.
-  ASSERT_TRUE(f.Predict(flight[2].ins).ok());
-  EXPECT_TRUE(f.Update(flight[2].fix).used);
-  // A fix whose covariance is not positive definite.
-  FixReading bad = flight[2].fix;
-  bad.cov_ned(1, 1) = 0;
-  bad.cov_ned(0, 0) = 0;
-  bad.cov_ned(2, 2) = -1;
-  const FixDecision d = f.Update(bad);
-  EXPECT_FALSE(d.used);
-  EXPECT_NE(d.reason.find("positive definite"), std::string::npos) << d.reason;
-  // A clock that jumps an hour ahead and counts on from there: the jump is refused, the next
-  // sample rejoins, and the solution is still right.
-  InsReading jumped = flight[3].ins;
-  jumped.time_s += 3600;
-  s = f.Predict(jumped);
-  ASSERT_FALSE(s.ok());
-  EXPECT_NE(s.message().find("clock jump"), std::string::npos) << s.message();
-  for (int k = 4; k < 12; ++k) {
-    InsReading r = flight[size_t(k)].ins;
-    r.time_s += 3600;
-    ASSERT_TRUE(f.Predict(r).ok()) << "step " << k;
-    EXPECT_TRUE(f.Update(flight[size_t(k)].fix).used) << "step " << k;
-  }
-  EXPECT_LT(Error(f, flight.back().truth).head<2>().norm(), 10);
 }
 
 }  // namespace
