@@ -42,3 +42,5 @@ target_link_libraries(bench_wide_area PRIVATE navmark_bench_support navmark_clie
   CLI11::CLI11)
 add_executable(bench_uploads bench_uploads.cc)
 target_link_libraries(bench_uploads PRIVATE navmark_bench_support CLI11::CLI11)
+add_executable(bench_navigation_filter bench_navigation_filter.cc)
+target_link_libraries(bench_navigation_filter PRIVATE navmark_client_fusion CLI11::CLI11)
