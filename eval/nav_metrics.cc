@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "common/geodesy.h"
+#include "eval/metrics.h"
 
 namespace navmark::eval {
 namespace {
@@ -67,6 +68,7 @@ common::StatusOr<NavMetrics> EvaluateNav(const flight::Flight& flight,
   m.rows = int(run.nav.size());
   bool started = false;
   std::vector<double> hor, rss, on_fix, fix_h, ins_h, nees;
+  std::vector<double> leg_on_fix, leg_fix_h, turn_on_fix, turn_fix_h;
   int in_n = 0, in_e = 0, in_d = 0, within95 = 0;
   // The current stretch without a fix used.
   int gap = 0;
@@ -103,6 +105,9 @@ common::StatusOr<NavMetrics> EvaluateNav(const flight::Flight& flight,
       on_fix.push_back(e.head<2>().norm());
       fix_h.push_back(q.fix_h);
       ins_h.push_back(q.ins_h);
+      const bool turn = std::abs(it->second->roll_deg) >= kTurnRollDeg;
+      (turn ? turn_on_fix : leg_on_fix).push_back(e.head<2>().norm());
+      (turn ? turn_fix_h : leg_fix_h).push_back(q.fix_h);
     }
     hor.push_back(e.head<2>().norm());
     rss.push_back(e.norm());
@@ -132,6 +137,10 @@ common::StatusOr<NavMetrics> EvaluateNav(const flight::Flight& flight,
   m.nav_on_fixes = Mean(on_fix);
   m.fix_mean = Mean(fix_h);
   m.ins_mean = Mean(ins_h);
+  if (!leg_on_fix.empty()) m.leg_nav_on_fixes = Mean(leg_on_fix), m.leg_fix_mean = Mean(leg_fix_h);
+  if (!turn_on_fix.empty()) {
+    m.turn_nav_on_fixes = Mean(turn_on_fix), m.turn_fix_mean = Mean(turn_fix_h);
+  }
   m.nees_mean = Mean(nees);
   m.nees_within_95 = double(within95) / m.scored;
   m.within_1sigma_n = double(in_n) / m.scored;

@@ -29,6 +29,9 @@ struct NavMetrics {
   // the INS alone's.
   int with_fix = 0;
   double nav_on_fixes = -1, fix_mean = -1, ins_mean = -1;
+  // The same two on straight legs and in turns apart (true roll under / at least
+  // kTurnRollDeg, metrics.h); -1 where the flight has no such frame with a fix.
+  double leg_nav_on_fixes = -1, leg_fix_mean = -1, turn_nav_on_fixes = -1, turn_fix_mean = -1;
   double nees_mean = -1;       // ideal 3
   double nees_within_95 = -1;  // share under chi2(3, 0.95) = 7.81; ideal 0.95
   double within_1sigma_n = -1, within_1sigma_e = -1, within_1sigma_d = -1;

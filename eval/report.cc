@@ -148,6 +148,11 @@ std::string SearchSection(const std::vector<RunMetrics>& runs) {
   return s;
 }
 
+// "a / b" of two figures, "-" where there is none (< 0).
+std::string Pair(double a, double b) {
+  return a >= 0 && b >= 0 ? F("%.2f", a) + " / " + F("%.2f", b) : std::string("-");
+}
+
 // The navigation solution's table (nav.csv).
 std::string NavSection(const std::vector<RunMetrics>& runs) {
   std::string s;
@@ -159,9 +164,9 @@ std::string NavSection(const std::vector<RunMetrics>& runs) {
        "frames without a fix used; at the worst one's end, the error in its sigmas and as a "
        "share of the INS alone's.\n\n"
        "| run | fixes used / refused / reset | horizontal mean / p95 | on fix frames: solution / "
-       "fixes / INS | solution over fixes | NEES mean / under 7.81 | within 1σ N / E / D | "
-       "coasts (longest s): worst σ, over INS |\n"
-       "|---|---|---|---|---|---|---|---|\n";
+       "fixes / INS | solution over fixes | legs; turns: solution / fixes | NEES mean / under "
+       "7.81 | within 1σ N / E / D | coasts (longest s): worst σ, over INS |\n"
+       "|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : runs) {
     if (!r.has_nav || !r.nav.scored) continue;
     const NavMetrics& n = r.nav;
@@ -172,9 +177,10 @@ std::string NavSection(const std::vector<RunMetrics>& runs) {
                            F("%.0f", n.ins_mean)
                      : std::string("-")) +
          " | " + (n.with_fix && n.fix_mean > 0 ? F("%.2f", n.nav_on_fixes / n.fix_mean) : "-") +
-         " | " + F("%.2f", n.nees_mean) + " / " + Pct(n.nees_within_95) + " | " +
-         Pct(n.within_1sigma_n) + " / " + Pct(n.within_1sigma_e) + " / " + Pct(n.within_1sigma_d) +
-         " | " +
+         " | " + Pair(n.leg_nav_on_fixes, n.leg_fix_mean) + "; " +
+         Pair(n.turn_nav_on_fixes, n.turn_fix_mean) + " | " + F("%.2f", n.nees_mean) + " / " +
+         Pct(n.nees_within_95) + " | " + Pct(n.within_1sigma_n) + " / " + Pct(n.within_1sigma_e) +
+         " / " + Pct(n.within_1sigma_d) + " | " +
          (n.coasts ? std::to_string(n.coasts) + " (" + F("%.0f", n.coast_longest_s) + "): " +
                          F("%.1f", n.coast_worst_sigmas) + ", " + Pct(n.coast_worst_over_ins)
                    : std::string("none")) +
@@ -230,7 +236,8 @@ std::string MetricsCsv(const std::vector<RunMetrics>& runs) {
       "turn_fixes,beyond_5sigma,first_correct_peak_s,handovers,wrong_handovers,lost_locks,"
       "reacquire_s_max,nav_horizontal_mean_m,nav_on_fixes_m,nav_fix_mean_m,nav_ins_mean_m,"
       "nav_nees_mean,nav_within_1sigma_n,nav_within_1sigma_e,nav_fixes_used,nav_fixes_refused,"
-      "nav_coasts,nav_coast_worst_sigmas,att_err_mean_deg,att_err_p95_deg,att_within_1sigma\n";
+      "nav_coasts,nav_coast_worst_sigmas,att_err_mean_deg,att_err_p95_deg,att_within_1sigma,"
+      "nav_leg_on_fixes_m,nav_leg_fix_mean_m,nav_turn_on_fixes_m,nav_turn_fix_mean_m\n";
   auto x = [](double v) { return common::ExactText(v); };
   // A figure of no fix is no figure: empty, not 0.
   auto over = [&](const Summary& m, double v) { return m.n ? x(v) : std::string(); };
@@ -290,6 +297,13 @@ std::string MetricsCsv(const std::vector<RunMetrics>& runs) {
            (t.attitude_within_1sigma >= 0 ? x(t.attitude_within_1sigma) : std::string());
     } else {
       s += ",,,";
+    }
+    // The solution and the fixes on straight legs and in turns: empty where there is none.
+    auto opt = [&](double v) { return v >= 0 ? x(v) : std::string(); };
+    const bool nav = r.has_nav && r.nav.scored;
+    for (double v : {r.nav.leg_nav_on_fixes, r.nav.leg_fix_mean, r.nav.turn_nav_on_fixes,
+                     r.nav.turn_fix_mean}) {
+      s += "," + (nav ? opt(v) : std::string());
     }
     s += "\n";
   }

@@ -89,31 +89,20 @@ for band in $bands; do
 import csv, math, sys
 path, band, year, sigma, seed, flight, runs = sys.argv[1:]
 truth = {r["frame"]: r for r in csv.DictReader(open(flight + "/poses.csv"))}
-def offset(r, q):
-    lat = math.radians(float(q["lat_deg"]))
-    dn = math.radians(float(r["lat_deg"]) - float(q["lat_deg"])) * 6378137
-    de = math.radians(float(r["lon_deg"]) - float(q["lon_deg"])) * 6378137 * math.cos(lat)
-    return dn, de, float(r["height_m"]) - float(q["height_m"])
 def legs_turns(run):
-    # On straight legs and in turns (true roll under / over 5 deg), the split navmark eval
-    # makes for the fix counts: the fixes' mean 3-D RSS, and the navigation solution's mean
-    # horizontal error on the frames with a fix.
-    e = {"leg": [], "turn": [], "nav_leg": [], "nav_turn": []}
-    fixed = set()
+    # Mean 3-D RSS of the fixes on straight legs and in turns (true roll under / over 5 deg),
+    # the split navmark eval makes for the fix counts and the navigation solution.
+    e = {"leg": [], "turn": []}
     for r in csv.DictReader(open(run + "/fixes.csv")):
         if r["status"] != "fix":
             continue
         q = truth[r["frame"]]
-        fixed.add(r["frame"])
-        dn, de, dd = offset(r, q)
+        lat = math.radians(float(q["lat_deg"]))
+        dn = math.radians(float(r["lat_deg"]) - float(q["lat_deg"])) * 6378137
+        de = math.radians(float(r["lon_deg"]) - float(q["lon_deg"])) * 6378137 * math.cos(lat)
+        dd = float(r["height_m"]) - float(q["height_m"])
         e["turn" if abs(float(q["roll_deg"])) >= 5 else "leg"].append(math.sqrt(dn * dn + de * de + dd * dd))
-    for r in csv.DictReader(open(run + "/nav.csv")):
-        if r["frame"] not in fixed:
-            continue
-        q = truth[r["frame"]]
-        dn, de, _ = offset(r, q)
-        e["nav_turn" if abs(float(q["roll_deg"])) >= 5 else "nav_leg"].append(math.hypot(dn, de))
-    return ["%.4f" % (sum(v) / len(v)) if v else "" for v in (e[k] for k in ("leg", "turn", "nav_leg", "nav_turn"))]
+    return ["%.4f" % (sum(v) / len(v)) if v else "" for v in (e["leg"], e["turn"])]
 for r in csv.DictReader(open(path)):
     kind, mode, db = r["run"].split(" ")
     run = "%s/b%s-%s-%s-%s-%s-a%s-s%s" % (runs, band, kind, mode, db, year, sigma, seed)
@@ -121,7 +110,7 @@ for r in csv.DictReader(open(path)):
         "frames", "fixes", "leg_frames", "leg_fixes", "turn_frames", "turn_fixes",
         "rss_mean_m", "rss_p95_m", "att_err_mean_deg", "within_1sigma_n", "within_1sigma_e",
         "beyond_5sigma", "track_ms_median", "nav_on_fixes_m", "nav_fix_mean_m", "nav_nees_mean")]
-        + legs_turns(run)))
+        + legs_turns(run) + [r.get(k, "") for k in ("nav_leg_on_fixes_m", "nav_turn_on_fixes_m")]))
 PY
       done
     done

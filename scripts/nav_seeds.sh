@@ -6,7 +6,7 @@
 # horizontal error over the raw fixes' on the same frames, the INS alone's, the average NEES
 # (3 degrees of freedom; the 95 % band of the mean over the seeds is printed beside it), the
 # share inside 1 sigma per axis, and at the end of the cloud the error in sigmas and against
-# the INS alone.
+# the INS alone; the solution over the fixes on straight legs and in turns apart.
 #
 # Usage: scripts/nav_seeds.sh DB_IMAGE FLIGHT_IMAGE [--terrain-height M] [--seeds 20]
 #          [--ins-sigma 3000] [--frames 120] [--cloud FIRST-LAST] [--locate "FLAGS"] [--out DIR]
@@ -64,9 +64,16 @@ for s, m, r in zip(range(1, seeds + 1), rows, ratio):
 k = 3 * seeds
 def q(z):
     return k * (1 - 2 / (9 * k) + z * math.sqrt(2 / (9 * k))) ** 3 / seeds
+# On straight legs and in turns apart (navmark eval's split): the solution over the fixes on
+# the same frames, mean over the seeds that have such frames.
+def split(key):
+    v = [f(m, f"nav_{key}_on_fixes_m") / f(m, f"nav_{key}_fix_mean_m") for m in rows
+         if m.get(f"nav_{key}_on_fixes_m") and m.get(f"nav_{key}_fix_mean_m")]
+    return f"{sum(v) / len(v):.2f} (worst {max(v):.2f})" if v else "-"
 print(f"over {seeds} seeds: solution over fixes mean {sum(ratio) / seeds:.2f} "
       f"(worst {max(ratio):.2f}, best {min(ratio):.2f}); average NEES {sum(nees) / seeds:.2f} "
       f"(95 % band of the mean {q(-1.96):.2f}-{q(1.96):.2f}); within 1 sigma N "
       f"{100 * sum(f(m, 'nav_within_1sigma_n') for m in rows) / seeds:.0f} %, E "
-      f"{100 * sum(f(m, 'nav_within_1sigma_e') for m in rows) / seeds:.0f} %")
+      f"{100 * sum(f(m, 'nav_within_1sigma_e') for m in rows) / seeds:.0f} %; on legs "
+      f"{split('leg')}, in turns {split('turn')}")
 PY

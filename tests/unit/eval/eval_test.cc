@@ -410,6 +410,48 @@ TEST(Eval, LegsTurnsAndConfidentWrongFixes) {
             std::string::npos);
 }
 
+// The navigation solution on straight legs and in turns apart, beside the fixes on the same
+// frames: the solution 1 m north of the truth on legs and 2 m in turns, the fixes 2 and 4 m.
+TEST(Eval, NavigationSolutionOnLegsAndInTurns) {
+  flight::Flight flight = MakeFlight(20);
+  for (int k = 10; k < 20; ++k) flight.frames[size_t(k)].roll_deg = 28;
+  flight::RunOutput run;
+  run.has_fixes = run.has_nav = true;
+  for (const flight::FramePose& p : flight.frames) {
+    const bool turn = p.frame >= 10;
+    run.fixes.push_back(FixAt(p, turn ? 4 : 2, 0, 0, 3));
+    const flight::FixRow at = FixAt(p, turn ? 2 : 1, 0, 0, 3);
+    flight::NavRow n;
+    n.frame = p.frame;
+    n.time_s = p.time_s;
+    n.lat_deg = at.lat_deg, n.lon_deg = at.lon_deg, n.height_m = at.height_m;
+    n.var_n_m2 = n.var_e_m2 = n.var_d_m2 = 4;
+    n.fix = "used";
+    run.nav.push_back(n);
+  }
+  auto m = Evaluate(flight, run);
+  ASSERT_TRUE(m.ok()) << m.status().message();
+  EXPECT_NEAR(m->nav.leg_nav_on_fixes, 1, 1e-6);
+  EXPECT_NEAR(m->nav.leg_fix_mean, 2, 1e-6);
+  EXPECT_NEAR(m->nav.turn_nav_on_fixes, 2, 1e-6);
+  EXPECT_NEAR(m->nav.turn_fix_mean, 4, 1e-6);
+  EXPECT_NEAR(m->nav.nav_on_fixes, 1.5, 1e-6);
+  const std::string csv = MetricsCsv({*m});
+  EXPECT_NE(csv.find(",nav_leg_on_fixes_m,nav_leg_fix_mean_m,nav_turn_on_fixes_m,"
+                     "nav_turn_fix_mean_m\n"),
+            std::string::npos);
+  EXPECT_NE(MarkdownReport(flight, {*m}, {}).find("| 1.00 / 2.00; 2.00 / 4.00 |"),
+            std::string::npos)
+      << MarkdownReport(flight, {*m}, {});
+  // Without turns: the turns' figures are none, empty in metrics.csv, "-" in the report.
+  for (auto& p : flight.frames) p.roll_deg = 0;
+  m = Evaluate(flight, run);
+  ASSERT_TRUE(m.ok());
+  EXPECT_EQ(m->nav.turn_nav_on_fixes, -1);
+  EXPECT_NE(MetricsCsv({*m}).find(",,\n"), std::string::npos);
+  EXPECT_NE(MarkdownReport(flight, {*m}, {}).find("; - |"), std::string::npos);
+}
+
 // A run with no fix has no errors and no 1-sigma shares: empty in metrics.csv and "-" in the
 // report, not 0 (which would read as perfect accuracy and a dishonest covariance).
 TEST(Eval, ARunWithoutFixesReportsNoFigures) {
