@@ -51,6 +51,12 @@ void AddNavFlags(CLI::App* cmd, NavFlags& f) {
                   "how long that error stays, s (about the footprint's length over the speed)")
       ->capture_default_str()
       ->check(CLI::Range(0.001, 1e6));
+  cmd->add_option("--map-bias-sigma", f.map_bias_sigma,
+                  "the part of the map's error that does not wander, m per horizontal axis (one "
+                  "year's registration against another: in the solution's sigma, never told "
+                  "from the INS's own error)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1000.0));
   cmd->add_option("--map-error", f.map_error,
                   "adapt: the solution weighs a good map (--good-map-sigma) against one off by "
                   "--map-sigma by how well each foresees the fixes, and follows the likelier "
@@ -119,6 +125,7 @@ client::NavigatorOptions NavigatorOptionsFor(const TrackFlags& t, const NavFlags
   o.fusion.ins = ins_spec;
   o.fusion.map_sigma_m = f.map_sigma;
   o.fusion.map_tau_s = f.map_tau;
+  o.fusion.map_bias_sigma_m = f.map_bias_sigma;
   o.fusion.estimate_map = f.map_error != "consider";
   o.fusion.adapt_map = f.map_error == "adapt";
   o.fusion.good_map_sigma_m = f.good_map_sigma;
@@ -151,7 +158,10 @@ std::string SettingsJson(const TrackFlags& t, const NavFlags& f, const std::stri
                    {"attitude_tau_s", ins.attitude_tau_s},
                    {"from", ins_from}};
   // The map's error as the solution models it.
-  j["map_error"] = {{"sigma_m", f.map_sigma}, {"tau_s", f.map_tau}, {"mode", f.map_error}};
+  j["map_error"] = {{"sigma_m", f.map_sigma},
+                    {"tau_s", f.map_tau},
+                    {"bias_sigma_m", f.map_bias_sigma},
+                    {"mode", f.map_error}};
   if (f.map_error == "adapt") j["map_error"]["good_sigma_m"] = f.good_map_sigma;
   if (ts) {
     // The map the search correlated with, and the share of the extent it did not hold.

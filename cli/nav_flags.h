@@ -25,6 +25,7 @@ struct NavFlags {
   double ins_velocity_sigma = -1, ins_accel_bias = -1, ins_vrw = -1, ins_baro_bias = -1,
          ins_baro_sigma = -1, ins_baro_tau = -1, ins_attitude_sigma = -1, ins_attitude_tau = -1;
   double map_sigma = 2.5, map_tau = 30;  // the map's error under the footprint (fusion)
+  double map_bias_sigma = 2;             // ... and its part that does not wander
   std::string map_error = "adapt";       // adapt | estimate | consider
   double good_map_sigma = 0.3;           // adapt's hypothesis of a good map
 };

@@ -8,7 +8,7 @@
 namespace navmark::client::fusion {
 namespace {
 
-constexpr int kPn = 0, kPe = 3, kDb = 6, kDg = 7, kAtt = 8, kMap = 11;
+constexpr int kPn = 0, kPe = 3, kDb = 6, kDg = 7, kAtt = 8, kMap = 11, kMapBias = 13;
 
 std::string Num(double v) {
   char b[32];
@@ -77,7 +77,10 @@ common::Status InsErrorFilter::Predict(const InsReading& ins) {
     P_(kDg, kDg) = k * g2;
     for (int i = 0; i < 3; ++i)
       P_(kAtt + i, kAtt + i) = s.attitude_sigma_rad * s.attitude_sigma_rad;
-    for (int i = 0; i < 2; ++i) P_(kMap + i, kMap + i) = o_.map_sigma_m * o_.map_sigma_m;
+    for (int i = 0; i < 2; ++i) {
+      P_(kMap + i, kMap + i) = o_.map_sigma_m * o_.map_sigma_m;
+      P_(kMapBias + i, kMapBias + i) = o_.map_bias_sigma_m * o_.map_bias_sigma_m;
+    }
     x_.setZero();
     started_ = true;
     time_s_ = ins.time_s;
@@ -171,7 +174,7 @@ FixDecision InsErrorFilter::Apply(const Eigen::Matrix<double, M, 1>& z,
   Eigen::Matrix<double, kN, M> K =
       P_ * H.transpose() * llt.solve(Eigen::Matrix<double, M, M>::Identity());
   // A consider state gets no gain; the Joseph form below stays right for any gain.
-  if (!o_.estimate_map) K.template middleRows<2>(kMap).setZero();
+  if (!o_.estimate_map) K.template middleRows<4>(kMap).setZero();
   x_ += K * y;
   // Joseph form: stays symmetric positive definite under rounding.
   const Eigen::Matrix<double, kN, kN> A = Eigen::Matrix<double, kN, kN>::Identity() - K * H;
@@ -202,7 +205,8 @@ FixDecision InsErrorFilter::Update(const FixReading& fix) {
   const Eigen::Vector3d zp = -common::LocalNed(ins_.position).ToNed(fix.position);
   Eigen::Matrix<double, 3, kN> Hp = Eigen::Matrix<double, 3, kN>::Zero();
   Hp(0, kPn) = Hp(1, kPe) = Hp(2, kDb) = Hp(2, kDg) = 1;
-  Hp(0, kMap) = Hp(1, kMap + 1) = -1;  // fix = truth + map error + ...
+  // fix = truth + map error (wandering and constant) + ...
+  Hp(0, kMap) = Hp(1, kMap + 1) = Hp(0, kMapBias) = Hp(1, kMapBias + 1) = -1;
   if (!fix.measures_attitude) {
     Eigen::Matrix3d R = fix.cov_ned;
     for (int i = 0; i < 3; ++i) R(i, i) = std::max(R(i, i), floor);
@@ -259,7 +263,10 @@ FixDecision InsErrorFilter::Reset(const FixReading& fix) {
   P_(kDb, kDb) = wb * R(2, 2);
   P_(kDg, kDg) = (1 - wb) * R(2, 2);
   for (int i = 0; i < 3; ++i) P_(kAtt + i, kAtt + i) = s.attitude_sigma_rad * s.attitude_sigma_rad;
-  for (int i = 0; i < 2; ++i) P_(kMap + i, kMap + i) = o_.map_sigma_m * o_.map_sigma_m;
+  for (int i = 0; i < 2; ++i) {
+    P_(kMap + i, kMap + i) = o_.map_sigma_m * o_.map_sigma_m;
+    P_(kMapBias + i, kMapBias + i) = o_.map_bias_sigma_m * o_.map_bias_sigma_m;
+  }
   d.used = true;
   ++used_;
   return d;
@@ -280,10 +287,17 @@ Eigen::Vector3d InsErrorFilter::attitude_sigma() const {
   return P_.diagonal().segment<3>(kAtt).cwiseSqrt();
 }
 
-Eigen::Vector2d InsErrorFilter::map_error() const { return x_.segment<2>(kMap); }
+Eigen::Vector2d InsErrorFilter::map_error() const {
+  return x_.segment<2>(kMap) + x_.segment<2>(kMapBias);
+}
 
 Eigen::Vector2d InsErrorFilter::map_sigma() const {
-  return P_.diagonal().segment<2>(kMap).cwiseSqrt();
+  // Of the sum: both parts and their correlation.
+  Eigen::Vector2d v;
+  for (int i = 0; i < 2; ++i) {
+    v(i) = P_(kMap + i, kMap + i) + P_(kMapBias + i, kMapBias + i) + 2 * P_(kMap + i, kMapBias + i);
+  }
+  return v.cwiseMax(0).cwiseSqrt();
 }
 
 Eigen::Vector2d InsErrorFilter::velocity_sigma() const {

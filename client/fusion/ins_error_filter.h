@@ -17,7 +17,10 @@
 //   the map's error under the footprint, north and east, first-order Gauss-Markov: the
 //     landmarks a frame sees are mostly the ones the frames before it saw, so their errors
 //     (a template's localisation across years, its orthoimage's registration) stay in the
-//     fixes for as long as the footprint takes to pass over them, and leave as it moves on.
+//     fixes for as long as the footprint takes to pass over them, and leave as it moves on;
+//     and its part that does not wander, north and east, a random constant (one year's
+//     registration against another over the whole area): no fix tells it from the INS's own
+//     position error, so it stays in the solution's sigma.
 // Each fix is gated by its Mahalanobis distance in the full 3-D innovation covariance before
 // it is used; a fix refused says why. The fused position is the INS's minus the estimated error.
 #pragma once
@@ -59,6 +62,10 @@ struct FusionOptions {
   // long it stays (s; about the footprint's length over the ground speed).
   double map_sigma_m = 2.5;
   double map_tau_s = 30;
+  // The map's offset that does not wander (per horizontal axis, m): the registration of one
+  // year's imagery against another, shared by every fix over its area. A random constant the
+  // fixes cannot tell from the INS's own position error, so it stays in the solution's sigma.
+  double map_bias_sigma_m = 2;
   // Whether the filter estimates that error (a state its fixes update, told from the INS's
   // own error by how each varies) or only considers it (a Schmidt-Kalman "consider" state:
   // carried in the covariance, so the solution's sigma keeps it, but never estimated, so the
@@ -153,7 +160,8 @@ class InsErrorFilter {
   int fixes_used() const { return used_; }
   int fixes_refused() const { return refused_; }
 
-  static constexpr int kN = 13;  // pn vn bn pe ve be d_bias d_gm roll pitch yaw map_n map_e
+  // pn vn bn pe ve be d_bias d_gm roll pitch yaw map_n map_e map_bias_n map_bias_e
+  static constexpr int kN = 15;
   using State = Eigen::Matrix<double, kN, 1>;
   using Covariance = Eigen::Matrix<double, kN, kN>;
 

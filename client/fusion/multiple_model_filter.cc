@@ -19,6 +19,7 @@ MultipleModelFilter::MultipleModelFilter(FusionOptions options) {
   if (options.adapt_map) {
     FusionOptions good = options;
     good.map_sigma_m = options.good_map_sigma_m;
+    good.map_bias_sigma_m = 0;
     good.estimate_map = true;
     FusionOptions off = options;
     off.estimate_map = true;

@@ -97,4 +97,21 @@ inline std::vector<Step> Fly(uint64_t seed, int steps, bool turning = false,
   return out;
 }
 
+// Moves each fix by the map's error under it, drawn as the filter models it: a constant of the
+// options' map bias sigma plus a Gauss-Markov process of their map sigma and time.
+inline void AddMapError(uint64_t seed, const FusionOptions& o, std::vector<Step>* flight) {
+  std::mt19937_64 rng(seed * 13 + 5);
+  std::normal_distribution<double> n(0, 1);
+  Eigen::Vector2d map(o.map_sigma_m * n(rng), o.map_sigma_m * n(rng));
+  const Eigen::Vector2d bias(o.map_bias_sigma_m * n(rng), o.map_bias_sigma_m * n(rng));
+  const double g = std::exp(-kDt / o.map_tau_s);
+  for (size_t k = 0; k < flight->size(); ++k) {
+    if (k > 0)
+      map = g * map + std::sqrt(1 - g * g) * o.map_sigma_m * Eigen::Vector2d(n(rng), n(rng));
+    Step& s = (*flight)[k];
+    const Eigen::Vector2d off = map + bias;
+    s.fix.position = common::LocalNed(s.fix.position).FromNed({off.x(), off.y(), 0});
+  }
+}
+
 }  // namespace navmark::client::fusion::testing_flight

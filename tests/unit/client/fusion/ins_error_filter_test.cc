@@ -29,6 +29,7 @@ using testing_flight::Step;
 FusionOptions NoMapError() {
   FusionOptions o;
   o.map_sigma_m = 0;
+  o.map_bias_sigma_m = 0;
   return o;
 }
 
@@ -80,9 +81,9 @@ TEST_P(Consistency, OverSeedsAndBetterThanTheFixes) {
 
 INSTANTIATE_TEST_SUITE_P(InsErrorFilter, Consistency, ::testing::Bool());
 
-// The map's error as the filter is told of it (2.5 m, 30 s), with fixes that carry it
-// (`map_in_fixes`: a Gauss-Markov offset of that sigma and time under each fix) or not (the
-// map is the flight's own year). Returns the mean horizontal error after the first 20 frames
+// The map's error as the filter is told of it (2 m constant, 2.5 m wandering over 30 s), with
+// fixes that carry it (`map_in_fixes`: drawn so under each fix) or not (the map is the
+// flight's own year). Returns the mean horizontal error after the first 20 frames
 // and the mean NEES over them.
 std::pair<double, double> FlyWithMap(bool estimate_map, bool map_in_fixes) {
   constexpr int kSeeds = 30, kSteps = 120;
@@ -92,16 +93,9 @@ std::pair<double, double> FlyWithMap(bool estimate_map, bool map_in_fixes) {
     FusionOptions o;
     o.estimate_map = estimate_map;
     InsErrorFilter f(o);
-    std::mt19937_64 rng(seed * 13 + 5);
-    std::normal_distribution<double> n(0, 1);
-    Eigen::Vector2d map(o.map_sigma_m * n(rng), o.map_sigma_m * n(rng));
-    const double g = std::exp(-kDt / o.map_tau_s);
-    for (int k = 0; Step s : Fly(seed, kSteps)) {
-      if (k > 0)
-        map = g * map + std::sqrt(1 - g * g) * o.map_sigma_m * Eigen::Vector2d(n(rng), n(rng));
-      if (map_in_fixes) {
-        s.fix.position = common::LocalNed(s.fix.position).FromNed({map.x(), map.y(), 0});
-      }
+    std::vector<Step> flight = Fly(seed, kSteps);
+    if (map_in_fixes) testing_flight::AddMapError(seed, o, &flight);
+    for (int k = 0; const Step& s : flight) {
       EXPECT_TRUE(f.Predict(s.ins).ok());
       f.Update(s.fix);
       if (k++ < 20) continue;
@@ -129,6 +123,45 @@ TEST(InsErrorFilter, ConsidersTheMapsErrorWithoutInventingOne) {
   EXPECT_LT(con_clean, est_clean);
   EXPECT_LT(con_map_nees, 4.0);
   EXPECT_GT(con_map_nees, 2.0);
+}
+
+// A map offset that does not wander (one year's registration against another, drawn with the
+// filter's map bias sigma) is the same in every fix, so the fixes cannot tell it from the INS's
+// own position error: without the bias state the filter, over 20 minutes, takes it for the
+// INS's and its sigma shrinks below it (NEES far above 3); with it, the sigma keeps it (NEES
+// near 3).
+TEST(InsErrorFilter, KeepsAMapOffsetThatDoesNotWanderInItsSigma) {
+  const auto nees_with = [](double bias_sigma) {
+    constexpr int kSeeds = 30, kSteps = 600;  // 20 minutes
+    double nees = 0;
+    int counted = 0;
+    for (int seed = 1; seed <= kSeeds; ++seed) {
+      const FusionOptions drawn;  // the map's error in the fixes: the defaults' model
+      FusionOptions o = drawn;
+      o.map_bias_sigma_m = bias_sigma;
+      std::vector<Step> flight = Fly(seed, kSteps, false, 0.5);
+      testing_flight::AddMapError(seed, drawn, &flight);
+      InsErrorFilter f(o);
+      for (int k = 0; const Step& s : flight) {
+        EXPECT_TRUE(f.Predict(s.ins).ok());
+        f.Update(s.fix);
+        if (k++ < 20) continue;
+        const Eigen::Vector3d e = Error(f, s.truth);
+        nees += e.dot(f.position_cov_ned().ldlt().solve(e));
+        ++counted;
+      }
+    }
+    return nees / counted;
+  };
+  const double without = nees_with(0), with = nees_with(2);
+  std::printf(
+      "a constant map offset of 2 m per axis: NEES %.2f without the bias state, %.2f with\n",
+      without, with);
+  // The 95 % band of the mean NEES of 30 honest flights is about 2.3-3.9 (their frames are
+  // correlated, so the band is wider than the frames' count would make it).
+  EXPECT_GT(without, 4.2) << "above the band";
+  EXPECT_GT(with, 2.3);
+  EXPECT_LT(with, 3.9);
 }
 
 // Fixes that carry the image's own attitude (its error white and honest, sigma_a per axis),

@@ -22,22 +22,11 @@ using testing_flight::Step;
 
 constexpr double kSharpFix = 0.5;  // m per axis: a template fix at 1 m per pixel
 
-// The flight's fixes, with the map's offset under each (`map_off`: a Gauss-Markov process of
-// the options' map sigma and time) or without.
+// The flight's fixes, with the map's error under each (`map_off`, as the options model it) or
+// without.
 std::vector<Step> FlyOverMap(uint64_t seed, int steps, bool map_off, const FusionOptions& o) {
   std::vector<Step> flight = Fly(seed, steps, false, kSharpFix);
-  std::mt19937_64 rng(seed * 13 + 5);
-  std::normal_distribution<double> n(0, 1);
-  Eigen::Vector2d map(o.map_sigma_m * n(rng), o.map_sigma_m * n(rng));
-  const double g = std::exp(-kDt / o.map_tau_s);
-  for (size_t k = 0; k < flight.size(); ++k) {
-    if (k > 0)
-      map = g * map + std::sqrt(1 - g * g) * o.map_sigma_m * Eigen::Vector2d(n(rng), n(rng));
-    if (map_off) {
-      Step& s = flight[k];
-      s.fix.position = common::LocalNed(s.fix.position).FromNed({map.x(), map.y(), 0});
-    }
-  }
+  if (map_off) testing_flight::AddMapError(seed, o, &flight);
   return flight;
 }
 
@@ -154,7 +143,7 @@ TEST(MultipleModelFilter, ARefusedFixChangesNothingAndAResetStartsAgain) {
 template <class Filter>
 Filter Made() {
   FusionOptions o;
-  if constexpr (std::is_same_v<Filter, InsErrorFilter>) o.map_sigma_m = 0;
+  if constexpr (std::is_same_v<Filter, InsErrorFilter>) o.map_sigma_m = o.map_bias_sigma_m = 0;
   return Filter(o);
 }
 
