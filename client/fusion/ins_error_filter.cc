@@ -155,7 +155,6 @@ FixDecision InsErrorFilter::Apply(const Eigen::Matrix<double, M, 1>& z,
     return d;
   }
   d.mahalanobis2 = y.dot(llt.solve(y));
-  d.dimension = M;
   // log N(y; 0, S) = -(d^2 + log det S + M log 2 pi) / 2, det S from the Cholesky factor.
   const double log_det = 2 * llt.matrixLLT().diagonal().array().log().sum();
   d.log_likelihood = -0.5 * (d.mahalanobis2 + log_det + M * std::log(2 * 3.14159265358979323846));

@@ -120,7 +120,6 @@ struct FixDecision {
   // filter's model foresaw the fix, used or refused); NaN for a fix that was not evaluated
   // (malformed, no INS sample, a singular innovation covariance).
   double log_likelihood = std::numeric_limits<double>::quiet_NaN();
-  int dimension = 0;  // of the innovation: 3, or 6 with the attitude
 };
 
 class InsErrorFilter {

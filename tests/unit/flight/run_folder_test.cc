@@ -5,9 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "support/test_files.h"
 
@@ -45,6 +48,9 @@ RunOutput SomeRun() {
     n.time_s = f.time_s;
     n.lat_deg = f.lat_deg;
     n.cov_ne_m2 = -0.125;
+    n.map_err_n_m = 1.5 - i;
+    n.sigma_map_e_m = 2.25;
+    n.map_off_p = 0.125 * i;
     n.fix = i == 1 ? "" : "used";
     n.reason = i == 2 ? "INS sample skipped: out of order\nand more" : "";
     run.nav.push_back(n);
@@ -69,7 +75,47 @@ TEST(RunFolder, WriteRunReadsBackAsWritten) {
   EXPECT_EQ(back->fixes[1].reason, "too few inliers; 3 of 12") << "commas cannot stay in a cell";
   EXPECT_EQ(back->fixes[2].lat_deg, run.fixes[2].lat_deg) << "numbers exactly";
   EXPECT_EQ(back->nav[0].cov_ne_m2, -0.125);
+  EXPECT_EQ(back->nav[2].map_err_n_m, -0.5);
+  EXPECT_EQ(back->nav[1].sigma_map_e_m, 2.25);
+  EXPECT_EQ(back->nav[2].map_off_p, 0.25);
   EXPECT_EQ(back->search, run.search);
+}
+
+// A run written before the map's columns (map_err_*, sigma_map_*, map_off_p) still reads:
+// they are 0, the rest as written.
+TEST(RunFolder, ANavTableWithoutTheMapsColumnsReads) {
+  navmark::testing::TempDir dir;
+  ASSERT_TRUE(WriteRun(dir.Path("run"), SomeRun()).ok());
+  std::ifstream in(dir.Path("run/nav.csv"));
+  std::string line, old;
+  const std::vector<std::string> dropped = {"map_err_n_m", "map_err_e_m", "sigma_map_n_m",
+                                            "sigma_map_e_m", "map_off_p"};
+  std::vector<bool> keep;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    if (line.back() == ',') cells.push_back("");
+    if (keep.empty()) {
+      for (const auto& c : cells) {
+        keep.push_back(std::find(dropped.begin(), dropped.end(), c) == dropped.end());
+      }
+    }
+    std::string out;
+    for (size_t k = 0; k < cells.size(); ++k) {
+      if (keep[k]) out += (out.empty() ? "" : ",") + cells[k];
+    }
+    old += out + "\n";
+  }
+  in.close();
+  EXPECT_EQ(std::count(keep.begin(), keep.end(), false), 5);
+  std::ofstream(dir.Path("run/nav.csv")) << old;
+  auto back = ReadRun(dir.Path("run"));
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  ASSERT_EQ(back->nav.size(), 3u);
+  EXPECT_EQ(back->nav[0].cov_ne_m2, -0.125);
+  EXPECT_EQ(back->nav[2].map_off_p, 0);
+  EXPECT_EQ(back->nav[0].fix, "used");
 }
 
 TEST(RunFolder, TheStreamWritesWhatWriteRunWritesARowAtATime) {
@@ -83,11 +129,12 @@ TEST(RunFolder, TheStreamWritesWhatWriteRunWritesARowAtATime) {
     ASSERT_TRUE((*stream)->Add(run.nav[i]).ok());
     ASSERT_TRUE((*stream)->Add(run.search[i]).ok());
     // On disk already, before the run ends: a flight cut short keeps its rows.
-    EXPECT_EQ(Slurp(dir.Path("stream/fixes.csv")), FixesCsvHeader() + [&] {
-      std::string s;
-      for (size_t k = 0; k <= i; ++k) s += CsvLine(run.fixes[k]);
-      return s;
-    }());
+    EXPECT_EQ(
+        Slurp(dir.Path("stream/fixes.csv")), FixesCsvHeader() + [&] {
+          std::string s;
+          for (size_t k = 0; k <= i; ++k) s += CsvLine(run.fixes[k]);
+          return s;
+        }());
   }
   EXPECT_FALSE(std::filesystem::exists(dir.Path("stream/run.json"))) << "run.json when it ends";
   ASSERT_TRUE((*stream)->Finish(run.label, run.settings_json, &run.posterior).ok());
