@@ -49,15 +49,26 @@ common::Status ExtractTemplates(const cv::Mat& grey, const cv::Mat& mask, double
                                    common::ExactText(gsd) +
                                    " m): choose a template GSD at least as coarse as the image");
   }
-  // The block at the template's GSD.
+  // The block at the template's GSD, to the nearest whole pixel. The keypoints are placed by
+  // the scale the resampling took (whole pixels over whole pixels), not the GSDs' ratio: a
+  // block whose GSD is a hair off the template's (UTM's scale factor varies over a source)
+  // would otherwise drift by up to a pixel across the block. A block that rounds to its own
+  // size is taken as it is.
   const double f = source_gsd_m / gsd;  // template pixels per source pixel
-  const cv::Size size(int(std::floor(grey.cols * f)), int(std::floor(grey.rows * f)));
+  const cv::Size size(int(std::lround(grey.cols * f)), int(std::lround(grey.rows * f)));
   const int half = kTemplateSide / 2;
   if (size.width < kTemplateSide || size.height < kTemplateSide) return common::OkStatus();
+  const double sx = double(size.width) / grey.cols, sy = double(size.height) / grey.rows;
   cv::Mat small, valid;
-  cv::resize(grey, small, size, 0, 0, cv::INTER_AREA);
+  if (size == grey.size()) {
+    small = grey;
+  } else {
+    cv::resize(grey, small, size, 0, 0, cv::INTER_AREA);
+  }
   if (mask.empty()) {
     valid = cv::Mat(size, CV_8U, cv::Scalar(255));
+  } else if (size == grey.size()) {
+    valid = mask != 0;
   } else {
     cv::Mat m;
     cv::resize(mask != 0, m, size, 0, 0, cv::INTER_AREA);
@@ -102,9 +113,9 @@ common::Status ExtractTemplates(const cv::Mat& grey, const cv::Mat& mask, double
                       128 - mean[0] * kStretchSd / std::max(sd[0], 1.0));
       descriptors->push_back(row.reshape(1, 1));
       // The patch's centre lies between template pixels at - 0.5; template pixel i covers
-      // source pixels around (i + 0.5) / f - 0.5.
-      keypoints->emplace_back(cv::Point2f(float(at.x / f - 0.5), float(at.y / f - 0.5)),
-                              float(kTemplateSide / f), 0.0f, best);
+      // source pixels around (i + 0.5) / s - 0.5 (cv::resize's pixel centres).
+      keypoints->emplace_back(cv::Point2f(float(at.x / sx - 0.5), float(at.y / sy - 0.5)),
+                              float(kTemplateSide / sx), 0.0f, best);
     }
   }
   return common::OkStatus();

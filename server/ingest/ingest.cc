@@ -36,6 +36,9 @@ using common::ExactText;
 
 // Bumped when ingestion would produce different landmarks from the same input.
 constexpr int kIngestAlgorithmVersion = 1;  // 1: blocks with owned cores, twins dropped
+// Templates: 2, placed by their resampling's own scale (1 drifted up to a pixel across a block
+// whose GSD was a hair off the template's). Keypoints are as version 1 placed them.
+constexpr int kTemplateIngestVersion = 2;
 
 struct OpenedDataset {
   std::unique_ptr<GDALDataset> ds;
@@ -227,7 +230,8 @@ StatusOr<Inputs> OpenInputs(const IngestOptions& o, IngestReport* rep) {
 std::string SettingsText(const IngestOptions& o, const Inputs& in, double gsd_m) {
   const bool dem = in.dem != nullptr;
   nlohmann::json settings = {
-      {"algorithm_version", kIngestAlgorithmVersion},
+      {"algorithm_version", o.kind == common::DescriptorKind::kTemplate ? kTemplateIngestVersion
+                                                                        : kIngestAlgorithmVersion},
       {"descriptor", std::string(common::Name(o.kind))},
       {"bands", in.image.bands()},
       {"block_size", o.block_size},

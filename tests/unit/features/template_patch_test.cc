@@ -51,6 +51,48 @@ TEST(ExtractTemplates, EachTemplateIsTheGroundAroundItsKeypoint) {
   EXPECT_GT(checked, kps.size() / 2);
 }
 
+// Where the template is cut must be where its keypoint says, also when the block's GSD is a
+// hair off the template's (UTM's scale factor over a large source) or its size does not divide
+// into whole template pixels: the keypoints follow the resampling's own scale. Before, both
+// drifted across the block, by 0.8 px at the far side of a 2144 px block, which put the
+// landmarks of one block 5 m from the next one's.
+TEST(ExtractTemplates, KeypointsFollowTheResamplingAcrossAWideBlock) {
+  const cv::Mat img = testing::MakeTexture(2144, 200, 5);
+  struct Case {
+    double source_gsd, template_gsd;
+  };
+  for (const Case c : {Case{5.0, 5.0004}, Case{4.0, 5.0}}) {
+    TemplateOptions o;
+    o.gsd_m = c.template_gsd;
+    std::vector<cv::KeyPoint> kps;
+    cv::Mat desc;
+    ASSERT_TRUE(ExtractTemplates(img, cv::Mat(), c.source_gsd, o, &kps, &desc).ok());
+    ASSERT_GT(kps.size(), 20u);
+    const cv::Size size(int(std::lround(img.cols * c.source_gsd / c.template_gsd)),
+                        int(std::lround(img.rows * c.source_gsd / c.template_gsd)));
+    cv::Mat small = img;
+    if (size != img.size()) cv::resize(img, small, size, 0, 0, cv::INTER_AREA);
+    const double sx = double(size.width) / img.cols, sy = double(size.height) / img.rows;
+    double far = 0;
+    for (size_t i = 0; i < kps.size(); ++i) {
+      // The patch's corner in the resampled block, from the keypoint: a whole pixel.
+      const double x = (kps[i].pt.x + 0.5) * sx - 16, y = (kps[i].pt.y + 0.5) * sy - 16;
+      EXPECT_NEAR(x, std::round(x), 1e-3) << c.source_gsd << " template " << i;
+      EXPECT_NEAR(y, std::round(y), 1e-3) << c.source_gsd << " template " << i;
+      const int ix = int(std::round(x)), iy = int(std::round(y));
+      if (ix < 2 || iy < 2 || ix + 34 > small.cols || iy + 34 > small.rows) continue;
+      cv::Mat score;
+      cv::matchTemplate(small(cv::Rect(ix - 2, iy - 2, 36, 36)), desc.row(int(i)).reshape(1, 32),
+                        score, cv::TM_CCOEFF_NORMED);
+      cv::Point best;
+      cv::minMaxLoc(score, nullptr, nullptr, nullptr, &best);
+      EXPECT_EQ(best, cv::Point(2, 2)) << c.source_gsd << " template " << i;
+      far = std::max(far, double(kps[i].pt.x));
+    }
+    EXPECT_GT(far, 1500) << "the far side of the block was checked";
+  }
+}
+
 TEST(ExtractTemplates, FlatOrMaskedGroundGivesNone) {
   std::vector<cv::KeyPoint> kps;
   cv::Mat desc;
