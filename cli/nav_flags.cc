@@ -138,6 +138,8 @@ std::string SettingsJson(const TrackFlags& t, const NavFlags& f, const std::stri
                          const client::fusion::InsErrorSpec& ins, const std::string& ins_from) {
   nlohmann::json j{{"mode", ModeOf(t)},
                    {"relief_sigma_m", t.relief_sigma},
+                   {"image_noise", t.image_noise},
+                   {"robust_loss", t.robust_loss},
                    {"camera", t.camera_file.empty() ? "nominal" : t.camera_file},
                    {"scale_filter", !t.no_scale_filter},
                    {"k", t.k},

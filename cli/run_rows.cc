@@ -73,6 +73,8 @@ flight::FixRow FixRowOf(int64_t frame, double time_s, const client::FrameOutcome
     row.var_n_m2 = t.cov_ned(0, 0);
     row.var_e_m2 = t.cov_ned(1, 1);
     row.var_d_m2 = t.cov_ned(2, 2);
+    row.rms_px = t.rms_px;
+    row.noise_scale = t.noise_scale;
   }
   row.inliers = t.inliers;
   row.candidates = t.candidates;

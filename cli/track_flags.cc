@@ -37,6 +37,18 @@ void AddTrackFlags(CLI::App* cmd, TrackFlags& f) {
                   "footprint, moves only the fix's height")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  cmd->add_option("--image-noise", f.image_noise,
+                  "residuals: a fix whose residuals show more than the stated pixel and landmark "
+                  "noise has its noise scaled by their sigma factor (fixes.csv noise_scale), so "
+                  "weighs less against the INS attitude and says so in its covariance; stated: "
+                  "the stated noise as it is")
+      ->check(CLI::IsMember({"residuals", "stated"}))
+      ->capture_default_str();
+  cmd->add_option("--robust-loss", f.robust_loss,
+                  "the pose refinement's Cauchy loss scale, in sigmas of a match's noise: a match "
+                  "farther off weighs less (0: least squares)")
+      ->check(CLI::Range(0.0, 100.0))
+      ->capture_default_str();
   cmd->add_flag("--no-scale-filter", f.no_scale_filter, "keep every landmark and keypoint scale");
   cmd->add_option("--template-channels", f.template_channels,
                   "with --kind template, the channels correlated: cfog (oriented gradients, Ye et "
@@ -77,6 +89,8 @@ client::NavigatorOptions NavigatorOptionsFrom(const TrackFlags& f, common::Descr
                         : f.hold_attitude ? client::track::AttitudeMode::kHold
                                           : client::track::AttitudeMode::kEstimate;
   lo.tracker.landmark_relief_sigma_m = f.relief_sigma;
+  lo.tracker.scale_noise_by_residuals = f.image_noise == "residuals";
+  lo.tracker.cauchy_scale = f.robust_loss;
   // The flag's check admits only names that parse.
   const auto channels = features::ParseChannelKind(f.template_channels);
   lo.templates.channels = channels.ok() ? *channels : features::ChannelKind::kCfog;

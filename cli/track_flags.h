@@ -20,6 +20,8 @@ struct TrackFlags {
   int zoom = 15, k = 10000, j = 5000, min_navrank = 0, frame_landmarks = 0;
   double min_scale = 0, max_scale = 0;
   double relief_sigma = 3;
+  std::string image_noise = "residuals";
+  double robust_loss = 1;
   bool six_dof = false, hold_attitude = false, attitude_prior = false, no_scale_filter = false;
 };
 

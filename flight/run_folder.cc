@@ -94,7 +94,7 @@ std::string N(double v) { return common::ExactText(v); }
 std::string FixesCsvHeader() {
   return "frame,time_s,status,reason,mode,lat_deg,lon_deg,height_m,roll_deg,pitch_deg,yaw_deg,"
          "var_n_m2,var_e_m2,var_d_m2,inliers,candidates,extract_ms,match_ms,ransac_ms,refine_ms,"
-         "sigma_roll_deg,sigma_pitch_deg,sigma_yaw_deg\n";
+         "sigma_roll_deg,sigma_pitch_deg,sigma_yaw_deg,rms_px,noise_scale\n";
 }
 
 std::string CsvLine(const FixRow& f) {
@@ -106,7 +106,8 @@ std::string CsvLine(const FixRow& f) {
          N(f.var_e_m2) + "," + N(f.var_d_m2) + "," + std::to_string(f.inliers) + "," +
          std::to_string(f.candidates) + "," + N(f.extract_ms) + "," + N(f.match_ms) + "," +
          N(f.ransac_ms) + "," + N(f.refine_ms) + "," + N(f.sigma_roll_deg) + "," +
-         N(f.sigma_pitch_deg) + "," + N(f.sigma_yaw_deg) + "\n";
+         N(f.sigma_pitch_deg) + "," + N(f.sigma_yaw_deg) + "," + N(f.rms_px) + "," +
+         N(f.noise_scale) + "\n";
 }
 
 std::string NavCsvHeader() {
@@ -294,10 +295,12 @@ common::Status ReadFixes(const fs::path& fixes, RunOutput* run) {
     }
     NAVMARK_ASSIGN_OR_RETURN(f.inliers, t.WholeNumber(r, "inliers"));
     NAVMARK_ASSIGN_OR_RETURN(f.candidates, t.WholeNumber(r, "candidates"));
-    // Added with the estimated attitude: older runs lack them.
+    // Added with the estimated attitude, and the residuals after it: older runs lack them.
     std::pair<const char*, double*> sigmas[] = {{"sigma_roll_deg", &f.sigma_roll_deg},
                                                 {"sigma_pitch_deg", &f.sigma_pitch_deg},
-                                                {"sigma_yaw_deg", &f.sigma_yaw_deg}};
+                                                {"sigma_yaw_deg", &f.sigma_yaw_deg},
+                                                {"rms_px", &f.rms_px},
+                                                {"noise_scale", &f.noise_scale}};
     for (auto& [name, ptr] : sigmas) {
       if (!t.Has(name)) continue;
       NAVMARK_ASSIGN_OR_RETURN(*ptr, t.Number(r, name));

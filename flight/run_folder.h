@@ -40,6 +40,10 @@ struct FixRow {
   double var_n_m2 = 0, var_e_m2 = 0, var_d_m2 = 0;
   int64_t inliers = 0, candidates = 0;
   double extract_ms = 0, match_ms = 0, ransac_ms = 0, refine_ms = 0;
+  // The inliers' RMS reprojection error (px), and their residuals' a posteriori sigma factor
+  // (1 when the stated noise fits; the covariance is scaled by it when above 1); 0 in runs
+  // written before them and on frames with no pose.
+  double rms_px = 0, noise_scale = 0;
   bool operator==(const FixRow&) const = default;
 };
 

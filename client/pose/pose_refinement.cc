@@ -5,6 +5,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 
 namespace navmark::client::pose {
@@ -77,6 +78,138 @@ Eigen::Matrix2d ImageCovariance(const common::PinholeIntrinsics& k, const Pose& 
   return S + JR * c.world_cov * JR.transpose();
 }
 
+// One refinement problem: the correspondences' residuals, each whitened by its covariance
+// times image_var_scale, and the rotation's prior (never scaled: its sigma is the INS's).
+class PoseProblem {
+ public:
+  PoseProblem(const common::PinholeIntrinsics& camera, const std::vector<Correspondence>& inliers,
+              const Pose& start, const RefineOptions& o, double image_var_scale)
+      : problem_(Options()), fix_rotation_(o.fix_rotation) {
+    Eigen::Quaterniond q(start.R_world_cam);
+    q.normalize();
+    qv_[0] = q.x(), qv_[1] = q.y(), qv_[2] = q.z(), qv_[3] = q.w();
+    c_[0] = start.center.x(), c_[1] = start.center.y(), c_[2] = start.center.z();
+    for (const auto& corr : inliers) {
+      const Eigen::Matrix2d S =
+          image_var_scale * ImageCovariance(camera, start, corr, o.landmark_uncertainty);
+      const Eigen::Matrix2d sqrt_info = S.llt().matrixL().solve(Eigen::Matrix2d::Identity());
+      auto* cost = new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 4, 3>(
+          new ReprojectionCost(camera, corr, sqrt_info));
+      ceres::LossFunction* loss =
+          o.cauchy_scale > 0 ? new ceres::CauchyLoss(o.cauchy_scale / std::sqrt(image_var_scale))
+                             : nullptr;
+      problem_.AddResidualBlock(cost, loss, qv_, c_);
+    }
+    if (!o.fix_rotation && o.rotation_prior_sigma_rad > 0) {
+      const Eigen::Quaterniond q_prior =
+          o.rotation_prior ? Eigen::Quaterniond(*o.rotation_prior).normalized() : q;
+      problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<RotationPriorCost, 3, 4>(
+                                    new RotationPriorCost(q_prior, o.rotation_prior_sigma_rad)),
+                                nullptr, qv_);
+    }
+    problem_.SetManifold(qv_, new ceres::EigenQuaternionManifold());
+    if (o.fix_rotation) problem_.SetParameterBlockConstant(qv_);
+  }
+
+  // Solves in place; sets the pose and the iterations.
+  common::Status Solve(int max_iterations, RefineResult* r) {
+    ceres::Solver::Options sopt;
+    sopt.linear_solver_type = ceres::DENSE_QR;
+    sopt.max_num_iterations = max_iterations;
+    sopt.num_threads = 1;
+    sopt.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    ceres::Solve(sopt, &problem_, &summary);
+    if (!summary.IsSolutionUsable()) {
+      return common::Internal("pose refinement failed: " + summary.message);
+    }
+    r->iterations += int(summary.iterations.size());
+    r->pose.R_world_cam =
+        Eigen::Quaterniond(qv_[3], qv_[0], qv_[1], qv_[2]).normalized().toRotationMatrix();
+    r->pose.center = Eigen::Vector3d(c_[0], c_[1], c_[2]);
+    return common::OkStatus();
+  }
+
+  // The covariance of the solution (Ceres' inverse of J^T J at it).
+  common::Status Covariance(RefineResult* r) {
+    ceres::Covariance::Options copt;
+    copt.algorithm_type = ceres::DENSE_SVD;
+    ceres::Covariance cov(copt);
+    std::vector<std::pair<const double*, const double*>> blocks = {{c_, c_}};
+    if (!fix_rotation_) {
+      blocks.push_back({qv_, qv_});
+      blocks.push_back({c_, qv_});
+    }
+    if (!cov.Compute(blocks, &problem_)) {
+      return common::FailedPrecondition(
+          "the pose is not determined by these correspondences "
+          "(degenerate geometry): no covariance");
+    }
+    double cc[9];
+    cov.GetCovarianceBlock(c_, c_, cc);
+    r->center_cov = Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(cc);
+    if (!fix_rotation_) {
+      double rc[9];
+      cov.GetCovarianceBlockInTangentSpace(qv_, qv_, rc);
+      // Ceres' quaternion tangent is half the rotation vector (x + d = [cos|d|, sin|d| d/|d|] x,
+      // a rotation by 2|d|): twice it is the rotation angle the covariance is stated in.
+      r->rotation_cov = 4 * Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(rc);
+      cov.GetCovarianceBlockInTangentSpace(c_, qv_, rc);
+      r->center_rotation_cov = 2 * Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(rc);
+    }
+    if (!r->center_cov.allFinite()) return common::Internal("pose covariance is not finite");
+    return common::OkStatus();
+  }
+
+ private:
+  static ceres::Problem::Options Options() {
+    ceres::Problem::Options popt;
+    popt.manifold_ownership = ceres::TAKE_OWNERSHIP;
+    return popt;
+  }
+  ceres::Problem problem_;
+  double qv_[4], c_[3];
+  bool fix_rotation_;
+};
+
+// The correspondences' whitened residuals at a pose (the noise model unscaled): their sum of
+// squares, and with a Cauchy loss of scale c the same weighted as the loss weighs them
+// (w = 1 / (1 + |r|^2 / c^2), iteratively reweighted least squares) with the weights' sum.
+struct ImageResiduals {
+  double chi2 = 0, weighted_chi2 = 0, weights = 0;
+};
+ImageResiduals ImageChiSquare(const common::PinholeIntrinsics& camera,
+                              const std::vector<Correspondence>& inliers, const Pose& start,
+                              const Pose& at, const RefineOptions& o) {
+  const Eigen::Quaterniond q(at.R_world_cam);
+  const double qv[4] = {q.x(), q.y(), q.z(), q.w()};
+  const double c[3] = {at.center.x(), at.center.y(), at.center.z()};
+  ImageResiduals out;
+  for (const auto& corr : inliers) {
+    const Eigen::Matrix2d S = ImageCovariance(camera, start, corr, o.landmark_uncertainty);
+    const Eigen::Matrix2d sqrt_info = S.llt().matrixL().solve(Eigen::Matrix2d::Identity());
+    double w[2];
+    if (!ReprojectionCost(camera, corr, sqrt_info)(qv, c, w)) continue;
+    const double r2 = w[0] * w[0] + w[1] * w[1];
+    const double weight =
+        o.cauchy_scale > 0 ? 1 / (1 + r2 / (o.cauchy_scale * o.cauchy_scale)) : 1.0;
+    out.chi2 += r2;
+    out.weighted_chi2 += weight * r2;
+    out.weights += weight;
+  }
+  return out;
+}
+
+double RmsPx(const common::PinholeIntrinsics& camera, const Pose& pose,
+             const std::vector<Correspondence>& inliers) {
+  double sq = 0;
+  for (const auto& corr : inliers) {
+    const double e = ReprojectionError(camera, pose, corr);
+    sq += e * e;
+  }
+  return std::sqrt(sq / double(inliers.size()));
+}
+
 }  // namespace
 
 common::StatusOr<RefineResult> RefinePose(const common::PinholeIntrinsics& camera,
@@ -87,79 +220,39 @@ common::StatusOr<RefineResult> RefinePose(const common::PinholeIntrinsics& camer
     return common::InvalidArgument("refinement needs at least " + std::to_string(need) +
                                    " correspondences, got " + std::to_string(inliers.size()));
   }
-  Eigen::Quaterniond q(start.R_world_cam);
-  q.normalize();
-  double qv[4] = {q.x(), q.y(), q.z(), q.w()};
-  double c[3] = {start.center.x(), start.center.y(), start.center.z()};
-  ceres::Problem::Options popt;
-  popt.manifold_ownership = ceres::TAKE_OWNERSHIP;
-  ceres::Problem problem(popt);
-  for (const auto& corr : inliers) {
-    const Eigen::Matrix2d S = ImageCovariance(camera, start, corr, o.landmark_uncertainty);
-    const Eigen::Matrix2d sqrt_info = S.llt().matrixL().solve(Eigen::Matrix2d::Identity());
-    auto* cost = new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 4, 3>(
-        new ReprojectionCost(camera, corr, sqrt_info));
-    problem.AddResidualBlock(cost, nullptr, qv, c);
-  }
-  if (!o.fix_rotation && o.rotation_prior_sigma_rad > 0) {
-    const Eigen::Quaterniond q_prior =
-        o.rotation_prior ? Eigen::Quaterniond(*o.rotation_prior).normalized() : q;
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RotationPriorCost, 3, 4>(
-                                 new RotationPriorCost(q_prior, o.rotation_prior_sigma_rad)),
-                             nullptr, qv);
-  }
-  problem.SetManifold(qv, new ceres::EigenQuaternionManifold());
-  if (o.fix_rotation) problem.SetParameterBlockConstant(qv);
-  ceres::Solver::Options sopt;
-  sopt.linear_solver_type = ceres::DENSE_QR;
-  sopt.max_num_iterations = o.max_iterations;
-  sopt.num_threads = 1;
-  sopt.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(sopt, &problem, &summary);
-  if (!summary.IsSolutionUsable()) {
-    return common::Internal("pose refinement failed: " + summary.message);
-  }
   RefineResult r;
-  r.iterations = int(summary.iterations.size());
-  r.pose.R_world_cam =
-      Eigen::Quaterniond(qv[3], qv[0], qv[1], qv[2]).normalized().toRotationMatrix();
-  r.pose.center = Eigen::Vector3d(c[0], c[1], c[2]);
-  r.rms_whitened = std::sqrt(2 * summary.final_cost / (2.0 * inliers.size()));  // prior's share too
-  double sq = 0;
-  for (const auto& corr : inliers) {
-    const double e = ReprojectionError(camera, r.pose, corr);
-    sq += e * e;
-  }
-  r.rms_px = std::sqrt(sq / inliers.size());
+  PoseProblem first(camera, inliers, start, o, 1.0);
+  NAVMARK_RETURN_IF_ERROR(first.Solve(o.max_iterations, &r));
+  // The a posteriori variance factor of the image's residuals (their chi-square over its
+  // degrees of freedom, 2n - 6 or 2n - 3): about 1 when the stated pixel and landmark noise
+  // fit, larger where the matches are worse than stated (another year's imagery).
+  // With a robust loss, the weighted residuals over the weighted degrees of freedom: the
+  // matches it down-weighs count as they weigh.
+  const int params = o.fix_rotation ? 3 : 6;
+  const int dof = 2 * int(inliers.size()) - params;
+  const ImageResiduals res = ImageChiSquare(camera, inliers, start, r.pose, o);
+  const double weighted_dof = 2 * res.weights - params;
+  r.noise_scale = weighted_dof > 0 ? std::sqrt(res.weighted_chi2 / weighted_dof) : 1.0;
+  r.rms_px = RmsPx(camera, r.pose, inliers);
+  r.rms_whitened = std::sqrt(res.chi2 / (2.0 * inliers.size()));
   if (!o.covariance) return r;
-
-  ceres::Covariance::Options copt;
-  copt.algorithm_type = ceres::DENSE_SVD;
-  ceres::Covariance cov(copt);
-  std::vector<std::pair<const double*, const double*>> blocks = {{c, c}};
-  if (!o.fix_rotation) {
-    blocks.push_back({qv, qv});
-    blocks.push_back({c, qv});
+  if (o.scale_noise_by_residuals && dof >= kMinScaleDof && weighted_dof >= kMinScaleDof) {
+    // The image's noise re-stated at what its residuals show, and the pose solved again
+    // against the unscaled prior: worse matches weigh less against the INS attitude, better
+    // ones more, and the covariance says so (variance component estimation, Foerstner 1979;
+    // one image group and one prior group, one step from the first solution). Never below
+    // half the stated noise: the residuals show only what the matches do not share, and
+    // below that the navigation solution got worse while the fixes got better
+    // (docs/aircraft.md: floors 0.1, 0.3, 0.5, 0.7 and none measured).
+    r.noise_scale_applied = std::clamp(r.noise_scale, kMinNoiseScale, kMaxNoiseScale);
+    PoseProblem scaled(camera, inliers, start, o, r.noise_scale_applied * r.noise_scale_applied);
+    RefineResult again = r;
+    NAVMARK_RETURN_IF_ERROR(scaled.Solve(o.max_iterations, &again));
+    NAVMARK_RETURN_IF_ERROR(scaled.Covariance(&again));
+    again.rms_px = RmsPx(camera, again.pose, inliers);
+    return again;
   }
-  if (!cov.Compute(blocks, &problem)) {
-    return common::FailedPrecondition(
-        "the pose is not determined by these correspondences "
-        "(degenerate geometry): no covariance");
-  }
-  double cc[9];
-  cov.GetCovarianceBlock(c, c, cc);
-  r.center_cov = Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(cc);
-  if (!o.fix_rotation) {
-    double rc[9];
-    cov.GetCovarianceBlockInTangentSpace(qv, qv, rc);
-    // Ceres' quaternion tangent is half the rotation vector (x + d = [cos|d|, sin|d| d/|d|] x,
-    // a rotation by 2|d|): twice it is the rotation angle the covariance is stated in.
-    r.rotation_cov = 4 * Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(rc);
-    cov.GetCovarianceBlockInTangentSpace(c, qv, rc);
-    r.center_rotation_cov = 2 * Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(rc);
-  }
-  if (!r.center_cov.allFinite()) return common::Internal("pose covariance is not finite");
+  NAVMARK_RETURN_IF_ERROR(first.Covariance(&r));
   return r;
 }
 

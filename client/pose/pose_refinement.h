@@ -27,7 +27,25 @@ struct RefineOptions {
   bool covariance = true;            // false: the pose only (a local optimisation step)
   bool landmark_uncertainty = true;  // eq. 89-91; off: pixel noise only
   int max_iterations = 30;
+  // Re-state the image's noise at what its residuals show (the a posteriori variance factor,
+  // from kMinScaleDof degrees of freedom on, between kMinNoiseScale and kMaxNoiseScale), and
+  // solve again: the pose weighs the image against the prior by it, and the covariance scales
+  // by it.
+  bool scale_noise_by_residuals = false;
+  // > 0: each correspondence's whitened residual r under a Cauchy loss of this scale,
+  // rho(|r|^2) = c^2 log(1 + |r|^2 / c^2), so a match several sigmas off weighs less than one
+  // at its sigma (the RANSAC threshold admits matches up to a few pixels off, and another
+  // year's imagery has many); the covariance is the robust cost's (Triggs-corrected Jacobian).
+  // 0: least squares.
+  double cauchy_scale = 0;
 };
+
+// Fewer residual degrees of freedom leave the variance factor too noisy to use (its relative
+// sigma is sqrt(2 / dof): 20 % at 50).
+inline constexpr int kMinScaleDof = 50;
+// The factor applied: at most halving the stated noise (the residuals show only the part of
+// the matches' error they do not share), at most ten times it.
+inline constexpr double kMinNoiseScale = 0.5, kMaxNoiseScale = 10;
 
 struct RefineResult {
   Pose pose;
@@ -36,8 +54,12 @@ struct RefineResult {
   Eigen::Matrix3d rotation_cov = Eigen::Matrix3d::Zero();
   // Cross covariance of the centre (rows, m) and the rotation (columns, rad, camera axes).
   Eigen::Matrix3d center_rotation_cov = Eigen::Matrix3d::Zero();
-  double rms_whitened = 0;  // RMS of the whitened residuals (about 1 when the noise model fits)
-  double rms_px = 0;        // RMS reprojection error in pixels
+  double rms_whitened = 0;  // RMS of the whitened image residuals (about 1 when the noise fits)
+  // The image residuals' a posteriori sigma factor at the first solution, sqrt(chi^2 / dof)
+  // (with a loss, both weighted as it weighs each residual); noise_scale_applied is what the
+  // image's noise was scaled by (1: not).
+  double noise_scale = 1, noise_scale_applied = 1;
+  double rms_px = 0;  // RMS reprojection error in pixels
   int iterations = 0;
 };
 

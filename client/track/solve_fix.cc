@@ -207,6 +207,8 @@ void SolveFix(const std::vector<pose::Correspondence>& corr,
     ro.rotation_prior = R_ins;
   }
   ro.landmark_uncertainty = o.landmark_uncertainty;
+  ro.scale_noise_by_residuals = o.scale_noise_by_residuals;
+  ro.cauchy_scale = o.cauchy_scale;
   auto ref = pose::RefinePose(k, in, rr.model, ro);
   out->refine_ms = t_refine.Ms();
   if (!ref.ok()) {
@@ -214,6 +216,8 @@ void SolveFix(const std::vector<pose::Correspondence>& corr,
     return;
   }
   out->rms_px = ref->rms_px;
+  out->noise_scale = ref->noise_scale;
+  out->noise_scale_applied = ref->noise_scale_applied;
   if (ref->rms_px > o.max_rms_px) {
     out->reason = "residuals too large";
     return;

@@ -63,6 +63,14 @@ struct TrackerOptions {
   // averages away. Added to the fix's reported covariance, not to the parts a filter that
   // carries it as a state of its own is fed (cov_ned_independent, image_cov).
   double map_sigma_m = 0;
+  // Scale the image's noise by its residuals' a posteriori sigma factor when they show more
+  // than pixel_sigma and the landmarks' sigma say (pose_refinement.h): across years the
+  // templates localise worse than within one, and a covariance at the stated noise claims
+  // too much of the attitude and the position.
+  bool scale_noise_by_residuals = true;
+  // The refinement's Cauchy loss, in sigmas of a match's stated noise (pose_refinement.h);
+  // 0: least squares.
+  double cauchy_scale = 1;
 };
 
 struct TrackResult {
@@ -93,6 +101,9 @@ struct TrackResult {
   Eigen::Matrix<double, 6, 6> image_cov = Eigen::Matrix<double, 6, 6>::Zero();
   int inliers = 0, candidates = 0;
   double rms_px = 0, search_radius_px = 0;
+  // The image residuals' a posteriori sigma factor (1 when the noise model fits) and what the
+  // covariance was scaled by (1: not).
+  double noise_scale = 0, noise_scale_applied = 1;
   double match_ms = 0, ransac_ms = 0, refine_ms = 0;
   std::vector<int64_t> queried, inlier_ids, outlier_ids;  // Q_t, I_t, O_t
   // Parallel to inlier_ids: where each inlier was seen (distorted pixels) and its landmark's

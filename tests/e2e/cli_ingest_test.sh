@@ -199,6 +199,14 @@ check "and, handed over, fixes most frames ($tsfixes of 34)" test "${tsfixes:-0}
 check "search.csv says when it handed over" test "$(grep -c ',handover,' "$home/runts/search.csv")" -ge 1
 check "run.json names the search's map" grep -q '"template_search"' "$home/runts/run.json"
 check "run.json names the channels" grep -q '"template_channels": *"orientation"' "$home/runts/run.json"
+check "run.json says how the image's noise was taken" grep -q '"image_noise": *"residuals"' "$home/runts/run.json"
+check "fixes.csv gives each fix's residuals and their noise factor" python3 -c "
+import csv, sys
+rows = [r for r in csv.DictReader(open('$home/runts/fixes.csv')) if r['status'] == 'fix']
+sys.exit(0 if rows and all(float(r['noise_scale']) > 0 and float(r['rms_px']) > 0 for r in rows) else 1)"
+out=$("$navmark" locate "$home/flight" --cache "$home/cachet" --kind template --out "$home/runx" \
+  --image-noise guessed 2>&1 || true)
+check "an unknown way to take the image's noise is refused, naming the choices" grep -q "residuals" <<<"$out"
 out=$("$navmark" locate "$home/flight" --cache "$home/cachet" --kind template --out "$home/runx" \
   --template-channels hog 2>&1 || true)
 check "an unknown channel descriptor is refused, naming the choices" grep -q "cfog" <<<"$out"

@@ -42,6 +42,8 @@ RunOutput SomeRun() {
     f.var_n_m2 = 1.0 / 3;
     f.inliers = 40 + i;
     f.extract_ms = 2.5;
+    f.rms_px = 0.25 + i;
+    f.noise_scale = 0.5 * i;
     run.fixes.push_back(f);
     NavRow n;
     n.frame = i;
@@ -83,13 +85,11 @@ TEST(RunFolder, WriteRunReadsBackAsWritten) {
 
 // A run written before the map's columns (map_err_*, sigma_map_*, map_off_p) still reads:
 // they are 0, the rest as written.
-TEST(RunFolder, ANavTableWithoutTheMapsColumnsReads) {
-  navmark::testing::TempDir dir;
-  ASSERT_TRUE(WriteRun(dir.Path("run"), SomeRun()).ok());
-  std::ifstream in(dir.Path("run/nav.csv"));
+// Rewrites a CSV table without the named columns, as a run written before them; returns how
+// many it dropped.
+long DropColumns(const std::string& path, const std::vector<std::string>& dropped) {
+  std::ifstream in(path);
   std::string line, old;
-  const std::vector<std::string> dropped = {"map_err_n_m", "map_err_e_m", "sigma_map_n_m",
-                                            "sigma_map_e_m", "map_off_p"};
   std::vector<bool> keep;
   while (std::getline(in, line)) {
     std::vector<std::string> cells;
@@ -108,14 +108,34 @@ TEST(RunFolder, ANavTableWithoutTheMapsColumnsReads) {
     old += out + "\n";
   }
   in.close();
-  EXPECT_EQ(std::count(keep.begin(), keep.end(), false), 5);
-  std::ofstream(dir.Path("run/nav.csv")) << old;
+  std::ofstream(path) << old;
+  return std::count(keep.begin(), keep.end(), false);
+}
+
+TEST(RunFolder, ANavTableWithoutTheMapsColumnsReads) {
+  navmark::testing::TempDir dir;
+  ASSERT_TRUE(WriteRun(dir.Path("run"), SomeRun()).ok());
+  EXPECT_EQ(DropColumns(dir.Path("run/nav.csv"), {"map_err_n_m", "map_err_e_m", "sigma_map_n_m",
+                                                  "sigma_map_e_m", "map_off_p"}),
+            5);
   auto back = ReadRun(dir.Path("run"));
   ASSERT_TRUE(back.ok()) << back.status().ToString();
   ASSERT_EQ(back->nav.size(), 3u);
   EXPECT_EQ(back->nav[0].cov_ne_m2, -0.125);
   EXPECT_EQ(back->nav[2].map_off_p, 0);
   EXPECT_EQ(back->nav[0].fix, "used");
+}
+
+TEST(RunFolder, AFixesTableWithoutTheResidualColumnsReads) {
+  navmark::testing::TempDir dir;
+  ASSERT_TRUE(WriteRun(dir.Path("run"), SomeRun()).ok());
+  EXPECT_EQ(DropColumns(dir.Path("run/fixes.csv"), {"rms_px", "noise_scale"}), 2);
+  auto back = ReadRun(dir.Path("run"));
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  ASSERT_EQ(back->fixes.size(), 3u);
+  EXPECT_EQ(back->fixes[2].rms_px, 0);
+  EXPECT_EQ(back->fixes[2].noise_scale, 0);
+  EXPECT_EQ(back->fixes[2].inliers, 42);
 }
 
 TEST(RunFolder, TheStreamWritesWhatWriteRunWritesARowAtATime) {

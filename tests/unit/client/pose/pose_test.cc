@@ -202,6 +202,132 @@ TEST(Pose, RotationPriorWeighsTheStartAgainstTheData) {
   EXPECT_GT(between, angle(1.0));
 }
 
+// Matches three times worse than stated (another year's imagery): at the stated noise the
+// covariance holds a quarter of the errors within 1 sigma; scaled by the residuals' sigma
+// factor it holds about 68 %, and the factor reads the true ratio. Matches as good as stated
+// leave the covariance as it was.
+TEST(Pose, ResidualsScaleANoiseStatedTooSmall) {
+  std::mt19937_64 rng(11);
+  const int trials = 200;
+  Eigen::Vector3d within_stated = Eigen::Vector3d::Zero(), within_scaled = within_stated;
+  double scale = 0;
+  for (int t = 0; t < trials; ++t) {
+    Scene s = MakeScene(rng, 80, 0, 3.0, 0);
+    for (auto& c : s.data) c.pixel_sigma = 1.0;
+    Pose start = s.truth;
+    start.center += Eigen::Vector3d(20, -15, 10);
+    RefineOptions stated, scaled;
+    scaled.scale_noise_by_residuals = true;
+    auto a = RefinePose(s.camera, s.data, start, stated);
+    auto b = RefinePose(s.camera, s.data, start, scaled);
+    ASSERT_TRUE(a.ok() && b.ok());
+    EXPECT_DOUBLE_EQ(a->noise_scale_applied, 1.0);
+    EXPECT_DOUBLE_EQ(b->noise_scale_applied, b->noise_scale);
+    scale += b->noise_scale / trials;
+    for (int k = 0; k < 3; ++k) {
+      const double ea = std::abs(a->pose.center[k] - s.truth.center[k]);
+      const double eb = std::abs(b->pose.center[k] - s.truth.center[k]);
+      within_stated[k] += (ea <= std::sqrt(a->center_cov(k, k))) / double(trials);
+      within_scaled[k] += (eb <= std::sqrt(b->center_cov(k, k))) / double(trials);
+    }
+  }
+  EXPECT_NEAR(scale, 3.0, 0.2);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_LT(within_stated[k], 0.4) << k;
+    EXPECT_GT(within_scaled[k], 0.6) << k;
+    EXPECT_LT(within_scaled[k], 0.76) << k;
+  }
+  // As good as stated: the factor about 1, and the covariance as honest as before.
+  Eigen::Vector3d within = Eigen::Vector3d::Zero();
+  for (int t = 0; t < trials; ++t) {
+    const Scene s = MakeScene(rng, 80, 0, 1.0, 0);
+    RefineOptions scaled;
+    scaled.scale_noise_by_residuals = true;
+    auto r = RefinePose(s.camera, s.data, s.truth, scaled);
+    ASSERT_TRUE(r.ok());
+    EXPECT_NEAR(r->noise_scale, 1.0, 0.25);
+    for (int k = 0; k < 3; ++k) {
+      within[k] +=
+          (std::abs(r->pose.center[k] - s.truth.center[k]) <= std::sqrt(r->center_cov(k, k))) /
+          double(trials);
+    }
+  }
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_GT(within[k], 0.6) << k;
+    EXPECT_LT(within[k], 0.76) << k;
+  }
+}
+
+// Matches four times better than stated: the factor reads it, but the covariance shrinks only
+// to the floor (half the stated noise), since residuals cannot show the errors that matches
+// share.
+TEST(Pose, ResidualsShrinkANoiseStatedTooLargeOnlyToTheFloor) {
+  std::mt19937_64 rng(12);
+  Scene s = MakeScene(rng, 120, 0, 0.25, 0);
+  for (auto& c : s.data) c.pixel_sigma = 1.0;
+  RefineOptions stated, scaled;
+  scaled.scale_noise_by_residuals = true;
+  auto a = RefinePose(s.camera, s.data, s.truth, stated);
+  auto b = RefinePose(s.camera, s.data, s.truth, scaled);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_NEAR(b->noise_scale, 0.25, 0.05);
+  EXPECT_DOUBLE_EQ(b->noise_scale_applied, kMinNoiseScale);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(b->center_cov(k, k) / a->center_cov(k, k), kMinNoiseScale * kMinNoiseScale, 0.01)
+        << k;
+  }
+  // Too few correspondences for the factor: left as stated.
+  Scene few = s;
+  few.data.resize(20);
+  auto c = RefinePose(few.camera, few.data, few.truth, scaled);
+  ASSERT_TRUE(c.ok());
+  EXPECT_DOUBLE_EQ(c->noise_scale_applied, 1.0);
+}
+
+// A quarter of the matches three pixels off (inside RANSAC's threshold, as another year's
+// templates often are): under the Cauchy loss they add a third at most of the error they add
+// to least squares' pose; on clean matches, with the noise scaled by the weighted residuals, its
+// covariance still holds about 68 % within 1 sigma.
+TEST(Pose, ACauchyLossKeepsMatchesAFewPixelsOffFromPullingThePose) {
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<double> U(0, 2 * M_PI);
+  const int trials = 100;
+  double ls = 0, robust = 0, clean = 0;
+  Eigen::Vector3d within = Eigen::Vector3d::Zero();
+  for (int t = 0; t < trials; ++t) {
+    Scene s = MakeScene(rng, 100, 0, 0.5, 0);
+    const Scene good = s;
+    for (size_t i = 0; i < s.data.size() / 4; ++i) {
+      const double a = U(rng);
+      s.data[i].pixel += 3.0 * Eigen::Vector2d(std::cos(a), std::sin(a));
+      s.data[i].ray = s.camera.Ray(s.data[i].pixel);
+    }
+    RefineOptions plain, cauchy;
+    cauchy.cauchy_scale = 1;
+    cauchy.scale_noise_by_residuals = true;
+    auto a = RefinePose(s.camera, s.data, s.truth, plain);
+    auto b = RefinePose(s.camera, s.data, s.truth, cauchy);
+    auto c = RefinePose(good.camera, good.data, good.truth, cauchy);
+    ASSERT_TRUE(a.ok() && b.ok() && c.ok());
+    ls += (a->pose.center - s.truth.center).norm() / trials;
+    robust += (b->pose.center - s.truth.center).norm() / trials;
+    auto d = RefinePose(good.camera, good.data, good.truth, plain);
+    ASSERT_TRUE(d.ok());
+    clean += (d->pose.center - s.truth.center).norm() / trials;
+    for (int k = 0; k < 3; ++k) {
+      within[k] +=
+          (std::abs(c->pose.center[k] - good.truth.center[k]) <= std::sqrt(c->center_cov(k, k))) /
+          double(trials);
+    }
+  }
+  // Of what the bad matches add to the clean matches' error, the loss leaves a third at most.
+  EXPECT_LT(robust - clean, 0.35 * (ls - clean)) << robust << " and " << ls << ", clean " << clean;
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_GT(within[k], 0.55) << k;
+    EXPECT_LT(within[k], 0.8) << k;
+  }
+}
+
 TEST(Pose, RefusesTooFewPoints) {
   std::mt19937_64 rng(6);
   const Scene s = MakeScene(rng, 2, 0, 0, 0);
