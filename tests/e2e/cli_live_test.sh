@@ -175,7 +175,7 @@ else
   wait "$fly_pid"
   kill $gp 2>/dev/null
   wait $gp 2>/dev/null
-  verdict=$(python3 - "$home/gpspipe.json" "$home/livegps/nav.csv" <<'EOF'
+  verdict=$(python3 - "$home/gpspipe.json" "$home/livegps/nav.csv" "$home/flight/poses.csv" <<'EOF'
 import csv, json, math, sys
 tpv, gst = [], []
 for line in open(sys.argv[1]):
@@ -193,8 +193,10 @@ def near(m):
                           (m["lon"] - float(r["lon_deg"])) * 111320 * math.cos(math.radians(m["lat"])))
                for r in nav)
 worst = max(near(m) for m in tpv)
-# gpsd's GST lat/lon are the sigmas fly sent, to the centimetre of the sentence.
-sig = sorted(math.sqrt(float(r["var_n_m2"])) for r in nav)
+# gpsd's GST lat/lon are the sigmas fly sent, to the centimetre of the sentence: the
+# solution's (nav.csv), or before the first frame the INS's own.
+ins = next(csv.DictReader(open(sys.argv[3])))
+sig = sorted([math.sqrt(float(r["var_n_m2"])) for r in nav] + [math.sqrt(float(ins["ins_var_n_m2"]))])
 ok_gst = all(sig[0] - 0.5 <= g["lat"] <= sig[-1] * 1.5 + 1 for g in gst)
 print("yes" if worst < 200 and ok_gst else f"no: worst {worst:.0f} m, gst {[g['lat'] for g in gst[:3]]} vs {sig[:3]}")
 EOF
