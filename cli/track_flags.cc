@@ -38,10 +38,10 @@ void AddTrackFlags(CLI::App* cmd, TrackFlags& f) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_option("--image-noise", f.image_noise,
-                  "residuals: a fix whose residuals show more than the stated pixel and landmark "
-                  "noise has its noise scaled by their sigma factor (fixes.csv noise_scale), so "
-                  "weighs less against the INS attitude and says so in its covariance; stated: "
-                  "the stated noise as it is")
+                  "residuals: each fix's noise is scaled by its residuals' sigma factor "
+                  "(fixes.csv noise_scale; 0.5-10 times the stated pixel and landmark noise), so "
+                  "worse matches weigh less against the INS attitude, better ones more, and the "
+                  "covariance says so; stated: the stated noise as it is")
       ->check(CLI::IsMember({"residuals", "stated"}))
       ->capture_default_str();
   cmd->add_option("--robust-loss", f.robust_loss,

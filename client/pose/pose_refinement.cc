@@ -95,6 +95,8 @@ class PoseProblem {
       const Eigen::Matrix2d sqrt_info = S.llt().matrixL().solve(Eigen::Matrix2d::Identity());
       auto* cost = new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 4, 3>(
           new ReprojectionCost(camera, corr, sqrt_info));
+      // The loss's scale in stated sigmas, whatever the noise's scale: one that moved with it
+      // made the fix respond to the INS attitude non-linearly (fine_tracker_test's Jacobian).
       ceres::LossFunction* loss =
           o.cauchy_scale > 0 ? new ceres::CauchyLoss(o.cauchy_scale / std::sqrt(image_var_scale))
                              : nullptr;

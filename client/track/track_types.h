@@ -63,10 +63,10 @@ struct TrackerOptions {
   // averages away. Added to the fix's reported covariance, not to the parts a filter that
   // carries it as a state of its own is fed (cov_ned_independent, image_cov).
   double map_sigma_m = 0;
-  // Scale the image's noise by its residuals' a posteriori sigma factor when they show more
-  // than pixel_sigma and the landmarks' sigma say (pose_refinement.h): across years the
-  // templates localise worse than within one, and a covariance at the stated noise claims
-  // too much of the attitude and the position.
+  // Scale the image's noise by its residuals' a posteriori sigma factor, 0.5-10 times what
+  // pixel_sigma and the landmarks' sigma say (pose_refinement.h): across years the templates
+  // localise worse than stated, within a year better, and a covariance at the stated noise
+  // claims too much of the attitude and the position there, too little here.
   bool scale_noise_by_residuals = true;
   // The refinement's Cauchy loss, in sigmas of a match's stated noise (pose_refinement.h);
   // 0: least squares.
