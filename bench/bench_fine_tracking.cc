@@ -2,7 +2,8 @@
 // j = 5,000 keypoints and k = 10,000 BRISK landmarks), against the seed's way in the same run:
 // OpenCV's brute-force 2-NN of every keypoint against every landmark. Also the accuracy of
 // 3-DoF against 6-DoF on the same frames, with INS attitude noise, for the camera given
-// (--fov 17 is the seed's narrow camera). No database: landmarks come from BRISK on a
+// (--fov 17 is the seed's narrow camera), and the attitude estimated with the robust
+// refinement against least squares at the stated noise. No database: landmarks come from BRISK on a
 // generated orthoimage, placed through its georeference as ingest does.
 #include <gdal_priv.h>
 #include <ogr_spatialref.h>
@@ -121,6 +122,9 @@ struct Measured {
       refine6;
   std::vector<double> err3, err6;
   int fix3 = 0, fix6 = 0;
+  // The attitude estimated (the default): the refinement robust with the residuals' noise
+  // (now) against least squares at the stated noise (before), on the same frames.
+  std::vector<double> refine_est, refine_ls, total_est, total_ls, err_est, err_ls;
 };
 
 // Frame f: rendered, described as the aircraft does, tracked 3-DoF and 6-DoF from a noisy INS
@@ -171,6 +175,18 @@ void MeasureFrame(int f, const Options& o, const common::PinholeIntrinsics& cam,
       if (res.fix) ++m->fix6, m->err6.push_back(e);
     }
   }
+  for (bool robust : {true, false}) {
+    client::track::TrackerOptions to;
+    if (!robust) to.cauchy_scale = 0, to.scale_noise_by_residuals = false;
+    const common::Stopwatch t1;
+    const auto res = client::track::TrackFrame(ik, lm, cam, mount, prior, to);
+    const double total = t1.Ms();
+    (robust ? m->refine_est : m->refine_ls).push_back(res.refine_ms);
+    (robust ? m->total_est : m->total_ls).push_back(total);
+    if (res.fix) {
+      (robust ? m->err_est : m->err_ls).push_back(common::LocalNed(truth).ToNed(res.body).norm());
+    }
+  }
   // Baseline: every keypoint against every landmark with OpenCV's brute force.
   cv::Mat qdesc(int(ik.size()), ik.descriptor_bytes, CV_8U,
                 const_cast<uint8_t*>(ik.descriptors.data()));
@@ -193,6 +209,11 @@ void PrintReport(const Options& o, const Measured& m) {
   std::printf("%-48s %10.2f\n", "3-DoF total after extraction (goal <= 30)", p50(m.guided_total));
   std::printf("%-48s %10.2f\n", "6-DoF LO-RANSAC", p50(m.ransac6));
   std::printf("%-48s %10.2f\n", "6-DoF refinement + covariance", p50(m.refine6));
+  std::printf("%-48s %10.2f\n", "estimated attitude: robust refinement (default)",
+              p50(m.refine_est));
+  std::printf("%-48s %10.2f\n", "  least squares, stated noise (before)", p50(m.refine_ls));
+  std::printf("%-48s %10.2f\n", "estimated attitude: total after extraction", p50(m.total_est));
+  std::printf("%-48s %10.2f\n", "  least squares, stated noise (before)", p50(m.total_ls));
   std::printf("%-48s %10.1f\n", "baseline: OpenCV brute-force 2-NN, all x all", p50(m.bf_match));
   std::printf("\nmatching speed-up over brute force: %.0fx\n",
               p50(m.bf_match) / std::max(1e-9, p50(m.guided_match)));
@@ -202,6 +223,12 @@ void PrintReport(const Options& o, const Measured& m) {
       m.fix3, o.frames, m.fix6, o.frames, mean(m.err3), mean(m.err6),
       mean(m.err6) / std::max(1e-9, mean(m.err3)),
       o.agl * std::tan(common::DegToRad(o.att_sigma_deg)));
+  std::printf(
+      "attitude estimated: fixes %zu/%d robust, %zu/%d least squares; mean 3-D error %.2f m "
+      "against %.2f m; refinement %.2fx, total %.2fx the least squares'\n",
+      m.err_est.size(), o.frames, m.err_ls.size(), o.frames, mean(m.err_est), mean(m.err_ls),
+      p50(m.refine_est) / std::max(1e-9, p50(m.refine_ls)),
+      p50(m.total_est) / std::max(1e-9, p50(m.total_ls)));
 }
 
 }  // namespace

@@ -7,17 +7,19 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
 namespace navmark::client::pose {
 namespace {
 
 // Whitened reprojection residual of one correspondence (eq. 87 with the Mahalanobis norm of
-// eq. 88). Parameters: the rotation R_world_cam as an Eigen quaternion (x, y, z, w) and the
-// camera centre.
+// eq. 88), divided by the noise's scale where one is given (read at each evaluation, so that
+// one problem is solved again at another scale). Parameters: the rotation R_world_cam as an
+// Eigen quaternion (x, y, z, w) and the camera centre.
 struct ReprojectionCost {
   ReprojectionCost(const common::PinholeIntrinsics& k, const Correspondence& c,
-                   const Eigen::Matrix2d& sqrt_info)
-      : k_(k), pixel_(c.pixel), world_(c.world), sqrt_info_(sqrt_info) {}
+                   const Eigen::Matrix2d& sqrt_info, const double* inv_scale = nullptr)
+      : k_(k), pixel_(c.pixel), world_(c.world), sqrt_info_(sqrt_info), inv_scale_(inv_scale) {}
 
   template <typename T>
   bool operator()(const T* q, const T* centre, T* residual) const {
@@ -34,7 +36,8 @@ struct ReprojectionCost {
     }
     const Eigen::Matrix<T, 2, 1> e(T(k_.fx) * u + T(k_.cx) - T(pixel_.x()),
                                    T(k_.fy) * v + T(k_.cy) - T(pixel_.y()));
-    const Eigen::Matrix<T, 2, 1> w = sqrt_info_.cast<T>() * e;
+    const T f = inv_scale_ ? T(*inv_scale_) : T(1);
+    const Eigen::Matrix<T, 2, 1> w = sqrt_info_.cast<T>() * e * f;
     residual[0] = w[0];
     residual[1] = w[1];
     return true;
@@ -44,6 +47,7 @@ struct ReprojectionCost {
   const Eigen::Vector2d pixel_;
   const Eigen::Vector3d world_;
   const Eigen::Matrix2d sqrt_info_;
+  const double* inv_scale_;
 };
 
 // The rotation's prior: the small-angle vector of q q_prior^-1 (twice the vector part of the
@@ -79,28 +83,27 @@ Eigen::Matrix2d ImageCovariance(const common::PinholeIntrinsics& k, const Pose& 
 }
 
 // One refinement problem: the correspondences' residuals, each whitened by its covariance
-// times image_var_scale, and the rotation's prior (never scaled: its sigma is the INS's).
+// (times the noise's scale, Rescale), and the rotation's prior (never scaled: its sigma is the
+// INS's). Built once: solving again at another scale costs no new residual blocks.
 class PoseProblem {
  public:
   PoseProblem(const common::PinholeIntrinsics& camera, const std::vector<Correspondence>& inliers,
-              const Pose& start, const RefineOptions& o, double image_var_scale)
-      : problem_(Options()), fix_rotation_(o.fix_rotation) {
+              const Pose& start, const RefineOptions& o)
+      : problem_(Options()), fix_rotation_(o.fix_rotation), cauchy_scale_(o.cauchy_scale) {
     Eigen::Quaterniond q(start.R_world_cam);
     q.normalize();
     qv_[0] = q.x(), qv_[1] = q.y(), qv_[2] = q.z(), qv_[3] = q.w();
     c_[0] = start.center.x(), c_[1] = start.center.y(), c_[2] = start.center.z();
+    if (cauchy_scale_ > 0) {
+      loss_ = std::make_unique<ceres::LossFunctionWrapper>(new ceres::CauchyLoss(cauchy_scale_),
+                                                           ceres::TAKE_OWNERSHIP);
+    }
     for (const auto& corr : inliers) {
-      const Eigen::Matrix2d S =
-          image_var_scale * ImageCovariance(camera, start, corr, o.landmark_uncertainty);
+      const Eigen::Matrix2d S = ImageCovariance(camera, start, corr, o.landmark_uncertainty);
       const Eigen::Matrix2d sqrt_info = S.llt().matrixL().solve(Eigen::Matrix2d::Identity());
       auto* cost = new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 4, 3>(
-          new ReprojectionCost(camera, corr, sqrt_info));
-      // The loss's scale in stated sigmas, whatever the noise's scale: one that moved with it
-      // made the fix respond to the INS attitude non-linearly (fine_tracker_test's Jacobian).
-      ceres::LossFunction* loss =
-          o.cauchy_scale > 0 ? new ceres::CauchyLoss(o.cauchy_scale / std::sqrt(image_var_scale))
-                             : nullptr;
-      problem_.AddResidualBlock(cost, loss, qv_, c_);
+          new ReprojectionCost(camera, corr, sqrt_info, &inv_scale_));
+      problem_.AddResidualBlock(cost, loss_.get(), qv_, c_);
     }
     if (!o.fix_rotation && o.rotation_prior_sigma_rad > 0) {
       const Eigen::Quaterniond q_prior =
@@ -111,6 +114,14 @@ class PoseProblem {
     }
     problem_.SetManifold(qv_, new ceres::EigenQuaternionManifold());
     if (o.fix_rotation) problem_.SetParameterBlockConstant(qv_);
+  }
+
+  // The image's noise times `scale` (a sigma factor): the loss stays in stated sigmas (one
+  // that moved with the scale made the fix respond to the INS attitude non-linearly:
+  // fine_tracker_test's Jacobian).
+  void Rescale(double scale) {
+    inv_scale_ = 1 / scale;
+    if (loss_) loss_->Reset(new ceres::CauchyLoss(cauchy_scale_ / scale), ceres::TAKE_OWNERSHIP);
   }
 
   // Solves in place; sets the pose and the iterations.
@@ -167,11 +178,16 @@ class PoseProblem {
   static ceres::Problem::Options Options() {
     ceres::Problem::Options popt;
     popt.manifold_ownership = ceres::TAKE_OWNERSHIP;
+    popt.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // loss_, shared by all
     return popt;
   }
+  // Declared before problem_, which refers to it, so that it outlives it.
+  std::unique_ptr<ceres::LossFunctionWrapper> loss_;
   ceres::Problem problem_;
   double qv_[4], c_[3];
+  double inv_scale_ = 1;
   bool fix_rotation_;
+  double cauchy_scale_;
 };
 
 // The correspondences' whitened residuals at a pose (the noise model unscaled): their sum of
@@ -223,8 +239,8 @@ common::StatusOr<RefineResult> RefinePose(const common::PinholeIntrinsics& camer
                                    " correspondences, got " + std::to_string(inliers.size()));
   }
   RefineResult r;
-  PoseProblem first(camera, inliers, start, o, 1.0);
-  NAVMARK_RETURN_IF_ERROR(first.Solve(o.max_iterations, &r));
+  PoseProblem problem(camera, inliers, start, o);
+  NAVMARK_RETURN_IF_ERROR(problem.Solve(o.max_iterations, &r));
   // The a posteriori variance factor of the image's residuals (their chi-square over its
   // degrees of freedom, 2n - 6 or 2n - 3): about 1 when the stated pixel and landmark noise
   // fit, larger where the matches are worse than stated (another year's imagery).
@@ -247,14 +263,24 @@ common::StatusOr<RefineResult> RefinePose(const common::PinholeIntrinsics& camer
     // below that the navigation solution got worse while the fixes got better
     // (docs/aircraft.md: floors 0.1, 0.3, 0.5, 0.7 and none measured).
     r.noise_scale_applied = std::clamp(r.noise_scale, kMinNoiseScale, kMaxNoiseScale);
-    PoseProblem scaled(camera, inliers, start, o, r.noise_scale_applied * r.noise_scale_applied);
+    const double s2 = r.noise_scale_applied * r.noise_scale_applied;
+    if (!(o.rotation_prior_sigma_rad > 0) || o.fix_rotation) {
+      // Without a prior the scaled cost is the first one over s^2 (the loss stays in stated
+      // sigmas): the same pose, and the covariance times s^2; no second solve.
+      NAVMARK_RETURN_IF_ERROR(problem.Covariance(&r));
+      r.center_cov *= s2;
+      r.rotation_cov *= s2;
+      r.center_rotation_cov *= s2;
+      return r;
+    }
+    problem.Rescale(r.noise_scale_applied);
     RefineResult again = r;
-    NAVMARK_RETURN_IF_ERROR(scaled.Solve(o.max_iterations, &again));
-    NAVMARK_RETURN_IF_ERROR(scaled.Covariance(&again));
+    NAVMARK_RETURN_IF_ERROR(problem.Solve(o.max_iterations, &again));
+    NAVMARK_RETURN_IF_ERROR(problem.Covariance(&again));
     again.rms_px = RmsPx(camera, again.pose, inliers);
     return again;
   }
-  NAVMARK_RETURN_IF_ERROR(first.Covariance(&r));
+  NAVMARK_RETURN_IF_ERROR(problem.Covariance(&r));
   return r;
 }
 
