@@ -59,20 +59,13 @@ common::Status ExtractTemplates(const cv::Mat& grey, const cv::Mat& mask, double
   const int half = kTemplateSide / 2;
   if (size.width < kTemplateSide || size.height < kTemplateSide) return common::OkStatus();
   const double sx = double(size.width) / grey.cols, sy = double(size.height) / grey.rows;
-  cv::Mat small, valid;
-  if (size == grey.size()) {
-    small = grey;
-  } else {
+  cv::Mat small = grey,
+          valid = mask.empty() ? cv::Mat(grey.size(), CV_8U, cv::Scalar(255)) : cv::Mat(mask != 0);
+  if (size != grey.size()) {
     cv::resize(grey, small, size, 0, 0, cv::INTER_AREA);
-  }
-  if (mask.empty()) {
-    valid = cv::Mat(size, CV_8U, cv::Scalar(255));
-  } else if (size == grey.size()) {
-    valid = mask != 0;
-  } else {
     cv::Mat m;
-    cv::resize(mask != 0, m, size, 0, 0, cv::INTER_AREA);
-    valid = m == 255;
+    cv::resize(valid, m, size, 0, 0, cv::INTER_AREA);
+    valid = m == 255;  // wholly valid under the template pixel
   }
   // Structure score at every pixel: smaller eigenvalue of the box-summed tensor, per pixel.
   cv::Mat s;

@@ -82,6 +82,13 @@ Eigen::Matrix2d ImageCovariance(const common::PinholeIntrinsics& k, const Pose& 
   return S + JR * c.world_cov * JR.transpose();
 }
 
+// The correspondences' whitened residuals (the noise model unscaled): their sum of squares,
+// and with a Cauchy loss of scale c the same weighted as the loss weighs them
+// (w = 1 / (1 + |r|^2 / c^2), iteratively reweighted least squares) with the weights' sum.
+struct ImageResiduals {
+  double chi2 = 0, weighted_chi2 = 0, weights = 0;
+};
+
 // One refinement problem: the correspondences' residuals, each whitened by its covariance
 // (times the noise's scale, Rescale), and the rotation's prior (never scaled: its sigma is the
 // INS's). Built once: solving again at another scale costs no new residual blocks.
@@ -101,9 +108,10 @@ class PoseProblem {
     for (const auto& corr : inliers) {
       const Eigen::Matrix2d S = ImageCovariance(camera, start, corr, o.landmark_uncertainty);
       const Eigen::Matrix2d sqrt_info = S.llt().matrixL().solve(Eigen::Matrix2d::Identity());
-      auto* cost = new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 4, 3>(
-          new ReprojectionCost(camera, corr, sqrt_info, &inv_scale_));
-      problem_.AddResidualBlock(cost, loss_.get(), qv_, c_);
+      auto* cost = new ReprojectionCost(camera, corr, sqrt_info, &inv_scale_);
+      costs_.push_back(cost);
+      problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 4, 3>(cost),
+                                loss_.get(), qv_, c_);
     }
     if (!o.fix_rotation && o.rotation_prior_sigma_rad > 0) {
       const Eigen::Quaterniond q_prior =
@@ -141,6 +149,22 @@ class PoseProblem {
         Eigen::Quaterniond(qv_[3], qv_[0], qv_[1], qv_[2]).normalized().toRotationMatrix();
     r->pose.center = Eigen::Vector3d(c_[0], c_[1], c_[2]);
     return common::OkStatus();
+  }
+
+  // The image's residuals at the current solution, before any Rescale.
+  ImageResiduals Residuals() const {
+    ImageResiduals out;
+    for (const ReprojectionCost* cost : costs_) {
+      double w[2];
+      if (!(*cost)(qv_, c_, w)) continue;
+      const double r2 = w[0] * w[0] + w[1] * w[1];
+      const double weight =
+          cauchy_scale_ > 0 ? 1 / (1 + r2 / (cauchy_scale_ * cauchy_scale_)) : 1.0;
+      out.chi2 += r2;
+      out.weighted_chi2 += weight * r2;
+      out.weights += weight;
+    }
+    return out;
   }
 
   // The covariance of the solution (Ceres' inverse of J^T J at it).
@@ -184,39 +208,12 @@ class PoseProblem {
   // Declared before problem_, which refers to it, so that it outlives it.
   std::unique_ptr<ceres::LossFunctionWrapper> loss_;
   ceres::Problem problem_;
+  std::vector<const ReprojectionCost*> costs_;  // owned by problem_'s cost functions
   double qv_[4], c_[3];
   double inv_scale_ = 1;
   bool fix_rotation_;
   double cauchy_scale_;
 };
-
-// The correspondences' whitened residuals at a pose (the noise model unscaled): their sum of
-// squares, and with a Cauchy loss of scale c the same weighted as the loss weighs them
-// (w = 1 / (1 + |r|^2 / c^2), iteratively reweighted least squares) with the weights' sum.
-struct ImageResiduals {
-  double chi2 = 0, weighted_chi2 = 0, weights = 0;
-};
-ImageResiduals ImageChiSquare(const common::PinholeIntrinsics& camera,
-                              const std::vector<Correspondence>& inliers, const Pose& start,
-                              const Pose& at, const RefineOptions& o) {
-  const Eigen::Quaterniond q(at.R_world_cam);
-  const double qv[4] = {q.x(), q.y(), q.z(), q.w()};
-  const double c[3] = {at.center.x(), at.center.y(), at.center.z()};
-  ImageResiduals out;
-  for (const auto& corr : inliers) {
-    const Eigen::Matrix2d S = ImageCovariance(camera, start, corr, o.landmark_uncertainty);
-    const Eigen::Matrix2d sqrt_info = S.llt().matrixL().solve(Eigen::Matrix2d::Identity());
-    double w[2];
-    if (!ReprojectionCost(camera, corr, sqrt_info)(qv, c, w)) continue;
-    const double r2 = w[0] * w[0] + w[1] * w[1];
-    const double weight =
-        o.cauchy_scale > 0 ? 1 / (1 + r2 / (o.cauchy_scale * o.cauchy_scale)) : 1.0;
-    out.chi2 += r2;
-    out.weighted_chi2 += weight * r2;
-    out.weights += weight;
-  }
-  return out;
-}
 
 double RmsPx(const common::PinholeIntrinsics& camera, const Pose& pose,
              const std::vector<Correspondence>& inliers) {
@@ -248,7 +245,7 @@ common::StatusOr<RefineResult> RefinePose(const common::PinholeIntrinsics& camer
   // matches it down-weighs count as they weigh.
   const int params = o.fix_rotation ? 3 : 6;
   const int dof = 2 * int(inliers.size()) - params;
-  const ImageResiduals res = ImageChiSquare(camera, inliers, start, r.pose, o);
+  const ImageResiduals res = problem.Residuals();
   const double weighted_dof = 2 * res.weights - params;
   r.noise_scale = weighted_dof > 0 ? std::sqrt(res.weighted_chi2 / weighted_dof) : 1.0;
   r.rms_px = RmsPx(camera, r.pose, inliers);

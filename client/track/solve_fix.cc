@@ -217,7 +217,6 @@ void SolveFix(const std::vector<pose::Correspondence>& corr,
   }
   out->rms_px = ref->rms_px;
   out->noise_scale = ref->noise_scale;
-  out->noise_scale_applied = ref->noise_scale_applied;
   if (ref->rms_px > o.max_rms_px) {
     out->reason = "residuals too large";
     return;

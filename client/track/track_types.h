@@ -101,9 +101,9 @@ struct TrackResult {
   Eigen::Matrix<double, 6, 6> image_cov = Eigen::Matrix<double, 6, 6>::Zero();
   int inliers = 0, candidates = 0;
   double rms_px = 0, search_radius_px = 0;
-  // The image residuals' a posteriori sigma factor (1 when the noise model fits) and what the
-  // covariance was scaled by (1: not).
-  double noise_scale = 0, noise_scale_applied = 1;
+  // The image residuals' a posteriori sigma factor (1 when the noise model fits; the noise is
+  // scaled by it, clamped, with scale_noise_by_residuals).
+  double noise_scale = 0;
   double match_ms = 0, ransac_ms = 0, refine_ms = 0;
   std::vector<int64_t> queried, inlier_ids, outlier_ids;  // Q_t, I_t, O_t
   // Parallel to inlier_ids: where each inlier was seen (distorted pixels) and its landmark's
