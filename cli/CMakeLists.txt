@@ -14,7 +14,7 @@ if(NOT NAVMARK_ONBOARD_ONLY)
   add_executable(navmark main.cc home.cc db_command.cc ingest_command.cc sim_command.cc
     world_command.cc eval_command.cc calibrate_command.cc maintenance_commands.cc
     coverage_command.cc)
-  target_link_libraries(navmark PRIVATE navmark_cli navmark_embedded navmark_ingest navmark_sim
+  target_link_libraries(navmark PRIVATE navmark_cli navmark_embedded navmark_ingest navmark_compare navmark_sim
     navmark_eval navmark_calib navmark_plan nlohmann_json::nlohmann_json)
 endif()
 

@@ -1,9 +1,10 @@
-// navmark db start | stop | status | url | migrate | summary
+// navmark db start | stop | status | url | migrate | summary | compare-sources
 #include <cstdio>
 #include <iostream>
 
 #include "cli/commands.h"
 #include "cli/home.h"
+#include "server/compare/source_comparison.h"
 #include "server/store/landmark_store.h"
 #include "server/store/migrations.h"
 
@@ -45,6 +46,43 @@ common::Status PrintSummary(const std::string& conninfo) {
     std::printf("       NavRank by 32s (0-31 .. 224-255):");
     for (int64_t n : src.navrank_histogram) std::printf(" %s", Thousands(n).c_str());
     std::printf("\n");
+  }
+  return common::OkStatus();
+}
+
+// Every overlapping pair of template sources measured against each other and stored; a line
+// per pair on stdout, progress on stderr.
+common::Status CompareSources(const std::string& conninfo,
+                              const server::compare::CompareOptions& o) {
+  auto conn = server::store::Connection::Open(conninfo);
+  if (!conn.ok()) return conn.status();
+  auto store = server::store::LandmarkStore::Open(*conn);
+  if (!store.ok()) return store.status();
+  auto done = server::compare::CompareSources(
+      *conn, o, [](int i, int n, const server::store::OverlappingSources& p) {
+        std::fprintf(stderr, "[%d/%d] source %d against %d (%.2f km2 of overlap)\n", i + 1, n, p.a,
+                     p.b, p.overlap_km2);
+      });
+  if (!done.ok()) return done.status();
+  if (done->empty()) {
+    std::printf(
+        "no two template sources overlap%s: nothing to compare (ingest another year of the same "
+        "ground with --detector template)\n",
+        o.only_source > 0 ? (" with source " + std::to_string(o.only_source)).c_str() : "");
+    return common::OkStatus();
+  }
+  std::printf(
+      "source b's position of the same ground minus source a's (m), median over a's "
+      "templates:\n");
+  std::printf("  %-4s %-4s %9s %9s %15s %8s %8s %8s %8s\n", "a", "b", "north", "east", "matched",
+              "sigma_n", "sigma_e", "spread_n", "spread_e");
+  for (const auto& c : *done) {
+    const auto& f = c.offset;
+    std::printf("  %-4d %-4d %+9.2f %+9.2f %7d of %-5d %8.2f %8.2f %8.2f %8.2f%s\n", f.source_a,
+                f.source_b, f.offset_north_m, f.offset_east_m, f.matched, f.samples,
+                f.sigma_north_m, f.sigma_east_m, f.spread_north_m, f.spread_east_m,
+                c.stored ? "" : "  (not stored)");
+    if (!c.note.empty()) std::printf("       %s\n", c.note.c_str());
   }
   return common::OkStatus();
 }
@@ -260,6 +298,42 @@ void RegisterDb(CLI::App& app, GlobalFlags& g, Action& action) {
       auto url = ResolveDatabase(db_url, g.home);
       if (!url.ok()) return url.status();
       return PrintSummary(*url);
+    });
+  });
+
+  static server::compare::CompareOptions compare;
+  CLI::App* cmp = db->add_subcommand(
+      "compare-sources",
+      "measure how far each template source places the ground from every other one it "
+      "overlaps (the registration of one year's imagery against another's) and keep it in the "
+      "store (table source_offsets)");
+  cmp->footer(
+      "Each of source a's templates (a sample spread over the overlap) is correlated, by the\n"
+      "aircraft's template matcher, with source b's templates around it. The offset is the\n"
+      "median, spread how much it wanders from template to template. An offset of metres is\n"
+      "what fixes over that ground will show whichever year the map holds: calibrate there\n"
+      "(navmark calibrate) or fly the source the fixes agree with.\n\n"
+      "Examples:\n  navmark db compare-sources\n  navmark db compare-sources --source 3 "
+      "--samples 5000");
+  cmp->add_option("--db", db_url, "libpq connection string (default: the embedded cluster)");
+  cmp->add_option("--source", compare.only_source, "only the pairs with this source id")
+      ->check(CLI::PositiveNumber);
+  cmp->add_option("--samples", compare.samples,
+                  "templates of the first source correlated per pair, spread over the overlap")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  cmp->add_option("--radius", compare.offset.radius_m, "the largest offset looked for per axis, m")
+      ->check(CLI::Range(1.0, 1000.0))
+      ->capture_default_str();
+  cmp->add_option("--min-score", compare.offset.min_score,
+                  "normalised correlation a template's match must reach")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  cmp->callback([&] {
+    action = Command([&]() -> common::Status {
+      auto url = ResolveDatabase(db_url, g.home);
+      if (!url.ok()) return url.status();
+      return CompareSources(*url, compare);
     });
   });
 }

@@ -56,6 +56,11 @@ void AddTrackFlags(CLI::App* cmd, TrackFlags& f) {
                   "(the double-angle gradient orientation)")
       ->check(CLI::IsMember({"cfog", "orientation"}))
       ->capture_default_str();
+  cmd->add_option("--templates", f.templates,
+                  "with --kind template, at most this many templates matched per frame, spread "
+                  "evenly over the ground it sees")
+      ->check(CLI::Range(8, 4000))
+      ->capture_default_str();
 }
 
 common::StatusOr<common::DescriptorKind> TrackKind(const TrackFlags& f) {
@@ -95,6 +100,7 @@ client::NavigatorOptions NavigatorOptionsFrom(const TrackFlags& f, common::Descr
   const auto channels = features::ParseChannelKind(f.template_channels);
   lo.templates.channels = channels.ok() ? *channels : features::ChannelKind::kCfog;
   o.template_search.channels = lo.templates.channels;
+  lo.templates.max_templates = f.templates;
   return o;
 }
 

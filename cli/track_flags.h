@@ -18,6 +18,7 @@ struct TrackFlags {
   std::string cache_dir = "navmark-cache", kind = "brisk", camera_file;
   std::string template_channels = "cfog";
   int zoom = 15, k = 10000, j = 5000, min_navrank = 0, frame_landmarks = 0;
+  int templates = client::track::TemplateTrackerOptions{}.max_templates;
   double min_scale = 0, max_scale = 0;
   double relief_sigma = 3;
   std::string image_noise = "residuals";

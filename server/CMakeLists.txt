@@ -2,4 +2,5 @@
 add_subdirectory(store)
 add_subdirectory(embedded)
 add_subdirectory(ingest)
+add_subdirectory(compare)
 add_subdirectory(service)

@@ -11,7 +11,7 @@ add_custom_command(
 add_library(navmark_store STATIC
   connection.cc copy_binary.cc migrations.cc landmark_store.cc landmark_writer.cc corrections.cc
   navrank_update.cc observations.cc reference_sources.cc replication.cc server_secrets.cc
-  tile_queries.cc write_lock.cc
+  source_offsets.cc tile_queries.cc write_lock.cc
   ${navmark_embedded_migrations})
 target_link_libraries(navmark_store PUBLIC navmark_common navmark_digest PostgreSQL::PostgreSQL
   PRIVATE OpenSSL::Crypto)

@@ -313,6 +313,21 @@ gis=$(ogrinfo -ro -so "PG:$url" landmarks_gis 2>&1)
 echo "$gis" | head -n 12
 check "ogrinfo counts every landmark in landmarks_gis ($total)" grep -q "Feature Count: $total\$" <<<"$gis"
 check "landmarks_gis is in WGS 84 with its NavRank column" grep -q "navrank: Integer" <<<"$gis"
+# Two template sources of the same ground, the second registered 4 m north and 3 m west of the
+# first: compare-sources measures that and keeps it.
+out=$("$navmark" db compare-sources 2>&1)
+check "compare-sources with one template source says there is nothing to compare" \
+  grep -q "no two template sources overlap" <<<"$out"
+"$navmark" ingest "$tif" --dem "$dem" --detector template --offset-ned 4,-3,0 -q >/dev/null 2>&1
+shifted=$(psql "$url" -Atc "SELECT max(id) FROM reference_sources")
+out=$("$navmark" db compare-sources 2>&1)
+echo "$out" | tail -n 3
+check "compare-sources measures the second template source's registration against the first" \
+  grep -qE "^  $template_source +$shifted +\+(3\.[6-9]|4\.[0-4])[0-9] +-(2\.[6-9]|3\.[0-4])[0-9] " <<<"$out"
+check "compare-sources keeps the pair's offset in the store" test "$(psql "$url" -Atc \
+  "SELECT count(*) FROM source_offsets WHERE source_a = $template_source AND source_b = $shifted AND abs(offset_north_m - 4) < 0.4")" = 1
+out=$("$navmark" db compare-sources --samples 0 2>&1 || true)
+check "compare-sources refuses zero samples" grep -q "samples" <<<"$out"
 "$navmark" db stop >/dev/null
 "$navmark" db status >/dev/null
 check "db status exits 3 when stopped" test $? -eq 3
