@@ -1,10 +1,13 @@
 // navmark db start | stop | status | url | migrate | summary | compare-sources
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
+#include <map>
 
 #include "cli/commands.h"
 #include "cli/home.h"
 #include "server/compare/source_comparison.h"
+#include "server/compare/source_consensus.h"
 #include "server/store/landmark_store.h"
 #include "server/store/migrations.h"
 
@@ -83,6 +86,20 @@ common::Status CompareSources(const std::string& conninfo,
                 f.sigma_north_m, f.sigma_east_m, f.spread_north_m, f.spread_east_m,
                 c.stored ? "" : "  (not stored)");
     if (!c.note.empty()) std::printf("       %s\n", c.note.c_str());
+  }
+  // The network of every pair the store holds (measured now or before).
+  auto stored = server::store::ListSourceOffsets(*conn);
+  if (!stored.ok()) return stored.status();
+  std::map<int, std::string> paths;
+  for (const auto& c : *done) paths[c.pair.a] = c.pair.a_path, paths[c.pair.b] = c.pair.b_path;
+  std::printf("\neach source against the consensus of those it overlaps (their mean; m):\n");
+  std::printf("  %-6s %9s %9s %8s %8s %6s %11s  %s\n", "source", "north", "east", "sigma_n",
+              "sigma_e", "pairs", "misclosure", "path");
+  for (const auto& s : server::compare::SourceConsensus(*stored)) {
+    const auto p = paths.find(s.source_id);
+    std::printf("  %-6d %+9.2f %+9.2f %8.2f %8.2f %6d %11.2f  %s\n", s.source_id, s.north_east.x(),
+                s.north_east.y(), s.sigma.x(), s.sigma.y(), s.pairs, s.misclosure_m,
+                p == paths.end() ? "" : std::filesystem::path(p->second).filename().c_str());
   }
   return common::OkStatus();
 }

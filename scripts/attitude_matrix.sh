@@ -8,7 +8,9 @@
 #              is the exact attitude, the floor every other sigma is compared with
 #   runs       each flight against its own year and every other year, `navmark locate` with
 #              no tracking flag (the default), and once per extra mode in --modes
-#              ("six-dof", "attitude-prior", "hold": the INS attitude held)
+#              ("six-dof", "attitude-prior", "hold": the INS attitude held); with
+#              --maps "single others" also against one map of every other year together
+#              (leave one out: database 2012+2014 for the 2009 flights; "others" alone: only it)
 # Prints one row per run: fixes (legs / turns), 3-D RSS mean and p95, attitude error of the
 # fixes (deg, mean), 1-sigma coverage N / E, fixes beyond 5 sigma, ms per frame; then per kind,
 # band and sigma the worst and the best cross-year pair beside the exact-attitude figure, and
@@ -18,7 +20,7 @@
 #
 # Usage: scripts/attitude_matrix.sh IMAGE IMAGE [IMAGE...] [--terrain-height M] [--bands "1 4"]
 #          [--kinds "brisk template"] [--sigmas "0 0.05 0.1 0.5 1 2"] [--tau S] [--modes ""]
-#          [--seeds "14"] [--caches DIR] [--locate "FLAGS"] [--out DIR]
+#          [--seeds "14"] [--maps "single"] [--caches DIR] [--locate "FLAGS"] [--out DIR]
 #   --locate "FLAGS": more navmark locate flags for every run, e.g. "--template-channels orientation"
 #   e.g. scripts/attitude_matrix.sh naip_2009.tif naip_2012.tif naip_2014.tif --terrain-height 480
 set -euo pipefail
@@ -26,17 +28,44 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 source "$root/scripts/experiment_lib.sh"
 bands="1" kinds="brisk template" sigmas="0 0.05 0.1 0.5 1 2" tau=300 modes="" seeds="14"
 terrain=(--terrain-height 0) caches="" out=$root/.navmark/attitude-matrix locate_flags=()
+maps="single"
 matrix_options 2 0 "--terrain-height:+terrain --bands:bands --kinds:kinds --sigmas:sigmas
-  --tau:tau --modes:modes --seeds:seeds --caches:/caches
+  --tau:tau --modes:modes --seeds:seeds --maps:maps --caches:/caches
   --locate:@locate_flags --out:out" "$@"
 experiment_out "$out"
 cd "$out"
 image_years
 bbox=$("$navmark" sim "${images[0]}" --print-bbox)
 
+# The databases a flight of year $1 is located against, one per line.
+dbs_for() {
+  local m o others=()
+  for m in $maps; do
+    case $m in
+      single) printf '%s\n' "${years[@]}" ;;
+      others)
+        for o in "${years[@]}"; do [[ $o == "$1" ]] || others+=("$o"); done
+        (IFS=+; echo "${others[*]}") ;;
+      *) echo "unknown --maps entry $m (single, others)" >&2; exit 2 ;;
+    esac
+  done
+}
+mapfile -t all_dbs < <(for y in "${years[@]}"; do dbs_for "$y"; done | awk '!seen[$0]++')
+[[ ${#all_dbs[@]} -gt 0 ]] || { echo "--maps names no database" >&2; exit 2; }
 if [[ -z $caches ]]; then
   caches=$out/cache
-  build_caches "$caches" "$bands" "$kinds" "${years[@]}"
+  build_caches "$caches" "$bands" "$kinds" "${all_dbs[@]}"
+else
+  # An earlier run's caches, and those of the databases it did not have.
+  missing=()
+  for db in "${all_dbs[@]}"; do
+    for band in $bands; do
+      for kind in $kinds; do
+        [[ -d $caches/b$band-$kind-$db ]] || { missing+=("$db"); break 2; }
+      done
+    done
+  done
+  [[ ${#missing[@]} -eq 0 ]] || build_caches "$caches" "$bands" "$kinds" "${missing[@]}"
 fi
 
 echo "rendering flights..." >&2
@@ -71,8 +100,9 @@ for band in $bands; do
       for seed in $seeds; do
         flight=$out/flight/b$band-$y-a$s-s$seed
         runs=()
+        mapfile -t dbs < <(dbs_for "$y")
         for kind in $kinds; do
-          for db in "${years[@]}"; do
+          for db in "${dbs[@]}"; do
             for mode in default $modes; do
               run=$out/run/b$band-$kind-$mode-$db-$y-a$s-s$seed
               # shellcheck disable=SC2046

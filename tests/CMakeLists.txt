@@ -180,7 +180,8 @@ navmark_test(store_landmark_store_test integration/server/store/landmark_store_t
 navmark_test(store_partitions_test integration/server/store/partitions_test.cc DB)
 navmark_test(store_landmark_writer_test integration/server/store/landmark_writer_test.cc DB)
 navmark_test(ingest_ingest_test integration/server/ingest/ingest_test.cc DB LIBS navmark_ingest)
-navmark_test(compare_template_offset_test unit/server/compare/template_offset_test.cc
+navmark_test(compare_test unit/server/compare/template_offset_test.cc
+             unit/server/compare/source_consensus_test.cc
              LIBS navmark_compare)
 navmark_test(compare_source_comparison_test integration/server/compare/source_comparison_test.cc
              DB LIBS navmark_compare navmark_ingest)

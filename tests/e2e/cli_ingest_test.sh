@@ -321,11 +321,13 @@ check "compare-sources with one template source says there is nothing to compare
 "$navmark" ingest "$tif" --dem "$dem" --detector template --offset-ned 4,-3,0 -q >/dev/null 2>&1
 shifted=$(psql "$url" -Atc "SELECT max(id) FROM reference_sources")
 out=$("$navmark" db compare-sources 2>&1)
-echo "$out" | tail -n 3
+echo "$out" | tail -n 7
 check "compare-sources measures the second template source's registration against the first" \
   grep -qE "^  $template_source +$shifted +\+(3\.[6-9]|4\.[0-4])[0-9] +-(2\.[6-9]|3\.[0-4])[0-9] " <<<"$out"
 check "compare-sources keeps the pair's offset in the store" test "$(psql "$url" -Atc \
   "SELECT count(*) FROM source_offsets WHERE source_a = $template_source AND source_b = $shifted AND abs(offset_north_m - 4) < 0.4")" = 1
+check "compare-sources places each source half the pair's offset from their consensus" \
+  grep -qE "^  $shifted +\+(1\.[89]|2\.[01])[0-9] +-1\.[3-6][0-9] " <<<"$out"
 out=$("$navmark" db compare-sources --samples 0 2>&1 || true)
 check "compare-sources refuses zero samples" grep -q "samples" <<<"$out"
 "$navmark" db stop >/dev/null
