@@ -36,8 +36,12 @@ using common::ExactText;
 
 // Bumped when ingestion would produce different landmarks from the same input.
 constexpr int kIngestAlgorithmVersion = 1;  // 1: blocks with owned cores, twins dropped
+// BRISK and ORB: 2, their keypoints where they are (features/feature_detector.cc: BRISK's
+// pyramid padded to whole layers, ORB's levels mapped by pixel centres; 1 put them up to half a
+// pixel and more left of and above).
+constexpr int kBriskOrbIngestVersion = 2;
 // Templates: 2, placed by their resampling's own scale (1 drifted up to a pixel across a block
-// whose GSD was a hair off the template's). Keypoints are as version 1 placed them.
+// whose GSD was a hair off the template's). AKAZE's keypoints are as version 1 placed them.
 constexpr int kTemplateIngestVersion = 2;
 
 struct OpenedDataset {
@@ -230,8 +234,11 @@ StatusOr<Inputs> OpenInputs(const IngestOptions& o, IngestReport* rep) {
 std::string SettingsText(const IngestOptions& o, const Inputs& in, double gsd_m) {
   const bool dem = in.dem != nullptr;
   nlohmann::json settings = {
-      {"algorithm_version", o.kind == common::DescriptorKind::kTemplate ? kTemplateIngestVersion
-                                                                        : kIngestAlgorithmVersion},
+      {"algorithm_version",
+       o.kind == common::DescriptorKind::kTemplate ? kTemplateIngestVersion
+       : o.kind == common::DescriptorKind::kBrisk || o.kind == common::DescriptorKind::kOrb
+           ? kBriskOrbIngestVersion
+           : kIngestAlgorithmVersion},
       {"descriptor", std::string(common::Name(o.kind))},
       {"bands", in.image.bands()},
       {"block_size", o.block_size},

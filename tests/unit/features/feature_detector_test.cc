@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "features/descriptor_padding.h"
 #include "support/test_files.h"
 
@@ -33,6 +35,75 @@ TEST(FeatureDetector, FrameFeaturesAreIngestsForEveryBinaryKind) {
     EXPECT_EQ(cv::norm(frame->descriptors, desc, cv::NORM_HAMMING), 0);
     EXPECT_GE(frame->extract_ms, 0);
   }
+}
+
+// Dark and bright Gaussian blobs of 1.5-5.5 px at known sub-pixel centres on a grid (pixel
+// centres at integers, as OpenCV's keypoints).
+cv::Mat BlobImage(int width, int height, std::vector<cv::Point2d>* centres) {
+  cv::Mat img(height, width, CV_32F, cv::Scalar(128));
+  uint64_t state = 1;
+  const auto uniform = [&] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return double(state >> 11) / double(1ULL << 53);
+  };
+  for (int gy = 1; gy < height / 48; ++gy) {
+    for (int gx = 1; gx < width / 48; ++gx) {
+      const double s = 1.5 + 4 * uniform();
+      const double x = 48 * gx + 8 * (uniform() - 0.5), y = 48 * gy + 8 * (uniform() - 0.5);
+      const double a = uniform() < 0.5 ? -90 : 90;
+      centres->push_back({x, y});
+      for (int r = std::max(0, int(y - 4 * s)); r <= std::min(height - 1, int(y + 4 * s) + 1);
+           ++r) {
+        for (int c = std::max(0, int(x - 4 * s)); c <= std::min(width - 1, int(x + 4 * s) + 1);
+             ++c) {
+          const double d2 = (c - x) * (c - x) + (r - y) * (r - y);
+          img.at<float>(r, c) += float(a * std::exp(-d2 / (2 * s * s)));
+        }
+      }
+    }
+  }
+  cv::Mat grey;
+  img.convertTo(grey, CV_8U);
+  return grey;
+}
+
+// OpenCV's BRISK alone puts keypoints 0.26-0.70 px left of and above the blobs' centres on
+// average over these sizes (its pyramid's layers do not divide them evenly); the detector
+// pads the image so that they do.
+// ORB's levels put theirs 0.5 px left of and above on average (see PlaceOrbLevels); AKAZE's lie
+// on the blobs as OpenCV gives them.
+TEST(FeatureDetector, KeypointsLieOnTheBlobsWhateverTheImageSize) {
+  for (const DescriptorKind kind :
+       {DescriptorKind::kBrisk, DescriptorKind::kOrb, DescriptorKind::kAkaze})
+    for (const cv::Size size : {cv::Size(640, 480), cv::Size(934, 724), cv::Size(1001, 763)}) {
+      SCOPED_TRACE(std::string(common::Name(kind)) + " " + std::to_string(size.width) + " x " +
+                   std::to_string(size.height));
+      auto det = FeatureDetector::Create(kind, 5000, kind == DescriptorKind::kAkaze ? 0 : 20);
+      ASSERT_TRUE(det.ok());
+      std::vector<cv::Point2d> centres;
+      const cv::Mat img = BlobImage(size.width, size.height, &centres);
+      std::vector<cv::KeyPoint> kps;
+      cv::Mat desc;
+      ASSERT_TRUE(det->DetectAndDescribe(img, cv::Mat(), &kps, &desc).ok());
+      ASSERT_EQ(desc.rows, static_cast<int>(kps.size()));
+      cv::Point2d sum(0, 0);
+      int n = 0;
+      for (const cv::KeyPoint& k : kps) {
+        // Every descriptor was taken from the image, none from the padding.
+        EXPECT_LT(k.pt.x + 0.92 * k.size, size.width);
+        EXPECT_LT(k.pt.y + 0.92 * k.size, size.height);
+        double best = 1e9;
+        cv::Point2d d;
+        for (const auto& c : centres) {
+          const cv::Point2d e(k.pt.x - c.x, k.pt.y - c.y);
+          if (cv::norm(e) < best) best = cv::norm(e), d = e;
+        }
+        if (best < 3) sum += d, ++n;
+      }
+      ASSERT_GT(n, 80);
+      EXPECT_LT(std::abs(sum.x / n), 0.2);
+      EXPECT_LT(std::abs(sum.y / n), 0.2);
+    }
 }
 
 TEST(FeatureDetector, SiftFramesHaveNoBinaryFeatures) {
