@@ -177,8 +177,11 @@ TEST_F(FineTracker, EstimatesTheAttitudeTheInsHasWrong) {
 }
 
 // The fix's attitude Jacobian says how the INS attitude moves it (what the navigation filter
-// is told): the INS attitude moved by 0.15 degree in roll, then in pitch, moves the estimated
-// fix by -J times that, within a tenth of the move and the noise of re-matching.
+// is told): the INS attitude moved by 0.15 degree either way in roll, then in pitch, moves the
+// estimated fix by -J times that (the central difference: half the fix's move from -0.15 to
+// +0.15 degree), within a tenth of the move and the noise of re-matching (a step may change a
+// few of the 213 inliers: +0.15 degree of roll alone changes 3, and the fix 0.125 m beyond
+// the prediction, where -0.15 degree changes none).
 TEST_F(FineTracker, AttitudeJacobianPredictsHowThePriorMovesTheFix) {
   const Frame f = Render(*world_, 30);
   const PosePrior prior = NearPrior(f, 0.2);
@@ -187,12 +190,15 @@ TEST_F(FineTracker, AttitudeJacobianPredictsHowThePriorMovesTheFix) {
   // Between holding (J the full lever of the depth) and ignoring it (J = 0).
   EXPECT_GT(a.attitude_jacobian.norm(), 10.0);
   for (int k = 0; k < 2; ++k) {
-    PosePrior moved = prior;
     const double step = DegToRad(0.15);
-    (k == 0 ? moved.attitude.roll : moved.attitude.pitch) += step;
-    const TrackResult b = TrackFrame(f.keypoints, world_->landmarks, f.camera, f.mount, moved, {});
+    PosePrior up = prior, down = prior;
+    (k == 0 ? up.attitude.roll : up.attitude.pitch) += step;
+    (k == 0 ? down.attitude.roll : down.attitude.pitch) -= step;
+    const TrackResult b = TrackFrame(f.keypoints, world_->landmarks, f.camera, f.mount, up, {});
+    const TrackResult c = TrackFrame(f.keypoints, world_->landmarks, f.camera, f.mount, down, {});
     ASSERT_TRUE(b.fix) << b.reason;
-    const Eigen::Vector3d seen = common::LocalNed(a.body).ToNed(b.body);
+    ASSERT_TRUE(c.fix) << c.reason;
+    const Eigen::Vector3d seen = 0.5 * common::LocalNed(c.body).ToNed(b.body);
     const Eigen::Vector3d predicted = -a.attitude_jacobian.col(k) * step;
     EXPECT_LT((seen - predicted).head<2>().norm(), 0.1 * predicted.head<2>().norm() + 0.1)
         << "axis " << k << ": moved " << seen.transpose() << ", predicted "
