@@ -27,8 +27,12 @@ common::StatusOr<PassData> LocateOnce(
     double pointing_sigma_rad, double bias_m, const CalibrationObserver& observer) {
   std::error_code ec;
   std::filesystem::remove(o.journal, ec);
+  // The camera is measured against the landmarks' stored places: residuals learned along the
+  // flight (track/landmark_residuals.h) would fold the camera's own error into the map.
+  client::NavigatorOptions nav_options = o.navigator;
+  nav_options.locator.learn_residuals = false;
   NAVMARK_ASSIGN_OR_RETURN(
-      auto nav, client::Navigator::Start(cache, camera, mount, o.navigator, frames[0].ins,
+      auto nav, client::Navigator::Start(cache, camera, mount, nav_options, frames[0].ins,
                                          o.journal, o.flight_name));
   PassData pass;
   double sum_err = 0;

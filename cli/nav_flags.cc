@@ -140,6 +140,7 @@ std::string SettingsJson(const TrackFlags& t, const NavFlags& f, const std::stri
                    {"relief_sigma_m", t.relief_sigma},
                    {"image_noise", t.image_noise},
                    {"robust_loss", t.robust_loss},
+                   {"learn_residuals", t.learn_residuals},
                    {"camera", t.camera_file.empty() ? "nominal" : t.camera_file},
                    {"scale_filter", !t.no_scale_filter},
                    {"k", t.k},

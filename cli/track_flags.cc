@@ -49,6 +49,13 @@ void AddTrackFlags(CLI::App* cmd, TrackFlags& f) {
                   "farther off weighs less (0: least squares)")
       ->check(CLI::Range(0.0, 100.0))
       ->capture_default_str();
+  cmd->add_option("--learn-residuals", f.learn_residuals,
+                  "on: each landmark moved by where the flight's earlier fixes saw it (its mean "
+                  "residual, shrunk by how much of it the sightings' scatter explains; the "
+                  "frame's mean move left to the pose): another year's imagery's differences "
+                  "repeat from frame to frame; off: the landmarks where the map has them")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
   cmd->add_flag("--no-scale-filter", f.no_scale_filter, "keep every landmark and keypoint scale");
   cmd->add_option("--template-channels", f.template_channels,
                   "with --kind template, the channels correlated: cfog (oriented gradients, Ye et "
@@ -101,6 +108,7 @@ client::NavigatorOptions NavigatorOptionsFrom(const TrackFlags& f, common::Descr
   lo.templates.channels = channels.ok() ? *channels : features::ChannelKind::kCfog;
   o.template_search.channels = lo.templates.channels;
   lo.templates.max_templates = f.templates;
+  lo.learn_residuals = f.learn_residuals == "on";
   return o;
 }
 

@@ -23,6 +23,7 @@ struct TrackFlags {
   double relief_sigma = 3;
   std::string image_noise = "residuals";
   double robust_loss = 1;
+  std::string learn_residuals = "on";
   bool six_dof = false, hold_attitude = false, attitude_prior = false, no_scale_filter = false;
 };
 

@@ -113,6 +113,8 @@ navmark_test(client_fine_tracker_test unit/client/track/fine_tracker_test.cc
              LIBS navmark_client_track navmark_test_plane_world)
 navmark_test(client_template_tracker_test unit/client/track/template_tracker_test.cc
              LIBS navmark_client_track navmark_test_plane_world)
+navmark_test(client_landmark_residuals_test unit/client/track/landmark_residuals_test.cc
+             LIBS navmark_client_track)
 navmark_test(client_wide_area_search_test unit/client/search/wide_area_search_test.cc
              LIBS navmark_client_search navmark_client_track navmark_test_plane_world)
 # The layout's include rules on the sources (docs/architecture.md).

@@ -102,14 +102,16 @@ common::StatusOr<LocateResult> OnboardLocator::Locate(const features::FrameFeatu
                              match::ResolvableLandmarkScales(camera_, agl, o_.min_keypoint_px));
   }
   double db_min_scale = 1e300;
-  NAVMARK_ASSIGN_OR_RETURN(const match::Landmarks lm,
+  NAVMARK_ASSIGN_OR_RETURN(match::Landmarks lm,
                            GatherLandmarks(nw, se, scale_filter, window, &out, &db_min_scale));
+  if (o_.learn_residuals) residuals_.Apply(&lm);
   out.landmarks = int(lm.size());
   out.load_ms = load_clock.Ms();
   if (templates) {
     out.extract_ms = features.extract_ms;
     out.track = track::TrackFrameByTemplates(features.grey, lm, camera_, mount_, prior, o_.tracker,
                                              o_.templates, &template_channels_);
+    if (o_.learn_residuals) residuals_.Learn(out.track, camera_, mount_);
     return out;
   }
 
@@ -128,6 +130,7 @@ common::StatusOr<LocateResult> OnboardLocator::Locate(const features::FrameFeatu
   out.keypoints = int(ik.size());
   out.extract_ms = features.extract_ms;
   out.track = track::TrackFrame(ik, lm, camera_, mount_, prior, o_.tracker);
+  if (o_.learn_residuals) residuals_.Learn(out.track, camera_, mount_);
   return out;
 }
 

@@ -11,6 +11,7 @@
 #include "client/cache/tile_cache.h"
 #include "client/match/scale_filter.h"
 #include "client/track/fine_tracker.h"
+#include "client/track/landmark_residuals.h"
 #include "client/track/template_tracker.h"
 #include "common/camera.h"
 #include "common/tiles.h"
@@ -27,6 +28,8 @@ struct LocatorOptions {
   int max_landmarks = 10000;                // k, best NavRank first over the tiles read
   bool scale_filter = true;                 // §5.5.5
   double min_keypoint_px = 12;              // BRISK's smallest keypoint
+  // Each landmark moved by what the flight's earlier fixes learned of it (landmark_residuals.h).
+  bool learn_residuals = true;
 };
 
 struct LocateResult {
@@ -61,6 +64,7 @@ class OnboardLocator {
                                                      LocateResult* out, double* db_min_scale);
   cache::CachedLandmarks tiles_;
   match::TemplateChannelCache template_channels_;
+  LandmarkResiduals residuals_;
   common::PinholeIntrinsics camera_;
   common::CameraMount mount_;
   LocatorOptions o_;
