@@ -141,6 +141,7 @@ std::string SettingsJson(const TrackFlags& t, const NavFlags& f, const std::stri
                    {"image_noise", t.image_noise},
                    {"robust_loss", t.robust_loss},
                    {"learn_residuals", t.learn_residuals},
+                   {"map_sigma_per_spread", t.map_sigma_per_spread},
                    {"camera", t.camera_file.empty() ? "nominal" : t.camera_file},
                    {"scale_filter", !t.no_scale_filter},
                    {"k", t.k},

@@ -1,5 +1,8 @@
 #include "cli/run_rows.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include "common/degree_fields.h"
 #include "common/geodesy.h"
 
@@ -75,6 +78,7 @@ flight::FixRow FixRowOf(int64_t frame, double time_s, const client::FrameOutcome
     row.var_d_m2 = t.cov_ned(2, 2);
     row.rms_px = t.rms_px;
     row.noise_scale = t.noise_scale;
+    row.map_sigma_m = std::sqrt(std::max(0.0, t.map_var_m2));
   }
   row.inliers = t.inliers;
   row.candidates = t.candidates;

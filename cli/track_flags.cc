@@ -56,6 +56,13 @@ void AddTrackFlags(CLI::App* cmd, TrackFlags& f) {
                   "repeat from frame to frame; off: the landmarks where the map has them")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
+  cmd->add_option("--map-sigma-per-spread", f.map_sigma_per_spread,
+                  "with --learn-residuals on: the fixes' map sigma (the offset the landmarks "
+                  "under the footprint share) is this many times the spread of what repeats in "
+                  "their residuals, once the flight has learned it (--map-sigma until then); "
+                  "0: --map-sigma throughout")
+      ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
   cmd->add_flag("--no-scale-filter", f.no_scale_filter, "keep every landmark and keypoint scale");
   cmd->add_option("--template-channels", f.template_channels,
                   "with --kind template, the channels correlated: cfog (oriented gradients, Ye et "
@@ -109,6 +116,7 @@ client::NavigatorOptions NavigatorOptionsFrom(const TrackFlags& f, common::Descr
   o.template_search.channels = lo.templates.channels;
   lo.templates.max_templates = f.templates;
   lo.learn_residuals = f.learn_residuals == "on";
+  lo.map_sigma_per_spread = f.map_sigma_per_spread;
   return o;
 }
 

@@ -24,6 +24,7 @@ struct TrackFlags {
   std::string image_noise = "residuals";
   double robust_loss = 1;
   std::string learn_residuals = "on";
+  double map_sigma_per_spread = client::track::LocatorOptions{}.map_sigma_per_spread;
   bool six_dof = false, hold_attitude = false, attitude_prior = false, no_scale_filter = false;
 };
 

@@ -44,6 +44,9 @@ struct FixRow {
   // (1 when the stated noise fits; the covariance is scaled by it when above 1); 0 in runs
   // written before them and on frames with no pose.
   double rms_px = 0, noise_scale = 0;
+  // The map's share of var_n_m2 and var_e_m2 as a sigma (m per axis: the offset the
+  // footprint's landmarks share, as stated or as the flight learned it); 0 as above.
+  double map_sigma_m = 0;
   bool operator==(const FixRow&) const = default;
 };
 

@@ -105,11 +105,12 @@ common::StatusOr<LocateResult> OnboardLocator::Locate(const features::FrameFeatu
   NAVMARK_ASSIGN_OR_RETURN(match::Landmarks lm,
                            GatherLandmarks(nw, se, scale_filter, window, &out, &db_min_scale));
   if (o_.learn_residuals) residuals_.Apply(&lm);
+  const TrackerOptions tracker = TrackerForThisFrame();
   out.landmarks = int(lm.size());
   out.load_ms = load_clock.Ms();
   if (templates) {
     out.extract_ms = features.extract_ms;
-    out.track = track::TrackFrameByTemplates(features.grey, lm, camera_, mount_, prior, o_.tracker,
+    out.track = track::TrackFrameByTemplates(features.grey, lm, camera_, mount_, prior, tracker,
                                              o_.templates, &template_channels_);
     if (o_.learn_residuals) residuals_.Learn(out.track, camera_, mount_);
     return out;
@@ -129,9 +130,21 @@ common::StatusOr<LocateResult> OnboardLocator::Locate(const features::FrameFeatu
                                                              keep.empty() ? nullptr : &keep);
   out.keypoints = int(ik.size());
   out.extract_ms = features.extract_ms;
-  out.track = track::TrackFrame(ik, lm, camera_, mount_, prior, o_.tracker);
+  out.track = track::TrackFrame(ik, lm, camera_, mount_, prior, tracker);
   if (o_.learn_residuals) residuals_.Learn(out.track, camera_, mount_);
   return out;
+}
+
+std::optional<double> OnboardLocator::learned_map_sigma() const {
+  const double tau2 = residuals_.landmark_variance();
+  if (!o_.learn_residuals || !(o_.map_sigma_per_spread > 0) || !(tau2 > 0)) return std::nullopt;
+  return o_.map_sigma_per_spread * std::sqrt(tau2);
+}
+
+TrackerOptions OnboardLocator::TrackerForThisFrame() const {
+  TrackerOptions t = o_.tracker;
+  if (const auto s = learned_map_sigma()) t.map_sigma_m = *s;
+  return t;
 }
 
 }  // namespace navmark::client::track

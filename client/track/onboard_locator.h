@@ -30,6 +30,12 @@ struct LocatorOptions {
   double min_keypoint_px = 12;              // BRISK's smallest keypoint
   // Each landmark moved by what the flight's earlier fixes learned of it (landmark_residuals.h).
   bool learn_residuals = true;
+  // With learning on, the fixes' map sigma (TrackerOptions::map_sigma_m, the map's offset
+  // shared under the footprint) once the flight has learned its landmarks' spread tau (what
+  // repeats of their residuals, per axis): this many times tau; tracker.map_sigma_m until
+  // then. 0: tracker.map_sigma_m throughout. Why and how it was measured: docs/aircraft.md,
+  // "The map's error learned along the flight".
+  double map_sigma_per_spread = 0.3;
 };
 
 struct LocateResult {
@@ -51,11 +57,16 @@ class OnboardLocator {
   // Cache entries that failed their checksum (cache/cached_landmarks.h: the rule).
   const std::vector<common::TileId>& damaged_tiles() const { return tiles_.damaged(); }
   const LocatorOptions& options() const { return o_; }
+  // The map sigma the flight has learned (map_sigma_per_spread times its landmarks' spread;
+  // m per axis), once it has; the fixes carry it.
+  std::optional<double> learned_map_sigma() const;
 
  private:
   // How far from the aircraft the frame can see the ground (m): the image diagonal's ground
   // half-extent at `agl`, tilted by the mount, plus 3 sigma of the prior position.
   double FootprintReach(double agl, const PosePrior& prior) const;
+  // The tracker's options with the map sigma the flight has learned (map_sigma_per_spread).
+  TrackerOptions TrackerForThisFrame() const;
   // The landmarks of the tiles from `nw` to `se` within the scale window (with the filter on),
   // the best `max_landmarks` by NavRank; counts tiles into `out`, and the finest scale kept.
   common::StatusOr<match::Landmarks> GatherLandmarks(const common::TileId& nw,

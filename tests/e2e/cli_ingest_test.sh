@@ -204,6 +204,20 @@ check "fixes.csv gives each fix's residuals and their noise factor" python3 -c "
 import csv, sys
 rows = [r for r in csv.DictReader(open('$home/runts/fixes.csv')) if r['status'] == 'fix']
 sys.exit(0 if rows and all(float(r['noise_scale']) > 0 and float(r['rms_px']) > 0 for r in rows) else 1)"
+# Over its own year's map the flight's landmarks repeat no miss beyond their scatter: the map
+# sigma the fixes carry starts at --map-sigma and falls to what the flight learned.
+check "fixes.csv states the map's sigma: --map-sigma first, then learned (own year: < 1 m)" python3 -c "
+import csv, sys
+rows = [r for r in csv.DictReader(open('$home/runts/fixes.csv')) if r['status'] == 'fix']
+s = [float(r['map_sigma_m']) for r in rows]
+sys.exit(0 if len(s) > 10 and s[0] == 2.5 and 0 < s[-1] < 1.0 else 1)"
+check "run.json records the map sigma per spread" grep -q '"map_sigma_per_spread": *0.3' "$home/runts/run.json"
+"$navmark" locate "$home/flight" --cache "$home/cachet" --zoom 13 --kind template --out "$home/runms" \
+  --map-sigma-per-spread 0 -q >/dev/null 2>&1
+check "with --map-sigma-per-spread 0 every fix keeps --map-sigma" python3 -c "
+import csv, sys
+rows = [r for r in csv.DictReader(open('$home/runms/fixes.csv')) if r['status'] == 'fix']
+sys.exit(0 if len(rows) > 10 and all(float(r['map_sigma_m']) == 2.5 for r in rows) else 1)"
 out=$("$navmark" locate "$home/flight" --cache "$home/cachet" --kind template --out "$home/runx" \
   --image-noise guessed 2>&1 || true)
 check "an unknown way to take the image's noise is refused, naming the choices" grep -q "residuals" <<<"$out"

@@ -44,6 +44,7 @@ RunOutput SomeRun() {
     f.extract_ms = 2.5;
     f.rms_px = 0.25 + i;
     f.noise_scale = 0.5 * i;
+    f.map_sigma_m = 2.5 - 0.75 * i;
     run.fixes.push_back(f);
     NavRow n;
     n.frame = i;
@@ -129,12 +130,13 @@ TEST(RunFolder, ANavTableWithoutTheMapsColumnsReads) {
 TEST(RunFolder, AFixesTableWithoutTheResidualColumnsReads) {
   navmark::testing::TempDir dir;
   ASSERT_TRUE(WriteRun(dir.Path("run"), SomeRun()).ok());
-  EXPECT_EQ(DropColumns(dir.Path("run/fixes.csv"), {"rms_px", "noise_scale"}), 2);
+  EXPECT_EQ(DropColumns(dir.Path("run/fixes.csv"), {"rms_px", "noise_scale", "map_sigma_m"}), 3);
   auto back = ReadRun(dir.Path("run"));
   ASSERT_TRUE(back.ok()) << back.status().ToString();
   ASSERT_EQ(back->fixes.size(), 3u);
   EXPECT_EQ(back->fixes[2].rms_px, 0);
   EXPECT_EQ(back->fixes[2].noise_scale, 0);
+  EXPECT_EQ(back->fixes[2].map_sigma_m, 0);
   EXPECT_EQ(back->fixes[2].inliers, 42);
 }
 
