@@ -109,6 +109,13 @@ void PrintSummary(const LocateFlags& f, const flight::Flight& flight, int64_t n,
         "ground): the search could not find the aircraft there; preload the whole extent\n",
         100 * ts->unmapped_fraction());
   }
+  if (const auto s = nav.learned_map_sigma(); s && f.track.map_sigma_per_spread > 0) {
+    // What the flight learned of its map: how far its landmarks' misses repeat (tau).
+    std::printf(
+        "  the map as the flight saw it: its landmarks' misses repeat by %.2f m per axis; the "
+        "fixes carried %.2f m for the map's shared offset (fixes.csv map_sigma_m)\n",
+        *s / f.track.map_sigma_per_spread, *s);
+  }
   if (!camera_finding.empty()) std::printf("  %s\n", camera_finding.c_str());
   if (!damaged.empty()) {
     std::printf(

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -122,6 +123,8 @@ class Navigator {
   }
   // Cache entries that failed their checksum this flight (cache/cached_landmarks.h).
   std::vector<common::TileId> damaged_tiles() const;
+  // The map sigma the fixes carry as the flight learned it (track::OnboardLocator), once it has.
+  std::optional<double> learned_map_sigma() const { return locator_.learned_map_sigma(); }
   // Whether the fixes so far say the camera looks miscalibrated (camera_check.h): "" if not.
   std::string camera_finding() const { return camera_check_.Finding(); }
 

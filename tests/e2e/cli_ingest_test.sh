@@ -211,6 +211,7 @@ import csv, sys
 rows = [r for r in csv.DictReader(open('$home/runts/fixes.csv')) if r['status'] == 'fix']
 s = [float(r['map_sigma_m']) for r in rows]
 sys.exit(0 if len(s) > 10 and s[0] == 2.5 and 0 < s[-1] < 1.0 else 1)"
+check "the summary says what the flight learned of its map" grep -qE "the map as the flight saw it: its landmarks' misses repeat by [0-9.]+ m per axis; the fixes carried 0\.[0-9]+ m" <<<"$out"
 check "run.json records the map sigma per spread" grep -q '"map_sigma_per_spread": *0.3' "$home/runts/run.json"
 "$navmark" locate "$home/flight" --cache "$home/cachet" --zoom 13 --kind template --out "$home/runms" \
   --map-sigma-per-spread 0 -q >/dev/null 2>&1
