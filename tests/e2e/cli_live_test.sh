@@ -73,7 +73,8 @@ start_fly() {
     "${track[@]}" --out "$home/$run" --idle-exit 3 -q "$@" >"$home/$run.log" 2>&1 &
   fly_pid=$!
   pids+=($fly_pid)
-  for _ in $(seq 100); do grep -qs "^fly: INS lines" "$home/$run.log" && break; sleep 0.05; done
+  # Up to a minute: under the sanitizers on a loaded machine fly takes seconds to start.
+  for _ in $(seq 1200); do grep -qs "^fly: INS lines" "$home/$run.log" && break; sleep 0.05; done
 }
 
 # At the flight's own pace: every frame navigated, the fixes the offline ones.
@@ -156,7 +157,7 @@ if [[ -z $gpspipe ]] || ! command -v gpsd >/dev/null; then
   fail=$((fail + 1))
 else
   start_fly livegps --nmea "pty:$home/gps" --nmea-rate 2
-  for _ in $(seq 100); do [[ -e $home/gps ]] && break; sleep 0.05; done
+  for _ in $(seq 1200); do [[ -e $home/gps ]] && break; sleep 0.05; done
   gport=$(free_tcp_port)
   gpsd -N -n -b -S "$gport" -F "$home/gpsd.sock" "$home/gps" >"$home/gpsd.log" 2>&1 &
   pids+=($!)
@@ -203,7 +204,7 @@ EOF
 )
   check "gpsd reads fly's NMEA: gpspipe -w shows its positions and errors ($verdict)" test "$verdict" = yes
   if [[ $verdict != yes ]]; then
-    echo "gpsd's log:"; cat "$home/gpsd.log"; echo "gpspipe -w:"; head -c 2000 "$home/gpspipe.json"
+    echo "fly's log:"; cat "$home/livegps.log"; echo "gpsd's log:"; cat "$home/gpsd.log"; echo "gpspipe -w:"; head -c 2000 "$home/gpspipe.json"
   fi
 fi
 
