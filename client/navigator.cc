@@ -569,7 +569,11 @@ void Navigator::FillNav(NavOutcome* nav) const {
   nav->valid = filter_.started();
   if (!nav->valid) return;
   nav->position = filter_.position();
-  nav->cov_ned = filter_.position_cov_ned();
+  // Once the flight has learned how far its map's landmarks disagree, the map's shared offset
+  // in the solution's sigma is what the fixes carry for it (docs/aircraft.md, "The map's error
+  // learned along the flight"); tracking's own prior keeps the filter's covariance.
+  const auto learned = learned_map_sigma();
+  nav->cov_ned = learned ? filter_.position_cov_ned_learned(*learned) : filter_.position_cov_ned();
   nav->velocity_error = filter_.velocity_error();
   nav->velocity_sigma = filter_.velocity_sigma();
   nav->attitude_error = filter_.attitude_error();

@@ -127,6 +127,28 @@ FixDecision MultipleModelFilter::Reset(const FixReading& fix) {
   return d;
 }
 
+Eigen::Matrix3d MultipleModelFilter::mixture_position_cov_ned() const {
+  if (members_.size() == 1 || !combined_.started()) return combined_.position_cov_ned();
+  Eigen::Matrix3d P = Eigen::Matrix3d::Zero();
+  const common::Geodetic x = combined_.position();
+  for (size_t i = 0; i < members_.size(); ++i) {
+    const Eigen::Vector3d d = common::LocalNed(x).ToNed(members_[i].position());
+    P += mu_[i] * (members_[i].position_cov_ned() + d * d.transpose());
+  }
+  return 0.5 * (P + P.transpose());
+}
+
+Eigen::Matrix3d MultipleModelFilter::position_cov_ned_learned(double shared_map_sigma_m) const {
+  if (members_.size() == 1 || !combined_.started()) return combined_.position_cov_ned();
+  // The mixture's own covariance, the good map's member (the first) with the learned offset
+  // beside it: that member has no offset of its own, and the map-off member carries its own.
+  const double v = shared_map_sigma_m * shared_map_sigma_m;
+  Eigen::Matrix3d P = mixture_position_cov_ned();
+  P(0, 0) += mu_.front() * v;
+  P(1, 1) += mu_.front() * v;
+  return P;
+}
+
 void MultipleModelFilter::Combine() {
   combined_ = members_.front();
   if (members_.size() == 1 || !combined_.started()) return;

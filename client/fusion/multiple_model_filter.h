@@ -39,6 +39,18 @@ class MultipleModelFilter {
   // InsErrorFilter states them.
   common::Geodetic position() const { return combined_.position(); }
   Eigen::Matrix3d position_cov_ned() const { return combined_.position_cov_ned(); }
+  // The mixture's own position covariance: each member's about the mixture, weighed by its
+  // probability (position_cov_ned() keeps the map-off member's).
+  Eigen::Matrix3d mixture_position_cov_ned() const;
+  // The solution's covariance once the flight has learned how far its map is off: the
+  // mixture's own, with the map's offset that every fix shares (`shared_map_sigma_m` per
+  // horizontal axis: what the flight learned, track/onboard_locator.h) considered beside the
+  // good map's member, which has none of its own (a consider term: Schmidt-Kalman, Simon
+  // 2006, §7.5). position_cov_ned() keeps the map-off member's instead, since no run of fixes
+  // shows the offset; but mixing drains that member's offset at every fix while the good map
+  // is the likelier (MultipleModelFilter test: NEES 8.6 over a map 2 m off). With one member:
+  // position_cov_ned(), whose filter carries its own offset.
+  Eigen::Matrix3d position_cov_ned_learned(double shared_map_sigma_m) const;
   Eigen::Vector2d velocity_error() const { return combined_.velocity_error(); }
   Eigen::Vector2d velocity_sigma() const { return combined_.velocity_sigma(); }
   Eigen::Vector3d attitude_error() const { return combined_.attitude_error(); }

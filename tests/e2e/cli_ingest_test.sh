@@ -219,6 +219,17 @@ check "with --map-sigma-per-spread 0 every fix keeps --map-sigma" python3 -c "
 import csv, sys
 rows = [r for r in csv.DictReader(open('$home/runms/fixes.csv')) if r['status'] == 'fix']
 sys.exit(0 if len(rows) > 10 and all(float(r['map_sigma_m']) == 2.5 for r in rows) else 1)"
+# The navigation solution's sigma takes the learned offset too; its position does not change.
+"$navmark" locate "$home/flight" --cache "$home/cachet" --zoom 13 --kind template --out "$home/runml" \
+  -q >/dev/null 2>&1
+check "over its own year's map the solution's sigma is the learned one's, smaller; its position the same" python3 -c "
+import csv, sys
+a = list(csv.DictReader(open('$home/runml/nav.csv')))
+b = list(csv.DictReader(open('$home/runms/nav.csv')))
+same = len(a) == len(b) > 10 and all(x['lat_deg'] == y['lat_deg'] and x['lon_deg'] == y['lon_deg'] for x, y in zip(a, b))
+va, vb = float(a[-1]['var_n_m2']), float(b[-1]['var_n_m2'])
+print('last var_n', va, 'against', vb)
+sys.exit(0 if same and 0 < va < vb else 1)"
 out=$("$navmark" locate "$home/flight" --cache "$home/cachet" --kind template --out "$home/runx" \
   --image-noise guessed 2>&1 || true)
 check "an unknown way to take the image's noise is refused, naming the choices" grep -q "residuals" <<<"$out"

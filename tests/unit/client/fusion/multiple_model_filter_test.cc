@@ -2,6 +2,8 @@
 // whose map wanders (a Gauss-Markov offset of the filter's map sigma and time under them): it
 // follows the good map where there is one, without the offset a single map-estimating filter
 // invents, and stays honest where the map is off; with one member it is that filter exactly.
+// Over a map off by a constant only, the covariance with the flight's learned offset stays
+// honest where the map-off member's loses the offset.
 #include "client/fusion/multiple_model_filter.h"
 
 #include <gtest/gtest.h>
@@ -102,6 +104,91 @@ TEST(MultipleModelFilter, FollowsAGoodMapAndStaysHonestWhereTheMapIsOff) {
   EXPECT_LT(bank_off.error_m, 1.1 * single_off.error_m);
   EXPECT_GT(bank_off.nees, 1.5);
   EXPECT_LT(bank_off.nees, 4.5);
+}
+
+// A map off by a constant offset only (one year's registration against another, shared by
+// every fix, no wander): each hypothesis explains it, the good map's as the INS's own error,
+// so the bank follows the good map and the map-off member's covariance, mixed from it at
+// every fix, loses the offset; the flight's learned offset considered beside the mixture's
+// own covariance keeps the sigma honest. 30 flights of 5 minutes.
+TEST(MultipleModelFilter, ALearnedSharedOffsetKeepsTheSigmaHonestOverAMapOffByAConstant) {
+  constexpr int kSeeds = 30, kSteps = 150;
+  constexpr double kOffset = 2;  // m per axis
+  double nees_off_member = 0, nees_learned = 0, nees_learned_small = 0, map_off = 0;
+  int counted = 0;
+  for (int seed = 1; seed <= kSeeds; ++seed) {
+    FusionOptions drawn;  // the map's error in the fixes: a constant offset only
+    drawn.map_sigma_m = 1e-3;
+    drawn.map_bias_sigma_m = kOffset;
+    std::vector<Step> flight = Fly(seed, kSteps, false, kSharpFix);
+    testing_flight::AddMapError(seed, drawn, &flight);
+    MultipleModelFilter f{FusionOptions{}};
+    for (int k = 0; const Step& st : flight) {
+      ASSERT_TRUE(f.Predict(st.ins).ok());
+      f.Update(st.fix);
+      if (k++ < 20) continue;
+      const Eigen::Vector3d e = common::LocalNed(st.truth).ToNed(f.position());
+      nees_off_member += e.dot(f.position_cov_ned().ldlt().solve(e));
+      nees_learned += e.dot(f.position_cov_ned_learned(kOffset).ldlt().solve(e));
+      nees_learned_small += e.dot(f.position_cov_ned_learned(kOffset / 4).ldlt().solve(e));
+      map_off += f.map_off_probability();
+      ++counted;
+    }
+  }
+  nees_off_member /= counted;
+  nees_learned /= counted;
+  nees_learned_small /= counted;
+  map_off /= counted;
+  std::printf(
+      "a constant map offset of %.0f m per axis: map off %.2f, NEES %.2f with the map-off "
+      "member's covariance, %.2f with the offset learned, %.2f with a quarter of it\n",
+      kOffset, map_off, nees_off_member, nees_learned, nees_learned_small);
+  EXPECT_LT(map_off, 0.3) << "the bank follows the good map";
+  // The 95 % band of the mean NEES of 30 honest flights is about 2.3-3.9 (their frames are
+  // correlated, so the band is wider than the frames' count would make it).
+  EXPECT_GT(nees_off_member, 3.9) << "the map-off member's covariance lost the offset";
+  EXPECT_GT(nees_learned, 2.3);
+  EXPECT_LT(nees_learned, 3.9);
+  EXPECT_GT(nees_learned_small, 3.9) << "the learned offset is what keeps it honest";
+
+  // Over a map that is off and wanders (the defaults' model) the map-off member is the likelier
+  // and carries the offset itself: considering it beside the good map's member only keeps the
+  // sigma as honest as the member's own.
+  double nees_wander = 0, nees_wander_learned = 0;
+  counted = 0;
+  for (int seed = 1; seed <= 20; ++seed) {
+    const FusionOptions o;
+    MultipleModelFilter f(o);
+    for (int k = 0; const Step& st : FlyOverMap(seed, 100, true, o)) {
+      ASSERT_TRUE(f.Predict(st.ins).ok());
+      f.Update(st.fix);
+      if (k++ < 20) continue;
+      const Eigen::Vector3d e = common::LocalNed(st.truth).ToNed(f.position());
+      nees_wander += e.dot(f.position_cov_ned().ldlt().solve(e));
+      nees_wander_learned += e.dot(f.position_cov_ned_learned(o.map_bias_sigma_m).ldlt().solve(e));
+      ++counted;
+    }
+  }
+  nees_wander /= counted;
+  nees_wander_learned /= counted;
+  std::printf("a wandering map: NEES %.2f with the map-off member's covariance, %.2f learned\n",
+              nees_wander, nees_wander_learned);
+  EXPECT_GT(nees_wander_learned, 2.3);
+  EXPECT_LT(nees_wander_learned, 3.9);
+}
+
+// With one member the learned covariance is that filter's own: it carries its offset itself.
+TEST(MultipleModelFilter, WithOneMemberTheLearnedCovarianceIsTheFiltersOwn) {
+  FusionOptions o;
+  o.adapt_map = false;
+  MultipleModelFilter f(o);
+  const std::vector<Step> flight = FlyOverMap(3, 30, true, o);
+  for (const Step& st : flight) {
+    ASSERT_TRUE(f.Predict(st.ins).ok());
+    f.Update(st.fix);
+  }
+  EXPECT_EQ(f.position_cov_ned_learned(5), f.position_cov_ned());
+  EXPECT_EQ(f.mixture_position_cov_ned(), f.position_cov_ned());
 }
 
 // A fix every member refuses (200 m off, claiming 2 m) changes neither the solution nor the
