@@ -59,8 +59,9 @@ void AddTrackFlags(CLI::App* cmd, TrackFlags& f) {
   cmd->add_option("--map-sigma-per-spread", f.map_sigma_per_spread,
                   "with --learn-residuals on: the fixes' map sigma (the offset the landmarks "
                   "under the footprint share) is this many times the spread of what repeats in "
-                  "their residuals, once the flight has learned it (--map-sigma until then); "
-                  "0: --map-sigma throughout")
+                  "their residuals, once the flight has learned it (--map-sigma until then), and "
+                  "the navigation solution's sigma takes it as the map's shared offset; 0: "
+                  "--map-sigma throughout")
       ->check(CLI::Range(0.0, 10.0))
       ->capture_default_str();
   cmd->add_flag("--no-scale-filter", f.no_scale_filter, "keep every landmark and keypoint scale");

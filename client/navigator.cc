@@ -570,8 +570,8 @@ void Navigator::FillNav(NavOutcome* nav) const {
   if (!nav->valid) return;
   nav->position = filter_.position();
   // Once the flight has learned how far its map's landmarks disagree, the map's shared offset
-  // in the solution's sigma is what the fixes carry for it (docs/aircraft.md, "The map's error
-  // learned along the flight"); tracking's own prior keeps the filter's covariance.
+  // in the solution's sigma is what the fixes carry for it (docs/aircraft.md, "The solution's
+  // sigma with the learned map"); tracking's own prior keeps the filter's covariance.
   const auto learned = learned_map_sigma();
   nav->cov_ned = learned ? filter_.position_cov_ned_learned(*learned) : filter_.position_cov_ned();
   nav->velocity_error = filter_.velocity_error();
