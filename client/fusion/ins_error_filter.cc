@@ -271,6 +271,20 @@ FixDecision InsErrorFilter::Reset(const FixReading& fix) {
   return d;
 }
 
+void InsErrorFilter::SetMixedState(const State& x, const Covariance& P) {
+  x_ = x;
+  P_ = P;
+  auto drop = [&](int first) {
+    for (int i = first; i < first + 2; ++i) {
+      x_(i) = 0;
+      P_.row(i).setZero();
+      P_.col(i).setZero();
+    }
+  };
+  if (o_.map_bias_sigma_m == 0) drop(kMapBias);
+  if (o_.map_sigma_m == 0) drop(kMap);
+}
+
 common::Geodetic InsErrorFilter::position() const {
   const Eigen::Vector3d e(x_(kPn), x_(kPe), x_(kDb) + x_(kDg));
   return common::LocalNed(ins_.position).FromNed(-e);

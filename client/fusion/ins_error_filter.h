@@ -176,6 +176,12 @@ class InsErrorFilter {
     x_ = x;
     P_ = P;
   }
+  // As SetState, for a state mixed from other hypotheses' (the IMM's mixing step): the map
+  // errors this filter's model does not have (map_bias_sigma_m or map_sigma_m zero) are
+  // dropped, mean and covariance, instead of kept with what the other hypotheses gave them.
+  // Had the hypothesis switched to this one, its map has no such error; and since no fix tells
+  // a constant offset from the INS's own error, one kept would never leave its sigma.
+  void SetMixedState(const State& x, const Covariance& P);
 
  private:
   // The Kalman update of an M-dimensional measurement z = H x + v, v ~ N(0, R), gated at

@@ -67,7 +67,7 @@ FixDecision MultipleModelFilter::Update(const FixReading& fix) {
       const State d = members_[i].state() - x;
       P += w[i] * (members_[i].covariance() + d * d.transpose());
     }
-    trial[j].SetState(x, 0.5 * (P + P.transpose()));
+    trial[j].SetMixedState(x, 0.5 * (P + P.transpose()));
   }
   std::vector<FixDecision> d(n);
   bool any = false;

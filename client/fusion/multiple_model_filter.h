@@ -6,7 +6,9 @@
 // where the map is off makes the covariance a lie. The bank is the interacting multiple model
 // (IMM) estimator (Blom and Bar-Shalom 1988; Bar-Shalom, Li and Kirubarajan 2001, §11.6.6):
 // at each fix the members' states are mixed by the probability that the hypothesis switched
-// since the last one, each member updates from its mixed state, its probability is multiplied
+// since the last one (a member keeps only the map errors its model has: the good map's has no
+// constant offset, so none mixed in from the map-off member stays in its sigma for the rest of
+// the flight), each member updates from its mixed state, its probability is multiplied
 // by its innovation's likelihood, and the solution is the probability-weighted mixture. Its
 // covariance is the map-off member's about that mixture: the fixes tell the hypotheses apart
 // by how the map's error varies along the track, never by an offset shared by every fix (the

@@ -2,8 +2,9 @@
 // navigator's position, velocity and bias error per horizontal axis, a baro bias and
 // Gauss-Markov error in height) and fixes with honest white errors: consistent (NEES inside the
 // chi-square band over many seeds), better than the fixes alone, learning the attitude error.
-// Coasting, wrong fixes and bad input are tested for it and for the bank the navigator uses
-// alike (multiple_model_filter_test.cc).
+// A state mixed from another hypothesis keeps only the map errors its model has. Coasting, wrong
+// fixes and bad input are tested for it and for the bank the navigator uses alike
+// (multiple_model_filter_test.cc).
 #include "client/fusion/ins_error_filter.h"
 
 #include <gtest/gtest.h>
@@ -162,6 +163,35 @@ TEST(InsErrorFilter, KeepsAMapOffsetThatDoesNotWanderInItsSigma) {
   EXPECT_GT(without, 4.2) << "above the band";
   EXPECT_GT(with, 2.3);
   EXPECT_LT(with, 3.9);
+}
+
+// A state mixed from another hypothesis's (the bank's mixing) keeps only the map errors this
+// filter's model has: with no constant map offset in the model, the offset's mean and every
+// covariance entry of it are dropped and the rest is kept as given; with one, all is kept.
+TEST(InsErrorFilter, AMixedStateKeepsOnlyTheMapErrorsItsModelHas) {
+  FusionOptions no_offset;
+  no_offset.map_bias_sigma_m = 0;
+  InsErrorFilter without(no_offset), with{FusionOptions{}};
+  const Step first = Fly(5, 1, false, 0.5).front();
+  ASSERT_TRUE(without.Predict(first.ins).ok());
+  ASSERT_TRUE(with.Predict(first.ins).ok());
+  InsErrorFilter::State x = InsErrorFilter::State::LinSpaced(1, 15);
+  const Eigen::Matrix<double, 15, 15> A = Eigen::Matrix<double, 15, 15>::Random();
+  const InsErrorFilter::Covariance P = A * A.transpose() + InsErrorFilter::Covariance::Identity();
+  without.SetMixedState(x, P);
+  with.SetMixedState(x, P);
+  EXPECT_EQ(with.state(), x);
+  EXPECT_EQ(with.covariance(), P);
+  constexpr int kOffset = 13;  // map_bias_n, map_bias_e
+  for (int i = 0; i < 15; ++i) {
+    const bool offset = i == kOffset || i == kOffset + 1;
+    EXPECT_EQ(without.state()(i), offset ? 0 : x(i)) << i;
+    for (int j = 0; j < 15; ++j) {
+      const bool dropped = offset || j == kOffset || j == kOffset + 1;
+      EXPECT_EQ(without.covariance()(i, j), dropped ? 0 : P(i, j)) << i << ", " << j;
+    }
+  }
+  EXPECT_LT(without.map_sigma().maxCoeff(), with.map_sigma().minCoeff());
 }
 
 // Fixes that carry the image's own attitude (its error white and honest, sigma_a per axis),

@@ -4,6 +4,8 @@
 // invents, and stays honest where the map is off; with one member it is that filter exactly.
 // Over a map off by a constant only, the covariance with the flight's learned offset stays
 // honest where the map-off member's loses the offset.
+// Over a good map the mixture's own covariance is honest: the good map's member keeps no
+// offset mixed into it from the map-off member's.
 #include "client/fusion/multiple_model_filter.h"
 
 #include <gtest/gtest.h>
@@ -175,6 +177,47 @@ TEST(MultipleModelFilter, ALearnedSharedOffsetKeepsTheSigmaHonestOverAMapOffByAC
               nees_wander, nees_wander_learned);
   EXPECT_GT(nees_wander_learned, 2.3);
   EXPECT_LT(nees_wander_learned, 3.9);
+}
+
+// Over a good map (its error the good map's member's model: Gauss-Markov with
+// good_map_sigma_m, no constant offset) the mixture's own covariance is honest. At the start
+// the map is off by prior, so the good map's member is mixed from the map-off member's state,
+// a constant offset of metres among it; were that offset kept in the good map's member, no fix
+// would ever take it out of its sigma (the fixes cannot tell it from the INS's own error) and the
+// sigma would stay metres wide for the rest of the flight. 30 flights of 4 minutes.
+TEST(MultipleModelFilter, OverAGoodMapTheMixturesCovarianceIsHonest) {
+  constexpr int kSeeds = 30, kSteps = 120;
+  double nees = 0, sigma = 0, map_off = 0;
+  int counted = 0;
+  for (int seed = 1; seed <= kSeeds; ++seed) {
+    const FusionOptions o;
+    FusionOptions drawn = o;
+    drawn.map_sigma_m = o.good_map_sigma_m;
+    drawn.map_bias_sigma_m = 0;
+    std::vector<Step> flight = Fly(seed, kSteps, false, kSharpFix);
+    testing_flight::AddMapError(seed, drawn, &flight);
+    MultipleModelFilter f(o);
+    for (int k = 0; const Step& st : flight) {
+      ASSERT_TRUE(f.Predict(st.ins).ok());
+      f.Update(st.fix);
+      if (k++ < 20) continue;
+      const Eigen::Vector3d e = common::LocalNed(st.truth).ToNed(f.position());
+      const Eigen::Matrix3d P = f.mixture_position_cov_ned();
+      nees += e.dot(P.ldlt().solve(e));
+      sigma += std::sqrt(P(0, 0));
+      map_off += f.map_off_probability();
+      ++counted;
+    }
+  }
+  nees /= counted;
+  sigma /= counted;
+  map_off /= counted;
+  std::printf("a good map: map off %.2f, the mixture's NEES %.2f, its north sigma %.2f m\n",
+              map_off, nees, sigma);
+  EXPECT_LT(map_off, 0.3);
+  // The 95 % band of the mean NEES of 30 honest flights, as above.
+  EXPECT_GT(nees, 2.3) << "the sigma kept an offset the good map does not have";
+  EXPECT_LT(nees, 3.9);
 }
 
 // With one member the learned covariance is that filter's own: it carries its offset itself.
