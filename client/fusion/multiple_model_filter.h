@@ -50,8 +50,8 @@ class MultipleModelFilter {
   // good map's member, which has none of its own (a consider term: Schmidt-Kalman, Simon
   // 2006, §7.5). position_cov_ned() keeps the map-off member's instead, since no run of fixes
   // shows the offset; but mixing drains that member's offset at every fix while the good map
-  // is the likelier (MultipleModelFilter test: NEES 8.5 over a map 2 m off). With one member:
-  // position_cov_ned(), whose filter carries its own offset.
+  // is the likelier (MultipleModelFilter test: NEES 22 over a map 2 m off, 3.2 learned). With one
+  // member: position_cov_ned(), whose filter carries its own offset.
   Eigen::Matrix3d position_cov_ned_learned(double shared_map_sigma_m) const;
   Eigen::Vector2d velocity_error() const { return combined_.velocity_error(); }
   Eigen::Vector2d velocity_sigma() const { return combined_.velocity_sigma(); }

@@ -166,32 +166,39 @@ TEST(InsErrorFilter, KeepsAMapOffsetThatDoesNotWanderInItsSigma) {
 }
 
 // A state mixed from another hypothesis's (the bank's mixing) keeps only the map errors this
-// filter's model has: with no constant map offset in the model, the offset's mean and every
-// covariance entry of it are dropped and the rest is kept as given; with one, all is kept.
+// filter's model has: with no constant map offset (or no wandering map error) in the model, its
+// mean and every covariance entry of it are dropped and the rest is kept as given; with both,
+// all is kept.
 TEST(InsErrorFilter, AMixedStateKeepsOnlyTheMapErrorsItsModelHas) {
-  FusionOptions no_offset;
-  no_offset.map_bias_sigma_m = 0;
-  InsErrorFilter without(no_offset), with{FusionOptions{}};
-  const Step first = Fly(5, 1, false, 0.5).front();
-  ASSERT_TRUE(without.Predict(first.ins).ok());
-  ASSERT_TRUE(with.Predict(first.ins).ok());
-  InsErrorFilter::State x = InsErrorFilter::State::LinSpaced(1, 15);
-  const Eigen::Matrix<double, 15, 15> A = Eigen::Matrix<double, 15, 15>::Random();
+  constexpr int kN = InsErrorFilter::kN;
+  constexpr int kMap = 11, kOffset = 13;  // map_n, map_e; map_bias_n, map_bias_e
+  const InsErrorFilter::State x = InsErrorFilter::State::LinSpaced(1, kN);
+  const InsErrorFilter::Covariance A = InsErrorFilter::Covariance::Random();
   const InsErrorFilter::Covariance P = A * A.transpose() + InsErrorFilter::Covariance::Identity();
-  without.SetMixedState(x, P);
-  with.SetMixedState(x, P);
+  const Step first = Fly(5, 1, false, 0.5).front();
+  const auto mixed = [&](const FusionOptions& o) {
+    InsErrorFilter f(o);
+    EXPECT_TRUE(f.Predict(first.ins).ok());
+    f.SetMixedState(x, P);
+    return f;
+  };
+  const InsErrorFilter with = mixed(FusionOptions{});
   EXPECT_EQ(with.state(), x);
   EXPECT_EQ(with.covariance(), P);
-  constexpr int kOffset = 13;  // map_bias_n, map_bias_e
-  for (int i = 0; i < 15; ++i) {
-    const bool offset = i == kOffset || i == kOffset + 1;
-    EXPECT_EQ(without.state()(i), offset ? 0 : x(i)) << i;
-    for (int j = 0; j < 15; ++j) {
-      const bool dropped = offset || j == kOffset || j == kOffset + 1;
-      EXPECT_EQ(without.covariance()(i, j), dropped ? 0 : P(i, j)) << i << ", " << j;
+  for (const int gone : {kOffset, kMap}) {
+    FusionOptions o;
+    (gone == kOffset ? o.map_bias_sigma_m : o.map_sigma_m) = 0;
+    const InsErrorFilter without = mixed(o);
+    const auto dropped = [&](int i) { return i == gone || i == gone + 1; };
+    for (int i = 0; i < kN; ++i) {
+      EXPECT_EQ(without.state()(i), dropped(i) ? 0 : x(i)) << gone << ": " << i;
+      for (int j = 0; j < kN; ++j) {
+        EXPECT_EQ(without.covariance()(i, j), dropped(i) || dropped(j) ? 0 : P(i, j))
+            << gone << ": " << i << ", " << j;
+      }
     }
+    EXPECT_LT(without.map_sigma().maxCoeff(), with.map_sigma().minCoeff()) << gone;
   }
-  EXPECT_LT(without.map_sigma().maxCoeff(), with.map_sigma().minCoeff());
 }
 
 // Fixes that carry the image's own attitude (its error white and honest, sigma_a per axis),
