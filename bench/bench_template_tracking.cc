@@ -6,7 +6,8 @@
 // image centre, with the INS prior 30 m and 0.1 degree off. Templates are correlated on both
 // channel descriptors (features/channel_kind.h: CFOG and the double-angle orientation), so that
 // their cost and accuracy stand side by side on the same frames. Reports the median time per
-// stage, fixes, the error, and the database's bytes per km^2 and per 20 km corridor.
+// stage, fixes, the error and its mean per axis (a bias: in a bank, one along the line of sight
+// is a scale the matches share), and the database's bytes per km^2 and per 20 km corridor.
 //
 //   build/bin/bench_template_tracking naip_2012.tif naip_2014.tif --band 4
 #include <gdal_priv.h>
@@ -110,6 +111,7 @@ struct Stage {
   std::vector<double> extract, track;
   int fixes = 0, frames = 0;
   std::vector<double> err;
+  Eigen::Vector3d err_sum = Eigen::Vector3d::Zero();  // north, east, down
 };
 
 }  // namespace
@@ -199,14 +201,16 @@ int main(int argc, char** argv) {
         }
         if (r.fix) {
           ++s.fixes;
-          s.err.push_back(common::LocalNed(truth).ToNed(r.body).norm());
+          const Eigen::Vector3d e = common::LocalNed(truth).ToNed(r.body);
+          s.err.push_back(e.norm());
+          s.err_sum += e;
         }
       }
       std::fprintf(stderr, "frame %d/%d\r", a * o.frames + f + 1, 2 * o.frames);
     }
   }
-  std::printf("%-38s %10s %10s %9s %9s %9s\n", "median over frames, one core", "extract ms",
-              "track ms", "fixes", "RSS p50 m", "p95 m");
+  std::printf("%-38s %10s %10s %9s %9s %9s  %s\n", "median over frames, one core", "extract ms",
+              "track ms", "fixes", "RSS p50 m", "p95 m", "mean N / E / D m");
   const char* kinds[kKinds] = {"BRISK keypoints", "templates, cfog", "templates, orientation"};
   auto metres = [](std::vector<double> e, double q) {
     if (e.empty()) return std::string("-");
@@ -219,9 +223,11 @@ int main(int argc, char** argv) {
     for (int kind = 0; kind < kKinds; ++kind) {
       const Stage& s = st[a][kind];
       const std::string label = std::string(kinds[kind]) + (a ? ", banked" : ", level");
-      std::printf("%-38s %10.1f %10.1f %5d / %-2d %9s %9s\n", label.c_str(),
+      const Eigen::Vector3d bias = s.err_sum / std::max(1, s.fixes);
+      std::printf("%-38s %10.1f %10.1f %5d / %-2d %9s %9s  %+.2f / %+.2f / %+.2f\n", label.c_str(),
                   bench::Median(s.extract), bench::Median(s.track), s.fixes, s.frames,
-                  metres(s.err, 0.5).c_str(), metres(s.err, 0.95).c_str());
+                  metres(s.err, 0.5).c_str(), metres(s.err, 0.95).c_str(), bias.x(), bias.y(),
+                  bias.z());
     }
   }
   std::printf("\ntemplate time over BRISK time (tracking, level): cfog %.2f, orientation %.2f\n",

@@ -37,11 +37,13 @@ void AddTrackFlags(CLI::App* cmd, TrackFlags& f) {
                   "footprint, moves only the fix's height")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  cmd->add_option("--image-noise", f.image_noise,
-                  "residuals: each fix's noise is scaled by its residuals' sigma factor "
-                  "(fixes.csv noise_scale; 0.5-10 times the stated pixel and landmark noise), so "
-                  "worse matches weigh less against the INS attitude, better ones more, and the "
-                  "covariance says so; stated: the stated noise as it is")
+  cmd->add_option(
+         "--image-noise", f.image_noise,
+         "residuals: each fix's noise is scaled by its residuals' sigma factor "
+         "(fixes.csv noise_scale; 0.5-10 times the stated pixel and landmark noise, 0.2-10 for "
+         "templates), so "
+         "worse matches weigh less against the INS attitude, better ones more, and the "
+         "covariance says so; stated: the stated noise as it is")
       ->check(CLI::IsMember({"residuals", "stated"}))
       ->capture_default_str();
   cmd->add_option("--robust-loss", f.robust_loss,

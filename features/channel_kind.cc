@@ -1,5 +1,7 @@
 #include "features/channel_kind.h"
 
+#include <opencv2/imgproc.hpp>
+
 #include "features/orientation_tensor.h"
 #include "features/oriented_gradients.h"
 
@@ -30,6 +32,14 @@ void ChannelImage(ChannelKind kind, const cv::Mat& grey, const cv::Mat& valid,
   } else {
     OrientedGradients(grey, valid, contrast_floor, out);
   }
+}
+
+cv::Mat ChannelSupport(ChannelKind kind, const cv::Mat& valid) {
+  const int reach =
+      kind == ChannelKind::kOrientation ? kOrientationTensorReach : kOrientedGradientsReach;
+  cv::Mat out;
+  cv::erode(valid != 0, out, cv::Mat(), cv::Point(-1, -1), reach);
+  return out;
 }
 
 cv::Mat ChannelImage(ChannelKind kind, const cv::Mat& grey, const cv::Mat& valid,

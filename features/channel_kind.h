@@ -31,4 +31,9 @@ void ChannelImage(ChannelKind kind, const cv::Mat& grey, const cv::Mat& valid,
 cv::Mat ChannelImage(ChannelKind kind, const cv::Mat& grey, const cv::Mat& valid = cv::Mat(),
                      double contrast_floor = 2.0);
 
+// Where ChannelImage(kind, grey, valid) holds the image's channels (8-bit, 255): `valid` less
+// the border next to an invalid pixel whose channels it zeroes. A correlation must leave the
+// rest out rather than count its zeros as ground (client/match/template_matcher.h).
+cv::Mat ChannelSupport(ChannelKind kind, const cv::Mat& valid);
+
 }  // namespace navmark::features

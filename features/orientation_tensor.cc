@@ -36,7 +36,7 @@ void OrientationTensor(const cv::Mat& grey, const cv::Mat& valid, double contras
   ok.release();
   if (!valid.empty()) {
     // Zero where the image is not: the pixel and its Sobel and Gaussian support.
-    cv::erode(valid != 0, ok, cv::Mat(), cv::Point(-1, -1), 3);
+    cv::erode(valid != 0, ok, cv::Mat(), cv::Point(-1, -1), kOrientationTensorReach);
   }
   std::array<float, kC> cs, sn;
   for (int k = 0; k < kC; ++k) {

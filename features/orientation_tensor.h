@@ -12,6 +12,10 @@
 
 namespace navmark::features {
 
+// How far a pixel's channels reach (the Sobel's and the 5 x 5 smoothing's support, px): next
+// to an invalid pixel by this much, a pixel's channels are zeroed.
+inline constexpr int kOrientationTensorReach = 3;
+
 // CV_32FC(kGradientChannels) into `out` (its memory reused when the size fits), the size of
 // `grey` (8-bit): channel b is the smoothed vector projected on the doubled direction b pi / 4
 // (b pi / 8 doubled), so that the dot product of two pixels' channels is 4 times that of their

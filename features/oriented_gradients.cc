@@ -72,7 +72,7 @@ void OrientedGradients(const cv::Mat& grey, const cv::Mat& valid, double contras
   ok.release();
   if (!valid.empty()) {
     // Zero where the image is not: the pixel and its Sobel and Gaussian support.
-    cv::erode(valid != 0, ok, cv::Mat(), cv::Point(-1, -1), 2);
+    cv::erode(valid != 0, ok, cv::Mat(), cv::Point(-1, -1), kOrientedGradientsReach);
   }
   if (out->size() != grey.size() || out->type() != CV_32FC(kC))
     out->create(grey.size(), CV_32FC(kC));

@@ -11,6 +11,9 @@
 namespace navmark::features {
 
 inline constexpr int kGradientChannels = 8;
+// How far a pixel's channels reach (the Sobel's and the smoothing's support, px): next to an
+// invalid pixel by this much, a pixel's channels are zeroed.
+inline constexpr int kOrientedGradientsReach = 2;
 
 // CV_32FC(kGradientChannels), the size of `grey` (8-bit), the channels of a pixel
 // interleaved (a row of channels is contiguous, as correlation reads it). Pixels where

@@ -65,6 +65,8 @@ navmark_test(client_scale_filter_test unit/client/match/scale_filter_test.cc
              LIBS navmark_client_match)
 navmark_test(client_hamming_knn_test unit/client/match/hamming_knn_test.cc
              LIBS navmark_client_match)
+navmark_test(client_template_matcher_test unit/client/match/template_matcher_test.cc
+             LIBS navmark_client_match)
 navmark_test(client_likelihood_test unit/client/search/likelihood_test.cc LIBS navmark_client_search)
 navmark_test(client_histogram_filter_test unit/client/search/histogram_filter_test.cc
              LIBS navmark_client_search)

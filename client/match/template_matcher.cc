@@ -10,6 +10,10 @@ namespace {
 constexpr int kInner = TemplateChannels::kInner;
 constexpr int kC = TemplateChannels::kC;
 constexpr int kCC = TemplateChannels::kCoarseC;
+// Scores below any correlation: a window too little of which is ground (or without
+// variance), and one not scored yet or off the grid.
+constexpr double kUnmeasurable = -2;
+constexpr double kNotScored = -3;
 
 // The integer grid position of a template's inner top-left corner, and what rounding left.
 // The patch's centre is at patch coordinate 15.5 (between its pixels 15 and 16).
@@ -21,47 +25,100 @@ cv::Point TopLeft(const Eigen::Vector2d& centre, Eigen::Vector2d* frac) {
 }
 
 // The rectified frame as the fine stage reads it: integral images of its channels' sum and
-// sum of squares, for each window's mean and variance.
+// sum of squares over its support, for each window's mean and variance, and of the support
+// itself, for how much of a window is ground.
 struct FineGrid {
-  const cv::Mat* grid;  // CV_32FC(kC)
-  cv::Mat sum, sum2;    // CV_64F integrals, (H + 1) x (W + 1)
-  double WindowSum(const cv::Mat& i, int x, int y) const {
-    return i.at<double>(y + kInner, x + kInner) - i.at<double>(y, x + kInner) -
-           i.at<double>(y + kInner, x) + i.at<double>(y, x);
+  const cv::Mat* grid;     // CV_32FC(kC)
+  const cv::Mat* support;  // CV_8U, non-zero where the channels are the image's
+  cv::Mat sum, sum2;       // CV_64F integrals, (H + 1) x (W + 1)
+  cv::Mat seen;            // CV_32S integral of the support (pixels)
+  template <typename T>
+  T WindowSum(const cv::Mat& i, int x, int y) const {
+    return i.at<T>(y + kInner, x + kInner) - i.at<T>(y, x + kInner) - i.at<T>(y + kInner, x) +
+           i.at<T>(y, x);
   }
 };
 
-FineGrid MakeFineGrid(const cv::Mat& grid) {
-  FineGrid g{&grid, {}, {}};
+FineGrid MakeFineGrid(const cv::Mat& grid, const cv::Mat& support) {
+  FineGrid g{&grid, &support, {}, {}, {}};
   cv::Mat s(grid.size(), CV_32F), s2(grid.size(), CV_32F);
   for (int y = 0; y < grid.rows; ++y) {
     const float* p = grid.ptr<float>(y);
+    const uint8_t* m = support.ptr<uint8_t>(y);
     for (int x = 0; x < grid.cols; ++x, p += kC) {
       float a = 0, b = 0;
-      for (int c = 0; c < kC; ++c) a += p[c], b += p[c] * p[c];
+      if (m[x]) {
+        for (int c = 0; c < kC; ++c) a += p[c], b += p[c] * p[c];
+      }
       s.at<float>(y, x) = a;
       s2.at<float>(y, x) = b;
     }
   }
   cv::integral(s, g.sum, CV_64F);
   cv::integral(s2, g.sum2, CV_64F);
+  cv::integral(support != 0, g.seen, CV_32S);
   return g;
 }
 
-// Normalised correlation of template t at grid top-left (x, y), over all channels: the
-// template is mean-free and of unit norm, so the window's mean drops out of the dot product.
-double Ncc(const FineGrid& g, const TemplateChannels& t, int x, int y) {
+// Normalised correlation of template t at grid top-left (x, y), over all channels and the
+// window's support only. Where the window is all ground, the template is mean-free and of
+// unit norm, so the window's mean drops out of the dot product. Where part of it is not (the
+// frame's edge), the template's mean and norm are taken over the part that is (masked
+// normalised correlation, Padfield, IEEE TIP 2012): counted as ground, the zeros there would
+// score a window by how much ground it holds, pulling a template near the edge inwards by a
+// tenth of a pixel, which across the frame reads as a scale, a camera 0.6 m too high in a
+// bank. kUnmeasurable when less than `min_seen` pixels of it are ground.
+double Ncc(const FineGrid& g, const TemplateChannels& t, int x, int y, int min_seen) {
   constexpr int kRow = kInner * kC;
-  float dot = 0;
-  for (int r = 0; r < kInner; ++r) {
-    const Eigen::Map<const Eigen::VectorXf> gr(g.grid->ptr<float>(y + r) + size_t(x) * kC, kRow);
-    const Eigen::Map<const Eigen::VectorXf> tr(t.fine.data() + size_t(r) * kRow, kRow);
-    dot += gr.dot(tr);
+  const int seen = g.WindowSum<int>(g.seen, x, y) / 255;
+  if (seen < min_seen) return kUnmeasurable;
+  const double sum = g.WindowSum<double>(g.sum, x, y);
+  const double sum2 = g.WindowSum<double>(g.sum2, x, y);
+  if (seen == kInner * kInner) {
+    float dot = 0;
+    for (int r = 0; r < kInner; ++r) {
+      const Eigen::Map<const Eigen::VectorXf> gr(g.grid->ptr<float>(y + r) + size_t(x) * kC, kRow);
+      const Eigen::Map<const Eigen::VectorXf> tr(t.fine.data() + size_t(r) * kRow, kRow);
+      dot += gr.dot(tr);
+    }
+    const double var = sum2 - sum * sum / (double(kC) * kInner * kInner);
+    return var > 1e-12 ? dot / std::sqrt(var) : kUnmeasurable;
   }
-  const double n = double(kC) * kInner * kInner;
-  const double sum = g.WindowSum(g.sum, x, y);
-  const double var = g.WindowSum(g.sum2, x, y) - sum * sum / n;
-  return var > 1e-12 ? dot / std::sqrt(var) : -1;
+  double dot = 0, t_sum = 0, t_sum2 = 0;
+  for (int r = 0; r < kInner; ++r) {
+    const float* gr = g.grid->ptr<float>(y + r) + size_t(x) * kC;
+    const float* tr = t.fine.data() + size_t(r) * kRow;
+    // A row all ground (most are: the edge crosses a few) in whole vectors.
+    const int row_seen = g.seen.at<int>(y + r + 1, x + kInner) - g.seen.at<int>(y + r + 1, x) -
+                         g.seen.at<int>(y + r, x + kInner) + g.seen.at<int>(y + r, x);
+    if (row_seen == 0) continue;
+    const uint8_t* m = g.support->ptr<uint8_t>(y + r) + x;
+    // Ground in one run (an edge crosses the row once): that segment in whole vectors too.
+    int first = 0, last = kInner - 1;
+    while (!m[first]) ++first;
+    while (!m[last]) --last;
+    if (255 * (last - first + 1) == row_seen) {
+      const int len = (last - first + 1) * kC;
+      const Eigen::Map<const Eigen::VectorXf> gv(gr + first * kC, len), tv(tr + first * kC, len);
+      dot += gv.dot(tv);
+      t_sum += tv.sum();
+      t_sum2 += tv.squaredNorm();
+      continue;
+    }
+    for (int i = 0; i < kInner; ++i) {
+      if (!m[i]) continue;
+      for (int c = 0; c < kC; ++c) {
+        const double tv = tr[i * kC + c];
+        dot += tv * gr[i * kC + c];
+        t_sum += tv;
+        t_sum2 += tv * tv;
+      }
+    }
+  }
+  const double n = double(kC) * seen;
+  const double var_t = t_sum2 - t_sum * t_sum / n, var_g = sum2 - sum * sum / n;
+  return var_t > 1e-12 && var_g > 1e-12 ? (dot - t_sum * sum / n) / std::sqrt(var_t * var_g)
+                                        : kUnmeasurable;
 }
 
 // Peak of a parabola through three samples, as an offset from the middle one.
@@ -204,7 +261,7 @@ TemplateChannels TemplateChannelsFromPatch(const uint8_t* patch, features::Chann
   return t;
 }
 
-TemplateMatchResult MatchTemplates(const cv::Mat& grid, const cv::Mat& valid,
+TemplateMatchResult MatchTemplates(const cv::Mat& grid, const cv::Mat& support,
                                    const std::vector<const TemplateChannels*>& templates,
                                    const std::vector<Eigen::Vector2d>& predicted,
                                    const TemplateMatchOptions& o) {
@@ -218,17 +275,17 @@ TemplateMatchResult MatchTemplates(const cv::Mat& grid, const cv::Mat& valid,
     Eigen::Vector2d frac;
   };
   std::vector<Placed> placed;
-  cv::Mat valid_sum;
-  cv::integral(valid != 0, valid_sum, CV_32S);
+  const FineGrid fine = MakeFineGrid(grid, support);
+  const int min_seen = int(std::ceil(o.min_valid * kInner * kInner));
+  // Windows around a peak are scored with a little less ground than the peak must hold, so
+  // that a template just inside the limit still has the neighbours its sub-pixel place needs.
+  const int min_scored = int(std::ceil(std::max(0.5, o.min_valid - 0.1) * kInner * kInner));
   for (size_t i = 0; i < templates.size(); ++i) {
     if (templates[i]->flat) continue;
     Placed p{int(i), {}, {}};
     p.tl = TopLeft(predicted[i], &p.frac);
     if (p.tl.x < 0 || p.tl.y < 0 || p.tl.x + kInner > W || p.tl.y + kInner > H) continue;
-    const int seen = valid_sum.at<int>(p.tl.y + kInner, p.tl.x + kInner) -
-                     valid_sum.at<int>(p.tl.y, p.tl.x + kInner) -
-                     valid_sum.at<int>(p.tl.y + kInner, p.tl.x) + valid_sum.at<int>(p.tl.y, p.tl.x);
-    if (seen < o.min_valid * kInner * kInner) continue;
+    if (fine.WindowSum<int>(fine.seen, p.tl.x, p.tl.y) / 255 < min_seen) continue;
     placed.push_back(p);
   }
   out.used = int(placed.size());
@@ -250,20 +307,19 @@ TemplateMatchResult MatchTemplates(const cv::Mat& grid, const cv::Mat& valid,
 
   // Fine: each template's own peak within +- r of the common shift, first on every second
   // offset (the channels are smoothed: a peak is wider than 2 px), then around the best one.
-  const FineGrid fine = MakeFineGrid(grid);
   const int side = 2 * r + 1;
   std::vector<double> s(size_t(side * side));
   for (const Placed& p : placed) {
     const TemplateChannels& t = *templates[size_t(p.index)];
     const int x0 = p.tl.x + out.shift.x(), y0 = p.tl.y + out.shift.y();
-    std::fill(s.begin(), s.end(), -2.0);
-    double top = -2;
+    std::fill(s.begin(), s.end(), kNotScored);
+    double top = kNotScored;
     int bx = 0, by = 0;
     auto score = [&](int dx, int dy) {
       double& v = s[size_t((dy + r) * side + dx + r)];
       const int x = x0 + dx, y = y0 + dy;
-      if (v > -2 || x < 0 || y < 0 || x + kInner > W || y + kInner > H) return;
-      v = Ncc(fine, t, x, y);
+      if (v > kNotScored || x < 0 || y < 0 || x + kInner > W || y + kInner > H) return;
+      v = Ncc(fine, t, x, y, min_scored);
       if (v > top) top = v, bx = dx, by = dy;
     };
     const int step = r >= 3 ? 2 : 1;
@@ -283,6 +339,10 @@ TemplateMatchResult MatchTemplates(const cv::Mat& grid, const cv::Mat& valid,
     // A peak on the window's edge may be a slope towards a better one outside it.
     if (top < o.min_score || std::abs(bx) == r || std::abs(by) == r) continue;
     auto S = [&](int dx, int dy) { return s[size_t((dy + r) * side + dx + r)]; };
+    // A peak too little of which is ground is not a measurement, nor one next to a window that
+    // cannot be scored (the frame's edge): that has no sub-pixel place.
+    if (fine.WindowSum<int>(fine.seen, x0 + bx, y0 + by) / 255 < min_seen) continue;
+    if (std::min({S(bx - 1, by), S(bx + 1, by), S(bx, by - 1), S(bx, by + 1)}) < -1) continue;
     const double ox = Parabola(S(bx - 1, by), top, S(bx + 1, by));
     const double oy = Parabola(S(bx, by - 1), top, S(bx, by + 1));
     TemplateMatch m;

@@ -38,7 +38,7 @@ struct TemplateMatchOptions {
   int radius_px = 20;       // shifts within +- radius of the prediction
   int fine_radius_px = 3;   // fine window around the coarse shift (grown by its scale)
   double min_score = 0.25;  // normalised correlation of a fine match
-  double min_valid = 0.9;   // share of a template's footprint the frame must see
+  double min_valid = 0.9;   // share of a template's window that must be ground (the support)
 };
 
 struct TemplateMatch {
@@ -55,11 +55,12 @@ struct TemplateMatchResult {
 };
 
 // `grid` are the rectified frame's channels (features::ChannelImage, of the templates' kind),
-// `valid` its mask;
+// `support` where they are the image's (features::ChannelSupport of the frame's mask, 8-bit);
+// a window's correlation is over its support only;
 // `predicted[i]` is where the prior puts template i's centre in the grid. A window of a few
 // pixels is searched by each template alone; a wider one first by the coarse stage, at half
 // or a quarter of the resolution.
-TemplateMatchResult MatchTemplates(const cv::Mat& grid, const cv::Mat& valid,
+TemplateMatchResult MatchTemplates(const cv::Mat& grid, const cv::Mat& support,
                                    const std::vector<const TemplateChannels*>& templates,
                                    const std::vector<Eigen::Vector2d>& predicted,
                                    const TemplateMatchOptions& options);

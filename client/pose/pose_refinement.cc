@@ -256,10 +256,9 @@ common::StatusOr<RefineResult> RefinePose(const common::PinholeIntrinsics& camer
     // against the unscaled prior: worse matches weigh less against the INS attitude, better
     // ones more, and the covariance says so (variance component estimation, Foerstner 1979;
     // one image group and one prior group, one step from the first solution). Never below
-    // half the stated noise: the residuals show only what the matches do not share, and
-    // below that the navigation solution got worse while the fixes got better
-    // (docs/aircraft.md: floors 0.1, 0.3, 0.5, 0.7 and none measured).
-    r.noise_scale_applied = std::clamp(r.noise_scale, kMinNoiseScale, kMaxNoiseScale);
+    // the floor: the residuals show only what the matches do not share (docs/aircraft.md:
+    // floors 0.1, 0.2, 0.3, 0.5, 0.7 and none measured, for keypoints and for templates).
+    r.noise_scale_applied = std::clamp(r.noise_scale, o.min_noise_scale, kMaxNoiseScale);
     const double s2 = r.noise_scale_applied * r.noise_scale_applied;
     if (!(o.rotation_prior_sigma_rad > 0) || o.fix_rotation) {
       // Without a prior the scaled cost is the first one over s^2 (the loss stays in stated

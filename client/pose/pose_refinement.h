@@ -28,10 +28,12 @@ struct RefineOptions {
   bool landmark_uncertainty = true;  // eq. 89-91; off: pixel noise only
   int max_iterations = 30;
   // Re-state the image's noise at what its residuals show (the a posteriori variance factor,
-  // from kMinScaleDof degrees of freedom on, between kMinNoiseScale and kMaxNoiseScale), and
+  // from kMinScaleDof degrees of freedom on, between min_noise_scale and kMaxNoiseScale), and
   // solve again: the pose weighs the image against the prior by it, and the covariance scales
   // by it.
   bool scale_noise_by_residuals = false;
+  double min_noise_scale = 0.5;  // kMinNoiseScale, below
+
   // > 0: each correspondence's whitened residual r under a Cauchy loss of this scale,
   // rho(|r|^2) = c^2 log(1 + |r|^2 / c^2), so a match several sigmas off weighs less than one
   // at its sigma (the RANSAC threshold admits matches up to a few pixels off, and another
@@ -43,8 +45,9 @@ struct RefineOptions {
 // Fewer residual degrees of freedom leave the variance factor too noisy to use (its relative
 // sigma is sqrt(2 / dof): 20 % at 50).
 inline constexpr int kMinScaleDof = 50;
-// The factor applied: at most halving the stated noise (the residuals show only the part of
-// the matches' error they do not share), at most ten times it.
+// The factor applied: by default at most halving the stated noise (the residuals show only the
+// part of the matches' error they do not share; a matcher whose errors share less may lower
+// it: RefineOptions::min_noise_scale), at most ten times it.
 inline constexpr double kMinNoiseScale = 0.5, kMaxNoiseScale = 10;
 
 struct RefineResult {

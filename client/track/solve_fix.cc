@@ -208,6 +208,7 @@ void SolveFix(const std::vector<pose::Correspondence>& corr,
   }
   ro.landmark_uncertainty = o.landmark_uncertainty;
   ro.scale_noise_by_residuals = o.scale_noise_by_residuals;
+  ro.min_noise_scale = o.min_noise_scale;
   ro.cauchy_scale = o.cauchy_scale;
   auto ref = pose::RefinePose(k, in, rr.model, ro);
   out->refine_ms = t_refine.Ms();
@@ -217,6 +218,7 @@ void SolveFix(const std::vector<pose::Correspondence>& corr,
   }
   out->rms_px = ref->rms_px;
   out->noise_scale = ref->noise_scale;
+  out->noise_scale_applied = ref->noise_scale_applied;
   if (ref->rms_px > o.max_rms_px) {
     out->reason = "residuals too large";
     return;

@@ -92,8 +92,8 @@ common::StatusOr<match::TemplateMatchResult> ResampleAndMatch(
   const Eigen::Vector2d origin(roi.x, roi.y);
   std::vector<Eigen::Vector2d> in_roi = predicted;
   for (auto& p : in_roi) p -= origin;
-  match::TemplateMatchResult matched =
-      match::MatchTemplates(channels, rect->valid(), templates, in_roi, mo);
+  match::TemplateMatchResult matched = match::MatchTemplates(
+      channels, features::ChannelSupport(channel_kind, rect->valid()), templates, in_roi, mo);
   for (auto& m : matched.matches) m.grid += origin;
   return matched;
 }
@@ -199,7 +199,9 @@ TrackResult TrackFrameByTemplates(const cv::Mat& grey, const match::Landmarks& l
                     std::max(0.3, to.match_sigma * gsd / rect->frame_gsd_m()),
                     o.landmark_relief_sigma_m, &corr, &ids);
   out.match_ms = t_match.Ms();
-  SolveFix(corr, ids, frame, proj.mean_depth, k, mount, prior, o, &out);
+  TrackerOptions solve = o;
+  solve.min_noise_scale = to.min_noise_scale;
+  SolveFix(corr, ids, frame, proj.mean_depth, k, mount, prior, solve, &out);
   return out;
 }
 

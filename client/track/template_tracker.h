@@ -23,6 +23,12 @@ struct TemplateTrackerOptions {
   double min_score = 0.25;   // normalised correlation of a kept match
   double match_sigma = 0.5;  // a match's 1-sigma error, grid pixels
   double max_off_nadir_deg = 60;
+  // The floor of the image's noise re-stated at its residuals (TrackerOptions::
+  // min_noise_scale, which this replaces for templates): found where they are at the frame's
+  // edge too, templates within a year match at 0.09 of the stated noise, and the fixes and
+  // the solution are better at a fifth of it than at half (docs/aircraft.md, "Templates at the
+  // frame's edge found where they are").
+  double min_noise_scale = 0.2;
   // The channels correlated: CFOG, or the double-angle orientation (features/channel_kind.h).
   features::ChannelKind channels = features::ChannelKind::kCfog;
 };

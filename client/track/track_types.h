@@ -63,11 +63,16 @@ struct TrackerOptions {
   // averages away. Added to the fix's reported covariance, not to the parts a filter that
   // carries it as a state of its own is fed (cov_ned_independent, image_cov).
   double map_sigma_m = 0;
-  // Scale the image's noise by its residuals' a posteriori sigma factor, 0.5-10 times what
-  // pixel_sigma and the landmarks' sigma say (pose_refinement.h): across years the templates
-  // localise worse than stated, within a year better, and a covariance at the stated noise
-  // claims too much of the attitude and the position there, too little here.
+  // Scale the image's noise by its residuals' a posteriori sigma factor, min_noise_scale-10
+  // times what pixel_sigma and the landmarks' sigma say (pose_refinement.h): across years the
+  // templates localise worse than stated, within a year better, and a covariance at the stated
+  // noise claims too much of the attitude and the position there, too little here.
   bool scale_noise_by_residuals = true;
+  // Never below this share of the stated noise: the residuals show only the part of the
+  // matches' error they do not share. Keypoints keep half (BRISK's residuals say 0.4 within a
+  // year, and at 0.2 its solution was 10 % worse and one flight's overconfident); templates
+  // set their own (TemplateTrackerOptions::min_noise_scale).
+  double min_noise_scale = 0.5;
   // The refinement's Cauchy loss, in sigmas of a match's stated noise (pose_refinement.h);
   // 0: least squares.
   double cauchy_scale = 1;
@@ -102,8 +107,8 @@ struct TrackResult {
   int inliers = 0, candidates = 0;
   double rms_px = 0, search_radius_px = 0;
   // The image residuals' a posteriori sigma factor (1 when the noise model fits; the noise is
-  // scaled by it, clamped, with scale_noise_by_residuals).
-  double noise_scale = 0;
+  // scaled by it, clamped, with scale_noise_by_residuals) and the factor applied (1 without).
+  double noise_scale = 0, noise_scale_applied = 1;
   double match_ms = 0, ransac_ms = 0, refine_ms = 0;
   std::vector<int64_t> queried, inlier_ids, outlier_ids;  // Q_t, I_t, O_t
   // Parallel to inlier_ids: where each inlier was seen (distorted pixels) and its landmark's

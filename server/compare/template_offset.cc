@@ -82,7 +82,8 @@ std::optional<TemplateOffset> MeasureTemplateOffset(const PlacedTemplate& a,
     mo.radius_px = r;
     mo.min_score = min_score;
     mo.min_valid = o.min_cover;
-    const auto res = client::match::MatchTemplates(grid, valid, {&tc}, {predicted}, mo);
+    const auto res = client::match::MatchTemplates(
+        grid, features::ChannelSupport(o.channels, valid), {&tc}, {predicted}, mo);
     if (res.matches.empty()) return std::nullopt;
     *score = res.matches.front().score;
     return Eigen::Vector2d(res.matches.front().grid - predicted);

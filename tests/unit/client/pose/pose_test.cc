@@ -276,6 +276,15 @@ TEST(Pose, ResidualsShrinkANoiseStatedTooLargeOnlyToTheFloor) {
     EXPECT_NEAR(b->center_cov(k, k) / a->center_cov(k, k), kMinNoiseScale * kMinNoiseScale, 0.01)
         << k;
   }
+  // A floor of the matcher's own (the template tracker's): the covariance shrinks to it.
+  RefineOptions lower = scaled;
+  lower.min_noise_scale = 0.3;
+  auto d = RefinePose(s.camera, s.data, s.truth, lower);
+  ASSERT_TRUE(d.ok());
+  EXPECT_DOUBLE_EQ(d->noise_scale_applied, 0.3);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(d->center_cov(k, k) / a->center_cov(k, k), 0.3 * 0.3, 0.01) << k;
+  }
   // Too few correspondences for the factor: left as stated.
   Scene few = s;
   few.data.resize(20);

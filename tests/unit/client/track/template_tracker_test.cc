@@ -13,6 +13,7 @@
 #include <map>
 #include <opencv2/imgproc.hpp>
 
+#include "client/pose/pose_refinement.h"
 #include "common/camera_pose.h"
 #include "features/template_patch.h"
 #include "support/plane_world.h"
@@ -148,6 +149,14 @@ TEST_P(TemplateTrackerChannels, FixesLevelAndBankedFramesOfBothYears) {
       for (int64_t id : r.inlier_ids) EXPECT_TRUE(std::binary_search(q.begin(), q.end(), id));
       // The covariance covers the error it claims to bound.
       EXPECT_LT(e.head<2>().norm(), 5 * std::sqrt(r.cov_ned(0, 0) + r.cov_ned(1, 1))) << what;
+      // The image's noise re-stated at its residuals, down to the templates' own floor, not the
+      // keypoints'.
+      EXPECT_DOUBLE_EQ(r.noise_scale_applied,
+                       std::clamp(r.noise_scale, to.min_noise_scale, pose::kMaxNoiseScale))
+          << what;
+      if (!other_year) {
+        EXPECT_LT(r.noise_scale_applied, TrackerOptions{}.min_noise_scale) << what;
+      }
     }
   }
 }
