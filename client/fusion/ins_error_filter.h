@@ -56,8 +56,10 @@ struct FusionOptions {
   // The same for a fix that measures the attitude too (6 degrees of freedom, 99.9 %).
   double gate_chi2_attitude = 22.46;
   // A fix's sigma is at least this per axis (m), so that a fix claiming millimetres cannot
-  // lock the filter.
-  double min_fix_sigma_m = 0.5;
+  // lock the filter. Templates over their own year's map are honest at 0.1-0.2 m; at a floor of
+  // 0.5 the solution lagged the INS's growing error there (docs/aircraft.md, "Templates at the
+  // frame's edge found where they are").
+  double min_fix_sigma_m = 0.2;
   // The map's error under the footprint (per horizontal axis, stationary sigma, m) and how
   // long it stays (s; about the footprint's length over the ground speed).
   double map_sigma_m = 2.5;

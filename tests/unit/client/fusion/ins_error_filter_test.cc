@@ -82,6 +82,37 @@ TEST_P(Consistency, OverSeedsAndBetterThanTheFixes) {
 
 INSTANTIATE_TEST_SUITE_P(InsErrorFilter, Consistency, ::testing::Bool());
 
+// Fixes honest at 0.25 m per axis (templates over their own year's map: 0.1-0.2 m): the
+// filter weighs them as they are, not at a floor above their sigma (at 0.5 m it held 95 % of
+// its errors inside 1 sigma and lagged the INS's growing error).
+TEST(InsErrorFilter, WeighsDecimetreFixesAsTheyAre) {
+  constexpr int kSeeds = 40, kSteps = 120;
+  constexpr double kSigma = 0.25;
+  ASSERT_LT(FusionOptions{}.min_fix_sigma_m, kSigma);
+  double nees = 0, fused = 0, raw = 0;
+  int inside = 0, counted = 0;
+  for (int seed = 1; seed <= kSeeds; ++seed) {
+    InsErrorFilter f(NoMapError());
+    for (int k = 0; const Step& s : Fly(seed, kSteps, false, kSigma)) {
+      ASSERT_TRUE(f.Predict(s.ins).ok());
+      f.Update(s.fix);
+      if (k++ < 20) continue;
+      const Eigen::Vector3d e = Error(f, s.truth);
+      const Eigen::Matrix3d P = f.position_cov_ned();
+      nees += e.dot(P.ldlt().solve(e));
+      fused += e.head<2>().norm();
+      raw += common::LocalNed(s.truth).ToNed(s.fix.position).head<2>().norm();
+      inside += (std::abs(e.x()) < std::sqrt(P(0, 0))) + (std::abs(e.y()) < std::sqrt(P(1, 1)));
+      ++counted;
+    }
+  }
+  EXPECT_GT(nees / counted, 2.5) << "3-D NEES";
+  EXPECT_LT(nees / counted, 3.5) << "3-D NEES";
+  EXPECT_GE(0.5 * inside / counted, 0.60);
+  EXPECT_LE(0.5 * inside / counted, 0.76);
+  EXPECT_LT(fused, 0.7 * raw) << "fused " << fused / counted << " m, fixes " << raw / counted;
+}
+
 // The map's error as the filter is told of it (2 m constant, 2.5 m wandering over 30 s), with
 // fixes that carry it (`map_in_fixes`: drawn so under each fix) or not (the map is the
 // flight's own year). Returns the mean horizontal error after the first 20 frames
