@@ -40,10 +40,10 @@ void AddTrackFlags(CLI::App* cmd, TrackFlags& f) {
   cmd->add_option(
          "--image-noise", f.image_noise,
          "residuals: each fix's noise is scaled by its residuals' sigma factor "
-         "(fixes.csv noise_scale; 0.5-10 times the stated pixel and landmark noise, 0.2-10 for "
-         "templates), so "
-         "worse matches weigh less against the INS attitude, better ones more, and the "
-         "covariance says so; stated: the stated noise as it is")
+         "(fixes.csv noise_scale; 0.5-10 times the stated pixel and landmark noise, for "
+         "templates from 0.2 over a map the flight learned to agree with it), so worse matches "
+         "weigh less against the INS attitude, better ones more, and the covariance says so; "
+         "stated: the stated noise as it is")
       ->check(CLI::IsMember({"residuals", "stated"}))
       ->capture_default_str();
   cmd->add_option("--robust-loss", f.robust_loss,

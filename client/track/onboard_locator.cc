@@ -110,8 +110,11 @@ common::StatusOr<LocateResult> OnboardLocator::Locate(const features::FrameFeatu
   out.load_ms = load_clock.Ms();
   if (templates) {
     out.extract_ms = features.extract_ms;
-    out.track = track::TrackFrameByTemplates(features.grey, lm, camera_, mount_, prior, tracker,
-                                             o_.templates, &template_channels_);
+    TemplateTrackerOptions to = o_.templates;
+    to.min_noise_scale =
+        TemplateNoiseFloor(o_.templates, tracker.min_noise_scale, learned_map_sigma());
+    out.track = track::TrackFrameByTemplates(features.grey, lm, camera_, mount_, prior, tracker, to,
+                                             &template_channels_);
     if (o_.learn_residuals) residuals_.Learn(out.track, camera_, mount_);
     return out;
   }

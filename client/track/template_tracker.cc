@@ -123,6 +123,15 @@ void ToCorrespondences(const match::TemplateMatchResult& matched, const Placed& 
 
 }  // namespace
 
+double TemplateNoiseFloor(const TemplateTrackerOptions& t, double keypoint_floor,
+                          std::optional<double> map_sigma_m) {
+  if (!map_sigma_m || !std::isfinite(*map_sigma_m) || !(t.floor_map_sigma_m > 0)) {
+    return keypoint_floor;
+  }
+  const double share = std::clamp(*map_sigma_m / t.floor_map_sigma_m, 0.0, 1.0);
+  return t.min_noise_scale + (keypoint_floor - t.min_noise_scale) * share;
+}
+
 TrackResult TrackFrameByTemplates(const cv::Mat& grey, const match::Landmarks& lm,
                                   const common::PinholeIntrinsics& k,
                                   const common::CameraMount& mount, const PosePrior& prior,

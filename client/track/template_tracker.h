@@ -7,6 +7,7 @@
 #pragma once
 
 #include <opencv2/core.hpp>
+#include <optional>
 
 #include "client/match/landmarks.h"
 #include "client/match/template_channel_cache.h"
@@ -27,11 +28,22 @@ struct TemplateTrackerOptions {
   // min_noise_scale, which this replaces for templates): found where they are at the frame's
   // edge too, templates within a year match at 0.09 of the stated noise, and the fixes and
   // the solution are better at a fifth of it than at half (docs/aircraft.md, "Templates at the
-  // frame's edge found where they are").
+  // frame's edge found where they are"). Over another year's map the residuals miss what the
+  // matches share (the other year's ground), so OnboardLocator raises it with the map's
+  // learned error (TemplateNoiseFloor).
   double min_noise_scale = 0.2;
+  // The learned map sigma (m per axis) from which the floor is the keypoints'.
+  double floor_map_sigma_m = 1;
   // The channels correlated: CFOG, or the double-angle orientation (features/channel_kind.h).
   features::ChannelKind channels = features::ChannelKind::kCfog;
 };
+
+// The templates' floor of the image's noise over a map the flight has learned to be off by
+// `map_sigma_m` (per axis; nullopt before it has learned it): from t.min_noise_scale, over a map
+// that agrees with the flight, linearly up to `keypoint_floor` at t.floor_map_sigma_m and
+// beyond; `keypoint_floor` until learned (a map is off until its fixes show otherwise).
+double TemplateNoiseFloor(const TemplateTrackerOptions& t, double keypoint_floor,
+                          std::optional<double> map_sigma_m);
 
 // `grey` is the 8-bit frame; `landmarks` hold 32 x 32 templates. `channels` (optional) keeps
 // the templates' channels from frame to frame.

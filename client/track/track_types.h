@@ -71,7 +71,7 @@ struct TrackerOptions {
   // Never below this share of the stated noise: the residuals show only the part of the
   // matches' error they do not share. Keypoints keep half (BRISK's residuals say 0.4 within a
   // year, and at 0.2 its solution was 10 % worse and one flight's overconfident); templates
-  // set their own (TemplateTrackerOptions::min_noise_scale).
+  // go lower over a map the flight has learned to agree with it (TemplateNoiseFloor).
   double min_noise_scale = 0.5;
   // The refinement's Cauchy loss, in sigmas of a match's stated noise (pose_refinement.h);
   // 0: least squares.
