@@ -112,7 +112,7 @@ common::StatusOr<LocateResult> OnboardLocator::Locate(const features::FrameFeatu
     out.extract_ms = features.extract_ms;
     TemplateTrackerOptions to = o_.templates;
     to.min_noise_scale =
-        TemplateNoiseFloor(o_.templates, tracker.min_noise_scale, learned_map_sigma());
+        TemplateNoiseFloor(o_.templates, tracker.min_noise_scale, learned_spread());
     out.track = track::TrackFrameByTemplates(features.grey, lm, camera_, mount_, prior, tracker, to,
                                              &template_channels_);
     if (o_.learn_residuals) residuals_.Learn(out.track, camera_, mount_);
@@ -136,6 +136,12 @@ common::StatusOr<LocateResult> OnboardLocator::Locate(const features::FrameFeatu
   out.track = track::TrackFrame(ik, lm, camera_, mount_, prior, tracker);
   if (o_.learn_residuals) residuals_.Learn(out.track, camera_, mount_);
   return out;
+}
+
+std::optional<double> OnboardLocator::learned_spread() const {
+  const double tau2 = residuals_.landmark_variance();
+  if (!o_.learn_residuals || !(tau2 > 0)) return std::nullopt;
+  return std::sqrt(tau2);
 }
 
 std::optional<double> OnboardLocator::learned_map_sigma() const {

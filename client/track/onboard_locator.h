@@ -60,6 +60,9 @@ class OnboardLocator {
   // The map sigma the flight has learned (map_sigma_per_spread times its landmarks' spread;
   // m per axis), once it has; the fixes carry it.
   std::optional<double> learned_map_sigma() const;
+  // The landmarks' spread the flight has learned (what repeats of their misses, m per axis),
+  // once it has: the templates' noise floor follows it (TemplateNoiseFloor).
+  std::optional<double> learned_spread() const;
 
  private:
   // How far from the aircraft the frame can see the ground (m): the image diagonal's ground

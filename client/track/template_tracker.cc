@@ -124,11 +124,9 @@ void ToCorrespondences(const match::TemplateMatchResult& matched, const Placed& 
 }  // namespace
 
 double TemplateNoiseFloor(const TemplateTrackerOptions& t, double keypoint_floor,
-                          std::optional<double> map_sigma_m) {
-  if (!map_sigma_m || !std::isfinite(*map_sigma_m) || !(t.floor_map_sigma_m > 0)) {
-    return keypoint_floor;
-  }
-  const double share = std::clamp(*map_sigma_m / t.floor_map_sigma_m, 0.0, 1.0);
+                          std::optional<double> spread_m) {
+  if (!spread_m || !std::isfinite(*spread_m) || !(t.floor_spread_m > 0)) return keypoint_floor;
+  const double share = std::clamp(*spread_m / t.floor_spread_m, 0.0, 1.0);
   return t.min_noise_scale + (keypoint_floor - t.min_noise_scale) * share;
 }
 

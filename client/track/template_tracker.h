@@ -29,21 +29,24 @@ struct TemplateTrackerOptions {
   // edge too, templates within a year match at 0.09 of the stated noise, and the fixes and
   // the solution are better at a fifth of it than at half (docs/aircraft.md, "Templates at the
   // frame's edge found where they are"). Over another year's map the residuals miss what the
-  // matches share (the other year's ground), so OnboardLocator raises it with the map's
-  // learned error (TemplateNoiseFloor).
+  // matches share (the other year's ground), so OnboardLocator raises it with what the flight
+  // learned of the map (TemplateNoiseFloor).
   double min_noise_scale = 0.2;
-  // The learned map sigma (m per axis) from which the floor is the keypoints'.
-  double floor_map_sigma_m = 1;
+  // The landmarks' learned spread (what repeats of their misses, m per axis: LandmarkResiduals)
+  // from which the floor is the keypoints': 3.3 m, a map sigma of 1 m at the default 0.3 per
+  // spread (within a year the flight learns 0.4-0.5 m, across years 5-7 m).
+  double floor_spread_m = 10.0 / 3;
   // The channels correlated: CFOG, or the double-angle orientation (features/channel_kind.h).
   features::ChannelKind channels = features::ChannelKind::kCfog;
 };
 
-// The templates' floor of the image's noise over a map the flight has learned to be off by
-// `map_sigma_m` (per axis; nullopt before it has learned it): from t.min_noise_scale, over a map
-// that agrees with the flight, linearly up to `keypoint_floor` at t.floor_map_sigma_m and
-// beyond; `keypoint_floor` until learned (a map is off until its fixes show otherwise).
+// The templates' floor of the image's noise over a map whose landmarks the flight has learned
+// to miss by `spread_m` (what repeats of their misses, per axis; nullopt before it has learned
+// it): from t.min_noise_scale, over a map that agrees with the flight, linearly up to
+// `keypoint_floor` at t.floor_spread_m and beyond; `keypoint_floor` until learned (a map is off
+// until its fixes show otherwise).
 double TemplateNoiseFloor(const TemplateTrackerOptions& t, double keypoint_floor,
-                          std::optional<double> map_sigma_m);
+                          std::optional<double> spread_m);
 
 // `grey` is the 8-bit frame; `landmarks` hold 32 x 32 templates. `channels` (optional) keeps
 // the templates' channels from frame to frame.

@@ -168,19 +168,19 @@ INSTANTIATE_TEST_SUITE_P(Kinds, TemplateTrackerChannels,
                            return std::string(features::ChannelKindName(info.param));
                          });
 
-// The templates' noise floor follows the map's learned error: a fifth of the stated noise over
-// a map that agrees with the flight, the keypoints' half over another year's (a metre or more)
-// and until the flight has learned it.
+// The templates' noise floor follows what the flight learned of the map: a fifth of the stated
+// noise over a map that agrees with the flight, the keypoints' half over another year's (its
+// landmarks missed by metres) and until the flight has learned it.
 TEST(TemplateNoiseFloor, RisesWithTheMapsLearnedError) {
   const TemplateTrackerOptions t;
   const double keypoints = TrackerOptions{}.min_noise_scale;
   ASSERT_LT(t.min_noise_scale, keypoints);
   EXPECT_DOUBLE_EQ(TemplateNoiseFloor(t, keypoints, std::nullopt), keypoints);
   EXPECT_DOUBLE_EQ(TemplateNoiseFloor(t, keypoints, 0.0), t.min_noise_scale);
-  EXPECT_DOUBLE_EQ(TemplateNoiseFloor(t, keypoints, 0.5 * t.floor_map_sigma_m),
+  EXPECT_DOUBLE_EQ(TemplateNoiseFloor(t, keypoints, 0.5 * t.floor_spread_m),
                    0.5 * (t.min_noise_scale + keypoints));
-  EXPECT_DOUBLE_EQ(TemplateNoiseFloor(t, keypoints, t.floor_map_sigma_m), keypoints);
-  EXPECT_DOUBLE_EQ(TemplateNoiseFloor(t, keypoints, 2.0), keypoints);
+  EXPECT_DOUBLE_EQ(TemplateNoiseFloor(t, keypoints, t.floor_spread_m), keypoints);
+  EXPECT_DOUBLE_EQ(TemplateNoiseFloor(t, keypoints, 2 * t.floor_spread_m), keypoints);
   EXPECT_DOUBLE_EQ(TemplateNoiseFloor(t, keypoints, std::nan("")), keypoints);
 }
 
