@@ -1,7 +1,5 @@
 #include "features/channel_kind.h"
 
-#include <opencv2/imgproc.hpp>
-
 #include "features/orientation_tensor.h"
 #include "features/oriented_gradients.h"
 
@@ -26,20 +24,12 @@ common::StatusOr<ChannelKind> ParseChannelKind(std::string_view name) {
 }
 
 void ChannelImage(ChannelKind kind, const cv::Mat& grey, const cv::Mat& valid,
-                  double contrast_floor, cv::Mat* out) {
+                  double contrast_floor, cv::Mat* out, cv::Mat* support) {
   if (kind == ChannelKind::kOrientation) {
-    OrientationTensor(grey, valid, contrast_floor, out);
+    OrientationTensor(grey, valid, contrast_floor, out, support);
   } else {
-    OrientedGradients(grey, valid, contrast_floor, out);
+    OrientedGradients(grey, valid, contrast_floor, out, support);
   }
-}
-
-cv::Mat ChannelSupport(ChannelKind kind, const cv::Mat& valid) {
-  const int reach =
-      kind == ChannelKind::kOrientation ? kOrientationTensorReach : kOrientedGradientsReach;
-  cv::Mat out;
-  cv::erode(valid != 0, out, cv::Mat(), cv::Point(-1, -1), reach);
-  return out;
 }
 
 cv::Mat ChannelImage(ChannelKind kind, const cv::Mat& grey, const cv::Mat& valid,

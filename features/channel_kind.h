@@ -26,14 +26,12 @@ common::StatusOr<ChannelKind> ParseChannelKind(std::string_view name);
 // unit length per pixel (less where the contrast is below `contrast_floor`), zero where `valid`
 // (optional) is zero and next to it. Both kinds share this layout, so that matching and search
 // are the same code for either.
+// `support` (optional) receives where they are the image's (8-bit, 255): `valid` less the
+// border next to an invalid pixel whose channels are zeroed. A correlation must leave the rest
+// out rather than count its zeros as ground (client/match/template_matcher.h).
 void ChannelImage(ChannelKind kind, const cv::Mat& grey, const cv::Mat& valid,
-                  double contrast_floor, cv::Mat* out);
+                  double contrast_floor, cv::Mat* out, cv::Mat* support = nullptr);
 cv::Mat ChannelImage(ChannelKind kind, const cv::Mat& grey, const cv::Mat& valid = cv::Mat(),
                      double contrast_floor = 2.0);
-
-// Where ChannelImage(kind, grey, valid) holds the image's channels (8-bit, 255): `valid` less
-// the border next to an invalid pixel whose channels it zeroes. A correlation must leave the
-// rest out rather than count its zeros as ground (client/match/template_matcher.h).
-cv::Mat ChannelSupport(ChannelKind kind, const cv::Mat& valid);
 
 }  // namespace navmark::features

@@ -10,7 +10,7 @@
 namespace navmark::features {
 
 void OrientationTensor(const cv::Mat& grey, const cv::Mat& valid, double contrast_floor,
-                       cv::Mat* out) {
+                       cv::Mat* out, cv::Mat* support) {
   constexpr int kC = kGradientChannels;
   const int W = grey.cols, H = grey.rows;
   thread_local cv::Mat gx, gy, a, b, ok;
@@ -63,6 +63,14 @@ void OrientationTensor(const cv::Mat& grey, const cv::Mat& valid, double contras
       const float len = std::sqrt(pa[x] * pa[x] + pb[x] * pb[x]);
       const float inv = 1 / (2 * len + floor);
       for (int k = 0; k < kC; ++k) o[k] = (pa[x] * cs[size_t(k)] + pb[x] * sn[size_t(k)]) * inv;
+    }
+  }
+  if (support) {
+    if (ok.empty()) {
+      support->create(grey.size(), CV_8U);
+      support->setTo(255);
+    } else {
+      ok.copyTo(*support);
     }
   }
 }

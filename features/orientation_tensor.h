@@ -21,7 +21,8 @@ inline constexpr int kOrientationTensorReach = 3;
 // (b pi / 8 doubled), so that the dot product of two pixels' channels is 4 times that of their
 // double-angle vectors. Unit length per pixel, with `contrast_floor` (grey levels per pixel)
 // keeping low contrast near zero; zero where `valid` (8-bit, optional) is zero and next to it.
+// `support` (optional) receives where the channels are the image's (8-bit, 255).
 void OrientationTensor(const cv::Mat& grey, const cv::Mat& valid, double contrast_floor,
-                       cv::Mat* out);
+                       cv::Mat* out, cv::Mat* support = nullptr);
 
 }  // namespace navmark::features

@@ -27,7 +27,7 @@ cv::Mat OrientedGradients(const cv::Mat& grey, const cv::Mat& valid, double cont
 }
 
 void OrientedGradients(const cv::Mat& grey, const cv::Mat& valid, double contrast_floor,
-                       cv::Mat* out) {
+                       cv::Mat* out, cv::Mat* support) {
   const int W = grey.cols, H = grey.rows;
   thread_local cv::Mat gx, gy, ok;
   thread_local std::vector<float> raw_buf, tmp_buf;
@@ -96,6 +96,14 @@ void OrientedGradients(const cv::Mat& grey, const cv::Mat& valid, double contras
       for (int b = 0; b < kC; ++b) n2 += v[b] * v[b];
       const float inv = 1 / (std::sqrt(n2) + floor);
       for (int b = 0; b < kC; ++b) o[b] = v[b] * inv;
+    }
+  }
+  if (support) {
+    if (ok.empty()) {
+      support->create(grey.size(), CV_8U);
+      support->setTo(255);
+    } else {
+      ok.copyTo(*support);
     }
   }
 }

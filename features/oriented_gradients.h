@@ -23,8 +23,10 @@ inline constexpr int kOrientedGradientsReach = 2;
 cv::Mat OrientedGradients(const cv::Mat& grey, const cv::Mat& valid = cv::Mat(),
                           double contrast_floor = 2.0);
 // The same into `out`, whose memory is reused when it already has the right size and type
-// (a frame's channels are megabytes: fresh pages cost more than the arithmetic).
+// (a frame's channels are megabytes: fresh pages cost more than the arithmetic); `support`
+// (optional) receives where the channels are the image's (8-bit, 255; all of it without
+// `valid`).
 void OrientedGradients(const cv::Mat& grey, const cv::Mat& valid, double contrast_floor,
-                       cv::Mat* out);
+                       cv::Mat* out, cv::Mat* support = nullptr);
 
 }  // namespace navmark::features

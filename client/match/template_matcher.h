@@ -55,7 +55,7 @@ struct TemplateMatchResult {
 };
 
 // `grid` are the rectified frame's channels (features::ChannelImage, of the templates' kind),
-// `support` where they are the image's (features::ChannelSupport of the frame's mask, 8-bit);
+// `support` where they are the image's (features::ChannelImage's `support`, 8-bit);
 // a window's correlation is over its support only;
 // `predicted[i]` is where the prior puts template i's centre in the grid. A window of a few
 // pixels is searched by each template alone; a wider one first by the coarse stage, at half

@@ -145,9 +145,9 @@ std::optional<double> OnboardLocator::learned_spread() const {
 }
 
 std::optional<double> OnboardLocator::learned_map_sigma() const {
-  const double tau2 = residuals_.landmark_variance();
-  if (!o_.learn_residuals || !(o_.map_sigma_per_spread > 0) || !(tau2 > 0)) return std::nullopt;
-  return o_.map_sigma_per_spread * std::sqrt(tau2);
+  const auto spread = learned_spread();
+  if (!spread || !(o_.map_sigma_per_spread > 0)) return std::nullopt;
+  return o_.map_sigma_per_spread * *spread;
 }
 
 TrackerOptions OnboardLocator::TrackerForThisFrame() const {

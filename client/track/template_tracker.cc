@@ -88,12 +88,14 @@ common::StatusOr<match::TemplateMatchResult> ResampleAndMatch(
   const size_t need = size_t(roi.area()) * features::kGradientChannels;
   if (channel_memory.size() < need) channel_memory.resize(need);
   cv::Mat channels(roi.size(), CV_32FC(features::kGradientChannels), channel_memory.data());
-  features::ChannelImage(channel_kind, rect->image(), rect->valid(), 2.0, &channels);
+  // Its support too: where the channels are the frame's, which the correlation keeps to.
+  thread_local cv::Mat support;
+  features::ChannelImage(channel_kind, rect->image(), rect->valid(), 2.0, &channels, &support);
   const Eigen::Vector2d origin(roi.x, roi.y);
   std::vector<Eigen::Vector2d> in_roi = predicted;
   for (auto& p : in_roi) p -= origin;
-  match::TemplateMatchResult matched = match::MatchTemplates(
-      channels, features::ChannelSupport(channel_kind, rect->valid()), templates, in_roi, mo);
+  match::TemplateMatchResult matched =
+      match::MatchTemplates(channels, support, templates, in_roi, mo);
   for (auto& m : matched.matches) m.grid += origin;
   return matched;
 }

@@ -77,13 +77,13 @@ std::optional<TemplateOffset> MeasureTemplateOffset(const PlacedTemplate& a,
     cv::Mat canvas, grey;
     cv::divide(sum, cv::max(weight, 1e-6), canvas);
     canvas.convertTo(grey, CV_8U);
-    const cv::Mat grid = features::ChannelImage(o.channels, grey, valid);
+    cv::Mat grid, support;
+    features::ChannelImage(o.channels, grey, valid, 2.0, &grid, &support);
     client::match::TemplateMatchOptions mo;
     mo.radius_px = r;
     mo.min_score = min_score;
     mo.min_valid = o.min_cover;
-    const auto res = client::match::MatchTemplates(
-        grid, features::ChannelSupport(o.channels, valid), {&tc}, {predicted}, mo);
+    const auto res = client::match::MatchTemplates(grid, support, {&tc}, {predicted}, mo);
     if (res.matches.empty()) return std::nullopt;
     *score = res.matches.front().score;
     return Eigen::Vector2d(res.matches.front().grid - predicted);

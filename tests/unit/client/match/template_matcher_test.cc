@@ -36,8 +36,7 @@ Case EdgeCase(const cv::Mat& image, features::ChannelKind kind, bool columns, in
   }
   cv::Mat seen = cv::Mat::zeros(image.size(), CV_8U);
   image.copyTo(seen, valid);
-  c.grid = features::ChannelImage(kind, seen, valid);
-  c.support = features::ChannelSupport(kind, valid);
+  features::ChannelImage(kind, seen, valid, 2.0, &c.grid, &c.support);
   // The support's first column (row): the channels reach this far across the edge.
   int first = edge;
   while (columns ? c.support.at<uint8_t>(kSide / 2, first) == 0
