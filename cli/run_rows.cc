@@ -80,6 +80,7 @@ flight::FixRow FixRowOf(int64_t frame, double time_s, const client::FrameOutcome
     row.noise_scale = t.noise_scale;
     row.map_sigma_m = std::sqrt(std::max(0.0, t.map_var_m2));
   }
+  row.passes = t.rematched ? 2 : 1;
   row.inliers = t.inliers;
   row.candidates = t.candidates;
   row.extract_ms = r.extract_ms;

@@ -94,7 +94,7 @@ std::string N(double v) { return common::ExactText(v); }
 std::string FixesCsvHeader() {
   return "frame,time_s,status,reason,mode,lat_deg,lon_deg,height_m,roll_deg,pitch_deg,yaw_deg,"
          "var_n_m2,var_e_m2,var_d_m2,inliers,candidates,extract_ms,match_ms,ransac_ms,refine_ms,"
-         "sigma_roll_deg,sigma_pitch_deg,sigma_yaw_deg,rms_px,noise_scale,map_sigma_m\n";
+         "sigma_roll_deg,sigma_pitch_deg,sigma_yaw_deg,rms_px,noise_scale,map_sigma_m,passes\n";
 }
 
 std::string CsvLine(const FixRow& f) {
@@ -107,7 +107,7 @@ std::string CsvLine(const FixRow& f) {
          std::to_string(f.candidates) + "," + N(f.extract_ms) + "," + N(f.match_ms) + "," +
          N(f.ransac_ms) + "," + N(f.refine_ms) + "," + N(f.sigma_roll_deg) + "," +
          N(f.sigma_pitch_deg) + "," + N(f.sigma_yaw_deg) + "," + N(f.rms_px) + "," +
-         N(f.noise_scale) + "," + N(f.map_sigma_m) + "\n";
+         N(f.noise_scale) + "," + N(f.map_sigma_m) + "," + std::to_string(f.passes) + "\n";
 }
 
 std::string NavCsvHeader() {
@@ -304,6 +304,9 @@ common::Status ReadFixes(const fs::path& fixes, RunOutput* run) {
     for (auto& [name, ptr] : sigmas) {
       if (!t.Has(name)) continue;
       NAVMARK_ASSIGN_OR_RETURN(*ptr, t.Number(r, name));
+    }
+    if (t.Has("passes")) {
+      NAVMARK_ASSIGN_OR_RETURN(f.passes, t.WholeNumber(r, "passes"));
     }
     run->fixes.push_back(std::move(f));
   }

@@ -47,6 +47,9 @@ struct FixRow {
   // The map's share of var_n_m2 and var_e_m2 as a sigma (m per axis: the offset the
   // footprint's landmarks share, as stated or as the flight learned it); 0 as above.
   double map_sigma_m = 0;
+  // How many times the frame was matched: 2 when its first fix's attitude was far from the
+  // prior's and it was matched again where that fix put the landmarks; 1 in older runs.
+  int64_t passes = 1;
   bool operator==(const FixRow&) const = default;
 };
 

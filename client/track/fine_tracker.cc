@@ -42,6 +42,35 @@ void Correspondences(const match::ImageKeypoints& kp, const match::Landmarks& lm
   }
 }
 
+// A pass's correspondences, with their landmarks and the mean depth of what the frame sees.
+struct Matched {
+  std::vector<pose::Correspondence> corr;
+  std::vector<int64_t> ids;
+  double mean_depth = 0;
+};
+
+// The landmarks projected with `frame`'s prior pose (in its coordinates) and matched within
+// `window`'s uncertainty around their projections. False with out->reason when none is seen.
+bool MatchAt(const match::ImageKeypoints& kp, const match::Landmarks& lm,
+             const common::PinholeIntrinsics& k, const LocalFrame& frame, const PosePrior& window,
+             const TrackerOptions& o, Matched* matched, TrackResult* out) {
+  Projection proj;
+  if (!ProjectQueried(lm, k, frame, &proj, out)) return false;
+  out->search_radius_px = SearchRadiusPx(window, k, proj.mean_depth, o);
+  match::GuidedMatchOptions mo;
+  mo.radius_px = out->search_radius_px;
+  mo.ratio = o.ratio;
+  mo.max_hamming = o.max_hamming;
+  mo.width = k.width;
+  mo.height = k.height;
+  std::vector<int32_t> corr_landmark;
+  Correspondences(kp, lm, match::MatchAroundProjections(kp, lm, proj.visible, proj.pixel, mo), proj,
+                  k, o, &matched->corr, &corr_landmark);
+  for (int32_t j : corr_landmark) matched->ids.push_back(lm.id[j]);
+  matched->mean_depth = proj.mean_depth;
+  return true;
+}
+
 }  // namespace
 
 TrackResult TrackFrame(const match::ImageKeypoints& kp, const match::Landmarks& lm,
@@ -58,24 +87,24 @@ TrackResult TrackFrame(const match::ImageKeypoints& kp, const match::Landmarks& 
     return out;
   }
   const LocalFrame frame = LocalFrameAtPrior(prior, mount);
-  Projection proj;
-  if (!ProjectQueried(lm, k, frame, &proj, &out)) return out;
-  out.search_radius_px = SearchRadiusPx(prior, k, proj.mean_depth, o);
-
-  match::GuidedMatchOptions mo;
-  mo.radius_px = out.search_radius_px;
-  mo.ratio = o.ratio;
-  mo.max_hamming = o.max_hamming;
-  mo.width = k.width;
-  mo.height = k.height;
-  std::vector<pose::Correspondence> corr;
-  std::vector<int32_t> corr_landmark;
-  Correspondences(kp, lm, match::MatchAroundProjections(kp, lm, proj.visible, proj.pixel, mo), proj,
-                  k, o, &corr, &corr_landmark);
+  Matched first;
+  if (!MatchAt(kp, lm, k, frame, prior, o, &first, &out)) return out;
   out.match_ms = t_match.Ms();
-  std::vector<int64_t> ids;
-  for (int32_t j : corr_landmark) ids.push_back(lm.id[j]);
-  SolveFix(corr, ids, frame, proj.mean_depth, k, mount, prior, o, &out);
+  SolveFix(first.corr, first.ids, frame, first.mean_depth, k, mount, prior, o, &out);
+  if (!WorthMatchingAgain(prior, out, o)) return out;
+  // Matched again where the fix puts the landmarks, inside its own uncertainty, and solved
+  // against the INS prior still: the prior's window, 3 sigma of an attitude degrees off, held
+  // many landmarks per keypoint and the ratio test refused the right ones among them.
+  const common::Stopwatch t_again;
+  const PosePrior at = PriorAtFix(out);
+  LocalFrame at_frame = frame;
+  at_frame.prior_pose = CameraPoseInFrame(frame, at.body, at.attitude, mount);
+  TrackResult again;
+  Matched second;
+  if (!MatchAt(kp, lm, k, at_frame, at, o, &second, &again)) return out;
+  again.match_ms = t_again.Ms();
+  SolveFix(second.corr, second.ids, frame, second.mean_depth, k, mount, prior, o, &again);
+  TakeSecondPass(std::move(again), &out);
   return out;
 }
 

@@ -6,14 +6,21 @@
 namespace navmark::client::track {
 
 LocalFrame LocalFrameAtPrior(const PosePrior& prior, const common::CameraMount& mount) {
-  const common::CameraPose cam = common::CameraPoseFromBody(prior.body, prior.attitude, mount);
   const common::Geodetic origin_g{prior.body.lat, prior.body.lon, 0};
   LocalFrame f;
   f.origin = common::GeodeticToEcef(origin_g);
   f.R_ecef_ned = common::EcefToNedAt(origin_g);
-  f.prior_pose.R_world_cam = cam.R_cam_ecef.transpose() * f.R_ecef_ned.transpose();
-  f.prior_pose.center = f.R_ecef_ned * (cam.center_ecef - f.origin);
+  f.prior_pose = CameraPoseInFrame(f, prior.body, prior.attitude, mount);
   return f;
+}
+
+pose::Pose CameraPoseInFrame(const LocalFrame& frame, const common::Geodetic& body,
+                             const common::Attitude& attitude, const common::CameraMount& mount) {
+  const common::CameraPose cam = common::CameraPoseFromBody(body, attitude, mount);
+  pose::Pose p;
+  p.R_world_cam = cam.R_cam_ecef.transpose() * frame.R_ecef_ned.transpose();
+  p.center = frame.R_ecef_ned * (cam.center_ecef - frame.origin);
+  return p;
 }
 
 Projection ProjectLandmarks(const match::Landmarks& lm, const common::PinholeIntrinsics& k,

@@ -24,6 +24,10 @@ struct LocalFrame {
 
 LocalFrame LocalFrameAtPrior(const PosePrior& prior, const common::CameraMount& mount);
 
+// The camera pose of a body at `body` with `attitude` in `frame`'s coordinates.
+pose::Pose CameraPoseInFrame(const LocalFrame& frame, const common::Geodetic& body,
+                             const common::Attitude& attitude, const common::CameraMount& mount);
+
 // Every landmark projected with the prior: those inside the image are Q_t, what the camera
 // should see.
 struct Projection {

@@ -10,6 +10,7 @@
 #include "client/pose/pose_refinement.h"
 #include "client/pose/prior_pose.h"
 #include "client/pose/translation_pose.h"
+#include "common/attitude.h"
 #include "common/camera_pose.h"
 #include "common/stopwatch.h"
 
@@ -229,6 +230,31 @@ void SolveFix(const std::vector<pose::Correspondence>& corr,
   common_down /= double(in.size());
   ref->center_cov(2, 2) += common_down;
   FixFromRefined(*ref, frame, mean_depth, mount, prior, held, with_prior, o, out);
+}
+
+bool WorthMatchingAgain(const PosePrior& prior, const TrackResult& fix, const TrackerOptions& o) {
+  if (!fix.fix || !fix.attitude_estimated || !(o.rematch_attitude_deg > 0)) return false;
+  const Eigen::AngleAxisd d(common::BodyToNed(prior.attitude).transpose() *
+                            common::BodyToNed(fix.attitude));
+  return std::abs(d.angle()) > common::DegToRad(o.rematch_attitude_deg);
+}
+
+PosePrior PriorAtFix(const TrackResult& fix) {
+  PosePrior at;
+  at.body = fix.body;
+  at.attitude = fix.attitude;
+  at.cov_ned = fix.cov_ned;
+  at.attitude_sigma_rad = fix.attitude_sigma.maxCoeff();
+  return at;
+}
+
+void TakeSecondPass(TrackResult&& again, TrackResult* out) {
+  if (!again.fix) return;
+  again.rematched = true;
+  again.match_ms += out->match_ms;
+  again.ransac_ms += out->ransac_ms;
+  again.refine_ms += out->refine_ms;
+  *out = std::move(again);
 }
 
 }  // namespace navmark::client::track

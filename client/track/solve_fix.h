@@ -21,4 +21,16 @@ void SolveFix(const std::vector<pose::Correspondence>& corr,
               const common::PinholeIntrinsics& camera, const common::CameraMount& mount,
               const PosePrior& prior, const TrackerOptions& options, TrackResult* out);
 
+// Whether a fix's attitude is far enough from the prior's (TrackerOptions::
+// rematch_attitude_deg) that the frame is matched again where the fix puts the landmarks.
+bool WorthMatchingAgain(const PosePrior& prior, const TrackResult& fix, const TrackerOptions& o);
+
+// Where the fix puts the camera, with the fix's uncertainty, to match the frame again with:
+// its body and attitude, its covariance, its largest attitude sigma.
+PosePrior PriorAtFix(const TrackResult& fix);
+
+// The second pass's result in place of the first's, its times the two passes' (a second pass
+// that does not fix leaves the first, which passed every gate).
+void TakeSecondPass(TrackResult&& again, TrackResult* out);
+
 }  // namespace navmark::client::track

@@ -123,6 +123,76 @@ void ToCorrespondences(const match::TemplateMatchResult& matched, const Placed& 
   }
 }
 
+// A pass's correspondences, with their landmarks and the mean depth of what the frame sees.
+struct Matched {
+  std::vector<pose::Correspondence> corr;
+  std::vector<int64_t> ids;
+  double mean_depth = 0;
+};
+
+// The templates placed where `geometry` (a camera pose in `frame`) puts them, the frame
+// rectified for it, and each searched within 3 sigma of `sigma_h_m` and `attitude_sigma_rad`
+// on the ground; the correspondences in `frame`. False with out->reason when there are none
+// to solve with.
+bool MatchAt(const cv::Mat& grey, const match::Landmarks& lm, const common::PinholeIntrinsics& k,
+             const LocalFrame& frame, const pose::Pose& geometry, double sigma_h_m,
+             double attitude_sigma_rad, const TrackerOptions& o, const TemplateTrackerOptions& to,
+             match::TemplateChannelCache* cache, Matched* matched_out, TrackResult* out) {
+  const common::Stopwatch t_match;
+  LocalFrame at = frame;
+  at.prior_pose = geometry;
+  Projection proj;
+  if (!ProjectQueried(lm, k, at, &proj, out)) return false;
+  // The grid takes the templates' pixel size (the most common one, should the cache hold
+  // several) and the plane of their median height.
+  std::vector<double> gsds, downs;
+  for (int32_t j : proj.visible) {
+    gsds.push_back(lm.abs_scale_m[size_t(j)] / features::kTemplateSide);
+    downs.push_back(proj.local[size_t(j)].z());
+  }
+  const double gsd = Median(gsds);
+  match::FrameGeometry geo{k, geometry.R_world_cam, geometry.center};
+  match::RectificationOptions ro;
+  ro.gsd_m = gsd;
+  ro.max_off_nadir_deg = to.max_off_nadir_deg;
+  auto rect = match::GroundRectification::Plan(geo, Median(downs), ro);
+  if (!rect.ok()) {
+    out->reason = rect.status().message();
+    return false;
+  }
+  // Where the pose puts each template on the grid; at most max_templates of them.
+  Placed placed = PlaceTemplates(proj, gsds, gsd, *rect);
+  if (placed.grid.empty()) {
+    out->reason = "no template of the cache lies on the ground the frame sees";
+    return false;
+  }
+  SpreadEvenly(to.max_templates, &placed);
+  std::vector<const match::TemplateChannels*> templates;
+  for (int32_t j : placed.landmark) {
+    templates.push_back(&cache->Get(lm.id[size_t(j)],
+                                    lm.descriptors.data() + size_t(j) * kPatchBytes, to.channels));
+  }
+  // The window the pose's uncertainty allows on the ground.
+  const double reach_m =
+      o.search_sigmas * std::hypot(sigma_h_m, attitude_sigma_rad * proj.mean_depth);
+  match::TemplateMatchOptions mo;
+  mo.radius_px = std::clamp(int(std::ceil(reach_m / gsd)) + 2, 4, to.max_radius_px);
+  mo.fine_radius_px = to.fine_radius_px;
+  mo.min_score = to.min_score;
+  out->search_radius_px = mo.radius_px * gsd / rect->frame_gsd_m();
+  auto matched = ResampleAndMatch(grey, placed, templates, mo, to.channels, &*rect);
+  if (!matched.ok()) {
+    out->reason = matched.status().message();
+    return false;
+  }
+  ToCorrespondences(*matched, placed, proj, lm, *rect, k,
+                    std::max(0.3, to.match_sigma * gsd / rect->frame_gsd_m()),
+                    o.landmark_relief_sigma_m, &matched_out->corr, &matched_out->ids);
+  matched_out->mean_depth = proj.mean_depth;
+  out->match_ms = t_match.Ms();
+  return true;
+}
+
 }  // namespace
 
 double TemplateNoiseFloor(const TemplateTrackerOptions& t, double keypoint_floor,
@@ -138,7 +208,6 @@ TrackResult TrackFrameByTemplates(const cv::Mat& grey, const match::Landmarks& l
                                   const TrackerOptions& o, const TemplateTrackerOptions& to,
                                   match::TemplateChannelCache* cache) {
   TrackResult out;
-  const common::Stopwatch t_match;
   if (grey.empty()) {
     out.reason = "no frame image";
     return out;
@@ -151,66 +220,34 @@ TrackResult TrackFrameByTemplates(const cv::Mat& grey, const match::Landmarks& l
     out.reason = "the landmarks are not templates";
     return out;
   }
-  const LocalFrame frame = LocalFrameAtPrior(prior, mount);
-  Projection proj;
-  if (!ProjectQueried(lm, k, frame, &proj, &out)) return out;
-  // The grid takes the templates' pixel size (the most common one, should the cache hold
-  // several) and the plane of their median height.
-  std::vector<double> gsds, downs;
-  for (int32_t j : proj.visible) {
-    gsds.push_back(lm.abs_scale_m[size_t(j)] / features::kTemplateSide);
-    downs.push_back(proj.local[size_t(j)].z());
-  }
-  const double gsd = Median(gsds);
-  match::FrameGeometry geo{k, frame.prior_pose.R_world_cam, frame.prior_pose.center};
-  match::RectificationOptions ro;
-  ro.gsd_m = gsd;
-  ro.max_off_nadir_deg = to.max_off_nadir_deg;
-  auto rect = match::GroundRectification::Plan(geo, Median(downs), ro);
-  if (!rect.ok()) {
-    out.reason = rect.status().message();
-    return out;
-  }
-  // Where the prior puts each template on the grid; at most max_templates of them.
-  Placed placed = PlaceTemplates(proj, gsds, gsd, *rect);
-  if (placed.grid.empty()) {
-    out.reason = "no template of the cache lies on the ground the frame sees";
-    return out;
-  }
-  SpreadEvenly(to.max_templates, &placed);
   match::TemplateChannelCache frame_only;
   if (!cache) cache = &frame_only;
   cache->NextFrame();
-  std::vector<const match::TemplateChannels*> templates;
-  for (int32_t j : placed.landmark) {
-    templates.push_back(&cache->Get(lm.id[size_t(j)],
-                                    lm.descriptors.data() + size_t(j) * kPatchBytes, to.channels));
-  }
-  // The window the prior allows: its position and attitude uncertainty on the ground.
-  const double sigma_h = std::sqrt(std::max(prior.cov_ned(0, 0), prior.cov_ned(1, 1)));
-  const double reach_m =
-      o.search_sigmas * std::hypot(sigma_h, prior.attitude_sigma_rad * proj.mean_depth);
-  match::TemplateMatchOptions mo;
-  mo.radius_px = std::clamp(int(std::ceil(reach_m / gsd)) + 2, 4, to.max_radius_px);
-  mo.fine_radius_px = to.fine_radius_px;
-  mo.min_score = to.min_score;
-  out.search_radius_px = mo.radius_px * gsd / rect->frame_gsd_m();
-
-  auto matched = ResampleAndMatch(grey, placed, templates, mo, to.channels, &*rect);
-  if (!matched.ok()) {
-    out.reason = matched.status().message();
-    return out;
-  }
-
-  std::vector<pose::Correspondence> corr;
-  std::vector<int64_t> ids;
-  ToCorrespondences(*matched, placed, proj, lm, *rect, k,
-                    std::max(0.3, to.match_sigma * gsd / rect->frame_gsd_m()),
-                    o.landmark_relief_sigma_m, &corr, &ids);
-  out.match_ms = t_match.Ms();
+  const LocalFrame frame = LocalFrameAtPrior(prior, mount);
   TrackerOptions solve = o;
   solve.min_noise_scale = to.min_noise_scale;
-  SolveFix(corr, ids, frame, proj.mean_depth, k, mount, prior, solve, &out);
+  const double sigma_h = std::sqrt(std::max(prior.cov_ned(0, 0), prior.cov_ned(1, 1)));
+  Matched first;
+  if (!MatchAt(grey, lm, k, frame, frame.prior_pose, sigma_h, prior.attitude_sigma_rad, o, to,
+               cache, &first, &out)) {
+    return out;
+  }
+  SolveFix(first.corr, first.ids, frame, first.mean_depth, k, mount, prior, solve, &out);
+  if (!WorthMatchingAgain(prior, out, o)) return out;
+  // The frame rectified again with the pose the image found, and matched inside that pose's
+  // uncertainty (the grid's perspective was the INS attitude's); solved against the INS
+  // prior still. Once: a third pass measured worse (the frames whose attitude still moves are
+  // those the image cannot settle).
+  const PosePrior at = PriorAtFix(out);
+  TrackResult again;
+  Matched second;
+  if (!MatchAt(grey, lm, k, frame, CameraPoseInFrame(frame, at.body, at.attitude, mount),
+               std::sqrt(std::max(at.cov_ned(0, 0), at.cov_ned(1, 1))), at.attitude_sigma_rad, o,
+               to, cache, &second, &again)) {
+    return out;
+  }
+  SolveFix(second.corr, second.ids, frame, second.mean_depth, k, mount, prior, solve, &again);
+  TakeSecondPass(std::move(again), &out);
   return out;
 }
 

@@ -46,6 +46,12 @@ struct TrackerOptions {
   // Of a landmark's vertical sigma, the part that is its own, not the footprint's common
   // offset (m; correspondence.h, SetLandmarkUncertainty). Infinite: all of it its own.
   double landmark_relief_sigma_m = 3;
+  // A fix whose attitude is this far from the prior's (deg) is matched again where it puts
+  // the landmarks, inside its own uncertainty, and solved against the same prior; 0: never.
+  // With the INS attitude degrees off, the prior's window (3 sigma of it on the ground) lets
+  // wrong matches in and the templates' grid is rectified as far off (docs/aircraft.md,
+  // "Matched again where the image says it is").
+  double rematch_attitude_deg = 0.3;
   // Quality gates.
   int min_inliers = 12;
   double min_inlier_ratio = 0.08;
@@ -104,6 +110,8 @@ struct TrackResult {
   Eigen::Vector3d image_attitude_offset = Eigen::Vector3d::Zero();
   // Of (north, east, down in m; roll, pitch, yaw in rad), the image's own.
   Eigen::Matrix<double, 6, 6> image_cov = Eigen::Matrix<double, 6, 6>::Zero();
+  // Matched a second time, on the frame rectified with the first fix's pose (templates).
+  bool rematched = false;
   int inliers = 0, candidates = 0;
   double rms_px = 0, search_radius_px = 0;
   // The image residuals' a posteriori sigma factor (1 when the noise model fits; the noise is

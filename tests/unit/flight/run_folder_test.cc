@@ -45,6 +45,7 @@ RunOutput SomeRun() {
     f.rms_px = 0.25 + i;
     f.noise_scale = 0.5 * i;
     f.map_sigma_m = 2.5 - 0.75 * i;
+    f.passes = 1 + i % 2;
     run.fixes.push_back(f);
     NavRow n;
     n.frame = i;
@@ -77,6 +78,7 @@ TEST(RunFolder, WriteRunReadsBackAsWritten) {
   ASSERT_EQ(back->fixes.size(), 3u);
   EXPECT_EQ(back->fixes[1].reason, "too few inliers; 3 of 12") << "commas cannot stay in a cell";
   EXPECT_EQ(back->fixes[2].lat_deg, run.fixes[2].lat_deg) << "numbers exactly";
+  EXPECT_EQ(back->fixes[1].passes, 2);
   EXPECT_EQ(back->nav[0].cov_ne_m2, -0.125);
   EXPECT_EQ(back->nav[2].map_err_n_m, -0.5);
   EXPECT_EQ(back->nav[1].sigma_map_e_m, 2.25);
@@ -130,13 +132,16 @@ TEST(RunFolder, ANavTableWithoutTheMapsColumnsReads) {
 TEST(RunFolder, AFixesTableWithoutTheResidualColumnsReads) {
   navmark::testing::TempDir dir;
   ASSERT_TRUE(WriteRun(dir.Path("run"), SomeRun()).ok());
-  EXPECT_EQ(DropColumns(dir.Path("run/fixes.csv"), {"rms_px", "noise_scale", "map_sigma_m"}), 3);
+  EXPECT_EQ(
+      DropColumns(dir.Path("run/fixes.csv"), {"rms_px", "noise_scale", "map_sigma_m", "passes"}),
+      4);
   auto back = ReadRun(dir.Path("run"));
   ASSERT_TRUE(back.ok()) << back.status().ToString();
   ASSERT_EQ(back->fixes.size(), 3u);
   EXPECT_EQ(back->fixes[2].rms_px, 0);
   EXPECT_EQ(back->fixes[2].noise_scale, 0);
   EXPECT_EQ(back->fixes[2].map_sigma_m, 0);
+  EXPECT_EQ(back->fixes[1].passes, 1) << "older runs matched each frame once";
   EXPECT_EQ(back->fixes[2].inliers, 42);
 }
 

@@ -176,6 +176,43 @@ TEST_F(FineTracker, EstimatesTheAttitudeTheInsHasWrong) {
   }
 }
 
+// An AHRS's attitude, degrees off with a 2-degree sigma: the fix found in the prior's window
+// (3 sigma of that attitude and the position: 124 px) is matched again where it puts the landmarks,
+// inside its own uncertainty, and solved against the same prior. On this texture the wide window
+// costs BRISK little (over the simulator's flights at 2 degrees the rematched frames were 0-27 %
+// better, docs/aircraft.md); what must hold is that the second pass searches its own, far
+// smaller window and loses nothing the first found. A prior the fix agrees with is matched
+// once.
+TEST_F(FineTracker, AnAttitudeDegreesOffIsMatchedAgainAtTheFixsOwnPose) {
+  const Frame f = Render(*world_, 30);
+  PosePrior prior = PriorOf(f, {25, -20, 5}, 30);
+  prior.attitude = {f.attitude.roll + DegToRad(2.5), f.attitude.pitch - DegToRad(3.0),
+                    f.attitude.yaw + DegToRad(1.5)};
+  prior.attitude_sigma_rad = DegToRad(2);
+  TrackerOptions once;
+  once.rematch_attitude_deg = 0;
+  const TrackResult a = TrackFrame(f.keypoints, world_->landmarks, f.camera, f.mount, prior, once);
+  const TrackResult b = TrackFrame(f.keypoints, world_->landmarks, f.camera, f.mount, prior, {});
+  ASSERT_TRUE(a.fix && b.fix) << a.reason << " / " << b.reason;
+  EXPECT_FALSE(a.rematched);
+  EXPECT_TRUE(b.rematched);
+  const double ea = common::LocalNed(f.truth).ToNed(a.body).norm();
+  const double eb = common::LocalNed(f.truth).ToNed(b.body).norm();
+  // Measured: 204 inliers and 0.43 m once, 200 and 0.59 m again, in a window of 8 px.
+  const std::string numbers = "once " + std::to_string(a.inliers) + " inliers, " +
+                              std::to_string(ea) + " m, window " +
+                              std::to_string(a.search_radius_px) + " px; again " +
+                              std::to_string(b.inliers) + " inliers, " + std::to_string(eb) +
+                              " m, window " + std::to_string(b.search_radius_px) + " px";
+  EXPECT_LT(b.search_radius_px, 0.3 * a.search_radius_px) << numbers;
+  EXPECT_GE(b.inliers, 0.9 * a.inliers) << numbers;
+  EXPECT_LT(eb, 1.0) << numbers;
+  const TrackResult c =
+      TrackFrame(f.keypoints, world_->landmarks, f.camera, f.mount, NearPrior(f, 0.1), {});
+  ASSERT_TRUE(c.fix) << c.reason;
+  EXPECT_FALSE(c.rematched);
+}
+
 // The fix's attitude Jacobian says how the INS attitude moves it (what the navigation filter
 // is told): the INS attitude moved by 0.15 degree either way in roll, then in pitch, moves the
 // estimated fix by -J times that (the central difference: half the fix's move from -0.15 to

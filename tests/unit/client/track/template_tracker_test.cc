@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <map>
 #include <opencv2/imgproc.hpp>
@@ -167,6 +168,59 @@ INSTANTIATE_TEST_SUITE_P(Kinds, TemplateTrackerChannels,
                          [](const auto& info) {
                            return std::string(features::ChannelKindName(info.param));
                          });
+
+// An INS attitude degrees off (an AHRS's 2 deg sigma) rectifies the frame degrees off and
+// lets the window's 3 sigma of it take in wrong peaks: the fix found there is matched again on
+// the frame rectified with its own pose, inside its own uncertainty, and comes out with more
+// inliers, nearer the truth in position and attitude; a prior the fix agrees with is not
+// matched twice.
+TEST_F(TemplateTracker, AnAttitudeDegreesOffIsMatchedAgainAtTheFixsOwnPose) {
+  for (const bool other_year : {false, true}) {
+    const Frame& f = FrameOf(other_year, 25.0);
+    const std::string what = other_year ? "another year" : "same year";
+    PosePrior prior = PriorOf(f, {45, -35, 5}, 40);
+    prior.attitude.roll += DegToRad(2.5);
+    prior.attitude.pitch -= DegToRad(3.0);
+    prior.attitude.yaw += DegToRad(1.5);
+    prior.attitude_sigma_rad = DegToRad(2);
+    TrackerOptions once;
+    once.rematch_attitude_deg = 0;
+    const TrackResult a =
+        TrackFrameByTemplates(f.grey, world_->templates, f.camera, f.mount, prior, once);
+    const TrackResult b =
+        TrackFrameByTemplates(f.grey, world_->templates, f.camera, f.mount, prior, {}, {});
+    ASSERT_TRUE(a.fix && b.fix) << what << ": " << a.reason << " / " << b.reason;
+    EXPECT_FALSE(a.rematched) << what;
+    EXPECT_TRUE(b.rematched) << what;
+    const auto attitude_error = [&](const TrackResult& r) {
+      const Eigen::AngleAxisd d(common::BodyToNed(r.attitude).transpose() *
+                                common::BodyToNed(f.attitude));
+      return common::RadToDeg(std::abs(d.angle()));
+    };
+    const double ea = common::LocalNed(f.truth).ToNed(a.body).norm();
+    const double eb = common::LocalNed(f.truth).ToNed(b.body).norm();
+    // Measured: 18-20 inliers and 7.7 m, 0.36 deg once; 108-109 inliers and 0.15-0.28 m,
+    // 0.01 deg again.
+    const std::string numbers =
+        what + ": once " + std::to_string(a.inliers) + " inliers, " + std::to_string(ea) + " m, " +
+        std::to_string(attitude_error(a)) + " deg; again " + std::to_string(b.inliers) +
+        " inliers, " + std::to_string(eb) + " m, " + std::to_string(attitude_error(b)) + " deg";
+    EXPECT_GT(b.inliers, 2 * a.inliers) << numbers;
+    EXPECT_LT(eb, 0.25 * ea) << numbers;
+    EXPECT_LT(eb, 1.0) << numbers;
+    EXPECT_LT(attitude_error(b), 0.5 * attitude_error(a)) << numbers;
+    // Solved against the INS prior still: the attitude sigma is the image's with that prior.
+    EXPECT_LT(b.attitude_sigma.maxCoeff(), prior.attitude_sigma_rad);
+  }
+  // An INS the fix agrees with: once.
+  const Frame& f = FrameOf(false, 25.0);
+  PosePrior prior = PriorOf(f, {5, -4, 2}, 10);
+  prior.attitude_sigma_rad = DegToRad(0.1);
+  const TrackResult r =
+      TrackFrameByTemplates(f.grey, world_->templates, f.camera, f.mount, prior, {}, {});
+  ASSERT_TRUE(r.fix) << r.reason;
+  EXPECT_FALSE(r.rematched);
+}
 
 // The templates' noise floor follows what the flight learned of the map: a fifth of the stated
 // noise over a map that agrees with the flight, the keypoints' half over another year's (its
