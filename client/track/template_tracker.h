@@ -28,10 +28,12 @@ struct TemplateTrackerOptions {
   // min_noise_scale, which this replaces for templates): found where they are at the frame's
   // edge too, templates within a year match at 0.09 of the stated noise, and the fixes and
   // the solution are better at a fifth of it than at half (docs/aircraft.md, "Templates at the
-  // frame's edge found where they are"). Over another year's map the residuals miss what the
-  // matches share (the other year's ground), so OnboardLocator raises it with what the flight
-  // learned of the map (TemplateNoiseFloor).
-  double min_noise_scale = 0.2;
+  // frame's edge found where they are"); at a tenth, rising with what the flight learned, the
+  // same fixes and solution say what they are (within a year 66-79 % inside 1 sigma per axis
+  // from 0.1 to 2 deg, against 78-93 % from a fifth). Over another year's map the residuals
+  // miss what the matches share (the other year's ground), so OnboardLocator raises it with
+  // what the flight learned of the map (TemplateNoiseFloor).
+  double min_noise_scale = 0.1;
   // The landmarks' learned spread (what repeats of their misses, m per axis: LandmarkResiduals)
   // from which the floor is the keypoints': 3.3 m, a map sigma of 1 m at the default 0.3 per
   // spread (within a year the flight learns 0.4-0.5 m, across years 5-7 m).
