@@ -142,6 +142,7 @@ std::string SettingsJson(const TrackFlags& t, const NavFlags& f, const std::stri
                    {"robust_loss", t.robust_loss},
                    {"learn_residuals", t.learn_residuals},
                    {"map_sigma_per_spread", t.map_sigma_per_spread},
+                   {"rematch_attitude_deg", t.rematch_attitude},
                    {"camera", t.camera_file.empty() ? "nominal" : t.camera_file},
                    {"scale_filter", !t.no_scale_filter},
                    {"k", t.k},

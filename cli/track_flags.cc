@@ -66,6 +66,12 @@ void AddTrackFlags(CLI::App* cmd, TrackFlags& f) {
                   "--map-sigma throughout")
       ->check(CLI::Range(0.0, 10.0))
       ->capture_default_str();
+  cmd->add_option("--rematch-attitude", f.rematch_attitude,
+                  "a fix whose attitude is more than this far from the INS's (deg) is matched "
+                  "again where it puts the landmarks, inside its own uncertainty, and solved "
+                  "against the same INS prior (fixes.csv passes 2); 0: every frame matched once")
+      ->check(CLI::Range(0.0, 90.0))
+      ->capture_default_str();
   cmd->add_flag("--no-scale-filter", f.no_scale_filter, "keep every landmark and keypoint scale");
   cmd->add_option("--template-channels", f.template_channels,
                   "with --kind template, the channels correlated: cfog (oriented gradients, Ye et "
@@ -120,6 +126,7 @@ client::NavigatorOptions NavigatorOptionsFrom(const TrackFlags& f, common::Descr
   lo.templates.max_templates = f.templates;
   lo.learn_residuals = f.learn_residuals == "on";
   lo.map_sigma_per_spread = f.map_sigma_per_spread;
+  lo.tracker.rematch_attitude_deg = f.rematch_attitude;
   return o;
 }
 

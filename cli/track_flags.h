@@ -25,6 +25,7 @@ struct TrackFlags {
   double robust_loss = 1;
   std::string learn_residuals = "on";
   double map_sigma_per_spread = client::track::LocatorOptions{}.map_sigma_per_spread;
+  double rematch_attitude = client::track::TrackerOptions{}.rematch_attitude_deg;
   bool six_dof = false, hold_attitude = false, attitude_prior = false, no_scale_filter = false;
 };
 

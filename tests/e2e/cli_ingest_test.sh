@@ -219,6 +219,22 @@ check "with --map-sigma-per-spread 0 every fix keeps --map-sigma" python3 -c "
 import csv, sys
 rows = [r for r in csv.DictReader(open('$home/runms/fixes.csv')) if r['status'] == 'fix']
 sys.exit(0 if len(rows) > 10 and all(float(r['map_sigma_m']) == 2.5 for r in rows) else 1)"
+# An AHRS's 2 degrees: a fix that moves the attitude more than --rematch-attitude from the INS's
+# is matched again where it puts the landmarks (fixes.csv passes 2); with 0 never.
+"$navmark" sim "$tif" --dem "$dem" --pattern racetrack --laps 1 --length 3000 --agl 6000 \
+  --image-size 480x360 --fx 240 --rate 0.2 --blur 0.7 --gain 1.1 --noise 2 --jpeg 90 \
+  --ins-attitude-sigma 2 --out "$home/flight2deg" -q >/dev/null 2>&1
+"$navmark" locate "$home/flight2deg" --cache "$home/cachet" --zoom 13 --kind template \
+  --out "$home/runr2" -q >/dev/null 2>&1
+"$navmark" locate "$home/flight2deg" --cache "$home/cachet" --zoom 13 --kind template \
+  --rematch-attitude 0 --out "$home/runr0" -q >/dev/null 2>&1
+check "with the INS 2 degrees off frames are matched twice, none with --rematch-attitude 0" python3 -c "
+import csv, sys
+p2 = [int(r['passes']) for r in csv.DictReader(open('$home/runr2/fixes.csv')) if r['status'] == 'fix']
+p0 = [int(r['passes']) for r in csv.DictReader(open('$home/runr0/fixes.csv')) if r['status'] == 'fix']
+print('matched twice', p2.count(2), 'of', len(p2), 'and', p0.count(2), 'of', len(p0))
+sys.exit(0 if len(p2) > 10 and p2.count(2) >= 1 and len(p0) > 10 and set(p0) == {1} else 1)"
+check "run.json records --rematch-attitude" grep -q '"rematch_attitude_deg": *0' "$home/runr0/run.json"
 # The navigation solution's sigma takes the learned offset too; its position does not change.
 "$navmark" locate "$home/flight" --cache "$home/cachet" --zoom 13 --kind template --out "$home/runml" \
   -q >/dev/null 2>&1
