@@ -3,11 +3,12 @@
 // feature extraction). The database is cut from one orthoimage (say naip_2012.tif) as ingest
 // cuts it, BRISK keypoints and 32 x 32 templates; the frames are rendered from another (say
 // naip_2014.tif: another year) with sensor change, level and in a bank, from poses around the
-// image centre, with the INS prior 30 m and 0.1 degree off. Templates are correlated on both
-// channel descriptors (features/channel_kind.h: CFOG and the double-angle orientation), so that
-// their cost and accuracy stand side by side on the same frames. Reports the median time per
-// stage, fixes, the error and its mean per axis (a bias: in a bank, one along the line of sight
-// is a scale the matches share), and the database's bytes per km^2 and per 20 km corridor.
+// image centre, with the INS prior 30 m and 0.1 degree off (--attitude-sigma). Templates are
+// correlated on both channel descriptors (features/channel_kind.h: CFOG and the double-angle
+// orientation), so that their cost and accuracy stand side by side on the same frames. Reports the
+// median time per stage, fixes, the error and its mean per axis (a bias: in a bank, one along the
+// line of sight is a scale the matches share), and the database's bytes per km^2 and per 20 km
+// corridor.
 //
 //   build/bin/bench_template_tracking naip_2012.tif naip_2014.tif --band 4
 #include <gdal_priv.h>
@@ -42,6 +43,8 @@ struct Options {
   int band = 0, frames = 24;
   double agl = 1500, fx = 375, bank_deg = 28;
   int width = 640, height = 480;
+  double attitude_sigma_deg = 0.1;  // the prior's attitude: this far off at most, and its sigma
+  double rematch_attitude_deg = client::track::TrackerOptions{}.rematch_attitude_deg;
 };
 
 struct Database {
@@ -127,6 +130,12 @@ int main(int argc, char** argv) {
   app.add_option("--agl", o.agl, "height above the ground, m");
   app.add_option("--fx", o.fx, "focal length, px");
   app.add_option("--bank", o.bank_deg, "roll of the banked frames, degrees");
+  app.add_option("--attitude-sigma", o.attitude_sigma_deg,
+                 "the INS attitude's sigma, deg: the prior's attitude is up to this far off per "
+                 "axis (uniform)");
+  app.add_option("--rematch-attitude", o.rematch_attitude_deg,
+                 "a fix this far from the prior's attitude (deg) is matched again where it puts "
+                 "the landmarks (0: never)");
   CLI11_PARSE(app, argc, argv);
   cv::setNumThreads(1);
   auto geoid = sim::LoadGeoid();
@@ -172,11 +181,14 @@ int main(int argc, char** argv) {
           renderer.Render(common::CameraPoseFromBody(truth, att, mount)), look, uint64_t(f));
       client::track::PosePrior prior;
       prior.body = common::LocalNed(truth).FromNed({30 * u(rng), 30 * u(rng), 3 * u(rng)});
-      prior.attitude = {att.roll + common::DegToRad(0.1 * u(rng)),
-                        att.pitch + common::DegToRad(0.1 * u(rng)),
-                        att.yaw + common::DegToRad(0.1 * u(rng))};
+      const double sa = o.attitude_sigma_deg;
+      prior.attitude = {att.roll + common::DegToRad(sa * u(rng)),
+                        att.pitch + common::DegToRad(sa * u(rng)),
+                        att.yaw + common::DegToRad(sa * u(rng))};
       prior.cov_ned = Eigen::Vector3d(900, 900, 100).asDiagonal();
-      prior.attitude_sigma_rad = common::DegToRad(0.1);
+      prior.attitude_sigma_rad = common::DegToRad(sa);
+      client::track::TrackerOptions tracker;
+      tracker.rematch_attitude_deg = o.rematch_attitude_deg;
       for (int kind = 0; kind < kKinds; ++kind) {
         Stage& s = st[a][kind];
         ++s.frames;
@@ -188,15 +200,15 @@ int main(int argc, char** argv) {
           const auto ik = client::match::StrongestKeypoints(ff->keypoints, ff->descriptors, 5000);
           s.extract.push_back(t_ex.Ms());
           common::Stopwatch t;
-          r = client::track::TrackFrame(ik, db.brisk, cam, mount, prior);
+          r = client::track::TrackFrame(ik, db.brisk, cam, mount, prior, tracker);
           s.track.push_back(t.Ms());
         } else {
           s.extract.push_back(0);
           client::track::TemplateTrackerOptions to;
           to.channels = channel_of[kind];
           common::Stopwatch t;
-          r = client::track::TrackFrameByTemplates(grey, db.templates, cam, mount, prior, {}, to,
-                                                   &channels[kind]);
+          r = client::track::TrackFrameByTemplates(grey, db.templates, cam, mount, prior, tracker,
+                                                   to, &channels[kind]);
           s.track.push_back(t.Ms());
         }
         if (r.fix) {
