@@ -2,8 +2,10 @@
 // rectified onto the ground with the INS attitude and height at the templates' pixel size,
 // its oriented-gradient channels correlated with the templates the prior says it sees
 // (match/template_matcher.h), and the matches through the same pose stages, gates and
-// recorder sets as keypoint matches (solve_fix.h). For imagery of another year or season,
-// where keypoint descriptors no longer match.
+// recorder sets as keypoint matches (solve_fix.h); a fix that moves the attitude far from the
+// INS's is matched again on the frame rectified with its own pose (TrackerOptions::
+// rematch_attitude_deg). For imagery of another year or season, where keypoint descriptors
+// no longer match.
 #pragma once
 
 #include <opencv2/core.hpp>
