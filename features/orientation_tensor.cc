@@ -65,14 +65,7 @@ void OrientationTensor(const cv::Mat& grey, const cv::Mat& valid, double contras
       for (int k = 0; k < kC; ++k) o[k] = (pa[x] * cs[size_t(k)] + pb[x] * sn[size_t(k)]) * inv;
     }
   }
-  if (support) {
-    if (ok.empty()) {
-      support->create(grey.size(), CV_8U);
-      support->setTo(255);
-    } else {
-      ok.copyTo(*support);
-    }
-  }
+  HandOutSupport(ok, grey.size(), support);
 }
 
 }  // namespace navmark::features

@@ -98,13 +98,16 @@ void OrientedGradients(const cv::Mat& grey, const cv::Mat& valid, double contras
       for (int b = 0; b < kC; ++b) o[b] = v[b] * inv;
     }
   }
-  if (support) {
-    if (ok.empty()) {
-      support->create(grey.size(), CV_8U);
-      support->setTo(255);
-    } else {
-      ok.copyTo(*support);
-    }
+  HandOutSupport(ok, grey.size(), support);
+}
+
+void HandOutSupport(const cv::Mat& eroded, cv::Size size, cv::Mat* support) {
+  if (!support) return;
+  if (eroded.empty()) {
+    support->create(size, CV_8U);
+    support->setTo(255);
+  } else {
+    eroded.copyTo(*support);
   }
 }
 

@@ -29,4 +29,8 @@ cv::Mat OrientedGradients(const cv::Mat& grey, const cv::Mat& valid = cv::Mat(),
 void OrientedGradients(const cv::Mat& grey, const cv::Mat& valid, double contrast_floor,
                        cv::Mat* out, cv::Mat* support = nullptr);
 
+// What a channel image hands out as its support: `eroded` (the valid mask less the channels'
+// reach), or all of an image of `size` when there was no mask. Nothing without `support`.
+void HandOutSupport(const cv::Mat& eroded, cv::Size size, cv::Mat* support);
+
 }  // namespace navmark::features
