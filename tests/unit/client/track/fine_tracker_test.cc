@@ -101,6 +101,16 @@ PosePrior NearPrior(const Frame& f, double sigma_deg) {
   return prior;
 }
 
+// A prior 32 m off (30 m sigma) whose attitude is off by roll, pitch, yaw degrees, its sigma
+// `sigma_deg`.
+PosePrior AttitudeOff(const Frame& f, double roll, double pitch, double yaw, double sigma_deg) {
+  PosePrior prior = PriorOf(f, {25, -20, 5}, 30);
+  prior.attitude = {f.attitude.roll + DegToRad(roll), f.attitude.pitch + DegToRad(pitch),
+                    f.attitude.yaw + DegToRad(yaw)};
+  prior.attitude_sigma_rad = DegToRad(sigma_deg);
+  return prior;
+}
+
 class FineTracker : public ::testing::Test {
  protected:
   static void SetUpTestSuite() { world_ = MakeWorld().release(); }
@@ -147,10 +157,7 @@ TEST_F(FineTracker, FixesWithinTheGeometrysAccuracy) {
 // that covers its error and is a tenth of the INS's.
 TEST_F(FineTracker, EstimatesTheAttitudeTheInsHasWrong) {
   const Frame f = Render(*world_, 30);
-  PosePrior prior = PriorOf(f, {25, -20, 5}, 30);
-  prior.attitude = {f.attitude.roll + DegToRad(1.2), f.attitude.pitch - DegToRad(0.9),
-                    f.attitude.yaw + DegToRad(1.0)};
-  prior.attitude_sigma_rad = DegToRad(1.5);
+  const PosePrior prior = AttitudeOff(f, 1.2, -0.9, 1.0, 1.5);
   const TrackResult est = TrackFrame(f.keypoints, world_->landmarks, f.camera, f.mount, prior, {});
   TrackerOptions hold;
   hold.attitude = AttitudeMode::kHold;
@@ -185,10 +192,7 @@ TEST_F(FineTracker, EstimatesTheAttitudeTheInsHasWrong) {
 // once.
 TEST_F(FineTracker, AnAttitudeDegreesOffIsMatchedAgainAtTheFixsOwnPose) {
   const Frame f = Render(*world_, 30);
-  PosePrior prior = PriorOf(f, {25, -20, 5}, 30);
-  prior.attitude = {f.attitude.roll + DegToRad(2.5), f.attitude.pitch - DegToRad(3.0),
-                    f.attitude.yaw + DegToRad(1.5)};
-  prior.attitude_sigma_rad = DegToRad(2);
+  const PosePrior prior = AttitudeOff(f, 2.5, -3.0, 1.5, 2);
   TrackerOptions once;
   once.rematch_attitude_deg = 0;
   const TrackResult a = TrackFrame(f.keypoints, world_->landmarks, f.camera, f.mount, prior, once);
