@@ -7,8 +7,10 @@
 // correlated on both channel descriptors (features/channel_kind.h: CFOG and the double-angle
 // orientation), so that their cost and accuracy stand side by side on the same frames. Reports the
 // median time per stage, fixes, the error and its mean per axis (a bias: in a bank, one along the
-// line of sight is a scale the matches share), and the database's bytes per km^2 and per 20 km
-// corridor.
+// line of sight is a scale the matches share), the estimated attitude's error (mean per axis, a
+// bias, and RMS; issue "The pose under a real INS" asks <= 0.05 deg), and the database's bytes
+// per km^2 and per 20 km corridor. The landmarks lie at the terrain's height under each (480 m
+// MSL plus the geoid there), as ingest puts them and the renderer's ground lies.
 //
 //   build/bin/bench_template_tracking naip_2012.tif naip_2014.tif --band 4
 #include <gdal_priv.h>
@@ -53,9 +55,12 @@ struct Database {
   size_t brisk_bytes = 0, template_bytes = 0;  // on the wire: descriptor + ~48 B of columns
 };
 
-// One kind's landmarks, placed through the georeference as ingest places them.
+// One kind's landmarks, placed through the georeference as ingest places them: each at the
+// terrain's height under it (a constant MSL height plus the geoid's undulation there, eq. 74),
+// as the renderer's ground lies.
 client::match::Landmarks Place(const std::vector<cv::KeyPoint>& kps, const cv::Mat& desc,
-                               const geodata::RasterGeoreference& geo, double gsd, double height) {
+                               const geodata::RasterGeoreference& geo, double gsd,
+                               const sim::Terrain& terrain) {
   std::vector<double> x, y;
   for (const auto& k : kps) x.push_back(k.pt.x + 0.5), y.push_back(k.pt.y + 0.5);
   bench::Check(geo.PixelToLonLat(x, y), "place the landmarks");
@@ -64,7 +69,7 @@ client::match::Landmarks Place(const std::vector<cv::KeyPoint>& kps, const cv::M
     cols.add_id(int64_t(i) + 1);
     cols.add_lon_deg(x[i]);
     cols.add_lat_deg(y[i]);
-    cols.add_height_m(height);
+    cols.add_height_m(terrain.HeightAt(y[i], x[i]));
     cols.add_abs_scale_m(float(kps[i].size * gsd));
     cols.add_orientation_deg(0);
     cols.add_response(kps[i].response);
@@ -79,7 +84,7 @@ client::match::Landmarks Place(const std::vector<cv::KeyPoint>& kps, const cv::M
   return lm;
 }
 
-Database Build(const Options& o, double terrain_ellipsoid_m) {
+Database Build(const Options& o, const sim::Terrain& terrain) {
   GDALAllRegister();
   GDALDataset* ds = static_cast<GDALDataset*>(GDALOpen(o.db_image.c_str(), GA_ReadOnly));
   if (!ds) bench::Check(common::NotFound("cannot open " + o.db_image), "database image");
@@ -98,10 +103,10 @@ Database Build(const Options& o, double terrain_ellipsoid_m) {
   auto brisk = features::FeatureDetector::Create(common::DescriptorKind::kBrisk, 0);
   bench::Check(brisk.status(), "brisk");
   bench::Check(brisk->DetectAndDescribe(grey, mask, &kps, &desc), "detect");
-  db.brisk = Place(kps, desc, *geo, *gsd, terrain_ellipsoid_m);
+  db.brisk = Place(kps, desc, *geo, *gsd, terrain);
   db.brisk_bytes = kps.size() * (64 + 48);
   bench::Check(features::ExtractTemplates(grey, mask, *gsd, {}, &kps, &desc), "templates");
-  db.templates = Place(kps, desc, *geo, *gsd, terrain_ellipsoid_m);
+  db.templates = Place(kps, desc, *geo, *gsd, terrain);
   db.template_bytes = kps.size() * (1024 + 48);
   GDALClose(ds);
   std::printf("database %s (%s): %zu BRISK landmarks, %zu templates over %.1f km^2\n",
@@ -115,6 +120,8 @@ struct Stage {
   int fixes = 0, frames = 0;
   std::vector<double> err;
   Eigen::Vector3d err_sum = Eigen::Vector3d::Zero();  // north, east, down
+  // The estimated attitude's error, roll, pitch, yaw (deg): summed and squared.
+  Eigen::Vector3d att_sum = Eigen::Vector3d::Zero(), att_sq = Eigen::Vector3d::Zero();
 };
 
 }  // namespace
@@ -146,7 +153,7 @@ int main(int argc, char** argv) {
   auto centre = (*ortho)->LatLonOf((*ortho)->width() / 2.0, (*ortho)->height() / 2.0);
   bench::Check(centre.status(), "centre");
   const double ground = terrain.HeightAt(centre->x(), centre->y());
-  const Database db = Build(o, ground);
+  const Database db = Build(o, terrain);
   std::printf("frames of %s (%s), %dx%d px, fx %.0f, %.0f m above the ground\n",
               o.flight_image.c_str(), (*ortho)->band_description().c_str(), o.width, o.height, o.fx,
               o.agl);
@@ -216,13 +223,19 @@ int main(int argc, char** argv) {
           const Eigen::Vector3d e = common::LocalNed(truth).ToNed(r.body);
           s.err.push_back(e.norm());
           s.err_sum += e;
+          const Eigen::Vector3d ea(common::RadToDeg(common::WrapPi(r.attitude.roll - att.roll)),
+                                   common::RadToDeg(r.attitude.pitch - att.pitch),
+                                   common::RadToDeg(common::WrapPi(r.attitude.yaw - att.yaw)));
+          s.att_sum += ea;
+          s.att_sq += ea.cwiseAbs2();
         }
       }
       std::fprintf(stderr, "frame %d/%d\r", a * o.frames + f + 1, 2 * o.frames);
     }
   }
-  std::printf("%-38s %10s %10s %9s %9s %9s  %s\n", "median over frames, one core", "extract ms",
-              "track ms", "fixes", "RSS p50 m", "p95 m", "mean N / E / D m");
+  std::printf("%-38s %10s %10s %9s %9s %9s  %-22s %-18s %s\n", "median over frames, one core",
+              "extract ms", "track ms", "fixes", "RSS p50 m", "p95 m", "mean N / E / D m",
+              "attitude mean mdeg", "RMS (roll / pitch / yaw)");
   const char* kinds[kKinds] = {"BRISK keypoints", "templates, cfog", "templates, orientation"};
   auto metres = [](std::vector<double> e, double q) {
     if (e.empty()) return std::string("-");
@@ -236,10 +249,16 @@ int main(int argc, char** argv) {
       const Stage& s = st[a][kind];
       const std::string label = std::string(kinds[kind]) + (a ? ", banked" : ", level");
       const Eigen::Vector3d bias = s.err_sum / std::max(1, s.fixes);
-      std::printf("%-38s %10.1f %10.1f %5d / %-2d %9s %9s  %+.2f / %+.2f / %+.2f\n", label.c_str(),
-                  bench::Median(s.extract), bench::Median(s.track), s.fixes, s.frames,
-                  metres(s.err, 0.5).c_str(), metres(s.err, 0.95).c_str(), bias.x(), bias.y(),
-                  bias.z());
+      const int n = std::max(1, s.fixes);
+      const Eigen::Vector3d att = 1e3 * s.att_sum / n;
+      const Eigen::Vector3d rms = 1e3 * (s.att_sq / n).cwiseSqrt();
+      std::printf(
+          "%-38s %10.1f %10.1f %5d / %-2d %9s %9s  %+.2f / %+.2f / %+.2f    %+4.0f / %+4.0f / "
+          "%+4.0f"
+          "   %3.0f / %3.0f / %3.0f\n",
+          label.c_str(), bench::Median(s.extract), bench::Median(s.track), s.fixes, s.frames,
+          metres(s.err, 0.5).c_str(), metres(s.err, 0.95).c_str(), bias.x(), bias.y(), bias.z(),
+          att.x(), att.y(), att.z(), rms.x(), rms.y(), rms.z());
     }
   }
   std::printf("\ntemplate time over BRISK time (tracking, level): cfog %.2f, orientation %.2f\n",
