@@ -8,7 +8,8 @@
 // orientation), so that their cost and accuracy stand side by side on the same frames. Reports the
 // median time per stage, fixes, the error and its mean per axis (a bias: in a bank, one along the
 // line of sight is a scale the matches share), the estimated attitude's error (mean per axis, a
-// bias, and RMS; issue "The pose under a real INS" asks <= 0.05 deg), and the database's bytes
+// bias, and RMS; issue "The pose under a real INS" asks <= 0.05 deg), the inliers' mean offset in
+// the frame from where the true pose projects their landmarks, and the database's bytes
 // per km^2 and per 20 km corridor. The landmarks lie at the terrain's height under each (480 m
 // MSL plus the geoid there), as ingest puts them and the renderer's ground lies.
 //
@@ -122,6 +123,9 @@ struct Stage {
   Eigen::Vector3d err_sum = Eigen::Vector3d::Zero();  // north, east, down
   // The estimated attitude's error, roll, pitch, yaw (deg): summed and squared.
   Eigen::Vector3d att_sum = Eigen::Vector3d::Zero(), att_sq = Eigen::Vector3d::Zero();
+  // Each inlier's place in the frame minus where the true pose projects its landmark (px).
+  Eigen::Vector2d offset_sum = Eigen::Vector2d::Zero();
+  int offsets = 0;
 };
 
 }  // namespace
@@ -228,6 +232,13 @@ int main(int argc, char** argv) {
                                    common::RadToDeg(common::WrapPi(r.attitude.yaw - att.yaw)));
           s.att_sum += ea;
           s.att_sq += ea.cwiseAbs2();
+          const common::CameraPose true_pose = common::CameraPoseFromBody(truth, att, mount);
+          for (size_t q = 0; q < r.inlier_pixels.size(); ++q) {
+            const auto seen = common::ProjectEcef(true_pose, cam, r.inlier_ecef[q]);
+            if (!seen) continue;
+            s.offset_sum += r.inlier_pixels[q] - *seen;
+            ++s.offsets;
+          }
         }
       }
       std::fprintf(stderr, "frame %d/%d\r", a * o.frames + f + 1, 2 * o.frames);
@@ -261,6 +272,19 @@ int main(int argc, char** argv) {
           att.x(), att.y(), att.z(), rms.x(), rms.y(), rms.z());
     }
   }
+  // A shift the matches share in the image is a rotation of the camera to the pose (in a bank,
+  // roll), so a hundredth of a pixel here shows in the attitude columns.
+  std::printf(
+      "\ninliers' mean offset from where the true pose projects their landmarks, x / y px:");
+  for (int a = 0; a < 2; ++a) {
+    for (int kind = 0; kind < kKinds; ++kind) {
+      const Stage& s = st[a][kind];
+      const Eigen::Vector2d m = s.offset_sum / std::max(1, s.offsets);
+      std::printf("%s %s%s %+.3f / %+.3f", kind || a ? "," : "", kinds[kind],
+                  a ? " banked" : " level", m.x(), m.y());
+    }
+  }
+  std::printf("\n");
   std::printf("\ntemplate time over BRISK time (tracking, level): cfog %.2f, orientation %.2f\n",
               bench::Median(st[0][1].track) / bench::Median(st[0][0].track),
               bench::Median(st[0][2].track) / bench::Median(st[0][0].track));
