@@ -1,5 +1,9 @@
 #include "cli/track_flags.h"
 
+#include <cstdio>
+#include <string>
+
+#include "client/track/template_tracker.h"
 #include "features/channel_kind.h"
 #include "flight/camera_file.h"
 
@@ -37,13 +41,18 @@ void AddTrackFlags(CLI::App* cmd, TrackFlags& f) {
                   "footprint, moves only the fix's height")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  // The templates' floor from its default, so that the help says what the code does.
+  char floor[16];
+  std::snprintf(floor, sizeof floor, "%g", client::track::TemplateTrackerOptions{}.min_noise_scale);
   cmd->add_option(
          "--image-noise", f.image_noise,
-         "residuals: each fix's noise is scaled by its residuals' sigma factor "
-         "(fixes.csv noise_scale; 0.5-10 times the stated pixel and landmark noise, for "
-         "templates from 0.2 over a map the flight learned to agree with it), so worse matches "
-         "weigh less against the INS attitude, better ones more, and the covariance says so; "
-         "stated: the stated noise as it is")
+         std::string("residuals: each fix's noise is scaled by its residuals' sigma factor "
+                     "(fixes.csv noise_scale; 0.5-10 times the stated pixel and landmark noise, "
+                     "for templates from ") +
+             floor +
+             " over a map the flight learned to agree with it), so worse matches weigh less "
+             "against the INS attitude, better ones more, and the covariance says so; stated: "
+             "the stated noise as it is")
       ->check(CLI::IsMember({"residuals", "stated"}))
       ->capture_default_str();
   cmd->add_option("--robust-loss", f.robust_loss,
