@@ -6,6 +6,7 @@
 #include <cmath>
 #include <unordered_map>
 
+#include "common/attitude.h"
 #include "common/geodesy.h"
 #include "eval/metrics.h"
 
@@ -54,6 +55,19 @@ NavPoint Score(const flight::NavRow& r, const flight::FramePose& p, const flight
   return q;
 }
 
+// The solution's attitude error per axis (deg: the INS's attitude minus the estimated INS
+// error, minus the truth) and its sigma.
+void AttitudeOf(const flight::NavRow& r, const flight::FramePose& p, double err[3],
+                double sigma[3]) {
+  auto wrap = [](double d) { return common::RadToDeg(common::WrapPi(common::DegToRad(d))); };
+  err[0] = wrap(p.ins.roll_deg - r.att_err_roll_deg - p.roll_deg);
+  err[1] = wrap(p.ins.pitch_deg - r.att_err_pitch_deg - p.pitch_deg);
+  err[2] = wrap(p.ins.yaw_deg - r.att_err_yaw_deg - p.yaw_deg);
+  sigma[0] = r.sigma_att_roll_deg;
+  sigma[1] = r.sigma_att_pitch_deg;
+  sigma[2] = r.sigma_att_yaw_deg;
+}
+
 }  // namespace
 
 common::StatusOr<NavMetrics> EvaluateNav(const flight::Flight& flight,
@@ -70,6 +84,8 @@ common::StatusOr<NavMetrics> EvaluateNav(const flight::Flight& flight,
   std::vector<double> hor, rss, on_fix, fix_h, ins_h, nees;
   std::vector<double> leg_on_fix, leg_fix_h, turn_on_fix, turn_fix_h;
   int in_n = 0, in_e = 0, in_d = 0, within95 = 0;
+  std::vector<double> att;
+  int att_in = 0, att_axes = 0;
   // The current stretch without a fix used.
   int gap = 0;
   double gap_start = 0;
@@ -116,6 +132,16 @@ common::StatusOr<NavMetrics> EvaluateNav(const flight::Flight& flight,
     in_n += std::abs(q.n) <= q.sigma_n;
     in_e += std::abs(q.e) <= q.sigma_e;
     in_d += std::abs(q.d) <= q.sigma_d;
+    double ae[3], as[3];
+    AttitudeOf(r, *it->second, ae, as);
+    if (as[0] > 0 || as[1] > 0 || as[2] > 0) {
+      att.push_back(std::max({std::abs(ae[0]), std::abs(ae[1]), std::abs(ae[2])}));
+      for (int k = 0; k < 3; ++k) {
+        if (!(as[k] > 0)) continue;
+        ++att_axes;
+        att_in += std::abs(ae[k]) <= as[k];
+      }
+    }
     if (fix_used) {
       close_gap(last);
       gap = 0;
@@ -146,6 +172,12 @@ common::StatusOr<NavMetrics> EvaluateNav(const flight::Flight& flight,
   m.within_1sigma_n = double(in_n) / m.scored;
   m.within_1sigma_e = double(in_e) / m.scored;
   m.within_1sigma_d = double(in_d) / m.scored;
+  if (!att.empty()) {
+    m.att_error_mean_deg = Mean(att);
+    std::sort(att.begin(), att.end());
+    m.att_error_p95_deg = att[std::min(att.size() - 1, size_t(0.95 * double(att.size())))];
+    m.att_within_1sigma = double(att_in) / att_axes;
+  }
   return m;
 }
 

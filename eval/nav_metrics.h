@@ -1,7 +1,8 @@
 // The navigation solution (nav.csv) against the truth: its error, its consistency (NEES of the
 // position against chi-square with 3 degrees of freedom, the share inside 1 sigma per axis),
 // beside the raw fixes and the INS alone on the same frames, and how it coasts through
-// stretches without a fix (the error at the stretch's end against its sigma and the INS's).
+// stretches without a fix (the error at the stretch's end against its sigma and the INS's),
+// and its attitude (the INS's minus the solution's estimate of its error) against the truth.
 #pragma once
 
 #include <vector>
@@ -35,6 +36,10 @@ struct NavMetrics {
   double nees_mean = -1;       // ideal 3
   double nees_within_95 = -1;  // share under chi2(3, 0.95) = 7.81; ideal 0.95
   double within_1sigma_n = -1, within_1sigma_e = -1, within_1sigma_d = -1;
+  // The solution's attitude, the INS's corrected by its estimated error: the largest axis's
+  // error (deg), mean and 95th percentile, and the share of axes inside their sigma; -1 when
+  // no row states an attitude sigma (an INS error model without attitude).
+  double att_error_mean_deg = -1, att_error_p95_deg = -1, att_within_1sigma = -1;
   // Stretches of at least 5 frames without a fix used: how many, and at the worst one's end
   // the error in its sigmas (largest axis) and over the INS alone's error.
   int coasts = 0;

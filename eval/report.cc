@@ -162,11 +162,14 @@ std::string NavSection(const std::vector<RunMetrics>& runs) {
        "position's normalised estimation error squared (3 degrees of freedom: mean 3, 95 % "
        "of frames under 7.81 when the covariance is honest). Coasts: stretches of 5 or more "
        "frames without a fix used; at the worst one's end, the error in its sigmas and as a "
-       "share of the INS alone's.\n\n"
+       "share of the INS alone's. Attitude: the INS's corrected by the solution's estimate of "
+       "its error, the largest axis's error mean / p95 (deg) and the share of axes inside "
+       "their sigma.\n\n"
        "| run | fixes used / refused / reset | horizontal mean / p95 | on fix frames: solution / "
        "fixes / INS | solution over fixes | legs; turns: solution / fixes | NEES mean / under "
-       "7.81 | within 1σ N / E / D | coasts (longest s): worst σ, over INS |\n"
-       "|---|---|---|---|---|---|---|---|---|\n";
+       "7.81 | within 1σ N / E / D | coasts (longest s): worst σ, over INS | attitude: mean / "
+       "p95, within 1σ |\n"
+       "|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : runs) {
     if (!r.has_nav || !r.nav.scored) continue;
     const NavMetrics& n = r.nav;
@@ -184,6 +187,11 @@ std::string NavSection(const std::vector<RunMetrics>& runs) {
          (n.coasts ? std::to_string(n.coasts) + " (" + F("%.0f", n.coast_longest_s) + "): " +
                          F("%.1f", n.coast_worst_sigmas) + ", " + Pct(n.coast_worst_over_ins)
                    : std::string("none")) +
+         " | " +
+         (n.att_error_mean_deg >= 0
+              ? F("%.3f", n.att_error_mean_deg) + " / " + F("%.3f", n.att_error_p95_deg) + ", " +
+                    Pct(n.att_within_1sigma)
+              : std::string("-")) +
          " |\n";
   }
   s += "\n";
@@ -237,7 +245,8 @@ std::string MetricsCsv(const std::vector<RunMetrics>& runs) {
       "reacquire_s_max,nav_horizontal_mean_m,nav_on_fixes_m,nav_fix_mean_m,nav_ins_mean_m,"
       "nav_nees_mean,nav_within_1sigma_n,nav_within_1sigma_e,nav_fixes_used,nav_fixes_refused,"
       "nav_coasts,nav_coast_worst_sigmas,att_err_mean_deg,att_err_p95_deg,att_within_1sigma,"
-      "nav_leg_on_fixes_m,nav_leg_fix_mean_m,nav_turn_on_fixes_m,nav_turn_fix_mean_m\n";
+      "nav_leg_on_fixes_m,nav_leg_fix_mean_m,nav_turn_on_fixes_m,nav_turn_fix_mean_m,"
+      "nav_att_err_mean_deg,nav_att_err_p95_deg,nav_att_within_1sigma\n";
   auto x = [](double v) { return common::ExactText(v); };
   // A figure of no fix is no figure: empty, not 0.
   auto over = [&](const Summary& m, double v) { return m.n ? x(v) : std::string(); };
@@ -301,8 +310,9 @@ std::string MetricsCsv(const std::vector<RunMetrics>& runs) {
     // The solution and the fixes on straight legs and in turns: empty where there is none.
     auto opt = [&](double v) { return v >= 0 ? x(v) : std::string(); };
     const bool nav = r.has_nav && r.nav.scored;
-    for (double v : {r.nav.leg_nav_on_fixes, r.nav.leg_fix_mean, r.nav.turn_nav_on_fixes,
-                     r.nav.turn_fix_mean}) {
+    for (double v :
+         {r.nav.leg_nav_on_fixes, r.nav.leg_fix_mean, r.nav.turn_nav_on_fixes, r.nav.turn_fix_mean,
+          r.nav.att_error_mean_deg, r.nav.att_error_p95_deg, r.nav.att_within_1sigma}) {
       s += "," + (nav ? opt(v) : std::string());
     }
     s += "\n";

@@ -438,7 +438,7 @@ TEST(Eval, NavigationSolutionOnLegsAndInTurns) {
   EXPECT_NEAR(m->nav.nav_on_fixes, 1.5, 1e-6);
   const std::string csv = MetricsCsv({*m});
   EXPECT_NE(csv.find(",nav_leg_on_fixes_m,nav_leg_fix_mean_m,nav_turn_on_fixes_m,"
-                     "nav_turn_fix_mean_m\n"),
+                     "nav_turn_fix_mean_m,"),
             std::string::npos);
   EXPECT_NE(MarkdownReport(flight, {*m}, {}).find("| 1.00 / 2.00; 2.00 / 4.00 |"),
             std::string::npos)
@@ -450,6 +450,55 @@ TEST(Eval, NavigationSolutionOnLegsAndInTurns) {
   EXPECT_EQ(m->nav.turn_nav_on_fixes, -1);
   EXPECT_NE(MetricsCsv({*m}).find(",,\n"), std::string::npos);
   EXPECT_NE(MarkdownReport(flight, {*m}, {}).find("; - |"), std::string::npos);
+}
+
+// The solution's attitude: the INS's corrected by the estimated INS error, against the truth.
+// The INS is 0.5 deg off in pitch; the solution estimates 0.4 of it with a sigma of 0.05 on the
+// first half (0.1 deg left: outside), 0.48 with 0.05 on the second (0.02: inside).
+TEST(Eval, NavigationSolutionsAttitudeAgainstTheTruth) {
+  flight::Flight flight = MakeFlight(20);
+  for (auto& p : flight.frames) {
+    p.ins.roll_deg = p.roll_deg;
+    p.ins.pitch_deg = p.pitch_deg + 0.5;
+    p.ins.yaw_deg = p.yaw_deg;
+  }
+  flight::RunOutput run;
+  run.has_fixes = run.has_nav = true;
+  for (const flight::FramePose& p : flight.frames) {
+    run.fixes.push_back(FixAt(p, 1, 0, 0, 3));
+    flight::NavRow n;
+    n.frame = p.frame;
+    n.time_s = p.time_s;
+    n.lat_deg = p.lat_deg, n.lon_deg = p.lon_deg, n.height_m = p.height_m;
+    n.var_n_m2 = n.var_e_m2 = n.var_d_m2 = 4;
+    n.att_err_pitch_deg = p.frame < 10 ? 0.4 : 0.48;
+    n.sigma_att_roll_deg = n.sigma_att_pitch_deg = n.sigma_att_yaw_deg = 0.05;
+    n.fix = "used";
+    run.nav.push_back(n);
+  }
+  auto m = Evaluate(flight, run);
+  ASSERT_TRUE(m.ok()) << m.status().message();
+  EXPECT_NEAR(m->nav.att_error_mean_deg, 0.06, 1e-9);
+  EXPECT_NEAR(m->nav.att_error_p95_deg, 0.1, 1e-9);
+  // Roll and yaw exact (inside), pitch inside on the second half only: 50 of 60 axes.
+  EXPECT_NEAR(m->nav.att_within_1sigma, 50.0 / 60, 1e-12);
+  const std::string csv = MetricsCsv({*m});
+  EXPECT_NE(csv.find(",nav_att_err_mean_deg,nav_att_err_p95_deg,nav_att_within_1sigma\n"),
+            std::string::npos);
+  EXPECT_NE(csv.find("," + common::ExactText(m->nav.att_error_mean_deg) + "," +
+                     common::ExactText(m->nav.att_error_p95_deg) + "," +
+                     common::ExactText(m->nav.att_within_1sigma) + "\n"),
+            std::string::npos)
+      << csv;
+  EXPECT_NE(MarkdownReport(flight, {*m}, {}).find("| 0.060 / 0.100, 83.3 % |"), std::string::npos)
+      << MarkdownReport(flight, {*m}, {});
+  // An INS error model without attitude: no sigma, no figure.
+  for (auto& n : run.nav) n.sigma_att_roll_deg = n.sigma_att_pitch_deg = n.sigma_att_yaw_deg = 0;
+  m = Evaluate(flight, run);
+  ASSERT_TRUE(m.ok());
+  EXPECT_EQ(m->nav.att_error_mean_deg, -1);
+  EXPECT_EQ(m->nav.att_within_1sigma, -1);
+  EXPECT_NE(MarkdownReport(flight, {*m}, {}).find("| - |\n"), std::string::npos);
 }
 
 // A run with no fix has no errors and no 1-sigma shares: empty in metrics.csv and "-" in the
