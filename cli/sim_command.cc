@@ -361,6 +361,14 @@ void AddAppearanceFlags(CLI::App* cmd, SimFlags& f) {
       ->capture_default_str();
   a->add_option("--jpeg", f.o.appearance.jpeg_quality, "JPEG quality 1-100 (0 = none)")
       ->capture_default_str();
+  // The renderer interpolates inside a cell whose centre agrees to this: the interpolation's
+  // error is systematic in an oblique view (the matches of a 28 deg bank sit 0.03 px across the
+  // track at 0.05; docs/aircraft.md), so a measurement of sub-pixel effects renders finer.
+  cmd->add_option("--render-tolerance", f.o.render.tolerance_px,
+                  "the renderer's interpolation tolerance, px (sim/renderer.h; smaller is exacter "
+                  "and slower)")
+      ->check(CLI::Range(1e-6, 10.0))
+      ->capture_default_str();
 }
 
 }  // namespace
