@@ -61,6 +61,17 @@ flight::FixRow FixAt(const flight::FramePose& p, double n, double e, double d, d
   return f;
 }
 
+// A row of the solution at `at`'s position, sigma 2 m per axis, its frame's fix used.
+flight::NavRow UsedNavRow(const flight::FixRow& at) {
+  flight::NavRow n;
+  n.frame = at.frame;
+  n.time_s = at.time_s;
+  n.lat_deg = at.lat_deg, n.lon_deg = at.lon_deg, n.height_m = at.height_m;
+  n.var_n_m2 = n.var_e_m2 = n.var_d_m2 = 4;
+  n.fix = "used";
+  return n;
+}
+
 // The search's row of frame p: its peak cell `half` degrees each way around (lat + north_off,
 // lon).
 flight::SearchRow PeakAround(const flight::FramePose& p, double half, double north_off = 0) {
@@ -420,14 +431,7 @@ TEST(Eval, NavigationSolutionOnLegsAndInTurns) {
   for (const flight::FramePose& p : flight.frames) {
     const bool turn = p.frame >= 10;
     run.fixes.push_back(FixAt(p, turn ? 4 : 2, 0, 0, 3));
-    const flight::FixRow at = FixAt(p, turn ? 2 : 1, 0, 0, 3);
-    flight::NavRow n;
-    n.frame = p.frame;
-    n.time_s = p.time_s;
-    n.lat_deg = at.lat_deg, n.lon_deg = at.lon_deg, n.height_m = at.height_m;
-    n.var_n_m2 = n.var_e_m2 = n.var_d_m2 = 4;
-    n.fix = "used";
-    run.nav.push_back(n);
+    run.nav.push_back(UsedNavRow(FixAt(p, turn ? 2 : 1, 0, 0, 3)));
   }
   auto m = Evaluate(flight, run);
   ASSERT_TRUE(m.ok()) << m.status().message();
@@ -466,14 +470,9 @@ TEST(Eval, NavigationSolutionsAttitudeAgainstTheTruth) {
   run.has_fixes = run.has_nav = true;
   for (const flight::FramePose& p : flight.frames) {
     run.fixes.push_back(FixAt(p, 1, 0, 0, 3));
-    flight::NavRow n;
-    n.frame = p.frame;
-    n.time_s = p.time_s;
-    n.lat_deg = p.lat_deg, n.lon_deg = p.lon_deg, n.height_m = p.height_m;
-    n.var_n_m2 = n.var_e_m2 = n.var_d_m2 = 4;
+    flight::NavRow n = UsedNavRow(FixAt(p, 0, 0, 0, 3));
     n.att_err_pitch_deg = p.frame < 10 ? 0.4 : 0.48;
     n.sigma_att_roll_deg = n.sigma_att_pitch_deg = n.sigma_att_yaw_deg = 0.05;
-    n.fix = "used";
     run.nav.push_back(n);
   }
   auto m = Evaluate(flight, run);
