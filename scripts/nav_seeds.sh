@@ -6,7 +6,8 @@
 # horizontal error over the raw fixes' on the same frames, the INS alone's, the average NEES
 # (3 degrees of freedom; the 95 % band of the mean over the seeds is printed beside it), the
 # share inside 1 sigma per axis, and at the end of the cloud the error in sigmas and against
-# the INS alone; the solution over the fixes on straight legs and in turns apart.
+# the INS alone; the solution over the fixes on straight legs and in turns apart; the
+# solution's attitude against the truth.
 #
 # Usage: scripts/nav_seeds.sh DB_IMAGE FLIGHT_IMAGE [--terrain-height M] [--seeds 20]
 #          [--ins-sigma 3000] [--frames 120] [--cloud FIRST-LAST] [--locate "FLAGS"] [--out DIR]
@@ -76,4 +77,12 @@ print(f"over {seeds} seeds: solution over fixes mean {sum(ratio) / seeds:.2f} "
       f"{100 * sum(f(m, 'nav_within_1sigma_n') for m in rows) / seeds:.0f} %, E "
       f"{100 * sum(f(m, 'nav_within_1sigma_e') for m in rows) / seeds:.0f} %; on legs "
       f"{split('leg')}, in turns {split('turn')}")
+# The solution's attitude against the truth (navmark eval's nav_att_*), where the runs state it.
+att = [m for m in rows if m.get("nav_att_err_mean_deg")]
+if att:
+    print(f"the solution's attitude: largest axis's error mean "
+          f"{sum(f(m, 'nav_att_err_mean_deg') for m in att) / len(att):.3f} deg (worst seed "
+          f"{max(f(m, 'nav_att_err_mean_deg') for m in att):.3f}), p95 "
+          f"{sum(f(m, 'nav_att_err_p95_deg') for m in att) / len(att):.3f}; within 1 sigma "
+          f"{100 * sum(f(m, 'nav_att_within_1sigma') for m in att) / len(att):.0f} % of axes")
 PY
