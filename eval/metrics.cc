@@ -30,9 +30,9 @@ Summary Summarise(std::vector<double> v) {
   return s;
 }
 
-namespace {
-
 double WrapDeg(double d) { return common::RadToDeg(common::WrapPi(common::DegToRad(d))); }
+
+namespace {
 
 // The true pose of each frame of the flight, by frame number.
 class Truth {

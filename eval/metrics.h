@@ -38,6 +38,9 @@ struct FixError {
 
 inline constexpr double kTurnRollDeg = 5;
 
+// An angle difference in degrees wrapped to (-180, 180].
+double WrapDeg(double d);
+
 struct TrackingMetrics {
   int frames = 0;  // frames in the flight
   int tried = 0;   // rows in fixes.csv

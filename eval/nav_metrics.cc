@@ -6,7 +6,6 @@
 #include <cmath>
 #include <unordered_map>
 
-#include "common/attitude.h"
 #include "common/geodesy.h"
 #include "eval/metrics.h"
 
@@ -59,10 +58,9 @@ NavPoint Score(const flight::NavRow& r, const flight::FramePose& p, const flight
 // error, minus the truth) and its sigma.
 void AttitudeOf(const flight::NavRow& r, const flight::FramePose& p, double err[3],
                 double sigma[3]) {
-  auto wrap = [](double d) { return common::RadToDeg(common::WrapPi(common::DegToRad(d))); };
-  err[0] = wrap(p.ins.roll_deg - r.att_err_roll_deg - p.roll_deg);
-  err[1] = wrap(p.ins.pitch_deg - r.att_err_pitch_deg - p.pitch_deg);
-  err[2] = wrap(p.ins.yaw_deg - r.att_err_yaw_deg - p.yaw_deg);
+  err[0] = WrapDeg(p.ins.roll_deg - r.att_err_roll_deg - p.roll_deg);
+  err[1] = WrapDeg(p.ins.pitch_deg - r.att_err_pitch_deg - p.pitch_deg);
+  err[2] = WrapDeg(p.ins.yaw_deg - r.att_err_yaw_deg - p.yaw_deg);
   sigma[0] = r.sigma_att_roll_deg;
   sigma[1] = r.sigma_att_pitch_deg;
   sigma[2] = r.sigma_att_yaw_deg;
